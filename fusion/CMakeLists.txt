@@ -11,6 +11,7 @@ add_library(uwbfuse_fusion STATIC
   sim/trajectory.cpp
   sim/paper_scenario.cpp
   engine/tag_engine.cpp
+  smoother/tag_smoother.cpp
 )
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)

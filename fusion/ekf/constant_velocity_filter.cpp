@@ -21,7 +21,13 @@ void ConstantVelocityFilter::initialise(double t, const Vec3& p, const Mat3& p_c
 
 void ConstantVelocityFilter::predict(double t) {
   const double dt = t - t_;
-  if (!initialised_ || !(dt > 0.0)) return;
+  if (!initialised_) return;
+  if (!(dt > 0.0)) {  // no time passed: the prediction is the state itself (for the smoother)
+    F_last_.setIdentity();
+    x_pred_ = x_;
+    P_pred_ = P_;
+    return;
+  }
   Mat6 F = Mat6::Identity();
   F.topRightCorner<3, 3>().diagonal().setConstant(dt);
   const double q = cfg_.accel_psd;
@@ -33,6 +39,9 @@ void ConstantVelocityFilter::predict(double t) {
   x_ = F * x_;
   P_ = F * P_ * F.transpose() + Q;
   t_ = t;
+  F_last_ = F;
+  x_pred_ = x_;
+  P_pred_ = P_;
 }
 
 template <int M>

@@ -19,6 +19,7 @@ struct ConstantVelocityConfig {
 
 class ConstantVelocityFilter {
  public:
+  static constexpr int kDim = 6;  // [p v]
   using Vec6 = Eigen::Matrix<double, 6, 1>;
   using Mat6 = Eigen::Matrix<double, 6, 6>;
 
@@ -34,6 +35,14 @@ class ConstantVelocityFilter {
   double time() const { return t_; }
   int resets() const { return resets_; }
 
+  // For the RTS smoother (fusion/smoother): the full state, and the last predict()'s result
+  // (before any update since) and its transition matrix (identity if time did not advance).
+  const Vec6& state_vector() const { return x_; }
+  const Mat6& covariance() const { return P_; }
+  const Vec6& predicted_state_vector() const { return x_pred_; }
+  const Mat6& predicted_covariance() const { return P_pred_; }
+  const Mat6& last_transition() const { return F_last_; }
+
  private:
   template <int M>
   UpdateResult update(const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, 6>& H,
@@ -43,6 +52,9 @@ class ConstantVelocityFilter {
   Vec6 x_ = Vec6::Zero();
   Mat6 P_ = Mat6::Identity();
   double t_ = 0.0;
+  Vec6 x_pred_ = Vec6::Zero();
+  Mat6 P_pred_ = Mat6::Identity();
+  Mat6 F_last_ = Mat6::Identity();
   bool initialised_ = false;
   int rejections_ = 0;
   int resets_ = 0;

@@ -34,6 +34,7 @@ void ImuEkf::initialise(double t, const Vec3& p, const Mat3& p_cov, const Quat& 
   s_.P.block<3, 3>(kBg, kBg).diagonal().setConstant(cfg_.init_sigma_gyro_bias * cfg_.init_sigma_gyro_bias);
   initialised_ = true;
   rejections_ = 0;
+  transition_.setIdentity();
 }
 
 void ImuEkf::propagate_to(double t) {
@@ -43,6 +44,7 @@ void ImuEkf::propagate_to(double t) {
   }
   while (t > s_.x.t) {
     const double dt = std::min(t - s_.x.t, cfg_.max_dt);
+    if (track_transition_) transition_ = transition_matrix(s_.x, last_.acc, last_.gyro, dt) * transition_;
     propagate(s_, last_.acc, last_.gyro, dt, cfg_.gravity, noise_);
     if (t - s_.x.t < 1e-12) s_.x.t = t;
   }

@@ -65,6 +65,17 @@ class ImuEkf {
   int consecutive_rejections() const { return rejections_; }
   int resets() const { return resets_; }
 
+  // For the RTS smoother (fusion/smoother): with tracking on, every propagation step also
+  // composes its transition matrix F into transition_since_mark() (= F_n ... F_1 since the last
+  // mark_transition()), so the smoother can store one node per epoch instead of one per sample.
+  using TransitionMatrix = Eigen::Matrix<double, kErr, kErr>;
+  void track_transition(bool on) {
+    track_transition_ = on;
+    transition_.setIdentity();
+  }
+  const TransitionMatrix& transition_since_mark() const { return transition_; }
+  void mark_transition() { transition_.setIdentity(); }
+
  private:
   ImuEkfConfig cfg_;
   ImuNoiseDensities noise_;
@@ -74,6 +85,8 @@ class ImuEkf {
   bool initialised_ = false;
   int rejections_ = 0;
   int resets_ = 0;
+  bool track_transition_ = false;
+  TransitionMatrix transition_ = TransitionMatrix::Identity();
 };
 
 }  // namespace uwbfuse::fusion::ekf

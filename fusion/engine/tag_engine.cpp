@@ -7,6 +7,7 @@
 
 #include "fusion/ekf/gravity_alignment.h"
 #include "fusion/multilateration/solver.h"
+#include "fusion/smoother/node_sink.h"
 
 namespace uwbfuse::fusion {
 namespace {
@@ -67,6 +68,19 @@ struct TagEngine::Impl {
   bool have_epoch = false;
   double last_epoch_t = 0.0;
 
+  // Offline smoothing hook (fusion/smoother/node_sink.h); null in the live server. A chain of
+  // nodes continues while the same filter (same bank initialisation, same slot, no recovery
+  // reset) stays the output.
+  smoother::NodeSink* node_sink = nullptr;
+  std::array<ekf::State, kMaxHypotheses> smoother_predicted{};  // each filter before the updates
+  long bank_generation = 0;
+  struct ImuChain {
+    long generation = -1;
+    int filter = -1;
+    int resets = -1;
+  } imu_chain;
+  int cv_chain_resets = -1;  // resets() of the range-only filter at its last node; -1: none yet
+
   Impl(std::span<const Vec3> a, const EngineConfig& c)
       : cfg(c), anchors(a.begin(), a.end()), detector(c.static_detector) {
     n_hyp = std::clamp(cfg.yaw_hypotheses, 1, kMaxHypotheses);
@@ -105,6 +119,7 @@ struct TagEngine::Impl {
     best = 0;
     n_active = n_hyp;
     resolved_epochs = 0;
+    ++bank_generation;
     ekf_init = true;
     ekf_latch.reset();
   }
@@ -113,6 +128,7 @@ struct TagEngine::Impl {
     for (int k = 0; k < n_active; ++k) {
       ekf::ImuEkf& f = bank[k];
       f.propagate_to(e.t);
+      if (node_sink) smoother_predicted[k] = f.state();
       if (cfg.tight_coupling) {
         const double nis_before = sol.ok() ? f.fix_nis(sol.p, sol.cov) : 0.0;
         for (int i = 0; i < pr.n; ++i) {
@@ -150,9 +166,47 @@ struct TagEngine::Impl {
     if (best != 0) {
       bank[0] = bank[best];
       score[0] = score[best];
+      smoother_predicted[0] = smoother_predicted[best];
+      if (imu_chain.filter == best) imu_chain.filter = 0;  // the same filter, moved
     }
     best = 0;
     n_active = 1;
+  }
+
+  // One node of the output IMU filter: `pred` is its state before the updates at t.
+  void record_imu_node(double t, const ekf::State& pred, bool emits_fix) {
+    ekf::ImuEkf& f = bank[best];
+    smoother::ImuNode n;
+    n.t = t;
+    n.continues = imu_chain.generation == bank_generation && imu_chain.filter == best &&
+                  imu_chain.resets == f.resets();
+    n.predicted = pred.x;
+    n.P_predicted = pred.P;
+    n.transition = f.transition_since_mark();
+    n.filtered = f.state().x;
+    n.P_filtered = f.state().P;
+    imu_chain = {bank_generation, best, f.resets()};
+    f.mark_transition();
+    node_sink->imu_node(n, emits_fix);
+  }
+
+  // The nodes of one range epoch: the IMU filter's (if it was updated) and the range-only one's.
+  void record_epoch_nodes(double t, bool imu_updated, bool imu_fix, bool cv_was_initialised, bool cv_fix) {
+    if (imu_updated) {
+      record_imu_node(t, smoother_predicted[best], imu_fix);
+      for (int k = 0; k < n_active; ++k) bank[k].mark_transition();
+    }
+    if (!cv.initialised()) return;
+    smoother::RangeOnlyNode n;
+    n.t = t;
+    n.continues = cv_was_initialised && cv_chain_resets == cv.resets();
+    n.predicted = cv.predicted_state_vector();
+    n.P_predicted = cv.predicted_covariance();
+    n.transition = cv.last_transition();
+    n.filtered = cv.state_vector();
+    n.P_filtered = cv.covariance();
+    cv_chain_resets = cv.resets();
+    node_sink->range_only_node(n, cv_fix);
   }
 };
 
@@ -163,6 +217,11 @@ TagEngine::TagEngine(TagEngine&&) noexcept = default;
 TagEngine& TagEngine::operator=(TagEngine&&) noexcept = default;
 
 const EngineCounters& TagEngine::counters() const { return impl_->counters; }
+
+void TagEngine::set_node_sink(smoother::NodeSink* sink) {
+  impl_->node_sink = sink;
+  for (ekf::ImuEkf& f : impl_->bank) f.track_transition(sink != nullptr);
+}
 
 FixBatch TagEngine::add_imu(const ImuSample& s) {
   Impl& m = *impl_;
@@ -206,7 +265,11 @@ FixBatch TagEngine::add_imu(const ImuSample& s) {
     const Vec3 a_world = x.q * (mean_acc - x.ba) - Vec3(0.0, 0.0, m.cfg.ekf.gravity);
     if (a_world.norm() < m.cfg.zupt_max_accel) {
       const bool gated = f.state().x.v.norm() >= m.cfg.zupt_max_speed;
-      if (f.update_static(mean_gyro, is_static, gated).accepted && k == m.best) ++m.counters.zupts;
+      const bool record = m.node_sink && k == m.best;  // a static update is a smoother node too
+      if (record) m.smoother_predicted[k] = f.state();
+      const bool accepted = f.update_static(mean_gyro, is_static, gated).accepted;
+      if (accepted && k == m.best) ++m.counters.zupts;
+      if (accepted && record) m.record_imu_node(s.t, m.smoother_predicted[k], false);
     }
   }
   return out;
@@ -234,6 +297,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
 
   // Range-only filter: always kept current; it is the fused output without an IMU and the
   // position the IMU filter starts from.
+  const bool cv_was_initialised = m.cv.initialised();
   if (sol.ok()) {
     if (!m.cv.initialised()) {
       m.cv.initialise(e.t, sol.p, sol.cov, m.cfg.cv);
@@ -251,16 +315,19 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       m.last_imu.t - m.align_t < 1.0)
     m.init_bank(e.t);
 
+  bool imu_updated = false, imu_fix = false, cv_fix = false;  // for the smoother hook
   if (imu_active && m.ekf_init) {
     m.update_bank(e, pr, sol);
+    imu_updated = true;
     const ekf::State& s = m.bank[m.best].state();
     const Mat3 cov = s.P.block<3, 3>(ekf::kP, ekf::kP);
-    if (m.ekf_latch.check(cov, m.cfg.output_sigma))
+    if ((imu_fix = m.ekf_latch.check(cov, m.cfg.output_sigma)))
       out.push(m.make_fix(e.t, FixSource::Fused, s.x.p, cov, s.x.v));
   } else if (m.cv.initialised()) {
-    if (m.cv_latch.check(m.cv.position_cov(), m.cfg.output_sigma))
+    if ((cv_fix = m.cv_latch.check(m.cv.position_cov(), m.cfg.output_sigma)))
       out.push(m.make_fix(e.t, FixSource::Fused, m.cv.position(), m.cv.position_cov(), m.cv.velocity()));
   }
+  if (m.node_sink) m.record_epoch_nodes(e.t, imu_updated, imu_fix, cv_was_initialised, cv_fix);
   return out;
 }
 

@@ -12,6 +12,10 @@
 
 namespace uwbfuse::fusion {
 
+namespace smoother {
+class NodeSink;
+}
+
 struct EngineConfig {
   // Known tag height (m) for 2D solutions; NaN means "use the mean anchor height" (the paper's
   // coplanar set-up). Fusion modules may add fields; every field has a working default.
@@ -66,6 +70,11 @@ class TagEngine {
   FixBatch add_imu(const ImuSample& sample);
 
   const EngineCounters& counters() const;
+
+  // Offline smoothing (`replay --smooth`): reports every node of the filters the fused fixes come
+  // from to `sink` (not owned; must outlive the engine's use; null detaches). Costs one 15x15
+  // product per IMU sample and filter while attached; the live server never attaches one.
+  void set_node_sink(smoother::NodeSink* sink);
 
  private:
   struct Impl;

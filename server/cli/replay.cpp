@@ -10,6 +10,7 @@
 #include "drivers/recording/jsonl_reader.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
+#include "server/cli/replay_smoothing.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/store/fixes_csv.h"
@@ -20,6 +21,10 @@ int run_replay(std::vector<std::string> argv) {
   Args args(std::move(argv));
   const std::string in_path = args.take_required("in");
   const std::string out_path = args.take_required("out");
+  // --smooth: fixed-interval RTS smoothing of the fused fixes (docs/fusion.md, "Smoothing"),
+  // in windows of at most --smooth-window-mb of filter nodes per tag.
+  const bool smooth = args.take_flag("smooth");
+  const double smooth_window_mb = args.take_double("smooth-window-mb", 256.0, 1.0, 65536.0);
   args.finish();
 
   std::ifstream in(in_path, std::ios::binary);
@@ -42,9 +47,17 @@ int run_replay(std::vector<std::string> argv) {
   buf.reserve(1 << 21);
   server::store::append_csv_header(buf, server::store::kReplayColumns);
   std::uint64_t fixes = 0;
-  auto on_fix = [&](const std::string& tag, const fusion::Fix& fix) {
+  auto write_fix = [&](const std::string& tag, const fusion::Fix& fix) {
     server::store::append_csv_row(buf, server::store::kReplayColumns, pipeline::make_fix_record(0, tag, fix));
     ++fixes;
+  };
+  SmoothedFixWriter smoothed(static_cast<std::size_t>(smooth_window_mb * 1e6), write_fix);
+  if (smooth) stage.set_node_sinks([&](const std::string& tag) { return smoothed.sink_for(tag); });
+  auto on_fix = [&](const std::string& tag, const fusion::Fix& fix) {
+    if (smooth)
+      smoothed.add(tag, fix);
+    else
+      write_fix(tag, fix);
   };
   const drivers::MeasurementSink sink = [&](const drivers::Measurement& m) { stage.feed(m, on_fix); };
 
@@ -71,6 +84,7 @@ int run_replay(std::vector<std::string> argv) {
   }
   if (in.bad()) throw std::runtime_error("reading " + in_path + " failed: " + std::strerror(errno));
   reader.finish(sink);
+  if (smooth) smoothed.finish();
   out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
   out.close();
   if (!out) throw std::runtime_error("writing " + out_path + " failed (disk full?)");
@@ -81,6 +95,11 @@ int run_replay(std::vector<std::string> argv) {
               static_cast<unsigned long long>(reader.lines()), static_cast<unsigned long long>(rc.messages),
               static_cast<unsigned long long>(fc.range_epochs), static_cast<unsigned long long>(fc.imu_samples),
               static_cast<unsigned long long>(fixes), out_path.c_str());
+  if (smooth)
+    std::printf("replay: fused fixes smoothed (RTS) in %ld window(s), at most %.1f MB of filter nodes held"
+                "%s\n",
+                smoothed.windows(), smoothed.peak_bytes() / 1e6,
+                smoothed.skipped_links() > 0 ? " (some links not smoothed: prediction not positive definite)" : "");
   if (rc.bad_frames > 0)
     std::printf("replay: %llu malformed lines skipped (the first %d are listed above)\n",
                 static_cast<unsigned long long>(rc.bad_frames), kMaxReportedErrors);

@@ -34,10 +34,12 @@ int FusionStage::anchor_index(const std::string& id) const {
 
 FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
   auto it = tags_.find(tag);
-  if (it == tags_.end())
+  if (it == tags_.end()) {
     it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config_),
                                      -std::numeric_limits<double>::infinity()})
              .first;
+    if (node_sink_for_) it->second.engine.set_node_sink(node_sink_for_(tag));
+  }
   return it->second;
 }
 

@@ -3,6 +3,7 @@
 // engine's indices. The one engine path shared by `serve` and `replay`, so both give the same
 // fixes for the same measurements.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -54,6 +55,11 @@ class FusionStage {
 
   const FusionCounters& counters() const { return counters_; }
 
+  // Offline smoothing (`replay --smooth`): every engine this stage creates (a new tag, or a new
+  // anchor set) reports its filter nodes to node_sink_for(tag). The sink must outlive the stage.
+  using NodeSinkFor = std::function<fusion::smoother::NodeSink*(const std::string& tag)>;
+  void set_node_sinks(NodeSinkFor node_sink_for) { node_sink_for_ = std::move(node_sink_for); }
+
  private:
   struct TagState {
     fusion::TagEngine engine;
@@ -71,6 +77,7 @@ class FusionStage {
   std::vector<fusion::Vec3> anchor_positions_;
   std::map<std::string, TagState, std::less<>> tags_;
   FusionCounters counters_;
+  NodeSinkFor node_sink_for_;
 };
 
 }  // namespace uwbfuse::pipeline

@@ -21,3 +21,8 @@ target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_F
 add_dependencies(uwbfuse_sources_tests uwbfuse)
 add_test(NAME integration.sources COMMAND uwbfuse_sources_tests)
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+
+# Issue 3's `replay --smooth`: simulate -> replay forward and smoothed -> the project's scorer.
+add_test(NAME integration.replay_smooth
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_smooth.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.replay_smooth PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -1,0 +1,19 @@
+#pragma once
+// The engine's optional hook for offline smoothing: with a sink attached, TagEngine reports
+// every node of the filters its fused fixes come from (fusion/smoother/rts_smoother.h). Without
+// one (the live server) the engine does no extra work.
+#include "fusion/smoother/filter_models.h"
+
+namespace uwbfuse::fusion::smoother {
+
+class NodeSink {
+ public:
+  virtual ~NodeSink() = default;
+  // A node of the IMU filter the engine outputs; `emits_fix`: the engine emits a fused fix from
+  // this node's filtered state (the next fused fix of this tag).
+  virtual void imu_node(const ImuNode& node, bool emits_fix) = 0;
+  // A node of the range-only filter (one per range epoch once it is initialised).
+  virtual void range_only_node(const RangeOnlyNode& node, bool emits_fix) = 0;
+};
+
+}  // namespace uwbfuse::fusion::smoother
