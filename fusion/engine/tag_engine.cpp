@@ -194,7 +194,9 @@ struct TagEngine::Impl {
   void record_epoch_nodes(double t, bool imu_updated, bool imu_fix, bool cv_was_initialised, bool cv_fix) {
     if (imu_updated) {
       record_imu_node(t, smoother_predicted[best], imu_fix);
-      for (int k = 0; k < n_active; ++k) bank[k].mark_transition();
+      // Only the output filter's transition is ever used: a chain ends when another filter
+      // becomes the output. So only it composes F (and starts again from identity here).
+      for (int k = 0; k < n_active; ++k) bank[k].track_transition(k == best);
     }
     if (!cv.initialised()) return;
     smoother::RangeOnlyNode n;
