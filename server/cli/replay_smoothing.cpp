@@ -1,5 +1,6 @@
 #include "server/cli/replay_smoothing.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace uwbfuse::cli {
@@ -7,21 +8,20 @@ namespace uwbfuse::cli {
 SmoothedFixWriter::SmoothedFixWriter(std::size_t window_bytes, Emit emit)
     : window_bytes_(window_bytes), emit_(std::move(emit)) {}
 
-SmoothedFixWriter::TagRows& SmoothedFixWriter::tag_rows(const std::string& tag) {
+SmoothedFixWriter::TagMap::iterator SmoothedFixWriter::tag_entry(const std::string& tag) {
   auto it = tags_.find(tag);
   if (it == tags_.end()) it = tags_.emplace(tag, std::make_unique<TagRows>(window_bytes_)).first;
-  return *it->second;
+  return it;
 }
 
 fusion::smoother::NodeSink* SmoothedFixWriter::sink_for(const std::string& tag) {
-  return &tag_rows(tag).smoother;
+  return &tag_entry(tag)->second->smoother;
 }
 
 void SmoothedFixWriter::add(const std::string& tag, const fusion::Fix& fix) {
-  auto it = tags_.find(tag);
-  if (it == tags_.end()) it = tags_.emplace(tag, std::make_unique<TagRows>(window_bytes_)).first;
+  const auto it = tag_entry(tag);
   const bool fused = fix.source == fusion::FixSource::Fused;
-  rows_.push_back(Row{&it->first, fix, !fused});
+  rows_.push_back(Row{&it->first, fix, !fused});  // map keys stay put: the pointer is stable
   if (fused) it->second->fused_rows.push_back(first_row_ + rows_.size() - 1);
   std::size_t held = 0;
   for (const auto& [name, t] : tags_) held += t->smoother.held_bytes();

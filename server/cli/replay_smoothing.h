@@ -44,13 +44,14 @@ class SmoothedFixWriter {
     fusion::smoother::TagSmoother smoother;
     std::deque<std::uint64_t> fused_rows;  // absolute indices of this tag's rows still waiting
   };
-  TagRows& tag_rows(const std::string& tag);
+  using TagMap = std::map<std::string, std::unique_ptr<TagRows>, std::less<>>;
+  TagMap::iterator tag_entry(const std::string& tag);
   void apply_ready(TagRows& t);
   void emit_final();
 
   std::size_t window_bytes_;
   Emit emit_;
-  std::map<std::string, std::unique_ptr<TagRows>, std::less<>> tags_;
+  TagMap tags_;
   std::deque<Row> rows_;
   std::uint64_t first_row_ = 0;  // absolute index of rows_.front()
   std::size_t peak_bytes_ = 0;
