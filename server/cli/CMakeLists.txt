@@ -3,8 +3,7 @@ add_executable(uwbfuse
   args.cpp
   serve.cpp
   simulate.cpp
-  replay.cpp
-  replay_smoothing.cpp)
+  replay.cpp)
 target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http)
 target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_VERSION="${PROJECT_VERSION}"

@@ -1,6 +1,7 @@
 // `uwbfuse replay`: the server's engine offline on a recording, as fast as the CPU allows,
 // deterministic: the same recording always gives the same CSV, byte for byte.
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -10,7 +11,7 @@
 #include "drivers/recording/jsonl_reader.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
-#include "server/cli/replay_smoothing.h"
+#include "server/pipeline/smoothed_fix_writer.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/store/fixes_csv.h"
@@ -24,8 +25,11 @@ int run_replay(std::vector<std::string> argv) {
   // --smooth: fixed-interval RTS smoothing of the fused fixes (docs/fusion.md, "Smoothing"),
   // in windows of at most --smooth-window-mb of filter nodes per tag.
   const bool smooth = args.take_flag("smooth");
-  const double smooth_window_mb = args.take_double("smooth-window-mb", 256.0, 1.0, 65536.0);
+  const double window_mb_given = args.take_double("smooth-window-mb", std::nan(""), 1.0, 65536.0);
   args.finish();
+  if (!std::isnan(window_mb_given) && !smooth)
+    throw UsageError("--smooth-window-mb only applies with --smooth: add --smooth, or drop it");
+  const double smooth_window_mb = std::isnan(window_mb_given) ? 256.0 : window_mb_given;
 
   std::ifstream in(in_path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open the recording " + in_path + ": check the path (--in)");
@@ -51,7 +55,7 @@ int run_replay(std::vector<std::string> argv) {
     server::store::append_csv_row(buf, server::store::kReplayColumns, pipeline::make_fix_record(0, tag, fix));
     ++fixes;
   };
-  SmoothedFixWriter smoothed(static_cast<std::size_t>(smooth_window_mb * 1e6), write_fix);
+  pipeline::SmoothedFixWriter smoothed(static_cast<std::size_t>(smooth_window_mb * 1e6), write_fix);
   if (smooth) stage.set_node_sinks([&](const std::string& tag) { return smoothed.sink_for(tag); });
   auto on_fix = [&](const std::string& tag, const fusion::Fix& fix) {
     if (smooth)

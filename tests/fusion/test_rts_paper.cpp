@@ -3,6 +3,7 @@
 // forward filter's, in the IMU mode and the range-only mode, also when the recording is smoothed
 // in several bounded windows.
 #include <catch2/catch.hpp>
+#include <Eigen/Eigenvalues>
 #include <cstdio>
 
 #include "fusion/smoother/tag_smoother.h"
@@ -72,6 +73,15 @@ void check_better(const SmoothedRun& run, const char* what) {
   CHECK(s.mean < f.mean);
   CHECK(s.rmse < f.rmse);
   CHECK(run.skipped == 0);
+  // Smoothed position covariance <= filtered (PSD difference) at every fused fix.
+  double worst = 0.0;
+  for (std::size_t i = 0; i < run.forward.fixes.size(); ++i) {
+    if (run.forward.fixes[i].source != FixSource::Fused) continue;
+    const Mat3 d = run.forward.fixes[i].cov - run.smoothed.fixes[i].cov;
+    worst = std::min(worst, Eigen::SelfAdjointEigenSolver<Mat3>(d).eigenvalues().minCoeff());
+  }
+  INFO("most negative eigenvalue of filtered - smoothed position covariance: " << worst << " m^2");
+  CHECK(worst > -1e-12);
   // The last fix of the interval is the filter's own.
   const Fix a = last_fused(run.forward), b = last_fused(run.smoothed);
   CHECK(a.p == b.p);

@@ -30,6 +30,10 @@ if "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/bad.csv" --smooth --smooth-wind
   echo "FAIL: --smooth-window-mb 0 was accepted"; exit 1
 fi
 grep -q "smooth-window-mb" "$tmp/bad.err"
+if "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/bad.csv" --smooth-window-mb 8 2>"$tmp/bad.err"; then
+  echo "FAIL: --smooth-window-mb without --smooth was accepted"; exit 1
+fi
+grep -q "only applies with --smooth" "$tmp/bad.err"
 for f in forward smooth win; do
   python3 "$scorer" --truth "$tmp/r.jsonl" --stops "$tmp/$f.csv" > "$tmp/$f.json"
 done

@@ -1,9 +1,9 @@
-#include "server/cli/replay_smoothing.h"
+#include "server/pipeline/smoothed_fix_writer.h"
 
 #include <algorithm>
 #include <stdexcept>
 
-namespace uwbfuse::cli {
+namespace uwbfuse::pipeline {
 
 SmoothedFixWriter::SmoothedFixWriter(std::size_t window_bytes, Emit emit)
     : window_bytes_(window_bytes), emit_(std::move(emit)) {}
@@ -80,4 +80,4 @@ long SmoothedFixWriter::skipped_links() const {
   return n;
 }
 
-}  // namespace uwbfuse::cli
+}  // namespace uwbfuse::pipeline

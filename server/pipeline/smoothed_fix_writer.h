@@ -14,7 +14,7 @@
 #include "fusion/smoother/tag_smoother.h"
 #include "fusion/types/measurements.h"
 
-namespace uwbfuse::cli {
+namespace uwbfuse::pipeline {
 
 class SmoothedFixWriter {
  public:
@@ -57,4 +57,4 @@ class SmoothedFixWriter {
   std::size_t peak_bytes_ = 0;
 };
 
-}  // namespace uwbfuse::cli
+}  // namespace uwbfuse::pipeline
