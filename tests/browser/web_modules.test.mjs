@@ -3,7 +3,10 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from '../../web/js/plan_geometry.js';
-import { FixState, parseFix, TRAIL_WINDOW_S } from '../../web/js/fix_state.js';
+import { FixState, parseFix, TRAIL_WINDOW_S, MAX_TAGS } from '../../web/js/fix_state.js';
+import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis } from '../../web/js/chart_math.js';
+import { parseAllanCsv, parseAllanJson, parseCalibration, classifyImuFile } from '../../web/js/imu_files.js';
+import { upperBound } from '../../web/js/history_view_math.js';
 import { RateMeter } from '../../web/js/rate_meter.js';
 import * as fmt from '../../web/js/format.js';
 
@@ -104,8 +107,9 @@ test('web.fix_state: trails keep only the last window of the run clock, and are 
 test('web.fix_state: the number of tags is bounded and overflow is counted', () => {
   const st = new FixState();
   st.newConnection();
-  for (let i = 0; i < 70; i++) st.accept(fix({ tag: `T${i}` }));
-  assert.equal(st.tags.size, 64);
+  for (let i = 0; i < MAX_TAGS + 6; i++) st.accept(fix({ tag: `T${i}` }));
+  assert.ok(MAX_TAGS >= 100, 'room for the 100 tags of the browser benchmark');
+  assert.equal(st.tags.size, MAX_TAGS);
   assert.equal(st.droppedTags, 6);
 });
 
@@ -130,4 +134,112 @@ test('web.format: every number carries its unit; unknown reads as a dash', () =>
   for (const f of [fmt.metres, fmt.cmFromMetres, fmt.seconds, fmt.rate, fmt.count])
     assert.equal(f(undefined), fmt.DASH);
   assert.equal(fmt.metres(NaN), fmt.DASH);
+});
+
+test('web.fix_state: setTrailWindow cuts the trails to the new window at once', () => {
+  const st = new FixState();
+  st.newConnection();
+  for (let i = 0; i <= 100; i++) st.accept(fix({ t: i * 0.1, x: i * 0.01 }));
+  st.setTrailWindow(2);
+  const trail = st.tags.get('T0').fused.trail;
+  const span = trail[trail.length - 1].t - trail[0].t;
+  assert.ok(span <= 2 + 1e-9 && span > 1.9 - 1e-9, `trail spans ${span} s after shortening to 2 s`);
+  st.clear();
+  assert.equal(st.tags.size, 0);
+});
+
+test('web.chart_math: empirical CDF, quantiles and histogram against hand counts', () => {
+  assert.deepEqual(ecdf([3, 1, NaN, 2]), [[1, 1 / 3], [2, 2 / 3], [3, 1]]);
+  const sorted = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10];
+  assert.equal(quantileSorted(sorted, 0.5), 5, 'median: smallest x with F >= 0.5');
+  assert.equal(quantileSorted(sorted, 0.95), 10);
+  assert.equal(quantileSorted(sorted, 0.1), 1);
+  const h = histogram([0, 0.5, 1, 1.5, 2.9, 3], 1);
+  assert.deepEqual(h.map((b) => b.count), [2, 2, 1, 1]);
+  assert.deepEqual(h.map((b) => [b.lo, b.hi]), [[0, 1], [1, 2], [2, 3], [3, 4]]);
+  const many = Array.from({ length: 1000 }, (_, i) => i * 0.037);
+  const w = binWidth(Math.max(...many), 20);
+  const hb = histogram(many, w);
+  assert.equal(hb.reduce((a, b) => a + b.count, 0), 1000, 'every value in a bin');
+  assert.ok(hb.length >= 10 && hb.length <= 40, `${hb.length} bins of ${w}`);
+  assert.equal(histogram(many, 1e-9, 50).length, 50, 'bins are capped');
+  const la = logAxis(0.013, 870);
+  assert.deepEqual(la.ticks, [0.01, 0.1, 1, 10, 100, 1000].map((v, i) => 10 ** (i - 2)));
+  const ax = linearAxis(0.3, 13.7, 400);
+  assert.ok(ax.min <= 0.3 && ax.max >= 13.7 && ax.ticks.length >= 3);
+});
+
+// An independent Allan deviation (non-overlapping, from its definition) of simulated noise with
+// known parameters, compared with the IEEE 952 lines the chart draws.
+function plainAdev(rates, fs, m) {
+  const n = Math.floor(rates.length / m);
+  const means = [];
+  for (let k = 0; k < n; k++) { let s = 0; for (let i = 0; i < m; i++) s += rates[k * m + i]; means.push(s / m); }
+  let acc = 0;
+  for (let k = 1; k < n; k++) acc += (means[k] - means[k - 1]) ** 2;
+  return Math.sqrt(acc / (2 * (n - 1)));
+}
+function gaussian(seed) {
+  let s = seed >>> 0;
+  const u = () => { s = (s * 1664525 + 1013904223) >>> 0; return (s + 0.5) / 4294967296; };
+  return () => Math.sqrt(-2 * Math.log(u())) * Math.cos(2 * Math.PI * u());
+}
+
+test('web.chart_math: Allan lines match simulated white noise (N) and random walk (K)', () => {
+  const fs = 100, n = 200000, g = gaussian(7);
+  const N = 1e-3;                        // rad/s/sqrt(Hz) = rad/sqrt(s): white rate noise sd N*sqrt(fs)
+  const white = Array.from({ length: n }, () => g() * N * Math.sqrt(fs));
+  const [lineN] = allanLines({ angle_random_walk: N }, 0.1, 10, 1, 3);
+  for (const [tau, sigma] of lineN.points) {
+    const measured = plainAdev(white, fs, Math.round(tau * fs));
+    assert.ok(Math.abs(measured / sigma - 1) < 0.1, `white noise at tau ${tau} s: ${measured} vs line ${sigma}`);
+  }
+  const K = 1e-4;                        // rate random walk: increments of sd K/sqrt(fs)
+  let b = 0;
+  const walk = Array.from({ length: n }, () => (b += g() * K / Math.sqrt(fs)));
+  const [lineK] = allanLines({ rate_random_walk: K }, 10, 100, 1, 2);
+  for (const [tau, sigma] of lineK.points) {
+    const measured = plainAdev(walk, fs, Math.round(tau * fs));
+    assert.ok(Math.abs(measured / sigma - 1) < 0.35, `random walk at tau ${tau} s: ${measured} vs line ${sigma}`);
+  }
+  const [lineB] = allanLines({ bias_instability: 1 }, 1, 10, 1, 2);
+  close(lineB.points[0][1], 0.6643, 1e-4, 'flicker floor 0.664 B (IEEE 952)');
+  const [q] = allanLines({ quantization: 2 }, 1, 4, 1, 2);
+  close(q.points[1][1], Math.sqrt(3) * 2 / 4, 1e-12, 'quantization sqrt(3) Q / tau');
+  const [r] = allanLines({ rate_ramp: 2 }, 1, 4, 180 / Math.PI, 2);
+  close(r.points[1][1], (2 * 4 / Math.SQRT2) * 180 / Math.PI, 1e-9, 'rate ramp R tau / sqrt(2), scaled to deg');
+});
+
+test('web.imu_files: Allan CSV and JSON, calibration report, and clear errors', () => {
+  const csv = parseAllanCsv('tau,adev_1,adev_2\n0.01,1e-3,2e-3\n0.02,7e-4,1.4e-3\n');
+  assert.equal(csv.axes, 2);
+  assert.deepEqual(csv.points[1], { tau: 0.02, adev: [7e-4, 1.4e-3] });
+  assert.throws(() => parseAllanCsv('a,b\n1,2\n', 'x.csv'), /x\.csv: not an Allan curve/);
+  assert.throws(() => parseAllanCsv('tau,adev_1\n1,abc\n', 'x.csv'), /x\.csv line 2/);
+  const doc = { format: 'uwbfuse-allan/1', input: { sensor: 'gyro', units: 'deg/s' },
+    axes: [{ axis: 1, si: { angle_random_walk_rad_per_sqrt_s: 6.4e-4, bias_instability_rad_per_s: null,
+      quantization_rad: null, rate_ramp_rad_per_s2: null, rate_random_walk_rad_per_s_per_sqrt_s: 1.3e-5 },
+    paper: { angle_random_walk_deg_per_sqrt_h: 2.2, rate_random_walk_deg_per_h_per_sqrt_h: 165.5 } }] };
+  const a = parseAllanJson(doc);
+  assert.equal(a.axes[0].si.angle_random_walk, 6.4e-4);
+  assert.equal(a.axes[0].si.rate_random_walk, 1.3e-5);
+  assert.equal(a.axes[0].si.bias_instability, null);
+  assert.equal(a.axes[0].paper.rate_random_walk, 165.5);
+  close(a.curveScale, 180 / Math.PI, 1e-12, 'deg/s input: lines scaled to deg');
+  const acc = parseAllanJson({ format: 'uwbfuse-allan/1', input: { sensor: 'accel', units: 'm/s^2' },
+    axes: [{ axis: 1, si: { velocity_random_walk_m_per_s_per_sqrt_s: 2e-3, accel_random_walk_m_per_s2_per_sqrt_s: 5e-5 } }] });
+  assert.equal(acc.axes[0].si.angle_random_walk, 2e-3);
+  assert.equal(acc.axes[0].si.rate_random_walk, 5e-5);
+  assert.throws(() => parseAllanJson({ format: 'other' }, 'j.json'), /j\.json: not an Allan report/);
+  const I = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+  const cal = parseCalibration({ acc: { T: I, K: I, B: [0, 0, 0] }, gyro: { T: I, K: I, B: [1, 2, 3] }, residuals: { acc_rms_m_s2: 0.01 } });
+  assert.deepEqual(cal.gyro.B, [1, 2, 3]);
+  assert.throws(() => parseCalibration({ acc: { T: [[1]], K: I, B: [0, 0, 0] }, gyro: { T: I, K: I, B: [0, 0, 0] }, residuals: {} }), /acc\.T: expected a 3x3/);
+  assert.equal(classifyImuFile('c.json', JSON.stringify({ acc: { T: I, K: I, B: [0, 0, 0] }, gyro: { T: I, K: I, B: [0, 0, 0] }, residuals: {} })).kind, 'calibration');
+  assert.throws(() => classifyImuFile('bad.json', '{nope'), /bad\.json: not valid JSON/);
+});
+
+test('web.history: upperBound finds the first fix after a time', () => {
+  const f = [1, 2, 2, 3, 5].map((ts) => ({ ts }));
+  assert.deepEqual([0, 1, 2, 2.5, 3, 4, 5, 6].map((t) => upperBound(f, t)), [0, 1, 3, 3, 4, 4, 5, 5]);
 });

@@ -12,12 +12,22 @@ export class ApiError extends Error {
 
 const DEFAULT_TIMEOUT_MS = 3000;
 
-export async function getJson(path, { timeoutMs = DEFAULT_TIMEOUT_MS } = {}) {
+export async function getJson(path, opts = {}) {
+  return requestJson('GET', path, opts);
+}
+
+// One JSON request. `token` goes in the Authorization header (never in the URL, which ends up
+// in logs and the history); `body` is sent as JSON. A 204 answers null.
+export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS, token = null, body } = {}) {
   const ctrl = new AbortController();
   const timer = setTimeout(() => ctrl.abort(), timeoutMs);
   let res;
+  const headers = { Accept: 'application/json' };
+  if (token) headers.Authorization = `Bearer ${token}`;
+  if (body !== undefined) headers['Content-Type'] = 'application/json';
   try {
-    res = await fetch(path, { signal: ctrl.signal, headers: { Accept: 'application/json' }, cache: 'no-store' });
+    res = await fetch(path, { method, signal: ctrl.signal, headers, cache: 'no-store',
+      body: body === undefined ? undefined : JSON.stringify(body) });
   } catch (e) {
     const timedOut = e && e.name === 'AbortError';
     throw new ApiError(timedOut ? `${path}: no answer within ${timeoutMs} ms` : `${path}: server unreachable`,
@@ -25,19 +35,48 @@ export async function getJson(path, { timeoutMs = DEFAULT_TIMEOUT_MS } = {}) {
   } finally {
     clearTimeout(timer);
   }
-  let body = null;
+  if (res.status === 204) return null;
+  let answer = null;
   try {
-    body = await res.json();
+    answer = await res.json();
   } catch {
     throw new ApiError(`${path}: HTTP ${res.status}, response is not JSON`, { status: res.status, code: 'bad_response' });
   }
   if (!res.ok) {
-    const err = body && body.error;
+    const err = answer && answer.error;
     throw new ApiError(`${path}: ${err && err.message ? err.message : `HTTP ${res.status}`}`,
       { status: res.status, code: (err && err.code) || 'http_error' });
   }
-  return body;
+  return answer;
 }
+
+// Query string of the defined, non-empty parameters.
+export function query(params) {
+  const q = new URLSearchParams();
+  for (const [k, v] of Object.entries(params)) if (v !== undefined && v !== null && v !== '') q.set(k, String(v));
+  const s = q.toString();
+  return s ? `?${s}` : '';
+}
+
+// Every stored fix matching `filter` ({run, tag, source, from, to}), oldest first, following the
+// keyset cursor page by page. Stops at `max` fixes (the caller says so to the user) or when
+// `signal().cancelled`; onProgress(n) after each page.
+export async function fetchAllFixes(filter, { max = 200000, pageSize = 10000, onProgress = () => {}, cancelled = () => false } = {}) {
+  const fixes = [];
+  let cursor = null;
+  for (;;) {
+    const page = await getJson(`/api/v1/fixes${query({ ...filter, limit: Math.min(pageSize, max - fixes.length), cursor })}`,
+      { timeoutMs: 15000 });
+    if (cancelled()) return { fixes, truncated: false, cancelled: true };
+    for (const f of page.fixes || []) fixes.push(f);
+    onProgress(fixes.length);
+    cursor = page.next_cursor;
+    if (!cursor) return { fixes, truncated: false };
+    if (fixes.length >= max) return { fixes, truncated: true };
+  }
+}
+
+export const fixesCsvUrl = (filter) => `/api/v1/fixes.csv${query(filter)}`;
 
 export const api = {
   health: () => getJson('/api/v1/health'),
@@ -46,6 +85,7 @@ export const api = {
     .then((b) => (Array.isArray(b.reference_points) ? b.reference_points : [])),
   tags: () => getJson('/api/v1/tags').then((b) => (Array.isArray(b.tags) ? b.tags : [])),
   stats: () => getJson('/api/v1/stats'),
+  runs: () => getJson('/api/v1/runs').then((b) => (Array.isArray(b.runs) ? b.runs : [])),
 };
 
 export function streamUrl(loc = window.location) {

@@ -1,13 +1,13 @@
 // The dashboard's live state: the latest fix per tag and source, and a short trail of each.
 //
 // Bounds (no unbounded buffer): at most MAX_TAGS tags (fixes of further tags are counted and
-// dropped), and each trail keeps only the fixes of the last TRAIL_WINDOW_S seconds of the run's
-// clock, capped at TRAIL_MAX_POINTS (oldest dropped first).
+// dropped), and each trail keeps only the fixes of the last trailWindowS seconds of the run's
+// clock (TRAIL_WINDOW_S unless set), capped at TRAIL_MAX_POINTS (oldest dropped first).
 
 export const SOURCES = ['uwb', 'fused'];
 export const TRAIL_WINDOW_S = 5;
 const TRAIL_MAX_POINTS = 2000;
-const MAX_TAGS = 64;
+export const MAX_TAGS = 256; // the browser benchmark renders 100 tags
 
 function num(v) {
   return typeof v === 'number' && Number.isFinite(v) ? v : null;
@@ -21,19 +21,42 @@ export function parseFix(m) {
   if (x === null || y === null || t === null) return null;
   return {
     tag: m.tag, source: m.source, run: num(m.run) ?? 0, t, ts: num(m.ts), x, y, z: num(m.z),
-    sxx: num(m.sxx), syy: num(m.syy), sxy: num(m.sxy),
+    sxx: num(m.sxx), syy: num(m.syy), sxy: num(m.sxy), id: num(m.id),
     refPoint: num(m.ref_point), err: num(m.err),
   };
 }
 
 export class FixState {
-  constructor() {
+  constructor({ trailWindowS = TRAIL_WINDOW_S } = {}) {
+    this.trailWindowS = trailWindowS; // trails keep this many seconds of the run's clock
     this.tags = new Map(); // tag -> { uwb: Track|undefined, fused: Track|undefined }
     this.generation = 0;   // bumped on every (re)connect; see accept()
     this.version = 0;      // bumped on every visible change, so views know when to redraw
     this.fixesReceived = 0;
     this.rejected = 0;     // malformed messages
     this.droppedTags = 0;  // fixes of tags beyond MAX_TAGS
+  }
+
+  // Forget every tag (history playback rebuilds its state when it seeks backwards).
+  clear() {
+    this.tags.clear();
+    this.version += 1;
+  }
+
+  // Shortens or lengthens the trails; existing trails are cut to the new window at once.
+  setTrailWindow(seconds) {
+    this.trailWindowS = seconds;
+    for (const entry of this.tags.values()) {
+      for (const s of SOURCES) {
+        const tr = entry[s];
+        if (!tr) continue;
+        const tEnd = tr.last.t;
+        let drop = 0;
+        while (drop < tr.trail.length - 1 && tEnd - tr.trail[drop].t > seconds) drop += 1;
+        if (drop > 0) tr.trail.splice(0, drop);
+      }
+    }
+    this.version += 1;
   }
 
   newConnection() {
@@ -64,7 +87,7 @@ export class FixState {
     const trail = sameRun ? track.trail : [];
     trail.push({ x: fix.x, y: fix.y, t: fix.t });
     let drop = 0;
-    while (drop < trail.length - 1 && fix.t - trail[drop].t > TRAIL_WINDOW_S) drop += 1;
+    while (drop < trail.length - 1 && fix.t - trail[drop].t > this.trailWindowS) drop += 1;
     drop = Math.max(drop, trail.length - TRAIL_MAX_POINTS);
     if (drop > 0) trail.splice(0, drop);
     entry[fix.source] = { last: fix, trail, generation: this.generation, receivedAt: Date.now() };

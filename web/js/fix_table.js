@@ -3,6 +3,7 @@
 
 import { metres, seconds, cmWithUnit, DASH } from './format.js';
 import { SOURCES } from './fix_state.js';
+import { STALE_AFTER_S } from './plan_view.js';
 
 const SOURCE_LABEL = { uwb: 'UWB-only', fused: 'EKF fused' };
 
@@ -61,7 +62,13 @@ export class FixTable {
         }
         // Age from the server's wall-clock stamp when there is one (a resynced fix can be old).
         const made = f.ts !== null ? f.ts : track.receivedAt;
-        cells.age.textContent = seconds(Math.max(0, (now - made) / 1000));
+        const ageText = seconds(Math.max(0, (now - made) / 1000));
+        // Stale by the same rule as the plan view: nothing received for STALE_AFTER_S.
+        const stale = (now - track.receivedAt) / 1000 > STALE_AFTER_S;
+        const text = stale ? `${ageText} (stale)` : ageText;
+        if (cells.age.textContent !== text) cells.age.textContent = text;
+        const { row } = this.#row(tag, s);
+        if (row.classList.contains('stale') !== stale) row.classList.toggle('stale', stale);
       }
     }
     this.table.classList.toggle('is-empty', this.rows.size === 0);

@@ -1,15 +1,19 @@
 // Wires the dashboard together: stream -> state -> views, REST resync on every (re)connect,
 // stats polling while live, and the read-only diagnostic handle window.uwbfuse for tests.
 
-import { api, streamUrl } from './api.js';
+import { api, streamUrl, fetchAllFixes } from './api.js';
 import { FixStream } from './stream.js';
 import { FixState, parseFix } from './fix_state.js';
-import { PlanView } from './plan_view.js';
+import { PlanView, STALE_AFTER_S } from './plan_view.js';
 import { StatsTables } from './stats_table.js';
 import { FixTable } from './fix_table.js';
 import { RateMeter } from './rate_meter.js';
 import { renderHealth } from './health_view.js';
-import { rate, count } from './format.js';
+import { rate, count, metres, seconds, cmWithUnit, fixed } from './format.js';
+import { ErrorSamples, AccuracyView } from './accuracy_view.js';
+import { HistoryView } from './history_view.js';
+import { ImuView } from './imu_view.js';
+import { AdminView } from './admin_view.js';
 
 const STATS_PERIOD_MS = 1000;
 const HEALTH_PERIOD_MS = 5000;
@@ -19,7 +23,49 @@ const $ = (id) => document.getElementById(id);
 
 const state = new FixState();
 const meter = new RateMeter();
-const plan = new PlanView($('plan'), state);
+
+// The hover readout: tag, source, position, sigma and age of the marker under the pointer.
+function hoverReadout(box) {
+  return (hit, at) => {
+    if (!hit || !at) { box.hidden = true; return; }
+    const f = hit.fix;
+    const sigma = Number.isFinite(f.sxx) && Number.isFinite(f.syy) ? Math.sqrt(Math.max(0, f.sxx + f.syy)) : null;
+    box.replaceChildren();
+    const line = (k, v) => { const d = document.createElement('div'); const b = document.createElement('b'); b.textContent = k; d.append(b, ` ${v}`); box.append(d); };
+    line(hit.tag, hit.source === 'fused' ? 'EKF fused' : 'UWB-only');
+    line('x', metres(f.x)); line('y', metres(f.y)); line('z', metres(f.z));
+    line('σ', sigma === null ? '–' : `${cmWithUnit(sigma, 1)} (√(σx²+σy²))`);
+    line('age', `${seconds(hit.ageS)}${hit.stale ? ' (stale)' : ''}`);
+    if (f.err !== null) line('error', cmWithUnit(f.err, 1));
+    box.dataset.tag = hit.tag;
+    box.dataset.source = hit.source;
+    box.hidden = false;
+    const parent = box.parentElement.getBoundingClientRect();
+    box.style.left = `${Math.min(at.x + 14, parent.width - box.offsetWidth - 4)}px`;
+    box.style.top = `${Math.max(4, Math.min(at.y + 14, parent.height - box.offsetHeight - 4))}px`;
+  };
+}
+
+const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')) });
+const samples = new ErrorSamples();
+const accuracy = new AccuracyView({ cdf: $('err-cdf'), histUwb: $('err-hist-uwb'), histFused: $('err-hist-fused'),
+  scatterGrid: $('scatter-grid'), summary: $('accuracy-summary') }, samples);
+const history = new HistoryView({
+  form: $('history-form'), run: $('hist-run'), from: $('hist-from'), to: $('hist-to'), tag: $('hist-tag'),
+  source: $('hist-source'), load: $('hist-load'), status: $('hist-status'), csv: $('hist-csv'), plan: $('hist-plan'),
+  play: $('hist-play'), stepBack: $('hist-step-back'), stepFwd: $('hist-step-fwd'), speed: $('hist-speed'),
+  slider: $('hist-slider'), clock: $('hist-clock'),
+});
+const imu = new ImuView({ input: $('imu-files'), status: $('imu-status'), allanCanvas: $('allan-chart'),
+  allanTable: $('allan-terms-box'), allanInfo: $('allan-info'), calibBox: $('calib-box') });
+let currentRun = null;
+const admin = new AdminView({
+  tokenForm: $('token-form'), token: $('admin-token'), tokenState: $('token-state'), forget: $('token-forget'),
+  status: $('admin-status'), anchorsBody: $('anchors-edit').tBodies[0], addAnchor: $('anchor-add'),
+  saveAnchors: $('anchors-save'), pointsBody: $('points-edit').tBodies[0], newPoint: $('point-new'),
+  runName: $('run-new-name'), startRun: $('run-start'), stopRun: $('run-stop'), arrivalTag: $('arrival-tag'),
+  arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
+}, { onChanged: () => { resync(); history.refreshRuns(); } });
 const fixTable = new FixTable($('fix-table'), state);
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
@@ -59,6 +105,22 @@ function onMessage(msg) {
   if (!fix) { state.rejected += 1; return; }
   state.fixesReceived += 1;
   if (state.accept(fix)) plan.invalidate();
+  samples.add(fix);
+}
+
+// The accuracy charts start from the run's stored fixes, then follow the stream (ids dedupe).
+let samplesGen = 0;
+async function loadRunSamples(run) {
+  if (run === null || run === undefined) return;
+  const gen = ++samplesGen;
+  if (samples.run !== run) samples.reset(run);
+  try {
+    const { fixes } = await fetchAllFixes({ run }, { max: 2 * samples.max, cancelled: () => gen !== samplesGen });
+    if (gen !== samplesGen) return;
+    for (const m of fixes) { const f = parseFix(m); if (f) samples.add(f); }
+  } catch (e) {
+    notice('stats-notice', `Error distribution incomplete: ${e.message}`);
+  }
 }
 
 async function resync() {
@@ -67,11 +129,16 @@ async function resync() {
   if (gen !== state.generation) return; // a newer connection is resyncing already
   const failed = [anchors, refPoints, tags].filter((r) => r.status === 'rejected').map((r) => r.reason.message);
   notice('api-notice', failed.length ? `Could not load: ${failed.join('; ')}` : '');
-  plan.setGeometry({
+  const geometry = {
     anchors: anchors.status === 'fulfilled' ? anchors.value : undefined,
     refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined,
-  });
+  };
+  plan.setGeometry(geometry);
+  history.setGeometry(geometry);
+  admin.setGeometry(geometry);
+  if (geometry.refPoints) accuracy.setRefPoints(geometry.refPoints);
   if (tags.status === 'fulfilled') {
+    $('known-tags').replaceChildren(...tags.value.filter((t) => t && typeof t.tag === 'string').map((t) => new Option(t.tag)));
     for (const t of tags.value) {
       for (const [source, f] of Object.entries((t && t.last) || {})) {
         const fix = parseFix(f && { tag: t.tag, source, ...f });
@@ -81,6 +148,7 @@ async function resync() {
     plan.invalidate();
   }
   pollHealth();
+  history.refreshRuns();
 }
 
 const stream = new FixStream(streamUrl(), {
@@ -113,6 +181,8 @@ async function pollHealth() {
   try {
     const h = await api.health();
     renderHealth($('health'), h);
+    const run = h.run ? h.run.id : null;
+    if (run !== currentRun) { currentRun = run; loadRunSamples(run); }
     $('run-name').textContent = h.run && h.run.name ? `${h.run.name} (run ${h.run.id})` : '';
   } catch (e) {
     renderHealth($('health'), null);
@@ -126,6 +196,9 @@ for (const box of document.querySelectorAll('input[data-layer]')) {
   box.addEventListener('change', () => plan.setLayer(box.dataset.layer, box.checked));
 }
 
+$('trail-window').addEventListener('change', (ev) => { state.setTrailWindow(Number(ev.target.value)); plan.invalidate(true); });
+$('plan-reset').addEventListener('click', () => plan.resetView());
+
 // ---- periodic text updates -------------------------------------------------------------------
 setInterval(() => {
   renderConn();
@@ -134,6 +207,11 @@ setInterval(() => {
   const bad = state.rejected + state.droppedTags;
   $('bad-count').textContent = bad ? `${count(bad)} rejected msgs` : '';
   fixTable.refresh();
+  const zoomText = plan.zoom === 1 ? '' : `zoom ${fixed(plan.zoom, plan.zoom < 10 ? 2 : 0)}×`;
+  if ($('plan-zoom').textContent !== zoomText) $('plan-zoom').textContent = zoomText;
+  const stale = plan.staleTags();
+  const staleText = stale.length ? `stale (no fix for ${STALE_AFTER_S} s): ${stale.slice(0, 8).join(', ')}${stale.length > 8 ? ` and ${stale.length - 8} more` : ''}` : '';
+  if ($('stale-tags').textContent !== staleText) { $('stale-tags').textContent = staleText; plan.invalidate(true); }
 }, UI_PERIOD_MS);
 
 // ---- read-only diagnostics for tests and the console -----------------------------------------
@@ -144,6 +222,14 @@ Object.defineProperty(window, 'uwbfuse', {
     get connection() { return conn.name; },
     get rejected() { return state.rejected; },
     get ignored() { return ignoredMessages; },
+    get staleTags() { return plan.staleTags(); },
+    get zoom() { return plan.zoom; },
+    get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
+    get history() { return history.snapshot(); },
+    get imu() { return imu.snapshot(); },
+    get admin() { return admin.log.slice(); },
+    worldToPlanPx(x, y) { return plan.tf ? plan.tf.toPx(x, y) : null; },
+    historyWorldToPx(x, y) { return history.plan.tf ? history.plan.tf.toPx(x, y) : null; },
   }),
   writable: false,
   configurable: false,

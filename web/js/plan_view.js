@@ -2,12 +2,20 @@
 // Axes in metres with a grid, equal aspect ratio, y up, auto-fitted to the anchors and reference
 // points. Sharp on high-DPI screens (the backing store is devicePixelRatio times the CSS size).
 // Redraws happen in requestAnimationFrame and only when something changed (invalidate()).
+// Zoom and pan: mouse wheel (about the pointer), drag, or the keyboard on the focused canvas
+// (+ / - zoom, arrow keys pan, 0 resets to the auto-fit). Hovering over a marker reports the
+// fix through onHover (the page shows it in a readout box). A tag whose last fix is older than
+// staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale".
 
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from './plan_geometry.js';
 import { SOURCES } from './fix_state.js';
 
 const PAD = { left: 56, right: 16, top: 16, bottom: 44 }; // CSS px around the plot at u = 1, for labels
 const K95_2D = Math.sqrt(5.991); // 95 % of a 2-D Gaussian lies within this many sigmas
+const ZOOM_MIN = 0.25, ZOOM_MAX = 200; // relative to the auto-fit
+const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the visible span
+const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
+export const STALE_AFTER_S = 3;
 
 function cssVar(style, name, fallback) {
   const v = style.getPropertyValue(name).trim();
@@ -15,7 +23,13 @@ function cssVar(style, name, fallback) {
 }
 
 export class PlanView {
-  constructor(canvas, fixState) {
+  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now() } = {}) {
+    this.onHover = onHover;
+    this.staleAfterS = staleAfterS;
+    this.now = now;
+    this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
+    this.tf = null;     // the last drawn world->pixel transform, for hit tests
+    this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.state = fixState;
@@ -40,7 +54,118 @@ export class PlanView {
       this.colors = null;
       this.invalidate(true);
     });
+    this.#bindInput();
     this.#resize();
+  }
+
+  // ---- zoom and pan --------------------------------------------------------------------------
+  get zoom() { return this.view.zoom; }
+
+  resetView() {
+    this.view = { zoom: 1, cx: null, cy: null };
+    this.invalidate(true);
+  }
+
+  // Zooms by `factor` keeping the world point under CSS pixel (px, py) where it is.
+  zoomAt(factor, px, py) {
+    if (!this.tf) return;
+    const z = Math.min(ZOOM_MAX, Math.max(ZOOM_MIN, this.view.zoom * factor));
+    const f = z / this.view.zoom;
+    if (f === 1) return;
+    const [wx, wy] = this.tf.toWorld(px, py);
+    const { cx, cy } = this.tf.centre;
+    // The centre moves towards the fixed point by (1 - 1/f) of the distance.
+    this.view = { zoom: z, cx: wx + (cx - wx) / f, cy: wy + (cy - wy) / f };
+    this.invalidate(true);
+  }
+
+  // Pans by (dx, dy) CSS pixels (content follows the pointer).
+  panBy(dx, dy) {
+    if (!this.tf) return;
+    const { cx, cy } = this.tf.centre;
+    this.view = { ...this.view, cx: cx - dx / this.tf.scale, cy: cy + dy / this.tf.scale };
+    this.invalidate(true);
+  }
+
+  #bindInput() {
+    const cv = this.canvas;
+    const local = (ev) => { const r = cv.getBoundingClientRect(); return [ev.clientX - r.left, ev.clientY - r.top]; };
+    cv.addEventListener('wheel', (ev) => {
+      ev.preventDefault();
+      const [x, y] = local(ev);
+      this.zoomAt(Math.exp(-ev.deltaY * 0.0015), x, y);
+    }, { passive: false });
+    let drag = null;
+    cv.addEventListener('pointerdown', (ev) => {
+      if (ev.button !== 0) return;
+      drag = { x: ev.clientX, y: ev.clientY, id: ev.pointerId };
+      cv.setPointerCapture(ev.pointerId);
+      cv.classList.add('dragging');
+    });
+    cv.addEventListener('pointermove', (ev) => {
+      if (drag && ev.pointerId === drag.id) {
+        this.panBy(ev.clientX - drag.x, ev.clientY - drag.y);
+        drag.x = ev.clientX; drag.y = ev.clientY;
+      }
+      const [x, y] = local(ev);
+      this.hover = { x, y };
+      this.#reportHover();
+    });
+    const end = (ev) => {
+      if (drag && ev.pointerId === drag.id) { drag = null; cv.classList.remove('dragging'); }
+    };
+    cv.addEventListener('pointerup', end);
+    cv.addEventListener('pointercancel', end);
+    cv.addEventListener('pointerleave', () => { this.hover = null; this.onHover(null); });
+    cv.addEventListener('keydown', (ev) => {
+      const w = this.cssW / 2, h = this.cssH / 2;
+      const panX = this.cssW * KEY_PAN, panY = this.cssH * KEY_PAN;
+      const actions = {
+        '+': () => this.zoomAt(KEY_ZOOM, w, h), '=': () => this.zoomAt(KEY_ZOOM, w, h),
+        '-': () => this.zoomAt(1 / KEY_ZOOM, w, h), '_': () => this.zoomAt(1 / KEY_ZOOM, w, h),
+        0: () => this.resetView(),
+        ArrowLeft: () => this.panBy(panX, 0), ArrowRight: () => this.panBy(-panX, 0),
+        ArrowUp: () => this.panBy(0, panY), ArrowDown: () => this.panBy(0, -panY),
+      };
+      const act = actions[ev.key];
+      if (!act) return;
+      ev.preventDefault();
+      act();
+    });
+  }
+
+  // The marker nearest to the pointer within HOVER_PX, as {tag, source, fix, ageS, stale}.
+  hitTest(px, py) {
+    if (!this.tf) return null;
+    let best = null, bestD = HOVER_PX;
+    for (const [tag, entry] of this.state.tags) {
+      for (const s of SOURCES) {
+        const tr = entry[s];
+        if (!tr || !this.layers[s]) continue;
+        const [mx, my] = this.tf.toPx(tr.last.x, tr.last.y);
+        const d = Math.hypot(mx - px, my - py);
+        if (d <= bestD) { bestD = d; best = { tag, source: s, fix: tr.last, ageS: this.#ageS(tr), stale: this.#isStale(tr) }; }
+      }
+    }
+    return best;
+  }
+
+  #reportHover() {
+    this.onHover(this.hover ? this.hitTest(this.hover.x, this.hover.y) : null, this.hover);
+  }
+
+  #ageS(track) { return Math.max(0, (this.now() - track.receivedAt) / 1000); }
+
+  #isStale(track) { return this.#ageS(track) > this.staleAfterS; }
+
+  // Tags whose newest fix (either source) is older than staleAfterS.
+  staleTags() {
+    const out = [];
+    for (const [tag, entry] of this.state.tags) {
+      const tracks = SOURCES.map((s) => entry[s]).filter(Boolean);
+      if (tracks.length && tracks.every((tr) => this.#isStale(tr))) out.push(tag);
+    }
+    return out;
   }
 
   setGeometry({ anchors, refPoints }) {
@@ -120,8 +245,8 @@ export class PlanView {
     const pad = { left: PAD.left * u, right: PAD.right * u, top: PAD.top * u, bottom: PAD.bottom * u };
     const rect = { x: pad.left, y: pad.top, w: W - pad.left - pad.right, h: H - pad.top - pad.bottom };
     if (rect.w < 40 || rect.h < 40) return;
-    const box = fitBox([...this.anchors, ...this.refPoints]);
-    const tf = makeTransform(box, rect);
+    const tf = this.#viewTransform(rect);
+    this.tf = tf;
 
     this.#drawGrid(tf, rect, c);
     ctx.save();
@@ -144,6 +269,19 @@ export class PlanView {
       ctx.fillStyle = c.text;
       ctx.fillText('not live: last known positions', rect.x + rect.w - 8 * this.u, rect.y + 8 * this.u);
     }
+  }
+
+  // The auto-fit box, zoomed and re-centred by the user's view.
+  #viewTransform(rect) {
+    const fit = fitBox([...this.anchors, ...this.refPoints]);
+    const v = this.view;
+    const cx = v.cx ?? (fit.minX + fit.maxX) / 2, cy = v.cy ?? (fit.minY + fit.maxY) / 2;
+    const hx = (fit.maxX - fit.minX) / 2 / v.zoom, hy = (fit.maxY - fit.minY) / 2 / v.zoom;
+    const tf = makeTransform({ minX: cx - hx, maxX: cx + hx, minY: cy - hy, maxY: cy + hy }, rect);
+    const px0 = rect.x + rect.w / 2, py0 = rect.y + rect.h / 2;
+    tf.centre = { cx, cy };
+    tf.toWorld = (px, py) => [cx + (px - px0) / tf.scale, cy - (py - py0) / tf.scale];
+    return tf;
   }
 
   #drawGrid(tf, rect, c) {
@@ -256,20 +394,22 @@ export class PlanView {
         }
       }
     }
+    const labels = tags.length > 1;
     for (const [tag, entry] of tags) {
       const f = entry.fused && this.layers.fused ? entry.fused.last : null;
       const u = entry.uwb && this.layers.uwb ? entry.uwb.last : null;
-      if (f && this.layers.ellipse) this.#drawEllipse(tf, f, c.fused);
-      if (u) this.#drawUwbMarker(tf, u, c);
-      if (f) this.#drawFusedMarker(tf, f, c);
+      const stale = [entry.fused, entry.uwb].filter(Boolean).every((tr) => this.#isStale(tr));
+      if (f && this.layers.ellipse && !stale) this.#drawEllipse(tf, f, c.fused);
+      if (u) this.#drawUwbMarker(tf, u, c, stale);
+      if (f) this.#drawFusedMarker(tf, f, c, stale);
       const lead = f || u;
-      if (lead && tags.length > 1) {
+      if (lead && (labels || stale)) {
         const [px, py] = tf.toPx(lead.x, lead.y);
         ctx.font = this.#font(12, 600);
         ctx.textAlign = 'left';
         ctx.textBaseline = 'bottom';
         ctx.fillStyle = c.text;
-        ctx.fillText(tag, px + 10 * this.u, py - 8 * this.u);
+        ctx.fillText(stale ? `${labels ? `${tag} ` : ''}stale` : tag, px + 10 * this.u, py - 8 * this.u);
       }
     }
   }
@@ -332,13 +472,22 @@ export class PlanView {
   }
 
   // UWB-only: a diamond.
-  #drawUwbMarker(tf, f, c) {
+  // Stale markers are hollow: the outline in the source colour, no fill.
+  #drawUwbMarker(tf, f, c, stale) {
     const { ctx } = this;
     const [px, py] = tf.toPx(f.x, f.y);
     const r = 7 * this.u;
     ctx.beginPath();
     ctx.moveTo(px, py - r); ctx.lineTo(px + r, py); ctx.lineTo(px, py + r); ctx.lineTo(px - r, py);
     ctx.closePath();
+    if (stale) {
+      ctx.lineWidth = 2;
+      ctx.strokeStyle = c.uwb;
+      ctx.setLineDash([3, 2]);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      return;
+    }
     ctx.fillStyle = c.uwb;
     ctx.fill();
     ctx.lineWidth = 1.5;
@@ -347,11 +496,19 @@ export class PlanView {
   }
 
   // EKF fused: a disc.
-  #drawFusedMarker(tf, f, c) {
+  #drawFusedMarker(tf, f, c, stale) {
     const { ctx } = this;
     const [px, py] = tf.toPx(f.x, f.y);
     ctx.beginPath();
     ctx.arc(px, py, 7 * this.u, 0, 2 * Math.PI);
+    if (stale) {
+      ctx.lineWidth = 2;
+      ctx.strokeStyle = c.fused;
+      ctx.setLineDash([3, 2]);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      return;
+    }
     ctx.fillStyle = c.fused;
     ctx.fill();
     ctx.lineWidth = 2;

@@ -1,0 +1,210 @@
+// Administration with an admin token: edit anchors and reference points, start and stop a run,
+// mark the tag's arrival at a point. The token is typed into the page and kept in sessionStorage
+// (this tab only, gone when it closes); it is sent in the Authorization header, never in a URL.
+// Every action reports its outcome in the status line, with the HTTP status when refused.
+
+import { api, requestJson } from './api.js';
+
+const TOKEN_KEY = 'uwbfuse.adminToken';
+
+function el(tag, attrs = {}, text) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  return e;
+}
+
+function numberInput(value, label) {
+  return el('input', { type: 'number', step: 'any', value: String(value), 'aria-label': label, inputmode: 'decimal', required: '' });
+}
+
+// What the user should do about a refused request.
+export function adviceFor(status) {
+  if (status === 401) return 'enter an admin token above (create one with: uwbfuse token create --role admin --db DB)';
+  if (status === 403) return 'this token may only read: use a token with the admin role';
+  if (status === 409) return 'the run state does not allow this (see the message)';
+  if (status === 400) return 'correct the value named in the message';
+  return 'check that the server is running';
+}
+
+export class AdminView {
+  constructor(el, { onChanged = () => {}, currentRun = () => null } = {}) {
+    this.el = el; // {tokenForm, token, tokenState, forget, status, anchorsBody, addAnchor, saveAnchors, pointsBody, newPoint, runName, startRun, stopRun, runState, arrivalTag, arrivalPoint, arrivalT, markArrival}
+    this.onChanged = onChanged;
+    this.currentRun = currentRun;
+    this.anchors = [];
+    this.points = [];
+    this.log = []; // outcomes, newest last (tests read it)
+
+    el.token.value = '';
+    el.tokenForm.addEventListener('submit', (ev) => {
+      ev.preventDefault();
+      const t = el.token.value.trim();
+      if (t) sessionStorage.setItem(TOKEN_KEY, t); else sessionStorage.removeItem(TOKEN_KEY);
+      el.token.value = '';
+      this.#renderTokenState();
+    });
+    el.forget.addEventListener('click', () => { sessionStorage.removeItem(TOKEN_KEY); this.#renderTokenState(); });
+    el.addAnchor.addEventListener('click', () => this.#anchorRow({ id: `A${this.el.anchorsBody.rows.length}`, x: 0, y: 0, z: 0 }, true));
+    el.saveAnchors.addEventListener('click', () => this.saveAnchors());
+    el.newPoint.addEventListener('submit', (ev) => { ev.preventDefault(); this.addPoint(); });
+    el.startRun.addEventListener('click', () => this.startRun());
+    el.stopRun.addEventListener('click', () => this.stopRun());
+    el.markArrival.addEventListener('click', () => this.markArrival());
+    this.#renderTokenState();
+  }
+
+  get token() { return sessionStorage.getItem(TOKEN_KEY); }
+
+  #renderTokenState() {
+    this.el.tokenState.textContent = this.token ? 'admin token set for this tab' : 'no token: changes will be refused';
+    this.el.forget.disabled = !this.token;
+  }
+
+  #report(action, ok, text, status = 0) {
+    this.log.push({ action, ok, status, text });
+    if (this.log.length > 50) this.log.shift();
+    const s = this.el.status;
+    s.textContent = ok ? `${action}: ${text}` : `${action} refused${status ? ` (HTTP ${status})` : ''}: ${text} \u2014 ${adviceFor(status)}.`;
+    s.dataset.ok = ok ? 'true' : 'false';
+    s.dataset.status = String(status);
+  }
+
+  async #send(action, method, path, body) {
+    try {
+      const r = await requestJson(method, path, { token: this.token, body, timeoutMs: 8000 });
+      return { ok: true, r };
+    } catch (e) {
+      this.#report(action, false, e.message, e.status);
+      return { ok: false };
+    }
+  }
+
+  // ---- geometry ------------------------------------------------------------------------------
+  setGeometry({ anchors, refPoints }) {
+    if (anchors && !this.el.anchorsBody.contains(document.activeElement)) {
+      this.anchors = anchors;
+      this.el.anchorsBody.replaceChildren();
+      for (const a of anchors) this.#anchorRow(a);
+    }
+    if (refPoints && !this.el.pointsBody.contains(document.activeElement)) {
+      this.points = refPoints;
+      this.el.pointsBody.replaceChildren();
+      for (const p of refPoints) this.#pointRow(p);
+      const sel = this.el.arrivalPoint;
+      const keep = sel.value;
+      sel.replaceChildren(...refPoints.map((p) => new Option(`${p.id}: ${p.name}`, String(p.id))));
+      if (keep) sel.value = keep;
+    }
+  }
+
+  #anchorRow(a, focus = false) {
+    const tr = el('tr');
+    const id = el('input', { type: 'text', value: a.id, 'aria-label': 'anchor id', maxlength: '16', required: '', size: '5' });
+    tr.append(el('td'), el('td'), el('td'), el('td'), el('td'));
+    tr.cells[0].append(id);
+    ['x', 'y', 'z'].forEach((k, i) => tr.cells[i + 1].append(numberInput(a[k], `anchor ${a.id} ${k} (m)`)));
+    const rm = el('button', { type: 'button', class: 'small-btn' }, 'Remove');
+    rm.addEventListener('click', () => tr.remove());
+    tr.cells[4].append(rm);
+    this.el.anchorsBody.append(tr);
+    if (focus) id.focus();
+  }
+
+  async saveAnchors() {
+    const anchors = [...this.el.anchorsBody.rows].map((tr) => {
+      const [id, x, y, z] = [...tr.querySelectorAll('input')].map((i) => i.value);
+      return { id: id.trim(), x: Number(x), y: Number(y), z: Number(z) };
+    });
+    const bad = anchors.find((a) => !a.id || ![a.x, a.y, a.z].every(Number.isFinite));
+    if (bad) { this.#report('Save anchors', false, `anchor "${bad.id}": id and x, y, z (m) are needed`, 0); return; }
+    const { ok, r } = await this.#send('Save anchors', 'PUT', '/api/v1/anchors', { anchors });
+    if (!ok) return;
+    this.#report('Save anchors', true, `${r.anchors.length} anchors stored`);
+    document.activeElement.blur?.();
+    this.onChanged();
+  }
+
+  #pointRow(p) {
+    const tr = el('tr', { 'data-point': String(p.id) });
+    const name = el('input', { type: 'text', value: p.name, 'aria-label': `point ${p.id} name`, maxlength: '64', required: '', size: '6' });
+    tr.append(el('th', { scope: 'row' }, String(p.id)), el('td'), el('td'), el('td'), el('td'), el('td'));
+    tr.cells[1].append(name);
+    ['x', 'y', 'z'].forEach((k, i) => tr.cells[i + 2].append(numberInput(p[k], `point ${p.id} ${k} (m)`)));
+    const save = el('button', { type: 'button', class: 'small-btn' }, 'Save');
+    const del = el('button', { type: 'button', class: 'small-btn danger' }, 'Delete');
+    save.addEventListener('click', () => this.savePoint(p.id, tr));
+    del.addEventListener('click', () => this.deletePoint(p.id));
+    tr.cells[5].append(save, ' ', del);
+    this.el.pointsBody.append(tr);
+  }
+
+  #pointBody(inputs) {
+    const [name, x, y, z] = inputs.map((i) => i.value);
+    return { name: name.trim(), x: Number(x), y: Number(y), z: Number(z) };
+  }
+
+  async savePoint(id, tr) {
+    const body = this.#pointBody([...tr.querySelectorAll('input')]);
+    const { ok, r } = await this.#send(`Save point ${id}`, 'PUT', `/api/v1/reference-points/${id}`, body);
+    if (!ok) return;
+    this.#report(`Save point ${id}`, true, `${r.name} at (${r.x}, ${r.y}, ${r.z}) m`);
+    document.activeElement.blur?.();
+    this.onChanged();
+  }
+
+  async deletePoint(id) {
+    const { ok } = await this.#send(`Delete point ${id}`, 'DELETE', `/api/v1/reference-points/${id}`);
+    if (!ok) return;
+    this.#report(`Delete point ${id}`, true, 'deleted (its statistics stay)');
+    this.onChanged();
+  }
+
+  async addPoint() {
+    const body = this.#pointBody([...this.el.newPoint.querySelectorAll('input')]);
+    const { ok, r } = await this.#send('Add point', 'POST', '/api/v1/reference-points', body);
+    if (!ok) return;
+    this.#report('Add point', true, `point ${r.id} "${r.name}" added at (${r.x}, ${r.y}, ${r.z}) m`);
+    this.el.newPoint.reset();
+    this.onChanged();
+  }
+
+  // ---- runs and arrivals -----------------------------------------------------------------------
+  async startRun() {
+    const name = this.el.runName.value.trim();
+    if (!name) { this.#report('Start run', false, 'give the run a name', 0); return; }
+    const { ok, r } = await this.#send('Start run', 'POST', '/api/v1/runs', { name });
+    if (!ok) return;
+    this.#report('Start run', true, `run ${r.id} "${r.name}" started`);
+    this.lastStarted = r.id;
+    this.onChanged();
+  }
+
+  async #latestRunId() {
+    const runs = await api.runs().catch(() => []);
+    return runs.length ? runs[runs.length - 1] : null;
+  }
+
+  async stopRun() {
+    const run = await this.#latestRunId();
+    if (!run) { this.#report('Stop run', false, 'there is no run', 0); return; }
+    const { ok, r } = await this.#send(`Stop run ${run.id}`, 'POST', `/api/v1/runs/${run.id}/stop`, {});
+    if (!ok) return;
+    this.#report(`Stop run ${run.id}`, true, `stopped at ${new Date(r.stopped_ts).toISOString()}`);
+    this.onChanged();
+  }
+
+  async markArrival() {
+    const run = await this.#latestRunId();
+    if (!run) { this.#report('Mark arrival', false, 'there is no run: start one first', 0); return; }
+    const tag = this.el.arrivalTag.value.trim();
+    const refPoint = Number(this.el.arrivalPoint.value);
+    if (!tag || !Number.isInteger(refPoint)) { this.#report('Mark arrival', false, 'choose a tag and a reference point', 0); return; }
+    const tText = this.el.arrivalT.value.trim();
+    const body = { tag, ref_point: refPoint };
+    if (tText) body.t = Number(tText);
+    const { ok, r } = await this.#send('Mark arrival', 'POST', `/api/v1/runs/${run.id}/arrivals`, body);
+    if (!ok) return;
+    this.#report('Mark arrival', true, `${r.tag} at point ${r.ref_point} in run ${r.run}, t = ${r.t} s`);
+  }
+}
