@@ -19,15 +19,21 @@ export class ErrorSamples {
     this.max = max;
     this.run = null;
     this.bySource = { uwb: [], fused: [] }; // {x, y, err, point}
-    this.ids = new Set();                    // fix ids held, so REST load and stream do not double up
+    this.keys = new Set();                   // run|tag|source|t of each held fix: REST load and stream
+                                             // overlap, and stream messages carry no database id
     this.dropped = 0;
     this.version = 0;
   }
 
+  // Switches to another run, keeping what is already held of that run: fixes that came over the
+  // stream before the run was known may not be committed yet, so a REST load would miss them.
   reset(run) {
     this.run = run;
-    this.bySource = { uwb: [], fused: [] };
-    this.ids.clear();
+    this.keys.clear();
+    for (const s of SOURCES) {
+      this.bySource[s] = this.bySource[s].filter((q) => q.run === run);
+      for (const q of this.bySource[s]) this.keys.add(q.key);
+    }
     this.dropped = 0;
     this.version += 1;
   }
@@ -36,16 +42,15 @@ export class ErrorSamples {
   add(f) {
     if (f.err === null || f.refPoint === null || !SOURCES.includes(f.source)) return false;
     if (this.run !== null && f.run !== this.run) return false;
-    if (f.id !== null) {
-      if (this.ids.has(f.id)) return false;
-      this.ids.add(f.id);
-    }
+    const key = `${f.run}|${f.tag}|${f.source}|${f.t}`;
+    if (this.keys.has(key)) return false;
+    this.keys.add(key);
     const list = this.bySource[f.source];
-    list.push({ x: f.x, y: f.y, err: f.err, point: f.refPoint, id: f.id });
+    list.push({ x: f.x, y: f.y, err: f.err, point: f.refPoint, key, run: f.run });
     // Dropped a tenth at a time, so the cost per fix stays constant (no shift() per fix).
     if (list.length > this.max) {
       const old = list.splice(0, list.length - Math.floor(this.max * 0.9));
-      for (const o of old) if (o.id !== null) this.ids.delete(o.id);
+      for (const o of old) this.keys.delete(o.key);
       this.dropped += old.length;
     }
     this.version += 1;

@@ -223,6 +223,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get rejected() { return state.rejected; },
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },
+    get planDraws() { return { ...plan.drawStats }; },
     get zoom() { return plan.zoom; },
     get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
     get history() { return history.snapshot(); },

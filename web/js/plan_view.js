@@ -30,6 +30,7 @@ export class PlanView {
     this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
     this.tf = null;     // the last drawn world->pixel transform, for hit tests
     this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
+    this.drawStats = { count: 0, totalMs: 0, maxMs: 0 }; // for the browser benchmark
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.state = fixState;
@@ -194,7 +195,12 @@ export class PlanView {
       this.pending = false;
       if (this.drawnVersion === this.state.version) return;
       this.drawnVersion = this.state.version;
+      const t0 = performance.now();
       this.#draw();
+      const ms = performance.now() - t0;
+      this.drawStats.count += 1;
+      this.drawStats.totalMs += ms;
+      if (ms > this.drawStats.maxMs) this.drawStats.maxMs = ms;
     });
   }
 

@@ -1,0 +1,73 @@
+// Browser benchmark: the dashboard rendering 100 tags at 10 Hz (both sources: 2000 msg/s) fed
+// over a real WebSocket in the server's message format (feed_server.mjs), in Debian's headless
+// Chromium. Frame times are the intervals between requestAnimationFrame callbacks during the
+// measurement; a frame "over 16.7 ms" is one whose interval exceeds 16.7 ms (one 60 Hz frame)
+// by more than the timer jitter (JITTER_MS), i.e. a frame the display would have missed.
+//
+// Run: node tests/browser/bench_dashboard.mjs [--seconds 20] [--tags 100] [--hz 10]
+// Prints one JSON line with the numbers (ms, %); the browser suite runs a 3 s smoke of it.
+import fs from 'node:fs';
+import { chromium } from 'playwright-core';
+import { startFeed } from './feed_server.mjs';
+
+export const FRAME_MS = 1000 / 60;
+export const JITTER_MS = 1; // rAF timestamps of a steady 60 Hz loop wander by well under 1 ms
+
+const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
+  '--disable-component-update', '--disable-sync', '--no-first-run'];
+
+export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, viewport = { width: 1600, height: 1000 }, screenshot = null } = {}) {
+  const feed = await startFeed({ tags, hz });
+  const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
+  const browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
+  const errors = [];
+  try {
+    const page = await (await browser.newContext({ viewport, deviceScaleFactor: 1 })).newPage();
+    page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+    page.on('pageerror', (e) => errors.push(e.message));
+    await page.goto(`http://127.0.0.1:${feed.port}/`, { waitUntil: 'load' });
+    await page.waitForFunction((n) => window.uwbfuse && Object.keys(window.uwbfuse.lastFix).length >= n, tags, { timeout: 15000 });
+    await page.waitForTimeout(warmupS * 1000);
+    const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws }));
+    const frames = await page.evaluate((ms) => new Promise((resolve) => {
+      const out = [];
+      let last = null;
+      const end = performance.now() + ms;
+      const loop = (ts) => {
+        if (last !== null) out.push(ts - last);
+        last = ts;
+        if (ts < end) requestAnimationFrame(loop); else resolve(out);
+      };
+      requestAnimationFrame(loop);
+    }), seconds * 1000);
+    const after = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws,
+      tags: Object.keys(window.uwbfuse.lastFix).length, rate: document.getElementById('msg-rate').textContent }));
+    if (screenshot) await page.screenshot({ path: screenshot });
+    const sorted = [...frames].sort((a, b) => a - b);
+    const q = (p) => sorted[Math.min(sorted.length - 1, Math.floor(p * sorted.length))];
+    const over = frames.filter((d) => d > FRAME_MS + JITTER_MS).length;
+    const drawMs = after.draws.totalMs - before.draws.totalMs, draws = after.draws.count - before.draws.count;
+    return {
+      tags, hz, seconds, frames: frames.length, fps: frames.length / seconds,
+      frame_ms: { p50: q(0.5), p95: q(0.95), p99: q(0.99), max: sorted[sorted.length - 1] },
+      over_16_7ms_pct: (100 * over) / Math.max(1, frames.length),
+      fixes_per_s: (after.n - before.n) / seconds, tags_shown: after.tags, rate_text: after.rate,
+      plan_draws: draws, plan_draw_ms_mean: draws ? drawMs / draws : null, plan_draw_ms_max: after.draws.maxMs,
+      console_errors: errors,
+    };
+  } finally {
+    await browser.close().catch(() => {});
+    await feed.close();
+  }
+}
+
+if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new URL(import.meta.url).pathname)) {
+  const arg = (name, dflt) => { const i = process.argv.indexOf(`--${name}`); return i > 0 ? Number(process.argv[i + 1]) : dflt; };
+  const r = await runBenchmark({ seconds: arg('seconds', 20), tags: arg('tags', 100), hz: arg('hz', 10) });
+  console.log(JSON.stringify(r));
+  console.error(`${r.tags} tags at ${r.hz} Hz: ${r.frames} frames in ${r.seconds} s (${r.fps.toFixed(1)} fps), ` +
+    `${r.over_16_7ms_pct.toFixed(2)} % over 16.7 ms (target <= 5 %), frame p50 ${r.frame_ms.p50.toFixed(2)} ms, ` +
+    `p99 ${r.frame_ms.p99.toFixed(2)} ms, max ${r.frame_ms.max.toFixed(1)} ms; plan draw mean ${r.plan_draw_ms_mean?.toFixed(2)} ms; ` +
+    `${Math.round(r.fixes_per_s)} fixes/s received`);
+  process.exitCode = r.console_errors.length ? 1 : 0;
+}
