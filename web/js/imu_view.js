@@ -39,7 +39,7 @@ export class ImuView {
   async loadFiles(files) {
     const done = [], errors = [];
     for (const f of files) {
-      try {
+      try { // a failed render must not leave the status saying nothing
         if (f.size > 64 * 1024 * 1024) throw new Error(`${f.name}: ${Math.round(f.size / 1048576)} MiB is too large for an Allan or calibration file (at most 64 MiB)`);
         const { kind, data } = classifyImuFile(f.name, await f.text());
         if (kind === 'allan-csv') this.curve = data;
@@ -57,9 +57,15 @@ export class ImuView {
     if (this.curve && !this.report) parts.push('Add the Allan JSON (--out-json) to see the fitted terms.');
     this.el.status.textContent = parts.join(' ');
     this.el.status.classList.toggle('warn', errors.length > 0);
-    this.#drawAllan();
-    this.#renderTerms();
-    this.#renderCalibration();
+    try {
+      this.#drawAllan();
+      this.#renderTerms();
+      this.#renderCalibration();
+    } catch (e) {
+      this.el.status.textContent += ` Could not show the files: ${e.message}`;
+      this.el.status.classList.add('warn');
+      throw e;
+    }
   }
 
   #drawAllan() {
@@ -98,7 +104,9 @@ export class ImuView {
     const head = el('tr');
     head.append(el('th', 'Term', { scope: 'col' }), el('th', 'Unit', { scope: 'col' }));
     for (const ax of r.axes) head.append(el('th', `axis ${ax.axis}`, { scope: 'col', class: 'num' }));
-    table.append(el('thead')).firstChild.append(head);
+    const thead = el('thead');
+    thead.append(head);
+    table.append(thead);
     const body = el('tbody');
     for (const term of ALLAN_TERMS) {
       const tr = el('tr', undefined, { 'data-term': term.key });
