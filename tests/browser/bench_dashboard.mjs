@@ -16,7 +16,7 @@ export const JITTER_MS = 1; // rAF timestamps of a steady 60 Hz loop wander by w
 const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
   '--disable-component-update', '--disable-sync', '--no-first-run'];
 
-export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, viewport = { width: 1600, height: 1000 }, screenshot = null } = {}) {
+export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, layersOff = [], viewport = { width: 1600, height: 1000 }, screenshot = null } = {}) {
   const feed = await startFeed({ tags, hz });
   const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
   const browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
@@ -27,6 +27,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
     page.on('pageerror', (e) => errors.push(e.message));
     await page.goto(`http://127.0.0.1:${feed.port}/`, { waitUntil: 'load' });
     await page.waitForFunction((n) => window.uwbfuse && Object.keys(window.uwbfuse.lastFix).length >= n, tags, { timeout: 15000 });
+    for (const layer of layersOff) await page.uncheck(`input[data-layer="${layer}"]`);
     await page.waitForTimeout(warmupS * 1000);
     const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws }));
     const frames = await page.evaluate((ms) => new Promise((resolve) => {
@@ -63,7 +64,9 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
 
 if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new URL(import.meta.url).pathname)) {
   const arg = (name, dflt) => { const i = process.argv.indexOf(`--${name}`); return i > 0 ? Number(process.argv[i + 1]) : dflt; };
-  const r = await runBenchmark({ seconds: arg('seconds', 20), tags: arg('tags', 100), hz: arg('hz', 10) });
+  const off = process.argv.indexOf('--off');
+  const r = await runBenchmark({ seconds: arg('seconds', 20), tags: arg('tags', 100), hz: arg('hz', 10),
+    layersOff: off > 0 ? process.argv[off + 1].split(',') : [] });
   console.log(JSON.stringify(r));
   console.error(`${r.tags} tags at ${r.hz} Hz: ${r.frames} frames in ${r.seconds} s (${r.fps.toFixed(1)} fps), ` +
     `${r.over_16_7ms_pct.toFixed(2)} % over 16.7 ms (target <= 5 %), frame p50 ${r.frame_ms.p50.toFixed(2)} ms, ` +

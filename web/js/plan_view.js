@@ -14,6 +14,7 @@ const PAD = { left: 56, right: 16, top: 16, bottom: 44 }; // CSS px around the p
 const K95_2D = Math.sqrt(5.991); // 95 % of a 2-D Gaussian lies within this many sigmas
 const ZOOM_MIN = 0.25, ZOOM_MAX = 200; // relative to the auto-fit
 const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the visible span
+const TRAIL_BUCKETS = 5;                // opacity steps of a fading trail
 const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
 export const STALE_AFTER_S = 3;
 
@@ -31,6 +32,9 @@ export class PlanView {
     this.tf = null;     // the last drawn world->pixel transform, for hit tests
     this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
     this.drawStats = { count: 0, totalMs: 0, maxMs: 0 }; // for the browser benchmark
+    this.staticCanvas = null; this.staticKey = null;    // cached grid, anchors and points
+    this.geometryVersion = 0; this.colorsVersion = 0;
+    this.lastDrawEnd = 0; this.drawMsAvg = 0;            // frame budget, see invalidate()
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.state = fixState;
@@ -172,6 +176,7 @@ export class PlanView {
   setGeometry({ anchors, refPoints }) {
     if (anchors) this.anchors = anchors;
     if (refPoints) this.refPoints = refPoints;
+    this.geometryVersion += 1;
     this.invalidate(true);
   }
 
@@ -191,17 +196,27 @@ export class PlanView {
     if (force) this.drawnVersion = -1;
     if (this.pending) return;
     this.pending = true;
-    requestAnimationFrame(() => {
+    const frame = (now) => {
+      // Frame budget: on a slow machine a redraw waits until the plan has been idle for twice its
+      // recent draw time, so animation frames in between stay free for the rest of the page.
+      if (this.drawnVersion !== -1 && now - this.lastDrawEnd < 2 * this.drawMsAvg) {
+        requestAnimationFrame(frame);
+        return;
+      }
       this.pending = false;
       if (this.drawnVersion === this.state.version) return;
       this.drawnVersion = this.state.version;
       const t0 = performance.now();
       this.#draw();
-      const ms = performance.now() - t0;
+      const t1 = performance.now();
+      const ms = t1 - t0;
+      this.lastDrawEnd = t1;
+      this.drawMsAvg += 0.2 * (ms - this.drawMsAvg);
       this.drawStats.count += 1;
       this.drawStats.totalMs += ms;
       if (ms > this.drawStats.maxMs) this.drawStats.maxMs = ms;
-    });
+    };
+    requestAnimationFrame(frame);
   }
 
   #resize() {
@@ -241,26 +256,53 @@ export class PlanView {
 
   #draw() {
     const { ctx, cssW: W, cssH: H } = this;
-    if (!this.colors) this.colors = this.#readColors();
+    if (!this.colors) { this.colors = this.#readColors(); this.colorsVersion += 1; }
     const c = this.colors;
     const u = this.u;
-    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
-    ctx.fillStyle = c.bg;
-    ctx.fillRect(0, 0, W, H);
-
     const pad = { left: PAD.left * u, right: PAD.right * u, top: PAD.top * u, bottom: PAD.bottom * u };
     const rect = { x: pad.left, y: pad.top, w: W - pad.left - pad.right, h: H - pad.top - pad.bottom };
-    if (rect.w < 40 || rect.h < 40) return;
+    if (rect.w < 40 || rect.h < 40) {
+      ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+      ctx.fillStyle = c.bg;
+      ctx.fillRect(0, 0, W, H);
+      return;
+    }
     const tf = this.#viewTransform(rect);
     this.tf = tf;
 
-    this.#drawGrid(tf, rect, c);
+    // The grid, axes, anchors and reference points change only with the view, the size or the
+    // geometry: they are drawn once into an offscreen canvas and copied in each frame.
+    const key = [W, H, this.dpr, u, this.view.zoom, tf.centre.cx, tf.centre.cy, this.geometryVersion, this.colorsVersion].join('|');
+    if (key !== this.staticKey) {
+      this.staticKey = key;
+      const sc = this.staticCanvas || (this.staticCanvas = document.createElement('canvas'));
+      sc.width = this.canvas.width;
+      sc.height = this.canvas.height;
+      const main = this.ctx;
+      this.ctx = sc.getContext('2d');
+      try {
+        this.ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+        this.ctx.fillStyle = c.bg;
+        this.ctx.fillRect(0, 0, W, H);
+        this.#drawGrid(tf, rect, c);
+        this.ctx.save();
+        this.ctx.beginPath();
+        this.ctx.rect(rect.x, rect.y, rect.w, rect.h);
+        this.ctx.clip();
+        this.#drawReferencePoints(tf, c);
+        this.#drawAnchors(tf, c);
+        this.ctx.restore();
+      } finally {
+        this.ctx = main;
+      }
+    }
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.drawImage(this.staticCanvas, 0, 0);
+    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     ctx.save();
     ctx.beginPath();
     ctx.rect(rect.x, rect.y, rect.w, rect.h);
     ctx.clip();
-    this.#drawReferencePoints(tf, c);
-    this.#drawAnchors(tf, c);
     this.#drawFixes(tf, c);
     ctx.restore();
     if (this.stale && this.state.tags.size > 0) {
@@ -393,11 +435,11 @@ export class PlanView {
     const tags = [...this.state.tags.entries()];
     // Trails first so that every marker sits on top of every trail.
     if (this.layers.trails) {
-      for (const [, entry] of tags) {
-        for (const s of SOURCES) {
-          if (!this.layers[s] || !entry[s]) continue;
-          this.#drawTrail(tf, entry[s].trail, s === 'uwb' ? c.uwb : c.fused, s);
-        }
+      for (const s of SOURCES) {
+        if (!this.layers[s]) continue;
+        const trails = [];
+        for (const [, entry] of tags) if (entry[s] && entry[s].trail.length >= 2) trails.push(entry[s].trail);
+        this.#drawTrails(tf, trails, s === 'uwb' ? c.uwb : c.fused, s);
       }
     }
     const labels = tags.length > 1;
@@ -420,40 +462,44 @@ export class PlanView {
     }
   }
 
-  #drawTrail(tf, trail, color, source) {
+  // All trails of one source, faded with age: each point (UWB) or segment (fused) goes into one of
+  // TRAIL_BUCKETS opacity buckets by its age within its own trail, and each bucket is one path for
+  // every tag together, so a frame costs TRAIL_BUCKETS strokes and opacity changes per source however many tags there are.
+  #drawTrails(tf, trails, color, source) {
     const { ctx } = this;
-    if (trail.length < 2) return;
-    const tEnd = trail[trail.length - 1].t;
-    const tStart = trail[0].t;
-    const span = Math.max(1e-6, tEnd - tStart);
-    if (source === 'fused') {
-      // A line that fades with age: each segment goes into one of a few opacity buckets by the
-      // age of its newer end, one stroke per bucket.
-      const BUCKETS = 5;
-      ctx.strokeStyle = color;
-      ctx.lineWidth = 2;
-      ctx.lineCap = 'round';
-      for (let k = 0; k < BUCKETS; k++) {
-        ctx.globalAlpha = 0.12 + (0.6 * (k + 1)) / BUCKETS;
-        ctx.beginPath();
-        for (let i = 1; i < trail.length; i++) {
-          const bucket = Math.min(BUCKETS - 1, Math.floor(((trail[i].t - tStart) / span) * BUCKETS));
-          if (bucket !== k) continue;
-          const [x0, y0] = tf.toPx(trail[i - 1].x, trail[i - 1].y);
-          const [x1, y1] = tf.toPx(trail[i].x, trail[i].y);
-          ctx.moveTo(x0, y0);
-          ctx.lineTo(x1, y1);
+    if (trails.length === 0) return;
+    const B = TRAIL_BUCKETS;
+    const bucketOf = (trail, i) => {
+      const t0 = trail[0].t, span = Math.max(1e-6, trail[trail.length - 1].t - t0);
+      return Math.min(B - 1, Math.floor(((trail[i].t - t0) / span) * B));
+    };
+    ctx.strokeStyle = color;
+    ctx.fillStyle = color;
+    ctx.lineWidth = 2;
+    ctx.lineJoin = 'round';
+    for (let k = 0; k < B; k++) {
+      ctx.globalAlpha = source === 'fused' ? 0.12 + (0.6 * (k + 1)) / B : 0.15 + (0.5 * (k + 0.5)) / B;
+      ctx.beginPath();
+      for (const trail of trails) {
+        if (source === 'fused') {
+          // Buckets follow time, so a bucket is one contiguous run of segments: one polyline.
+          let open = false;
+          for (let i = 1; i < trail.length; i++) {
+            if (bucketOf(trail, i) !== k) { if (open) break; continue; }
+            if (!open) { const [x0, y0] = tf.toPx(trail[i - 1].x, trail[i - 1].y); ctx.moveTo(x0, y0); open = true; }
+            const [x1, y1] = tf.toPx(trail[i].x, trail[i].y);
+            ctx.lineTo(x1, y1);
+          }
+        } else {
+          // UWB-only fixes are noisy single solutions: dots, not a connected line.
+          for (let i = 0; i < trail.length; i++) {
+            if (bucketOf(trail, i) !== k) continue;
+            const [px, py] = tf.toPx(trail[i].x, trail[i].y);
+            ctx.fillRect(px - 1.5, py - 1.5, 3, 3); // the fast path: no anti-aliased path to fill
+          }
         }
-        ctx.stroke();
       }
-    } else {
-      // UWB-only fixes are noisy single solutions: dots, not a connected line.
-      ctx.fillStyle = color;
-      for (const p of trail) {
-        ctx.globalAlpha = 0.15 + 0.5 * ((p.t - tStart) / span);
-        const [px, py] = tf.toPx(p.x, p.y);
-        ctx.fillRect(px - 1.5, py - 1.5, 3, 3);
-      }
+      if (source === 'fused') ctx.stroke();
     }
     ctx.globalAlpha = 1;
   }
