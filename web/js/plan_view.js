@@ -2,12 +2,21 @@
 // Axes in metres with a grid, equal aspect ratio, y up, auto-fitted to the anchors and reference
 // points. Sharp on high-DPI screens (the backing store is devicePixelRatio times the CSS size).
 // Redraws happen in requestAnimationFrame and only when something changed (invalidate()).
+// Zoom and pan: mouse wheel (about the pointer), drag, or the keyboard on the focused canvas
+// (+ / - zoom, arrow keys pan, 0 resets to the auto-fit). Hovering over a marker reports the
+// fix through onHover (the page shows it in a readout box). A tag whose last fix is older than
+// staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale".
 
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from './plan_geometry.js';
 import { SOURCES } from './fix_state.js';
 
 const PAD = { left: 56, right: 16, top: 16, bottom: 44 }; // CSS px around the plot at u = 1, for labels
 const K95_2D = Math.sqrt(5.991); // 95 % of a 2-D Gaussian lies within this many sigmas
+const ZOOM_MIN = 0.25, ZOOM_MAX = 200; // relative to the auto-fit
+const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the visible span
+const TRAIL_BUCKETS = 5;                // opacity steps of a fading trail
+const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
+export const STALE_AFTER_S = 3;
 
 function cssVar(style, name, fallback) {
   const v = style.getPropertyValue(name).trim();
@@ -15,7 +24,17 @@ function cssVar(style, name, fallback) {
 }
 
 export class PlanView {
-  constructor(canvas, fixState) {
+  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now() } = {}) {
+    this.onHover = onHover;
+    this.staleAfterS = staleAfterS;
+    this.now = now;
+    this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
+    this.tf = null;     // the last drawn world->pixel transform, for hit tests
+    this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
+    this.drawStats = { count: 0, totalMs: 0, maxMs: 0 }; // for the browser benchmark
+    this.staticCanvas = null; this.staticKey = null;    // cached grid, anchors and points
+    this.geometryVersion = 0; this.colorsVersion = 0;
+    this.lastDrawEnd = 0; this.drawMsAvg = 0;            // frame budget, see invalidate()
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.state = fixState;
@@ -40,12 +59,124 @@ export class PlanView {
       this.colors = null;
       this.invalidate(true);
     });
+    this.#bindInput();
     this.#resize();
+  }
+
+  // ---- zoom and pan --------------------------------------------------------------------------
+  get zoom() { return this.view.zoom; }
+
+  resetView() {
+    this.view = { zoom: 1, cx: null, cy: null };
+    this.invalidate(true);
+  }
+
+  // Zooms by `factor` keeping the world point under CSS pixel (px, py) where it is.
+  zoomAt(factor, px, py) {
+    if (!this.tf) return;
+    const z = Math.min(ZOOM_MAX, Math.max(ZOOM_MIN, this.view.zoom * factor));
+    const f = z / this.view.zoom;
+    if (f === 1) return;
+    const [wx, wy] = this.tf.toWorld(px, py);
+    const { cx, cy } = this.tf.centre;
+    // The centre moves towards the fixed point by (1 - 1/f) of the distance.
+    this.view = { zoom: z, cx: wx + (cx - wx) / f, cy: wy + (cy - wy) / f };
+    this.invalidate(true);
+  }
+
+  // Pans by (dx, dy) CSS pixels (content follows the pointer).
+  panBy(dx, dy) {
+    if (!this.tf) return;
+    const { cx, cy } = this.tf.centre;
+    this.view = { ...this.view, cx: cx - dx / this.tf.scale, cy: cy + dy / this.tf.scale };
+    this.invalidate(true);
+  }
+
+  #bindInput() {
+    const cv = this.canvas;
+    const local = (ev) => { const r = cv.getBoundingClientRect(); return [ev.clientX - r.left, ev.clientY - r.top]; };
+    cv.addEventListener('wheel', (ev) => {
+      ev.preventDefault();
+      const [x, y] = local(ev);
+      this.zoomAt(Math.exp(-ev.deltaY * 0.0015), x, y);
+    }, { passive: false });
+    let drag = null;
+    cv.addEventListener('pointerdown', (ev) => {
+      if (ev.button !== 0) return;
+      drag = { x: ev.clientX, y: ev.clientY, id: ev.pointerId };
+      cv.setPointerCapture(ev.pointerId);
+      cv.classList.add('dragging');
+    });
+    cv.addEventListener('pointermove', (ev) => {
+      if (drag && ev.pointerId === drag.id) {
+        this.panBy(ev.clientX - drag.x, ev.clientY - drag.y);
+        drag.x = ev.clientX; drag.y = ev.clientY;
+      }
+      const [x, y] = local(ev);
+      this.hover = { x, y };
+      this.#reportHover();
+    });
+    const end = (ev) => {
+      if (drag && ev.pointerId === drag.id) { drag = null; cv.classList.remove('dragging'); }
+    };
+    cv.addEventListener('pointerup', end);
+    cv.addEventListener('pointercancel', end);
+    cv.addEventListener('pointerleave', () => { this.hover = null; this.onHover(null); });
+    cv.addEventListener('keydown', (ev) => {
+      const w = this.cssW / 2, h = this.cssH / 2;
+      const panX = this.cssW * KEY_PAN, panY = this.cssH * KEY_PAN;
+      const actions = {
+        '+': () => this.zoomAt(KEY_ZOOM, w, h), '=': () => this.zoomAt(KEY_ZOOM, w, h),
+        '-': () => this.zoomAt(1 / KEY_ZOOM, w, h), '_': () => this.zoomAt(1 / KEY_ZOOM, w, h),
+        0: () => this.resetView(),
+        ArrowLeft: () => this.panBy(panX, 0), ArrowRight: () => this.panBy(-panX, 0),
+        ArrowUp: () => this.panBy(0, panY), ArrowDown: () => this.panBy(0, -panY),
+      };
+      const act = actions[ev.key];
+      if (!act) return;
+      ev.preventDefault();
+      act();
+    });
+  }
+
+  // The marker nearest to the pointer within HOVER_PX, as {tag, source, fix, ageS, stale}.
+  hitTest(px, py) {
+    if (!this.tf) return null;
+    let best = null, bestD = HOVER_PX;
+    for (const [tag, entry] of this.state.tags) {
+      for (const s of SOURCES) {
+        const tr = entry[s];
+        if (!tr || !this.layers[s]) continue;
+        const [mx, my] = this.tf.toPx(tr.last.x, tr.last.y);
+        const d = Math.hypot(mx - px, my - py);
+        if (d <= bestD) { bestD = d; best = { tag, source: s, fix: tr.last, ageS: this.#ageS(tr), stale: this.#isStale(tr) }; }
+      }
+    }
+    return best;
+  }
+
+  #reportHover() {
+    this.onHover(this.hover ? this.hitTest(this.hover.x, this.hover.y) : null, this.hover);
+  }
+
+  #ageS(track) { return Math.max(0, (this.now() - track.receivedAt) / 1000); }
+
+  #isStale(track) { return this.#ageS(track) > this.staleAfterS; }
+
+  // Tags whose newest fix (either source) is older than staleAfterS.
+  staleTags() {
+    const out = [];
+    for (const [tag, entry] of this.state.tags) {
+      const tracks = SOURCES.map((s) => entry[s]).filter(Boolean);
+      if (tracks.length && tracks.every((tr) => this.#isStale(tr))) out.push(tag);
+    }
+    return out;
   }
 
   setGeometry({ anchors, refPoints }) {
     if (anchors) this.anchors = anchors;
     if (refPoints) this.refPoints = refPoints;
+    this.geometryVersion += 1;
     this.invalidate(true);
   }
 
@@ -65,12 +196,27 @@ export class PlanView {
     if (force) this.drawnVersion = -1;
     if (this.pending) return;
     this.pending = true;
-    requestAnimationFrame(() => {
+    const frame = (now) => {
+      // Frame budget: on a slow machine a redraw waits until the plan has been idle for twice its
+      // recent draw time, so animation frames in between stay free for the rest of the page.
+      if (this.drawnVersion !== -1 && now - this.lastDrawEnd < 2 * this.drawMsAvg) {
+        requestAnimationFrame(frame);
+        return;
+      }
       this.pending = false;
       if (this.drawnVersion === this.state.version) return;
       this.drawnVersion = this.state.version;
+      const t0 = performance.now();
       this.#draw();
-    });
+      const t1 = performance.now();
+      const ms = t1 - t0;
+      this.lastDrawEnd = t1;
+      this.drawMsAvg += 0.2 * (ms - this.drawMsAvg);
+      this.drawStats.count += 1;
+      this.drawStats.totalMs += ms;
+      if (ms > this.drawStats.maxMs) this.drawStats.maxMs = ms;
+    };
+    requestAnimationFrame(frame);
   }
 
   #resize() {
@@ -110,26 +256,53 @@ export class PlanView {
 
   #draw() {
     const { ctx, cssW: W, cssH: H } = this;
-    if (!this.colors) this.colors = this.#readColors();
+    if (!this.colors) { this.colors = this.#readColors(); this.colorsVersion += 1; }
     const c = this.colors;
     const u = this.u;
-    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
-    ctx.fillStyle = c.bg;
-    ctx.fillRect(0, 0, W, H);
-
     const pad = { left: PAD.left * u, right: PAD.right * u, top: PAD.top * u, bottom: PAD.bottom * u };
     const rect = { x: pad.left, y: pad.top, w: W - pad.left - pad.right, h: H - pad.top - pad.bottom };
-    if (rect.w < 40 || rect.h < 40) return;
-    const box = fitBox([...this.anchors, ...this.refPoints]);
-    const tf = makeTransform(box, rect);
+    if (rect.w < 40 || rect.h < 40) {
+      ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+      ctx.fillStyle = c.bg;
+      ctx.fillRect(0, 0, W, H);
+      return;
+    }
+    const tf = this.#viewTransform(rect);
+    this.tf = tf;
 
-    this.#drawGrid(tf, rect, c);
+    // The grid, axes, anchors and reference points change only with the view, the size or the
+    // geometry: they are drawn once into an offscreen canvas and copied in each frame.
+    const key = [W, H, this.dpr, u, this.view.zoom, tf.centre.cx, tf.centre.cy, this.geometryVersion, this.colorsVersion].join('|');
+    if (key !== this.staticKey) {
+      this.staticKey = key;
+      const sc = this.staticCanvas || (this.staticCanvas = document.createElement('canvas'));
+      sc.width = this.canvas.width;
+      sc.height = this.canvas.height;
+      const main = this.ctx;
+      this.ctx = sc.getContext('2d');
+      try {
+        this.ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+        this.ctx.fillStyle = c.bg;
+        this.ctx.fillRect(0, 0, W, H);
+        this.#drawGrid(tf, rect, c);
+        this.ctx.save();
+        this.ctx.beginPath();
+        this.ctx.rect(rect.x, rect.y, rect.w, rect.h);
+        this.ctx.clip();
+        this.#drawReferencePoints(tf, c);
+        this.#drawAnchors(tf, c);
+        this.ctx.restore();
+      } finally {
+        this.ctx = main;
+      }
+    }
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.drawImage(this.staticCanvas, 0, 0);
+    ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
     ctx.save();
     ctx.beginPath();
     ctx.rect(rect.x, rect.y, rect.w, rect.h);
     ctx.clip();
-    this.#drawReferencePoints(tf, c);
-    this.#drawAnchors(tf, c);
     this.#drawFixes(tf, c);
     ctx.restore();
     if (this.stale && this.state.tags.size > 0) {
@@ -144,6 +317,19 @@ export class PlanView {
       ctx.fillStyle = c.text;
       ctx.fillText('not live: last known positions', rect.x + rect.w - 8 * this.u, rect.y + 8 * this.u);
     }
+  }
+
+  // The auto-fit box, zoomed and re-centred by the user's view.
+  #viewTransform(rect) {
+    const fit = fitBox([...this.anchors, ...this.refPoints]);
+    const v = this.view;
+    const cx = v.cx ?? (fit.minX + fit.maxX) / 2, cy = v.cy ?? (fit.minY + fit.maxY) / 2;
+    const hx = (fit.maxX - fit.minX) / 2 / v.zoom, hy = (fit.maxY - fit.minY) / 2 / v.zoom;
+    const tf = makeTransform({ minX: cx - hx, maxX: cx + hx, minY: cy - hy, maxY: cy + hy }, rect);
+    const px0 = rect.x + rect.w / 2, py0 = rect.y + rect.h / 2;
+    tf.centre = { cx, cy };
+    tf.toWorld = (px, py) => [cx + (px - px0) / tf.scale, cy - (py - py0) / tf.scale];
+    return tf;
   }
 
   #drawGrid(tf, rect, c) {
@@ -249,65 +435,71 @@ export class PlanView {
     const tags = [...this.state.tags.entries()];
     // Trails first so that every marker sits on top of every trail.
     if (this.layers.trails) {
-      for (const [, entry] of tags) {
-        for (const s of SOURCES) {
-          if (!this.layers[s] || !entry[s]) continue;
-          this.#drawTrail(tf, entry[s].trail, s === 'uwb' ? c.uwb : c.fused, s);
-        }
+      for (const s of SOURCES) {
+        if (!this.layers[s]) continue;
+        const trails = [];
+        for (const [, entry] of tags) if (entry[s] && entry[s].trail.length >= 2) trails.push(entry[s].trail);
+        this.#drawTrails(tf, trails, s === 'uwb' ? c.uwb : c.fused, s);
       }
     }
+    const labels = tags.length > 1;
     for (const [tag, entry] of tags) {
       const f = entry.fused && this.layers.fused ? entry.fused.last : null;
       const u = entry.uwb && this.layers.uwb ? entry.uwb.last : null;
-      if (f && this.layers.ellipse) this.#drawEllipse(tf, f, c.fused);
-      if (u) this.#drawUwbMarker(tf, u, c);
-      if (f) this.#drawFusedMarker(tf, f, c);
+      const stale = [entry.fused, entry.uwb].filter(Boolean).every((tr) => this.#isStale(tr));
+      if (f && this.layers.ellipse && !stale) this.#drawEllipse(tf, f, c.fused);
+      if (u) this.#drawUwbMarker(tf, u, c, stale);
+      if (f) this.#drawFusedMarker(tf, f, c, stale);
       const lead = f || u;
-      if (lead && tags.length > 1) {
+      if (lead && (labels || stale)) {
         const [px, py] = tf.toPx(lead.x, lead.y);
         ctx.font = this.#font(12, 600);
         ctx.textAlign = 'left';
         ctx.textBaseline = 'bottom';
         ctx.fillStyle = c.text;
-        ctx.fillText(tag, px + 10 * this.u, py - 8 * this.u);
+        ctx.fillText(stale ? `${labels ? `${tag} ` : ''}stale` : tag, px + 10 * this.u, py - 8 * this.u);
       }
     }
   }
 
-  #drawTrail(tf, trail, color, source) {
+  // All trails of one source, faded with age: each point (UWB) or segment (fused) goes into one of
+  // TRAIL_BUCKETS opacity buckets by its age within its own trail, and each bucket is one path for
+  // every tag together, so a frame costs TRAIL_BUCKETS strokes and opacity changes per source however many tags there are.
+  #drawTrails(tf, trails, color, source) {
     const { ctx } = this;
-    if (trail.length < 2) return;
-    const tEnd = trail[trail.length - 1].t;
-    const tStart = trail[0].t;
-    const span = Math.max(1e-6, tEnd - tStart);
-    if (source === 'fused') {
-      // A line that fades with age: each segment goes into one of a few opacity buckets by the
-      // age of its newer end, one stroke per bucket.
-      const BUCKETS = 5;
-      ctx.strokeStyle = color;
-      ctx.lineWidth = 2;
-      ctx.lineCap = 'round';
-      for (let k = 0; k < BUCKETS; k++) {
-        ctx.globalAlpha = 0.12 + (0.6 * (k + 1)) / BUCKETS;
-        ctx.beginPath();
-        for (let i = 1; i < trail.length; i++) {
-          const bucket = Math.min(BUCKETS - 1, Math.floor(((trail[i].t - tStart) / span) * BUCKETS));
-          if (bucket !== k) continue;
-          const [x0, y0] = tf.toPx(trail[i - 1].x, trail[i - 1].y);
-          const [x1, y1] = tf.toPx(trail[i].x, trail[i].y);
-          ctx.moveTo(x0, y0);
-          ctx.lineTo(x1, y1);
+    if (trails.length === 0) return;
+    const B = TRAIL_BUCKETS;
+    const bucketOf = (trail, i) => {
+      const t0 = trail[0].t, span = Math.max(1e-6, trail[trail.length - 1].t - t0);
+      return Math.min(B - 1, Math.floor(((trail[i].t - t0) / span) * B));
+    };
+    ctx.strokeStyle = color;
+    ctx.fillStyle = color;
+    ctx.lineWidth = 2;
+    ctx.lineJoin = 'round';
+    for (let k = 0; k < B; k++) {
+      ctx.globalAlpha = source === 'fused' ? 0.12 + (0.6 * (k + 1)) / B : 0.15 + (0.5 * (k + 0.5)) / B;
+      ctx.beginPath();
+      for (const trail of trails) {
+        if (source === 'fused') {
+          // Buckets follow time, so a bucket is one contiguous run of segments: one polyline.
+          let open = false;
+          for (let i = 1; i < trail.length; i++) {
+            if (bucketOf(trail, i) !== k) { if (open) break; continue; }
+            if (!open) { const [x0, y0] = tf.toPx(trail[i - 1].x, trail[i - 1].y); ctx.moveTo(x0, y0); open = true; }
+            const [x1, y1] = tf.toPx(trail[i].x, trail[i].y);
+            ctx.lineTo(x1, y1);
+          }
+        } else {
+          // UWB-only fixes are noisy single solutions: dots, not a connected line.
+          for (let i = 0; i < trail.length; i++) {
+            if (bucketOf(trail, i) !== k) continue;
+            const [px, py] = tf.toPx(trail[i].x, trail[i].y);
+            ctx.fillRect(px - 1.5, py - 1.5, 3, 3); // the fast path: no anti-aliased path to fill
+          }
         }
-        ctx.stroke();
       }
-    } else {
-      // UWB-only fixes are noisy single solutions: dots, not a connected line.
-      ctx.fillStyle = color;
-      for (const p of trail) {
-        ctx.globalAlpha = 0.15 + 0.5 * ((p.t - tStart) / span);
-        const [px, py] = tf.toPx(p.x, p.y);
-        ctx.fillRect(px - 1.5, py - 1.5, 3, 3);
-      }
+      if (source === 'fused') ctx.stroke();
     }
     ctx.globalAlpha = 1;
   }
@@ -332,13 +524,22 @@ export class PlanView {
   }
 
   // UWB-only: a diamond.
-  #drawUwbMarker(tf, f, c) {
+  // Stale markers are hollow: the outline in the source colour, no fill.
+  #drawUwbMarker(tf, f, c, stale) {
     const { ctx } = this;
     const [px, py] = tf.toPx(f.x, f.y);
     const r = 7 * this.u;
     ctx.beginPath();
     ctx.moveTo(px, py - r); ctx.lineTo(px + r, py); ctx.lineTo(px, py + r); ctx.lineTo(px - r, py);
     ctx.closePath();
+    if (stale) {
+      ctx.lineWidth = 2;
+      ctx.strokeStyle = c.uwb;
+      ctx.setLineDash([3, 2]);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      return;
+    }
     ctx.fillStyle = c.uwb;
     ctx.fill();
     ctx.lineWidth = 1.5;
@@ -347,11 +548,19 @@ export class PlanView {
   }
 
   // EKF fused: a disc.
-  #drawFusedMarker(tf, f, c) {
+  #drawFusedMarker(tf, f, c, stale) {
     const { ctx } = this;
     const [px, py] = tf.toPx(f.x, f.y);
     ctx.beginPath();
     ctx.arc(px, py, 7 * this.u, 0, 2 * Math.PI);
+    if (stale) {
+      ctx.lineWidth = 2;
+      ctx.strokeStyle = c.fused;
+      ctx.setLineDash([3, 2]);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      return;
+    }
     ctx.fillStyle = c.fused;
     ctx.fill();
     ctx.lineWidth = 2;
