@@ -17,7 +17,7 @@ namespace {
 
 constexpr const char* kForms =
     "expected serial:DEVICE[?baud=N&bits=5..8&parity=none|odd|even|mark|space&stop=1|2&flow=none|xonxoff|"
-    "rtscts|dtrdsr], tcp://HOST:PORT, file:PATH[?rate=BYTES_PER_S] or stdin";
+    "rtscts|dtrdsr], tcp://HOST:PORT, file:PATH[?rate=BYTES_PER_S | ?pace=device[&speed=X]] or stdin";
 
 [[noreturn]] void fail(const std::string& text, const std::string& why) {
   throw TransportError("transport '" + text + "': " + why);
@@ -101,14 +101,30 @@ TransportSpec parse_file(const std::string& text, std::string_view rest) {
   spec.file.path = std::string(rest.substr(0, q));
   if (spec.file.path.empty()) fail(text, "no path: write file:PATH");
   if (q == std::string_view::npos) return spec;
+  bool speed_given = false;
   for (const auto& [key, value] : split_query(text, rest.substr(q + 1))) {
-    if (key != "rate") fail(text, "unknown file option '" + key + "' (accepted: rate)");
-    double r = 0;
-    auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), r);
-    if (ec != std::errc() || end != value.data() + value.size() || !std::isfinite(r) || r <= 0 || r > 1e9)
-      fail(text, "rate must be bytes per second, a number above 0 and at most 1e9, got '" + value + "'");
-    spec.file.rate_bytes_per_s = r;
+    auto number = [&](double max, const char* what) {
+      double r = 0;
+      auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), r);
+      if (ec != std::errc() || end != value.data() + value.size() || !std::isfinite(r) || r <= 0 || r > max)
+        fail(text, key + " must be " + what + ", got '" + value + "'");
+      return r;
+    };
+    if (key == "rate") {
+      spec.file.rate_bytes_per_s = number(1e9, "bytes per second, a number above 0 and at most 1e9");
+    } else if (key == "pace") {
+      if (value != "device") fail(text, "pace must be 'device' (play at the pace of the messages' own timestamps), got '" + value + "'");
+      spec.file.pace_by_device_time = true;
+    } else if (key == "speed") {
+      spec.file.pace_speed = number(1000, "a factor above 0 and at most 1000 (2 = twice real time)");
+      speed_given = true;
+    } else {
+      fail(text, "unknown file option '" + key + "' (accepted: rate, pace, speed)");
+    }
   }
+  if (spec.file.pace_by_device_time && spec.file.rate_bytes_per_s > 0)
+    fail(text, "give either rate= (a byte rate) or pace=device (the messages' timestamps), not both");
+  if (speed_given && !spec.file.pace_by_device_time) fail(text, "speed= goes with pace=device");
   return spec;
 }
 

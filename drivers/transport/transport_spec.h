@@ -3,6 +3,8 @@
 //   serial:/dev/ttyACM0?baud=115200&bits=8&parity=none&stop=1&flow=none
 //   tcp://HOST:PORT                       (ser2net and other serial-over-IP gateways)
 //   file:PATH[?rate=BYTES_PER_S]          (raw device bytes; no rate = as fast as possible)
+//   file:PATH?pace=device[&speed=X]       (each message released at its own device timestamp,
+//                                          X times real time; the live source does the pacing)
 //   stdin
 // Errors (TransportError) name the part that is wrong and say what is accepted.
 #include <cstdint>
@@ -34,6 +36,10 @@ struct TcpSettings {
 struct FileSettings {
   std::string path;
   double rate_bytes_per_s = 0;  // 0 = as fast as the reader takes them
+  // Released at the pace of the messages' own timestamps (the parser's device time): the bytes
+  // are read at once, the source (server/pipeline/device_pacer.h) holds each message until due.
+  bool pace_by_device_time = false;
+  double pace_speed = 1.0;  // device seconds per wall-clock second
 };
 
 struct TransportSpec {

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include "drivers/recording/jsonl_reader.h"
@@ -12,6 +13,7 @@
 #include "server/cli/commands.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
+#include "server/pipeline/imu_files.h"
 #include "server/store/fixes_csv.h"
 
 namespace uwbfuse::cli {
@@ -20,7 +22,18 @@ int run_replay(std::vector<std::string> argv) {
   Args args(std::move(argv));
   const std::string in_path = args.take_required("in");
   const std::string out_path = args.take_required("out");
+  // IMU calibration and noise files, as `serve` takes them (docs/configuration.md).
+  const std::optional<std::string> calib_dir = args.take("calib-dir");
+  const std::optional<std::string> noise = args.take("noise");
   args.finish();
+  fusion::EngineConfig engine_config;
+  std::optional<fusion::calibration::ImuCalibration> calibration;
+  try {
+    if (noise) engine_config = pipeline::engine_config_with_noise(pipeline::split_file_list(*noise, "--noise"));
+    if (calib_dir) calibration = pipeline::load_calibration_dir(*calib_dir);
+  } catch (const pipeline::ConfigError& e) {
+    throw UsageError(e.what());
+  }
 
   std::ifstream in(in_path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open the recording " + in_path + ": check the path (--in)");
@@ -37,7 +50,8 @@ int run_replay(std::vector<std::string> argv) {
                    static_cast<unsigned long long>(e.line), e.message.c_str());
   });
 
-  pipeline::FusionStage stage;
+  pipeline::FusionStage stage(engine_config);
+  if (calibration) stage.set_imu_calibration(*calibration);
   std::string buf;
   buf.reserve(1 << 21);
   server::store::append_csv_header(buf, server::store::kReplayColumns);

@@ -16,6 +16,7 @@
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
 #include "server/http/http_server.h"
+#include "server/pipeline/imu_files.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
 #include "server/pipeline/sim_run.h"
@@ -112,7 +113,20 @@ int run_serve(std::vector<std::string> argv) {
   const std::vector<std::string> imu_options = take_repeated(argv, "imu");
   Args args(std::move(argv));
   const std::optional<std::string> config_path = args.take("config");
-  const std::optional<pipeline::LiveConfig> live_config = live_config_from(config_path, uwb_options, imu_options);
+  std::optional<pipeline::LiveConfig> live_config = live_config_from(config_path, uwb_options, imu_options);
+  // ---- IMU calibration and noise files (docs/configuration.md, docs/imu-calibration.md) ----
+  {
+    const std::optional<std::string> calib_dir = args.take("calib-dir");
+    const std::optional<std::string> noise = args.take("noise");
+    if ((calib_dir || noise) && !live_config)
+      throw UsageError("--calib-dir and --noise are for live IMU sources (--config, --imu); the simulator's IMU needs neither");
+    if (calib_dir) pipeline::set_default_calibration_dir(*live_config, *calib_dir);
+    try {
+      if (noise) live_config->noise = pipeline::split_file_list(*noise, "--noise");
+    } catch (const pipeline::ConfigError& e) {
+      throw UsageError(e.what());
+    }
+  }
   const std::optional<std::string> listen_option = args.take("listen");
   const std::optional<std::string> db_option = args.take("db");
   const ListenAddress listen = parse_listen(
@@ -188,6 +202,18 @@ int run_serve(std::vector<std::string> argv) {
     return h;
   };
   server::api::RestApi api(store, health);
+  // An admin's anchor or reference-point edit reaches the running engines (the store is written
+  // first; the run's thread switches at its next loop, see server/pipeline/geometry_mailbox.h).
+  api.set_anchors_listener([&](const std::vector<drivers::AnchorPosition>& anchors) {
+    if (live_run) live_run->post_anchors(anchors);
+    else if (sim_run) sim_run->post_anchors(anchors);
+  });
+  api.set_reference_points_listener([&](const std::vector<server::store::StoredReferencePoint>& stored) {
+    std::vector<pipeline::ReferencePointRef> refs;
+    for (const auto& p : stored) refs.push_back({p.id, p.point.p});
+    if (live_run) live_run->post_reference_points(std::move(refs));
+    else if (sim_run) sim_run->post_reference_points(std::move(refs));
+  });
 
   server::http::HttpServerOptions http_options;
   http_options.host = listen.host;

@@ -9,6 +9,7 @@ add_library(uwbfuse_pipeline STATIC
   live_config.cpp
   source_device.cpp
   live_source.cpp
-  live_run.cpp)
+  live_run.cpp
+  imu_files.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads)

@@ -34,10 +34,13 @@ int FusionStage::anchor_index(const std::string& id) const {
 
 FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
   auto it = tags_.find(tag);
-  if (it == tags_.end())
+  if (it == tags_.end()) {
+    std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
+    if (const auto c = calibrations_.find(tag); c != calibrations_.end()) calibration = c->second;
     it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config_),
-                                     -std::numeric_limits<double>::infinity()})
+                                     -std::numeric_limits<double>::infinity(), calibration})
              .first;
+  }
   return it->second;
 }
 
@@ -82,7 +85,8 @@ fusion::FixBatch FusionStage::on_imu(const drivers::ImuReport& m) {
   }
   s.last_t = m.t;
   ++counters_.imu_samples;
-  return s.engine.add_imu(fusion::ImuSample{m.t, m.acc, m.gyro});
+  const fusion::ImuSample raw{m.t, m.acc, m.gyro};
+  return s.engine.add_imu(s.calibration ? s.calibration->apply(raw) : raw);
 }
 
 }  // namespace uwbfuse::pipeline

@@ -4,10 +4,12 @@
 // fixes for the same measurements.
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "drivers/measurement.h"
+#include "fusion/calibration/imu_calibration.h"
 #include "fusion/engine/tag_engine.h"
 
 namespace uwbfuse::pipeline {
@@ -25,6 +27,15 @@ struct FusionCounters {
 class FusionStage {
  public:
   explicit FusionStage(fusion::EngineConfig config = {});
+
+  // The IMU calibration X' = T*K*(X - B) applied to every sample of `tag` before its engine sees
+  // it (docs/imu-calibration.md); the one without a tag applies to every tag that has none.
+  // Before the first measurement (engines pick theirs up when they are made).
+  void set_imu_calibration(const fusion::calibration::ImuCalibration& c) { default_calibration_ = c; }
+  void set_imu_calibration(const std::string& tag, const fusion::calibration::ImuCalibration& c) {
+    calibrations_[tag] = c;
+  }
+  const fusion::EngineConfig& engine_config() const { return config_; }
 
   // Replaces the anchor set (engines restart: their state refers to the old geometry).
   void set_anchors(const std::vector<drivers::AnchorPosition>& anchors);
@@ -58,6 +69,7 @@ class FusionStage {
   struct TagState {
     fusion::TagEngine engine;
     double last_t;
+    std::optional<fusion::calibration::ImuCalibration> calibration;  // looked up once, not per sample
   };
 
   fusion::FixBatch on_ranges(const drivers::RangeReport& r);
@@ -70,6 +82,8 @@ class FusionStage {
   std::vector<drivers::AnchorPosition> anchors_;
   std::vector<fusion::Vec3> anchor_positions_;
   std::map<std::string, TagState, std::less<>> tags_;
+  std::optional<fusion::calibration::ImuCalibration> default_calibration_;
+  std::map<std::string, fusion::calibration::ImuCalibration, std::less<>> calibrations_;
   FusionCounters counters_;
 };
 

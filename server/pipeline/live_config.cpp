@@ -1,7 +1,9 @@
 #include "server/pipeline/live_config.h"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -141,11 +143,16 @@ void check_source(const SourceConfig& s, const std::string& field) {
   check_id(s.name, field + ".name");
   if (!drivers::find_parser_info(s.parser))
     fail(field + ".parser", "unknown parser \"" + s.parser + "\" (accepted: " + known_parsers() + ")");
+  drivers::transport::TransportSpec spec;
   try {
-    drivers::transport::parse_transport_spec(s.transport);
+    spec = drivers::transport::parse_transport_spec(s.transport);
   } catch (const drivers::transport::TransportError& e) {
     fail(field + ".transport", e.what());
   }
+  if (spec.kind == drivers::transport::TransportSpec::Kind::File && spec.file.pace_by_device_time &&
+      drivers::find_parser_info(s.parser)->time == drivers::TimeBase::Arrival)
+    fail(field + ".transport", "pace=device needs messages with their own timestamps, and " + s.parser +
+                                   " sends none: use ?rate=BYTES_PER_S instead");
   check_id(s.tag, field + ".tag");
   const SourceRole parser_role = role_of_parser(s.parser);
   if (s.role != SourceRole::Any && parser_role != SourceRole::Any && s.role != parser_role)
@@ -153,6 +160,21 @@ void check_source(const SourceConfig& s, const std::string& field) {
                     to_string(parser_role));
   if (s.rate_hz != 0 && s.parser != "sc-ahrs-100d2")
     fail(field + ".rate_hz", "only the sc-ahrs-100d2 parser can set its output rate");
+  if (s.acc_calib.empty() != s.gyro_calib.empty())
+    fail(field + ".calibration", "give both the accelerometer and the gyroscope file (or a folder holding acc.calib and gyro.calib)");
+  if (!s.acc_calib.empty() && !is_imu_parser(s.parser))
+    fail(field + ".calibration", "only IMU sources (sc-ahrs-100d2, witmotion) take a calibration");
+}
+
+bool is_imu_parser(const std::string& parser) { return role_of_parser(parser) == SourceRole::Imu; }
+
+void set_default_calibration_dir(LiveConfig& c, const std::string& dir) {
+  const std::filesystem::path d(dir);
+  for (auto& s : c.sources)
+    if (is_imu_parser(s.parser) && s.acc_calib.empty()) {
+      s.acc_calib = (d / "acc.calib").string();
+      s.gyro_calib = (d / "gyro.calib").string();
+    }
 }
 
 void check_live_config(const LiveConfig& c, const std::string& origin) {
@@ -165,11 +187,18 @@ void check_live_config(const LiveConfig& c, const std::string& origin) {
   if (tags.size() != c.tags.size()) fail(pre + "tags", "a tag id is given twice");
   if (c.sources.empty()) fail(pre + "sources", "at least one source is needed (or run without a configuration for the simulator)");
   std::set<std::string> names;
+  std::map<std::string, std::pair<std::string, std::string>> calibration_of_tag;  // one IMU calibration per tag
   for (std::size_t i = 0; i < c.sources.size(); ++i) {
     const auto& s = c.sources[i];
     const std::string field = pre + "sources[" + std::to_string(i) + "]";
     check_source(s, field);
     if (!names.insert(s.name).second) fail(field + ".name", "\"" + s.name + "\" is used by another source");
+    if (is_imu_parser(s.parser)) {
+      const auto files = std::make_pair(s.acc_calib, s.gyro_calib);
+      const auto [it, fresh] = calibration_of_tag.emplace(s.tag, files);
+      if (!fresh && it->second != files)
+        fail(field + ".calibration", "tag " + s.tag + " already has an IMU with another calibration; one calibration per tag");
+    }
     const bool uses_tag = s.parser == "sc-ahrs-100d2" || s.parser == "witmotion" || s.parser == "dwm1001";
     if (uses_tag && !tags.count(s.tag)) {
       std::string list;
@@ -183,7 +212,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   const std::string pre = origin.empty() ? "" : origin + ": ";
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
-                                                             "reconnect", "queue", "reorder", "listen", "db"});
+                                                             "reconnect", "queue", "reorder", "listen", "db", "noise"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
   if (top.has("anchors")) {
@@ -227,7 +256,8 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     const json& list = top.array("sources");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const std::string path = at_top("sources[" + std::to_string(i) + "]");
-      const Fields f(list[i], path, {"name", "parser", "transport", "tag", "rate_hz", "min_latency_s"});
+      const Fields f(list[i], path, {"name", "parser", "transport", "tag", "rate_hz", "min_latency_s", "calibration",
+                                     "silent_after_s"});
       SourceConfig s;
       s.parser = f.text("parser", "", true);
       s.transport = f.text("transport", "", true);
@@ -237,6 +267,23 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
       s.tag = f.text("tag", "T0");
       s.rate_hz = static_cast<int>(f.integer("rate_hz", 0, 1, 100));
       s.min_latency_s = f.number("min_latency_s", 0.0, 0.0, 1.0);
+      s.silent_after_s = f.number("silent_after_s", s.silent_after_s, 0.0, 3600.0);
+      if (f.has("calibration")) {
+        const json& v = f.at("calibration");
+        if (v.is_string() && !v.get<std::string>().empty()) {
+          const std::filesystem::path d(v.get<std::string>());
+          s.acc_calib = (d / "acc.calib").string();
+          s.gyro_calib = (d / "gyro.calib").string();
+        } else if (v.is_object()) {
+          const Fields cf(v, f.field("calibration"), {"acc", "gyro"});
+          s.acc_calib = cf.text("acc", "", true);
+          s.gyro_calib = cf.text("gyro", "", true);
+          if (s.acc_calib.empty() || s.gyro_calib.empty()) fail(cf.field("acc"), "file names must not be empty");
+        } else {
+          fail(f.field("calibration"), "expected a folder holding acc.calib and gyro.calib, or {\"acc\": FILE, \"gyro\": FILE}");
+        }
+        if (!is_imu_parser(s.parser)) fail(f.field("calibration"), "only IMU sources (sc-ahrs-100d2, witmotion) take a calibration");
+      }
       c.sources.push_back(s);
     }
   }
@@ -255,6 +302,20 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     c.reorder_capacity = static_cast<std::size_t>(f.integer("capacity", static_cast<long>(c.reorder_capacity), 16, 1 << 20));
     c.reorder_window_s = f.number("window_s", c.reorder_window_s, 0.0, 5.0);
   }
+  if (top.has("noise")) {
+    const json& v = top.at("noise");
+    if (v.is_string() && !v.get<std::string>().empty()) {
+      c.noise = {v.get<std::string>()};
+    } else if (v.is_array()) {
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!v[i].is_string() || v[i].get<std::string>().empty())
+          fail(at_top("noise[" + std::to_string(i) + "]"), "expected a file name (the JSON of `uwbfuse allan --out-json`)");
+        c.noise.push_back(v[i].get<std::string>());
+      }
+    } else {
+      fail(at_top("noise"), "expected a file name or a list of them (the JSON of `uwbfuse allan --out-json`)");
+    }
+  }
   if (top.has("listen")) c.listen = top.text("listen", "");
   if (top.has("db")) c.db = top.text("db", "");
   return c;
@@ -269,7 +330,17 @@ LiveConfig load_live_config(const std::string& path) {
   } catch (const json::parse_error& e) {
     throw ConfigError(path + ": not valid JSON: " + e.what());
   }
-  return parse_live_config(doc, path);
+  LiveConfig c = parse_live_config(doc, path);
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  auto resolve = [&folder](std::string& p) {
+    if (!p.empty() && std::filesystem::path(p).is_relative()) p = (folder / p).string();
+  };
+  for (auto& s : c.sources) {
+    resolve(s.acc_calib);
+    resolve(s.gyro_calib);
+  }
+  for (auto& n : c.noise) resolve(n);
+  return c;
 }
 
 nlohmann::json to_json(const LiveConfig& c) {
@@ -287,6 +358,8 @@ nlohmann::json to_json(const LiveConfig& c) {
     json j = {{"name", s.name}, {"parser", s.parser}, {"transport", s.transport}, {"tag", s.tag},
               {"min_latency_s", s.min_latency_s}};
     if (s.rate_hz > 0) j["rate_hz"] = s.rate_hz;
+    if (!s.acc_calib.empty()) j["calibration"] = {{"acc", s.acc_calib}, {"gyro", s.gyro_calib}};
+    j["silent_after_s"] = s.silent_after_s;
     doc["sources"].push_back(j);
   }
   doc["reconnect"] = {{"initial_s", c.reconnect.initial_s}, {"max_s", c.reconnect.max_s}, {"factor", c.reconnect.factor}};
@@ -294,6 +367,7 @@ nlohmann::json to_json(const LiveConfig& c) {
   doc["reorder"] = {{"capacity", c.reorder_capacity}, {"window_s", c.reorder_window_s}};
   if (c.listen) doc["listen"] = *c.listen;
   if (c.db) doc["db"] = *c.db;
+  if (!c.noise.empty()) doc["noise"] = c.noise;
   return doc;
 }
 

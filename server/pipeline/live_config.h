@@ -29,6 +29,12 @@ struct SourceConfig {
   int rate_hz = 0;         // sc-ahrs-100d2: output rate to set on connect, Hz (0 = leave as is)
   double min_latency_s = 0.0;  // known minimum device->PC latency, subtracted by the clock aligner
   SourceRole role = SourceRole::Any;
+  // IMU parsers: the `calibrate-imu` files applied to this device's samples (both or neither;
+  // "calibration": "DIR" names DIR/acc.calib and DIR/gyro.calib). Empty = uncalibrated.
+  std::string acc_calib, gyro_calib;
+  // Connected but no byte for this long (s): the source is `silent`; TCP and serial sources are
+  // then reconnected after as long again (a half-open connection never recovers). 0 = never.
+  double silent_after_s = 5.0;
 };
 
 struct NamedPoint {
@@ -47,15 +53,24 @@ struct LiveConfig {
   double reorder_window_s = 0.1;         // how long a measurement waits for older ones, s
   std::optional<std::string> listen;     // "127.0.0.1:8080"; --listen wins
   std::optional<std::string> db;         // database path; --db wins
+  // `allan --out-json` files whose densities replace the EKF's process noise, in order (say, one
+  // for the gyroscope, one for the accelerometer). Empty = the built-in (paper) noise.
+  std::vector<std::string> noise;
 };
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each
 // field; call check_live_config on the result once any command-line sources are added.
 LiveConfig parse_live_config(const nlohmann::json& doc, const std::string& origin);
 // Reads and parses a file. Throws ConfigError (unreadable file, bad JSON with its line, bad field).
+// Relative calibration and noise paths are taken relative to the file's folder.
 LiveConfig load_live_config(const std::string& path);
 // The defaults above, with the reference experiment's anchors and points.
 LiveConfig default_live_config();
+
+// `serve --calib-dir DIR`: DIR/acc.calib and DIR/gyro.calib for every IMU source without its own.
+void set_default_calibration_dir(LiveConfig& c, const std::string& dir);
+// True for the parsers of IMUs (their samples are calibrated).
+bool is_imu_parser(const std::string& parser);
 
 // "trek1000@serial:/dev/ttyACM0" for `--uwb` / `--imu`. The name is role + index ("uwb0").
 SourceConfig parse_source_option(const std::string& text, SourceRole role, int index);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "drivers/recording/jsonl_writer.h"
+#include "server/pipeline/imu_files.h"
 #include "server/pipeline/measurement_fields.h"
 #include "server/pipeline/reference_tracker.h"
 
@@ -15,7 +16,12 @@ nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 }  // namespace
 
 LiveRun::LiveRun(LiveConfig config)
-    : config_(std::move(config)), queue_(config_.queue_capacity, static_cast<int>(config_.sources.size())) {
+    : config_(std::move(config)),
+      engine_config_(engine_config_with_noise(config_.noise)),
+      queue_(config_.queue_capacity, static_cast<int>(config_.sources.size())) {
+  for (const auto& s : config_.sources)
+    if (!s.acc_calib.empty() && !calibrations_.count(s.tag))
+      calibrations_.emplace(s.tag, load_calibration_files(s.acc_calib, s.gyro_calib));
   for (std::size_t i = 0; i < config_.sources.size(); ++i)
     sources_.push_back(std::make_unique<LiveSource>(config_.sources[i], static_cast<int>(i), queue_, clock_, config_.reconnect));
 }
@@ -44,7 +50,8 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
   for (std::size_t i = 0; i < point_ids.size() && i < config_.reference_points.size(); ++i)
     refs.push_back({point_ids[i], config_.reference_points[i].p});
   ReferenceTracker tracker(std::move(refs));
-  FusionStage stage;
+  FusionStage stage(engine_config_);
+  for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
   FixFanout fanout(run_id, tracker, std::move(sinks));
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 
@@ -66,10 +73,26 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
     fusion_counters_ = stage.counters();
     reorder_counters_ = reorder.counters();
   };
+  // An admin's new geometry: the anchors are recorded as announcements (so the recording shows
+  // when they changed) and replace the engine's set as a whole.
+  auto apply_geometry = [&] {
+    GeometryChange change = geometry_.take();
+    if (change.anchors) {
+      for (const auto& a : *change.anchors)
+        if (record) {
+          line.clear();
+          const drivers::Measurement m{a};
+          if (drivers::format_jsonl(m, line)) record(clock_.now_s(), kind_of(m), tag_of(m), line);
+        }
+      stage.set_anchors(*change.anchors);
+    }
+    if (change.points) tracker.set_points(std::move(*change.points));
+  };
   QueuedMeasurement q;
   auto last_publish = std::chrono::steady_clock::now();
   for (;;) {
     // Short pops: due measurements leave the reorder buffer on time even when nothing arrives.
+    if (geometry_.pending()) apply_geometry();
     const bool got = queue_.pop(q, std::chrono::milliseconds(10));
     if (got) reorder.push(std::move(q), process);
     reorder.release_due(clock_.now_s(), process);
@@ -110,6 +133,9 @@ nlohmann::json LiveRun::sources_health() const {
                    {"failed_attempts", s.failed_attempts},
                    {"write_errors", s.write_errors},
                    {"clock_resets", s.clock_resets},
+                   {"silent_after_s", c.silent_after_s},
+                   {"silences", s.silences},
+                   {"silent_reconnects", s.silent_reconnects},
                    {"last_error", s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error)},
                    {"last_byte_age_s", number_or_null(s.last_byte_age_s)}});
   }
@@ -118,6 +144,7 @@ nlohmann::json LiveRun::sources_health() const {
 
 nlohmann::json LiveRun::pipeline_health() const {
   const QueueCounters q = queue_.counters();
+  const GeometryCounters g = geometry_.counters();
   FusionCounters f;
   ReorderCounters r;
   {
@@ -129,6 +156,7 @@ nlohmann::json LiveRun::pipeline_health() const {
                      {"dropped_imu", q.dropped_imu}, {"dropped_other", q.dropped_other}}},
           {"reorder", {{"waiting", r.waiting}, {"capacity", r.capacity}, {"window_s", config_.reorder_window_s},
                        {"forced", r.forced}, {"late", r.late}}},
+          {"geometry", {{"anchor_sets", g.anchor_sets}, {"point_sets", g.point_sets}, {"superseded", g.superseded}}},
           {"fusion", {{"range_epochs", f.range_epochs}, {"imu_samples", f.imu_samples}, {"fixes", f.fixes},
                       {"unknown_anchor", f.unknown_anchor}, {"out_of_order", f.out_of_order},
                       {"raw_ranges_skipped", f.raw_ranges_skipped}}}};

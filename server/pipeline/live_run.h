@@ -5,6 +5,7 @@
 // steady_clock seconds since the LiveRun was made.
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -13,6 +14,7 @@
 
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
+#include "server/pipeline/geometry_mailbox.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_source.h"
 #include "server/pipeline/measurement_queue.h"
@@ -23,7 +25,8 @@ namespace uwbfuse::pipeline {
 
 class LiveRun {
  public:
-  // Throws ConfigError when a source cannot be built (unknown parser, bad transport).
+  // Throws ConfigError when a source cannot be built (unknown parser, bad transport) or a
+  // calibration or noise file cannot be used (server/pipeline/imu_files.h).
   explicit LiveRun(LiveConfig config);
   ~LiveRun();  // stops everything
   LiveRun(const LiveRun&) = delete;
@@ -39,6 +42,14 @@ class LiveRun {
   // made before it returns has reached the sinks. Idempotent.
   void stop();
 
+  // An admin changed the anchors / reference points (REST): the fusion thread switches to them
+  // at its next loop (engines restart on the new geometry). Thread-safe, never blocks for long.
+  void post_anchors(std::vector<drivers::AnchorPosition> anchors) { geometry_.post_anchors(std::move(anchors)); }
+  void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
+
+  // The engine's configuration (with the noise files applied).
+  const fusion::EngineConfig& engine_config() const { return engine_config_; }
+
   // Per source: state, counters, rates (see docs/configuration.md). Thread-safe.
   nlohmann::json sources_health() const;
   // The queue, the reorder buffer and the engine's drop counters. Thread-safe.
@@ -48,6 +59,9 @@ class LiveRun {
   void fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
 
   LiveConfig config_;
+  fusion::EngineConfig engine_config_;
+  std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
+  GeometryMailbox geometry_;
   RunClock clock_;
   MeasurementQueue queue_;
   std::vector<std::unique_ptr<LiveSource>> sources_;

@@ -6,6 +6,7 @@
 
 #include "drivers/recording/jsonl_reader.h"
 #include "drivers/transport/transport_spec.h"
+#include "server/pipeline/measurement_fields.h"
 
 namespace uwbfuse::pipeline {
 
@@ -15,6 +16,7 @@ const char* to_string(SourceState s) {
   switch (s) {
     case SourceState::Connecting: return "connecting";
     case SourceState::Running: return "running";
+    case SourceState::Silent: return "silent";
     case SourceState::Disconnected: return "disconnected";
     case SourceState::BackingOff: return "backing-off";
     case SourceState::Finished: return "finished";
@@ -46,6 +48,13 @@ LiveSource::LiveSource(SourceConfig config, int index, MeasurementQueue& queue, 
       info_(source_parser_info(config_)),
       aligner_(aligner_config(info_, config_)),
       plan_(connect_plan(config_)) {
+  try {
+    const tp::TransportSpec spec = tp::parse_transport_spec(config_.transport);
+    if (spec.kind == tp::TransportSpec::Kind::File && spec.file.pace_by_device_time)
+      pacer_.emplace(spec.file.pace_speed, info_.time == drivers::TimeBase::DeviceClock ? info_.wrap_period_s : 0.0);
+  } catch (const tp::TransportError&) {
+    // A test's own transport behind a placeholder address: nothing to pace.
+  }
   status_.name = config_.name;
   status_.parser = config_.parser;
   status_.transport = transport_->describe();
@@ -95,7 +104,8 @@ void LiveSource::set_state(SourceState s, double retry_in_s) {
   const bool new_error = (s == SourceState::BackingOff || s == SourceState::Disconnected) && error != announced_error_;
   if (!changed && !new_error) return;
   std::string line = config_.name + " (" + config_.parser + "@" + status_.transport + "): " + to_string(s);
-  if ((s == SourceState::BackingOff || s == SourceState::Disconnected || s == SourceState::Finished) && !error.empty())
+  if ((s == SourceState::BackingOff || s == SourceState::Disconnected || s == SourceState::Finished ||
+       s == SourceState::Silent) && !error.empty())
     line += " - " + error;
   if (s == SourceState::BackingOff || s == SourceState::Disconnected) {
     char retry[64];
@@ -203,6 +213,9 @@ bool LiveSource::connect_once() {
 
 tp::ReadResult LiveSource::pump() {
   std::uint8_t buf[kReadChunk];
+  double last_data_s = clock_.now_s();  // the connection's start counts as its first sign of life
+  bool silent = false;
+  const double silent_after = config_.silent_after_s;
   for (;;) {
     {
       std::lock_guard lock(wake_mu_);
@@ -212,17 +225,48 @@ tp::ReadResult LiveSource::pump() {
     const double now = clock_.now_s();
     if (r.status == tp::ReadStatus::Data) {
       feed(buf, r.n, now);
+      last_data_s = now;
+      if (silent) {
+        silent = false;
+        set_state(SourceState::Running);
+      }
     } else {
       std::lock_guard lock(status_mu_);
       meter_.sample(now, status_.bytes, status_.messages);
     }
     if (r.status == tp::ReadStatus::Closed || r.status == tp::ReadStatus::Failed) return r;
+    if (r.status != tp::ReadStatus::Timeout || silent_after <= 0) continue;
+    const double quiet = now - last_data_s;
+    char why[160];
+    if (!silent && quiet >= silent_after) {
+      silent = true;
+      std::snprintf(why, sizeof why, "connected but no bytes for %.1f s (is the device powered and sending?)", quiet);
+      {
+        std::lock_guard lock(status_mu_);
+        ++status_.silences;
+        status_.last_error = why;
+      }
+      set_state(SourceState::Silent);
+    }
+    if (silent && quiet >= 2 * silent_after && !transport_->end_is_final()) {
+      std::snprintf(why, sizeof why, "no bytes for %.1f s: reconnecting (a half-open connection never recovers)", quiet);
+      std::lock_guard lock(status_mu_);
+      ++status_.silent_reconnects;
+      return {tp::ReadStatus::Failed, 0, why};
+    }
   }
 }
 
 drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
-  return [this, arrival_s](const drivers::Measurement& m) {
+  return [this, arrival_s](const drivers::Measurement& m) mutable {
     drivers::Measurement copy = m;
+    if (pacer_) {
+      // Hold the message until its own timestamp says it is due; it "arrives" then.
+      const double due = pacer_->due(time_of(m, std::numeric_limits<double>::quiet_NaN()), clock_.now_s());
+      const double wait = due - clock_.now_s();
+      if (wait > 0) wait_s(wait);
+      arrival_s = clock_.now_s();
+    }
     std::visit(
         [&](auto& v) {
           if constexpr (requires { v.t; }) {

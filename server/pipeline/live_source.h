@@ -6,6 +6,9 @@
 // States: connecting -> running; a lost connection -> disconnected (waits reconnect.initial_s)
 // -> connecting; a failed attempt -> backing-off (exponential delay, capped) -> connecting.
 // A file or stdin that ends -> finished. stop() -> stopped. The server never restarts for it.
+// Connected but no byte for config.silent_after_s -> silent (back to running with the next byte);
+// a TCP or serial source silent for as long again is dropped and reconnected (a half-open TCP
+// connection or a wedged USB adapter otherwise never recovers). Files and stdin just wait.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -14,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -21,6 +25,7 @@
 #include "drivers/time/clock_aligner.h"
 #include "drivers/transport/backoff.h"
 #include "drivers/transport/transport.h"
+#include "server/pipeline/device_pacer.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/measurement_queue.h"
 #include "server/pipeline/rate_meter.h"
@@ -28,7 +33,7 @@
 
 namespace uwbfuse::pipeline {
 
-enum class SourceState { Connecting, Running, Disconnected, BackingOff, Finished, Stopped };
+enum class SourceState { Connecting, Running, Silent, Disconnected, BackingOff, Finished, Stopped };
 const char* to_string(SourceState s);
 
 // Seconds since the run started, on the monotonic clock: the run clock of live fixes.
@@ -49,6 +54,8 @@ struct SourceStatus {
   std::uint64_t failed_attempts = 0;  // opens that failed
   std::uint64_t write_errors = 0;     // connect commands that could not be sent
   std::uint64_t clock_resets = 0;     // clock alignment restarted (reconnect or device clock jump)
+  std::uint64_t silences = 0;         // times the connection went silent (see silent_after_s)
+  std::uint64_t silent_reconnects = 0;  // silent TCP / serial connections dropped and reopened
   std::string last_error;             // the latest failure, for the user
   double last_byte_age_s = std::numeric_limits<double>::quiet_NaN();  // s since the last byte
 };
@@ -103,6 +110,7 @@ class LiveSource {
   const drivers::ParserInfo& info_;
   drivers::ClockAligner aligner_;
   ConnectPlan plan_;
+  std::optional<DevicePacer> pacer_;  // file:...?pace=device
 
   std::thread thread_;
   std::mutex wake_mu_;

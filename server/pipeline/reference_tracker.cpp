@@ -19,6 +19,16 @@ void ReferenceTracker::on_truth(const drivers::TruthPosition& truth) {
     }
 }
 
+void ReferenceTracker::set_points(std::vector<ReferencePointRef> points) {
+  points_ = std::move(points);
+  for (auto& [tag, s] : tags_) {
+    (void)tag;
+    bool kept = false;
+    for (const auto& rp : points_) kept = kept || (rp.id == s.at && rp.p == s.at_p);
+    if (!kept) s.at = -1;
+  }
+}
+
 PointAssignment ReferenceTracker::assign(const std::string& tag, const fusion::Vec3& p) const {
   auto it = tags_.find(tag);
   if (it == tags_.end() || it->second.at < 0) return {};

@@ -29,6 +29,9 @@ class ReferenceTracker {
                             double still = 0.001);
 
   void on_truth(const drivers::TruthPosition& truth);
+  // A new set of points (an admin edited them during the run). A tag standing on a point that
+  // moved or went away is on none until its next truth sample.
+  void set_points(std::vector<ReferencePointRef> points);
   // The point the tag stood on at its latest truth sample, and the fix's error to it.
   PointAssignment assign(const std::string& tag, const fusion::Vec3& fix_position) const;
 

@@ -84,6 +84,18 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
       std::unique_lock lock(mu_);
       if (wake_.wait_until(lock, due, [this] { return stop_requested_; })) break;
     }
+    if (geometry_.pending()) {
+      GeometryChange change = geometry_.take();
+      if (change.anchors) {
+        for (const auto& a : *change.anchors) {  // recorded at the time they took effect
+          const drivers::Measurement m{a};
+          line.clear();
+          if (record && drivers::format_jsonl(m, line)) record(event.t, kind_of(m), tag_of(m), line);
+        }
+        stage.set_anchors(*change.anchors);
+      }
+      if (change.points) tracker.set_points(std::move(*change.points));
+    }
     decoder.feed(event, on_measurement);
     std::lock_guard lock(status_mu_);
     uwb_status_.counters = decoder.uwb_parser().counters();

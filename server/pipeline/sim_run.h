@@ -13,6 +13,7 @@
 #include "drivers/measurement.h"
 #include "drivers/sim/paper_devices.h"
 #include "server/pipeline/fix_fanout.h"
+#include "server/pipeline/geometry_mailbox.h"
 
 namespace uwbfuse::pipeline {
 
@@ -41,6 +42,12 @@ class SimRun {
   void stop();
   bool finished() const { return finished_; }
 
+  // An admin changed the anchors / reference points (REST): the simulation thread's engines use
+  // them from its next event on (the simulated devices stay where they are). Thread-safe.
+  void post_anchors(std::vector<drivers::AnchorPosition> anchors) { geometry_.post_anchors(std::move(anchors)); }
+  void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
+  GeometryCounters geometry_counters() const { return geometry_.counters(); }
+
   // The sources' state and counters, for /api/v1/health. Thread-safe.
   nlohmann::json health() const;
 
@@ -53,6 +60,7 @@ class SimRun {
            std::function<void()> on_finished);
 
   SimRunOptions options_;
+  GeometryMailbox geometry_;
   drivers::sim::PaperDevicesConfig devices_config_;
   std::thread thread_;
   std::mutex mu_;

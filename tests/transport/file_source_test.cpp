@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "drivers/sim/paper_devices.h"
 #include "drivers/transport/file_transport.h"
 #include "drivers/transport/stdin_transport.h"
 #include "server/pipeline/live_source.h"
@@ -141,4 +142,59 @@ TEST_CASE("a jsonl recording as a file source keeps its clock and ends with its 
   REQUIRE(r->n == 1);
   CHECK(r->ranges[0].d == 1.234);
   fs::remove(p);
+}
+
+namespace {
+
+// The simulated anchor's report lines over its first `span_s` seconds: device-stamped bytes.
+std::string simulated_trek1000_bytes(double span_s) {
+  uwbfuse::drivers::sim::PaperDevices devices;
+  uwbfuse::drivers::sim::DeviceEvent ev;
+  std::string out;
+  while (devices.next(ev) && ev.t < span_s)
+    if (ev.kind == uwbfuse::drivers::sim::DeviceEvent::Kind::UwbBytes)
+      out.append(reinterpret_cast<const char*>(ev.bytes.data()), static_cast<std::size_t>(ev.size));
+  return out;
+}
+
+// Seconds from start() until the source has finished the file.
+double seconds_to_finish(const std::string& transport, std::size_t& messages) {
+  MeasurementQueue queue(4096, 1);
+  RunClock clock;
+  SourceConfig cfg;
+  cfg.name = "uwb0";
+  cfg.parser = "trek1000";
+  cfg.transport = transport;
+  LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
+  const double t0 = clock.now_s();
+  source.start();
+  REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Finished; }, 10s));
+  const double took = clock.now_s() - t0;
+  messages = uwbfuse::test::pop_n(queue, 4096, 200ms).size();
+  return took;
+}
+
+}  // namespace
+
+TEST_CASE("file:PATH?pace=device plays a capture at the pace of its own device timestamps; unpaced is immediate") {
+  const std::string bytes = simulated_trek1000_bytes(2.0);
+  const auto parsed = uwbfuse::test::reference_parse("trek1000", bytes);
+  REQUIRE(parsed.size() > 10);
+  const double span = std::visit([](const auto& v) { if constexpr (requires { v.t; }) return v.t; else return 0.0; }, parsed.back()) -
+                      std::visit([](const auto& v) { if constexpr (requires { v.t; }) return v.t; else return 0.0; }, parsed.front());
+  REQUIRE(span > 1.5);  // s of device time between the first and the last message
+  const fs::path p = temp_file("paced.trek", bytes);
+  std::size_t paced_messages = 0, fast_messages = 0, double_messages = 0;
+  const double paced = seconds_to_finish("file:" + p.string() + "?pace=device", paced_messages);
+  const double fast = seconds_to_finish("file:" + p.string(), fast_messages);
+  const double doubled = seconds_to_finish("file:" + p.string() + "?pace=device&speed=2", double_messages);
+  fs::remove(p);
+  INFO("device span " << span << " s, paced " << paced << " s, speed=2 " << doubled << " s, unpaced " << fast << " s");
+  CHECK(paced >= 0.8 * span);
+  CHECK(doubled >= 0.8 * span / 2);
+  CHECK(doubled < paced);
+  CHECK(fast < 0.5 * span);
+  CHECK(paced_messages == parsed.size());
+  CHECK(fast_messages == parsed.size());
+  CHECK(double_messages == parsed.size());
 }

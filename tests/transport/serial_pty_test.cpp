@@ -139,6 +139,8 @@ TEST_CASE("a TREK1000 anchor on a serial port: capture lines in, the same ranges
     CHECK(t >= 0.0);           // on the run clock now, not the device's ~2.9 h
     CHECK(t <= clock.now_s());
   }
+  // The counters are published just after the chunk's messages are queued.
+  uwbfuse::test::wait_until([&] { return source.status().messages == expected.size(); }, 2s);
   auto st = source.status();
   CHECK(st.bytes == capture->size());
   CHECK(st.messages == expected.size());
@@ -166,6 +168,7 @@ TEST_CASE("a TREK1000 anchor on a serial port: capture lines in, the same ranges
   got = uwbfuse::test::pop_n(queue, second.size(), 5s);
   CHECK(got.size() == second.size());
   CHECK(uwbfuse::test::range_signature(got) == uwbfuse::test::range_signature(second));
+  uwbfuse::test::wait_until([&] { return source.status().bytes == 2 * capture->size(); }, 2s);
   CHECK(source.status().bytes == 2 * capture->size());
   source.stop();
   CHECK(source.status().state == SourceState::Stopped);

@@ -122,3 +122,56 @@ TEST_CASE("a TCP transport to a port nobody listens on fails with the address an
     CHECK(m.find("refused") != std::string::npos);
   }
 }
+
+TEST_CASE("a TCP connection that goes quiet is reported silent, dropped and reconnected", "[tcp]") {
+  // A half-open connection (the gateway rebooted, a NAT forgot the flow) looks connected forever;
+  // only the silence tells. The listener accepts, sends half the capture, then says nothing.
+  const auto capture = uwbfuse::test::trek1000_capture();
+  if (!capture) {
+    WARN("skipped: no TREK1000 capture at " << uwbfuse::test::trek1000_capture_path());
+    return;
+  }
+  const auto reference = uwbfuse::test::reference_parse("trek1000", *capture);
+  const auto expected = uwbfuse::test::range_signature(reference);
+  const std::size_t cut = capture->size() / 2 + 5;
+  int listener = listen_on(0);
+  const std::uint16_t port = port_of(listener);
+  MeasurementQueue queue(1024, 1);
+  RunClock clock;
+  SourceConfig cfg;
+  cfg.name = "uwb0";
+  cfg.parser = "trek1000";
+  cfg.transport = "tcp://127.0.0.1:" + std::to_string(port);
+  cfg.silent_after_s = 0.4;
+  LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
+  source.start();
+
+  const int quiet = ::accept(listener, nullptr, nullptr);
+  REQUIRE(quiet >= 0);
+  send_in_odd_chunks(quiet, capture->substr(0, cut));
+  const double sent_at = clock.now_s();
+  REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Silent; }, 3s));
+  auto st = source.status();
+  CHECK(clock.now_s() - sent_at >= 0.4 * 0.8);  // not before the configured silence
+  CHECK(st.silences == 1);
+  CHECK(st.silent_reconnects == 0);
+  CHECK(st.connects == 1);
+  CHECK(st.last_error.find("no bytes for") != std::string::npos);
+
+  // After as long again the source gives up on this connection and dials again; the quiet one
+  // stays open on our side, so only the source's own timer can have ended it.
+  const int conn = ::accept(listener, nullptr, nullptr);
+  REQUIRE(conn >= 0);
+  send_in_odd_chunks(conn, capture->substr(cut));
+  const auto got = uwbfuse::test::pop_n(queue, reference.size(), 2s);
+  CHECK(uwbfuse::test::range_signature(got) == expected);
+  st = source.status();
+  CHECK(st.silent_reconnects == 1);
+  CHECK(st.disconnects == 1);
+  CHECK(st.connects == 2);
+  CHECK(st.state == SourceState::Running);
+  source.stop();
+  ::close(conn);
+  ::close(quiet);
+  ::close(listener);
+}

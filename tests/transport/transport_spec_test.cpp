@@ -45,6 +45,11 @@ TEST_CASE("tcp, file and stdin addresses") {
   CHECK(f.file.path == "/tmp/a b.bin");
   CHECK(f.file.rate_bytes_per_s == 11520.0);
   CHECK(tp::parse_transport_spec("file:x.bin").file.rate_bytes_per_s == 0.0);
+  CHECK_FALSE(tp::parse_transport_spec("file:x.bin").file.pace_by_device_time);
+  const auto paced = tp::parse_transport_spec("file:x.bin?pace=device&speed=2.5");
+  CHECK(paced.file.pace_by_device_time);
+  CHECK(paced.file.pace_speed == 2.5);
+  CHECK(tp::parse_transport_spec("file:x.bin?pace=device").file.pace_speed == 1.0);
   CHECK(tp::parse_transport_spec("stdin").kind == tp::TransportSpec::Kind::Stdin);
 }
 
@@ -59,6 +64,10 @@ TEST_CASE("bad addresses name the part and what is accepted") {
   CHECK(error_of("tcp://host:70000").find("port must be") != std::string::npos);
   CHECK(error_of("file:x?rate=-3").find("rate must be bytes per second") != std::string::npos);
   CHECK(error_of("file:x?loop=1").find("unknown file option 'loop'") != std::string::npos);
+  CHECK(error_of("file:x?pace=bytes").find("pace must be 'device'") != std::string::npos);
+  CHECK(error_of("file:x?pace=device&rate=10").find("not both") != std::string::npos);
+  CHECK(error_of("file:x?speed=2").find("speed= goes with pace=device") != std::string::npos);
+  CHECK(error_of("file:x?pace=device&speed=0").find("speed must be a factor above 0") != std::string::npos);
 }
 
 TEST_CASE("backoff doubles from the initial delay up to the cap and restarts after a success") {

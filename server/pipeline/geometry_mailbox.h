@@ -1,0 +1,65 @@
+#pragma once
+// Anchor and reference-point changes from the REST API (request threads) to the thread that owns
+// the engines, without a lock on its hot path: the fusion thread reads one atomic flag per loop
+// and takes the lock only when a change is waiting. One slot per kind, latest wins, so the
+// channel is bounded by construction (a burst of PUTs costs one geometry switch, not a queue).
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "drivers/measurement.h"
+#include "server/pipeline/reference_tracker.h"
+
+namespace uwbfuse::pipeline {
+
+struct GeometryChange {
+  std::optional<std::vector<drivers::AnchorPosition>> anchors;
+  std::optional<std::vector<ReferencePointRef>> points;
+};
+
+struct GeometryCounters {
+  std::uint64_t anchor_sets = 0;  // anchor sets posted
+  std::uint64_t point_sets = 0;   // reference-point sets posted
+  std::uint64_t superseded = 0;   // posted sets replaced by a newer one before the fusion thread took them
+};
+
+class GeometryMailbox {
+ public:
+  void post_anchors(std::vector<drivers::AnchorPosition> anchors) {
+    std::lock_guard lock(mu_);
+    if (slot_.anchors) ++counters_.superseded;
+    slot_.anchors = std::move(anchors);
+    ++counters_.anchor_sets;
+    pending_.store(true, std::memory_order_release);
+  }
+  void post_points(std::vector<ReferencePointRef> points) {
+    std::lock_guard lock(mu_);
+    if (slot_.points) ++counters_.superseded;
+    slot_.points = std::move(points);
+    ++counters_.point_sets;
+    pending_.store(true, std::memory_order_release);
+  }
+  // The fusion thread: cheap when nothing waits.
+  bool pending() const { return pending_.load(std::memory_order_acquire); }
+  GeometryChange take() {
+    std::lock_guard lock(mu_);
+    pending_.store(false, std::memory_order_relaxed);
+    GeometryChange out = std::move(slot_);
+    slot_ = {};
+    return out;
+  }
+  GeometryCounters counters() const {
+    std::lock_guard lock(mu_);
+    return counters_;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  GeometryChange slot_;
+  GeometryCounters counters_;
+  std::atomic<bool> pending_{false};
+};
+
+}  // namespace uwbfuse::pipeline
