@@ -14,8 +14,8 @@ set_tests_properties(integration.paper_accuracy PROPERTIES SKIP_RETURN_CODE 77)
 
 # Live sources (issue 4): serve --config with a UWB source over TCP and an IMU source from a file,
 # fed the simulated kit's device bytes; the gateway drops and returns.
-add_executable(uwbfuse_sources_tests sources_test.cpp server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers
+add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_sources_tests uwbfuse)

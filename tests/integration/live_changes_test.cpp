@@ -1,0 +1,290 @@
+// The real `uwbfuse` binary tuned and edited while it runs: a known IMU calibration undone by
+// `replay --calib-dir`, a noise file reaching the engine (`--noise`), bad files refused with the
+// file and the field, and an admin's PUT of moved anchors reaching a running `serve` (its fixes
+// move with the anchors, no restart).
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <Eigen/Dense>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "fusion/calibration/imu_calibration.h"
+#include "loopback_client.h"
+#include "server/cli/calibrate_imu_text.h"
+#include "server_process.h"
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+using uwbfuse::test::http_get;
+using uwbfuse::test::ServerProcess;
+namespace fs = std::filesystem;
+namespace cal = uwbfuse::fusion::calibration;
+using uwbfuse::fusion::Vec3;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    char tmpl[] = "/tmp/uwbfuse-live-XXXXXX";
+    path = ::mkdtemp(tmpl);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs the binary to completion; returns its exit code and what it printed (stdout + stderr).
+std::pair<int, std::string> run(const std::string& args) {
+  ServerProcess p("/bin/sh", {"-c", std::string(UWBFUSE_BIN) + " " + args + " 2>&1"});
+  std::string out;
+  while (auto line = p.read_line(30s)) out += *line + "\n";
+  const auto code = p.wait(30s);
+  REQUIRE(code);
+  return {*code, out};
+}
+
+struct CsvFix {
+  double t, x, y;
+  std::string source;
+};
+
+std::vector<CsvFix> read_fixes(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  REQUIRE(line.rfind("t,tag,source,x,y", 0) == 0);
+  std::vector<CsvFix> out;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string t, tag, source, x, y;
+    std::getline(s, t, ',');
+    std::getline(s, tag, ',');
+    std::getline(s, source, ',');
+    std::getline(s, x, ',');
+    std::getline(s, y, ',');
+    out.push_back({std::stod(t), std::stod(x), std::stod(y), source});
+  }
+  return out;
+}
+
+// Largest horizontal distance between the fused fixes of two replays (same count required).
+double worst_fused_difference(const std::vector<CsvFix>& a, const std::vector<CsvFix>& b) {
+  std::vector<const CsvFix*> fa, fb;
+  for (const auto& f : a)
+    if (f.source == "fused") fa.push_back(&f);
+  for (const auto& f : b)
+    if (f.source == "fused") fb.push_back(&f);
+  REQUIRE(fa.size() > 100);
+  if (fa.size() != fb.size()) return INFINITY;
+  double worst = 0;
+  for (std::size_t i = 0; i < fa.size(); ++i) worst = std::max(worst, std::hypot(fa[i]->x - fb[i]->x, fa[i]->y - fb[i]->y));
+  return worst;
+}
+
+cal::ImuCalibration known_calibration() {
+  cal::ImuCalibration c;
+  c.acc.T = cal::misalignment(0.004, -0.003, 0.006, 0.0, 0.0, 0.0);
+  c.acc.K = Vec3(1.02, 0.97, 1.005).asDiagonal();
+  c.acc.B = Vec3(0.12, -0.08, 0.25);  // m/s^2
+  c.gyro.T = cal::misalignment(0.002, 0.005, -0.004, 0.003, -0.006, 0.001);
+  c.gyro.K = Vec3(0.99, 1.03, 1.01).asDiagonal();
+  c.gyro.B = Vec3(0.01, -0.02, 0.005);  // rad/s
+  return c;
+}
+
+// The recording as a mis-calibrated IMU would have produced it: X = (T K)^-1 x + B per sample.
+std::string distort_recording(const std::string& jsonl, const cal::ImuCalibration& c) {
+  std::stringstream in(jsonl);
+  std::string line, out;
+  const auto acc_inv = (c.acc.T * c.acc.K).inverse().eval(), gyro_inv = (c.gyro.T * c.gyro.K).inverse().eval();
+  std::size_t distorted = 0;
+  while (std::getline(in, line)) {
+    json j = json::parse(line);
+    if (j.value("type", "") == "imu") {
+      const Vec3 a = acc_inv * Vec3(j["ax"], j["ay"], j["az"]) + c.acc.B;
+      const Vec3 g = gyro_inv * Vec3(j["gx"], j["gy"], j["gz"]) + c.gyro.B;
+      j["ax"] = a.x(), j["ay"] = a.y(), j["az"] = a.z();
+      j["gx"] = g.x(), j["gy"] = g.y(), j["gz"] = g.z();
+      ++distorted;
+    }
+    out += j.dump() + "\n";
+  }
+  REQUIRE(distorted > 1000);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("replay --calib-dir undoes a known T, K, B; --noise reaches the engine; bad files exit 2 and say why") {
+  TempDir dir;
+  const fs::path rec = dir.path / "paper.jsonl", bad_rec = dir.path / "distorted.jsonl";
+  REQUIRE(run("simulate --seed 3 --out " + rec.string()).first == 0);
+  const cal::ImuCalibration known = known_calibration();
+  std::ofstream(bad_rec, std::ios::binary) << distort_recording(read_file(rec), known);
+  const fs::path calib = dir.path / "calib";
+  fs::create_directories(calib);
+  std::ofstream(calib / "acc.calib") << uwbfuse::cli::calib_text::format_calib(known.acc);
+  std::ofstream(calib / "gyro.calib") << uwbfuse::cli::calib_text::format_calib(known.gyro);
+
+  const fs::path ideal = dir.path / "ideal.csv", corrected = dir.path / "corrected.csv", raw = dir.path / "raw.csv";
+  REQUIRE(run("replay --in " + rec.string() + " --out " + ideal.string()).first == 0);
+  const auto [code, out] = run("replay --in " + bad_rec.string() + " --out " + corrected.string() + " --calib-dir " + calib.string());
+  INFO(out);
+  REQUIRE(code == 0);
+  REQUIRE(run("replay --in " + bad_rec.string() + " --out " + raw.string()).first == 0);
+  const auto a = read_fixes(ideal), b = read_fixes(corrected), c = read_fixes(raw);
+  CHECK(worst_fused_difference(a, b) < 1e-6);  // m: the calibration undid the distortion
+  CHECK(worst_fused_difference(a, c) > 1e-3);  // m: which does move the fused fixes
+
+  // A noise file: ten times the paper's gyro white noise changes the fused track, not the UWB one.
+  const fs::path noise = dir.path / "gyro-noise.json", noisy = dir.path / "noisy.csv";
+  std::ofstream(noise) << json{{"noise", {{"format", "uwbfuse-imu-noise/1"},
+                                          {"gyro_white_rad_per_s_per_sqrt_hz", {6.4e-3, 2.6e-3, 2.9e-3}},
+                                          {"gyro_bias_rw_rad_per_s2_per_sqrt_hz", {nullptr, nullptr, nullptr}},
+                                          {"accel_white_m_per_s2_per_sqrt_hz", {nullptr, nullptr, nullptr}},
+                                          {"accel_bias_rw_m_per_s3_per_sqrt_hz", {nullptr, nullptr, nullptr}}}}}
+                                .dump(2);
+  REQUIRE(run("replay --in " + rec.string() + " --out " + noisy.string() + " --noise " + noise.string()).first == 0);
+  const auto n = read_fixes(noisy);
+  CHECK(worst_fused_difference(a, n) > 1e-4);
+  std::size_t uwb_same = 0, uwb = 0;
+  for (std::size_t i = 0, j = 0; i < a.size() && j < n.size();) {
+    if (a[i].source != "uwb") { ++i; continue; }
+    if (n[j].source != "uwb") { ++j; continue; }
+    ++uwb;
+    uwb_same += a[i].x == n[j].x && a[i].y == n[j].y;
+    ++i, ++j;
+  }
+  CHECK(uwb > 100);
+  CHECK(uwb_same == uwb);
+
+  // Raw-count calibration (imu_tk's bias of 32768 counts) and a noise file in the paper's units.
+  cal::TriadCalibration counts;
+  counts.B = Vec3::Constant(32768);
+  std::ofstream(calib / "gyro.calib") << uwbfuse::cli::calib_text::format_calib(counts);
+  const auto [bad_code, bad_out] = run("replay --in " + rec.string() + " --out " + raw.string() + " --calib-dir " + calib.string());
+  CHECK(bad_code == 2);
+  CHECK(bad_out.find((calib / "gyro.calib").string() + ": B[0] = 32768 is not a bias in rad/s") != std::string::npos);
+  std::ofstream(noise) << R"({"noise":{"format":"uwbfuse-imu-noise/1","gyro_white_rad_per_s_per_sqrt_hz":[2.21,0.908,0.989]}})";
+  const auto [noise_code, noise_out] = run("replay --in " + rec.string() + " --out " + raw.string() + " --noise " + noise.string());
+  CHECK(noise_code == 2);
+  CHECK(noise_out.find(noise.string() + ": noise.gyro_white_rad_per_s_per_sqrt_hz[0] = 2.21") != std::string::npos);
+  // serve refuses them before it starts, with the same message.
+  const auto [serve_code, serve_out] =
+      run("serve --uwb trek1000@stdin --imu sc-ahrs-100d2@file:/dev/null --calib-dir " + calib.string() +
+          " --listen 127.0.0.1:0 --db " + (dir.path / "s.db").string() + " </dev/null");
+  CHECK(serve_code == 2);
+  CHECK(serve_out.find("B[0] = 32768 is not a bias in rad/s") != std::string::npos);
+}
+
+namespace {
+
+// PUT with a bearer token over a plain socket (the test client has GET only); returns the status
+// line's code and the body.
+std::pair<int, std::string> http_put(int port, const std::string& target, const std::string& token, const std::string& body) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  REQUIRE(fd >= 0);
+  timeval tv{10, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+  const std::string req = "PUT " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " + token +
+                          "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+                          "\r\nConnection: close\r\n\r\n" + body;
+  REQUIRE(::send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size()));
+  std::string resp;
+  char buf[4096];
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) resp.append(buf, static_cast<std::size_t>(n));
+  ::close(fd);
+  REQUIRE(resp.rfind("HTTP/1.1 ", 0) == 0);
+  const auto body_at = resp.find("\r\n\r\n");
+  return {std::stoi(resp.substr(9, 3)), body_at == std::string::npos ? "" : resp.substr(body_at + 4)};
+}
+
+json latest_uwb_fix(int port) {
+  const auto r = http_get(port, "/api/v1/tags");
+  REQUIRE(r.status == 200);
+  const json tags = json::parse(r.body).at("tags");
+  REQUIRE(!tags.empty());
+  return tags[0].at("last").at("uwb");
+}
+
+}  // namespace
+
+TEST_CASE("serve: an admin's PUT of moved anchors reaches the running engines; the fixes follow") {
+  TempDir dir;
+  const std::string db = (dir.path / "live.db").string();
+  const auto [token_code, token_out] = run("token create --role admin --name test --db " + db);
+  REQUIRE(token_code == 0);
+  std::string token;
+  {
+    std::stringstream s(token_out);
+    for (std::string line; std::getline(s, line);)
+      if (!line.empty() && line.find(' ') == std::string::npos) token = line;
+  }
+  REQUIRE(token.size() >= 16);
+
+  ServerProcess server(UWBFUSE_BIN, {"serve", "--speed", "3", "--listen", "127.0.0.1:0", "--db", db});
+  const auto listening = server.wait_for("listening on", 20s);
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  const json anchors = json::parse(http_get(port, "/api/v1/anchors").body).at("anchors");
+  REQUIRE(anchors.size() >= 3);
+
+  // Wait for UWB fixes on the reference experiment's geometry: inside its ~5 m room.
+  json before;
+  for (int i = 0; i < 100; ++i) {
+    const auto r = http_get(port, "/api/v1/tags");
+    if (r.status == 200 && !json::parse(r.body).at("tags").empty()) {
+      before = latest_uwb_fix(port);
+      if (!before.is_null()) break;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  REQUIRE(before.is_object());
+  CHECK(std::abs(before.at("x").get<double>()) < 10.0);
+
+  // Every anchor 20 m further along x: the same ranges now put the tag 20 m further too.
+  json moved = anchors;
+  for (auto& a : moved) a["x"] = a.at("x").get<double>() + 20.0;
+  const auto [status, body] = http_put(port, "/api/v1/anchors", token, json{{"anchors", moved}}.dump());
+  INFO(body);
+  REQUIRE(status == 200);
+  bool followed = false;
+  json after;
+  for (int i = 0; i < 50 && !followed; ++i) {
+    std::this_thread::sleep_for(100ms);
+    after = latest_uwb_fix(port);
+    followed = after.is_object() && after.at("x").get<double>() > 15.0;
+  }
+  INFO("before " << before.dump() << " after " << after.dump());
+  CHECK(followed);
+  CHECK(std::abs(after.at("x").get<double>() - 20.0 - before.at("x").get<double>()) < 3.0);  // m: moved with the anchors
+
+  // Without a token the same PUT is refused and nothing moves back.
+  CHECK(http_put(port, "/api/v1/anchors", "wrong", json{{"anchors", anchors}}.dump()).first == 401);
+  std::this_thread::sleep_for(300ms);
+  CHECK(latest_uwb_fix(port).at("x").get<double>() > 15.0);
+  server.signal(SIGTERM);
+  const auto code = server.wait(15s);
+  REQUIRE(code);
+  CHECK(*code == 0);
+}
