@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include "drivers/recording/jsonl_reader.h"
@@ -14,6 +15,7 @@
 #include "server/pipeline/smoothed_fix_writer.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
+#include "server/pipeline/imu_files.h"
 #include "server/store/fixes_csv.h"
 
 namespace uwbfuse::cli {
@@ -26,10 +28,21 @@ int run_replay(std::vector<std::string> argv) {
   // in windows of at most --smooth-window-mb of filter nodes per tag.
   const bool smooth = args.take_flag("smooth");
   const double window_mb_given = args.take_double("smooth-window-mb", std::nan(""), 1.0, 65536.0);
+  // IMU calibration and noise files, as `serve` takes them (docs/configuration.md).
+  const std::optional<std::string> calib_dir = args.take("calib-dir");
+  const std::optional<std::string> noise = args.take("noise");
   args.finish();
   if (!std::isnan(window_mb_given) && !smooth)
     throw UsageError("--smooth-window-mb only applies with --smooth: add --smooth, or drop it");
   const double smooth_window_mb = std::isnan(window_mb_given) ? 256.0 : window_mb_given;
+  fusion::EngineConfig engine_config;
+  std::optional<fusion::calibration::ImuCalibration> calibration;
+  try {
+    if (noise) engine_config = pipeline::engine_config_with_noise(pipeline::split_file_list(*noise, "--noise"));
+    if (calib_dir) calibration = pipeline::load_calibration_dir(*calib_dir);
+  } catch (const pipeline::ConfigError& e) {
+    throw UsageError(e.what());
+  }
 
   std::ifstream in(in_path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open the recording " + in_path + ": check the path (--in)");
@@ -46,7 +59,8 @@ int run_replay(std::vector<std::string> argv) {
                    static_cast<unsigned long long>(e.line), e.message.c_str());
   });
 
-  pipeline::FusionStage stage;
+  pipeline::FusionStage stage(engine_config);
+  if (calibration) stage.set_imu_calibration(*calibration);
   std::string buf;
   buf.reserve(1 << 21);
   server::store::append_csv_header(buf, server::store::kReplayColumns);

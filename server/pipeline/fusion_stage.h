@@ -5,10 +5,12 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "drivers/measurement.h"
+#include "fusion/calibration/imu_calibration.h"
 #include "fusion/engine/tag_engine.h"
 
 namespace uwbfuse::pipeline {
@@ -26,6 +28,15 @@ struct FusionCounters {
 class FusionStage {
  public:
   explicit FusionStage(fusion::EngineConfig config = {});
+
+  // The IMU calibration X' = T*K*(X - B) applied to every sample of `tag` before its engine sees
+  // it (docs/imu-calibration.md); the one without a tag applies to every tag that has none.
+  // Before the first measurement (engines pick theirs up when they are made).
+  void set_imu_calibration(const fusion::calibration::ImuCalibration& c) { default_calibration_ = c; }
+  void set_imu_calibration(const std::string& tag, const fusion::calibration::ImuCalibration& c) {
+    calibrations_[tag] = c;
+  }
+  const fusion::EngineConfig& engine_config() const { return config_; }
 
   // Replaces the anchor set (engines restart: their state refers to the old geometry).
   void set_anchors(const std::vector<drivers::AnchorPosition>& anchors);
@@ -64,6 +75,7 @@ class FusionStage {
   struct TagState {
     fusion::TagEngine engine;
     double last_t;
+    std::optional<fusion::calibration::ImuCalibration> calibration;  // looked up once, not per sample
   };
 
   fusion::FixBatch on_ranges(const drivers::RangeReport& r);
@@ -76,6 +88,8 @@ class FusionStage {
   std::vector<drivers::AnchorPosition> anchors_;
   std::vector<fusion::Vec3> anchor_positions_;
   std::map<std::string, TagState, std::less<>> tags_;
+  std::optional<fusion::calibration::ImuCalibration> default_calibration_;
+  std::map<std::string, fusion::calibration::ImuCalibration, std::less<>> calibrations_;
   FusionCounters counters_;
   NodeSinkFor node_sink_for_;
 };
