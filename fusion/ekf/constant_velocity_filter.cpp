@@ -17,6 +17,7 @@ void ConstantVelocityFilter::initialise(double t, const Vec3& p, const Mat3& p_c
   P_.bottomRightCorner<3, 3>().diagonal().setConstant(c.init_sigma_velocity * c.init_sigma_velocity);
   initialised_ = true;
   rejections_ = 0;
+  accepts_ = 0;
 }
 
 void ConstantVelocityFilter::predict(double t) {
@@ -64,10 +65,13 @@ UpdateResult ConstantVelocityFilter::update_position_xy(const Vec3& p, const Mat
   const UpdateResult res = update<2>(r, H, R, cfg_.position_gate);
   if (res.accepted) {
     rejections_ = 0;
+    ++accepts_;
   } else if (++rejections_ >= cfg_.max_consecutive_rejections) {
     const double z = x_(2);
     initialise(t_, Vec3(p.x(), p.y(), z), cov, cfg_);
     ++resets_;
+  } else {
+    accepts_ = 0;
   }
   return res;
 }

@@ -7,6 +7,8 @@
 
 #include "fusion/ekf/gravity_alignment.h"
 #include "fusion/multilateration/solver.h"
+#include "fusion/rangeonly/range_cycle.h"
+#include "fusion/rangeonly/range_only_filter.h"
 
 namespace uwbfuse::fusion {
 namespace {
@@ -44,8 +46,16 @@ struct TagEngine::Impl {
   bool two_d = true;
   EngineCounters counters;
 
+  // Range-only mode. `cv` (loose, on the UWB-only fixes) seeds the IMU bank and is the output
+  // without an IMU when tight_coupling is off; `ro` (tight, one range at a time) is the output
+  // without an IMU otherwise. `cycle` regroups ranges that arrive one anchor at a time.
   ekf::ConstantVelocityFilter cv;
   ConvergenceLatch cv_latch;
+  rangeonly::RangeOnlyFilter ro;
+  ConvergenceLatch ro_latch;
+  rangeonly::AnchorPlane anchor_plane;
+  rangeonly::RangeCycle cycle;
+  int min_ranges = 3;  // the solver's minimum: 3 in 2D, 4 in 3D
 
   std::array<ekf::ImuEkf, kMaxHypotheses> bank;
   std::array<double, kMaxHypotheses> score{};
@@ -82,6 +92,26 @@ struct TagEngine::Impl {
     solver.dim = two_d ? ml::Dim::Two : ml::Dim::Three;
     solver.tag_height = std::isnan(cfg.tag_height) ? zmean : cfg.tag_height;
     solver.sigma_range = cfg.range_sigma;
+    min_ranges = two_d ? 3 : 4;
+    anchor_plane = rangeonly::AnchorPlane::fit(anchors.data(), static_cast<int>(anchors.size()));
+  }
+
+  // The tight range-only filter starts from the loose one once it has accepted this many UWB
+  // fixes in a row: one fix can be a mirror solution, a consistent run is not.
+  static constexpr int kSeedAccepts = 3;
+
+  void update_range_only(const RangeEpoch& e, const ml::Problem& pr) {
+    // pr holds the epoch's ranges in order (gather() rejects a whole epoch, never skips one).
+    if (!ro.initialised()) {
+      if (!cv.initialised() || cv.consecutive_accepts() < kSeedAccepts) return;
+      ro.initialise(cv.time(), cv.position(), cv.position_cov(), cfg.cv, anchor_plane);
+      ro_latch.reset();
+    } else if (ro.lost() && cv.consecutive_accepts() >= kSeedAccepts) {
+      ro.reseed(cv.time(), cv.position(), cv.position_cov());
+    }
+    ro.predict(e.t);
+    for (int i = 0; i < pr.n; ++i) ro.update_range(pr.anchor[i], e.ranges[i].anchor, pr.d[i], cfg.cv.range_sigma);
+    if (two_d) ro.update_height(solver.tag_height);
   }
 
   Fix make_fix(double t, FixSource src, const Vec3& p, const Mat3& cov, const Vec3& v) const {
@@ -191,7 +221,7 @@ FixBatch TagEngine::add_imu(const ImuSample& s) {
   }
   if (!m.cfg.use_imu || !m.ekf_init) return out;
   const bool zupt_now = m.cfg.zupt_every <= 1 || m.imu_count % m.cfg.zupt_every == 0;
-  const bool quiet = zupt_now && m.detector.accel_quiet();
+  const bool quiet = m.cfg.zupt && zupt_now && m.detector.accel_quiet();
   const Vec3 mean_gyro = quiet ? m.detector.mean_gyro() : Vec3::Zero();
   const Vec3 mean_acc = quiet ? m.detector.mean_acc() : Vec3::Zero();
   for (int k = 0; k < m.n_active; ++k) {
@@ -224,11 +254,21 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   m.have_epoch = true;
   m.last_epoch_t = e.t;
 
-  ml::Solution sol = ml::solve(pr, m.solver);
+  const ml::Solution epoch_sol = ml::solve(pr, m.solver);
+  // A tag that reports its anchors one at a time gives epochs too small to solve: the UWB-only
+  // fix then comes from the ranging cycle they form (at the time of its last range).
+  ml::Solution sol = epoch_sol;
+  double sol_t = e.t;
+  bool solved = true;
+  if (pr.n < m.min_ranges) {
+    ml::Problem group;
+    solved = m.cycle.add(e, m.anchors, group, sol_t);
+    if (solved) sol = ml::solve(group, m.solver);
+  }
   if (sol.ok()) {
     if (m.two_d) sol.cov(2, 2) = m.cfg.ekf.height_sigma * m.cfg.ekf.height_sigma;
-    out.push(m.make_fix(e.t, FixSource::Uwb, sol.p, sol.cov, Vec3::Zero()));
-  } else {
+    out.push(m.make_fix(sol_t, FixSource::Uwb, sol.p, sol.cov, Vec3::Zero()));
+  } else if (solved) {
     ++m.counters.uwb_failures;
   }
 
@@ -236,15 +276,17 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   // position the IMU filter starts from.
   if (sol.ok()) {
     if (!m.cv.initialised()) {
-      m.cv.initialise(e.t, sol.p, sol.cov, m.cfg.cv);
+      m.cv.initialise(sol_t, sol.p, sol.cov, m.cfg.cv);
     } else {
-      m.cv.predict(e.t);
+      m.cv.predict(sol_t);
       m.cv.update_position_xy(sol.p, sol.cov);
     }
     if (m.two_d) m.cv.update_height(m.solver.tag_height);
   } else if (m.cv.initialised()) {
     m.cv.predict(e.t);
   }
+  const bool tight_range_only = m.cfg.tight_coupling;
+  if (tight_range_only) m.update_range_only(e, pr);
 
   const bool imu_active = m.cfg.use_imu && m.have_imu && e.t - m.last_imu.t <= m.cfg.imu_timeout;
   if (imu_active && !m.ekf_init && m.cv.initialised() && m.have_align &&
@@ -252,11 +294,14 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     m.init_bank(e.t);
 
   if (imu_active && m.ekf_init) {
-    m.update_bank(e, pr, sol);
+    m.update_bank(e, pr, epoch_sol);
     const ekf::State& s = m.bank[m.best].state();
     const Mat3 cov = s.P.block<3, 3>(ekf::kP, ekf::kP);
     if (m.ekf_latch.check(cov, m.cfg.output_sigma))
       out.push(m.make_fix(e.t, FixSource::Fused, s.x.p, cov, s.x.v));
+  } else if (tight_range_only && m.ro.initialised()) {
+    if (m.ro_latch.check(m.ro.position_cov(), m.cfg.output_sigma))
+      out.push(m.make_fix(e.t, FixSource::Fused, m.ro.position(), m.ro.position_cov(), m.ro.velocity()));
   } else if (m.cv.initialised()) {
     if (m.cv_latch.check(m.cv.position_cov(), m.cfg.output_sigma))
       out.push(m.make_fix(e.t, FixSource::Fused, m.cv.position(), m.cv.position_cov(), m.cv.velocity()));

@@ -38,6 +38,7 @@ struct EngineConfig {
   double zupt_max_speed = 0.03;  // m/s: ZUPT only if the filter agrees the target is slow
   double zupt_max_accel = 0.05;  // m/s^2: ZUPT only if the filter's world acceleration is small
   int zupt_every = 10;           // apply the static updates on every n-th IMU sample
+  bool zupt = true;              // zero-velocity / zero-rate updates when the IMU is still
   ekf::ImuEkfConfig ekf;
   ekf::ConstantVelocityConfig cv;
   ekf::StaticDetectorConfig static_detector;

@@ -21,7 +21,8 @@ commands:
   simulate   write a recording of the simulated experiment
                --scenario paper --seed N --out RECORDING.jsonl
   replay     run the engine offline on a recording, as fast as possible
-               --in RECORDING.jsonl --out FIXES.csv
+               --in RECORDING.jsonl --out FIXES.csv [--coupling loose|tight] [--zupt on|off]
+               [--imu on|off] [--tag-height M]
   calibrate-imu  multi-position IMU calibration (Tedaldi et al.): misalignment, scale, bias
                --acc FILE --gyro FILE --out-dir DIR [--g 9.81] [--init-static SECONDS]
   allan      Allan deviation of rate data and the IEEE 952 noise terms

@@ -16,10 +16,38 @@
 
 namespace uwbfuse::cli {
 
+namespace {
+
+// `--name on|off` (default: the engine's default).
+bool on_off(Args& args, std::string_view name, bool fallback) {
+  const auto v = args.take(name);
+  if (!v) return fallback;
+  if (*v == "on") return true;
+  if (*v == "off") return false;
+  throw UsageError("--" + std::string(name) + " takes on or off, not \"" + *v + "\"");
+}
+
+// The estimator variants the accuracy benchmark compares (tools/accuracy.py, docs/benchmarks.md).
+fusion::EngineConfig engine_options(Args& args) {
+  fusion::EngineConfig c;
+  if (const auto v = args.take("coupling")) {
+    if (*v != "loose" && *v != "tight")
+      throw UsageError("--coupling takes loose (the UWB-only fix) or tight (each range), not \"" + *v + "\"");
+    c.tight_coupling = *v == "tight";
+  }
+  c.zupt = on_off(args, "zupt", c.zupt);
+  c.use_imu = on_off(args, "imu", c.use_imu);
+  c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
+  return c;
+}
+
+}  // namespace
+
 int run_replay(std::vector<std::string> argv) {
   Args args(std::move(argv));
   const std::string in_path = args.take_required("in");
   const std::string out_path = args.take_required("out");
+  const fusion::EngineConfig engine = engine_options(args);
   args.finish();
 
   std::ifstream in(in_path, std::ios::binary);
@@ -37,7 +65,7 @@ int run_replay(std::vector<std::string> argv) {
                    static_cast<unsigned long long>(e.line), e.message.c_str());
   });
 
-  pipeline::FusionStage stage;
+  pipeline::FusionStage stage(engine);
   std::string buf;
   buf.reserve(1 << 21);
   server::store::append_csv_header(buf, server::store::kReplayColumns);

@@ -21,3 +21,9 @@ target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_F
 add_dependencies(uwbfuse_sources_tests uwbfuse)
 add_test(NAME integration.sources COMMAND uwbfuse_sources_tests)
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+
+# Issue 3's real-data target: the Hanyang dynamic recording, converted, replayed (range-only) and
+# scored in 2D against RTK-GNSS; 2D RMSE <= 0.5 m. Skips (77) without ../shared.
+add_test(NAME integration.hanyang_accuracy
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hanyang_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.hanyang_accuracy PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)

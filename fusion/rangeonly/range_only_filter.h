@@ -1,0 +1,63 @@
+#pragma once
+// The range-only output filter (no IMU, or use_imu = false): constant velocity, corrected by one
+// raw range at a time at its own time (tight), state [p v b] with b the per-anchor range offsets
+// (m) as random walks. Fixed size (6 + kMaxAnchors), no allocation per range.
+// - Gate: chi-square per range; a rejected range leaves the state alone.
+// - Recovery: after a run of rejected ranges the covariance is reopened around the current state
+//   (never re-seeded from a per-epoch fix, which can be a mirror solution far away), so the
+//   ranges pull it back inside the same basin; lost() says when reopening did not help, and the
+//   engine then re-seeds it from a consistent run of fixes (reseed keeps the mirror side).
+// - Coplanar anchors: the state is kept on one side of their plane (configured, else the side it
+//   started on).
+#include <Eigen/Core>
+
+#include "fusion/ekf/constant_velocity_filter.h"
+#include "fusion/rangeonly/anchor_plane.h"
+
+namespace uwbfuse::fusion::rangeonly {
+
+class RangeOnlyFilter {
+ public:
+  static constexpr int kN = 6 + kMaxAnchors;
+  using VecN = Eigen::Matrix<double, kN, 1>;
+  using MatN = Eigen::Matrix<double, kN, kN>;
+
+  void initialise(double t, const Vec3& p, const Mat3& p_cov, const ekf::ConstantVelocityConfig& c,
+                  const AnchorPlane& plane);
+  void reseed(double t, const Vec3& p, const Mat3& p_cov);
+  bool initialised() const { return initialised_; }
+  bool lost() const { return reopenings_ >= cfg_.reopenings_before_lost; }
+
+  void predict(double t);
+  // One range d (m, standard deviation sigma) to anchor number `index` (its offset state if
+  // index < kMaxAnchors) at position `anchor`.
+  ekf::UpdateResult update_range(const Vec3& anchor, int index, double d, double sigma);
+  void update_height(double h);
+
+  Vec3 position() const { return x_.head<3>(); }
+  Vec3 velocity() const { return x_.segment<3>(3); }
+  Mat3 position_cov() const { return P_.topLeftCorner<3, 3>(); }
+  double offset(int index) const { return index >= 0 && index < kMaxAnchors ? x_(6 + index) : 0.0; }
+  double time() const { return t_; }
+  int resets() const { return resets_; }
+
+ private:
+  template <int M>
+  ekf::UpdateResult update(const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, kN>& H,
+                           const Eigen::Matrix<double, M, M>& R, double gate);
+  void reopen();
+  void keep_side();
+
+  ekf::ConstantVelocityConfig cfg_;
+  VecN x_ = VecN::Zero();
+  MatN P_ = MatN::Identity();
+  double t_ = 0.0;
+  bool initialised_ = false;
+  AnchorPlane plane_;
+  double side_ = 0.0;  // +1 / -1: the side of plane_ the tag is kept on; 0: unconstrained
+  int rejections_ = 0;
+  int reopenings_ = 0;  // covariance reopenings since the last accepted range
+  int resets_ = 0;
+};
+
+}  // namespace uwbfuse::fusion::rangeonly

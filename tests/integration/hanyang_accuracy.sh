@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Issue 3's real-data target, as a user runs it: convert the Hanyang dynamic recording
+# (Trajectory_A/Case_1: 4 clustered anchors, the tag up to 50 m away, RTK-GNSS truth), replay it
+# (no IMU: the range-only filter), score every fix in the truth span in 2D with the project's judge
+# and require 2D RMSE <= 0.5 m, with no fix withheld and the per-cycle LS rows bounded.
+set -euo pipefail
+bin=$1
+src=$2
+shared="$src/../shared"
+case_dir="$shared/datasets/hanyang-outdoor/Dynamic_measurements/LOS/Trajectory_A/Case_1"
+scorer="$shared/tools/score-fixes.py"
+if [ ! -d "$case_dir" ] || [ ! -f "$scorer" ]; then
+  echo "SKIP: $case_dir or $scorer is missing (the shared/ folder beside the checkout)"
+  exit 77
+fi
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+python3 "$src/tools/hanyang-to-jsonl.py" "$case_dir" "$tmp/h.jsonl" --authors-out "$tmp"
+"$bin" replay --in "$tmp/h.jsonl" --out "$tmp/f.csv"
+python3 "$scorer" --truth "$tmp/h.jsonl" --dims 2 "$tmp/f.csv" > "$tmp/s.json"
+python3 "$scorer" --truth "$tmp/h.jsonl" --dims 2 "$tmp/LS.csv" > "$tmp/ls.json"
+python3 - "$tmp/s.json" "$tmp/ls.json" "$tmp/h.jsonl" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1])); ls = json.load(open(sys.argv[2]))["ls"]
+ranges = sum(1 for line in open(sys.argv[3]) if '"type":"range"' in line)
+f, u = s["fused"], s["uwb"]
+print(f"fused: 2D RMSE {f['rmse']:.3f} m, mean {f['mean']:.3f} m, max {f['max']:.3f} m, n {f['n']} "
+      f"(of {ranges} ranges); uwb (per-cycle LS): RMSE {u['rmse']:.3f} m, max {u['max']:.3f} m, n {u['n']}; "
+      f"authors' LS rescored: RMSE {ls['rmse']:.3f} m, n {ls['n']} (published 1.038 m)")
+checks = [
+    ("fused 2D RMSE <= 0.5 m (issue 3)", f["rmse"] <= 0.5),
+    ("fused beats the authors' LS (1.038 m published) by 2x", f["rmse"] * 2 <= min(ls["rmse"], 1.038)),
+    ("a fused fix for nearly every range (none withheld)", f["n"] >= 0.99 * ranges),
+    ("fused max bounded (no divergence): < 3 m", f["max"] < 3.0),
+    ("per-cycle LS: at least 1500 fixes, RMSE below the authors' LS", u["n"] >= 1500 and u["rmse"] < ls["rmse"]),
+]
+bad = [name for name, ok in checks if not ok]
+for name in bad:
+    print("FAIL:", name)
+sys.exit(1 if bad else 0)
+PY
