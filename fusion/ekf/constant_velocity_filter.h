@@ -27,9 +27,13 @@ struct ConstantVelocityConfig {
   // because the range errors it sees are heavier-tailed than Gaussian (and position-dependent).
   double range_sigma = 0.15;
   int max_consecutive_range_rejections = 12;  // ~3 cycles of 4 ranges before the reopening
+  // A state stuck where only some anchors agree (after a jump) accepts their ranges and rejects
+  // the others': it is reopened too when half of the last `range_window` ranges were rejected.
+  int range_window = 16;                   // ranges, at most 32
   double recovery_sigma_position = 0.5;    // m: covariance reopened to this (state kept)
   double recovery_sigma_velocity = 1.0;    // m/s
-  int reopenings_before_lost = 2;          // in a row without an accepted range: lost()
+  // lost(): this many reopenings without a healthy window (<= 1/4 of its ranges rejected) between.
+  int reopenings_before_lost = 2;
   // Per-anchor range offsets (antenna delay, RX-power bias), estimated as random walks: with
   // anchors clustered, a few cm between two anchors turn the bearing by d/baseline radians.
   bool estimate_anchor_offsets = true;

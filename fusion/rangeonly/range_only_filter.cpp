@@ -1,6 +1,8 @@
 #include "fusion/rangeonly/range_only_filter.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace uwbfuse::fusion::rangeonly {
@@ -27,6 +29,8 @@ void RangeOnlyFilter::initialise(double t, const Vec3& p, const Mat3& p_cov, con
     keep_side();
   }
   rejections_ = 0;
+  window_ = 0;
+  window_n_ = 0;
   reopenings_ = 0;
 }
 
@@ -95,13 +99,19 @@ ekf::UpdateResult RangeOnlyFilter::update_range(const Vec3& anchor, int index, d
   r << d - rho - (has_offset ? x_(6 + index) : 0.0);
   R << sigma * sigma;
   const ekf::UpdateResult res = update<1>(r, H, R, cfg_.range_gate);
+  const int w = std::clamp(cfg_.range_window, 1, 32);
+  window_ = ((window_ << 1) | (res.accepted ? 0u : 1u)) & (w == 32 ? ~0u : (1u << w) - 1u);
+  window_n_ = std::min(window_n_ + 1, w);
+  const int rejected_in_window = std::popcount(window_);
   if (res.accepted) {
     rejections_ = 0;
-    reopenings_ = 0;
     keep_side();
-  } else if (++rejections_ >= cfg_.max_consecutive_range_rejections) {
-    reopen();
+  } else {
+    ++rejections_;
   }
+  if (window_n_ == w && 4 * rejected_in_window <= w) reopenings_ = 0;  // a healthy window
+  if (rejections_ >= cfg_.max_consecutive_range_rejections || (window_n_ == w && 2 * rejected_in_window >= w))
+    reopen();
   return res;
 }
 
@@ -116,6 +126,8 @@ void RangeOnlyFilter::reopen() {
   P_.leftCols<6>().setZero();
   P_.diagonal().head<6>() << sp * sp, sp * sp, sz * sz, sv * sv, sv * sv, svz * svz;
   rejections_ = 0;
+  window_ = 0;
+  window_n_ = 0;
   ++reopenings_;
   ++resets_;
 }

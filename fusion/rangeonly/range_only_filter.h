@@ -3,13 +3,15 @@
 // raw range at a time at its own time (tight), state [p v b] with b the per-anchor range offsets
 // (m) as random walks. Fixed size (6 + kMaxAnchors), no allocation per range.
 // - Gate: chi-square per range; a rejected range leaves the state alone.
-// - Recovery: after a run of rejected ranges the covariance is reopened around the current state
+// - Recovery: after a run of rejected ranges (or half of a window of them) the covariance is
+//   reopened around the current state
 //   (never re-seeded from a per-epoch fix, which can be a mirror solution far away), so the
 //   ranges pull it back inside the same basin; lost() says when reopening did not help, and the
 //   engine then re-seeds it from a consistent run of fixes (reseed keeps the mirror side).
 // - Coplanar anchors: the state is kept on one side of their plane (configured, else the side it
 //   started on).
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "fusion/ekf/constant_velocity_filter.h"
 #include "fusion/rangeonly/anchor_plane.h"
@@ -55,8 +57,10 @@ class RangeOnlyFilter {
   bool initialised_ = false;
   AnchorPlane plane_;
   double side_ = 0.0;  // +1 / -1: the side of plane_ the tag is kept on; 0: unconstrained
-  int rejections_ = 0;
-  int reopenings_ = 0;  // covariance reopenings since the last accepted range
+  int rejections_ = 0;  // consecutive
+  std::uint32_t window_ = 0;  // the last ranges' outcomes, newest in bit 0 (1 = rejected)
+  int window_n_ = 0;          // how many of them are in window_ (<= range_window)
+  int reopenings_ = 0;        // covariance reopenings since the last healthy window
   int resets_ = 0;
 };
 
