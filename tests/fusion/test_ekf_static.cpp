@@ -86,10 +86,17 @@ TEST_CASE("static target without IMU: constant-velocity fallback still beats UWB
   for (bool use_imu_flag : {true, false}) {
     EngineConfig cfg;
     cfg.use_imu = use_imu_flag;  // true but no samples arrive: must fall back as well
-    const StaticResult r = run_static(Vec3(0.7, 0.3, 0.3), false, 0.10, 20.0, 5.0, cfg);
-    INFO("use_imu " << use_imu_flag << ": uwb rms " << r.uwb_rms << " m, fused rms " << r.fused_rms);
-    REQUIRE(r.n_fused > 100);
-    CHECK(r.fused_rms < 0.6 * r.uwb_rms);
+    // The range-only default is tuned for a moving tag (range_accel_psd 0.5 m^2/s^3, the
+    // Hanyang vehicle); a tag known to stand still is better served by the still-target density.
+    const StaticResult moving = run_static(Vec3(0.7, 0.3, 0.3), false, 0.10, 20.0, 5.0, cfg);
+    cfg.cv.range_accel_psd = cfg.cv.accel_psd;
+    const StaticResult still = run_static(Vec3(0.7, 0.3, 0.3), false, 0.10, 20.0, 5.0, cfg);
+    INFO("use_imu " << use_imu_flag << ": uwb rms " << moving.uwb_rms << " m, fused rms " << moving.fused_rms
+                    << " m (moving-tag tuning), " << still.fused_rms << " m (still-tag tuning)");
+    REQUIRE(moving.n_fused > 100);
+    REQUIRE(still.n_fused > 100);
+    CHECK(moving.fused_rms < 0.7 * moving.uwb_rms);
+    CHECK(still.fused_rms < 0.5 * still.uwb_rms);
   }
 }
 
@@ -128,12 +135,17 @@ TEST_CASE("bad input is counted and dropped, never fatal", "[engine]") {
   CHECK(engine.add_imu(s).n == 0);
   CHECK(engine.counters().bad_epochs == 3);
   CHECK(engine.counters().bad_imu == 1);
-  // Two ranges: no UWB fix, counted as a failure, nothing else lost.
+  // Two ranges: too few to solve, so they wait for the rest of their ranging cycle (a tag may
+  // report its anchors one at a time). When the same anchors come again the cycle closes with
+  // two ranges: no UWB fix, counted as a failure, nothing else lost.
   RangeEpoch two;
   two.t = 1.1;
   two.n = 2;
   two.ranges[0] = {0, 0.5};
   two.ranges[1] = {1, 0.9};
+  CHECK(engine.add_ranges(two).n == 0);
+  CHECK(engine.counters().uwb_failures == 0);
+  two.t = 1.2;
   CHECK(engine.add_ranges(two).n == 0);
   CHECK(engine.counters().uwb_failures == 1);
 }
