@@ -75,8 +75,8 @@ def paper_table(binary, seeds, work, markdown):
                 done += 1
                 progress(f"paper seed {seed}: {name} ({done}/{steps} replays, {time.time() - t0:.0f} s)")
                 if rc != 0:
-                    flag = opts[-2] if opts else ""
-                    replays[key] = ("n/a (replay lacks %s)" % flag) if "unknown" in out.lower() or "option" in out.lower() \
+                    unknown = [o for o in key[1] if o.startswith("--") and f"unknown option {o}" in out]
+                    replays[key] = f"n/a (replay lacks {unknown[0]})" if unknown \
                         else "failed: " + out.strip().splitlines()[-1]
                 else:
                     replays[key] = score(rec, fixes, stops=True)
@@ -85,10 +85,13 @@ def paper_table(binary, seeds, work, markdown):
 
     header = ["estimator", "mean cm", "max cm", "RMSE cm", "CEP95 cm", "worst-seed mean / max / RMSE / CEP95 cm",
               "fixes/seed", "paper mean / max cm"]
-    rows = []
+    rows, notes = [], []
     for name, _, _ in VARIANTS:
         rs = results[name]
         bad = next((r for r in rs if isinstance(r, str)), None)
+        if bad and bad.startswith("n/a"):
+            notes.append(f"{name}: left out, {bad[5:-1]} (this build has no such switch)")
+            continue
         if bad or not all(r.get("n") for r in rs):
             rows.append([name, bad or "no fixes", "", "", "", "", "", PAPER.get(name, "")])
             continue
@@ -99,6 +102,10 @@ def paper_table(binary, seeds, work, markdown):
                      f"{sum(r['n'] for r in rs) // len(rs)}", PAPER.get(name, "")])
     print(f"Paper scenario, seeds {seeds[0]}-{seeds[-1]}, over the stops (2D error; mean over the seeds; worst seed by RMSE)")
     emit(header, rows, markdown)
+    for n in notes:
+        print(n)
+    if notes:
+        print()
 
 
 def hanyang_table(binary, work, markdown):
