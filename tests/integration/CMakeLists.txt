@@ -27,3 +27,8 @@ set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
 add_test(NAME integration.hanyang_accuracy
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hanyang_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.hanyang_accuracy PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The replay engine flags (--coupling, --zupt, --imu, --tag-height): usage errors and effects.
+add_test(NAME integration.replay_flags
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_flags.sh $<TARGET_FILE:uwbfuse>)
+set_tests_properties(integration.replay_flags PROPERTIES TIMEOUT 120)
