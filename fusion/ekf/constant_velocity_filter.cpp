@@ -36,33 +36,13 @@ void ConstantVelocityFilter::predict(double t) {
   t_ = t;
 }
 
-template <int M>
-UpdateResult ConstantVelocityFilter::update(const Eigen::Matrix<double, M, 1>& r,
-                                            const Eigen::Matrix<double, M, 6>& H,
-                                            const Eigen::Matrix<double, M, M>& R, double gate) {
-  UpdateResult res;
-  const Eigen::Matrix<double, 6, M> PHt = P_ * H.transpose();
-  const Eigen::Matrix<double, M, M> S = H * PHt + R;
-  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
-  if (llt.info() != Eigen::Success) return res;
-  res.nis = r.dot(llt.solve(r));
-  if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return res;
-  const Eigen::Matrix<double, 6, M> K = llt.solve(PHt.transpose()).transpose();
-  x_ += K * r;
-  const Mat6 IKH = Mat6::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
-  symmetrize(P_);
-  res.accepted = true;
-  return res;
-}
-
 UpdateResult ConstantVelocityFilter::update_position_xy(const Vec3& p, const Mat3& cov) {
   Eigen::Matrix<double, 2, 6> H = Eigen::Matrix<double, 2, 6>::Zero();
   H(0, 0) = 1.0;
   H(1, 1) = 1.0;
   const Eigen::Vector2d r = p.head<2>() - x_.head<2>();
   const Eigen::Matrix2d R = cov.topLeftCorner<2, 2>();
-  const UpdateResult res = update<2>(r, H, R, cfg_.position_gate);
+  const UpdateResult res = linear_kalman_update<6, 2>(x_, P_, r, H, R, cfg_.position_gate);
   if (res.accepted) {
     rejections_ = 0;
     ++accepts_;
@@ -82,7 +62,7 @@ void ConstantVelocityFilter::update_height(double h) {
   Eigen::Matrix<double, 1, 1> r, R;
   r << h - x_(2);
   R << cfg_.height_sigma * cfg_.height_sigma;
-  update<1>(r, H, R, 0.0);
+  linear_kalman_update<6, 1>(x_, P_, r, H, R, 0.0);
 }
 
 }  // namespace uwbfuse::fusion::ekf

@@ -64,10 +64,6 @@ class ConstantVelocityFilter {
   int consecutive_accepts() const { return accepts_; }
 
  private:
-  template <int M>
-  UpdateResult update(const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, 6>& H,
-                      const Eigen::Matrix<double, M, M>& R, double gate);
-
   ConstantVelocityConfig cfg_;
   Vec6 x_ = Vec6::Zero();
   Mat6 P_ = Mat6::Identity();

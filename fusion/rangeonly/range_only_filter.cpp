@@ -1,6 +1,5 @@
 #include "fusion/rangeonly/range_only_filter.h"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -64,29 +63,6 @@ void RangeOnlyFilter::predict(double t) {
   t_ = t;
 }
 
-template <int M>
-ekf::UpdateResult RangeOnlyFilter::update(const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, kN>& H,
-                                          const Eigen::Matrix<double, M, M>& R, double gate) {
-  ekf::UpdateResult res;
-  const Eigen::Matrix<double, kN, M> PHt = P_ * H.transpose();
-  const Eigen::Matrix<double, M, M> S = H * PHt + R;
-  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
-  if (llt.info() != Eigen::Success) return res;
-  res.nis = r.dot(llt.solve(r));
-  const auto L = llt.matrixL();
-  for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
-  if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return res;
-  const Eigen::Matrix<double, kN, M> K = llt.solve(PHt.transpose()).transpose();
-  x_ += K * r;
-  // Joseph form, expanded (same as kalman_update.h): P + K W^T + W K^T with W = K S / 2 - P H^T.
-  const Eigen::Matrix<double, kN, M> W = 0.5 * (K * S) - PHt;
-  const MatN KWt = K * W.transpose();
-  P_ += KWt + KWt.transpose();
-  ekf::symmetrize(P_);
-  res.accepted = true;
-  return res;
-}
-
 ekf::UpdateResult RangeOnlyFilter::update_range(const Vec3& anchor, int index, double d, double sigma) {
   const Vec3 diff = x_.head<3>() - anchor;
   const double rho = diff.norm();
@@ -98,7 +74,7 @@ ekf::UpdateResult RangeOnlyFilter::update_range(const Vec3& anchor, int index, d
   Eigen::Matrix<double, 1, 1> r, R;
   r << d - rho - (has_offset ? x_(6 + index) : 0.0);
   R << sigma * sigma;
-  const ekf::UpdateResult res = update<1>(r, H, R, cfg_.range_gate);
+  const ekf::UpdateResult res = ekf::linear_kalman_update<kN, 1>(x_, P_, r, H, R, cfg_.range_gate);
   const int w = std::clamp(cfg_.range_window, 1, 32);
   window_ = ((window_ << 1) | (res.accepted ? 0u : 1u)) & (w == 32 ? ~0u : (1u << w) - 1u);
   window_n_ = std::min(window_n_ + 1, w);
@@ -149,7 +125,7 @@ void RangeOnlyFilter::update_height(double h) {
   Eigen::Matrix<double, 1, 1> r, R;
   r << h - x_(2);
   R << cfg_.height_sigma * cfg_.height_sigma;
-  update<1>(r, H, R, 0.0);
+  ekf::linear_kalman_update<kN, 1>(x_, P_, r, H, R, 0.0);
 }
 
 }  // namespace uwbfuse::fusion::rangeonly

@@ -44,9 +44,6 @@ class RangeOnlyFilter {
   int resets() const { return resets_; }
 
  private:
-  template <int M>
-  ekf::UpdateResult update(const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, kN>& H,
-                           const Eigen::Matrix<double, M, M>& R, double gate);
   void reopen();
   void keep_side();
 

@@ -54,4 +54,29 @@ UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
   return res;
 }
 
+// The same update (NIS, gate, expanded Joseph form) for a plain state vector x of dimension N,
+// corrected additively: the constant-velocity and range-only filters. gate <= 0 disables gating.
+template <int N, int M>
+UpdateResult linear_kalman_update(Eigen::Matrix<double, N, 1>& x, Eigen::Matrix<double, N, N>& P,
+                                  const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, N>& H,
+                                  const Eigen::Matrix<double, M, M>& R, double gate) {
+  UpdateResult res;
+  const Eigen::Matrix<double, N, M> PHt = P * H.transpose();
+  const Eigen::Matrix<double, M, M> S = H * PHt + R;
+  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
+  if (llt.info() != Eigen::Success) return res;
+  res.nis = r.dot(llt.solve(r));
+  const auto L = llt.matrixL();
+  for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
+  if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return res;
+  const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
+  x += K * r;
+  const Eigen::Matrix<double, N, M> W = 0.5 * (K * S) - PHt;  // Joseph form, expanded (above)
+  const Eigen::Matrix<double, N, N> KWt = K * W.transpose();
+  P += KWt + KWt.transpose();
+  symmetrize(P);
+  res.accepted = true;
+  return res;
+}
+
 }  // namespace uwbfuse::fusion::ekf
