@@ -55,13 +55,14 @@ UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
 }
 
 // The same update (NIS, gate, expanded Joseph form) for a plain state vector x of dimension N,
-// corrected additively: the constant-velocity and range-only filters. gate <= 0 disables gating.
+// corrected additively (no injection, no reset): the constant-velocity and range-only filters.
+// gate <= 0 disables gating.
 template <int N, int M>
 UpdateResult linear_kalman_update(Eigen::Matrix<double, N, 1>& x, Eigen::Matrix<double, N, N>& P,
                                   const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, N>& H,
                                   const Eigen::Matrix<double, M, M>& R, double gate) {
   UpdateResult res;
-  const Eigen::Matrix<double, N, M> PHt = P * H.transpose();
+  const Eigen::Matrix<double, N, M> PHt = P.lazyProduct(H.transpose());  // lazy: as above
   const Eigen::Matrix<double, M, M> S = H * PHt + R;
   const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
   if (llt.info() != Eigen::Success) return res;
@@ -72,7 +73,7 @@ UpdateResult linear_kalman_update(Eigen::Matrix<double, N, 1>& x, Eigen::Matrix<
   const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
   x += K * r;
   const Eigen::Matrix<double, N, M> W = 0.5 * (K * S) - PHt;  // Joseph form, expanded (above)
-  const Eigen::Matrix<double, N, N> KWt = K * W.transpose();
+  const Eigen::Matrix<double, N, N> KWt = K.lazyProduct(W.transpose());
   P += KWt + KWt.transpose();
   symmetrize(P);
   res.accepted = true;
