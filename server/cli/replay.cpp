@@ -20,6 +20,33 @@
 
 namespace uwbfuse::cli {
 
+namespace {
+
+// `--name on|off` (default: the engine's default).
+bool on_off(Args& args, std::string_view name, bool fallback) {
+  const auto v = args.take(name);
+  if (!v) return fallback;
+  if (*v == "on") return true;
+  if (*v == "off") return false;
+  throw UsageError("--" + std::string(name) + " takes on or off, not \"" + *v + "\"");
+}
+
+// The estimator variants the accuracy benchmark compares (tools/accuracy.py, docs/benchmarks.md).
+fusion::EngineConfig engine_options(Args& args) {
+  fusion::EngineConfig c;
+  if (const auto v = args.take("coupling")) {
+    if (*v != "loose" && *v != "tight")
+      throw UsageError("--coupling takes loose (the UWB-only fix) or tight (each range), not \"" + *v + "\"");
+    c.tight_coupling = *v == "tight";
+  }
+  c.zupt = on_off(args, "zupt", c.zupt);
+  c.use_imu = on_off(args, "imu", c.use_imu);
+  c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
+  return c;
+}
+
+}  // namespace
+
 int run_replay(std::vector<std::string> argv) {
   Args args(std::move(argv));
   const std::string in_path = args.take_required("in");
@@ -31,14 +58,15 @@ int run_replay(std::vector<std::string> argv) {
   // IMU calibration and noise files, as `serve` takes them (docs/configuration.md).
   const std::optional<std::string> calib_dir = args.take("calib-dir");
   const std::optional<std::string> noise = args.take("noise");
+  const fusion::EngineConfig engine = engine_options(args);
   args.finish();
   if (!std::isnan(window_mb_given) && !smooth)
     throw UsageError("--smooth-window-mb only applies with --smooth: add --smooth, or drop it");
   const double smooth_window_mb = std::isnan(window_mb_given) ? 256.0 : window_mb_given;
-  fusion::EngineConfig engine_config;
+  fusion::EngineConfig engine_config = engine;
   std::optional<fusion::calibration::ImuCalibration> calibration;
   try {
-    if (noise) engine_config = pipeline::engine_config_with_noise(pipeline::split_file_list(*noise, "--noise"));
+    if (noise) engine_config = pipeline::engine_config_with_noise(pipeline::split_file_list(*noise, "--noise"), engine);
     if (calib_dir) calibration = pipeline::load_calibration_dir(*calib_dir);
   } catch (const pipeline::ConfigError& e) {
     throw UsageError(e.what());

@@ -26,3 +26,13 @@ set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
 add_test(NAME integration.replay_smooth
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_smooth.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.replay_smooth PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+# Issue 3's real-data target: the Hanyang dynamic recording, converted, replayed (range-only) and
+# scored in 2D against RTK-GNSS; 2D RMSE <= 0.5 m. Skips (77) without ../shared.
+add_test(NAME integration.hanyang_accuracy
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hanyang_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.hanyang_accuracy PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The replay engine flags (--coupling, --zupt, --imu, --tag-height): usage errors and effects.
+add_test(NAME integration.replay_flags
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_flags.sh $<TARGET_FILE:uwbfuse>)
+set_tests_properties(integration.replay_flags PROPERTIES TIMEOUT 120)
