@@ -31,10 +31,10 @@ ImuEkf make_filter(ImuEkfConfig& cfg) {
 void check_predict_against_dense() {
   sim::Rng rng(5);
   State s;
-  Mat15 A;
+  ErrMat A;
   for (int i = 0; i < kErr; ++i)
     for (int j = 0; j < kErr; ++j) A(i, j) = 0.01 * rng.normal();
-  s.P = A * A.transpose() + Mat15::Identity() * 1e-4;
+  s.P = A * A.transpose() + ErrMat::Identity() * 1e-4;
   s.x.q = quat_exp(Vec3(0.1, -0.2, 0.9));
   s.x.v = Vec3(0.2, -0.1, 0.0);
   s.x.ba = Vec3(0.01, 0.02, -0.01);
@@ -42,8 +42,8 @@ void check_predict_against_dense() {
   const Vec3 acc(0.3, -0.2, 9.7), gyro(0.05, -0.1, 0.4);
   const double dt = 0.01;
   const ImuNoiseDensities n = paper_imu_noise();
-  const Mat15 F = transition_matrix(s.x, acc, gyro, dt);
-  const Mat15 dense = F * s.P * F.transpose() + process_noise(s.x, dt, n);
+  const ErrMat F = transition_matrix(s.x, acc, gyro, dt);
+  const ErrMat dense = F * s.P * F.transpose() + process_noise(s.x, dt, n);
   propagate(s, acc, gyro, dt, kG, n);
   const double rel = (s.P - dense).norm() / dense.norm();
   if (!(rel < 1e-13)) throw std::runtime_error("structured predict differs from F P F^T + Q by " + std::to_string(rel));

@@ -4,6 +4,10 @@
 // while static. Position updates are NIS-gated; after `max_consecutive_rejections` rejections in
 // a row the filter trusts UWB again (position reset to the fix, velocity uncertainty reopened),
 // so a wrong prediction cannot lock the filter out and the covariance never runs away.
+// The 16th error state is the tag's common range offset c (uncalibrated tag antenna delay): the
+// tight update observes it, because three ranges in 2D over-determine the position. Every
+// function that meets a UWB *fix* takes g, the fix's shift per metre of c
+// (fix_offset_sensitivity in range_offset.h), since a fix of offset ranges sits at p + g c.
 #include "fusion/ekf/imu_noise.h"
 #include "fusion/ekf/state.h"
 #include "fusion/ekf/update/kalman_update.h"
@@ -21,10 +25,24 @@ struct ImuEkfConfig {
   double init_sigma_yaw = 30.0 * kDeg;    // rad (one heading hypothesis covers +-22.5 deg)
   double init_sigma_accel_bias = 0.05;    // m/s^2
   double init_sigma_gyro_bias = 0.5 * kDeg;  // rad/s
+  // The tag's common range offset c (m). Off: c stays 0 with zero variance (the updates then
+  // are exactly the 15-state filter's). Prior sigma covers an uncalibrated DW1000 tag (5-30 cm
+  // are common; 1 antenna-delay tick is 4.69 mm); its random walk covers temperature drift of
+  // the delay (1e-4 m/sqrt(s): ~1 mm in two minutes).
+  bool estimate_range_offset = true;
+  double init_sigma_range_offset = 0.15;  // m
+  double range_offset_rw = 1e-4;          // m/sqrt(s)
   // Updates.
   double position_gate = kChi2_999[2];    // NIS threshold for the 2D position update
   double range_gate = kChi2_999[1];       // NIS threshold for one range (tight)
+  // m: white noise of one raw range, the R of the tight update (the common offset is a state,
+  // so R is only the noise; a static DW1000 range scatters by 2-5 cm).
+  double range_sigma = 0.03;
   int max_consecutive_rejections = 10;    // then reset position to the UWB fix
+  // Rejected epochs in which all ranges but one passed their gate: one NLOS anchor explains
+  // them as well as a wrong state does (with three anchors a fix made of one outlier is as
+  // self-consistent as a true one), so the filter waits longer (5 s at 10 Hz) before the reset.
+  int max_outvoted_rejections = 50;
   double height_sigma = 0.005;            // m
   double zupt_sigma = 0.005;              // m/s
   double zero_rate_sigma = 1e-3;          // rad/s
@@ -35,8 +53,10 @@ class ImuEkf {
  public:
   ImuEkf() = default;
 
+  // p, p_cov: a UWB position (fix or filtered fixes) of offset ranges, so the true position is
+  // p - g c: the prior correlates p with c through g (zero g: p taken as is).
   void initialise(double t, const Vec3& p, const Mat3& p_cov, const Quat& q, const Vec3& gyro_bias,
-                  const ImuEkfConfig& config);
+                  const ImuEkfConfig& config, const Vec3& g = Vec3::Zero());
   bool initialised() const { return initialised_; }
 
   // Propagates to sample.t with the previous sample held, then keeps this one.
@@ -49,13 +69,16 @@ class ImuEkf {
   // Loose update with a full 3D fix (non-coplanar anchors).
   UpdateResult update_position_3d(const Vec3& p, const Mat3& cov);
   UpdateResult update_range(const Vec3& anchor, double d, double sigma);
+  // NIS of a UWB fix (x, y) against the fix the state predicts (p + g c), without updating.
+  double fix_nis(const Vec3& p, const Mat3& cov, const Vec3& g = Vec3::Zero()) const;
   // Recovery bookkeeping for callers that gate several updates per epoch (tight mode): one
-  // verdict per epoch; `fix` is where to reset to if the rejections run on.
-  // NIS of a UWB fix (x, y) against the current state, without updating.
-  double fix_nis(const Vec3& p, const Mat3& cov) const;
-  void count_epoch(bool accepted, const Vec3& fix, const Mat3& fix_cov);
-  // Believe UWB: position to the fix, velocity uncertainty reopened, their correlations cut.
-  void reset_position(const Vec3& fix, const Mat3& fix_cov);
+  // verdict per epoch; `fix` is where to reset to if the rejections run on. `outvoted`: the
+  // epoch was rejected but all its ranges except one passed their gate.
+  void count_epoch(bool accepted, bool outvoted, const Vec3& fix, const Mat3& fix_cov,
+                   const Vec3& g = Vec3::Zero());
+  // Believe UWB: position to the fix less the offset's share (fix - g c), velocity uncertainty
+  // reopened, their correlations cut (except p's with c, which the fix implies).
+  void reset_position(const Vec3& fix, const Mat3& fix_cov, const Vec3& g = Vec3::Zero());
   void update_height(double h);
   // Zero-velocity (+ zero-rate if gyro_quiet) update. With `gated`, v = 0 must pass the NIS test.
   UpdateResult update_static(const Vec3& mean_gyro, bool gyro_quiet, bool gated);
@@ -64,16 +87,20 @@ class ImuEkf {
   State& mutable_state() { return s_; }
   int consecutive_rejections() const { return rejections_; }
   int resets() const { return resets_; }
+  long gated_ranges() const { return gated_ranges_; }  // ranges the range gate rejected
 
  private:
   ImuEkfConfig cfg_;
   ImuNoiseDensities noise_;
+  double range_offset_rw_ = 0.0;  // m/sqrt(s), 0 unless the offset is estimated
   State s_;
   ImuSample last_;
   bool have_last_ = false;
   bool initialised_ = false;
-  int rejections_ = 0;
+  int rejections_ = 0;  // consecutive rejected epochs
+  int unexplained_ = 0;  // of those, the ones not outvoted
   int resets_ = 0;
+  long gated_ranges_ = 0;
 };
 
 }  // namespace uwbfuse::fusion::ekf

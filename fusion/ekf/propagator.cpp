@@ -3,8 +3,8 @@
 namespace uwbfuse::fusion::ekf {
 namespace {
 
-// The non-identity blocks of F (rows/columns p v th ba bg). Everything else in F is I or 0, so
-// F P F^T is done block by block: ~1/4 of the work of two dense 15x15 products (see
+// The non-identity blocks of F (rows/columns p v th ba bg; c is untouched). Everything else in F
+// is I or 0, so F P F^T is done block by block: ~1/4 of the work of two dense products (see
 // docs/benchmarks.md), with exactly the same F.
 struct TransitionBlocks {
   double dt;
@@ -28,7 +28,8 @@ TransitionBlocks transition_blocks(const Nominal& x, const Vec3& acc, const Vec3
   return b;
 }
 
-void add_process_noise(Mat15& P, const Nominal& x, double dt, const ImuNoiseDensities& n) {
+void add_process_noise(ErrMat& P, const Nominal& x, double dt, const ImuNoiseDensities& n,
+                       double range_offset_rw) {
   const Mat3 R = x.q.toRotationMatrix();
   // Accelerometer white noise is body-frame; it reaches p and v rotated into the world.
   const Mat3 Sa = R * n.accel_white.cwiseAbs2().asDiagonal() * R.transpose();
@@ -39,12 +40,13 @@ void add_process_noise(Mat15& P, const Nominal& x, double dt, const ImuNoiseDens
   P.block<3, 3>(kTh, kTh).diagonal() += n.gyro_white.cwiseAbs2() * dt;
   P.block<3, 3>(kBa, kBa).diagonal() += n.accel_bias_rw.cwiseAbs2() * dt;
   P.block<3, 3>(kBg, kBg).diagonal() += n.gyro_bias_rw.cwiseAbs2() * dt;
+  P(kC, kC) += range_offset_rw * range_offset_rw * dt;
 }
 
 // Products are lazy (coefficient-based): Eigen would send these 15x3x3 shapes to its general
 // GEMM kernel, whose packing costs more than the arithmetic at this size.
-// out = F * in, using the block structure (rows ba, bg of F are identity rows).
-void left_multiply(const TransitionBlocks& b, const Mat15& in, Mat15& out) {
+// out = F * in, using the block structure (rows ba, bg, c of F are identity rows).
+void left_multiply(const TransitionBlocks& b, const ErrMat& in, ErrMat& out) {
   out.middleRows<3>(kP).noalias() = in.middleRows<3>(kP) + b.dt * in.middleRows<3>(kV);
   out.middleRows<3>(kP).noalias() += b.p_th.lazyProduct(in.middleRows<3>(kTh));
   out.middleRows<3>(kP).noalias() += b.p_ba.lazyProduct(in.middleRows<3>(kBa));
@@ -53,11 +55,11 @@ void left_multiply(const TransitionBlocks& b, const Mat15& in, Mat15& out) {
   out.middleRows<3>(kV).noalias() += b.v_ba.lazyProduct(in.middleRows<3>(kBa));
   out.middleRows<3>(kTh).noalias() = b.th_th.lazyProduct(in.middleRows<3>(kTh));
   out.middleRows<3>(kTh).noalias() += b.th_bg.lazyProduct(in.middleRows<3>(kBg));
-  out.middleRows<6>(kBa) = in.middleRows<6>(kBa);
+  out.middleRows<7>(kBa) = in.middleRows<7>(kBa);
 }
 
 // out = in * F^T.
-void right_multiply_transpose(const TransitionBlocks& b, const Mat15& in, Mat15& out) {
+void right_multiply_transpose(const TransitionBlocks& b, const ErrMat& in, ErrMat& out) {
   out.middleCols<3>(kP).noalias() = in.middleCols<3>(kP) + b.dt * in.middleCols<3>(kV);
   out.middleCols<3>(kP).noalias() += in.middleCols<3>(kTh).lazyProduct(b.p_th.transpose());
   out.middleCols<3>(kP).noalias() += in.middleCols<3>(kBa).lazyProduct(b.p_ba.transpose());
@@ -66,7 +68,7 @@ void right_multiply_transpose(const TransitionBlocks& b, const Mat15& in, Mat15&
   out.middleCols<3>(kV).noalias() += in.middleCols<3>(kBa).lazyProduct(b.v_ba.transpose());
   out.middleCols<3>(kTh).noalias() = in.middleCols<3>(kTh).lazyProduct(b.th_th.transpose());
   out.middleCols<3>(kTh).noalias() += in.middleCols<3>(kBg).lazyProduct(b.th_bg.transpose());
-  out.middleCols<6>(kBa) = in.middleCols<6>(kBa);
+  out.middleCols<7>(kBa) = in.middleCols<7>(kBa);
 }
 
 }  // namespace
@@ -80,9 +82,9 @@ void propagate_nominal(Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
   x.t += dt;
 }
 
-Mat15 transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt) {
+ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt) {
   const TransitionBlocks b = transition_blocks(x, acc, gyro, dt);
-  Mat15 F = Mat15::Identity();
+  ErrMat F = ErrMat::Identity();
   F.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
   F.block<3, 3>(kP, kTh) = b.p_th;
   F.block<3, 3>(kP, kBa) = b.p_ba;
@@ -93,19 +95,20 @@ Mat15 transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, dou
   return F;
 }
 
-Mat15 process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n) {
-  Mat15 Q = Mat15::Zero();
-  add_process_noise(Q, x, dt, n);
+ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n,
+                     double range_offset_rw) {
+  ErrMat Q = ErrMat::Zero();
+  add_process_noise(Q, x, dt, n, range_offset_rw);
   return Q;
 }
 
 void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gravity,
-               const ImuNoiseDensities& n) {
+               const ImuNoiseDensities& n, double range_offset_rw) {
   const TransitionBlocks b = transition_blocks(s.x, acc, gyro, dt);
-  Mat15 FP;
+  ErrMat FP;
   left_multiply(b, s.P, FP);
   right_multiply_transpose(b, FP, s.P);
-  add_process_noise(s.P, s.x, dt, n);  // Q uses the attitude at the start of the step
+  add_process_noise(s.P, s.x, dt, n, range_offset_rw);  // Q uses the attitude at the step's start
   propagate_nominal(s.x, acc, gyro, dt, gravity);
   symmetrize(s.P);
 }

@@ -2,6 +2,7 @@
 // IMU mechanisation (strapdown, anchors' frame z up) and the error-state transition.
 //   a_w = R(q) (f_b - ba) - (0, 0, g)      f_b: specific force (level and still: (0, 0, +g))
 //   p' = p + v dt + a_w dt^2 / 2,  v' = v + a_w dt,  q' = q (x) Exp((w_b - bg) dt)
+//   c' = c (the range offset is a random constant with a tiny random walk)
 // R is held at its value at the start of the step (zero-order hold of the sample over dt), and
 // F below is the exact first-order Jacobian of exactly this discrete map.
 #include "fusion/ekf/imu_noise.h"
@@ -12,14 +13,16 @@ namespace uwbfuse::fusion::ekf {
 void propagate_nominal(Nominal& x, const Vec3& acc, const Vec3& gyro, double dt, double gravity);
 
 // d(dx_{k+1}) / d(dx_k) for the map above.
-Mat15 transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt);
+ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt);
 
 // Discrete process noise: continuous spectral densities integrated over dt (white accel noise
-// enters v with variance s^2 dt and p with s^2 dt^3 / 3, and so on).
-Mat15 process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n);
+// enters v with variance s^2 dt and p with s^2 dt^3 / 3, and so on). range_offset_rw: random
+// walk of the range offset c, m/sqrt(s) (0: c is a pure constant, or not estimated at all).
+ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n,
+                     double range_offset_rw = 0.0);
 
 // Nominal and covariance together: P' = F P F^T + Q.
 void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gravity,
-               const ImuNoiseDensities& n);
+               const ImuNoiseDensities& n, double range_offset_rw = 0.0);
 
 }  // namespace uwbfuse::fusion::ekf

@@ -1,11 +1,13 @@
 #pragma once
-// Error-state EKF state: the nominal (full) state and the covariance of the 15-dim error
+// Error-state EKF state: the nominal (full) state and the covariance of the 16-dim error
 // (Sola, "Quaternion kinematics for the error-state Kalman filter", 2017, local attitude error).
 //   p  position of the IMU in the anchors' frame (z up), m
 //   v  velocity in the anchors' frame, m/s
 //   q  attitude, body -> world (v_w = R(q) v_b)
 //   ba accelerometer bias, m/s^2 (body);  bg gyroscope bias, rad/s (body)
-// Error state dx = [dp dv dth dba dbg]; the true attitude is q (x) Exp(dth).
+//   c  the tag's common range offset, m: every raw range reads |p - a| + c (an uncalibrated tag
+//      antenna delay). Additive; only the tight range update observes it.
+// Error state dx = [dp dv dth dba dbg dc]; the true attitude is q (x) Exp(dth).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -13,12 +15,12 @@
 
 namespace uwbfuse::fusion::ekf {
 
-inline constexpr int kErr = 15;
-inline constexpr int kP = 0, kV = 3, kTh = 6, kBa = 9, kBg = 12;  // block offsets in dx
+inline constexpr int kErr = 16;
+inline constexpr int kP = 0, kV = 3, kTh = 6, kBa = 9, kBg = 12, kC = 15;  // offsets in dx
 
 using Quat = Eigen::Quaterniond;
-using Vec15 = Eigen::Matrix<double, kErr, 1>;
-using Mat15 = Eigen::Matrix<double, kErr, kErr>;
+using ErrVec = Eigen::Matrix<double, kErr, 1>;
+using ErrMat = Eigen::Matrix<double, kErr, kErr>;
 
 struct Nominal {
   double t = 0.0;  // s
@@ -27,11 +29,12 @@ struct Nominal {
   Quat q = Quat::Identity();
   Vec3 ba = Vec3::Zero();
   Vec3 bg = Vec3::Zero();
+  double c = 0.0;  // m
 };
 
 struct State {
   Nominal x;
-  Mat15 P = Mat15::Identity();
+  ErrMat P = ErrMat::Identity();
 };
 
 inline Mat3 skew(const Vec3& w) {
@@ -74,22 +77,24 @@ inline void symmetrize(Eigen::Matrix<double, N, N>& P) {
 }
 
 // x (+) dx: applies an error-state correction to the nominal state.
-inline void inject(Nominal& x, const Vec15& dx) {
+inline void inject(Nominal& x, const ErrVec& dx) {
   x.p += dx.segment<3>(kP);
   x.v += dx.segment<3>(kV);
   x.q = (x.q * quat_exp(dx.segment<3>(kTh))).normalized();
   x.ba += dx.segment<3>(kBa);
   x.bg += dx.segment<3>(kBg);
+  x.c += dx(kC);
 }
 
 // y (-) x: the error state that takes x to y (inverse of inject, for tests and diagnostics).
-inline Vec15 difference(const Nominal& y, const Nominal& x) {
-  Vec15 d;
+inline ErrVec difference(const Nominal& y, const Nominal& x) {
+  ErrVec d;
   d.segment<3>(kP) = y.p - x.p;
   d.segment<3>(kV) = y.v - x.v;
   d.segment<3>(kTh) = quat_log(x.q.conjugate() * y.q);
   d.segment<3>(kBa) = y.ba - x.ba;
   d.segment<3>(kBg) = y.bg - x.bg;
+  d(kC) = y.c - x.c;
   return d;
 }
 

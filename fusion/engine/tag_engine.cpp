@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "fusion/ekf/gravity_alignment.h"
+#include "fusion/ekf/range_offset.h"
 #include "fusion/multilateration/solver.h"
 
 namespace uwbfuse::fusion {
@@ -39,6 +40,7 @@ struct ConvergenceLatch {
 
 struct TagEngine::Impl {
   EngineConfig cfg;
+  ekf::ImuEkfConfig ekf_cfg;  // cfg.ekf with the engine-level switches applied
   std::vector<Vec3> anchors;  // fixed at construction
   ml::SolverConfig solver;
   bool two_d = true;
@@ -70,6 +72,8 @@ struct TagEngine::Impl {
   Impl(std::span<const Vec3> a, const EngineConfig& c)
       : cfg(c), anchors(a.begin(), a.end()), detector(c.static_detector) {
     n_hyp = std::clamp(cfg.yaw_hypotheses, 1, kMaxHypotheses);
+    ekf_cfg = cfg.ekf;
+    ekf_cfg.estimate_range_offset = cfg.estimate_range_offset && cfg.tight_coupling;
     double zmin = 1e300, zmax = -1e300, zsum = 0.0;
     for (const Vec3& v : anchors) {
       zmin = std::min(zmin, v.z());
@@ -94,11 +98,35 @@ struct TagEngine::Impl {
     return f;
   }
 
-  void init_bank(double /*t*/) {
+  // How a common range offset shifts this epoch's UWB fix (zero when the offset is not
+  // estimated, so every fix-facing call reduces to the 15-state filter's).
+  Vec3 offset_gain(const ml::Problem& pr, const Vec3& p) const {
+    if (!ekf_cfg.estimate_range_offset) return Vec3::Zero();
+    return ekf::fix_offset_sensitivity(std::span<const Vec3>(pr.anchor.data(), pr.n), p, two_d);
+  }
+
+  // Whether the epoch's ranges, less the offset c, agree with the position their fix implies
+  // (fix - g c): chi-square of the residuals with n - dim degrees of freedom against the range
+  // gate's 99.9 % quantile. Without a redundant range there is nothing to test (true).
+  bool ranges_agree(const ml::Problem& pr, const Vec3& fix, const Vec3& g, double c) const {
+    const int dof = pr.n - (two_d ? 2 : 3);
+    if (dof < 1) return true;
+    const Vec3 p = fix - g * c;
+    double chi2 = 0.0;
+    for (int i = 0; i < pr.n; ++i) {
+      const double r = (pr.d[i] - c - (p - pr.anchor[i]).norm()) / ekf_cfg.range_sigma;
+      chi2 += r * r;
+    }
+    return chi2 <= ekf::chi2_999(dof);
+  }
+
+  void init_bank(const ml::Problem& pr) {
+    // The range-only filter's position is made of offset ranges too: it sits g c off the truth.
+    const Vec3 g = offset_gain(pr, cv.position());
     for (int k = 0; k < n_hyp; ++k) {
       const double yaw = 2.0 * std::numbers::pi * k / n_hyp;
       const ekf::Quat q = ekf::attitude_from_gravity(align_acc, yaw);
-      bank[k].initialise(last_imu.t, cv.position(), cv.position_cov(), q, align_gyro, cfg.ekf);
+      bank[k].initialise(last_imu.t, cv.position(), cv.position_cov(), q, align_gyro, ekf_cfg, g);
       bank[k].add_imu(last_imu);
       score[k] = 0.0;
     }
@@ -110,18 +138,25 @@ struct TagEngine::Impl {
   }
 
   void update_bank(const RangeEpoch& e, const ml::Problem& pr, const ml::Solution& sol) {
+    const Vec3 g = sol.ok() ? offset_gain(pr, sol.p) : Vec3::Zero();
     for (int k = 0; k < n_active; ++k) {
       ekf::ImuEkf& f = bank[k];
       f.propagate_to(e.t);
       if (cfg.tight_coupling) {
-        const double nis_before = sol.ok() ? f.fix_nis(sol.p, sol.cov) : 0.0;
+        const double nis_before = sol.ok() ? f.fix_nis(sol.p, sol.cov, g) : 0.0;
+        int gated = 0;
         for (int i = 0; i < pr.n; ++i) {
-          const ekf::UpdateResult r = f.update_range(pr.anchor[i], pr.d[i], cfg.range_sigma);
+          const ekf::UpdateResult r = f.update_range(pr.anchor[i], pr.d[i], ekf_cfg.range_sigma);
           score[k] += std::min(r.nis, kScoreNisCap) + r.log_det_s;
+          if (!r.accepted) ++gated;
         }
+        const bool outvoted = gated == 1 && pr.n - 1 >= (two_d ? 2 : 3);
         // Per-range gating can settle on a wrong intersection of the circles it still accepts
-        // (e.g. after the tag was carried away); the epoch's UWB fix must agree as a whole.
-        if (sol.ok()) f.count_epoch(nis_before <= cfg.ekf.position_gate, sol.p, sol.cov);
+        // (e.g. after the tag was carried away); the epoch's UWB fix must agree as a whole. A fix
+        // whose own ranges disagree (one NLOS range) says nothing about that and must never
+        // become the reset target: such an epoch is left out of the count.
+        if (sol.ok() && ranges_agree(pr, sol.p, g, f.state().x.c))
+          f.count_epoch(nis_before <= ekf_cfg.position_gate, outvoted, sol.p, sol.cov, g);
       } else if (sol.ok()) {
         const ekf::UpdateResult r = two_d ? f.update_position_xy(sol.p, sol.cov)
                                           : f.update_position_3d(sol.p, sol.cov);
@@ -133,6 +168,7 @@ struct TagEngine::Impl {
     best = static_cast<int>(std::min_element(score.begin(), score.begin() + n_active) - score.begin());
     if (n_active > 1 && cfg.prune_hypotheses) prune_if_resolved(best == prev_best);
     counters.ekf_resets = bank[best].resets();
+    counters.ranges_gated = bank[best].gated_ranges();
   }
 
   // The criterion is documented at EngineConfig::prune_hypotheses. Pruning keeps the best
@@ -163,6 +199,17 @@ TagEngine::TagEngine(TagEngine&&) noexcept = default;
 TagEngine& TagEngine::operator=(TagEngine&&) noexcept = default;
 
 const EngineCounters& TagEngine::counters() const { return impl_->counters; }
+
+RangeOffsetEstimate TagEngine::range_offset() const {
+  const Impl& m = *impl_;
+  RangeOffsetEstimate r;
+  if (!m.ekf_init || !m.ekf_cfg.estimate_range_offset) return r;
+  const ekf::State& s = m.bank[m.best].state();
+  r.estimated = true;
+  r.c = s.x.c;
+  r.sigma = std::sqrt(s.P(ekf::kC, ekf::kC));
+  return r;
+}
 
 FixBatch TagEngine::add_imu(const ImuSample& s) {
   Impl& m = *impl_;
@@ -249,7 +296,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   const bool imu_active = m.cfg.use_imu && m.have_imu && e.t - m.last_imu.t <= m.cfg.imu_timeout;
   if (imu_active && !m.ekf_init && m.cv.initialised() && m.have_align &&
       m.last_imu.t - m.align_t < 1.0)
-    m.init_bank(e.t);
+    m.init_bank(pr);
 
   if (imu_active && m.ekf_init) {
     m.update_bank(e, pr, sol);

@@ -18,10 +18,16 @@ struct EngineConfig {
   double tag_height = std::numeric_limits<double>::quiet_NaN();
   bool use_imu = true;
 
-  double range_sigma = 0.10;     // m, one range's standard deviation (LS/GN weights, fix covariance)
+  // m, one range's total error (LS/GN weights, fix covariance); the tight update's R is
+  // ekf.range_sigma (white noise only: the common offset is estimated).
+  double range_sigma = 0.10;
   // true: the EKF corrects with each raw range (gated one by one); false: with the UWB-only fix
   // (the paper's loose coupling). Tight is the default: it rejects a single NLOS range.
   bool tight_coupling = true;
+  // Estimate the tag's common range offset (uncalibrated tag antenna delay) as a 16th EKF state,
+  // so an uncalibrated tag just works. Tight coupling only: a fix hides the offset (loose
+  // coupling carries it into the position, as the paper's scheme does).
+  bool estimate_range_offset = true;
   int yaw_hypotheses = 8;        // heading is unobservable at start: one EKF per initial heading
   // Once the heading is resolved the bank is pruned to its best filter (steady state runs one).
   // Resolved: for `prune_epochs` consecutive range epochs with the same best filter, its heading
@@ -50,6 +56,15 @@ struct EngineCounters {
   long uwb_failures = 0;      // epochs without a UWB-only fix (too few ranges, degenerate, ...)
   long ekf_resets = 0;        // recovery resets of the selected filter
   long zupts = 0;             // static updates applied
+  long ranges_gated = 0;      // raw ranges the tight update's NIS gate rejected (NLOS, outliers)
+};
+
+// The selected filter's estimate of the tag's common range offset (EngineConfig::
+// estimate_range_offset): what an antenna-delay calibration of this tag would remove.
+struct RangeOffsetEstimate {
+  bool estimated = false;  // false: not estimated (off, loose coupling, or no IMU filter yet)
+  double c = 0.0;          // m, added to every raw range (1 DW1000 antenna-delay tick = 4.69 mm)
+  double sigma = 0.0;      // m
 };
 
 class TagEngine {
@@ -66,6 +81,7 @@ class TagEngine {
   FixBatch add_imu(const ImuSample& sample);
 
   const EngineCounters& counters() const;
+  RangeOffsetEstimate range_offset() const;
 
  private:
   struct Impl;

@@ -9,6 +9,7 @@
 #include "fusion/ekf/imu_noise.h"
 #include "fusion/sim/random.h"
 #include "fusion/sim/trajectory.h"
+#include "fusion/twr/dw1000_time.h"
 
 namespace uwbfuse::fusion::sim {
 namespace {
@@ -45,7 +46,8 @@ struct PaperScenario::Impl {
   std::vector<Vec3> points;
   Trajectory traj;
   Rng rng_range, rng_imu;
-  std::vector<double> anchor_bias;
+  double common_offset = 0.0;       // c, m
+  std::vector<double> anchor_bias;  // b_k, m
   Mat3 R_vb;                 // IMU body -> vehicle
   Mat3 Tg, Ta;               // gyro / accel triad errors
   Vec3 bg, ba;               // current biases (turn-on + random walk)
@@ -76,6 +78,10 @@ struct PaperScenario::Impl {
         traj(points, traj_config(c)),
         rng_range(splitmix64(c.seed ^ 0x72616e6765000000ull)),
         rng_imu(splitmix64(c.seed ^ 0x696d750000000000ull)) {
+    // Drawn in this order from the range stream (c first), so b_k do not move when c's model does.
+    const double delay_error_ticks =
+        cfg.tag_antenna_delay_error_ticks + cfg.tag_antenna_delay_spread_ticks * rng_range.normal();
+    common_offset = twr::ticks_to_metres(delay_error_ticks);
     for (std::size_t i = 0; i < anchors.size(); ++i)
       anchor_bias.push_back(cfg.range_bias_sigma * rng_range.normal());
     R_vb = rot_zyx(cfg.mount_roll_deg * kDeg, cfg.mount_pitch_deg * kDeg, cfg.mount_yaw_deg * kDeg);
@@ -134,7 +140,7 @@ struct PaperScenario::Impl {
       const double u_nlos = rng_range.uniform();
       const double nlos = rng_range.exponential(cfg.nlos_mean);
       if (u_drop < cfg.dropout_probability) continue;
-      double d = (p - anchors[k]).norm() + anchor_bias[k] + cfg.range_sigma * n;
+      double d = (p - anchors[k]).norm() + common_offset + anchor_bias[k] + cfg.range_sigma * n;
       if (u_nlos < cfg.nlos_probability) d += nlos;
       d = std::max(d, 0.0);
       if (cfg.device_quantization) d = round_to(d, 1e-3);
@@ -152,6 +158,8 @@ PaperScenario& PaperScenario::operator=(PaperScenario&&) noexcept = default;
 std::span<const Vec3> PaperScenario::anchors() const { return impl_->anchors; }
 std::span<const Vec3> PaperScenario::reference_points() const { return impl_->points; }
 double PaperScenario::duration() const { return impl_->traj.duration(); }
+double PaperScenario::common_range_offset() const { return impl_->common_offset; }
+std::span<const double> PaperScenario::anchor_range_offsets() const { return impl_->anchor_bias; }
 
 bool PaperScenario::next(SimEvent& out) {
   Impl& m = *impl_;

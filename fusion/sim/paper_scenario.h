@@ -24,15 +24,23 @@ struct PaperScenarioConfig {
   // Noise-model parameters live here too (with defaults calibrated to the paper; see
   // docs/simulator.md).
 
-  // UWB ranging (per range, metres). bias: one constant offset per anchor, drawn per seed
-  // (residual antenna-delay error). sigma: white Gaussian noise. NLOS: with probability
-  // nlos_probability a range gets an extra positive delay, exponential with mean nlos_mean.
-  // dropout: probability that an anchor's range is missing from an epoch.
-  double range_bias_sigma = 0.02;
-  double range_sigma = 0.13;
-  double nlos_probability = 0.005;
-  double nlos_mean = 0.15;
-  double dropout_probability = 0.02;
+  // UWB ranging (per range, metres): d = |p - a_k| + c + b_k + n (+ NLOS), see docs/simulator.md.
+  // c: the tag's common range offset, from its uncalibrated antenna delay: the kit's default
+  // delay (16436 ticks) misses the true one by tag_antenna_delay_error_ticks, plus a per-seed
+  // spread of N(0, tag_antenna_delay_spread_ticks); 1 tick = 4.69 mm of range. Every range of the
+  // tag carries the same c, so a filter can estimate it (one redundant range per epoch).
+  double tag_antenna_delay_error_ticks = 26.0;
+  double tag_antenna_delay_spread_ticks = 1.0;
+  // b_k: residual offset per anchor after the anchors' own calibration, N(0, sigma) per seed.
+  // Not observable with three anchors; it sets the floor of the fused error.
+  double range_bias_sigma = 0.007;
+  // n: white Gaussian noise of one static DW1000 range.
+  double range_sigma = 0.025;
+  // NLOS: with probability nlos_probability a range gets an extra positive delay, exponential
+  // with mean nlos_mean. dropout: probability that an anchor's range is missing from an epoch.
+  double nlos_probability = 0.0005;
+  double nlos_mean = 0.05;
+  double dropout_probability = 0.01;
   double uwb_offset_s = 0.005;  // UWB epochs are not aligned with IMU samples
 
   // IMU (residual errors after the multi-position calibration, plus the noise of the paper's
@@ -67,6 +75,9 @@ class PaperScenario {
 
   std::span<const Vec3> anchors() const;           // A0 (0,0,0.3), A1 (1.2,0,0.3), A2 (0,1.2,0.3)
   std::span<const Vec3> reference_points() const;  // the nine stops in path order, z = 0.3
+  // Truth of the range model, m: the tag's common offset c and the per-anchor offsets b_k.
+  double common_range_offset() const;
+  std::span<const double> anchor_range_offsets() const;
   double duration() const;                         // seconds
 
   // The next event in time order (ties: Truth, then Imu, then Ranges); false after the last.

@@ -1,5 +1,5 @@
 # Unit tests of the pure fusion library, plus the paper harness (writes CSVs for score-fixes.py).
-set(fusion_tests multilateration ekf_jacobians ekf_static stats paper_scenario)
+set(fusion_tests multilateration ekf_jacobians ekf_static ekf_consistency stats paper_scenario)
 foreach(name ${fusion_tests})
   add_executable(test_fusion_${name} test_${name}.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
   target_link_libraries(test_fusion_${name} PRIVATE uwbfuse_fusion Catch2::Catch2)

@@ -19,6 +19,8 @@ static bool set_param(sim::PaperScenarioConfig& sc, EngineConfig& ec, const std:
   const double v = std::atof(kv.c_str() + eq + 1);
   if (k == "range_sigma") sc.range_sigma = v;
   else if (k == "range_bias_sigma") sc.range_bias_sigma = v;
+  else if (k == "tag_delay_error_ticks") sc.tag_antenna_delay_error_ticks = v;
+  else if (k == "tag_delay_spread_ticks") sc.tag_antenna_delay_spread_ticks = v;
   else if (k == "nlos_probability") sc.nlos_probability = v;
   else if (k == "nlos_mean") sc.nlos_mean = v;
   else if (k == "dropout_probability") sc.dropout_probability = v;
@@ -26,6 +28,8 @@ static bool set_param(sim::PaperScenarioConfig& sc, EngineConfig& ec, const std:
   else if (k == "yaw_hypotheses") ec.yaw_hypotheses = static_cast<int>(v);
   else if (k == "noise_inflation") ec.ekf.noise_inflation = v;
   else if (k == "output_sigma") ec.output_sigma = v;
+  else if (k == "estimate_range_offset") ec.estimate_range_offset = v != 0.0;
+  else if (k == "ekf_range_sigma") ec.ekf.range_sigma = v;
   else if (k == "initial_yaw_deg") sc.initial_yaw_deg = v;
   else if (k == "quantization") sc.device_quantization = v != 0.0;
   else return false;
@@ -72,6 +76,9 @@ int main(int argc, char** argv) {
     std::printf("%-5s n=%zu mean=%.2f cm max=%.2f cm rmse=%.2f cm p95=%.2f cm\n", to_string(src), s.n,
                 100 * s.mean, 100 * s.max, 100 * s.rmse, 100 * s.cep95);
   }
+  std::printf("range offset: true %.2f cm, estimated %s%.2f +- %.2f cm\n", 100 * run.true_range_offset,
+              run.range_offset.estimated ? "" : "(not estimated) ", 100 * run.range_offset.c,
+              100 * run.range_offset.sigma);
   std::printf("resets=%ld zupts=%ld uwb_failures=%ld bad_epochs=%ld bad_imu=%ld\n", run.counters.ekf_resets,
               run.counters.zupts, run.counters.uwb_failures, run.counters.bad_epochs, run.counters.bad_imu);
   return 0;

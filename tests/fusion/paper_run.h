@@ -4,6 +4,7 @@
 // scored only where both neighbouring truth samples are within 1 mm; gaps > 0.5 s skipped).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "fusion/engine/tag_engine.h"
@@ -21,14 +22,18 @@ struct PaperRun {
   std::vector<TruthSample> truth;
   std::vector<Fix> fixes;
   EngineCounters counters;
+  double true_range_offset = 0.0;    // m, the scenario's common tag offset c
+  RangeOffsetEstimate range_offset;  // the engine's estimate at the end of the run
 };
 
-inline PaperRun run_paper(const sim::PaperScenarioConfig& sc, const EngineConfig& ec) {
+// Runs the scenario to its end, or up to simulated time `until` (s).
+inline PaperRun run_paper(const sim::PaperScenarioConfig& sc, const EngineConfig& ec,
+                          double until = std::numeric_limits<double>::infinity()) {
   sim::PaperScenario scenario(sc);
   TagEngine engine(scenario.anchors(), ec);
   PaperRun run;
   sim::SimEvent ev;
-  while (scenario.next(ev)) {
+  while (scenario.next(ev) && ev.t <= until) {
     FixBatch b;
     switch (ev.kind) {
       case sim::SimEvent::Kind::Truth: run.truth.push_back({ev.t, ev.truth}); break;
@@ -38,7 +43,31 @@ inline PaperRun run_paper(const sim::PaperScenarioConfig& sc, const EngineConfig
     for (int i = 0; i < b.n; ++i) run.fixes.push_back(b.fixes[i]);
   }
   run.counters = engine.counters();
+  run.true_range_offset = scenario.common_range_offset();
+  run.range_offset = engine.range_offset();
   return run;
+}
+
+// When the vehicle first leaves the first reference point (s): the end of the first stop.
+inline double first_departure(const sim::PaperScenarioConfig& sc) {
+  sim::PaperScenario scenario(sc);
+  const Vec3 first = scenario.reference_points()[0];
+  sim::SimEvent ev;
+  while (scenario.next(ev))
+    if (ev.kind == sim::SimEvent::Kind::Truth && (ev.truth - first).norm() > 1e-3) return ev.t;
+  return scenario.duration();
+}
+
+// The truth at time t (s), linearly interpolated; t inside the recorded truth.
+inline Vec3 truth_at(const PaperRun& run, double t) {
+  const auto& tr = run.truth;
+  auto it = std::lower_bound(tr.begin(), tr.end(), t,
+                             [](const TruthSample& s, double x) { return s.t < x; });
+  std::size_t i = std::clamp<std::size_t>(static_cast<std::size_t>(it - tr.begin()), 1, tr.size() - 1);
+  const TruthSample& p = tr[i - 1];
+  const TruthSample& q = tr[i];
+  const double w = q.t == p.t ? 0.0 : std::clamp((t - p.t) / (q.t - p.t), 0.0, 1.0);
+  return p.p + w * (q.p - p.p);
 }
 
 // 2D errors (m) of the fixes of one source while the truth stands still.

@@ -22,6 +22,7 @@ Nominal random_state(sim::Rng& r) {
   x.q = quat_exp(rvec(r, 1.0));
   x.ba = rvec(r, 0.05);
   x.bg = rvec(r, 0.01);
+  x.c = 0.1 * r.normal();
   return x;
 }
 
@@ -30,7 +31,7 @@ Nominal random_state(sim::Rng& r) {
 TEST_CASE("inject and difference are inverse", "[ekf]") {
   sim::Rng r(3);
   const Nominal x = random_state(r);
-  Vec15 dx;
+  ErrVec dx;
   for (int i = 0; i < kErr; ++i) dx(i) = 0.1 * r.normal();
   Nominal y = x;
   inject(y, dx);
@@ -44,12 +45,12 @@ TEST_CASE("transition matrix F matches finite differences of the mechanisation",
     const Vec3 acc = Vec3(0.3, -0.2, 9.81) + rvec(r, 0.5);
     const Vec3 gyro = rvec(r, 0.8);
     const double dt = 0.01, g = 9.80665, eps = 1e-6;
-    const Mat15 F = transition_matrix(x, acc, gyro, dt);
+    const ErrMat F = transition_matrix(x, acc, gyro, dt);
     Nominal x1 = x;
     propagate_nominal(x1, acc, gyro, dt, g);
-    Mat15 Fnum;
+    ErrMat Fnum;
     for (int j = 0; j < kErr; ++j) {
-      Vec15 d = Vec15::Zero();
+      ErrVec d = ErrVec::Zero();
       d(j) = eps;
       Nominal xp = x, xm = x;
       inject(xp, d);
@@ -71,22 +72,24 @@ TEST_CASE("measurement Jacobians H match finite differences", "[ekf]") {
   const auto Hr = range_jacobian(x, anchor);
   const auto Hp = position_xy_jacobian();
   for (int j = 0; j < kErr; ++j) {
-    Vec15 d = Vec15::Zero();
+    ErrVec d = ErrVec::Zero();
     d(j) = eps;
     Nominal xp = x, xm = x;
     inject(xp, d);
     inject(xm, -d);
-    const double num_r = ((xp.p - anchor).norm() - (xm.p - anchor).norm()) / (2 * eps);
+    // The tight measurement model: every range reads |p - a| + c.
+    const double num_r = ((xp.p - anchor).norm() + xp.c - (xm.p - anchor).norm() - xm.c) / (2 * eps);
     CHECK(Hr(0, j) == Approx(num_r).margin(1e-8));
     const Eigen::Vector2d num_p = (xp.p - xm.p).head<2>() / (2 * eps);
     CHECK(Hp(0, j) == Approx(num_p.x()).margin(1e-8));
     CHECK(Hp(1, j) == Approx(num_p.y()).margin(1e-8));
   }
+  CHECK(Hr(0, kC) == 1.0);
 }
 
 TEST_CASE("a level, still IMU reading +g keeps the state still", "[ekf]") {
   State s;
-  s.P = Mat15::Identity() * 1e-4;
+  s.P = ErrMat::Identity() * 1e-4;
   const ImuNoiseDensities n = paper_imu_noise();
   for (int i = 0; i < 1000; ++i) propagate(s, Vec3(0, 0, 9.80665), Vec3::Zero(), 0.01, 9.80665, n);
   CHECK(s.x.v.norm() < 1e-12);
@@ -95,7 +98,7 @@ TEST_CASE("a level, still IMU reading +g keeps the state still", "[ekf]") {
   // Covariance grew and stayed symmetric positive definite.
   CHECK(s.P(kV, kV) > 1e-4);
   CHECK((s.P - s.P.transpose()).norm() == 0.0);
-  CHECK(Eigen::LLT<Mat15>(s.P).info() == Eigen::Success);
+  CHECK(Eigen::LLT<ErrMat>(s.P).info() == Eigen::Success);
 }
 
 TEST_CASE("discrete process noise is spectral density times dt", "[ekf]") {
@@ -107,7 +110,7 @@ TEST_CASE("discrete process noise is spectral density times dt", "[ekf]") {
   n.accel_bias_rw = Vec3::Constant(1e-5);
   n.gyro_bias_rw = Vec3::Constant(1e-6);
   const double dt = 0.02;
-  const Mat15 Q = process_noise(x, dt, n);
+  const ErrMat Q = process_noise(x, dt, n);
   CHECK(Q(kV, kV) == Approx(4e-6 * dt));
   CHECK(Q(kP, kP) == Approx(4e-6 * dt * dt * dt / 3));
   CHECK(Q(kP, kV) == Approx(4e-6 * dt * dt / 2));
@@ -135,7 +138,7 @@ TEST_CASE("attitude from gravity recovers roll and pitch", "[ekf]") {
 TEST_CASE("Joseph update with a consistent measurement shrinks the covariance; gate rejects",
           "[ekf]") {
   State s;
-  s.P = Mat15::Identity() * 0.01;
+  s.P = ErrMat::Identity() * 0.01;
   const Eigen::Matrix2d R = Eigen::Matrix2d::Identity() * 0.01;
   const UpdateResult ok = update_position_xy(s, Eigen::Vector2d(0.1, -0.1), R, kChi2_999[2]);
   CHECK(ok.accepted);

@@ -26,6 +26,7 @@ struct StaticResult {
 StaticResult run_static(const Vec3& truth, bool with_imu, double sigma, double seconds,
                         double skip, EngineConfig cfg = {}, Vec3 jump = Vec3::Zero(),
                         double jump_t = 1e9) {
+  cfg.ekf.range_sigma = sigma;  // the tight update's R is the sensor's white noise, as it is told
   TagEngine engine(kAnchors, cfg);
   sim::Rng rng(99);
   StaticResult r;

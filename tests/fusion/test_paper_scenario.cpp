@@ -98,21 +98,27 @@ TEST_CASE("paper scenario accuracy over the stops, seeds 1..3", "[sim][engine][a
                  << " cm; fused mean " << 100 * fused.mean << " cm max " << 100 * fused.max << " cm");
     REQUIRE(uwb.n > 1000);
     REQUIRE(fused.n > 1000);
-    // UWB-only calibrated to the paper's mean (the max cannot match too; see docs/simulator.md).
-    CHECK(uwb.mean > 0.13);
-    CHECK(uwb.mean < 0.165);
-    // Fused beats the paper's fused result, and meets the stretch mean.
-    CHECK(fused.mean < 0.1033);
-    CHECK(fused.max < 0.1368);
+    // UWB-only calibrated to the paper's mean and max (docs/simulator.md, "Calibration").
+    CHECK(uwb.mean > 0.135);
+    CHECK(uwb.mean < 0.16);
+    CHECK(uwb.max > 0.22);
+    CHECK(uwb.max < 0.32);
+    // Fused, with the range offset estimated: the issue's target, far below the paper's EKF.
     CHECK(fused.mean <= 0.05);
-    CHECK(fused.max < 0.12);
+    CHECK(fused.max <= 0.10);
     CHECK(run.counters.bad_epochs == 0);
     CHECK(run.counters.bad_imu == 0);
+    // The offset the filter found is the simulator's (the per-anchor residuals, sigma 7 mm, are
+    // not observable and pull the estimate by their projection on the redundant direction).
+    REQUIRE(run.range_offset.estimated);
+    CHECK(std::abs(run.range_offset.c - run.true_range_offset) < 0.015);
   }
 }
 
-TEST_CASE("paper scenario without IMU: range-only fallback still emits fused fixes that beat UWB",
+TEST_CASE("paper scenario without IMU: range-only fallback still emits fused fixes, no worse than UWB",
           "[sim][engine]") {
+  // The range-only filter averages noise but cannot see the common offset, which dominates this
+  // scenario's UWB error: it cuts the max, not the mean.
   sim::PaperScenarioConfig sc;
   sc.seed = 1;
   EngineConfig ec;
@@ -120,19 +126,113 @@ TEST_CASE("paper scenario without IMU: range-only fallback still emits fused fix
   const auto run = testing::run_paper(sc, ec);
   const auto uwb = stats::summarize(testing::stop_errors(run, FixSource::Uwb));
   const auto fused = stats::summarize(testing::stop_errors(run, FixSource::Fused));
-  INFO("uwb mean " << uwb.mean << " m, range-only fused mean " << fused.mean << " m");
+  INFO("uwb mean " << uwb.mean << " m max " << uwb.max << " m, range-only fused mean " << fused.mean
+                   << " m max " << fused.max << " m");
   REQUIRE(fused.n > 1000);
-  CHECK(fused.mean < 0.6 * uwb.mean);
+  CHECK(fused.mean <= uwb.mean);
+  CHECK(fused.max < 0.9 * uwb.max);
+  CHECK_FALSE(run.range_offset.estimated);
 }
 
-TEST_CASE("paper scenario, loose coupling (the paper's) also beats the paper", "[sim][engine]") {
+TEST_CASE("paper scenario, loose coupling (the paper's) carries the tag's range offset",
+          "[sim][engine]") {
+  // A UWB fix hides the common offset (it is already inside the position), so the loose filter
+  // cannot estimate it: its error stays near the UWB mean, as the paper's own EKF (10.33 cm).
+  // It still removes the noise: the max drops well below the UWB-only max.
   sim::PaperScenarioConfig sc;
   sc.seed = 2;
   EngineConfig ec;
   ec.tight_coupling = false;
   const auto run = testing::run_paper(sc, ec);
+  const auto uwb = stats::summarize(testing::stop_errors(run, FixSource::Uwb));
   const auto fused = stats::summarize(testing::stop_errors(run, FixSource::Fused));
-  INFO("loose fused mean " << fused.mean << " m, max " << fused.max << " m");
-  CHECK(fused.mean < 0.1033);
-  CHECK(fused.max < 0.1368);
+  INFO("uwb mean " << uwb.mean << " m max " << uwb.max << " m; loose fused mean " << fused.mean
+                   << " m, max " << fused.max << " m");
+  CHECK_FALSE(run.range_offset.estimated);
+  CHECK(fused.mean > 0.7 * uwb.mean);
+  CHECK(fused.mean < 1.2 * uwb.mean);
+  CHECK(fused.max < 0.8 * uwb.max);
+}
+
+TEST_CASE("paper scenario, tight coupling without the offset state is worse than with it",
+          "[sim][engine]") {
+  sim::PaperScenarioConfig sc;
+  sc.seed = 2;
+  EngineConfig with, without;
+  without.estimate_range_offset = false;
+  const auto a = stats::summarize(testing::stop_errors(testing::run_paper(sc, with), FixSource::Fused));
+  const auto b = stats::summarize(testing::stop_errors(testing::run_paper(sc, without), FixSource::Fused));
+  INFO("with offset state: mean " << a.mean << " m max " << a.max << " m; without: mean " << b.mean
+                                  << " m max " << b.max << " m");
+  CHECK(b.mean > 0.10);      // the offset (~12 cm) times the stops' sensitivity, ~1
+  CHECK(a.mean < 0.25 * b.mean);
+}
+
+TEST_CASE("paper scenario: the tag's range offset is found by the end of the first stop",
+          "[sim][engine][offset]") {
+  // One still point already over-determines (x, y, c) with three anchors in 2D; 15 s at 10 Hz
+  // average the noise. First with the per-anchor residuals b_k off, so the truth is exactly the
+  // filter's model and its sigma is the yardstick; then with them on (sigma 7 mm, the default):
+  // they are not modelled and pull c by their projection on the redundant direction, w^T b /
+  // w^T 1 with w the left null vector of the three unit vectors -- at the first stop (0.9, 0.9)
+  // w = (-0.895, 1, 1), so sigma 7 mm * |w| / 1.105 = 1.06 cm.
+  for (const double bias_sigma : {0.0, 0.007}) {
+    for (std::uint64_t seed : {1, 2, 3}) {
+      sim::PaperScenarioConfig sc;
+      sc.seed = seed;
+      sc.range_bias_sigma = bias_sigma;
+      const double t_leave = testing::first_departure(sc);
+      const auto run = testing::run_paper(sc, EngineConfig{}, t_leave);
+      const RangeOffsetEstimate& est = run.range_offset;
+      const double err = std::abs(est.c - run.true_range_offset);
+      INFO("b_k sigma " << 100 * bias_sigma << " cm, seed " << seed << ": at t = " << t_leave
+                        << " s the offset is " << 100 * est.c << " +- " << 100 * est.sigma
+                        << " cm, truth " << 100 * run.true_range_offset << " cm");
+      REQUIRE(est.estimated);
+      CHECK(t_leave > 14.0);
+      CHECK(est.sigma < 0.01);
+      if (bias_sigma == 0.0) {
+        CHECK(err < 3.0 * est.sigma);
+        CHECK(err < 0.01);
+      } else {
+        CHECK(err < 3.0 * std::hypot(est.sigma, 0.0106));
+      }
+    }
+  }
+}
+
+TEST_CASE("paper scenario: a wrong initial heading converges once the vehicle drives",
+          "[sim][engine][convergence]") {
+  // Heading is unobservable at rest; the first drive shows it (the IMU predicts the displacement
+  // rotated by the heading error, the ranges see the true one). The vehicle starts facing
+  // `yaw_deg`; the filter bank starts at 0, 45, ... deg (`hypotheses` of them).
+  struct Case {
+    double yaw_deg;
+    int hypotheses;
+    double settle_s;  // after the first departure, the error stays below 10 cm
+    double max_err;   // m, over the whole run from the first departure
+  };
+  for (const Case& c : {Case{45.0, 1, 0.0, 0.10},     // 1.5 sigma of the yaw prior, one filter
+                        Case{90.0, 1, 25.0, 0.30},    // 3 sigma: two drives to settle
+                        Case{112.5, 8, 0.0, 0.05}}) {  // the default bank, worst case between two
+    sim::PaperScenarioConfig sc;
+    sc.seed = 1;
+    sc.initial_yaw_deg = c.yaw_deg;
+    EngineConfig ec;
+    ec.yaw_hypotheses = c.hypotheses;
+    const double t_leave = testing::first_departure(sc);
+    const auto run = testing::run_paper(sc, ec);
+    double last_bad = 0.0, worst = 0.0;
+    for (const Fix& f : run.fixes) {
+      if (f.source != FixSource::Fused || f.t < run.truth.front().t || f.t > run.truth.back().t) continue;
+      const double e = (f.p - testing::truth_at(run, f.t)).head<2>().norm();
+      if (f.t > t_leave) worst = std::max(worst, e);
+      if (e >= 0.10) last_bad = f.t;
+    }
+    INFO("heading " << c.yaw_deg << " deg, " << c.hypotheses << " filter(s): first drive at "
+                    << t_leave << " s; error >= 10 cm until " << last_bad
+                    << " s; worst error after departure " << worst << " m");
+    CHECK(last_bad <= t_leave + c.settle_s);
+    CHECK(worst < c.max_err);
+  }
 }

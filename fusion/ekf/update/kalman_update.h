@@ -17,6 +17,14 @@ struct UpdateResult {
 
 // Chi-square quantiles used as gates (99.9 %): 1, 2, 3 degrees of freedom.
 inline constexpr double kChi2_999[4] = {0.0, 10.828, 13.816, 16.266};
+// The 99.9 % quantile for any dof >= 1: the table, then Wilson-Hilferty (1.4 % high at 4 dof,
+// less above).
+inline double chi2_999(int dof) {
+  if (dof <= 3) return kChi2_999[dof < 1 ? 1 : dof];
+  const double a = 2.0 / (9.0 * dof), z = 3.090232;
+  const double c = 1.0 - a + z * std::sqrt(a);
+  return dof * c * c * c;
+}
 
 // gate <= 0 disables gating.
 template <int M>
@@ -24,7 +32,7 @@ UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
                            const Eigen::Matrix<double, M, kErr>& H,
                            const Eigen::Matrix<double, M, M>& R, double gate) {
   UpdateResult res;
-  // Lazy products: at 15 x M x 15 Eigen's GEMM kernel costs more than the arithmetic.
+  // Lazy products: at 16 x M x 16 Eigen's GEMM kernel costs more than the arithmetic.
   const Eigen::Matrix<double, kErr, M> PHt = s.P.lazyProduct(H.transpose());
   const Eigen::Matrix<double, M, M> S = H * PHt + R;
   const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
@@ -34,16 +42,17 @@ UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
   for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
   if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return res;
   const Eigen::Matrix<double, kErr, M> K = llt.solve(PHt.transpose()).transpose();
-  const Vec15 dx = K * r;
+  const ErrVec dx = K * r;
   // Joseph form (I-KH) P (I-KH)^T + K R K^T, expanded: P - K PHt^T - PHt K^T + K S K^T, which
-  // is the same matrix for any gain K. With W = K S / 2 - PHt it is P + K W^T + W K^T: O(15^2 M)
-  // instead of two dense 15x15 products.
+  // is the same matrix for any gain K. With W = K S / 2 - PHt it is P + K W^T + W K^T: O(16^2 M)
+  // instead of two dense 16x16 products.
   const Eigen::Matrix<double, kErr, M> W = 0.5 * (K * S) - PHt;
-  const Mat15 KWt = K.lazyProduct(W.transpose());
+  const ErrMat KWt = K.lazyProduct(W.transpose());
   s.P += KWt + KWt.transpose();
   inject(s.x, dx);
   // Reset: the attitude error is now measured from the corrected q (first order):
-  // P = G P G^T with G = I except its attitude block; only those rows and columns change.
+  // P = G P G^T with G = I except its attitude block; only those rows and columns change (the
+  // other errors, the range offset c among them, are additive: their reset is the identity).
   const Mat3 Gth = Mat3::Identity() - 0.5 * skew(dx.segment<3>(kTh));
   const Eigen::Matrix<double, 3, kErr> rows = Gth.lazyProduct(s.P.template middleRows<3>(kTh));
   s.P.template middleRows<3>(kTh) = rows;
