@@ -71,6 +71,18 @@ UpdateResult ImuEkf::update_position_xy(const Vec3& p, const Mat3& cov) {
   return r;
 }
 
+UpdateResult ImuEkf::update_fix_xy(const Vec3& p, const Mat3& cov, const FixModel& m) {
+  if (!m.ok) return update_position_xy(p, cov);
+  // The shift the offset puts on a fix here, taken as the reset's g (secant, not tangent).
+  Vec3 shift = Vec3::Zero();
+  shift.head<2>() = m.h - s_.x.p.head<2>();
+  const Vec3 g = std::abs(s_.x.c) > 1e-6 ? Vec3(shift / s_.x.c) : Vec3(m.dc.x(), m.dc.y(), 0.0);
+  const UpdateResult r = ekf::update_fix_xy(s_, p.head<2>(), cov.topLeftCorner<2, 2>(),
+                                            cfg_.position_gate, m.h, m.dp, m.dc);
+  count_epoch(r.accepted, false, p, cov, g);
+  return r;
+}
+
 double ImuEkf::fix_nis(const Vec3& p, const Mat3& cov, const Vec3& g) const {
   // Predicted fix p + g c: H = [I2 0 ... g_xy] over (p_xy, c).
   const Eigen::Vector2d gxy = g.head<2>();

@@ -9,6 +9,7 @@
 // function that meets a UWB *fix* takes g, the fix's shift per metre of c
 // (fix_offset_sensitivity in range_offset.h), since a fix of offset ranges sits at p + g c.
 #include "fusion/ekf/imu_noise.h"
+#include "fusion/ekf/range_offset.h"
 #include "fusion/ekf/state.h"
 #include "fusion/ekf/update/kalman_update.h"
 
@@ -66,6 +67,9 @@ class ImuEkf {
 
   // Loose update with a UWB-only fix (x, y; covariance m^2). Applies the recovery policy.
   UpdateResult update_position_xy(const Vec3& p, const Mat3& cov);
+  // The same with the range offset a state: the fix predicted by `model` (made at this
+  // filter's p and c); a model that failed falls back to the update above.
+  UpdateResult update_fix_xy(const Vec3& p, const Mat3& cov, const FixModel& model);
   // Loose update with a full 3D fix (non-coplanar anchors).
   UpdateResult update_position_3d(const Vec3& p, const Mat3& cov);
   UpdateResult update_range(const Vec3& anchor, double d, double sigma);

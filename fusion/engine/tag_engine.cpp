@@ -72,8 +72,6 @@ struct TagEngine::Impl {
   Impl(std::span<const Vec3> a, const EngineConfig& c)
       : cfg(c), anchors(a.begin(), a.end()), detector(c.static_detector) {
     n_hyp = std::clamp(cfg.yaw_hypotheses, 1, kMaxHypotheses);
-    ekf_cfg = cfg.ekf;
-    ekf_cfg.estimate_range_offset = cfg.estimate_range_offset && cfg.tight_coupling;
     double zmin = 1e300, zmax = -1e300, zsum = 0.0;
     for (const Vec3& v : anchors) {
       zmin = std::min(zmin, v.z());
@@ -86,6 +84,9 @@ struct TagEngine::Impl {
     solver.dim = two_d ? ml::Dim::Two : ml::Dim::Three;
     solver.tag_height = std::isnan(cfg.tag_height) ? zmean : cfg.tag_height;
     solver.sigma_range = cfg.range_sigma;
+    ekf_cfg = cfg.ekf;
+    // The loose update models the offset only for 2D fixes (the paper's geometry).
+    ekf_cfg.estimate_range_offset = cfg.estimate_range_offset && (cfg.tight_coupling || two_d);
   }
 
   Fix make_fix(double t, FixSource src, const Vec3& p, const Mat3& cov, const Vec3& v) const {
@@ -158,8 +159,19 @@ struct TagEngine::Impl {
         if (sol.ok() && ranges_agree(pr, sol.p, g, f.state().x.c))
           f.count_epoch(nis_before <= ekf_cfg.position_gate, outvoted, sol.p, sol.cov, g);
       } else if (sol.ok()) {
-        const ekf::UpdateResult r = two_d ? f.update_position_xy(sol.p, sol.cov)
-                                          : f.update_position_3d(sol.p, sol.cov);
+        // With the offset a state, what is left in the fix is the ranges' white noise: its
+        // covariance scales from the solver's sigma (total range error) to the filter's.
+        ekf::UpdateResult r;
+        if (!two_d) {
+          r = f.update_position_3d(sol.p, sol.cov);
+        } else if (ekf_cfg.estimate_range_offset) {
+          const double w = ekf_cfg.range_sigma / cfg.range_sigma;
+          const ekf::FixModel model = ekf::predict_fix_xy(
+              std::span<const Vec3>(pr.anchor.data(), pr.n), f.state().x.p, f.state().x.c);
+          r = f.update_fix_xy(sol.p, sol.cov * (w * w), model);
+        } else {
+          r = f.update_position_xy(sol.p, sol.cov);
+        }
         score[k] += std::min(r.nis, kScoreNisCap) + r.log_det_s;
       }
       if (two_d) f.update_height(solver.tag_height);

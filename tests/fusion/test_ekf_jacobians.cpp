@@ -4,8 +4,10 @@
 
 #include "fusion/ekf/gravity_alignment.h"
 #include "fusion/ekf/propagator.h"
+#include "fusion/ekf/range_offset.h"
 #include "fusion/ekf/update/updater_position.h"
 #include "fusion/ekf/update/updater_range.h"
+#include "fusion/multilateration/solver.h"
 #include "fusion/sim/random.h"
 
 using namespace uwbfuse::fusion;
@@ -149,4 +151,46 @@ TEST_CASE("Joseph update with a consistent measurement shrinks the covariance; g
   const UpdateResult bad = update_position_xy(s, Eigen::Vector2d(5.0, 5.0), R, kChi2_999[2]);
   CHECK_FALSE(bad.accepted);
   CHECK(s.x.p == before);
+}
+
+TEST_CASE("the fix model of offset ranges matches the UWB solver and, for small c, p + g c",
+          "[ekf][offset]") {
+  // The loose update's h(p, c) against an independent answer: the project's LS + Gauss-Newton
+  // solver run on exact ranges |p - a| + c; and its c-derivative at c = 0 against g.
+  namespace ml = multilateration;
+  const std::vector<Vec3> anchors = {{0.0, 0.0, 0.3}, {1.2, 0.0, 0.3}, {0.0, 1.2, 0.3}};
+  const double g_expected[9] = {1.35, 1.35, 1.12, 0.39, 1.00, 1.35, 1.12, 0.39, 0.08};  // issue 2
+  const Vec3 stops[9] = {{0.9, 0.9, 0.3}, {0.6, 0.9, 0.3}, {0.3, 0.9, 0.3}, {0.3, 0.6, 0.3}, {0.6, 0.6, 0.3},
+                         {0.9, 0.6, 0.3}, {0.9, 0.3, 0.3}, {0.6, 0.3, 0.3}, {0.3, 0.3, 0.3}};
+  for (int k = 0; k < 9; ++k) {
+    const Vec3& p = stops[k];
+    for (double c : {0.0, 0.06, 0.12, 0.25}) {
+      ml::Problem pr;
+      for (int i = 0; i < 3; ++i) {
+        pr.anchor[pr.n] = anchors[i];
+        pr.d[pr.n++] = (p - anchors[i]).norm() + c;
+      }
+      ml::SolverConfig cfg;
+      const ml::Solution sol = ml::solve(pr, cfg);
+      REQUIRE(sol.ok());
+      const FixModel m = predict_fix_xy(anchors, p, c);
+      REQUIRE(m.ok);
+      INFO("stop " << k << " c " << c);
+      // The solver stops at a relative cost decrease of 1e-6, so it agrees to its precision;
+      // the model's fix is a stationary point of the same cost to machine precision.
+      CHECK((m.h - sol.p.head<2>()).norm() < 5e-4);
+      Eigen::Vector2d grad = Eigen::Vector2d::Zero();
+      for (int i = 0; i < 3; ++i) {
+        const Vec3 q(m.h.x(), m.h.y(), p.z());
+        const double rho = (q - anchors[i]).norm();
+        grad += (q - anchors[i]).head<2>() / rho * (pr.d[i] - rho);
+      }
+      CHECK(grad.norm() < 1e-9);
+    }
+    const Vec3 g = fix_offset_sensitivity(anchors, p, true);
+    const FixModel m0 = predict_fix_xy(anchors, p, 0.0);
+    CHECK((m0.dc - g.head<2>()).norm() < 1e-5);
+    CHECK((m0.dp - Eigen::Matrix2d::Identity()).norm() < 1e-5);  // at c = 0 the fix is p
+    CHECK(g.norm() == Approx(g_expected[k]).margin(0.006));
+  }
 }

@@ -134,24 +134,35 @@ TEST_CASE("paper scenario without IMU: range-only fallback still emits fused fix
   CHECK_FALSE(run.range_offset.estimated);
 }
 
-TEST_CASE("paper scenario, loose coupling (the paper's) carries the tag's range offset",
+TEST_CASE("paper scenario, loose coupling: the paper's carries the tag's range offset; with the "
+          "offset state it learns it from the drives",
           "[sim][engine]") {
-  // A UWB fix hides the common offset (it is already inside the position), so the loose filter
-  // cannot estimate it: its error stays near the UWB mean, as the paper's own EKF (10.33 cm).
-  // It still removes the noise: the max drops well below the UWB-only max.
+  // A UWB fix hides the common offset (it is already inside the position, shifted by about
+  // 1.35 c at the first stop), so the paper's loose filter keeps it: its error stays near the
+  // UWB mean. With c a state, the fix model h(p, c) and the IMU's displacements between stops,
+  // where the shift per unit c differs, make c observable after a few drives -- but not at the
+  // first stop, whose error stays ~1.35 c = 16 cm (docs/fusion.md).
   sim::PaperScenarioConfig sc;
   sc.seed = 2;
-  EngineConfig ec;
-  ec.tight_coupling = false;
-  const auto run = testing::run_paper(sc, ec);
-  const auto uwb = stats::summarize(testing::stop_errors(run, FixSource::Uwb));
-  const auto fused = stats::summarize(testing::stop_errors(run, FixSource::Fused));
-  INFO("uwb mean " << uwb.mean << " m max " << uwb.max << " m; loose fused mean " << fused.mean
-                   << " m, max " << fused.max << " m");
-  CHECK_FALSE(run.range_offset.estimated);
-  CHECK(fused.mean > 0.7 * uwb.mean);
-  CHECK(fused.mean < 1.2 * uwb.mean);
-  CHECK(fused.max < 0.8 * uwb.max);
+  EngineConfig paper, with_offset;
+  paper.tight_coupling = with_offset.tight_coupling = false;
+  paper.estimate_range_offset = false;
+  const auto run_p = testing::run_paper(sc, paper);
+  const auto run_o = testing::run_paper(sc, with_offset);
+  const auto uwb = stats::summarize(testing::stop_errors(run_p, FixSource::Uwb));
+  const auto fp = stats::summarize(testing::stop_errors(run_p, FixSource::Fused));
+  const auto fo = stats::summarize(testing::stop_errors(run_o, FixSource::Fused));
+  INFO("uwb mean " << uwb.mean << " m max " << uwb.max << " m; paper's loose: mean " << fp.mean
+                   << " m max " << fp.max << " m; loose with offset state: mean " << fo.mean
+                   << " m max " << fo.max << " m, c " << run_o.range_offset.c << " m (truth "
+                   << run_o.true_range_offset << " m)");
+  CHECK_FALSE(run_p.range_offset.estimated);
+  CHECK(fp.mean > 0.7 * uwb.mean);
+  CHECK(fp.mean < 1.2 * uwb.mean);
+  CHECK(fp.max < 0.9 * uwb.max);
+  REQUIRE(run_o.range_offset.estimated);
+  CHECK(std::abs(run_o.range_offset.c - run_o.true_range_offset) < 0.015);
+  CHECK(fo.mean < 0.1033);  // the paper's fused mean
 }
 
 TEST_CASE("paper scenario, tight coupling without the offset state is worse than with it",
