@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Issue 2's acceptance check, exactly as a user runs it: simulate the reference experiment, replay
-# it, score the fixes over the stops with the project's judge (../shared/tools/score-fixes.py),
-# and require the UWB-only mean near the paper's 14.82 cm and the fused solution better than the
-# paper's fused result (10.33 / 13.68 cm). The UWB-only max is printed but not held to the paper's
-# 26.40 cm: with Gaussian range noise calibrated to the paper's mean, the worst of ~1,400 epochs
-# is 2-4 times the mean, not 1.78 times (docs/simulator.md derives this).
+# it, score the fixes over the stops with the project's judge (../shared/tools/score-fixes.py).
+# UWB-only must match the paper (14.82 cm mean, 26.40 cm max): the simulator's range error is
+# dominated by the tag's common range offset c (an uncalibrated antenna delay, ~12 cm), so the
+# UWB-only error is a per-stop bias (max/mean ~1.8, as the paper's) -- docs/simulator.md. The
+# default fused solution (tight coupling, c estimated as a filter state) must reach the issue's
+# target, mean <= 5 cm and max <= 10 cm, far below the paper's EKF (10.33 / 13.68 cm).
 set -euo pipefail
 bin=$1
 src=$2
@@ -28,9 +29,9 @@ print(f"seed {seed}: uwb mean {u['mean']*100:.2f} cm max {u['max']*100:.2f} cm (
       f"fused mean {f['mean']*100:.2f} cm max {f['max']*100:.2f} cm (n {f['n']})")
 checks = [
     ("uwb-only mean near the paper's 14.82 cm (12..18 cm)", 0.12 <= u["mean"] <= 0.18),
-    ("fusion cuts the UWB-only max", f["max"] < u["max"]),
-    ("fused mean below the paper's 10.33 cm", f["mean"] < 0.1033),
-    ("fused max below the paper's 13.68 cm", f["max"] < 0.1368),
+    ("uwb-only max near the paper's 26.40 cm (20..35 cm)", 0.20 <= u["max"] <= 0.35),
+    ("fused mean <= 5 cm", f["mean"] <= 0.05),
+    ("fused max <= 10 cm", f["max"] <= 0.10),
     ("at least 1000 fixes of each source over the stops", u["n"] >= 1000 and f["n"] >= 1000),
 ]
 bad = [name for name, ok in checks if not ok]
