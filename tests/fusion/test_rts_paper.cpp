@@ -20,9 +20,11 @@ struct SmoothedRun {
   long skipped = 0;
 };
 
-SmoothedRun run_smoothed(std::uint64_t seed, const EngineConfig& ec, std::size_t window_bytes) {
+SmoothedRun run_smoothed(std::uint64_t seed, const EngineConfig& ec, std::size_t window_bytes,
+                         bool calibrated_tag = false) {
   sim::PaperScenarioConfig sc;
   sc.seed = seed;
+  if (calibrated_tag) sc.tag_antenna_delay_error_ticks = sc.tag_antenna_delay_spread_ticks = 0.0;
   sim::PaperScenario scenario(sc);
   TagEngine engine(scenario.anchors(), ec);
   smoother::TagSmoother ts(window_bytes);
@@ -102,7 +104,11 @@ TEST_CASE("RTS on the paper scenario: smoothed fused fixes beat the forward EKF 
 TEST_CASE("RTS on the paper scenario, range-only mode: smoothed beats the forward CV filter", "[rts][paper]") {
   EngineConfig ec;
   ec.use_imu = false;
-  check_better(run_smoothed(2, ec, std::size_t{256} << 20), "seed 2, range-only");
+  // The constant-velocity filter on UWB fixes has no offset state: with the simulator's default
+  // uncalibrated tag its error is the common range offset (~13 cm, constant over a stop), which
+  // no smoother can see. With the tag's antenna delay calibrated the error is noise, and
+  // smoothing must reduce it.
+  check_better(run_smoothed(2, ec, std::size_t{256} << 20, true), "seed 2, range-only, calibrated tag");
 }
 
 TEST_CASE("RTS in bounded windows: many windows, still better, same count of fixes", "[rts][paper]") {
