@@ -3,8 +3,9 @@
 #   api/    REST handlers over the store (pure request -> response)               -> uwbfuse_data
 #   http/   Boost.Beast listener, sessions, WebSocket hub                          -> uwbfuse_http
 #   pipeline/ sources -> parsers -> time alignment -> engines -> fan-out          -> uwbfuse_pipeline
+#   log/    structured log lines with levels                                      -> uwbfuse_log
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part store http pipeline cli)
+foreach(part log store http pipeline cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -4,15 +4,19 @@ add_library(uwbfuse_http STATIC
   http_server.cpp
   http_session.cpp
   listener.cpp
+  origin_policy.cpp
+  rate_limiter.cpp
   request_target.cpp
   response_headers.cpp
   rest_bridge.cpp
+  rest_workers.cpp
   send_queue.cpp
   static_files.cpp
+  stream_filter.cpp
   websocket_hub.cpp
   websocket_session.cpp
 )
 target_include_directories(uwbfuse_http PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_http PUBLIC Boost::system Boost::headers Threads::Threads
+target_link_libraries(uwbfuse_http PUBLIC Boost::system Boost::headers Threads::Threads uwbfuse_log
                                    PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(uwbfuse_http PUBLIC cxx_std_20)

@@ -32,6 +32,9 @@ void validate(const HttpServerOptions& o) {
   if (o.header_limit < 1024) throw std::invalid_argument("header_limit must be at least 1024 bytes");
   if (o.read_timeout.count() < 1) throw std::invalid_argument("read_timeout must be at least 1 s");
   if (o.max_connections < 1) throw std::invalid_argument("max_connections must be at least 1");
+  if (o.ws_idle_timeout.count() < 1) throw std::invalid_argument("ws_idle_timeout must be at least 1 s");
+  if (o.ws_read_message_limit < 64) throw std::invalid_argument("ws_read_message_limit must be at least 64 bytes");
+  if (o.body_limit < 1) throw std::invalid_argument("body_limit must be at least 1 byte");
 }
 
 }  // namespace
@@ -42,6 +45,11 @@ HttpServer::HttpServer(HttpServerOptions options, RestHandler rest) {
 }
 
 HttpServer::~HttpServer() { stop(); }
+
+void HttpServer::set_stream_authorizer(std::function<std::optional<HttpResponse>(const HttpRequest&)> authorizer) {
+  if (started_) throw std::logic_error("HttpServer::set_stream_authorizer() after start()");
+  state_->authorize_stream = std::move(authorizer);
+}
 
 std::uint16_t HttpServer::start() {
   if (started_) throw std::logic_error("HttpServer::start() called twice");
@@ -84,6 +92,9 @@ void HttpServer::stop() {
   ioc_->stop();
   for (auto& t : threads_) t.join();
   threads_.clear();
+  // A handler still running finishes and posts its answer into the stopped io_context, which
+  // drops it; requests still waiting for a worker are dropped here.
+  state_->workers.stop();
   // Sessions still open past the grace period: drop the hub's references first, then the
   // io_context destroys the handlers that hold the rest (and with them the sockets).
   state_->hub->clear();
@@ -92,6 +103,23 @@ void HttpServer::stop() {
 }
 
 HubCounters HttpServer::counters() const { return state_->hub->counters(); }
+
+NetworkCounters HttpServer::network_counters() const {
+  const auto& s = *state_;
+  NetworkCounters c;
+  c.rejected_connections = s.rejected_connections.load();
+  c.rate_limited = s.limiter.refused();
+  c.rate_clients = s.limiter.clients();
+  c.rate_clients_evicted = s.limiter.evicted();
+  c.bad_requests = s.bad_requests.load();
+  c.origin_refused = s.origin_refused.load();
+  c.stream_auth_refused = s.stream_auth_refused.load();
+  c.handler_errors = s.handler_errors.load();
+  c.rest_queue_full = s.workers.refused();
+  c.rest_queued = s.workers.queued();
+  c.rest_busy = s.workers.busy();
+  return c;
+}
 
 std::size_t HttpServer::open_connections() const { return state_->connections.size(); }
 

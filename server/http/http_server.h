@@ -3,6 +3,8 @@
 // live WebSocket stream. See docs/http.md for the roles, limits and overflow policy.
 #include <boost/asio/io_context.hpp>
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -18,6 +20,21 @@ namespace uwbfuse::server::http {
 struct ServerState;
 class Listener;
 
+// What the network layer counted besides the stream (HubCounters); for /metrics.
+struct NetworkCounters {
+  std::uint64_t rejected_connections = 0;  // over max_connections (503 and closed)
+  std::uint64_t rate_limited = 0;          // requests answered 429
+  std::size_t rate_clients = 0;            // addresses in the rate limiter's table now
+  std::uint64_t rate_clients_evicted = 0;  // addresses forgotten because the table was full
+  std::uint64_t bad_requests = 0;          // malformed HTTP, 413, 431
+  std::uint64_t origin_refused = 0;        // WebSocket upgrades from a foreign Origin (403)
+  std::uint64_t stream_auth_refused = 0;   // WebSocket upgrades refused for the token (401/403)
+  std::uint64_t handler_errors = 0;        // REST handler or streamed body threw
+  std::uint64_t rest_queue_full = 0;       // REST requests answered 503 (workers' queue full)
+  std::size_t rest_queued = 0;             // REST tasks waiting for a worker now
+  std::size_t rest_busy = 0;               // workers running a handler now
+};
+
 class HttpServer {
  public:
   HttpServer(HttpServerOptions options, RestHandler rest);
@@ -30,6 +47,10 @@ class HttpServer {
   // "127.0.0.1:8080 is in use — pass --listen 127.0.0.1:PORT". Call once.
   std::uint16_t start();
 
+  // Before start(): who may open the WebSocket stream (serve passes RestApi::authorize_read).
+  // Without one, every upgrade that passes the Origin check is accepted.
+  void set_stream_authorizer(std::function<std::optional<HttpResponse>(const HttpRequest&)> authorizer);
+
   // Thread-safe and non-blocking (called by the pipeline for every fix): stores `message` as the
   // latest for (tag, source) and fans it out to every WebSocket client. No-op after stop().
   void publish(const std::string& tag, std::string_view source, std::shared_ptr<const std::string> message);
@@ -39,6 +60,7 @@ class HttpServer {
   void stop();
 
   HubCounters counters() const;
+  NetworkCounters network_counters() const;
   std::size_t open_connections() const;
   std::uint16_t port() const { return port_; }
 

@@ -15,7 +15,9 @@
 #include "server/http/response_headers.h"
 #include "server/http/rest_bridge.h"
 #include "server/http/server_state.h"
+#include "server/http/stream_filter.h"
 #include "server/http/websocket_session.h"
+#include "server/log/logger.h"
 
 namespace uwbfuse::server::http {
 namespace beast = boost::beast;
@@ -38,11 +40,38 @@ bool is_api_path(std::string_view path) {
   return path == "/api" || path.rfind("/api/", 0) == 0 || path == "/metrics";
 }
 
+std::string remote_address(const net::ip::tcp::socket& socket) {
+  beast::error_code ec;
+  const auto ep = socket.remote_endpoint(ec);
+  return ec ? std::string("unknown") : ep.address().to_string();
+}
+
+std::string status_text(unsigned status) { return std::to_string(status); }
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// 401/403/5xx from the REST handler are worth an operator's attention; the rest is routine.
+void log_rest_answer(const std::string& remote, const std::string& method, const std::string& path, unsigned status) {
+  if (status == 401 || status == 403)
+    log::warn("auth_refused", {{"remote", remote}, {"method", method}, {"path", path}, {"status", status_text(status)}});
+  else if (status >= 500)
+    log::error("request_failed", {{"remote", remote}, {"method", method}, {"path", path}, {"status", status_text(status)}});
+  else
+    log::debug("request", {{"remote", remote}, {"method", method}, {"path", path}, {"status", status_text(status)}});
+}
+
 }  // namespace
 
 HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state)
     // Whole headers must fit, plus one read's worth of body; the body itself goes to the parser.
-    : stream_(std::move(socket)), state_(std::move(state)), buffer_(state_->options.header_limit + 64 * 1024) {}
+    : stream_(std::move(socket)),
+      state_(std::move(state)),
+      remote_(remote_address(stream_.socket())),
+      buffer_(state_->options.header_limit + 64 * 1024) {}
 
 HttpSession::~HttpSession() { state_->connections.remove(this); }
 
@@ -70,17 +99,33 @@ void HttpSession::do_read() {
 void HttpSession::on_read(beast::error_code ec, std::size_t) {
   reading_ = false;
   if (ec == bh::error::end_of_stream) return do_close(false);
+  const auto refuse = [&](unsigned status, std::string_view code, const std::string& message) {
+    state_->bad_requests.fetch_add(1);
+    log::info("bad_request", {{"remote", remote_}, {"status", status_text(status)}, {"reason", message}});
+    send_error(nullptr, status, code, message);
+  };
   if (ec == bh::error::body_limit)
-    return send_error(nullptr, 413, "payload_too_large",
-                      "request body exceeds " + std::to_string(state_->options.body_limit) + " bytes");
+    return refuse(413, "payload_too_large",
+                  "request body exceeds " + std::to_string(state_->options.body_limit) + " bytes (--max-body-bytes)");
   if (ec == bh::error::header_limit || ec == beast::error_code(bh::error::buffer_overflow))
-    return send_error(nullptr, 431, "header_too_large",
-                      "request headers exceed " + std::to_string(state_->options.header_limit) + " bytes");
+    return refuse(431, "header_too_large",
+                  "request headers exceed " + std::to_string(state_->options.header_limit) + " bytes (--max-header-bytes)");
   if (ec && ec.category() == bh::make_error_code(bh::error::bad_method).category())
-    return send_error(nullptr, 400, "bad_request", "malformed HTTP request: " + ec.message());
+    return refuse(400, "bad_request", "malformed HTTP request: " + ec.message());
   if (ec) return do_close(false);  // timeout, reset, cancelled by stop(): nobody to answer
 
   Request req = parser_->release();
+  const auto admitted = state_->limiter.admit(remote_);
+  if (!admitted.allowed) {
+    if (admitted.first_refusal)
+      log::warn("rate_limited", {{"remote", remote_}, {"path", to_std(req.target()).substr(0, 200)},
+                                 {"retry_after_s", std::to_string(admitted.retry_after.count())}});
+    return send_error(&req, 429, "rate_limited",
+                      "more than " + number(state_->options.rate_limit) + " requests/s (burst " +
+                          number(state_->options.rate_burst) + ") from " + remote_ + "; retry after " +
+                          std::to_string(admitted.retry_after.count()) + " s",
+                      {{"Retry-After", std::to_string(admitted.retry_after.count())}});
+  }
   handle(std::move(req));
 }
 
@@ -92,10 +137,7 @@ void HttpSession::handle(Request&& req) {
   if (target->path == kStreamPath) {
     if (!beast::websocket::is_upgrade(req))
       return send_error(&req, 426, "upgrade_required", "/api/v1/stream is a WebSocket endpoint");
-    auto ws = std::make_shared<WebsocketSession>(stream_.release_socket(), state_);
-    state_->connections.add(ws);
-    ws->run(std::move(req));
-    return;  // this session ends here; the socket belongs to the WebSocket session now
+    return start_upgrade(std::move(req), std::move(*target));
   }
   if (beast::websocket::is_upgrade(req))
     return send_error(&req, 404, "not_found", "no WebSocket endpoint at this path");
@@ -104,24 +146,89 @@ void HttpSession::handle(Request&& req) {
   serve_static(req, target->path);
 }
 
+void HttpSession::start_upgrade(Request&& req, RequestTarget&& target) {
+  const auto origin_it = req.find(bh::field::origin);
+  const std::string_view origin_value = origin_it == req.end() ? std::string_view{} : to_std(origin_it->value());
+  if (!state_->origins.allows(origin_it == req.end() ? nullptr : &origin_value)) {
+    state_->origin_refused.fetch_add(1);
+    log::warn("origin_refused", {{"remote", remote_}, {"origin", origin_value.substr(0, 200)}});
+    return send_error(&req, 403, "forbidden_origin",
+                      "WebSocket connections from origin '" + std::string(origin_value.substr(0, 200)) +
+                          "' are not allowed; add it with --allow-origin (see docs/http.md)");
+  }
+  FilterError filter_error;
+  auto filter = filter_from_query(target.query, filter_error);
+  HttpRequest auth_req = to_rest_request(req, std::move(target));
+  auth_req.body.clear();
+  auto upgrade = [self = shared_from_this(), req = std::move(req), filter = std::move(filter),
+                  filter_error = std::move(filter_error)](std::optional<HttpResponse> refused) mutable {
+    if (refused) {
+      self->state_->stream_auth_refused.fetch_add(1);
+      log::warn("auth_refused", {{"remote", self->remote_}, {"method", "GET"}, {"path", kStreamPath},
+                                 {"status", status_text(refused->status)}});
+      return self->send_rest(req.version(), req.keep_alive(), false, std::move(*refused));
+    }
+    if (!filter)
+      return self->send_error(&req, 400, "bad_parameter", filter_error.message + " (parameter: " + filter_error.parameter + ")");
+    auto ws = std::make_shared<WebsocketSession>(self->stream_.release_socket(), self->state_, std::move(*filter));
+    self->state_->connections.add(ws);
+    ws->run(std::move(req));
+    // This session ends here; the socket belongs to the WebSocket session now.
+  };
+  if (!state_->authorize_stream) return upgrade(std::nullopt);
+  // The token check reads the database: a REST worker does it, the strand gets the verdict.
+  auto work = [self = shared_from_this(), auth_req = std::move(auth_req), upgrade = std::move(upgrade)]() mutable {
+    std::optional<HttpResponse> verdict;
+    try {
+      verdict = self->state_->authorize_stream(auth_req);
+    } catch (const std::exception& e) {
+      verdict = HttpResponse{500, "application/json", {}, error_json("internal", std::string("token check failed: ") + e.what()), {}};
+    }
+    net::post(self->stream_.get_executor(), [upgrade = std::move(upgrade), verdict = std::move(verdict)]() mutable {
+      upgrade(std::move(verdict));
+    });
+  };
+  if (!state_->workers.try_submit(std::move(work)))
+    send_error(&req, 503, "busy", "too many requests waiting for the database; retry shortly", {{"Retry-After", "1"}});
+}
+
 void HttpSession::serve_rest(const Request& req, HttpRequest&& rest_req) {
   if (!state_->rest) return send_error(&req, 404, "not_found", "no API is configured");
-  HttpResponse res;
-  try {
-    res = state_->rest(rest_req);
-  } catch (const std::exception& e) {
-    state_->handler_errors.fetch_add(1);
-    return send_error(&req, 500, "internal", std::string("request handler failed: ") + e.what());
-  } catch (...) {
-    state_->handler_errors.fetch_add(1);
-    return send_error(&req, 500, "internal", "request handler failed");
-  }
-  if (res.next_chunk) return start_stream(req, std::move(res));
-
-  bh::response<bh::string_body> out{static_cast<bh::status>(res.status), req.version()};
-  apply_rest_head(out.base(), res);
-  out.keep_alive(req.keep_alive());
+  const unsigned version = req.version();
+  const bool keep_alive = req.keep_alive();
   const bool head = req.method() == bh::verb::head;
+  // The handler may query the database for a long time: it runs on a REST worker, never on an io
+  // thread, and its answer comes back to this connection's strand.
+  auto work = [self = shared_from_this(), rest_req = std::move(rest_req), version, keep_alive, head]() mutable {
+    HttpResponse res;
+    try {
+      res = self->state_->rest(rest_req);
+    } catch (const std::exception& e) {
+      self->state_->handler_errors.fetch_add(1);
+      res = HttpResponse{500, "application/json", {}, error_json("internal", std::string("request handler failed: ") + e.what()), {}};
+    } catch (...) {
+      self->state_->handler_errors.fetch_add(1);
+      res = HttpResponse{500, "application/json", {}, error_json("internal", "request handler failed"), {}};
+    }
+    log_rest_answer(self->remote_, rest_req.method, rest_req.path, res.status);
+    net::post(self->stream_.get_executor(), [self, version, keep_alive, head, res = std::move(res)]() mutable {
+      self->send_rest(version, keep_alive, head, std::move(res));
+    });
+  };
+  if (!state_->workers.try_submit(std::move(work))) {
+    log::warn("rest_queue_full", {{"remote", remote_}, {"path", to_std(req.target()).substr(0, 200)}});
+    send_error(&req, 503, "busy",
+               "more than " + std::to_string(state_->options.rest_queue_limit) +
+                   " requests are waiting for the database; retry after 1 s",
+               {{"Retry-After", "1"}});
+  }
+}
+
+void HttpSession::send_rest(unsigned version, bool keep_alive, bool head, HttpResponse&& res) {
+  if (res.next_chunk) return start_stream(version, keep_alive, head, std::move(res));
+  bh::response<bh::string_body> out{static_cast<bh::status>(res.status), version};
+  apply_rest_head(out.base(), res);
+  out.keep_alive(keep_alive);
   out.body() = std::move(res.body);
   out.prepare_payload();
   if (head) out.body().clear();  // Content-Length stays that of the GET answer
@@ -162,11 +269,13 @@ void HttpSession::serve_static(const Request& req, const std::string& path) {
   send(std::move(res));
 }
 
-void HttpSession::send_error(const Request* req, unsigned status, std::string_view code, std::string_view message) {
+void HttpSession::send_error(const Request* req, unsigned status, std::string_view code, std::string_view message,
+                             const ExtraHeaders& extra) {
   bh::response<bh::string_body> res{static_cast<bh::status>(status), req ? req->version() : 11};
   res.set(bh::field::content_type, "application/json");
   res.set(bh::field::cache_control, "no-store");
   if (status == 405) res.set(bh::field::allow, "GET, HEAD");
+  for (const auto& [name, value] : extra) res.set(name, value);
   add_security_headers(res.base());
   // Without a parsed request the rest of the stream cannot be trusted: answer, then close.
   res.keep_alive(req ? req->keep_alive() : false);
@@ -191,17 +300,17 @@ void HttpSession::on_write(bool close, beast::error_code ec, std::size_t) {
   do_read();
 }
 
-void HttpSession::start_stream(const Request& req, HttpResponse&& res) {
+void HttpSession::start_stream(unsigned version, bool keep_alive, bool head, HttpResponse&& res) {
   streaming_ = std::make_unique<Streaming>();
   auto& s = *streaming_;
   s.head.result(static_cast<bh::status>(res.status));
-  s.head.version(req.version());
+  s.head.version(version);
   apply_rest_head(s.head.base(), res);
-  s.head.keep_alive(req.keep_alive());
+  s.head.keep_alive(keep_alive);
   s.head.chunked(true);
   s.next_chunk = std::move(res.next_chunk);
   s.pending = std::move(res.body);
-  s.head_only = req.method() == bh::verb::head;
+  s.head_only = head;
   stream_.expires_after(state_->options.read_timeout);
   bh::async_write_header(stream_, s.serializer, beast::bind_front_handler(&HttpSession::on_stream_header, shared_from_this()));
 }
@@ -217,21 +326,42 @@ void HttpSession::on_stream_header(beast::error_code ec, std::size_t) {
 }
 
 void HttpSession::write_next_chunk() {
+  if (streaming_->done || streaming_->pending.size() >= kChunkTarget) return send_gathered(false);
+  // next_chunk reads the database: a worker calls it. Only one gather per connection is ever
+  // outstanding and the strand does not touch streaming_ meanwhile.
+  state_->workers.submit_continuation([self = shared_from_this()] { self->gather_chunk(); });
+}
+
+void HttpSession::gather_chunk() {
   auto& s = *streaming_;
+  bool failed = false;
   for (int calls = 0; !s.done && s.pending.size() < kChunkTarget && calls < kCallsPerChunk; ++calls) {
     s.piece.clear();
     bool more = false;
     try {
       more = s.next_chunk(s.piece);
+    } catch (const std::exception& e) {
+      log::error("stream_failed", {{"remote", remote_}, {"reason", e.what()}});
+      failed = true;
+      break;
     } catch (...) {
-      // Headers are gone already; ending without the last chunk tells the client it is cut short.
-      state_->handler_errors.fetch_add(1);
-      streaming_.reset();
-      return do_close(false);
+      failed = true;
+      break;
     }
     s.pending += s.piece;
     if (!more) s.done = true;
   }
+  net::post(stream_.get_executor(), [self = shared_from_this(), failed] { self->send_gathered(failed); });
+}
+
+void HttpSession::send_gathered(bool failed) {
+  if (failed) {
+    // Headers are gone already; ending without the last chunk tells the client it is cut short.
+    state_->handler_errors.fetch_add(1);
+    streaming_.reset();
+    return do_close(false);
+  }
+  auto& s = *streaming_;
   stream_.expires_after(state_->options.read_timeout);
   if (!s.pending.empty()) {
     s.writing.swap(s.pending);

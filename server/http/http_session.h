@@ -14,8 +14,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "server/http/connection_tracker.h"
+#include "server/http/request_target.h"
 #include "server/http/rest_types.h"
 
 namespace uwbfuse::server::http {
@@ -36,17 +39,25 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void do_read();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void handle(Request&& req);
+  // WebSocket upgrade of /api/v1/stream: Origin, subscription and token checks, then the handover.
+  void start_upgrade(Request&& req, RequestTarget&& target);
   void serve_rest(const Request& req, HttpRequest&& rest_req);
+  // On the strand, with the handler's answer (computed on a REST worker).
+  void send_rest(unsigned version, bool keep_alive, bool head, HttpResponse&& res);
   void serve_static(const Request& req, const std::string& path);
-  void send_error(const Request* req, unsigned status, std::string_view code, std::string_view message);
+  using ExtraHeaders = std::vector<std::pair<std::string, std::string>>;
+  void send_error(const Request* req, unsigned status, std::string_view code, std::string_view message,
+                  const ExtraHeaders& extra = {});
   template <class Body>
   void send(boost::beast::http::response<Body>&& res);
   void on_write(bool close, boost::beast::error_code ec, std::size_t bytes);
 
   // Streamed (chunked) REST bodies.
-  void start_stream(const Request& req, HttpResponse&& res);
+  void start_stream(unsigned version, bool keep_alive, bool head, HttpResponse&& res);
   void on_stream_header(boost::beast::error_code ec, std::size_t bytes);
-  void write_next_chunk();
+  void write_next_chunk();   // hands the gathering of the next chunk to a REST worker
+  void gather_chunk();       // on the worker: calls next_chunk until about a chunk is pending
+  void send_gathered(bool failed);  // back on the strand
   void on_chunk_written(boost::beast::error_code ec, std::size_t bytes);
 
   // Closing: after an error answer the client may still be sending; reading (and discarding)
@@ -57,6 +68,7 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
 
   boost::beast::tcp_stream stream_;
   std::shared_ptr<ServerState> state_;
+  std::string remote_;  // the client's address, for the rate limit and the logs
   boost::beast::flat_buffer buffer_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   bool reading_ = false;

@@ -6,9 +6,30 @@
 
 #include "server/http/http_session.h"
 #include "server/http/server_state.h"
+#include "server/log/logger.h"
 
 namespace uwbfuse::server::http {
 namespace net = boost::asio;
+
+namespace {
+
+// Over max_connections: a short 503 written straight into the fresh socket's empty kernel buffer
+// (non-blocking, so it never waits for the client), then the socket is closed. The client learns
+// why instead of seeing a bare reset, and no session or buffer is spent on it.
+void refuse_connection(net::ip::tcp::socket& socket) {
+  static const std::string kBody =
+      R"({"error":{"code":"too_many_connections","message":"the server has its maximum of open connections; retry later"}})";
+  static const std::string kAnswer = "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\n"
+                                     "Retry-After: 1\r\nConnection: close\r\nContent-Length: " +
+                                     std::to_string(kBody.size()) + "\r\n\r\n" + kBody;
+  boost::system::error_code ec;
+  socket.non_blocking(true, ec);
+  socket.write_some(net::buffer(kAnswer), ec);
+  socket.shutdown(net::ip::tcp::socket::shutdown_send, ec);
+  socket.close(ec);
+}
+
+}  // namespace
 
 Listener::Listener(net::io_context& ioc, net::ip::tcp::acceptor&& acceptor, std::shared_ptr<ServerState> state)
     : ioc_(ioc), acceptor_(std::move(acceptor)), retry_(acceptor_.get_executor()), state_(std::move(state)) {}
@@ -41,14 +62,29 @@ void Listener::on_accept(boost::system::error_code ec, net::ip::tcp::socket sock
     });
     return;
   }
-  {
+  if (state_->connections.size() >= state_->options.max_connections) {
+    refuse(socket);
+  } else {
     auto session = std::make_shared<HttpSession>(std::move(socket), state_);
     if (state_->connections.try_add(session))
       session->run();
-    else
-      state_->rejected_connections.fetch_add(1);  // the session's destructor closes the socket
+    else  // another thread filled the last place meanwhile (upgrades); its destructor closes the socket
+      state_->rejected_connections.fetch_add(1);
   }
   do_accept();
+}
+
+void Listener::refuse(net::ip::tcp::socket& socket) {
+  const auto n = state_->rejected_connections.fetch_add(1) + 1;
+  // At most one line a second, however fast connections are refused.
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_refusal_log_ >= std::chrono::seconds(1)) {
+    last_refusal_log_ = now;
+    log::warn("connection_refused", {{"reason", "max_connections"},
+                                     {"max_connections", std::to_string(state_->options.max_connections)},
+                                     {"refused_total", std::to_string(n)}});
+  }
+  refuse_connection(socket);
 }
 
 }  // namespace uwbfuse::server::http

@@ -20,11 +20,13 @@ class Listener : public std::enable_shared_from_this<Listener> {
  private:
   void do_accept();
   void on_accept(boost::system::error_code ec, boost::asio::ip::tcp::socket socket);
+  void refuse(boost::asio::ip::tcp::socket& socket);  // over max_connections: 503, close, count, log
 
   boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer retry_;  // backs off after an accept error (e.g. out of descriptors)
   std::shared_ptr<ServerState> state_;
+  std::chrono::steady_clock::time_point last_refusal_log_{};
 };
 
 }  // namespace uwbfuse::server::http

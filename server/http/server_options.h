@@ -1,9 +1,10 @@
 #pragma once
-// Every limit of the network layer in one place; docs/http.md explains each and its default.
+// Every limit of the network layer in one place; docs/http.md explains each, its unit and default.
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace uwbfuse::server::http {
 
@@ -15,12 +16,25 @@ struct HttpServerOptions {
 
   std::size_t body_limit = 1 << 20;        // bytes per request body, larger -> 413
   std::size_t header_limit = 16 * 1024;    // bytes of request line + headers, larger -> 431
-  std::chrono::seconds read_timeout{30};   // each HTTP read/write; WebSocket idle (ping) timeout
+  std::chrono::seconds read_timeout{30};   // each HTTP read/write and WebSocket handshake
+  std::chrono::seconds ws_idle_timeout{30};  // WebSocket: ping after half of it, drop after all of it
   std::size_t ws_queue_limit = 256;        // messages queued per WebSocket client
   std::size_t ws_read_message_limit = 4096;  // bytes per client->server WebSocket message
   std::size_t stream_key_limit = 4096;     // distinct (tag, source) keys kept for the snapshot
-  std::size_t max_connections = 512;       // open HTTP + WebSocket connections; more are closed
+  std::size_t max_connections = 512;       // open HTTP + WebSocket connections; more get 503
   std::chrono::milliseconds stop_grace{2000};  // stop(): how long in-flight work may finish
+
+  // Per remote address token bucket over every HTTP request (WebSocket upgrades included).
+  double rate_limit = 200;          // requests/s refilled; 0 = no limit
+  double rate_burst = 400;          // requests a client may make at once (bucket size)
+  std::size_t rate_clients = 4096;  // addresses remembered; the least recently seen is forgotten
+
+  // Origins a WebSocket upgrade may come from besides the listen host and loopback names, exactly
+  // as browsers send them ("https://dash.example.com:8443"); "*" allows any.
+  std::vector<std::string> allowed_origins;
+
+  std::size_t rest_workers = 2;       // threads running REST handlers (database queries)
+  std::size_t rest_queue_limit = 64;  // REST requests waiting for a worker; more get 503
 };
 
 }  // namespace uwbfuse::server::http

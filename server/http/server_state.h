@@ -1,15 +1,24 @@
 #pragma once
 // What every session of one HttpServer shares; sessions hold it by shared_ptr so it outlives them.
 #include <atomic>
+#include <functional>
 #include <memory>
+#include <optional>
 
 #include "server/http/connection_tracker.h"
+#include "server/http/origin_policy.h"
+#include "server/http/rate_limiter.h"
 #include "server/http/rest_types.h"
+#include "server/http/rest_workers.h"
 #include "server/http/server_options.h"
 #include "server/http/static_files.h"
 #include "server/http/websocket_hub.h"
 
 namespace uwbfuse::server::http {
+
+// Decides whether a WebSocket upgrade may proceed: nullopt = yes, else the answer to send
+// instead (401/403 from RestApi::authorize_read). Called on a REST worker thread.
+using StreamAuthorizer = std::function<std::optional<HttpResponse>(const HttpRequest&)>;
 
 struct ServerState {
   ServerState(HttpServerOptions opts, RestHandler handler)
@@ -17,16 +26,26 @@ struct ServerState {
         rest(std::move(handler)),
         files(options.web_root),
         hub(std::make_shared<WebsocketHub>(options.stream_key_limit)),
-        connections(options.max_connections) {}
+        connections(options.max_connections),
+        limiter(options.rate_limit, options.rate_burst, options.rate_clients),
+        origins(options.host, options.allowed_origins),
+        workers(options.rest_workers, options.rest_queue_limit) {}
 
   const HttpServerOptions options;
   const RestHandler rest;
+  StreamAuthorizer authorize_stream;  // set before start(); empty = no token check
   const StaticFiles files;
   const std::shared_ptr<WebsocketHub> hub;
   ConnectionTracker connections;
+  RateLimiter limiter;
+  const OriginPolicy origins;
+  RestWorkers workers;
   std::atomic<bool> stopping{false};
   std::atomic<std::uint64_t> rejected_connections{0};  // over max_connections
   std::atomic<std::uint64_t> handler_errors{0};        // RestHandler or next_chunk threw
+  std::atomic<std::uint64_t> bad_requests{0};          // malformed HTTP, 413, 431
+  std::atomic<std::uint64_t> origin_refused{0};        // WebSocket upgrades from a foreign Origin
+  std::atomic<std::uint64_t> stream_auth_refused{0};   // WebSocket upgrades refused for the token
 };
 
 }  // namespace uwbfuse::server::http

@@ -18,16 +18,27 @@ void WebsocketHub::publish(std::string_view tag, std::string_view source, Messag
       return;
     }
     const auto key = static_cast<StreamKey>(latest_.size());
-    it = latest_.emplace(scratch_key_, Latest{key, nullptr}).first;
+    it = latest_.emplace(scratch_key_, Latest{key, std::string(tag), std::string(source), nullptr}).first;
   }
   it->second.message = message;
-  for (const auto& s : sessions_) s->offer(it->second.key, message);
+  for (const auto& s : sessions_) s->offer(it->second.key, tag, source, message);
+}
+
+void WebsocketHub::offer_snapshot(WebsocketSession& session) {
+  for (const auto& [name, latest] : latest_) session.offer(latest.key, latest.tag, latest.source, latest.message);
 }
 
 void WebsocketHub::join(const std::shared_ptr<WebsocketSession>& session) {
   std::lock_guard lock(mutex_);
-  for (const auto& [name, latest] : latest_) session->offer(latest.key, latest.message);
+  offer_snapshot(*session);
   sessions_.push_back(session);
+}
+
+void WebsocketHub::resubscribe(WebsocketSession& session, StreamFilter filter, Message ack) {
+  std::lock_guard lock(mutex_);
+  session.set_filter(std::move(filter));
+  session.offer_control(std::move(ack));
+  offer_snapshot(session);
 }
 
 void WebsocketHub::leave(const WebsocketSession* session) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "server/http/send_queue.h"
+#include "server/http/stream_filter.h"
 
 namespace uwbfuse::server::http {
 
@@ -34,9 +35,12 @@ class WebsocketHub {
   void publish(std::string_view tag, std::string_view source, Message message);
 
   // A session whose handshake completed: its queue gets the snapshot (the latest message of each
-  // key, ordered by tag then source) and from then on every published message. Holding the lock
-  // across both means no message is missed or seen twice.
+  // key its filter matches, ordered by tag then source) and from then on every published message
+  // it matches. Holding the lock across both means no message is missed or seen twice.
   void join(const std::shared_ptr<WebsocketSession>& session);
+  // A joined session changes its subscription: under the same lock, the filter is swapped, the
+  // acknowledgement `ack` queued, then the snapshot of what the new filter matches.
+  void resubscribe(WebsocketSession& session, StreamFilter filter, Message ack);
   // The session's read loop ended; drops the hub's reference to it.
   void leave(const WebsocketSession* session);
   // After the io threads stopped: release every session still held.
@@ -50,8 +54,10 @@ class WebsocketHub {
  private:
   struct Latest {
     StreamKey key;
+    std::string tag, source;
     Message message;
   };
+  void offer_snapshot(WebsocketSession& session);
 
   std::size_t key_limit_;
   mutable std::mutex mutex_;

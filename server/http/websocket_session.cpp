@@ -3,17 +3,25 @@
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core/bind_handler.hpp>
+#include <boost/beast/core/buffers_to_string.hpp>
+#include <nlohmann/json.hpp>
 
 #include "server/http/response_headers.h"
 #include "server/http/server_state.h"
+#include "server/log/logger.h"
 
 namespace uwbfuse::server::http {
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 
-WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state)
-    : ws_(std::move(socket)), state_(std::move(state)), queue_(state_->options.ws_queue_limit) {}
+namespace {
+// Protocol messages share one key: a newer one may replace an older one still queued.
+constexpr StreamKey kControlKey = 0xffffffffu;
+}  // namespace
+
+WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, StreamFilter filter)
+    : ws_(std::move(socket)), state_(std::move(state)), queue_(state_->options.ws_queue_limit), filter_(std::move(filter)) {}
 
 WebsocketSession::~WebsocketSession() { state_->connections.remove(this); }
 
@@ -24,7 +32,7 @@ void WebsocketSession::run(beast::http::request<beast::http::string_body> reques
     auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
     timeouts.handshake_timeout = self->state_->options.read_timeout;  // opening and closing
     // A client that reads nothing answers no ping either: it is dropped after this long.
-    timeouts.idle_timeout = self->state_->options.read_timeout;
+    timeouts.idle_timeout = self->state_->options.ws_idle_timeout;
     timeouts.keep_alive_pings = true;
     self->ws_.set_option(timeouts);
     self->ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) { add_security_headers(res.base()); }));
@@ -62,16 +70,45 @@ void WebsocketSession::on_read(beast::error_code ec, std::size_t) {
     if (joined_) state_->hub->leave(this);
     return;
   }
-  // Clients have nothing to say on this stream; reading only keeps pings and close working.
+  // The only thing a client may say is a subscribe message; reading also keeps pings and close working.
+  const std::string text = beast::buffers_to_string(read_buffer_.data());
   read_buffer_.consume(read_buffer_.size());
+  if (joined_) on_client_message(text);
   do_read();
 }
 
-void WebsocketSession::offer(StreamKey key, const Message& message) {
+void WebsocketSession::on_client_message(std::string_view text) {
+  FilterError error;
+  auto filter = filter_from_message(text, error);
+  if (!filter) {
+    nlohmann::json j{{"type", "error"},
+                     {"error", {{"code", "bad_subscription"}, {"message", error.message + " (field: " + error.parameter + ")"}}}};
+    offer_control(std::make_shared<const std::string>(j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+    return;
+  }
+  auto ack = std::make_shared<const std::string>(filter->to_json());
+  state_->hub->resubscribe(*this, std::move(*filter), std::move(ack));
+}
+
+void WebsocketSession::set_filter(StreamFilter filter) {
+  std::lock_guard lock(mutex_);
+  filter_ = std::move(filter);
+}
+
+void WebsocketSession::offer_control(Message message) { offer(kControlKey, {}, {}, message); }
+
+void WebsocketSession::schedule_write_locked() {
+  if (write_scheduled_) return;
+  write_scheduled_ = true;
+  net::post(ws_.get_executor(), beast::bind_front_handler(&WebsocketSession::do_write, shared_from_this()));
+}
+
+void WebsocketSession::offer(StreamKey key, std::string_view tag, std::string_view source, const Message& message) {
   bool overflow = false;
   {
     std::lock_guard lock(mutex_);
     if (closing_) return;
+    if (key != kControlKey && !filter_.matches(tag, source)) return;
     switch (queue_.push(key, message)) {
       case SendQueue::Push::queued:
         break;
@@ -84,13 +121,11 @@ void WebsocketSession::offer(StreamKey key, const Message& message) {
         queue_.clear();
         break;
     }
-    if (!overflow && !write_scheduled_) {
-      write_scheduled_ = true;
-      net::post(ws_.get_executor(), beast::bind_front_handler(&WebsocketSession::do_write, shared_from_this()));
-    }
+    if (!overflow) schedule_write_locked();
   }
   if (overflow) {
     state_->hub->count_closed_slow();
+    log::warn("websocket_closed_slow", {{"reason", "send queue full: client too slow"}, {"code", "1008"}});
     close_with(websocket::close_code::policy_error);
   }
 }

@@ -11,6 +11,7 @@
 
 #include "server/http/connection_tracker.h"
 #include "server/http/send_queue.h"
+#include "server/http/stream_filter.h"
 
 namespace uwbfuse::server::http {
 
@@ -18,7 +19,7 @@ struct ServerState;
 
 class WebsocketSession : public Connection, public std::enable_shared_from_this<WebsocketSession> {
  public:
-  WebsocketSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state);
+  WebsocketSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, StreamFilter filter);
   ~WebsocketSession() override;
 
   // Completes the upgrade `request` asked for, then joins the hub.
@@ -26,7 +27,12 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
 
   // Any thread (the hub, under its lock): queue `message` by the SendQueue overflow policy and
   // make sure a write is scheduled. Never blocks on the network.
-  void offer(StreamKey key, const Message& message);
+  // Messages whose (tag, source) the client's filter does not match are skipped.
+  void offer(StreamKey key, std::string_view tag, std::string_view source, const Message& message);
+  // A message of the protocol itself (subscribed, error): not filtered.
+  void offer_control(Message message);
+  // The hub, under its lock (see WebsocketHub::resubscribe).
+  void set_filter(StreamFilter filter);
 
   void shutdown() override;  // close frame 1001 going away
 
@@ -34,6 +40,8 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void on_accept(boost::beast::error_code ec);
   void do_read();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
+  void on_client_message(std::string_view text);
+  void schedule_write_locked();  // mutex_ held
   void do_write();
   void on_write(boost::beast::error_code ec, std::size_t bytes);
   void close_with(boost::beast::websocket::close_code code);  // any thread
@@ -52,6 +60,7 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   // Shared with offer() callers.
   std::mutex mutex_;
   SendQueue queue_;
+  StreamFilter filter_;
   bool write_scheduled_ = false;  // a do_write is posted or a write is in flight
   bool closing_ = false;          // no more frames: queue cleared, close requested
 };

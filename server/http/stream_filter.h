@@ -1,0 +1,36 @@
+#pragma once
+// A WebSocket client's subscription: which tags and sources it wants. Given in the upgrade's
+// query (`/api/v1/stream?tags=T0,T1&sources=fused`) or later in a subscribe message
+// (`{"type":"subscribe","tags":["T0"],"sources":["fused","uwb"]}`); docs/api.md has the rules.
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace uwbfuse::server::http {
+
+struct StreamFilter {
+  std::vector<std::string> tags;     // empty = every tag
+  std::vector<std::string> sources;  // empty = every source ("uwb", "fused")
+
+  bool matches(std::string_view tag, std::string_view source) const;
+  std::string to_json() const;  // {"type":"subscribed","tags":[...],"sources":[...]}
+};
+
+inline constexpr std::size_t kMaxFilterTags = 256;
+inline constexpr std::size_t kMaxTagLength = 64;
+
+struct FilterError {
+  std::string parameter;  // "tags" | "sources" | the unknown parameter | "message"
+  std::string message;
+};
+
+// From the upgrade's decoded query; `token` is authentication and ignored here. Any parameter but
+// tags, sources and token is an error (a typo should not silently subscribe to everything).
+std::optional<StreamFilter> filter_from_query(const std::vector<std::pair<std::string, std::string>>& query,
+                                              FilterError& error);
+// From a client message; see docs/api.md for the shape.
+std::optional<StreamFilter> filter_from_message(std::string_view text, FilterError& error);
+
+}  // namespace uwbfuse::server::http
