@@ -17,6 +17,11 @@ commands:
                [--config FILE] [--uwb PARSER@TRANSPORT]... [--imu PARSER@TRANSPORT]...
                [--listen 127.0.0.1:8080] [--db data/uwbfuse.db] [--sim paper] [--speed N]
                [--seed N] [--web DIR] [--migrations DIR]
+               network limits, access and logs (docs/http.md): [--max-header-bytes N]
+               [--max-body-bytes N] [--ws-max-message-bytes N] [--read-timeout S]
+               [--ws-idle-timeout S] [--max-connections N] [--rate-limit N] [--rate-burst N]
+               [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
+               [--require-read-token] [--log-level info] [--log-format text|json]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
   simulate   write a recording of the simulated experiment
                --scenario paper --seed N --out RECORDING.jsonl

@@ -1,5 +1,6 @@
 // `uwbfuse serve`: the positioning server. With sources (`--config FILE`, `--uwb`, `--imu`) it
 // reads the devices live; with none it runs the simulator of the reference experiment.
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
 #include "server/http/http_server.h"
+#include "server/log/logger.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
 #include "server/pipeline/sim_run.h"
@@ -104,6 +106,94 @@ std::string describe_sources(const pipeline::LiveConfig& c) {
   return out;
 }
 
+// ---- network limits, security and logs (owner: the http layer; docs/http.md lists every flag) ----
+struct HttpFlags {
+  server::http::HttpServerOptions http;  // host, port and web_root are filled in by run_serve
+  bool require_read_token = false;
+};
+
+std::vector<std::string> split_commas(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (;;) {
+    const auto comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!item.empty()) out.push_back(item);
+    if (comma == std::string::npos) return out;
+    start = comma + 1;
+  }
+}
+
+HttpFlags take_http_flags(Args& args) {
+  HttpFlags f;
+  auto& o = f.http;
+  const auto in_range = [&args](std::string_view name, std::uint64_t fallback, std::uint64_t min, std::uint64_t max,
+                                std::string_view unit) {
+    const std::uint64_t v = args.take_uint(name, fallback);
+    if (v < min || v > max)
+      throw UsageError("--" + std::string(name) + ": must be " + std::to_string(min) + ".." + std::to_string(max) + " " +
+                       std::string(unit) + ", got " + std::to_string(v));
+    return v;
+  };
+  o.header_limit = in_range("max-header-bytes", o.header_limit, 1024, 1 << 20, "bytes");
+  o.body_limit = in_range("max-body-bytes", o.body_limit, 1, 1u << 30, "bytes");
+  o.ws_read_message_limit = in_range("ws-max-message-bytes", o.ws_read_message_limit, 64, 1 << 20, "bytes");
+  o.read_timeout = std::chrono::seconds(in_range("read-timeout", o.read_timeout.count(), 1, 3600, "s"));
+  o.ws_idle_timeout = std::chrono::seconds(in_range("ws-idle-timeout", o.ws_idle_timeout.count(), 1, 3600, "s"));
+  o.max_connections = in_range("max-connections", o.max_connections, 1, 100000, "connections");
+  o.rate_limit = args.take_double("rate-limit", o.rate_limit, 0, 1e6);
+  o.rate_burst = args.take_double("rate-burst", std::max(o.rate_burst, 2 * o.rate_limit), 1, 1e7);
+  o.rest_workers = in_range("rest-workers", o.rest_workers, 1, 64, "threads");
+  o.rest_queue_limit = in_range("rest-queue", o.rest_queue_limit, 1, 100000, "requests");
+  if (const auto origins = args.take("allow-origin")) o.allowed_origins = split_commas(*origins);
+  f.require_read_token = args.take_flag("require-read-token");
+  const std::string level = args.take_or("log-level", "info");
+  const std::string format = args.take_or("log-format", "text");
+  const auto parsed_level = log::parse_level(level);
+  const auto parsed_format = log::parse_format(format);
+  if (!parsed_level) throw UsageError("--log-level: one of debug, info, warn, error, off; got '" + level + "'");
+  if (!parsed_format) throw UsageError("--log-format: text or json; got '" + format + "'");
+  log::logger().configure(*parsed_level, *parsed_format);
+  return f;
+}
+
+// The network layer's counters in /metrics.
+void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer& http) {
+  api.add_metrics_provider([&http](server::api::MetricsText& m) {
+    const auto hub = http.counters();
+    const auto net = http.network_counters();
+    m.gauge("uwbfuse_http_connections", "open HTTP and WebSocket connections", static_cast<double>(http.open_connections()));
+    m.counter("uwbfuse_http_connections_refused_total", "connections refused over --max-connections (503)",
+              static_cast<double>(net.rejected_connections));
+    m.counter("uwbfuse_http_rate_limited_total", "requests answered 429 by the per-client rate limit",
+              static_cast<double>(net.rate_limited));
+    m.gauge("uwbfuse_http_rate_clients", "client addresses in the rate limiter's table", static_cast<double>(net.rate_clients));
+    m.counter("uwbfuse_http_rate_clients_evicted_total", "addresses forgotten because the rate table was full",
+              static_cast<double>(net.rate_clients_evicted));
+    m.counter("uwbfuse_http_bad_requests_total", "malformed requests, bodies over the limit (413), headers over the limit (431)",
+              static_cast<double>(net.bad_requests));
+    m.counter("uwbfuse_http_read_timeouts_total", "connections closed because a request was not complete within --read-timeout",
+              static_cast<double>(net.read_timeouts));
+    m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.origin_refused),
+              {{"reason", "origin"}});
+    m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.stream_auth_refused),
+              {{"reason", "token"}});
+    m.counter("uwbfuse_http_handler_errors_total", "REST handlers or streamed bodies that threw",
+              static_cast<double>(net.handler_errors));
+    m.counter("uwbfuse_http_rest_queue_full_total", "REST requests answered 503 because the worker queue was full",
+              static_cast<double>(net.rest_queue_full));
+    m.gauge("uwbfuse_http_rest_queue_depth", "REST requests waiting for a worker", static_cast<double>(net.rest_queued));
+    m.gauge("uwbfuse_http_rest_busy_workers", "REST workers running a handler", static_cast<double>(net.rest_busy));
+    m.gauge("uwbfuse_ws_clients", "WebSocket clients connected", static_cast<double>(hub.clients));
+    m.counter("uwbfuse_ws_messages_sent_total", "WebSocket frames written", static_cast<double>(hub.messages_sent));
+    m.counter("uwbfuse_ws_dropped_total", "queued fixes replaced by a newer one of the same tag and source (slow clients)",
+              static_cast<double>(hub.dropped));
+    m.counter("uwbfuse_ws_closed_slow_total", "WebSocket clients closed 1008 for being too slow",
+              static_cast<double>(hub.closed_slow));
+  });
+}
+// ---- end of the network block ----
+
 }  // namespace
 
 int run_serve(std::vector<std::string> argv) {
@@ -127,6 +217,7 @@ int run_serve(std::vector<std::string> argv) {
     throw UsageError("--sim, --seed and --speed are for the simulator; drop them when sources are given");
   const std::string web_root = args.take_or("web", default_web_root());
   const std::string migrations = args.take_or("migrations", default_migrations_dir());
+  HttpFlags http_flags = take_http_flags(args);
   args.finish();
   if (!std::filesystem::exists(std::filesystem::path(web_root) / "index.html"))
     throw std::runtime_error("no dashboard at " + web_root + " (index.html missing): pass --web DIR");
@@ -187,14 +278,16 @@ int run_serve(std::vector<std::string> argv) {
     }
     return h;
   };
-  server::api::RestApi api(store, health);
+  server::api::RestApi api(store, health, {.require_read_token = http_flags.require_read_token});
 
-  server::http::HttpServerOptions http_options;
+  server::http::HttpServerOptions http_options = http_flags.http;
   http_options.host = listen.host;
   http_options.port = listen.port;
   http_options.web_root = web_root;
   http = std::make_unique<server::http::HttpServer>(http_options,
                                               [&api](const server::HttpRequest& r) { return api.handle(r); });
+  http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_read(r); });
+  add_http_metrics(api, *http);
   const std::uint16_t port = http->start();
   // The first line is the one scripts (and the tests) read the port from.
   std::printf("listening on http://%s:%u\n", listen.host.c_str(), port);

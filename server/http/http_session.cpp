@@ -112,6 +112,11 @@ void HttpSession::on_read(beast::error_code ec, std::size_t) {
                   "request headers exceed " + std::to_string(state_->options.header_limit) + " bytes (--max-header-bytes)");
   if (ec && ec.category() == bh::make_error_code(bh::error::bad_method).category())
     return refuse(400, "bad_request", "malformed HTTP request: " + ec.message());
+  if (ec == beast::error::timeout && parser_->got_some()) {
+    // Beast has closed the socket already, so there is no 408 to send; the slow sender is counted.
+    state_->read_timeouts.fetch_add(1);
+    log::info("read_timeout", {{"remote", remote_}, {"timeout_s", std::to_string(state_->options.read_timeout.count())}});
+  }
   if (ec) return do_close(false);  // timeout, reset, cancelled by stop(): nobody to answer
 
   Request req = parser_->release();

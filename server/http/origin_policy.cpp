@@ -34,8 +34,26 @@ std::string origin_host(std::string_view origin) {
   return lower(host);
 }
 
+// 127.0.0.0/8 written as a dotted quad; "127.0.0.1.evil.example" is a name anyone can register.
+bool is_loopback_ipv4(const std::string& host) {
+  if (host.rfind("127.", 0) != 0) return false;
+  int dots = 0, digits = 0;
+  for (const char c : host) {
+    if (c == '.') {
+      if (digits == 0) return false;
+      ++dots;
+      digits = 0;
+    } else if (c >= '0' && c <= '9') {
+      if (++digits > 3) return false;
+    } else {
+      return false;
+    }
+  }
+  return dots == 3 && digits > 0;
+}
+
 bool is_loopback_name(const std::string& host) {
-  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0 ||
+  return host == "localhost" || host == "::1" || is_loopback_ipv4(host) ||
          (host.size() > 10 && host.compare(host.size() - 10, 10, ".localhost") == 0);
 }
 

@@ -44,6 +44,7 @@ struct ServerState {
   std::atomic<std::uint64_t> rejected_connections{0};  // over max_connections
   std::atomic<std::uint64_t> handler_errors{0};        // RestHandler or next_chunk threw
   std::atomic<std::uint64_t> bad_requests{0};          // malformed HTTP, 413, 431
+  std::atomic<std::uint64_t> read_timeouts{0};         // a request not complete within read_timeout
   std::atomic<std::uint64_t> origin_refused{0};        // WebSocket upgrades from a foreign Origin
   std::atomic<std::uint64_t> stream_auth_refused{0};   // WebSocket upgrades refused for the token
 };

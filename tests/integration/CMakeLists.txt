@@ -21,3 +21,12 @@ target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_F
 add_dependencies(uwbfuse_sources_tests uwbfuse)
 add_test(NAME integration.sources COMMAND uwbfuse_sources_tests)
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+
+# Network limits and logs (issue 5): serve with small --max-* / --rate-* flags and --log-format json.
+add_executable(uwbfuse_serve_limits_tests serve_limits_test.cpp server_process.cpp)
+target_link_libraries(uwbfuse_serve_limits_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_serve_limits_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_serve_limits_tests uwbfuse)
+add_test(NAME integration.serve_limits COMMAND uwbfuse_serve_limits_tests)
+set_tests_properties(integration.serve_limits PROPERTIES TIMEOUT 120)

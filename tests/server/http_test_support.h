@@ -105,17 +105,42 @@ inline Response raw_request(std::uint16_t port, const std::string& bytes) {
   return read_response(socket, buffer);
 }
 
+using Headers = std::vector<std::pair<std::string, std::string>>;
+
 class WsClient {
  public:
   // receive_buffer > 0 pins the socket's kernel receive buffer (no autotuning), so a client that
   // does not read backs the server up after that many bytes instead of megabytes.
-  explicit WsClient(std::uint16_t port, int receive_buffer = 0) : ws_(ioc_) {
+  explicit WsClient(std::uint16_t port, int receive_buffer = 0) : WsClient(port, "/api/v1/stream", {}, receive_buffer) {}
+
+  // Beast's handshake to `target` with extra request headers (Origin, Authorization). Throws
+  // if the server declines; use try_handshake() to see the refusal.
+  WsClient(std::uint16_t port, const std::string& target, const Headers& headers, int receive_buffer = 0) : ws_(ioc_) {
+    const auto res = try_handshake(port, target, headers, receive_buffer);
+    if (res.result_int() != 101) throw std::runtime_error("handshake declined: " + std::to_string(res.result_int()) + " " + res.body());
+  }
+
+  // The server's answer to the upgrade (101 when accepted; otherwise the error response, body included).
+  websocket::response_type try_handshake(std::uint16_t port, const std::string& target, const Headers& headers,
+                                         int receive_buffer = 0) {
     auto& s = ws_.next_layer();
     s.open(tcp::v4());
     if (receive_buffer > 0) s.set_option(net::socket_base::receive_buffer_size(receive_buffer));
     s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
-    ws_.handshake("127.0.0.1", "/api/v1/stream");
+    ws_.set_option(websocket::stream_base::decorator([headers](websocket::request_type& req) {
+      for (const auto& [k, v] : headers) req.set(k, v);
+    }));
+    // The asynchronous handshake: Beast 1.74's synchronous one leaves `res` empty when the server
+    // declines, and the declined answer is what the tests look at.
+    websocket::response_type res;
+    ws_.async_handshake(res, "127.0.0.1", target, [](beast::error_code) {});
+    ioc_.run();
+    ioc_.restart();
+    return res;
   }
+  // An unconnected client, for try_handshake().
+  struct Unconnected {};
+  explicit WsClient(Unconnected) : ws_(ioc_) {}
   void write(const std::string& text) { ws_.write(net::buffer(text)); }
 
   // The next text message, or nullopt once the server closed the stream (see close_code()).

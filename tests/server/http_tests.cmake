@@ -13,3 +13,30 @@ foreach(part target queue static rest websocket)
   # A hung socket must fail the run, not stall it.
   set_tests_properties(server.http.${part} PROPERTIES TIMEOUT 120)
 endforeach()
+
+# The issue-5 parts: limits, worker pool, subscriptions and keepalive (network layer only) ...
+target_sources(test_server_http PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/http_limits.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/http_workers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/http_subscribe.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/log_logger_test.cpp)
+foreach(part limits workers subscribe log)
+  add_test(NAME server.http.${part} COMMAND test_server_http "[${part}]")
+  set_tests_properties(server.http.${part} PROPERTIES TIMEOUT 120)
+endforeach()
+
+# ... and with the real REST API over a real SQLite store: WebSocket tokens and Origin, abuse.
+if(TARGET uwbfuse_data)
+  add_executable(test_server_http_api
+    ${CMAKE_CURRENT_LIST_DIR}/http_ws_access.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/http_abuse.cpp)
+  target_link_libraries(test_server_http_api PRIVATE uwbfuse_http uwbfuse_data uwbfuse_catch_main Catch2::Catch2
+                                                     nlohmann_json::nlohmann_json)
+  target_include_directories(test_server_http_api PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+  target_compile_definitions(test_server_http_api PRIVATE
+    UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
+  foreach(part ws_access abuse)
+    add_test(NAME server.http.${part} COMMAND test_server_http_api "[${part}]")
+    set_tests_properties(server.http.${part} PROPERTIES TIMEOUT 120)
+  endforeach()
+endif()
