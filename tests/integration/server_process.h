@@ -23,6 +23,7 @@ class ServerProcess {
   std::optional<std::string> wait_for(const std::string& needle, std::chrono::milliseconds timeout);
   // Every line read so far, for failure messages.
   const std::string& output() const { return seen_; }
+  pid_t pid() const { return pid_; }
 
   void signal(int sig);
   // Exit code (or 128 + signal); nullopt if it did not exit in time.
