@@ -9,7 +9,7 @@
 // milliseconds), what the slow clients cost (drops, 1008 closes), and whether every fix the
 // pipeline made is in SQLite after SIGTERM.
 //
-//   uwbfuse-load [--tags 100] [--clients 50] [--slow 5] [--seconds 60] [--bin PATH]
+//   uwbfuse-load [--tags 100] [--clients 50] [--slow 5] [--seconds 60] [--io-threads 1] [--bin PATH]
 #include <signal.h>
 #include <sqlite3.h>
 
@@ -45,7 +45,7 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
 struct Options {
-  int tags = 100, clients = 50, slow = 5, seconds = 60;
+  int tags = 100, clients = 50, slow = 5, seconds = 60, io_threads = 1;
   std::string bin = UWBFUSE_BIN;
 };
 
@@ -57,6 +57,7 @@ Options parse(int argc, char** argv) {
     else if (k == "--clients") o.clients = std::stoi(v);
     else if (k == "--slow") o.slow = std::stoi(v);
     else if (k == "--seconds") o.seconds = std::stoi(v);
+    else if (k == "--io-threads") o.io_threads = std::stoi(v);
     else if (k == "--bin") o.bin = v;
     else throw std::runtime_error("unknown option " + k + " (see the comment at the top of bench/load_test.cpp)");
   }
@@ -225,7 +226,7 @@ int main(int argc, char** argv) try {
   const auto run_zero = Clock::now();  // the server's run clock starts a little later: t runs slightly behind
   uwbfuse::test::ServerProcess server(o.bin, {"serve", "--config", (dir / "site.json").string(), "--db",
                                               (dir / "load.db").string(), "--listen", "127.0.0.1:0", "--rate-limit", "0",
-                                              "--log-level", "warn"});
+                                              "--io-threads", std::to_string(o.io_threads), "--log-level", "warn"});
   const auto listening = server.wait_for("listening on http://127.0.0.1:", std::chrono::seconds(20));
   if (!listening) throw std::runtime_error("server did not start:\n" + server.output());
   const int port = uwbfuse::test::port_from_listening_line(*listening);

@@ -20,7 +20,7 @@ commands:
                network limits, access and logs (docs/http.md): [--max-header-bytes N]
                [--max-body-bytes N] [--ws-max-message-bytes N] [--read-timeout S]
                [--ws-idle-timeout S] [--max-connections N] [--rate-limit N] [--rate-burst N]
-               [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
+               [--io-threads N] [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
                [--require-read-token] [--log-level info] [--log-format text|json]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
   simulate   write a recording of the simulated experiment

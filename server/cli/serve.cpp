@@ -143,6 +143,7 @@ HttpFlags take_http_flags(Args& args) {
   o.max_connections = in_range("max-connections", o.max_connections, 1, 100000, "connections");
   o.rate_limit = args.take_double("rate-limit", o.rate_limit, 0, 1e6);
   o.rate_burst = args.take_double("rate-burst", std::max(o.rate_burst, 2 * o.rate_limit), 1, 1e7);
+  o.threads = static_cast<int>(in_range("io-threads", static_cast<std::uint64_t>(o.threads), 1, 64, "threads"));
   o.rest_workers = in_range("rest-workers", o.rest_workers, 1, 64, "threads");
   o.rest_queue_limit = in_range("rest-queue", o.rest_queue_limit, 1, 100000, "requests");
   if (const auto origins = args.take("allow-origin")) o.allowed_origins = split_commas(*origins);

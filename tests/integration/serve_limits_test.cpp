@@ -69,6 +69,7 @@ TEST_CASE("serve: every network limit flag takes effect and is answered with its
                                              "--sim", "paper", "--max-header-bytes", "2048", "--max-body-bytes", "100",
                                              "--ws-max-message-bytes", "128", "--rate-limit", "1", "--rate-burst", "5",
                                              "--read-timeout", "5", "--ws-idle-timeout", "5", "--rest-workers", "1",
+                                             "--io-threads", "2",
                                              "--log-format", "json", "--log-level", "info"}));
   const auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
   INFO(server.output());
@@ -161,6 +162,7 @@ TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the f
       {{"--max-header-bytes", "10"}, "--max-header-bytes: must be 1024.."},
       {{"--read-timeout", "abc"}, "--read-timeout: expected a whole number"},
       {{"--rest-workers", "0"}, "--rest-workers: must be 1..64 threads"},
+      {{"--io-threads", "65"}, "--io-threads: must be 1..64 threads"},
       {{"--rate-limit", "-1"}, "--rate-limit: expected a number"},
       {{"--log-level", "verbose"}, "--log-level: one of debug, info, warn, error, off"},
       {{"--log-format", "xml"}, "--log-format: text or json"},

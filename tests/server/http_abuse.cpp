@@ -59,9 +59,12 @@ TEST_CASE("malformed HTTP, huge headers, bad parameters, SQL-looking strings and
   std::string many_headers = "GET / HTTP/1.1\r\nHost: x\r\n";
   for (int i = 0; i < 2000; ++i) many_headers += "X-" + std::to_string(i) + ": y\r\n";
   CHECK(raw_status(port, many_headers + "\r\n") == 431);
-  const auto big = ht::request(port, "POST", "/api/v1/reference-points", std::string(2 << 20, '{'),
-                               {{"Authorization", "Bearer " + fx.admin}});
-  CHECK(big.result_int() == 413);
+  // The server refuses on the Content-Length, answers, reads on for at most 1 MiB and closes; a
+  // client still pushing the rest of 2 MiB then gets a reset (and may lose the answer), so only the
+  // first 64 KiB of the body is sent.
+  CHECK(raw_status(port, "POST /api/v1/reference-points HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + fx.admin +
+                             "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(2 << 20) +
+                             "\r\n\r\n" + std::string(64 * 1024, '{')) == 413);
 
   // Invalid parameters: 400 naming the parameter.
   for (const char* target : {"/api/v1/fixes?limit=-1", "/api/v1/fixes?limit=abc", "/api/v1/fixes?from=yesterday",
@@ -97,7 +100,9 @@ TEST_CASE("malformed HTTP, huge headers, bad parameters, SQL-looking strings and
   }
   {
     ht::WsClient c(port);
-    c.write(std::string(64 * 1024, 'x'));
+    // Twice the 4 KiB limit, small enough to be in the kernel's buffers before the server refuses
+    // it (a client still writing when the server closes gets a broken pipe, not the close frame).
+    c.write(std::string(8 * 1024, 'x'));
     while (c.read()) {
     }
     CHECK(c.close_code() == 1009);

@@ -1,6 +1,8 @@
 // Subscriptions by tag and source (query and subscribe message), their validation, and keepalive:
 // through a real server with Beast WebSocket clients.
 #include <atomic>
+#include <memory>
+#include <vector>
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -201,4 +203,60 @@ TEST_CASE("keepalive: a silent but live client stays; one that answers no ping i
   server.stop();
   reader.join();
   CHECK(live.close_code() == 1001);
+}
+
+TEST_CASE("with 4 io threads every subscribed client gets exactly its messages, in order", "[subscribe]") {
+  auto o = options();
+  o.threads = 4;
+  HttpServer server(o, nullptr);
+  const auto port = server.start();
+  constexpr int kClients = 8;
+  constexpr long kMessages = 4000;
+  const std::vector<std::string> tags{"T0", "T1", "T2", "T3"};
+  const auto tag_of = [&](long seq) { return tags[static_cast<std::size_t>(seq % 4)]; };
+  const auto source_of = [](long seq) { return std::string((seq / 4) % 2 ? "uwb" : "fused"); };
+  // Client i subscribes to tag i % 4; the odd ones to fused fixes only.
+  const auto wants = [&](int i, long seq) {
+    return tag_of(seq) == tags[static_cast<std::size_t>(i % 4)] && (i % 2 == 0 || source_of(seq) == "fused");
+  };
+  std::vector<std::unique_ptr<WsClient>> clients;
+  std::vector<std::vector<long>> expected(kClients), seqs(kClients);
+  for (int i = 0; i < kClients; ++i) {
+    clients.push_back(std::make_unique<WsClient>(
+        port, "/api/v1/stream?tags=" + tags[static_cast<std::size_t>(i % 4)] + (i % 2 ? "&sources=fused" : ""), Headers{}));
+    for (long seq = 0; seq < kMessages; ++seq)
+      if (wants(i, seq)) expected[i].push_back(seq);
+  }
+  REQUIRE(eventually([&] { return server.counters().clients == kClients; }));
+
+  std::vector<std::atomic<long>> got(kClients);
+  std::vector<std::thread> readers;
+  for (int i = 0; i < kClients; ++i)
+    readers.emplace_back([&, i] {
+      while (seqs[i].size() < expected[i].size()) {
+        const auto m = clients[i]->read();
+        if (!m) return;
+        seqs[i].push_back(nlohmann::json::parse(*m).at("seq").get<long>());
+        ++got[i];
+      }
+    });
+  std::vector<long> offered(kClients, 0);
+  bool stalled = false;
+  for (long seq = 0; seq < kMessages && !stalled; ++seq) {
+    for (int i = 0; i < kClients && !stalled; ++i) {
+      if (!wants(i, seq)) continue;
+      // Stay within every client's queue: this test is about threads and order, not overflow.
+      stalled = !eventually([&] { return offered[i] - got[i].load() < 128; });
+      ++offered[i];
+    }
+    server.publish(tag_of(seq), source_of(seq), fix(tag_of(seq), source_of(seq), seq));
+  }
+  if (stalled) server.stop();  // closes every client, so the readers return
+  for (auto& r : readers) r.join();
+  CHECK_FALSE(stalled);
+  for (int i = 0; i < kClients; ++i) {
+    INFO("client " << i);
+    CHECK(seqs[i] == expected[i]);
+  }
+  CHECK(server.counters().dropped == 0);
 }
