@@ -22,9 +22,9 @@ HANYANG = os.path.join(SHARED, "datasets", "hanyang-outdoor", "Dynamic_measureme
 # (row name, source column of the fixes CSV, replay options). None: the option is not supported.
 VARIANTS = [
     ("UWB-only LS", "uwb", []),
-    ("EKF loose (paper's)", "fused", ["--coupling", "loose", "--zupt", "off"]),
-    ("EKF tight", "fused", ["--coupling", "tight", "--zupt", "off"]),
-    ("tight + ZUPT", "fused", ["--coupling", "tight", "--zupt", "on"]),
+    ("EKF loose (paper's)", "fused", ["--coupling", "loose", "--zupt", "off", "--range-offset", "off"]),
+    ("EKF tight", "fused", ["--coupling", "tight", "--zupt", "off", "--range-offset", "off"]),
+    ("tight + ZUPT", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "off"]),
     ("tight + bias calibration", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "on"]),
     ("range-only (no IMU)", "fused", ["--imu", "off"]),
 ]
@@ -68,7 +68,7 @@ def paper_table(binary, seeds, work, markdown):
         if rc != 0:
             sys.exit(f"accuracy: simulate --seed {seed} failed:\n{out}")
         for name, src, opts in VARIANTS:
-            key = (seed, tuple(opts) if opts else ("--coupling", "tight", "--zupt", "on"))
+            key = (seed, tuple(opts) if opts else ("--coupling", "tight", "--zupt", "on", "--range-offset", "on"))
             if key not in replays:
                 fixes = os.path.join(work, f"paper{seed}-{len(replays)}.csv")
                 rc, out = run([binary, "replay", "--in", rec, "--out", fixes] + list(key[1]))

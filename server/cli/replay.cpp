@@ -40,6 +40,7 @@ fusion::EngineConfig engine_options(Args& args) {
     c.tight_coupling = *v == "tight";
   }
   c.zupt = on_off(args, "zupt", c.zupt);
+  c.estimate_range_offset = on_off(args, "range-offset", c.estimate_range_offset);
   c.use_imu = on_off(args, "imu", c.use_imu);
   c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
   return c;

@@ -27,13 +27,14 @@ expect_usage '--imu takes on or off, not "1"' --imu 1
 expect_usage '--imu needs a value' --imu
 expect_usage '--tag-height' --tag-height 5e3
 expect_usage '--tag-height' --tag-height abc
-expect_usage 'unknown option --range-offset' --range-offset on
+expect_usage '--range-offset takes on or off, not "maybe"' --range-offset maybe
+expect_usage 'unknown option --bias' --bias on
 
 # good values: each changes the fused fixes; the uwb rows stay the same
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null
 fused() { grep ',fused,' "$1" | md5sum | cut -d' ' -f1; }
 uwb() { grep ',uwb,' "$1" | md5sum | cut -d' ' -f1; }
-for opts in "--coupling loose" "--zupt off" "--imu off"; do
+for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off"; do
   name=$(echo "$opts" | tr -d ' -')
   # shellcheck disable=SC2086
   "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/$name.csv" $opts >/dev/null
@@ -47,8 +48,8 @@ for opts in "--coupling loose" "--zupt off" "--imu off"; do
   fi
 done
 # the defaults spelled out are the defaults
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --coupling tight --zupt on --imu on >/dev/null
-cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --coupling tight --zupt on --imu on differs from the default"; fail=1; }
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --coupling tight --zupt on --imu on --range-offset on >/dev/null
+cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --coupling tight --zupt on --imu on --range-offset on differs from the default"; fail=1; }
 # --imu off: no IMU filter, so its fixes carry no ZUPT difference: --zupt off changes nothing
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/imuoff_zuptoff.csv" --imu off --zupt off >/dev/null
 cmp -s "$tmp/imuoff_zuptoff.csv" "$tmp/imuoff.csv" || { echo "FAIL: --zupt off changed a replay without IMU"; fail=1; }
