@@ -25,8 +25,9 @@ struct EngineConfig {
   // (the paper's loose coupling). Tight is the default: it rejects a single NLOS range.
   bool tight_coupling = true;
   // Estimate the tag's common range offset (uncalibrated tag antenna delay) as a 16th EKF state,
-  // so an uncalibrated tag just works. Tight coupling only: a fix hides the offset (loose
-  // coupling carries it into the position, as the paper's scheme does).
+  // so an uncalibrated tag just works. Tight coupling sees it in every epoch (one redundant
+  // range); loose coupling (2D only) through the exact fix model h(p, c), and only once the drives
+  // between stops have shown it (docs/fusion.md). false with loose coupling: the paper's scheme.
   bool estimate_range_offset = true;
   int yaw_hypotheses = 8;        // heading is unobservable at start: one EKF per initial heading
   // Once the heading is resolved the bank is pruned to its best filter (steady state runs one).
