@@ -47,8 +47,10 @@ UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
   // is the same matrix for any gain K. With W = K S / 2 - PHt it is P + K W^T + W K^T: O(16^2 M)
   // instead of two dense 16x16 products.
   const Eigen::Matrix<double, kErr, M> W = 0.5 * (K * S) - PHt;
-  const ErrMat KWt = K.lazyProduct(W.transpose());
-  s.P += KWt + KWt.transpose();
+  // Two lazy outer products in one expression, not KWt + KWt^T: reading a 16 x 16 temporary
+  // transposed defeats vectorisation (3.7x the instructions, callgrind). Entry (i, j) adds
+  // K_i W_j + W_i K_j and (j, i) the same two products, so P stays exactly symmetric.
+  s.P.noalias() += K.lazyProduct(W.transpose()) + W.lazyProduct(K.transpose());
   inject(s.x, dx);
   // Reset: the attitude error is now measured from the corrected q (first order):
   // P = G P G^T with G = I except its attitude block; only those rows and columns change (the
