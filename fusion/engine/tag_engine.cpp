@@ -111,6 +111,9 @@ struct TagEngine::Impl {
     ekf_cfg = cfg.ekf;
     // The loose update models the offset only for 2D fixes (the paper's geometry).
     ekf_cfg.estimate_range_offset = cfg.estimate_range_offset && (cfg.tight_coupling || two_d);
+    // Without the offset state the offset is part of every range's error: the tight update must
+    // not trust a range more than the solver does.
+    if (!ekf_cfg.estimate_range_offset) ekf_cfg.range_sigma = std::max(ekf_cfg.range_sigma, cfg.range_sigma);
     min_ranges = two_d ? 3 : 4;
     anchor_plane = rangeonly::AnchorPlane::fit(anchors.data(), static_cast<int>(anchors.size()));
   }
