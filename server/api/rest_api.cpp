@@ -6,6 +6,7 @@
 
 #include "server/api/fix_params.h"
 #include "server/api/rest_util.h"
+#include "server/api/storage_health.h"
 #include "server/store/fix_json.h"
 
 namespace uwbfuse::server::api {
@@ -215,22 +216,9 @@ HttpResponse RestApi::health(const HttpRequest& req, std::int64_t) {
   if (!h.contains("status")) h["status"] = "ok";
   const auto c = store_.counters();
   json storage = h.contains("storage") && h["storage"].is_object() ? h["storage"] : json::object();
-  storage.update({{"path", store_.path()},
-                  {"schema_version", store_.schema_version()},
-                  {"queue_depth", c.queue_depth},
-                  {"queue_capacity", c.queue_capacity},
-                  {"written_fixes", c.written_fixes},
-                  {"written_measurements", c.written_measurements},
-                  {"batches", c.batches},
-                  {"blocked_submits", c.blocked_submits},
-                  {"last_batch_ms", c.last_batch_ms},
-                  {"errors", c.errors},
-                  {"dropped_rows", c.dropped_rows},
-                  {"rejected_rows", c.rejected_rows},
-                  {"state", c.state},
-                  {"last_error", c.last_error.empty() ? json(nullptr) : json(c.last_error)}});
+  storage.update(storage_health(store_, c));  // storage_health.cpp
   h["storage"] = storage;
-  if (c.state == "error" && h["status"] == "ok") h["status"] = "degraded";
+  if (storage_degrades_health(c) && h["status"] == "ok") h["status"] = "degraded";
   return json_response(h);
 }
 

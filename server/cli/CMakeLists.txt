@@ -2,6 +2,7 @@ add_executable(uwbfuse
   main.cpp
   args.cpp
   serve.cpp
+  serve_storage.cpp
   simulate.cpp
   replay.cpp)
 target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http)

@@ -16,7 +16,9 @@ commands:
   serve      run the positioning server (default: the simulator of the reference experiment)
                [--config FILE] [--uwb PARSER@TRANSPORT]... [--imu PARSER@TRANSPORT]...
                [--listen 127.0.0.1:8080] [--db data/uwbfuse.db] [--sim paper] [--speed N]
-               [--seed N] [--web DIR] [--migrations DIR]
+               [--seed N] [--web DIR] [--migrations DIR] [--retain-fixes-days D]
+               [--retain-fixes-rows N] [--retain-measurements-days D]
+               [--retain-measurements-rows N] [--db-max-mb MB]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
   simulate   write a recording of the simulated experiment
                --scenario paper --seed N --out RECORDING.jsonl

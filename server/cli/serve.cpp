@@ -15,6 +15,7 @@
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
+#include "server/cli/serve_storage.h"
 #include "server/http/http_server.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
@@ -127,6 +128,9 @@ int run_serve(std::vector<std::string> argv) {
     throw UsageError("--sim, --seed and --speed are for the simulator; drop them when sources are given");
   const std::string web_root = args.take_or("web", default_web_root());
   const std::string migrations = args.take_or("migrations", default_migrations_dir());
+  // Storage: retention and a size quota (serve_storage.cpp); the options win over the file's "storage".
+  const pipeline::StorageConfig storage =
+      take_storage_options(args, live_config ? live_config->storage : pipeline::StorageConfig{});
   args.finish();
   if (!std::filesystem::exists(std::filesystem::path(web_root) / "index.html"))
     throw std::runtime_error("no dashboard at " + web_root + " (index.html missing): pass --web DIR");
@@ -137,6 +141,8 @@ int run_serve(std::vector<std::string> argv) {
   server::store::StoreOptions store_options;
   store_options.path = db_path;
   store_options.migrations_dir = migrations;
+  store_options.retention = storage.retention;
+  store_options.max_db_bytes = storage.max_db_bytes();
   server::store::Store store(store_options);
 
   // Exactly one of these runs: the simulator, or the live sources.

@@ -7,6 +7,7 @@ add_library(uwbfuse_pipeline STATIC
   measurement_queue.cpp
   reorder_buffer.cpp
   live_config.cpp
+  storage_config.cpp
   source_device.cpp
   live_source.cpp
   live_run.cpp)

@@ -10,79 +10,15 @@
 #include "drivers/parsers/parser_registry.h"
 #include "drivers/sim/paper_devices.h"
 #include "drivers/transport/transport_spec.h"
+#include "server/pipeline/config_fields.h"
 
 namespace uwbfuse::pipeline {
 
 namespace {
 
 using nlohmann::json;
-
-[[noreturn]] void fail(const std::string& field, const std::string& why) { throw ConfigError(field + ": " + why); }
-
-std::string type_name(const json& v) { return v.type_name(); }
-
-// An object whose keys must all be known; each get_* names the field in its error.
-class Fields {
- public:
-  Fields(const json& obj, std::string path, std::set<std::string> known) : obj_(obj), path_(std::move(path)) {
-    if (!obj_.is_object()) fail(path_, "expected an object, got " + type_name(obj_));
-    for (const auto& [key, value] : obj_.items()) {
-      if (!known.count(key)) {
-        std::string list;
-        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-        fail(field(key), "unknown field (accepted here: " + list + ")");
-      }
-    }
-  }
-  std::string field(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  bool has(const std::string& key) const { return obj_.contains(key); }
-  const json& at(const std::string& key) const { return obj_.at(key); }
-
-  double number(const std::string& key, double fallback, double min, double max, bool required = false) const {
-    if (!has(key)) {
-      if (required) fail(field(key), "required (a number from " + num(min) + " to " + num(max) + ")");
-      return fallback;
-    }
-    const json& v = at(key);
-    if (!v.is_number()) fail(field(key), "expected a number, got " + type_name(v));
-    const double d = v.get<double>();
-    if (!std::isfinite(d) || d < min || d > max)
-      fail(field(key), "must be from " + num(min) + " to " + num(max) + ", got " + v.dump());
-    return d;
-  }
-  long integer(const std::string& key, long fallback, long min, long max) const {
-    if (!has(key)) return fallback;
-    const json& v = at(key);
-    if (!v.is_number_integer() && !v.is_number_unsigned())
-      fail(field(key), "expected a whole number, got " + v.dump());
-    const long n = v.get<long>();
-    if (n < min || n > max) fail(field(key), "must be from " + std::to_string(min) + " to " + std::to_string(max) + ", got " + v.dump());
-    return n;
-  }
-  std::string text(const std::string& key, const std::string& fallback, bool required = false) const {
-    if (!has(key)) {
-      if (required) fail(field(key), "required (a string)");
-      return fallback;
-    }
-    const json& v = at(key);
-    if (!v.is_string()) fail(field(key), "expected a string, got " + type_name(v));
-    return v.get<std::string>();
-  }
-  const json& array(const std::string& key) const {
-    const json& v = at(key);
-    if (!v.is_array()) fail(field(key), "expected an array, got " + type_name(v));
-    return v;
-  }
-
- private:
-  static std::string num(double d) {
-    std::ostringstream s;
-    s << d;
-    return s.str();
-  }
-  const json& obj_;
-  std::string path_;
-};
+using config_fields::fail;
+using config_fields::Fields;
 
 // Ids as the REST API accepts them: 1..16 printable characters, no spaces.
 void check_id(const std::string& id, const std::string& field) {
@@ -183,7 +119,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   const std::string pre = origin.empty() ? "" : origin + ": ";
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
-                                                             "reconnect", "queue", "reorder", "listen", "db"});
+                                                             "reconnect", "queue", "reorder", "listen", "db", "storage"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
   if (top.has("anchors")) {
@@ -257,6 +193,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   }
   if (top.has("listen")) c.listen = top.text("listen", "");
   if (top.has("db")) c.db = top.text("db", "");
+  if (top.has("storage")) c.storage = parse_storage_config(top.at("storage"), at_top("storage"));  // storage_config.cpp
   return c;
 }
 
@@ -294,6 +231,7 @@ nlohmann::json to_json(const LiveConfig& c) {
   doc["reorder"] = {{"capacity", c.reorder_capacity}, {"window_s", c.reorder_window_s}};
   if (c.listen) doc["listen"] = *c.listen;
   if (c.db) doc["db"] = *c.db;
+  doc["storage"] = to_json(c.storage);
   return doc;
 }
 

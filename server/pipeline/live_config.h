@@ -12,6 +12,7 @@
 
 #include "drivers/measurement.h"
 #include "drivers/transport/backoff.h"
+#include "server/pipeline/storage_config.h"
 
 namespace uwbfuse::pipeline {
 
@@ -47,6 +48,7 @@ struct LiveConfig {
   double reorder_window_s = 0.1;         // how long a measurement waits for older ones, s
   std::optional<std::string> listen;     // "127.0.0.1:8080"; --listen wins
   std::optional<std::string> db;         // database path; --db wins
+  StorageConfig storage;                 // retention and size quota; --retain-* / --db-max-mb win
 };
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each

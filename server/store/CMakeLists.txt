@@ -8,6 +8,7 @@ add_library(uwbfuse_data STATIC
   fix_select.cpp
   fix_csv_cursor.cpp
   store.cpp
+  retention.cpp
   store_admin.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
@@ -17,6 +18,7 @@ add_library(uwbfuse_data STATIC
   ../api/rest_api.cpp
   ../api/rest_points_runs.cpp
   ../api/rest_metrics.cpp
+  ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp
 )
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})

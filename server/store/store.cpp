@@ -28,6 +28,19 @@ void configure(Db& db, int busy_timeout_ms) {
   sqlite3_busy_timeout(db.raw(), busy_timeout_ms);
 }
 
+// Errors that mean "this file cannot grow / cannot be written now", as opposed to a bad statement:
+// retrying at once is pointless, and writing resumes when space (or the device) comes back.
+bool is_full_or_io(int code) {
+  const int primary = code & 0xff;
+  return primary == SQLITE_FULL || primary == SQLITE_IOERR;
+}
+
+std::uint64_t file_bytes(const std::string& path) {
+  std::error_code ec;
+  const auto n = fs::file_size(path, ec);
+  return ec ? 0 : static_cast<std::uint64_t>(n);
+}
+
 }  // namespace
 
 Store::Store(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.stats) {
@@ -65,6 +78,14 @@ Store::Store(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.
   read_db_ = std::make_unique<Db>(opt_.path, SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX);
   configure(*read_db_, opt_.busy_timeout_ms);
   counters_.queue_capacity = opt_.queue_capacity;
+  counters_.retention = opt_.retention;
+  opt_.full_retry_ms = std::max(opt_.full_retry_ms, 1);
+  if (opt_.retention.enabled()) {
+    opt_.retention.interval_ms = std::max(opt_.retention.interval_ms, 1);
+    pruner_ = std::make_unique<Pruner>(*writer_db_, opt_.retention);
+  }
+  max_db_bytes_ = opt_.max_db_bytes;
+  apply_max_db_bytes();
   writer_ = std::thread(&Store::writer_loop, this);
 }
 
@@ -144,7 +165,7 @@ void Store::submit_measurement(std::int64_t run, double t, std::string kind, std
                                             : "measurement with non-finite t rejected";
     return;
   }
-  enqueue(MeasurementRow{run, t, std::move(kind), std::move(tag), std::move(line)});
+  enqueue(MeasurementRow{run, t, now_ms(), std::move(kind), std::move(tag), std::move(line)});
 }
 
 void Store::enqueue(Item item) {
@@ -197,10 +218,22 @@ void Store::writer_loop() {
   const std::size_t max_rows = static_cast<std::size_t>(opt_.batch_max_rows);
   const std::size_t fill = std::min(max_rows, opt_.queue_capacity);
   auto last_stats_refresh = Clock::now();
+  auto next_prune = Clock::now();
   std::unique_lock lk(mu_);
   for (;;) {
-    not_empty_.wait(lk, [&] { return stopping_ || !queue_.empty(); });
-    if (queue_.empty()) break;  // stopping and drained
+    const auto has_work = [&] { return stopping_ || !queue_.empty(); };
+    if (pruner_) {
+      not_empty_.wait_until(lk, next_prune, has_work);
+    } else {
+      not_empty_.wait(lk, has_work);
+    }
+    if (queue_.empty()) {
+      if (stopping_) break;  // stopping and drained
+      lk.unlock();  // idle: a good moment to prune
+      prune_if_due(next_prune);
+      lk.lock();
+      continue;
+    }
     // Let a partial batch fill for up to batch_max_ms: fewer, larger transactions. A waiting
     // flush() or close() cuts this short; a full queue cannot grow, so it does not wait either.
     const auto deadline = Clock::now() + std::chrono::milliseconds(opt_.batch_max_ms);
@@ -219,6 +252,7 @@ void Store::writer_loop() {
     lk.unlock();
     not_full_.notify_all();
     write_batch(batch, refresh_stats);
+    if (pruner_) prune_if_due(next_prune);
     lk.lock();
     finished_ += batch.size();
     batch.clear();
@@ -226,7 +260,82 @@ void Store::writer_loop() {
   }
 }
 
+void Store::apply_max_db_bytes() {
+  const std::uint64_t bytes = max_db_bytes_.load();
+  if (bytes == applied_max_db_bytes_) return;
+  auto ps = writer_db_->prepare("PRAGMA page_size");
+  ps.step();
+  const std::int64_t page = std::max<std::int64_t>(ps.i64(0), 512);
+  // SQLite's own ceiling when no quota is set; it never lowers the limit below the current size.
+  const std::int64_t pages = bytes == 0 ? 4294967294LL : std::max<std::int64_t>(static_cast<std::int64_t>(bytes) / page, 1);
+  auto set = writer_db_->prepare("PRAGMA max_page_count = " + std::to_string(pages));
+  set.run();
+  applied_max_db_bytes_ = bytes;
+}
+
+void Store::set_max_db_bytes(std::uint64_t bytes) { max_db_bytes_ = bytes; }
+
+void Store::prune_if_due(Clock::time_point& next_prune) {
+  const auto now = Clock::now();
+  if (now < next_prune) return;
+  PruneResult r;
+  std::string error;
+  const auto t0 = Clock::now();
+  try {
+    r = pruner_->step(now_ms());
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  // Old rows left: go on right after the next batch (or at once when idle), one short step at a time.
+  next_prune = r.more && error.empty() ? Clock::now() : Clock::now() + std::chrono::milliseconds(opt_.retention.interval_ms);
+  std::lock_guard lk(mu_);
+  auto& c = counters_.retention_counters;
+  ++c.steps;
+  c.last_step_ts = now_ms();
+  c.last_step_ms = ms;
+  c.pruned_fixes += static_cast<std::uint64_t>(r.fixes);
+  c.pruned_measurements += static_cast<std::uint64_t>(r.measurements);
+  c.catching_up = r.more;
+  if (!error.empty()) {
+    ++c.errors;
+    c.last_error = "pruning failed, retried in " + std::to_string(opt_.retention.interval_ms) + " ms: " + error;
+  }
+}
+
+void Store::enter_full(const std::string& error, std::size_t rows) {
+  next_full_probe_ = Clock::now() + std::chrono::milliseconds(opt_.full_retry_ms);
+  std::lock_guard lk(mu_);
+  ++counters_.errors;
+  counters_.dropped_rows += rows;
+  counters_.dropped_while_full += rows;
+  counters_.last_error = error;
+  if (full_) return;
+  full_ = true;
+  ++counters_.full_events;
+  counters_.state = "full";
+  const std::string dir = fs::absolute(opt_.path).parent_path().string();
+  counters_.alarm =
+      "writing stopped: " + error + ". New fixes and measurements are dropped (counted in dropped_rows) until "
+      "a write succeeds again; the server keeps serving. Free disk space in " + dir +
+      (opt_.max_db_bytes ? " or raise --db-max-mb" : "") +
+      (opt_.retention.enabled() ? "; retention is pruning old rows" : ", or set a retention (--retain-fixes-days, --retain-fixes-rows)") +
+      ". Writing is retried every " + std::to_string(opt_.full_retry_ms) + " ms.";
+}
+
 void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
+  // Writing stopped (disk full / I/O error): drop without touching SQLite until the next probe.
+  if (full_ && Clock::now() < next_full_probe_) {
+    std::lock_guard lk(mu_);
+    counters_.dropped_rows += batch.size();
+    counters_.dropped_while_full += batch.size();
+    return;
+  }
+  try {
+    apply_max_db_bytes();
+  } catch (const std::exception& e) {
+    record_error(std::string("cannot apply the database size limit: ") + e.what());
+  }
   const auto t0 = Clock::now();
   // Stats are accumulated once, before the attempts, so a retried batch is not counted twice.
   std::uint64_t n_fix = 0, n_meas = 0;
@@ -250,8 +359,11 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       auto fix_ins = writer_db_->prepare(
           "INSERT INTO fixes (run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err) "
           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
-      auto meas_ins = writer_db_->prepare(
-          "INSERT INTO measurements (run, t, kind, tag, line) VALUES (?1, ?2, ?3, ?4, ?5)");
+      // Prepared only when the batch has measurements, so a batch of fixes does not depend on them.
+      std::optional<Stmt> meas_ins;
+      if (n_meas > 0)
+        meas_ins.emplace(writer_db_->prepare(
+            "INSERT INTO measurements (run, t, kind, tag, line, ts) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"));
       for (const auto& item : batch) {
         if (const auto* f = std::get_if<FixRecord>(&item)) {
           fix_ins.bind(1, f->run_id).bind(2, std::string_view(f->tag))
@@ -264,9 +376,9 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
           fix_ins.reset();
         } else {
           const auto& m = std::get<MeasurementRow>(item);
-          meas_ins.bind(1, m.run).bind(2, m.t).bind(3, std::string_view(m.kind))
-              .bind(4, std::string_view(m.tag)).bind(5, std::string_view(m.line)).run();
-          meas_ins.reset();
+          meas_ins->bind(1, m.run).bind(2, m.t).bind(3, std::string_view(m.kind))
+              .bind(4, std::string_view(m.tag)).bind(5, std::string_view(m.line)).bind(6, m.ts).run();
+          meas_ins->reset();
         }
       }
       if (!changed.empty()) {
@@ -290,10 +402,19 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       counters_.written_measurements += n_meas;
       ++counters_.batches;
       counters_.last_batch_ms = ms;
+      counters_.last_commit_ts = now_ms();
       batch_seconds_.observe(ms / 1000.0);
-      if (counters_.state == "error") counters_.state = "ok";  // recovered; last_error stays for diagnosis
+      if (full_) {
+        full_ = false;
+        counters_.alarm.clear();
+      }
+      if (counters_.state == "error" || counters_.state == "full") counters_.state = "ok";  // recovered; last_error stays
       return;
     } catch (const std::exception& e) {
+      if (const auto* se = dynamic_cast<const SqliteError*>(&e); se && is_full_or_io(se->code())) {
+        enter_full(e.what(), batch.size());
+        return;
+      }
       error = e.what();
       record_error("batch of " + std::to_string(batch.size()) + " rows failed (attempt " +
                    std::to_string(attempt + 1) + " of 2): " + error);
@@ -316,6 +437,8 @@ StoreCounters Store::counters() const {
   StoreCounters c = counters_;
   c.queue_depth = queue_.size();
   c.batch_seconds = batch_seconds_.snapshot();
+  c.db_bytes = file_bytes(opt_.path);
+  c.wal_bytes = file_bytes(opt_.path + "-wal");
   return c;
 }
 

@@ -7,9 +7,14 @@
 // room — backpressure, so nothing is ever dropped for lack of space; each such wait is counted in
 // blocked_submits. Rows are lost only if SQLite itself fails a batch (disk full, I/O error): the
 // batch is retried once, then dropped and counted (dropped_rows, errors, state "error").
+// When SQLite reports the disk (or the max_db_bytes quota) full, or an I/O error, the writer stops
+// writing: it keeps taking rows off the queue (so producers never block) and drops them, counted,
+// while it tries one batch every full_retry_ms; the first batch that commits ends the alarm.
+// Retention (retention.h) is pruned by the writer thread between batches.
 // Run, anchor and reference-point writes are synchronous. Reads use their own connection,
 // serialized by a mutex, and are safe from any thread.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -28,6 +33,7 @@
 #include "server/store/fix_record.h"
 #include "server/store/fix_select.h"
 #include "server/store/latency_histogram.h"
+#include "server/store/retention.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/stats_book.h"
 
@@ -46,6 +52,11 @@ struct StoreOptions {
   int stats_refresh_ms = 1000;
   int max_csv_exports = 8;               // concurrent CSV cursors (each holds a connection)
   int busy_timeout_ms = 5000;
+  RetentionOptions retention;            // default: keep everything
+  // A quota on the database file (PRAGMA max_page_count), bytes; 0 = only the disk limits it.
+  // Reaching it is handled exactly like a full disk.
+  std::uint64_t max_db_bytes = 0;
+  int full_retry_ms = 1000;              // while full: how often one batch is tried again
 };
 
 struct StoreCounters {
@@ -59,8 +70,16 @@ struct StoreCounters {
   std::uint64_t errors = 0;              // failed batch attempts and rejected submits
   std::uint64_t dropped_rows = 0;        // rows lost because SQLite failed their batch twice
   std::uint64_t rejected_rows = 0;       // refused at submit: non-finite t, line > 64 KiB, after close()
-  std::string state = "ok";              // "ok" | "error" | "closed"
+  std::string state = "ok";              // "ok" | "error" | "full" | "closed"
   std::string last_error;
+  std::string alarm;                     // set while state is "full": what happened, what to do
+  std::uint64_t full_events = 0;         // times writing stopped for a full disk or an I/O error
+  std::uint64_t dropped_while_full = 0;  // rows dropped (also in dropped_rows) while writing was stopped
+  std::int64_t last_commit_ts = 0;       // epoch ms of the last committed batch, 0 = none yet
+  std::uint64_t db_bytes = 0;            // size of the database file, bytes
+  std::uint64_t wal_bytes = 0;           // size of the -wal file, bytes
+  RetentionOptions retention;            // as configured
+  RetentionCounters retention_counters;
   HistogramSnapshot batch_seconds;       // commit time of each successful batch, seconds
 };
 
@@ -117,6 +136,7 @@ struct FixPage {
 
 class Store {
  public:
+  using Clock = std::chrono::steady_clock;
   // Opens or creates the database. Throws std::runtime_error saying what went wrong and what to do.
   explicit Store(StoreOptions options);
   ~Store();
@@ -154,6 +174,8 @@ class Store {
   // flush() and stop the writer. Later submits are dropped and counted. Idempotent.
   void close();
   StoreCounters counters() const;
+  // Changes the max_db_bytes quota (0 = none); the writer applies it before its next batch.
+  void set_max_db_bytes(std::uint64_t bytes);
 
   // Reads. Thread-safe.
   FixPage fixes_page(const FixFilter& filter, std::optional<FixKey> after, int limit);
@@ -179,6 +201,7 @@ class Store {
   struct MeasurementRow {
     std::int64_t run;
     double t;
+    std::int64_t ts;  // epoch ms when submitted
     std::string kind, tag, line;
   };
   using Item = std::variant<FixRecord, MeasurementRow>;
@@ -187,6 +210,10 @@ class Store {
   void writer_loop();
   void write_batch(std::vector<Item>& batch, bool refresh_stats);
   void record_error(const std::string& what);
+  void prune_if_due(Clock::time_point& next_prune);
+  void apply_max_db_bytes();
+  // Batch failed with a full disk / I/O error: stop writing and raise the alarm.
+  void enter_full(const std::string& error, std::size_t rows);
 
   StoreOptions opt_;
   int schema_version_ = 0;
@@ -206,6 +233,11 @@ class Store {
   bool closed_ = false;
   StoreCounters counters_;
   LatencyHistogram batch_seconds_;  // under mu_
+  std::unique_ptr<Pruner> pruner_;  // writer thread only; null when retention is off
+  std::atomic<std::uint64_t> max_db_bytes_{0};
+  std::uint64_t applied_max_db_bytes_ = 0;  // writer thread only
+  bool full_ = false;               // writer thread only; counters_.state mirrors it under mu_
+  Clock::time_point next_full_probe_{};
   std::thread writer_;
 };
 

@@ -21,3 +21,12 @@ target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_F
 add_dependencies(uwbfuse_sources_tests uwbfuse)
 add_test(NAME integration.sources COMMAND uwbfuse_sources_tests)
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+
+# Crash safety (issue 5): SIGKILL during heavy ingest, restart, integrity_check, loss <= one batch.
+add_executable(uwbfuse_crash_tests crash_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_crash_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+target_compile_definitions(uwbfuse_crash_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_crash_tests uwbfuse)
+add_test(NAME integration.crash COMMAND uwbfuse_crash_tests)
+set_tests_properties(integration.crash PROPERTIES TIMEOUT 120)

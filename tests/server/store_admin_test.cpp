@@ -1,15 +1,12 @@
 // The administrative tables of migration 002 and the store methods over them: single reference
-// points, run stop, arrivals, tokens; and upgrading a database from every earlier schema version.
+// points, run stop, arrivals, tokens. (Upgrades from every earlier schema version:
+// store_upgrade_test.cpp.)
 #include <catch2/catch.hpp>
 
-#include <fstream>
-
-#include "server/store/migrations.h"
 #include "store_test_util.h"
 
 using namespace uwbfuse;
 using namespace uwbfuse::server::store;
-using test::RawDb;
 using test::TempDir;
 
 TEST_CASE("reference points one at a time", "[store.admin]") {
@@ -70,37 +67,4 @@ TEST_CASE("stop_run, arrivals, tokens", "[store.admin]") {
   const auto active = store.tokens(true);
   REQUIRE(active.size() == 1);
   CHECK(active[0].id == t2);
-}
-
-TEST_CASE("a database at every earlier schema version upgrades to the newest, keeping its rows", "[store.admin]") {
-  const auto files = list_migrations(test::migrations_dir());
-  REQUIRE(files.size() >= 2);
-  for (std::size_t from = 1; from < files.size(); ++from) {
-    INFO("from version " << from);
-    TempDir dir;
-    const auto partial = dir.path() / "migrations";
-    std::filesystem::create_directory(partial);
-    for (std::size_t i = 0; i < from; ++i)
-      std::filesystem::copy_file(files[i].path, partial / files[i].path.filename());
-    std::int64_t run = 0;
-    {
-      auto o = test::options_for(dir);
-      o.migrations_dir = partial.string();
-      Store old(o);
-      CHECK(old.schema_version() == static_cast<int>(from));
-      run = old.begin_run("before upgrade", 1000, "{}");
-      old.put_reference_points({{"P1", {1, 2, 0}}});
-      old.submit(test::make_fix(run, "T0", fusion::FixSource::Fused, 1.0, 1000));
-      old.flush();
-    }
-    Store upgraded(test::options_for(dir));
-    CHECK(upgraded.schema_version() == static_cast<int>(files.size()));
-    CHECK(upgraded.run(run)->name == "before upgrade");
-    CHECK(upgraded.reference_points().size() == 1);
-    CHECK(upgraded.fixes_page({}, std::nullopt, 10).fixes.size() == 1);
-    CHECK(upgraded.add_token("t", "admin", std::string(64, 'f'), 1) > 0);
-    CHECK(upgraded.add_arrival(run, "T0", 1, 1.0, 2).id > 0);
-    RawDb raw(dir.file("test.db"));
-    CHECK(raw.scalar("PRAGMA user_version") == static_cast<std::int64_t>(files.size()));
-  }
 }

@@ -60,7 +60,9 @@ TEST_CASE("every field is read, and to_json reads back the same") {
     "queue": {"capacity": 1000},
     "reorder": {"capacity": 500, "window_s": 0.05},
     "listen": "0.0.0.0:9000",
-    "db": "/var/lib/uwbfuse/x.db"})");
+    "db": "/var/lib/uwbfuse/x.db",
+    "storage": {"retention": {"fixes": {"days": 30, "rows": 50000000}, "measurements": {"days": 0.5}},
+                "max_db_mb": 20000}})");
   const auto c = parse_live_config(doc, "c.json");
   check_live_config(c, "c.json");
   CHECK(c.anchors[2].p.z() == 2.4);
@@ -74,6 +76,11 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.queue_capacity == 1000);
   CHECK(c.reorder_window_s == 0.05);
   CHECK(*c.listen == "0.0.0.0:9000");
+  CHECK(c.storage.retention.fixes.max_age_days == 30);
+  CHECK(c.storage.retention.fixes.max_rows == 50'000'000);
+  CHECK(c.storage.retention.measurements.max_age_days == 0.5);
+  CHECK(c.storage.retention.measurements.max_rows == 0);  // not given: no limit
+  CHECK(c.storage.max_db_bytes() == 20000ULL * 1024 * 1024);
   const auto again = parse_live_config(uwbfuse::pipeline::to_json(c), "again");
   CHECK(uwbfuse::pipeline::to_json(again) == uwbfuse::pipeline::to_json(c));
 }
@@ -106,6 +113,18 @@ TEST_CASE("unknown fields and bad values are errors that name the field") {
   d = minimal();
   d["sources"][0]["rate_hz"] = 50;
   CHECK(error_of(d).find("rate_hz: only the sc-ahrs-100d2 parser") != std::string::npos);
+  d = minimal();
+  d["storage"] = json::parse(R"({"retention":{"fixes":{"weeks":2}}})");
+  CHECK(error_of(d).find("storage.retention.fixes.weeks: unknown field (accepted here: days, rows)") != std::string::npos);
+  d = minimal();
+  d["storage"] = json::parse(R"({"retention":{"fixes":{"days":-1}}})");
+  CHECK(error_of(d).find("storage.retention.fixes.days: must be from 0 to 36500, got -1") != std::string::npos);
+  d = minimal();
+  d["storage"] = json::parse(R"({"retention":{"measurements":{"rows":1.5}}})");
+  CHECK(error_of(d).find("storage.retention.measurements.rows: expected a whole number, got 1.5") != std::string::npos);
+  d = minimal();
+  d["storage"] = json::parse(R"({"max_db_mb":"big"})");
+  CHECK(error_of(d).find("storage.max_db_mb: expected a number, got string") != std::string::npos);
 }
 
 TEST_CASE("--uwb / --imu take PARSER@TRANSPORT and check the role") {

@@ -1,0 +1,198 @@
+// Storage benchmarks (issue 5) on a real SQLite file in a temporary folder, removed afterwards:
+//  - store_fixes_per_s: one million fixes through Store::submit -> the batched writer thread ->
+//    committed (flush), 20 tag/source streams, every fix with a reference point and an error so
+//    the statistics are kept too (the costliest case: a simulated or scored run).
+//  - store_history_page_p50_ms / _p99_ms: GET /api/v1/fixes?...&limit=1000 through the REST
+//    handler (RestApi::handle: parameter parsing, the indexed query, JSON of 1,000 fixes; no
+//    network) on those one million fixes, 400 pages at random start times over four filter shapes.
+//  - store_csv_rows_per_s: GET /api/v1/fixes.csv of all one million rows, the streamed body
+//    drained chunk by chunk exactly as the network layer does (next_chunk), best of 3.
+//  - store_prune_step_ms: one retention step (Pruner::step, a transaction deleting the 1,000
+//    oldest fixes through the fixes_ts index) on the million-row file, mean of 20 steps. This is
+//    how long pruning can hold up the writer between two batches. Runs last: it deletes rows.
+// The database is built once, by the first of these to run (that build is the fixes/s number).
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "bench/bench_registry.h"
+#include "server/api/rest_api.h"
+#include "server/store/retention.h"
+#include "server/store/sqlite_db.h"
+#include "server/store/store.h"
+
+namespace {
+
+using namespace uwbfuse;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kFixes = 1'000'000;
+constexpr int kTags = 10;               // x 2 sources = 20 streams
+constexpr std::int64_t kStartTs = 1'765'584'000'000;  // epoch ms
+constexpr std::int64_t kStepMs = 5;     // 200 fixes/s over all streams: 10 tags at 10 Hz, both sources
+constexpr int kPageRows = 1000;
+constexpr int kPages = 400;
+
+struct StorageFixture {
+  fs::path dir;
+  std::unique_ptr<server::store::Store> store;
+  std::int64_t run = 0;
+  double fixes_per_s = 0;
+  std::optional<std::pair<double, double>> page_ms;  // p50, p99, computed once
+
+  StorageFixture() {
+    dir = fs::temp_directory_path() / ("uwbfuse-bench-storage-" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    server::store::StoreOptions o;
+    o.path = (dir / "bench.db").string();
+    store = std::make_unique<server::store::Store>(o);
+    run = store->begin_run("bench", kStartTs, "{}");
+    const auto t0 = Clock::now();
+    for (int i = 0; i < kFixes; ++i) {
+      server::FixRecord f;
+      f.run_id = run;
+      f.tag = "T" + std::to_string(i % kTags);
+      f.source = (i / kTags) % 2 ? fusion::FixSource::Fused : fusion::FixSource::Uwb;
+      f.t = i * (kStepMs / 1000.0);
+      f.ts_ms = kStartTs + i * kStepMs;
+      f.p = {0.3 + 0.6 * ((i % 97) / 97.0), 0.3 + 0.6 * ((i % 89) / 89.0), 0.3};
+      f.sxx = 1e-3;
+      f.syy = 1.2e-3;
+      f.szz = 1e-6;
+      f.sxy = 1e-5;
+      f.v = {0.01, -0.02, 0.0};
+      f.ref_point = 1 + (i / 3000) % 9;
+      f.err = 0.01 + 0.001 * (i % 50);
+      store->submit(std::move(f));
+    }
+    store->flush();
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const auto c = store->counters();
+    if (c.written_fixes != static_cast<std::uint64_t>(kFixes) || c.dropped_rows != 0)
+      throw std::runtime_error("storage bench: " + std::to_string(c.written_fixes) + " of " +
+                               std::to_string(kFixes) + " fixes written (" + c.last_error + ")");
+    fixes_per_s = kFixes / s;
+  }
+  ~StorageFixture() {
+    store.reset();
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
+StorageFixture& fixture() {
+  static StorageFixture f;
+  return f;
+}
+
+server::HttpRequest get(const std::string& path, std::vector<std::pair<std::string, std::string>> query) {
+  server::HttpRequest r;
+  r.method = "GET";
+  r.path = path;
+  r.query = std::move(query);
+  return r;
+}
+
+std::pair<double, double> page_latencies() {
+  auto& fx = fixture();
+  if (fx.page_ms) return *fx.page_ms;
+  server::api::RestApi api(*fx.store, [] { return nlohmann::json{{"status", "ok"}}; });
+  std::mt19937_64 rng(5);
+  // Start times that leave at least one full page after them in every filter shape (a tag's fixes
+  // are 1/10 of all rows, a tag and source 1/20).
+  const std::int64_t last_start = kStartTs + (kFixes - 20 * kPageRows - 1) * kStepMs;
+  std::uniform_int_distribution<std::int64_t> start(kStartTs, last_start);
+  std::vector<double> ms;
+  ms.reserve(kPages);
+  for (int i = 0; i < kPages; ++i) {
+    const std::string tag = "T" + std::to_string(i % kTags);
+    std::vector<std::pair<std::string, std::string>> q{{"from", std::to_string(start(rng))},
+                                                       {"limit", std::to_string(kPageRows)}};
+    switch (i % 4) {
+      case 0: break;                                          // fixes_ts
+      case 1: q.emplace_back("tag", tag); break;              // fixes_tag_ts
+      case 2: q.emplace_back("tag", tag); q.emplace_back("source", "fused"); break;  // fixes_tag_source_ts
+      case 3: q.emplace_back("run", std::to_string(fx.run)); break;                  // fixes_run_ts
+    }
+    const auto req = get("/api/v1/fixes", std::move(q));
+    const auto t0 = Clock::now();
+    const auto res = api.handle(req);
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (res.status != 200) throw std::runtime_error("history page: HTTP " + std::to_string(res.status) + " " + res.body);
+    if (i < 8 && nlohmann::json::parse(res.body)["fixes"].size() != static_cast<std::size_t>(kPageRows))
+      throw std::runtime_error("history page: not a full page");
+  }
+  std::sort(ms.begin(), ms.end());
+  const auto at = [&](double p) { return ms[static_cast<std::size_t>(p * (ms.size() - 1) + 0.5)]; };
+  fx.page_ms = std::pair{at(0.50), at(0.99)};
+  return *fx.page_ms;
+}
+
+bench::Result fixes_per_s() { return {"store_fixes_per_s", fixture().fixes_per_s, "fixes/s"}; }
+bench::Result page_p50() { return {"store_history_page_p50_ms", page_latencies().first, "ms"}; }
+bench::Result page_p99() { return {"store_history_page_p99_ms", page_latencies().second, "ms"}; }
+
+bench::Result csv_rows_per_s() {
+  auto& fx = fixture();
+  server::api::RestApi api(*fx.store, [] { return nlohmann::json{{"status", "ok"}}; });
+  std::uint64_t bytes = 0;
+  const double s = bench::best_of(3, [&] {
+    auto res = api.handle(get("/api/v1/fixes.csv", {}));
+    if (res.status != 200 || !res.next_chunk) throw std::runtime_error("csv export: HTTP " + std::to_string(res.status));
+    std::string chunk;
+    std::uint64_t lines = static_cast<std::uint64_t>(std::count(res.body.begin(), res.body.end(), '\n'));
+    bytes = res.body.size();
+    for (;;) {
+      chunk.clear();  // the network layer sends each chunk and reuses the buffer
+      if (!res.next_chunk(chunk)) break;
+      bytes += chunk.size();
+      lines += static_cast<std::uint64_t>(std::count(chunk.begin(), chunk.end(), '\n'));
+    }
+    if (lines != static_cast<std::uint64_t>(kFixes) + 1)
+      throw std::runtime_error("csv export: " + std::to_string(lines) + " lines, expected header + " +
+                               std::to_string(kFixes));
+  });
+  bench::keep(static_cast<double>(bytes));
+  return {"store_csv_rows_per_s", kFixes / s, "rows/s"};
+}
+
+bench::Result prune_step_ms() {
+  auto& fx = fixture();
+  fx.store->flush();
+  server::store::Db db(fx.store->path(), SQLITE_OPEN_READWRITE | SQLITE_OPEN_FULLMUTEX);
+  sqlite3_busy_timeout(db.raw(), 5000);
+  server::store::RetentionOptions r;
+  r.fixes.max_age_days = 1;  // every bench fix is older (made in Dec 2025 at 200 fixes/s)
+  r.batch_rows = 1000;
+  server::store::Pruner pruner(db, r);
+  constexpr int kSteps = 20;
+  const std::int64_t now = kStartTs + 400LL * 86'400'000;
+  double total_ms = 0;
+  for (int i = 0; i < kSteps; ++i) {
+    const auto t0 = Clock::now();
+    const auto res = pruner.step(now);
+    total_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (res.fixes != r.batch_rows) throw std::runtime_error("prune step deleted " + std::to_string(res.fixes) + " rows");
+  }
+  return {"store_prune_step_ms", total_ms / kSteps, "ms"};
+}
+
+const bool registered = bench::add("store_fixes_per_s", fixes_per_s) &&
+                        bench::add("store_history_page_p50_ms", page_p50) &&
+                        bench::add("store_history_page_p99_ms", page_p99) &&
+                        bench::add("store_csv_rows_per_s", csv_rows_per_s) &&
+                        bench::add("store_prune_step_ms", prune_step_ms);
+
+}  // namespace

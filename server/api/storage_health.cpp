@@ -1,0 +1,62 @@
+#include "server/api/storage_health.h"
+
+#include <chrono>
+
+namespace uwbfuse::server::api {
+namespace {
+
+using nlohmann::json;
+
+json table_json(const store::TableRetention& t) {
+  return {{"max_age_days", t.max_age_days > 0 ? json(t.max_age_days) : json(nullptr)},
+          {"max_rows", t.max_rows > 0 ? json(t.max_rows) : json(nullptr)}};
+}
+
+json epoch_or_null(std::int64_t ts) { return ts > 0 ? json(ts) : json(nullptr); }
+
+}  // namespace
+
+bool storage_degrades_health(const store::StoreCounters& c) { return c.state == "error" || c.state == "full"; }
+
+json storage_health(const store::Store& store, const store::StoreCounters& c) {
+  const std::int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count();
+  const auto& r = c.retention_counters;
+  json retention = {{"enabled", c.retention.enabled()},
+                    {"fixes", table_json(c.retention.fixes)},
+                    {"measurements", table_json(c.retention.measurements)},
+                    {"pruned_fixes", r.pruned_fixes},
+                    {"pruned_measurements", r.pruned_measurements},
+                    {"steps", r.steps},
+                    {"errors", r.errors},
+                    {"catching_up", r.catching_up},
+                    {"last_step_ts", epoch_or_null(r.last_step_ts)},
+                    {"last_step_ms", r.last_step_ms},
+                    {"last_error", r.last_error.empty() ? json(nullptr) : json(r.last_error)}};
+  return {{"path", store.path()},
+          {"schema_version", store.schema_version()},
+          {"db_bytes", c.db_bytes},
+          {"wal_bytes", c.wal_bytes},
+          {"queue_depth", c.queue_depth},
+          {"queue_capacity", c.queue_capacity},
+          {"written_fixes", c.written_fixes},
+          {"written_measurements", c.written_measurements},
+          {"batches", c.batches},
+          {"blocked_submits", c.blocked_submits},
+          {"last_batch_ms", c.last_batch_ms},
+          {"last_commit_ts", epoch_or_null(c.last_commit_ts)},
+          {"last_commit_age_s", c.last_commit_ts > 0 ? json(static_cast<double>(now_ms - c.last_commit_ts) / 1000.0)
+                                                     : json(nullptr)},
+          {"errors", c.errors},
+          {"dropped_rows", c.dropped_rows},
+          {"dropped_while_full", c.dropped_while_full},
+          {"full_events", c.full_events},
+          {"rejected_rows", c.rejected_rows},
+          {"state", c.state},
+          {"alarm", c.alarm.empty() ? json(nullptr) : json(c.alarm)},
+          {"last_error", c.last_error.empty() ? json(nullptr) : json(c.last_error)},
+          {"retention", retention}};
+}
+
+}  // namespace uwbfuse::server::api
