@@ -126,14 +126,21 @@ TEST_CASE("SIGKILL during heavy ingest: the file is intact and at most one batch
   REQUIRE(std::filesystem::exists(tmp.db() + "-wal"));  // killed with a live WAL: recovery is exercised
 
   // Restart on the same file: it opens (WAL recovery), serves, and the killed run's rows are there.
+  // With a retention long enough to keep them, which health must report (the serve options path).
   {
-    ServerProcess again(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", tmp.db(), "--speed", "1"});
+    ServerProcess again(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", tmp.db(), "--speed", "1",
+                                      "--retain-fixes-days", "3650", "--retain-measurements-rows", "100000000"});
     const auto listening = again.wait_for("listening on", 20s);
     INFO(again.output());
     REQUIRE(listening);
     const auto h = uwbfuse::test::http_get(uwbfuse::test::port_from_listening_line(*listening), "/api/v1/health");
     CHECK(h.status == 200);
-    CHECK(json::parse(h.body)["storage"]["state"] == "ok");
+    const json storage = json::parse(h.body)["storage"];
+    CHECK(storage["state"] == "ok");
+    CHECK(storage["retention"]["enabled"] == true);
+    CHECK(storage["retention"]["fixes"]["max_age_days"] == 3650);
+    CHECK(storage["retention"]["measurements"]["max_rows"] == 100000000);
+    CHECK(storage["alarm"].is_null());
     again.signal(SIGTERM);
     CHECK(again.wait(20s) == 0);
   }
