@@ -25,16 +25,14 @@ std::int64_t delete_beyond_rows(Db& db, const char* table, std::int64_t max_rows
   if (top.is_null(0)) return 0;
   const std::int64_t bound = top.i64(0) - max_rows;  // delete ids <= bound
   if (bound <= 0) return 0;
-  auto del = db.prepare(std::string("DELETE FROM ") + table + " WHERE id IN (SELECT id FROM " + table +
-                        " WHERE id <= ?1 ORDER BY id LIMIT ?2)");
+  auto del = db.prepare(delete_beyond_rows_sql(table));
   del.bind(1, bound).bind(2, limit).run();
   return sqlite3_changes(db.raw());
 }
 
 // fixes_ts (ts, id) makes this a range scan over the oldest rows.
 std::int64_t delete_old_fixes(Db& db, std::int64_t cutoff, int limit) {
-  auto del = db.prepare(
-      "DELETE FROM fixes WHERE id IN (SELECT id FROM fixes WHERE ts < ?1 ORDER BY ts, id LIMIT ?2)");
+  auto del = db.prepare(kDeleteOldFixesSql);
   del.bind(1, cutoff).bind(2, limit).run();
   return sqlite3_changes(db.raw());
 }
@@ -43,15 +41,24 @@ std::int64_t delete_old_fixes(Db& db, std::int64_t cutoff, int limit) {
 // the `limit` oldest ids and delete those older than the cutoff. Rows from before migration 003
 // have no ts and take their run's start.
 std::int64_t delete_old_measurements(Db& db, std::int64_t cutoff, int limit) {
-  auto del = db.prepare(
-      "DELETE FROM measurements WHERE id IN ("
-      " SELECT m.id FROM (SELECT id, run, ts FROM measurements ORDER BY id LIMIT ?2) AS m"
-      " WHERE COALESCE(m.ts, (SELECT started_ts FROM runs WHERE runs.id = m.run), 0) < ?1)");
+  auto del = db.prepare(kDeleteOldMeasurementsSql);
   del.bind(1, cutoff).bind(2, limit).run();
   return sqlite3_changes(db.raw());
 }
 
 }  // namespace
+
+const char* const kDeleteOldFixesSql =
+    "DELETE FROM fixes WHERE id IN (SELECT id FROM fixes WHERE ts < ?1 ORDER BY ts, id LIMIT ?2)";
+
+const char* const kDeleteOldMeasurementsSql =
+    "DELETE FROM measurements WHERE id IN ("
+    " SELECT m.id FROM (SELECT id, run, ts FROM measurements ORDER BY id LIMIT ?2) AS m"
+    " WHERE COALESCE(m.ts, (SELECT started_ts FROM runs WHERE runs.id = m.run), 0) < ?1)";
+
+std::string delete_beyond_rows_sql(const std::string& table) {
+  return "DELETE FROM " + table + " WHERE id IN (SELECT id FROM " + table + " WHERE id <= ?1 ORDER BY id LIMIT ?2)";
+}
 
 PruneResult Pruner::step(std::int64_t now_ms) {
   PruneResult r;

@@ -44,6 +44,12 @@ struct PruneResult {
   bool more = false;               // a table had batch_rows rows to delete: run again soon
 };
 
+// The pruner's statements (?1 = cutoff epoch ms or id bound, ?2 = row limit), public so a test can
+// check their query plans: each reads an index or the rowid in order, never a full scan or a sort.
+extern const char* const kDeleteOldFixesSql;         // age, through fixes_ts (ts, id)
+extern const char* const kDeleteOldMeasurementsSql;  // age, the ?2 oldest rowids only
+std::string delete_beyond_rows_sql(const std::string& table);  // ids <= ?1, oldest first
+
 class Pruner {
  public:
   Pruner(Db& db, RetentionOptions options) : db_(db), opt_(options) {}

@@ -88,7 +88,7 @@ struct TempDb {
 
 TEST_CASE("SIGKILL during heavy ingest: the file is intact and at most one batch is missing", "[integration.crash]") {
   TempDb tmp;
-  // 50x real time: ~6,800 rows/s into SQLite (fixes and raw measurements) from the simulator.
+  // 50x real time: ~960 fixes/s and ~8,000 raw measurements/s into SQLite from the simulator.
   const double speed = 50;
   long long run = 0;
   struct Streamed {
@@ -121,6 +121,10 @@ TEST_CASE("SIGKILL during heavy ingest: the file is intact and at most one batch
                        std::chrono::system_clock::now().time_since_epoch()).count();
     server.signal(SIGKILL);
     REQUIRE(server.wait(10s) == 128 + SIGKILL);
+    // The 170 s experiment lasts 3.4 s at 50x: the kill must have come while it was still ingesting.
+    const auto finished = server.wait_for("finished", 1s);
+    INFO("the simulated run ended before the kill (machine too slow to start?): " << finished.value_or(""));
+    REQUIRE_FALSE(finished);
   }
   REQUIRE(streamed.size() > 500);
   REQUIRE(std::filesystem::exists(tmp.db() + "-wal"));  // killed with a live WAL: recovery is exercised

@@ -134,3 +134,32 @@ TEST_CASE("without retention nothing is pruned", "[store.retention]") {
   CHECK(c.retention_counters.steps == 0);
   CHECK(RawDb(dir.file("test.db")).scalar("SELECT COUNT(*) FROM fixes") == 100);
 }
+
+TEST_CASE("every pruning statement reads an index or the rowid in order, without a sort", "[store.retention]") {
+  TempDir dir;
+  { Store store(uwbfuse::test::options_for(dir)); }
+  RawDb raw(dir.file("test.db"));
+  const auto plan = [&](const std::string& sql) {
+    sqlite3_stmt* s = nullptr;
+    REQUIRE(sqlite3_prepare_v2(raw.raw(), ("EXPLAIN QUERY PLAN " + sql).c_str(), -1, &s, nullptr) == SQLITE_OK);
+    std::string out;
+    while (sqlite3_step(s) == SQLITE_ROW) out += std::string(reinterpret_cast<const char*>(sqlite3_column_text(s, 3))) + "; ";
+    sqlite3_finalize(s);
+    return out;
+  };
+  using namespace uwbfuse::server::store;
+  const auto old_fixes = plan(kDeleteOldFixesSql);
+  INFO(old_fixes);
+  CHECK_THAT(old_fixes, Catch::Contains("INDEX fixes_ts"));
+  CHECK_THAT(old_fixes, !Catch::Contains("TEMP B-TREE"));
+  for (const std::string table : {"fixes", "measurements"}) {
+    const auto rows = plan(delete_beyond_rows_sql(table));
+    INFO(rows);
+    CHECK_THAT(rows, Catch::Contains("SEARCH " + table + " USING INTEGER PRIMARY KEY (rowid<?)"));
+    CHECK_THAT(rows, !Catch::Contains("TEMP B-TREE"));
+  }
+  const auto old_measurements = plan(kDeleteOldMeasurementsSql);
+  INFO(old_measurements);
+  CHECK_THAT(old_measurements, !Catch::Contains("TEMP B-TREE"));
+  CHECK_THAT(old_measurements, Catch::Contains("SEARCH runs USING INTEGER PRIMARY KEY (rowid=?)"));
+}
