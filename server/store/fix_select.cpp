@@ -7,11 +7,13 @@ namespace {
 
 std::string build_sql(const FixFilter& f, bool has_max_id) {
   // Equality filters first so SQLite picks the matching (…, ts, id) index and reads it in order.
+  // `from` is not a term of its own: read() folds it into the (ts, id) lower bound, because with
+  // two lower bounds on ts SQLite seeks on the row value and filters the other, which made a page
+  // far into the table scan every row before `from` (80 ms at one million rows).
   std::string sql = std::string("SELECT ") + kFixSelectColumns + " FROM fixes WHERE (ts, id) > (?1, ?2)";
   if (f.run) sql += " AND run = ?3";
   if (f.tag) sql += " AND tag = ?4";
   if (f.source) sql += " AND source = ?5";
-  if (f.from_ts) sql += " AND ts >= ?6";
   if (f.to_ts) sql += " AND ts <= ?7";
   if (has_max_id) sql += " AND id <= ?8";
   sql += " ORDER BY ts, id LIMIT ?9";
@@ -50,11 +52,13 @@ int FixSelect::read(std::optional<FixKey> after, int limit,
     Stmt& s;
     ~ResetOnExit() { s.reset(); }
   } guard{stmt_};
-  stmt_.bind(1, after ? after->ts : kMin).bind(2, after ? after->id : kMin);
+  // Start strictly after max(after, (from, kMin)): (ts, id) > (from, kMin) is ts >= from.
+  FixKey lower = after.value_or(FixKey{kMin, kMin});
+  if (filter_.from_ts && lower.ts < *filter_.from_ts) lower = {*filter_.from_ts, kMin};
+  stmt_.bind(1, lower.ts).bind(2, lower.id);
   if (filter_.run) stmt_.bind(3, *filter_.run);
   if (filter_.tag) stmt_.bind(4, std::string_view(*filter_.tag));
   if (filter_.source) stmt_.bind(5, std::string_view(fusion::to_string(*filter_.source)));
-  if (filter_.from_ts) stmt_.bind(6, *filter_.from_ts);
   if (filter_.to_ts) stmt_.bind(7, *filter_.to_ts);
   if (max_id_) stmt_.bind(8, *max_id_);
   stmt_.bind(9, limit);
@@ -63,6 +67,7 @@ int FixSelect::read(std::optional<FixKey> after, int limit,
     on_row(read_fix_row(stmt_));
     ++n;
   }
+  last_vm_steps_ = sqlite3_stmt_status(stmt_.raw(), SQLITE_STMTSTATUS_VM_STEP, 1);
   return n;
 }
 

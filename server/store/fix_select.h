@@ -48,11 +48,15 @@ class FixSelect {
   // each, in (ts, id) order. Returns the number of rows read. The statement is reset before
   // returning, so no read transaction stays open between calls (the WAL can checkpoint).
   int read(std::optional<FixKey> after, int limit, const std::function<void(const StoredFix&)>& on_row);
+  // SQLite virtual-machine steps the last read() took: proportional to the index entries it
+  // visited, so a test can check that a page costs its own size, not its distance from the start.
+  int last_read_vm_steps() const { return last_vm_steps_; }
 
  private:
   FixFilter filter_;
   std::optional<std::int64_t> max_id_;
   Stmt stmt_;
+  int last_vm_steps_ = 0;
 };
 
 }  // namespace uwbfuse::server::store

@@ -56,6 +56,7 @@ class Stmt {
   Stmt& bind(int i, double v);
   Stmt& bind(int i, std::string_view v);
   Stmt& bind_null(int i);
+  sqlite3_stmt* raw() const { return s_; }
 
   // Steps once: true when a row is available, false when done. Throws SqliteError.
   bool step();

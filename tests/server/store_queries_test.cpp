@@ -148,6 +148,34 @@ TEST_CASE("every fixes query shape reads an index in order (no full scan, no sor
   }
 }
 
+TEST_CASE("a page starting at `from` costs its own size, not its distance from the first row", "[store.queries]") {
+  // Regression: with `from` as a second lower bound next to the keyset (ts, id) > (...), SQLite
+  // seeked on the keyset and filtered `from`, visiting every row before it. Counted in SQLite VM
+  // steps (deterministic), not time.
+  TempDir dir;
+  Store store(test::options_for(dir));
+  const auto run = store.begin_run("r", 1, "{}");
+  for (int i = 0; i < 20000; ++i)
+    store.submit(test::make_fix(run, i % 2 ? "T1" : "T0", FixSource::Uwb, i * 0.1, 1'000'000 + i));
+  store.flush();
+  Db db(dir.file("test.db"), SQLITE_OPEN_READONLY);
+  for (const auto& tag : {std::optional<std::string>{}, std::optional<std::string>{"T1"}}) {
+    int steps_near = 0, steps_far = 0;
+    for (const std::int64_t from : {1'000'100LL, 1'019'000LL}) {
+      FixSelect select(db, make_filter(tag, {}, {}, from));
+      std::vector<std::int64_t> ts;
+      CHECK(select.read(std::nullopt, 10, [&](const StoredFix& f) { ts.push_back(f.fix.ts_ms); }) == 10);
+      REQUIRE(!ts.empty());
+      CHECK(ts.front() >= from);
+      CHECK(ts.front() <= from + 1);
+      (from < 1'010'000 ? steps_near : steps_far) = select.last_read_vm_steps();
+    }
+    INFO("tag " << tag.value_or("(any)") << ": " << steps_near << " VM steps near the start, " << steps_far << " far");
+    CHECK(steps_far < 2 * steps_near + 100);
+    CHECK(steps_far < 2000);  // ten rows; visiting the 19,000 rows before `from` takes > 19,000
+  }
+}
+
 TEST_CASE("last fix per tag and source", "[store.queries]") {
   TempDir dir;
   Store store(test::options_for(dir));
