@@ -44,6 +44,13 @@ constexpr std::int64_t kStepMs = 5;     // 200 fixes/s over all streams: 10 tags
 constexpr int kPageRows = 1000;
 constexpr int kPages = 400;
 
+// "T0".."T9" (appended, not "T" + to_string, which trips GCC 12's -Wrestrict false positive)
+std::string tag_name(int i) {
+  std::string name = "T";
+  name += std::to_string(i);
+  return name;
+}
+
 struct StorageFixture {
   fs::path dir;
   std::unique_ptr<server::store::Store> store;
@@ -63,7 +70,7 @@ struct StorageFixture {
     for (int i = 0; i < kFixes; ++i) {
       server::FixRecord f;
       f.run_id = run;
-      f.tag = "T" + std::to_string(i % kTags);
+      f.tag = tag_name(i % kTags);
       f.source = (i / kTags) % 2 ? fusion::FixSource::Fused : fusion::FixSource::Uwb;
       f.t = i * (kStepMs / 1000.0);
       f.ts_ms = kStartTs + i * kStepMs;
@@ -117,7 +124,7 @@ std::pair<double, double> page_latencies() {
   std::vector<double> ms;
   ms.reserve(kPages);
   for (int i = 0; i < kPages; ++i) {
-    const std::string tag = "T" + std::to_string(i % kTags);
+    const std::string tag = tag_name(i % kTags);
     std::vector<std::pair<std::string, std::string>> q{{"from", std::to_string(start(rng))},
                                                        {"limit", std::to_string(kPageRows)}};
     switch (i % 4) {
