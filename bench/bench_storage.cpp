@@ -5,12 +5,15 @@
 //  - store_history_page_p50_ms / _p99_ms: GET /api/v1/fixes?...&limit=1000 through the REST
 //    handler (RestApi::handle: parameter parsing, the indexed query, JSON of 1,000 fixes; no
 //    network) on those one million fixes, 400 pages at random start times over four filter shapes.
-//  - store_csv_rows_per_s: GET /api/v1/fixes.csv of all one million rows, the streamed body
+//    store_history_page_p99_cpu_ms: the same pages' p99 in thread CPU time (what the code costs on
+//    a machine shared with other work).
+//  - store_csv_rows_per_s (and _per_cpu_s, thread CPU time): GET /api/v1/fixes.csv of all one million rows, the streamed body
 //    drained chunk by chunk exactly as the network layer does (next_chunk), best of 3.
 //  - store_prune_step_ms: one retention step (Pruner::step, a transaction deleting the 1,000
 //    oldest fixes through the fixes_ts index) on the million-row file, mean of 20 steps. This is
 //    how long pruning can hold up the writer between two batches. Runs last: it deletes rows.
 // The database is built once, by the first of these to run (that build is the fixes/s number).
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -51,12 +54,22 @@ std::string tag_name(int i) {
   return name;
 }
 
+// CPU time of the calling thread, s: on a machine shared with other work this is what the code
+// itself costs, where wall time also counts waiting for a core.
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
 struct StorageFixture {
   fs::path dir;
   std::unique_ptr<server::store::Store> store;
   std::int64_t run = 0;
   double fixes_per_s = 0;
-  std::optional<std::pair<double, double>> page_ms;  // p50, p99, computed once
+  std::optional<std::pair<double, double>> page_ms;  // p50, p99 wall time, computed once
+  double page_cpu_p99_ms = 0;                        // p99 thread CPU time
+  double csv_rows_per_cpu_s = 0;                     // set by csv_rows_per_s
 
   StorageFixture() {
     dir = fs::temp_directory_path() / ("uwbfuse-bench-storage-" + std::to_string(getpid()));
@@ -121,8 +134,9 @@ std::pair<double, double> page_latencies() {
   // are 1/10 of all rows, a tag and source 1/20).
   const std::int64_t last_start = kStartTs + (kFixes - 20 * kPageRows - 1) * kStepMs;
   std::uniform_int_distribution<std::int64_t> start(kStartTs, last_start);
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   ms.reserve(kPages);
+  cpu_ms.reserve(kPages);
   for (int i = 0; i < kPages; ++i) {
     const std::string tag = tag_name(i % kTags);
     std::vector<std::pair<std::string, std::string>> q{{"from", std::to_string(start(rng))},
@@ -135,27 +149,37 @@ std::pair<double, double> page_latencies() {
     }
     const auto req = get("/api/v1/fixes", std::move(q));
     const auto t0 = Clock::now();
+    const double c0 = thread_cpu_s();
     const auto res = api.handle(req);
+    cpu_ms.push_back((thread_cpu_s() - c0) * 1000.0);
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     if (res.status != 200) throw std::runtime_error("history page: HTTP " + std::to_string(res.status) + " " + res.body);
     if (i < 8 && nlohmann::json::parse(res.body)["fixes"].size() != static_cast<std::size_t>(kPageRows))
       throw std::runtime_error("history page: not a full page");
   }
   std::sort(ms.begin(), ms.end());
-  const auto at = [&](double p) { return ms[static_cast<std::size_t>(p * (ms.size() - 1) + 0.5)]; };
-  fx.page_ms = std::pair{at(0.50), at(0.99)};
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  const auto at = [](const std::vector<double>& v, double p) { return v[static_cast<std::size_t>(p * (v.size() - 1) + 0.5)]; };
+  fx.page_ms = std::pair{at(ms, 0.50), at(ms, 0.99)};
+  fx.page_cpu_p99_ms = at(cpu_ms, 0.99);
   return *fx.page_ms;
 }
 
 bench::Result fixes_per_s() { return {"store_fixes_per_s", fixture().fixes_per_s, "fixes/s"}; }
 bench::Result page_p50() { return {"store_history_page_p50_ms", page_latencies().first, "ms"}; }
 bench::Result page_p99() { return {"store_history_page_p99_ms", page_latencies().second, "ms"}; }
+bench::Result page_cpu_p99() {
+  page_latencies();
+  return {"store_history_page_p99_cpu_ms", fixture().page_cpu_p99_ms, "ms"};
+}
 
 bench::Result csv_rows_per_s() {
   auto& fx = fixture();
   server::api::RestApi api(*fx.store, [] { return nlohmann::json{{"status", "ok"}}; });
   std::uint64_t bytes = 0;
+  double best_cpu_s = 1e300;
   const double s = bench::best_of(3, [&] {
+    const double c0 = thread_cpu_s();
     auto res = api.handle(get("/api/v1/fixes.csv", {}));
     if (res.status != 200 || !res.next_chunk) throw std::runtime_error("csv export: HTTP " + std::to_string(res.status));
     std::string chunk;
@@ -170,9 +194,16 @@ bench::Result csv_rows_per_s() {
     if (lines != static_cast<std::uint64_t>(kFixes) + 1)
       throw std::runtime_error("csv export: " + std::to_string(lines) + " lines, expected header + " +
                                std::to_string(kFixes));
+    best_cpu_s = std::min(best_cpu_s, thread_cpu_s() - c0);
   });
   bench::keep(static_cast<double>(bytes));
+  fixture().csv_rows_per_cpu_s = kFixes / best_cpu_s;
   return {"store_csv_rows_per_s", kFixes / s, "rows/s"};
+}
+
+bench::Result csv_rows_per_cpu_s() {
+  if (fixture().csv_rows_per_cpu_s == 0) csv_rows_per_s();
+  return {"store_csv_rows_per_cpu_s", fixture().csv_rows_per_cpu_s, "rows/s (thread CPU time)"};
 }
 
 bench::Result prune_step_ms() {
@@ -199,7 +230,9 @@ bench::Result prune_step_ms() {
 const bool registered = bench::add("store_fixes_per_s", fixes_per_s) &&
                         bench::add("store_history_page_p50_ms", page_p50) &&
                         bench::add("store_history_page_p99_ms", page_p99) &&
+                        bench::add("store_history_page_p99_cpu_ms", page_cpu_p99) &&
                         bench::add("store_csv_rows_per_s", csv_rows_per_s) &&
+                        bench::add("store_csv_rows_per_cpu_s", csv_rows_per_cpu_s) &&
                         bench::add("store_prune_step_ms", prune_step_ms);
 
 }  // namespace

@@ -286,9 +286,13 @@ HttpResponse RestApi::fixes(const HttpRequest& req, std::int64_t) {
   FixParams p;
   if (auto e = parse_fix_params(req, true, p)) return bad_parameter(*e);
   const auto page = store_.fixes_page(p.filter, p.after, p.limit);
-  json arr = json::array();
+  // Built in place: an initializer list would deep-copy the 1,000 fix objects (a third of the page time).
+  json body = json::object();
+  json& arr = body["fixes"] = json::array();
+  arr.get_ref<json::array_t&>().reserve(page.fixes.size());
   for (const auto& f : page.fixes) arr.push_back(store::fix_to_json(f.fix, f.id));
-  return json_response({{"fixes", arr}, {"next_cursor", page.next ? json(encode_cursor(*page.next)) : json(nullptr)}});
+  body["next_cursor"] = page.next ? json(encode_cursor(*page.next)) : json(nullptr);
+  return json_response(body);
 }
 
 HttpResponse RestApi::fixes_csv(const HttpRequest& req, std::int64_t) {
