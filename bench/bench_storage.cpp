@@ -7,11 +7,13 @@
 //    network) on those one million fixes, 400 pages at random start times over four filter shapes.
 //    store_history_page_p99_cpu_ms: the same pages' p99 in thread CPU time (what the code costs on
 //    a machine shared with other work).
-//  - store_csv_rows_per_s (and _per_cpu_s, thread CPU time): GET /api/v1/fixes.csv of all one million rows, the streamed body
-//    drained chunk by chunk exactly as the network layer does (next_chunk), best of 3.
-//  - store_prune_step_ms: one retention step (Pruner::step, a transaction deleting the 1,000
-//    oldest fixes through the fixes_ts index) on the million-row file, mean of 20 steps. This is
-//    how long pruning can hold up the writer between two batches. Runs last: it deletes rows.
+//  - store_csv_rows_per_s (and _per_cpu_s, thread CPU time): GET /api/v1/fixes.csv of all one
+//    million rows, the streamed body drained chunk by chunk exactly as the network layer does
+//    (next_chunk), best of 3.
+//  - store_prune_step_ms: one retention step (Pruner::step, a transaction deleting the default
+//    RetentionOptions::batch_rows = 500 oldest fixes through the fixes_ts index) on the
+//    million-row file, mean of 20 steps: how long pruning can hold up the writer between two
+//    batches. Runs last: it deletes rows.
 // The database is built once, by the first of these to run (that build is the fixes/s number).
 #include <time.h>
 #include <unistd.h>
@@ -203,7 +205,7 @@ bench::Result csv_rows_per_s() {
 
 bench::Result csv_rows_per_cpu_s() {
   if (fixture().csv_rows_per_cpu_s == 0) csv_rows_per_s();
-  return {"store_csv_rows_per_cpu_s", fixture().csv_rows_per_cpu_s, "rows/s (thread CPU time)"};
+  return {"store_csv_rows_per_cpu_s", fixture().csv_rows_per_cpu_s, "rows/s"};
 }
 
 bench::Result prune_step_ms() {
@@ -213,7 +215,7 @@ bench::Result prune_step_ms() {
   sqlite3_busy_timeout(db.raw(), 5000);
   server::store::RetentionOptions r;
   r.fixes.max_age_days = 1;  // every bench fix is older (made in Dec 2025 at 200 fixes/s)
-  r.batch_rows = 1000;
+  // batch_rows: the default, as serve uses it.
   server::store::Pruner pruner(db, r);
   constexpr int kSteps = 20;
   const std::int64_t now = kStartTs + 400LL * 86'400'000;

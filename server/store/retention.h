@@ -22,7 +22,7 @@ struct RetentionOptions {
   TableRetention fixes;
   TableRetention measurements;
   int interval_ms = 1000;        // how often the writer looks for rows to prune when none were due
-  int batch_rows = 1000;         // at most this many rows per table per delete transaction
+  int batch_rows = 500;          // at most this many rows per table per delete transaction
   bool enabled() const { return fixes.limited() || measurements.limited(); }
 };
 
