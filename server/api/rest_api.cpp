@@ -6,6 +6,7 @@
 
 #include "server/api/fix_params.h"
 #include "server/api/rest_util.h"
+#include "server/api/storage_health.h"
 #include "server/store/fix_json.h"
 
 namespace uwbfuse::server::api {
@@ -215,22 +216,9 @@ HttpResponse RestApi::health(const HttpRequest& req, std::int64_t) {
   if (!h.contains("status")) h["status"] = "ok";
   const auto c = store_.counters();
   json storage = h.contains("storage") && h["storage"].is_object() ? h["storage"] : json::object();
-  storage.update({{"path", store_.path()},
-                  {"schema_version", store_.schema_version()},
-                  {"queue_depth", c.queue_depth},
-                  {"queue_capacity", c.queue_capacity},
-                  {"written_fixes", c.written_fixes},
-                  {"written_measurements", c.written_measurements},
-                  {"batches", c.batches},
-                  {"blocked_submits", c.blocked_submits},
-                  {"last_batch_ms", c.last_batch_ms},
-                  {"errors", c.errors},
-                  {"dropped_rows", c.dropped_rows},
-                  {"rejected_rows", c.rejected_rows},
-                  {"state", c.state},
-                  {"last_error", c.last_error.empty() ? json(nullptr) : json(c.last_error)}});
+  storage.update(storage_health(store_, c));  // storage_health.cpp
   h["storage"] = storage;
-  if (c.state == "error" && h["status"] == "ok") h["status"] = "degraded";
+  if (storage_degrades_health(c) && h["status"] == "ok") h["status"] = "degraded";
   return json_response(h);
 }
 
@@ -298,9 +286,13 @@ HttpResponse RestApi::fixes(const HttpRequest& req, std::int64_t) {
   FixParams p;
   if (auto e = parse_fix_params(req, true, p)) return bad_parameter(*e);
   const auto page = store_.fixes_page(p.filter, p.after, p.limit);
-  json arr = json::array();
+  // Built in place: an initializer list would deep-copy the 1,000 fix objects (a third of the page time).
+  json body = json::object();
+  json& arr = body["fixes"] = json::array();
+  arr.get_ref<json::array_t&>().reserve(page.fixes.size());
   for (const auto& f : page.fixes) arr.push_back(store::fix_to_json(f.fix, f.id));
-  return json_response({{"fixes", arr}, {"next_cursor", page.next ? json(encode_cursor(*page.next)) : json(nullptr)}});
+  body["next_cursor"] = page.next ? json(encode_cursor(*page.next)) : json(nullptr);
+  return json_response(body);
 }
 
 HttpResponse RestApi::fixes_csv(const HttpRequest& req, std::int64_t) {

@@ -17,6 +17,8 @@ commands:
                [--config FILE] [--uwb PARSER@TRANSPORT]... [--imu PARSER@TRANSPORT]...
                [--listen 127.0.0.1:8080] [--db data/uwbfuse.db] [--sim paper] [--speed N]
                [--seed N] [--web DIR] [--migrations DIR]
+               storage (docs/storage.md): [--retain-fixes-days D] [--retain-fixes-rows N]
+               [--retain-measurements-days D] [--retain-measurements-rows N] [--db-max-mb MB]
                network limits, access and logs (docs/http.md): [--max-header-bytes N]
                [--max-body-bytes N] [--ws-max-message-bytes N] [--read-timeout S]
                [--ws-idle-timeout S] [--max-connections N] [--rate-limit N] [--rate-burst N]

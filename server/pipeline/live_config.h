@@ -12,6 +12,7 @@
 
 #include "drivers/measurement.h"
 #include "drivers/transport/backoff.h"
+#include "server/pipeline/storage_config.h"
 
 namespace uwbfuse::pipeline {
 
@@ -56,6 +57,7 @@ struct LiveConfig {
   // `allan --out-json` files whose densities replace the EKF's process noise, in order (say, one
   // for the gyroscope, one for the accelerometer). Empty = the built-in (paper) noise.
   std::vector<std::string> noise;
+  StorageConfig storage;                 // retention and size quota; --retain-* / --db-max-mb win
 };
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each
