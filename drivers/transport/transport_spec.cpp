@@ -102,7 +102,10 @@ TransportSpec parse_file(const std::string& text, std::string_view rest) {
   if (spec.file.path.empty()) fail(text, "no path: write file:PATH");
   if (q == std::string_view::npos) return spec;
   bool speed_given = false;
-  for (const auto& [key, value] : split_query(text, rest.substr(q + 1))) {
+  for (const auto& kv : split_query(text, rest.substr(q + 1))) {
+    // Named references, not a structured binding: clang 14 (the fuzz build) cannot capture those.
+    const std::string& key = kv.first;
+    const std::string& value = kv.second;
     auto number = [&](double max, const char* what) {
       double r = 0;
       auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), r);

@@ -45,7 +45,7 @@ TEST_CASE("malformed HTTP, huge headers, bad parameters, SQL-looking strings and
   REQUIRE(fixes_before == 250);
 
   // Malformed request lines and headers: 400, never a hang or a crash.
-  for (const std::string bad : {std::string("GARBAGE\r\n\r\n"), std::string("GET / HTTP/9.9\r\n\r\n"),
+  for (const std::string& bad : {std::string("GARBAGE\r\n\r\n"), std::string("GET / HTTP/9.9\r\n\r\n"),
                                 std::string("GET /\r\nHost: x\r\n\r\n"), std::string("GET / HTTP/1.1\r\nBad Header\r\n\r\n"),
                                 std::string("GET / HTTP/1.1\r\nContent-Length: -5\r\n\r\n"),
                                 std::string("GET / HTTP/1.1\r\nContent-Length: 99999999999999999999\r\n\r\n"),
