@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <string_view>
 
 #include "drivers/measurement.h"
@@ -17,12 +18,30 @@ template <std::size_t N>
 class LineAssembler {
  public:
   // Counts the bytes in `counters`, calls on_line(std::string_view) for each complete line.
+  // A line that lies whole inside the chunk is handed over in place (no copy); only a line cut
+  // by a chunk boundary is assembled in the buffer.
   template <class OnLine>
   void feed(const std::uint8_t* data, std::size_t size, ParserCounters& counters, OnLine&& on_line) {
     counters.bytes += size;
-    for (std::size_t i = 0; i < size; ++i) {
-      const char c = static_cast<char>(data[i]);
-      if (c == '\n' || c == '\r') {
+    const char* p = reinterpret_cast<const char*>(data);
+    const char* const end = p + size;
+    while (p < end) {
+      const char* eol = p;
+      while (eol < end && *eol != '\n' && *eol != '\r') ++eol;
+      const std::size_t n = static_cast<std::size_t>(eol - p);
+      if (eol == end) {  // the line goes on in the next chunk
+        append(p, n);
+        return;
+      }
+      if (len_ == 0 && !overflow_) {
+        if (n > N) {
+          ++counters.bad_frames;
+          ++overlong_;
+        } else if (n > 0) {
+          on_line(std::string_view(p, n));
+        }
+      } else {
+        append(p, n);
         if (overflow_) {
           ++counters.bad_frames;
           ++overlong_;
@@ -31,17 +50,24 @@ class LineAssembler {
         }
         len_ = 0;
         overflow_ = false;
-      } else if (len_ < N) {
-        buf_[len_++] = c;
-      } else {
-        overflow_ = true;  // keep dropping until the end of this line
       }
+      p = eol + 1;
     }
   }
 
   std::uint64_t overlong() const { return overlong_; }
 
  private:
+  void append(const char* p, std::size_t n) {
+    if (overflow_) return;
+    if (n > N - len_) {
+      overflow_ = true;  // keep dropping until the end of this line
+      return;
+    }
+    std::memcpy(buf_.data() + len_, p, n);
+    len_ += n;
+  }
+
   std::array<char, N> buf_{};
   std::uint64_t overlong_ = 0;
   std::size_t len_ = 0;
