@@ -1,14 +1,17 @@
 #pragma once
 // Device ids as the pipeline spells them: anchor k -> "Ak", tag n -> "Tn".
-#include <cstdio>
+#include <charconv>
 #include <string>
 
 namespace uwbfuse::drivers {
 
+// std::to_chars, not snprintf: the parsers name every range's anchor, and snprintf's format
+// machinery was half of the TREK1000 parser's instructions.
 inline std::string indexed_id(char prefix, int k) {
   char buf[16];
-  const int n = std::snprintf(buf, sizeof buf, "%c%d", prefix, k);
-  return std::string(buf, n > 0 ? static_cast<std::size_t>(n) : 0);   // short: no heap allocation
+  buf[0] = prefix;
+  const auto r = std::to_chars(buf + 1, buf + sizeof buf, k);
+  return std::string(buf, r.ptr);  // short: no heap allocation
 }
 
 }  // namespace uwbfuse::drivers
