@@ -26,31 +26,54 @@ inline double chi2_999(int dof) {
   return dof * c * c * c;
 }
 
+namespace detail {
+
+// What both update forms share: the innovation covariance S = H P H^T + R, the NIS and log det S
+// (in `res`), the gate, and the gain K. False: S not positive definite, or the gate rejected r.
+template <int N, int M>
+bool gain(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, M, 1>& r,
+          const Eigen::Matrix<double, M, N>& H, const Eigen::Matrix<double, M, M>& R, double gate,
+          UpdateResult& res, Eigen::Matrix<double, N, M>& PHt, Eigen::Matrix<double, M, M>& S,
+          Eigen::Matrix<double, N, M>& K) {
+  // Lazy products: at 16 x M x 16 Eigen's GEMM kernel costs more than the arithmetic.
+  PHt = P.lazyProduct(H.transpose());
+  S = H * PHt + R;
+  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
+  if (llt.info() != Eigen::Success) return false;
+  res.nis = r.dot(llt.solve(r));
+  const auto L = llt.matrixL();
+  for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
+  if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return false;
+  K = llt.solve(PHt.transpose()).transpose();
+  return true;
+}
+
+// Joseph form (I-KH) P (I-KH)^T + K R K^T, expanded: P - K PHt^T - PHt K^T + K S K^T, which is
+// the same matrix for any gain K. With W = K S / 2 - PHt it is P + K W^T + W K^T: O(N^2 M)
+// instead of two dense N x N products.
+template <int N, int M>
+void add_joseph_correction(Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, N, M>& K,
+                           const Eigen::Matrix<double, M, M>& S, const Eigen::Matrix<double, N, M>& PHt) {
+  const Eigen::Matrix<double, N, M> W = 0.5 * (K * S) - PHt;
+  // Two lazy outer products in one expression, not KWt + KWt^T: reading an N x N temporary
+  // transposed defeats vectorisation (3.7x the instructions at N = 16, callgrind). Entry (i, j)
+  // adds K_i W_j + W_i K_j and (j, i) the same two products, so P stays exactly symmetric.
+  P.noalias() += K.lazyProduct(W.transpose()) + W.lazyProduct(K.transpose());
+}
+
+}  // namespace detail
+
 // gate <= 0 disables gating.
 template <int M>
 UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
                            const Eigen::Matrix<double, M, kErr>& H,
                            const Eigen::Matrix<double, M, M>& R, double gate) {
   UpdateResult res;
-  // Lazy products: at 16 x M x 16 Eigen's GEMM kernel costs more than the arithmetic.
-  const Eigen::Matrix<double, kErr, M> PHt = s.P.lazyProduct(H.transpose());
-  const Eigen::Matrix<double, M, M> S = H * PHt + R;
-  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
-  if (llt.info() != Eigen::Success) return res;
-  res.nis = r.dot(llt.solve(r));
-  const auto L = llt.matrixL();
-  for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
-  if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return res;
-  const Eigen::Matrix<double, kErr, M> K = llt.solve(PHt.transpose()).transpose();
+  Eigen::Matrix<double, kErr, M> PHt, K;
+  Eigen::Matrix<double, M, M> S;
+  if (!detail::gain(s.P, r, H, R, gate, res, PHt, S, K)) return res;
   const ErrVec dx = K * r;
-  // Joseph form (I-KH) P (I-KH)^T + K R K^T, expanded: P - K PHt^T - PHt K^T + K S K^T, which
-  // is the same matrix for any gain K. With W = K S / 2 - PHt it is P + K W^T + W K^T: O(16^2 M)
-  // instead of two dense 16x16 products.
-  const Eigen::Matrix<double, kErr, M> W = 0.5 * (K * S) - PHt;
-  // Two lazy outer products in one expression, not KWt + KWt^T: reading a 16 x 16 temporary
-  // transposed defeats vectorisation (3.7x the instructions, callgrind). Entry (i, j) adds
-  // K_i W_j + W_i K_j and (j, i) the same two products, so P stays exactly symmetric.
-  s.P.noalias() += K.lazyProduct(W.transpose()) + W.lazyProduct(K.transpose());
+  detail::add_joseph_correction(s.P, K, S, PHt);
   inject(s.x, dx);
   // Reset: the attitude error is now measured from the corrected q (first order):
   // P = G P G^T with G = I except its attitude block; only those rows and columns change (the
@@ -73,19 +96,11 @@ UpdateResult linear_kalman_update(Eigen::Matrix<double, N, 1>& x, Eigen::Matrix<
                                   const Eigen::Matrix<double, M, 1>& r, const Eigen::Matrix<double, M, N>& H,
                                   const Eigen::Matrix<double, M, M>& R, double gate) {
   UpdateResult res;
-  const Eigen::Matrix<double, N, M> PHt = P.lazyProduct(H.transpose());  // lazy: as above
-  const Eigen::Matrix<double, M, M> S = H * PHt + R;
-  const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
-  if (llt.info() != Eigen::Success) return res;
-  res.nis = r.dot(llt.solve(r));
-  const auto L = llt.matrixL();
-  for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
-  if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return res;
-  const Eigen::Matrix<double, N, M> K = llt.solve(PHt.transpose()).transpose();
+  Eigen::Matrix<double, N, M> PHt, K;
+  Eigen::Matrix<double, M, M> S;
+  if (!detail::gain(P, r, H, R, gate, res, PHt, S, K)) return res;
   x += K * r;
-  const Eigen::Matrix<double, N, M> W = 0.5 * (K * S) - PHt;  // Joseph form, expanded (above)
-  const Eigen::Matrix<double, N, N> KWt = K.lazyProduct(W.transpose());
-  P += KWt + KWt.transpose();
+  detail::add_joseph_correction(P, K, S, PHt);
   symmetrize(P);
   res.accepted = true;
   return res;
