@@ -4,7 +4,8 @@
 // measurement; a frame "over 16.7 ms" is one whose interval exceeds 16.7 ms (one 60 Hz frame)
 // by more than the timer jitter (JITTER_MS), i.e. a frame the display would have missed.
 //
-// Run: node tests/browser/bench_dashboard.mjs [--seconds 20] [--tags 100] [--hz 10]
+// Run: node tests/browser/bench_dashboard.mjs [--seconds 20] [--tags 100] [--hz 10] [--off trails,ellipse] [--profile]
+// (--profile adds the main thread's self time per function, from the DevTools CPU profiler.)
 // Prints one JSON line with the numbers (ms, %); the browser suite runs a 3 s smoke of it.
 import fs from 'node:fs';
 import { chromium } from 'playwright-core';
@@ -16,7 +17,25 @@ export const JITTER_MS = 1; // rAF timestamps of a steady 60 Hz loop wander by w
 const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
   '--disable-component-update', '--disable-sync', '--no-first-run'];
 
-export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, layersOff = [], viewport = { width: 1600, height: 1000 }, screenshot = null } = {}) {
+// The main thread's self time per function (ms, top 15) from a CDP CPU profile: where a frame goes.
+function selfTimes(prof) {
+  const byId = new Map(prof.nodes.map((n) => [n.id, n]));
+  const ms = new Map();
+  for (let i = 0; i < prof.samples.length; i++) {
+    const n = byId.get(prof.samples[i]);
+    const f = n.callFrame;
+    const key = `${f.functionName || '(anon)'} ${f.url.split('/').pop()}:${f.lineNumber + 1}`;
+    ms.set(key, (ms.get(key) || 0) + prof.timeDeltas[i] / 1000);
+  }
+  if (process.env.PROFILE_LINES) {
+    const lines = new Map();
+    for (const n of prof.nodes) if (n.callFrame.functionName === process.env.PROFILE_LINES) for (const t of n.positionTicks || []) lines.set(t.line, (lines.get(t.line) || 0) + t.ticks);
+    console.error('ticks by line', JSON.stringify([...lines].sort((a, b) => b[1] - a[1]).slice(0, 10)));
+  }
+  return Object.fromEntries([...ms].sort((a, b) => b[1] - a[1]).slice(0, 15).map(([k, v]) => [k, Math.round(v)]));
+}
+
+export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, layersOff = [], viewport = { width: 1600, height: 1000 }, screenshot = null, profile = false } = {}) {
   const feed = await startFeed({ tags, hz });
   const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
   const browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
@@ -29,6 +48,13 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
     await page.waitForFunction((n) => window.uwbfuse && Object.keys(window.uwbfuse.lastFix).length >= n, tags, { timeout: 15000 });
     for (const layer of layersOff) await page.uncheck(`input[data-layer="${layer}"]`);
     await page.waitForTimeout(warmupS * 1000);
+    let cdp = null;
+    if (profile) {
+      cdp = await page.context().newCDPSession(page);
+      await cdp.send('Profiler.enable');
+      await cdp.send('Profiler.setSamplingInterval', { interval: 200 });
+      await cdp.send('Profiler.start');
+    }
     const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws }));
     const frames = await page.evaluate((ms) => new Promise((resolve) => {
       const out = [];
@@ -43,6 +69,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
     }), seconds * 1000);
     const after = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws,
       tags: Object.keys(window.uwbfuse.lastFix).length, rate: document.getElementById('msg-rate').textContent }));
+    const hot = cdp ? selfTimes((await cdp.send('Profiler.stop')).profile) : undefined;
     if (screenshot) await page.screenshot({ path: screenshot });
     const sorted = [...frames].sort((a, b) => a - b);
     const q = (p) => sorted[Math.min(sorted.length - 1, Math.floor(p * sorted.length))];
@@ -54,7 +81,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       over_16_7ms_pct: (100 * over) / Math.max(1, frames.length),
       fixes_per_s: (after.n - before.n) / seconds, tags_shown: after.tags, rate_text: after.rate,
       plan_draws: draws, plan_draw_ms_mean: draws ? drawMs / draws : null, plan_draw_ms_max: after.draws.maxMs,
-      console_errors: errors,
+      console_errors: errors, ...(hot ? { profile_self_ms: hot } : {}),
     };
   } finally {
     await browser.close().catch(() => {});
@@ -66,7 +93,7 @@ if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new 
   const arg = (name, dflt) => { const i = process.argv.indexOf(`--${name}`); return i > 0 ? Number(process.argv[i + 1]) : dflt; };
   const off = process.argv.indexOf('--off');
   const r = await runBenchmark({ seconds: arg('seconds', 20), tags: arg('tags', 100), hz: arg('hz', 10),
-    layersOff: off > 0 ? process.argv[off + 1].split(',') : [] });
+    layersOff: off > 0 ? process.argv[off + 1].split(',') : [], profile: process.argv.includes('--profile') });
   console.log(JSON.stringify(r));
   console.error(`${r.tags} tags at ${r.hz} Hz: ${r.frames} frames in ${r.seconds} s (${r.fps.toFixed(1)} fps), ` +
     `${r.over_16_7ms_pct.toFixed(2)} % over 16.7 ms (target <= 5 %), frame p50 ${r.frame_ms.p50.toFixed(2)} ms, ` +

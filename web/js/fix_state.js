@@ -3,11 +3,17 @@
 // Bounds (no unbounded buffer): at most MAX_TAGS tags (fixes of further tags are counted and
 // dropped), and each trail keeps only the fixes of the last trailWindowS seconds of the run's
 // clock (TRAIL_WINDOW_S unless set), capped at TRAIL_MAX_POINTS (oldest dropped first).
+//
+// The plan view draws trails incrementally (trail_layer.js): every point added to a trail is also
+// logged in trailLog with the point before it, and every change that is not an append (a trail
+// cut short or started over, the state cleared) bumps trailEpoch, so cached drawings start over.
+// The log is bounded too (TRAIL_LOG_MAX): a full log is dropped and counts as an epoch change.
 
 export const SOURCES = ['uwb', 'fused'];
 export const TRAIL_WINDOW_S = 5;
 const TRAIL_MAX_POINTS = 2000;
 export const MAX_TAGS = 256; // the browser benchmark renders 100 tags
+export const TRAIL_LOG_MAX = 8192; // appends held for the plan view between two of its frames
 
 function num(v) {
   return typeof v === 'number' && Number.isFinite(v) ? v : null;
@@ -35,11 +41,28 @@ export class FixState {
     this.fixesReceived = 0;
     this.rejected = 0;     // malformed messages
     this.droppedTags = 0;  // fixes of tags beyond MAX_TAGS
+    this.trailLog = [];    // {source, a: point before or null, b: new point}, drained by the plan view
+    this.trailEpoch = 0;
+    this.lastT = null;     // run clock of the last fix taken (the trails' "now")
+  }
+
+  // The appends since the last call (the caller draws them), oldest first.
+  drainTrailLog() {
+    const log = this.trailLog;
+    this.trailLog = [];
+    return log;
+  }
+
+  #trailsChanged() {
+    this.trailLog = [];
+    this.trailEpoch += 1;
   }
 
   // Forget every tag (history playback rebuilds its state when it seeks backwards).
   clear() {
     this.tags.clear();
+    this.lastT = null;
+    this.#trailsChanged();
     this.version += 1;
   }
 
@@ -56,6 +79,7 @@ export class FixState {
         if (drop > 0) tr.trail.splice(0, drop);
       }
     }
+    this.#trailsChanged();
     this.version += 1;
   }
 
@@ -85,7 +109,12 @@ export class FixState {
     }
     const sameRun = track && track.last.run === fix.run && fix.t >= track.last.t;
     const trail = sameRun ? track.trail : [];
-    trail.push({ x: fix.x, y: fix.y, t: fix.t });
+    if (track && !sameRun && track.trail.length > 0) this.#trailsChanged(); // the old trail goes
+    const point = { x: fix.x, y: fix.y, t: fix.t };
+    if (this.trailLog.length >= TRAIL_LOG_MAX) this.#trailsChanged();
+    this.trailLog.push({ source: fix.source, a: trail.length ? trail[trail.length - 1] : null, b: point });
+    trail.push(point);
+    this.lastT = fix.t;
     let drop = 0;
     while (drop < trail.length - 1 && fix.t - trail[drop].t > this.trailWindowS) drop += 1;
     drop = Math.max(drop, trail.length - TRAIL_MAX_POINTS);

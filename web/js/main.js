@@ -2,7 +2,7 @@
 // stats polling while live, and the read-only diagnostic handle window.uwbfuse for tests.
 
 import { api, streamUrl, fetchAllFixes } from './api.js';
-import { FixStream } from './stream.js';
+import { startFixStream } from './stream_client.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView, STALE_AFTER_S } from './plan_view.js';
 import { StatsTables } from './stats_table.js';
@@ -97,15 +97,18 @@ function renderConn() {
 }
 
 // ---- stream --------------------------------------------------------------------------------
-function onMessage(msg) {
-  meter.tick();
-  if (msg === null) { state.rejected += 1; return; }
-  if (msg.type !== 'fix') { ignoredMessages += 1; return; }
-  const fix = parseFix(msg);
-  if (!fix) { state.rejected += 1; return; }
-  state.fixesReceived += 1;
-  if (state.accept(fix)) plan.invalidate();
-  samples.add(fix);
+// Messages come decoded and validated, in batches (stream_worker.js, fix_batcher.js).
+function onBatch({ fixes, messages, bad, ignored }) {
+  meter.tick(messages);
+  state.rejected += bad;
+  ignoredMessages += ignored;
+  let changed = false;
+  for (const fix of fixes) {
+    state.fixesReceived += 1;
+    if (state.accept(fix)) changed = true;
+    samples.add(fix);
+  }
+  if (changed) plan.invalidate();
 }
 
 // The accuracy charts start from the run's stored fixes, then follow the stream (ids dedupe).
@@ -151,11 +154,11 @@ async function resync() {
   history.refreshRuns();
 }
 
-const stream = new FixStream(streamUrl(), {
-  onMessage,
+const streamOpts = {
+  onBatch,
   onState: (s) => { conn = s; renderConn(); plan.setStale(s.name !== 'live'); if (s.name === 'live') pollStats(); },
   onOpen: () => { state.newConnection(); resync(); },
-});
+};
 
 // ---- polling (only while live: there is no point asking a server that is not there) --------
 let statsTimer = null, statsBusy = false;
@@ -220,6 +223,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get fixesReceived() { return state.fixesReceived; },
     get lastFix() { return state.lastFixSnapshot(); },
     get connection() { return conn.name; },
+    get streamInWorker() { return stream.inWorker; },
     get rejected() { return state.rejected; },
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },
@@ -237,4 +241,4 @@ Object.defineProperty(window, 'uwbfuse', {
 });
 
 renderConn();
-stream.start();
+const stream = startFixStream(streamUrl(), streamOpts);

@@ -9,12 +9,14 @@
 
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from './plan_geometry.js';
 import { SOURCES } from './fix_state.js';
+import { TrailLayer } from './trail_layer.js';
+import { SpriteCache, blit } from './plan_sprites.js';
 
 const PAD = { left: 56, right: 16, top: 16, bottom: 44 }; // CSS px around the plot at u = 1, for labels
 const K95_2D = Math.sqrt(5.991); // 95 % of a 2-D Gaussian lies within this many sigmas
 const ZOOM_MIN = 0.25, ZOOM_MAX = 200; // relative to the auto-fit
 const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the visible span
-const TRAIL_BUCKETS = 5;                // opacity steps of a fading trail
+const SPRITE_ELLIPSE_MAX_PX = 120;      // CSS px: larger ellipses are drawn as paths, not cached
 const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
 export const STALE_AFTER_S = 3;
 
@@ -33,6 +35,8 @@ export class PlanView {
     this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
     this.drawStats = { count: 0, totalMs: 0, maxMs: 0 }; // for the browser benchmark
     this.staticCanvas = null; this.staticKey = null;    // cached grid, anchors and points
+    this.trails = new TrailLayer();                       // trails drawn incrementally
+    this.sprites = new SpriteCache();                     // markers and ellipses as bitmaps
     this.geometryVersion = 0; this.colorsVersion = 0;
     this.lastDrawEnd = 0; this.drawMsAvg = 0;            // frame budget, see invalidate()
     this.canvas = canvas;
@@ -231,7 +235,14 @@ export class PlanView {
     this.canvas.style.height = `${h}px`;
     this.canvas.width = Math.round(w * dpr);
     this.canvas.height = Math.round(h * dpr);
+    this.mainFontSet = null; // resizing resets the context's state
     this.invalidate(true);
+  }
+
+  #mainFont(font) {
+    if (this.mainFontSet === font) return;
+    this.ctx.font = font;
+    this.mainFontSet = font;
   }
 
   #font(px, weight = 400) {
@@ -275,6 +286,7 @@ export class PlanView {
     const key = [W, H, this.dpr, u, this.view.zoom, tf.centre.cx, tf.centre.cy, this.geometryVersion, this.colorsVersion].join('|');
     if (key !== this.staticKey) {
       this.staticKey = key;
+      this.sprites.clear(); // size, pixel ratio or colours may have changed
       const sc = this.staticCanvas || (this.staticCanvas = document.createElement('canvas'));
       sc.width = this.canvas.width;
       sc.height = this.canvas.height;
@@ -296,9 +308,20 @@ export class PlanView {
         this.ctx = main;
       }
     }
-    ctx.setTransform(1, 0, 0, 1, 0, 0);
-    ctx.drawImage(this.staticCanvas, 0, 0);
+    const geo = { tf, dpr: this.dpr, rect, colors: c, layers: this.layers, staticCanvas: this.staticCanvas };
+    if (this.layers.trails) {
+      this.trails.sync(this.state, `${key}|${this.layers.uwb}|${this.layers.fused}`, geo);
+      this.trails.drawInto(ctx, geo); // the grid with the trails over it
+    } else {
+      this.state.drainTrailLog();
+      this.trails.key = null; // drawn again from the state when trails come back on
+      ctx.setTransform(1, 0, 0, 1, 0, 0);
+      ctx.drawImage(this.staticCanvas, 0, 0);
+    }
     ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    // Setting a font re-resolves it against the page's style (a style recalculation if the page
+    // changed since), so it is set only when it differs, and outside save/restore, which would undo it.
+    this.#mainFont(this.#font(12, 600));
     ctx.save();
     ctx.beginPath();
     ctx.rect(rect.x, rect.y, rect.w, rect.h);
@@ -311,7 +334,7 @@ export class PlanView {
       ctx.fillStyle = c.bg;
       ctx.fillRect(rect.x, rect.y, rect.w, rect.h);
       ctx.globalAlpha = 1;
-      ctx.font = this.#font(13, 600);
+      this.#mainFont(this.#font(13, 600));
       ctx.textAlign = 'right';
       ctx.textBaseline = 'top';
       ctx.fillStyle = c.text;
@@ -430,141 +453,105 @@ export class PlanView {
     }
   }
 
+  // Markers in batches of one kind (ellipses, then UWB, then fused, then labels), so that every
+  // marker sits above every ellipse and the canvas state changes once per batch, not per tag.
   #drawFixes(tf, c) {
     const { ctx } = this;
-    const tags = [...this.state.tags.entries()];
-    // Trails first so that every marker sits on top of every trail.
-    if (this.layers.trails) {
-      for (const s of SOURCES) {
-        if (!this.layers[s]) continue;
-        const trails = [];
-        for (const [, entry] of tags) if (entry[s] && entry[s].trail.length >= 2) trails.push(entry[s].trail);
-        this.#drawTrails(tf, trails, s === 'uwb' ? c.uwb : c.fused, s);
-      }
-    }
-    const labels = tags.length > 1;
-    for (const [tag, entry] of tags) {
+    const shown = [];
+    for (const [tag, entry] of this.state.tags) {
       const f = entry.fused && this.layers.fused ? entry.fused.last : null;
       const u = entry.uwb && this.layers.uwb ? entry.uwb.last : null;
+      if (!f && !u) continue;
       const stale = [entry.fused, entry.uwb].filter(Boolean).every((tr) => this.#isStale(tr));
-      if (f && this.layers.ellipse && !stale) this.#drawEllipse(tf, f, c.fused);
-      if (u) this.#drawUwbMarker(tf, u, c, stale);
-      if (f) this.#drawFusedMarker(tf, f, c, stale);
+      shown.push({ tag, f, u, stale });
+    }
+    const dpr = this.dpr;
+    ctx.setTransform(1, 0, 0, 1, 0, 0); // sprites are copied in device pixels (the clip stays)
+    if (this.layers.ellipse) {
+      for (const { f, stale } of shown) if (f && !stale) this.#drawEllipse(tf, f, c.fused);
+    }
+    for (const { u, stale } of shown) {
+      if (!u) continue;
+      const [px, py] = tf.toPx(u.x, u.y);
+      blit(ctx, this.#markerSprite('uwb', stale, c), px, py, dpr);
+    }
+    for (const { f, stale } of shown) {
+      if (!f) continue;
+      const [px, py] = tf.toPx(f.x, f.y);
+      blit(ctx, this.#markerSprite('fused', stale, c), px, py, dpr);
+    }
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    const labels = shown.length > 1;
+    // (The label font is set by #draw.)
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'bottom';
+    ctx.fillStyle = c.text;
+    for (const { tag, f, u, stale } of shown) {
+      if (!labels && !stale) continue;
       const lead = f || u;
-      if (lead && (labels || stale)) {
-        const [px, py] = tf.toPx(lead.x, lead.y);
-        ctx.font = this.#font(12, 600);
-        ctx.textAlign = 'left';
-        ctx.textBaseline = 'bottom';
-        ctx.fillStyle = c.text;
-        ctx.fillText(stale ? `${labels ? `${tag} ` : ''}stale` : tag, px + 10 * this.u, py - 8 * this.u);
-      }
+      const [px, py] = tf.toPx(lead.x, lead.y);
+      ctx.fillText(stale ? `${labels ? `${tag} ` : ''}stale` : tag, px + 10 * this.u, py - 8 * this.u);
     }
   }
 
-  // All trails of one source, faded with age: each point (UWB) or segment (fused) goes into one of
-  // TRAIL_BUCKETS opacity buckets by its age within its own trail, and each bucket is one path for
-  // every tag together, so a frame costs TRAIL_BUCKETS strokes and opacity changes per source however many tags there are.
-  #drawTrails(tf, trails, color, source) {
-    const { ctx } = this;
-    if (trails.length === 0) return;
-    const B = TRAIL_BUCKETS;
-    const bucketOf = (trail, i) => {
-      const t0 = trail[0].t, span = Math.max(1e-6, trail[trail.length - 1].t - t0);
-      return Math.min(B - 1, Math.floor(((trail[i].t - t0) / span) * B));
-    };
-    ctx.strokeStyle = color;
-    ctx.fillStyle = color;
-    ctx.lineWidth = 2;
-    ctx.lineJoin = 'round';
-    for (let k = 0; k < B; k++) {
-      ctx.globalAlpha = source === 'fused' ? 0.12 + (0.6 * (k + 1)) / B : 0.15 + (0.5 * (k + 0.5)) / B;
-      ctx.beginPath();
-      for (const trail of trails) {
-        if (source === 'fused') {
-          // Buckets follow time, so a bucket is one contiguous run of segments: one polyline.
-          let open = false;
-          for (let i = 1; i < trail.length; i++) {
-            if (bucketOf(trail, i) !== k) { if (open) break; continue; }
-            if (!open) { const [x0, y0] = tf.toPx(trail[i - 1].x, trail[i - 1].y); ctx.moveTo(x0, y0); open = true; }
-            const [x1, y1] = tf.toPx(trail[i].x, trail[i].y);
-            ctx.lineTo(x1, y1);
-          }
-        } else {
-          // UWB-only fixes are noisy single solutions: dots, not a connected line.
-          for (let i = 0; i < trail.length; i++) {
-            if (bucketOf(trail, i) !== k) continue;
-            const [px, py] = tf.toPx(trail[i].x, trail[i].y);
-            ctx.fillRect(px - 1.5, py - 1.5, 3, 3); // the fast path: no anti-aliased path to fill
-          }
-        }
-      }
-      if (source === 'fused') ctx.stroke();
-    }
-    ctx.globalAlpha = 1;
-  }
-
+  // The 95 % ellipse: a cached bitmap per shape (semi-axes to half a pixel, angle to a degree:
+  // converged filters keep their shape, and 100 tags then cost 100 copies), a path if it is huge.
   #drawEllipse(tf, f, color) {
     const e = covarianceEllipse(f.sxx, f.syy, f.sxy, K95_2D);
     if (!e || !(e.a > 0)) return;
     const { ctx } = this;
     const [px, py] = tf.toPx(f.x, f.y);
     const a = Math.min(e.a * tf.scale, 4000), b = Math.max(0.5, Math.min(e.b * tf.scale, 4000));
-    ctx.beginPath();
-    // Canvas y points down, so the world angle changes sign.
-    ctx.ellipse(px, py, a, b, -e.angle, 0, 2 * Math.PI);
-    ctx.globalAlpha = 0.12;
-    ctx.fillStyle = color;
-    ctx.fill();
-    ctx.globalAlpha = 0.6;
-    ctx.strokeStyle = color;
-    ctx.lineWidth = 1;
-    ctx.stroke();
-    ctx.globalAlpha = 1;
-  }
-
-  // UWB-only: a diamond.
-  // Stale markers are hollow: the outline in the source colour, no fill.
-  #drawUwbMarker(tf, f, c, stale) {
-    const { ctx } = this;
-    const [px, py] = tf.toPx(f.x, f.y);
-    const r = 7 * this.u;
-    ctx.beginPath();
-    ctx.moveTo(px, py - r); ctx.lineTo(px + r, py); ctx.lineTo(px, py + r); ctx.lineTo(px - r, py);
-    ctx.closePath();
-    if (stale) {
-      ctx.lineWidth = 2;
-      ctx.strokeStyle = c.uwb;
-      ctx.setLineDash([3, 2]);
-      ctx.stroke();
-      ctx.setLineDash([]);
+    const paint = (g, x, y, aa, bb, angle) => {
+      g.beginPath();
+      // Canvas y points down, so the world angle changes sign.
+      g.ellipse(x, y, aa, bb, -angle, 0, 2 * Math.PI);
+      g.globalAlpha = 0.12;
+      g.fillStyle = color;
+      g.fill();
+      g.globalAlpha = 0.6;
+      g.strokeStyle = color;
+      g.lineWidth = 1;
+      g.stroke();
+      g.globalAlpha = 1;
+    };
+    if (a > SPRITE_ELLIPSE_MAX_PX) {
+      ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+      paint(ctx, px, py, a, b, e.angle);
+      ctx.setTransform(1, 0, 0, 1, 0, 0);
       return;
     }
-    ctx.fillStyle = c.uwb;
-    ctx.fill();
-    ctx.lineWidth = 1.5;
-    ctx.strokeStyle = c.halo;
-    ctx.stroke();
+    const qa = Math.round(a * 2) / 2, qb = Math.max(0.5, Math.round(b * 2) / 2);
+    const qdeg = Math.round((e.angle * 180) / Math.PI) % 180;
+    const key = `e|${qa}|${qb}|${qdeg}|${color}`;
+    blit(ctx, this.sprites.get(key, qa + 2, this.dpr, (g) => paint(g, 0, 0, qa, qb, (qdeg * Math.PI) / 180)), px, py, this.dpr);
   }
 
-  // EKF fused: a disc.
-  #drawFusedMarker(tf, f, c, stale) {
-    const { ctx } = this;
-    const [px, py] = tf.toPx(f.x, f.y);
-    ctx.beginPath();
-    ctx.arc(px, py, 7 * this.u, 0, 2 * Math.PI);
-    if (stale) {
-      ctx.lineWidth = 2;
-      ctx.strokeStyle = c.fused;
-      ctx.setLineDash([3, 2]);
-      ctx.stroke();
-      ctx.setLineDash([]);
-      return;
-    }
-    ctx.fillStyle = c.fused;
-    ctx.fill();
-    ctx.lineWidth = 2;
-    ctx.strokeStyle = c.halo;
-    ctx.stroke();
+  // UWB-only: a diamond; EKF fused: a disc. Stale markers are hollow: the outline in the source
+  // colour, dashed, no fill.
+  #markerSprite(kind, stale, c) {
+    const u = this.u;
+    const r = 7 * u;
+    return this.sprites.get(`m|${kind}|${stale}`, r + 3, this.dpr, (g) => {
+      g.beginPath();
+      if (kind === 'uwb') {
+        g.moveTo(0, -r); g.lineTo(r, 0); g.lineTo(0, r); g.lineTo(-r, 0);
+        g.closePath();
+      } else {
+        g.arc(0, 0, r, 0, 2 * Math.PI);
+      }
+      if (stale) {
+        g.lineWidth = 2;
+        g.strokeStyle = c[kind];
+        g.setLineDash([3, 2]);
+        g.stroke();
+        return;
+      }
+      g.fillStyle = c[kind];
+      g.fill();
+      g.lineWidth = kind === 'uwb' ? 1.5 : 2;
+      g.strokeStyle = c.halo;
+      g.stroke();
+    });
   }
 }

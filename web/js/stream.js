@@ -4,6 +4,9 @@
 // "reconnecting" (waiting for the next attempt; retryAt says when). The delay doubles after each
 // failed attempt up to a ceiling, with jitter so many dashboards do not reconnect in lockstep
 // after a server restart; it resets once a connection opens.
+//
+// Messages are handed on as the text that came (onText): decoding is the caller's, which runs
+// this class inside a Worker (stream_worker.js) so that 2000 messages a second stay off the page.
 
 const BASE_DELAY_MS = 500;
 const MAX_DELAY_MS = 8000;
@@ -11,9 +14,9 @@ const JITTER = 0.2;            // +-20 % of the delay
 const CONNECT_TIMEOUT_MS = 5000; // an attempt that neither opens nor fails is abandoned
 
 export class FixStream {
-  constructor(url, { onMessage, onState, onOpen } = {}) {
+  constructor(url, { onText, onState, onOpen } = {}) {
     this.url = url;
-    this.onMessage = onMessage || (() => {});
+    this.onText = onText || (() => {});
     this.onState = onState || (() => {});
     this.onOpen = onOpen || (() => {});
     this.ws = null;
@@ -64,14 +67,7 @@ export class FixStream {
     };
     ws.onmessage = (ev) => {
       if (typeof ev.data !== 'string') return; // the API sends text frames only
-      let msg;
-      try {
-        msg = JSON.parse(ev.data);
-      } catch {
-        this.onMessage(null); // counted as malformed by the caller
-        return;
-      }
-      this.onMessage(msg);
+      this.onText(ev.data);
     };
     // "error" is always followed by "close"; handle the retry there only.
     ws.onerror = () => {};

@@ -1,0 +1,51 @@
+// Decodes stream messages (JSON text) into validated fixes and hands them on in batches: at most
+// one batch per BATCH_MS, or sooner when BATCH_MAX fixes are waiting (the buffer is bounded).
+// The page then does its per-fix work a few dozen times a second instead of once per message.
+// A batch: { fixes: [parseFix() results], messages, bad (not JSON or not a valid fix),
+// ignored (valid JSON of another type) } -- every message is counted in exactly one of them.
+
+import { parseFix } from './fix_state.js';
+
+export const BATCH_MS = 16;
+export const BATCH_MAX = 4096;
+
+export class FixBatcher {
+  constructor(emit, { ms = BATCH_MS, max = BATCH_MAX } = {}) {
+    this.emit = emit;
+    this.ms = ms;
+    this.max = max;
+    this.timer = null;
+    this.#reset();
+  }
+
+  #reset() {
+    this.fixes = [];
+    this.messages = 0;
+    this.bad = 0;
+    this.ignored = 0;
+  }
+
+  push(text) {
+    this.messages += 1;
+    let msg = null;
+    try { msg = JSON.parse(text); } catch { /* counted as bad below */ }
+    if (msg === null || typeof msg !== 'object') this.bad += 1;
+    else if (msg.type !== 'fix') this.ignored += 1;
+    else {
+      const fix = parseFix(msg);
+      if (fix) this.fixes.push(fix); else this.bad += 1;
+    }
+    if (this.fixes.length >= this.max) this.flush();
+    else if (this.timer === null) this.timer = setTimeout(() => this.flush(), this.ms);
+  }
+
+  // Hands on what is waiting now (also before a state change, so that order is kept).
+  flush() {
+    clearTimeout(this.timer);
+    this.timer = null;
+    if (this.messages === 0) return;
+    const batch = { fixes: this.fixes, messages: this.messages, bad: this.bad, ignored: this.ignored };
+    this.#reset();
+    this.emit(batch);
+  }
+}

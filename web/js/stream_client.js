@@ -1,0 +1,33 @@
+// The page's end of the fix stream: runs FixStream and the decoding in a module worker
+// (stream_worker.js) and falls back to the same code on the main thread where a module worker
+// cannot be started. Callbacks: onBatch(batch) (fix_batcher.js), onState(state), onOpen().
+
+import { FixStream } from './stream.js';
+import { FixBatcher } from './fix_batcher.js';
+
+export function startFixStream(url, { onBatch, onState, onOpen }) {
+  let worker = null;
+  try {
+    worker = new Worker(new URL('./stream_worker.js', import.meta.url), { type: 'module' });
+  } catch {
+    worker = null;
+  }
+  if (worker) {
+    worker.onmessage = ({ data }) => {
+      if (data.kind === 'batch') onBatch(data.batch);
+      else if (data.kind === 'state') onState(data.state);
+      else if (data.kind === 'open') onOpen();
+    };
+    worker.onerror = (ev) => { console.error(`stream worker: ${ev.message}`); };
+    worker.postMessage({ cmd: 'start', url });
+    return { inWorker: true, stop: () => worker.postMessage({ cmd: 'stop' }) };
+  }
+  const batcher = new FixBatcher(onBatch);
+  const stream = new FixStream(url, {
+    onText: (text) => batcher.push(text),
+    onState: (s) => { batcher.flush(); onState(s); },
+    onOpen: () => { batcher.flush(); onOpen(); },
+  });
+  stream.start();
+  return { inWorker: false, stop: () => stream.stop() };
+}
