@@ -35,7 +35,47 @@ function selfTimes(prof) {
   return Object.fromEntries([...ms].sort((a, b) => b[1] - a[1]).slice(0, 15).map(([k, v]) => [k, Math.round(v)]));
 }
 
-export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, layersOff = [], viewport = { width: 1600, height: 1000 }, screenshot = null, profile = false } = {}) {
+// CPU time (thread time, not wall time: it does not grow when other processes take the cores)
+// from a trace of the measurement: the page's main thread per second and per frame (the tasks
+// from one BeginMainFrame to the next), and the stream worker's per message received.
+function threadCpu(events, seconds, messages) {
+  const names = new Map();
+  for (const e of events) if (e.ph === 'M' && e.name === 'thread_name') names.set(`${e.pid}:${e.tid}`, e.args.name);
+  const top = (thread) => {
+    const out = [];
+    let end = -Infinity;
+    for (const e of events.filter((x) => x.ph === 'X' && names.get(`${x.pid}:${x.tid}`) === thread).sort((a, b) => a.ts - b.ts)) {
+      if (e.ts < end) continue; // nested in the task before
+      end = e.ts + (e.dur || 0);
+      out.push(e);
+    }
+    return out;
+  };
+  const cpuMs = (list) => list.reduce((a, e) => a + (e.tdur ?? e.dur ?? 0), 0) / 1000;
+  const main = top('CrRendererMain');
+  const frameStarts = events.filter((e) => e.name === 'ProxyMain::BeginMainFrame' && names.get(`${e.pid}:${e.tid}`) === 'CrRendererMain').map((e) => e.ts).sort((a, b) => a - b);
+  const frames = [];
+  let cur = null, k = 0;
+  for (const e of main) {
+    while (k < frameStarts.length && frameStarts[k] < e.ts) k += 1;
+    const isFrame = k < frameStarts.length && frameStarts[k] <= e.ts + (e.dur || 0);
+    if (isFrame || cur === null) { cur = { ms: 0 }; frames.push(cur); }
+    cur.ms += (e.tdur ?? e.dur ?? 0) / 1000;
+  }
+  const hasThreadTime = main.some((e) => e.tdur !== undefined);
+  const worker = top('DedicatedWorker thread');
+  const sorted = frames.map((f) => f.ms).sort((a, b) => a - b);
+  return {
+    main_ms_per_s: cpuMs(main) / seconds,
+    main_ms_per_frame_p50: sorted[Math.floor(sorted.length / 2)] ?? null,
+    main_ms_per_frame_p99: sorted[Math.floor(sorted.length * 0.99)] ?? null,
+    frames_main_cpu_over_16_7ms_pct: (100 * sorted.filter((m) => m > FRAME_MS).length) / Math.max(1, sorted.length),
+    worker_us_per_message: messages > 0 ? (1000 * cpuMs(worker)) / messages : null,
+    thread_time: hasThreadTime, frames: sorted.length,
+  };
+}
+
+export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS = 2, layersOff = [], viewport = { width: 1600, height: 1000 }, screenshot = null, profile = false, cpu = false } = {}) {
   const feed = await startFeed({ tags, hz });
   const executablePath = process.env.CHROMIUM || '/usr/bin/chromium';
   const browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
@@ -55,6 +95,12 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       await cdp.send('Profiler.setSamplingInterval', { interval: 200 });
       await cdp.send('Profiler.start');
     }
+    let trace = null;
+    if (cpu) {
+      trace = { cdp: await page.context().newCDPSession(page), events: [] };
+      trace.cdp.on('Tracing.dataCollected', (d) => trace.events.push(...d.value));
+      await trace.cdp.send('Tracing.start', { categories: 'toplevel,devtools.timeline,cc', transferMode: 'ReportEvents' });
+    }
     const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws }));
     const frames = await page.evaluate((ms) => new Promise((resolve) => {
       const out = [];
@@ -69,6 +115,13 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
     }), seconds * 1000);
     const after = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws,
       tags: Object.keys(window.uwbfuse.lastFix).length, rate: document.getElementById('msg-rate').textContent }));
+    let cpuStats;
+    if (trace) {
+      const done = new Promise((r) => trace.cdp.once('Tracing.tracingComplete', r));
+      await trace.cdp.send('Tracing.end');
+      await done;
+      cpuStats = threadCpu(trace.events, seconds, after.n - before.n);
+    }
     const hot = cdp ? selfTimes((await cdp.send('Profiler.stop')).profile) : undefined;
     if (screenshot) await page.screenshot({ path: screenshot });
     const sorted = [...frames].sort((a, b) => a - b);
@@ -81,7 +134,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       over_16_7ms_pct: (100 * over) / Math.max(1, frames.length),
       fixes_per_s: (after.n - before.n) / seconds, tags_shown: after.tags, rate_text: after.rate,
       plan_draws: draws, plan_draw_ms_mean: draws ? drawMs / draws : null, plan_draw_ms_max: after.draws.maxMs,
-      console_errors: errors, ...(hot ? { profile_self_ms: hot } : {}),
+      console_errors: errors, ...(hot ? { profile_self_ms: hot } : {}), ...(cpuStats ? { cpu: cpuStats } : {}),
     };
   } finally {
     await browser.close().catch(() => {});
@@ -93,7 +146,7 @@ if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new 
   const arg = (name, dflt) => { const i = process.argv.indexOf(`--${name}`); return i > 0 ? Number(process.argv[i + 1]) : dflt; };
   const off = process.argv.indexOf('--off');
   const r = await runBenchmark({ seconds: arg('seconds', 20), tags: arg('tags', 100), hz: arg('hz', 10),
-    layersOff: off > 0 ? process.argv[off + 1].split(',') : [], profile: process.argv.includes('--profile') });
+    layersOff: off > 0 ? process.argv[off + 1].split(',') : [], profile: process.argv.includes('--profile'), cpu: process.argv.includes('--cpu') });
   console.log(JSON.stringify(r));
   console.error(`${r.tags} tags at ${r.hz} Hz: ${r.frames} frames in ${r.seconds} s (${r.fps.toFixed(1)} fps), ` +
     `${r.over_16_7ms_pct.toFixed(2)} % over 16.7 ms (target <= 5 %), frame p50 ${r.frame_ms.p50.toFixed(2)} ms, ` +

@@ -1,8 +1,7 @@
 // The "last fix" table: per tag and source, the latest position in metres and its age.
-// Rebuilt at most a few times per second (the stream can bring thousands of fixes per second),
-// and then only the rows on screen (an IntersectionObserver tells which), only the cells whose
-// text changed: with 100 tags, rewriting 200 rows 4 times a second cost a frame each time.
-// A row that scrolls into view is brought up to date at once.
+// Updated on a timer (main.js, once a second: the stream can bring thousands of fixes a second),
+// and then only the rows on screen and only the cells whose text changed: with 100 tags,
+// rewriting 200 rows 4 times a second re-laid out the page and cost a frame each time.
 
 import { metres, seconds, cmWithUnit, DASH } from './format.js';
 import { SOURCES } from './fix_state.js';
@@ -14,20 +13,17 @@ export class FixTable {
   constructor(table, fixState) {
     this.table = table;
     this.state = fixState;
-    this.rows = new Map(); // "tag/source" -> { row, cells, text: {field: shown text}, onScreen }
-    this.byRow = new Map(); // row element -> the same
-    this.observer = typeof IntersectionObserver === 'function'
-      ? new IntersectionObserver((entries) => {
-        let appeared = false;
-        for (const e of entries) {
-          const r = this.byRow.get(e.target);
-          if (!r) continue;
-          if (e.isIntersecting && !r.onScreen) appeared = true;
-          r.onScreen = e.isIntersecting;
-        }
-        if (appeared) this.refresh();
-      }, { rootMargin: '200px 0px' })
-      : null;
+    this.rows = new Map(); // "tag/source" -> { row, cells, text: {field: shown text}, index }
+    // Only rows on screen (or near it) are updated. Rows are all one height, so the rows in view
+    // follow from the table's position: one layout read per refresh (an IntersectionObserver per
+    // row cost about a millisecond every frame). Scrolling brings the rows coming into view up to date.
+    this.order = []; // entries of rows in DOM order
+    this.scrollPending = false;
+    addEventListener('scroll', () => {
+      if (this.scrollPending) return;
+      this.scrollPending = true;
+      requestAnimationFrame(() => { this.scrollPending = false; this.refresh(); });
+    }, { passive: true });
   }
 
   #row(tag, source) {
@@ -54,22 +50,22 @@ export class FixTable {
       row.append(td);
     }
     this.table.tBodies[0].append(row);
-    r = { row, cells, text: {}, onScreen: this.observer === null };
+    r = { row, cells, text: {}, index: this.order.length };
     this.rows.set(key, r);
-    this.byRow.set(row, r);
-    if (this.observer) this.observer.observe(row);
+    this.order.push(r);
     return r;
   }
 
-  // Called on a timer (and when rows come into view): positions, errors, ages and staleness.
+  // Called on a timer (and after scrolling): positions, errors, ages and staleness.
   refresh() {
     const now = Date.now();
+    const [first, last] = this.#rowsInView();
     for (const [tag, entry] of this.state.tags) {
       for (const s of SOURCES) {
         const track = entry[s];
         if (!track) continue;
         const r = this.#row(tag, s);
-        if (!r.onScreen) continue;
+        if (r.index < first || r.index > last) continue;
         const f = track.last;
         // Age from the server's wall-clock stamp when there is one (a resynced fix can be old).
         const made = f.ts !== null ? f.ts : track.receivedAt;
@@ -85,6 +81,17 @@ export class FixTable {
     }
     const empty = this.rows.size === 0;
     if (this.empty !== empty) { this.empty = empty; this.table.classList.toggle('is-empty', empty); }
+  }
+
+  // Index range of the rows on screen, with a screen's height of margin either side.
+  #rowsInView() {
+    const body = this.table.tBodies[0];
+    if (this.order.length === 0) return [0, Infinity];
+    const box = body.getBoundingClientRect();
+    const rowH = box.height / this.order.length;
+    if (!(rowH > 0)) return [0, -1]; // not displayed
+    const h = window.innerHeight;
+    return [Math.floor((-h - box.top) / rowH), Math.ceil((2 * h - box.top) / rowH)];
   }
 
   #set(r, field, text) {
