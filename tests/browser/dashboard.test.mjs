@@ -103,6 +103,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       await sleep(2000);
       const b = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, last: window.uwbfuse.lastFix }));
       assert.ok(b.n > a.n, `fixesReceived grows (${a.n} -> ${b.n})`);
+      assert.equal(await page.evaluate(() => window.uwbfuse.streamInWorker), true, 'the stream is decoded in the worker');
       const tag = Object.keys(b.last).find((k) => a.last[k] && a.last[k].fused && b.last[k].fused);
       assert.ok(tag, 'a tag with a fused fix in both samples');
       const fa = a.last[tag].fused, fb = b.last[tag].fused;

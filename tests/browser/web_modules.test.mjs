@@ -3,7 +3,8 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from '../../web/js/plan_geometry.js';
-import { FixState, parseFix, TRAIL_WINDOW_S, MAX_TAGS } from '../../web/js/fix_state.js';
+import { FixState, parseFix, TRAIL_WINDOW_S, MAX_TAGS, TRAIL_LOG_MAX } from '../../web/js/fix_state.js';
+import { FixBatcher } from '../../web/js/fix_batcher.js';
 import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis } from '../../web/js/chart_math.js';
 import { parseAllanCsv, parseAllanJson, parseCalibration, classifyImuFile } from '../../web/js/imu_files.js';
 import { upperBound } from '../../web/js/history_view_math.js';
@@ -242,4 +243,55 @@ test('web.imu_files: Allan CSV and JSON, calibration report, and clear errors', 
 test('web.history: upperBound finds the first fix after a time', () => {
   const f = [1, 2, 2, 3, 5].map((ts) => ({ ts }));
   assert.deepEqual([0, 1, 2, 2.5, 3, 4, 5, 6].map((t) => upperBound(f, t)), [0, 1, 3, 3, 4, 4, 5, 5]);
+});
+
+test('web.fix_state: every trail append is logged with the point before it; other changes bump the epoch', () => {
+  const st = new FixState();
+  st.newConnection();
+  st.accept(fix({ t: 1, x: 0.1 }));
+  st.accept(fix({ t: 2, x: 0.2 }));
+  st.accept(fix({ t: 2, x: 0.2 })); // a duplicate: not taken, not logged
+  st.accept(fix({ source: 'uwb', t: 2, x: 0.3 }));
+  const log = st.drainTrailLog();
+  assert.deepEqual(log.map((e) => [e.source, e.a && e.a.x, e.b.x]), [['fused', null, 0.1], ['fused', 0.1, 0.2], ['uwb', null, 0.3]]);
+  assert.equal(st.drainTrailLog().length, 0, 'drained');
+  assert.equal(st.lastT, 2);
+  const e0 = st.trailEpoch;
+  st.accept(fix({ run: 2, t: 0.5, x: 0.4 })); // a new run: the trail starts over
+  assert.equal(st.trailEpoch, e0 + 1, 'a trail started over');
+  st.setTrailWindow(3);
+  assert.equal(st.trailEpoch, e0 + 2, 'the window changed');
+  st.clear();
+  assert.equal(st.trailEpoch, e0 + 3, 'cleared');
+  assert.equal(st.lastT, null);
+  for (let i = 0; i < TRAIL_LOG_MAX + 10; i++) st.accept(fix({ run: 3, t: i * 1e-3, x: i * 1e-6 }));
+  assert.ok(st.trailLog.length <= TRAIL_LOG_MAX, 'the log is bounded when nobody drains it');
+  assert.equal(st.trailEpoch, e0 + 4, 'an overflowing log counts as a change: drawings start over');
+});
+
+test('web.fix_batcher: every message counted once, fixes validated and kept in order, batches bounded', async () => {
+  const batches = [];
+  const b = new FixBatcher((x) => batches.push(x), { ms: 5, max: 3 });
+  const msg = (o) => JSON.stringify({ type: 'fix', tag: 'T1', source: 'uwb', run: 1, x: 0.1, y: 0.2, t: 1, ...o });
+  b.push(msg({ t: 1 }));
+  b.push('{not json');
+  b.push(JSON.stringify({ type: 'hello', version: 'x' }));
+  b.push(msg({ x: 'far' }));        // a fix that is not valid
+  b.push('null');
+  b.push(msg({ t: 2 }));
+  b.push(msg({ t: 3, source: 'fused' })); // the third fix: flushed at once (max 3)
+  assert.equal(batches.length, 1, 'a full batch goes without waiting');
+  b.push(msg({ t: 4 }));
+  await new Promise((r) => setTimeout(r, 30));
+  assert.equal(batches.length, 2, 'the rest goes after the timer');
+  const all = batches.flatMap((x) => x.fixes);
+  assert.deepEqual(all.map((f) => [f.t, f.source]), [[1, 'uwb'], [2, 'uwb'], [3, 'fused'], [4, 'uwb']]);
+  assert.ok(all.every((f) => f.tag === 'T1' && f.x === 0.1 && f.y === 0.2), 'fields come through parseFix');
+  const sum = (k) => batches.reduce((a, x) => a + x[k], 0);
+  assert.equal(sum('messages'), 8);
+  assert.equal(sum('bad'), 3, 'bad JSON, an invalid fix and a JSON null');
+  assert.equal(sum('ignored'), 1, 'another message type');
+  assert.equal(sum('messages'), all.length + sum('bad') + sum('ignored'), 'each message in exactly one count');
+  b.flush();
+  assert.equal(batches.length, 2, 'an empty flush sends nothing');
 });
