@@ -101,7 +101,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       trace.cdp.on('Tracing.dataCollected', (d) => trace.events.push(...d.value));
       await trace.cdp.send('Tracing.start', { categories: 'toplevel,devtools.timeline,cc', transferMode: 'ReportEvents' });
     }
-    const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws }));
+    const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws, st: window.uwbfuse.streamStats }));
     const frames = await page.evaluate((ms) => new Promise((resolve) => {
       const out = [];
       let last = null;
@@ -113,7 +113,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       };
       requestAnimationFrame(loop);
     }), seconds * 1000);
-    const after = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws,
+    const after = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws, st: window.uwbfuse.streamStats,
       tags: Object.keys(window.uwbfuse.lastFix).length, rate: document.getElementById('msg-rate').textContent }));
     let cpuStats;
     if (trace) {
@@ -134,6 +134,10 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       over_16_7ms_pct: (100 * over) / Math.max(1, frames.length),
       fixes_per_s: (after.n - before.n) / seconds, tags_shown: after.tags, rate_text: after.rate,
       plan_draws: draws, plan_draw_ms_mean: draws ? drawMs / draws : null, plan_draw_ms_max: after.draws.maxMs,
+      // Per message: decoding in the stream worker, and the page's handling of each decoded fix.
+      decode_us_per_msg: (1000 * (after.st.decodeMs - before.st.decodeMs)) / Math.max(1, after.st.messages - before.st.messages),
+      handle_us_per_fix: (1000 * (after.st.handleMs - before.st.handleMs)) / Math.max(1, after.st.fixes - before.st.fixes),
+      stream_in_worker: await page.evaluate(() => window.uwbfuse.streamInWorker),
       console_errors: errors, ...(hot ? { profile_self_ms: hot } : {}), ...(cpuStats ? { cpu: cpuStats } : {}),
     };
   } finally {
@@ -151,6 +155,7 @@ if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new 
   console.error(`${r.tags} tags at ${r.hz} Hz: ${r.frames} frames in ${r.seconds} s (${r.fps.toFixed(1)} fps), ` +
     `${r.over_16_7ms_pct.toFixed(2)} % over 16.7 ms (target <= 5 %), frame p50 ${r.frame_ms.p50.toFixed(2)} ms, ` +
     `p99 ${r.frame_ms.p99.toFixed(2)} ms, max ${r.frame_ms.max.toFixed(1)} ms; plan draw mean ${r.plan_draw_ms_mean?.toFixed(2)} ms; ` +
+    `decode ${r.decode_us_per_msg.toFixed(1)} us/msg (worker), handling ${r.handle_us_per_fix.toFixed(1)} us/fix (page); ` +
     `${Math.round(r.fixes_per_s)} fixes/s received`);
   process.exitCode = r.console_errors.length ? 1 : 0;
 }

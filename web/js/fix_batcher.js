@@ -2,7 +2,8 @@
 // one batch per BATCH_MS, or sooner when BATCH_MAX fixes are waiting (the buffer is bounded).
 // The page then does its per-fix work a few dozen times a second instead of once per message.
 // A batch: { fixes: [parseFix() results], messages, bad (not JSON or not a valid fix),
-// ignored (valid JSON of another type) } -- every message is counted in exactly one of them.
+// ignored (valid JSON of another type), decodeMs (time spent decoding them, for the benchmark) }
+// -- every message is counted in exactly one of fixes, bad and ignored.
 
 import { parseFix } from './fix_state.js';
 
@@ -23,9 +24,11 @@ export class FixBatcher {
     this.messages = 0;
     this.bad = 0;
     this.ignored = 0;
+    this.decodeMs = 0;
   }
 
   push(text) {
+    const t0 = performance.now();
     this.messages += 1;
     let msg = null;
     try { msg = JSON.parse(text); } catch { /* counted as bad below */ }
@@ -35,6 +38,7 @@ export class FixBatcher {
       const fix = parseFix(msg);
       if (fix) this.fixes.push(fix); else this.bad += 1;
     }
+    this.decodeMs += performance.now() - t0;
     if (this.fixes.length >= this.max) this.flush();
     else if (this.timer === null) this.timer = setTimeout(() => this.flush(), this.ms);
   }
@@ -44,7 +48,7 @@ export class FixBatcher {
     clearTimeout(this.timer);
     this.timer = null;
     if (this.messages === 0) return;
-    const batch = { fixes: this.fixes, messages: this.messages, bad: this.bad, ignored: this.ignored };
+    const batch = { fixes: this.fixes, messages: this.messages, bad: this.bad, ignored: this.ignored, decodeMs: this.decodeMs };
     this.#reset();
     this.emit(batch);
   }

@@ -100,7 +100,9 @@ function renderConn() {
 
 // ---- stream --------------------------------------------------------------------------------
 // Messages come decoded and validated, in batches (stream_worker.js, fix_batcher.js).
-function onBatch({ fixes, messages, bad, ignored }) {
+const streamStats = { messages: 0, decodeMs: 0, fixes: 0, handleMs: 0 }; // for the browser benchmark
+function onBatch({ fixes, messages, bad, ignored, decodeMs }) {
+  const t0 = performance.now();
   meter.tick(messages);
   state.rejected += bad;
   ignoredMessages += ignored;
@@ -111,6 +113,10 @@ function onBatch({ fixes, messages, bad, ignored }) {
     samples.add(fix);
   }
   if (changed) plan.invalidate();
+  streamStats.messages += messages;
+  streamStats.decodeMs += decodeMs;
+  streamStats.fixes += fixes.length;
+  streamStats.handleMs += performance.now() - t0;
 }
 
 // The accuracy charts start from the run's stored fixes, then follow the stream (ids dedupe).
@@ -226,6 +232,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get lastFix() { return state.lastFixSnapshot(); },
     get connection() { return conn.name; },
     get streamInWorker() { return stream.inWorker; },
+    get streamStats() { return { ...streamStats }; },
     get rejected() { return state.rejected; },
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },

@@ -19,6 +19,9 @@ const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the
 const SPRITE_ELLIPSE_MAX_PX = 120;      // CSS px: larger ellipses are drawn as paths, not cached
 const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
 export const STALE_AFTER_S = 3;
+// Live data redraws the plan at most this often: fixes come at 10 Hz per tag, and a 60 Hz redraw
+// would double the plan's CPU time without showing more (interaction is redrawn at once).
+const DATA_REDRAW_HZ = 30;
 
 function cssVar(style, name, fallback) {
   const v = style.getPropertyValue(name).trim();
@@ -39,6 +42,7 @@ export class PlanView {
     this.sprites = new SpriteCache();                     // markers and ellipses as bitmaps
     this.geometryVersion = 0; this.colorsVersion = 0;
     this.lastDrawEnd = 0; this.drawMsAvg = 0;            // frame budget, see invalidate()
+    this.lastDrawFrame = -Infinity;
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d');
     this.state = fixState;
@@ -203,13 +207,15 @@ export class PlanView {
     const frame = (now) => {
       // Frame budget: on a slow machine a redraw waits until the plan has been idle for twice its
       // recent draw time, so animation frames in between stay free for the rest of the page.
-      if (this.drawnVersion !== -1 && now - this.lastDrawEnd < 2 * this.drawMsAvg) {
+      const minGap = 1000 / DATA_REDRAW_HZ - 4; // ms; a little early rather than a frame late
+      if (this.drawnVersion !== -1 && (now - this.lastDrawEnd < 2 * this.drawMsAvg || now - this.lastDrawFrame < minGap)) {
         requestAnimationFrame(frame);
         return;
       }
       this.pending = false;
       if (this.drawnVersion === this.state.version) return;
       this.drawnVersion = this.state.version;
+      this.lastDrawFrame = now;
       const t0 = performance.now();
       this.#draw();
       const t1 = performance.now();
