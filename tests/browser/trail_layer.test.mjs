@@ -30,19 +30,21 @@ test('incremental trails match a full redraw, fade with age and end at the windo
       const tf = makeTransform({ minX: 0, maxX: 1, minY: 0, maxY: 1 }, rect);
       const colors = { uwb: '#d55e00', fused: '#0072b2' };
       const geo = { tf, dpr: 1, rect, colors, layers: { uwb: true, fused: true }, staticCanvas };
-      // One tag moving along x at 0.1 m/s for 9 s, 10 fixes a second per source (window 5 s).
+      // One tag moving along x at 0.09 m/s for 9.6 s, 10 fixes a second per source (window 5 s): the
+      // last 0.6 s are in the current slice, drawn straight into the composite frame by frame.
       const st = new FixState();
       st.newConnection();
       const inc = new TrailLayer();
-      const at = (t) => 0.05 + 0.1 * t;
-      for (let i = 0; i <= 90; i++) {
+      const at = (t) => 0.05 + 0.09 * t;
+      const a = canvas(), b = canvas();
+      const END = 9.6;
+      for (let i = 0; i <= END * 10; i++) {
         const t = i / 10;
         st.accept(parseFix({ tag: 'T0', source: 'fused', run: 1, t, x: at(t), y: 0.5 }));
         st.accept(parseFix({ tag: 'T0', source: 'uwb', run: 1, t, x: at(t), y: 0.3 }));
         inc.sync(st, 'view', geo); // a frame after every fix pair, as the live plan draws
+        inc.drawInto(a.getContext('2d'), geo);
       }
-      const a = canvas(), b = canvas();
-      inc.drawInto(a.getContext('2d'), geo);
       const full = new TrailLayer();
       full.sync(st, 'view', geo);
       full.drawInto(b.getContext('2d'), geo);
@@ -55,11 +57,11 @@ test('incremental trails match a full redraw, fade with age and end at the windo
       }
       const px = (x, y) => { const [u, v] = tf.toPx(x, y); const k = 4 * (Math.round(v) * W + Math.round(u)); return [da[k], da[k + 1], da[k + 2]]; };
       const sliceS = st.trailWindowS / SLICES;
-      const keptFrom = (Math.floor(9 / sliceS) - (SLICES - 1)) * sliceS; // run clock of the oldest slice kept
+      const keptFrom = (Math.floor(END / sliceS) - (SLICES - 1)) * sliceS; // run clock of the oldest slice kept
       return {
-        rebuildsInc: inc.rebuilds, rebuildsFull: full.rebuilds, drawn, differ, keptFrom, window: st.trailWindowS,
-        head: px(at(8.95), 0.5), middle: px(at(keptFrom + 1.5), 0.5), tail: px(at(keptFrom + 0.3), 0.5),
-        expired: px(at(keptFrom - 0.3), 0.5), long: px(at(2), 0.5), dot: px(at(8.9), 0.3),
+        rebuildsInc: inc.rebuilds, rebuildsFull: full.rebuilds, drawn, differ, keptFrom, window: st.trailWindowS, end: END,
+        head: px(at(END - 0.05), 0.5), middle: px(at(keptFrom + 1.5), 0.5), tail: px(at(keptFrom + 0.3), 0.5),
+        expired: px(at(keptFrom - 0.3), 0.5), long: px(at(2), 0.5), dot: px(at(END - 0.1), 0.3),
         headAlpha: sliceAlpha(0), colours: colors,
       };
     });
@@ -73,7 +75,7 @@ test('incremental trails match a full redraw, fade with age and end at the windo
     const darkness = (p) => 3 * 255 - p[0] - p[1] - p[2];
     assert.ok(darkness(r.head) > darkness(r.middle) && darkness(r.middle) > darkness(r.tail) && darkness(r.tail) > 0,
       `the trail fades towards its tail: ${r.head} > ${r.middle} > ${r.tail}`);
-    assert.ok(9 - r.keptFrom <= r.window + 1e-9, `what is kept spans at most the window (${9 - r.keptFrom} s)`);
+    assert.ok(r.end - r.keptFrom <= r.window + 1e-9, `what is kept spans at most the window (${r.end - r.keptFrom} s)`);
     assert.deepEqual(r.expired, [255, 255, 255], 'a point older than the kept slices is gone');
     assert.deepEqual(r.long, [255, 255, 255], 'a point from 7 s before is gone (window 5 s)');
     assert.ok(r.dot[0] > r.dot[1] && r.dot[1] > r.dot[2] && r.dot[2] < 200, `a recent UWB dot in the UWB colour: ${r.dot}`);

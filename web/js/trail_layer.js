@@ -6,9 +6,10 @@
 // the canvas of its slice at full opacity; the slice fades as it ages (alpha by age, the trail
 // buckets of before), and when the clock enters a new slice the oldest canvas is cleared and
 // reused. So a trail shows between (SLICES - 1) and SLICES slices, never more than the window.
-// The slices older than the current one change only at a slice boundary (or when a late point
-// lands in one): they are composited once, with the grid underneath, into `base`, and a frame
-// copies `base` and blends the one current slice over it.
+// The slices change their opacity only at a slice boundary: then they are composited, with the
+// grid underneath, into `base` (also when a late point lands in an older slice). A point of the
+// current slice is drawn into its slice canvas (for later) and straight into `base` at the
+// current slice's opacity, so a frame is one opaque copy of `base`, with no blending.
 //
 // Anything other than appends (zoom, pan, resize, layers, trail window, a trail starting over,
 // the state cleared: FixState.trailEpoch) rebuilds all slices from the trails held in FixState.
@@ -77,20 +78,18 @@ export class TrailLayer {
       if (!bt) batch.set(slot, (bt = { dots: [], segs: [] }));
       if (source === 'uwb') bt.dots.push(b); else if (a) bt.segs.push(a, b);
     }
-    for (const [slot, bt] of batch) this.#drawInto(slot, bt, geo);
+    for (const [slot, bt] of batch) {
+      this.#drawInto(this.slots[slot], bt, geo, 1);
+      // Into base as well, unless base is composed again anyway (which takes the slot then).
+      if (!this.baseDirty && this.sliceOf[slot] === this.cur) this.#drawInto(this.base, bt, geo, sliceAlpha(0), true);
+    }
   }
 
-  // Paints base (or the grid alone before any trail) and the current slice onto ctx (device px).
+  // Paints the grid with the trails over it onto ctx (device px).
   drawInto(ctx, geo) {
     if (this.baseDirty) this.#composeBase(geo);
     ctx.setTransform(1, 0, 0, 1, 0, 0);
     ctx.drawImage(this.base, 0, 0);
-    const slot = this.cur === null ? -1 : this.#slotOf(this.cur);
-    if (slot < 0) return;
-    const r = this.#deviceRect(geo);
-    ctx.globalAlpha = sliceAlpha(0);
-    ctx.drawImage(this.slots[slot], r.x, r.y, r.w, r.h, r.x, r.y, r.w, r.h);
-    ctx.globalAlpha = 1;
   }
 
   #deviceRect({ rect, dpr }) {
@@ -118,21 +117,30 @@ export class TrailLayer {
     this.baseDirty = true;
   }
 
-  #drawInto(slot, { dots, segs }, { dpr, tf, colors }) {
-    const ctx = this.slots[slot].getContext('2d');
+  // Draws dots and segments onto canvas c at opacity `alpha` (UWB dots at UWB_ALPHA of it). Into
+  // a slice at full opacity, segments have round caps (the same pixels whether drawn at once or one
+  // by one); straight into base (`clip`: the plot only) butt caps, because overlapping caps of
+  // segments drawn in different frames would add up to darker beads at every fix.
+  #drawInto(c, { dots, segs }, { dpr, tf, colors, rect }, alpha, clip = false) {
+    const ctx = c.getContext('2d');
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    if (clip) {
+      ctx.save();
+      ctx.beginPath();
+      ctx.rect(rect.x, rect.y, rect.w, rect.h);
+      ctx.clip();
+    }
     if (dots.length) {
-      ctx.globalAlpha = UWB_ALPHA;
+      ctx.globalAlpha = alpha * UWB_ALPHA;
       ctx.fillStyle = colors.uwb;
       const h = DOT_PX / 2;
       for (const p of dots) { const [px, py] = tf.toPx(p.x, p.y); ctx.fillRect(px - h, py - h, DOT_PX, DOT_PX); }
-      ctx.globalAlpha = 1;
     }
     if (segs.length) {
-      // Separate segments with round caps: the same pixels whether drawn at once or one by one.
+      ctx.globalAlpha = alpha;
       ctx.strokeStyle = colors.fused;
       ctx.lineWidth = 2;
-      ctx.lineCap = 'round';
+      ctx.lineCap = clip ? 'butt' : 'round';
       ctx.beginPath();
       for (let i = 0; i < segs.length; i += 2) {
         const [x0, y0] = tf.toPx(segs[i].x, segs[i].y), [x1, y1] = tf.toPx(segs[i + 1].x, segs[i + 1].y);
@@ -140,6 +148,8 @@ export class TrailLayer {
       }
       ctx.stroke();
     }
+    ctx.globalAlpha = 1;
+    if (clip) ctx.restore();
   }
 
   #rebuild(state, geo) {
@@ -172,10 +182,10 @@ export class TrailLayer {
         }
       }
     }
-    for (const [slot, bt] of batch) this.#drawInto(slot, bt, geo);
+    for (const [slot, bt] of batch) this.#drawInto(this.slots[slot], bt, geo, 1);
   }
 
-  // base = the grid, then the slices older than the current one, oldest first, in the plot only.
+  // base = the grid, then the slices, oldest first, each at the opacity of its age, in the plot only.
   #composeBase(geo) {
     this.baseDirty = false;
     const ctx = this.base.getContext('2d');
@@ -184,7 +194,7 @@ export class TrailLayer {
     ctx.drawImage(geo.staticCanvas, 0, 0);
     if (this.cur === null) return;
     const r = this.#deviceRect(geo);
-    for (let age = SLICES - 1; age >= 1; age--) {
+    for (let age = SLICES - 1; age >= 0; age--) {
       const slot = this.#slotOf(this.cur - age);
       if (slot < 0) continue;
       ctx.globalAlpha = sliceAlpha(age);
