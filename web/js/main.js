@@ -18,8 +18,10 @@ import { AdminView } from './admin_view.js';
 const STATS_PERIOD_MS = 1000;
 const HEALTH_PERIOD_MS = 5000;
 const UI_PERIOD_MS = 250;
-const TABLE_PERIOD_MS = 1000; // the last-fix table: each update re-lays out the page (a frame's worth
-                              // of work with 100 tags on a slow machine), so once a second
+// The numbers that change with every message (rates, counts, the last-fix table) are written once
+// a second (the rate meter has one-second buckets anyway): each write re-lays out the page, which
+// with 100 tags on a slow machine costs most of a frame.
+const NUMBERS_PERIOD_MS = 1000;
 
 const $ = (id) => document.getElementById(id);
 
@@ -211,13 +213,16 @@ $('trail-window').addEventListener('change', (ev) => { state.setTrailWindow(Numb
 $('plan-reset').addEventListener('click', () => plan.resetView());
 
 // ---- periodic text updates -------------------------------------------------------------------
-setInterval(() => fixTable.refresh(), TABLE_PERIOD_MS);
+const setText = (id, text) => { const el = $(id); if (el.textContent !== text) el.textContent = text; };
+setInterval(() => {
+  setText('msg-rate', rate(meter.perSecond()));
+  setText('fix-count', `${count(state.fixesReceived)} fixes`);
+  const bad = state.rejected + state.droppedTags;
+  setText('bad-count', bad ? `${count(bad)} rejected msgs` : '');
+  fixTable.refresh();
+}, NUMBERS_PERIOD_MS);
 setInterval(() => {
   renderConn();
-  $('msg-rate').textContent = rate(meter.perSecond());
-  $('fix-count').textContent = `${count(state.fixesReceived)} fixes`;
-  const bad = state.rejected + state.droppedTags;
-  $('bad-count').textContent = bad ? `${count(bad)} rejected msgs` : '';
   const zoomText = plan.zoom === 1 ? '' : `zoom ${fixed(plan.zoom, plan.zoom < 10 ? 2 : 0)}×`;
   if ($('plan-zoom').textContent !== zoomText) $('plan-zoom').textContent = zoomText;
   const stale = plan.staleTags();

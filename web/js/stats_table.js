@@ -12,6 +12,12 @@ function statText(stat, key) {
   return key === 'n' ? count(stat.n) : cmFromMetres(stat[key]);
 }
 
+// Writes only a changed text: the tables are updated every second, and a write re-lays out the
+// page even when the text is the same.
+function setText(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
+
 function cell(tag, text, attrs = {}) {
   const el = document.createElement(tag);
   el.textContent = text;
@@ -35,14 +41,14 @@ export class StatsTables {
       if (!row) continue;
       for (const k of OVERALL_STATS) {
         const td = row.querySelector(`td[data-stat="${k}"]`);
-        if (td) td.textContent = statText(overall[s], k);
+        if (td) setText(td, statText(overall[s], k));
       }
     }
     const u = overall.uwb, f = overall.fused;
-    this.comparison.textContent = u && f
+    setText(this.comparison, u && f
       ? `EKF vs UWB-only: mean ${percentChange(u.mean, f.mean)}, max ${percentChange(u.max, f.max)}`
-      : 'EKF vs UWB-only: waiting for fixes at the reference points';
-    this.runLabel.textContent = body && body.run != null ? `run ${body.run}` : '';
+      : 'EKF vs UWB-only: waiting for fixes at the reference points');
+    setText(this.runLabel, body && body.run != null ? `run ${body.run}` : '');
     this.#updatePoints(Array.isArray(body && body.points) ? body.points : []);
   }
 
@@ -64,10 +70,10 @@ export class StatsTables {
         this.pointRows.set(id, row);
       }
       tbody.append(row); // (re)appending keeps the server's path order
-      row.querySelector('[data-field="name"]').textContent = p.name || `P${id}`;
-      row.querySelector('[data-field="pos"]').textContent = `(${metres(p.x, 2).replace(' m', '')}, ${metres(p.y, 2)})`;
+      setText(row.querySelector('[data-field="name"]'), p.name || `P${id}`);
+      setText(row.querySelector('[data-field="pos"]'), `(${metres(p.x, 2).replace(' m', '')}, ${metres(p.y, 2)})`);
       for (const s of SOURCES)
-        for (const k of POINT_STATS) row.querySelector(`td[data-source="${s}"][data-stat="${k}"]`).textContent = statText(p[s], k);
+        for (const k of POINT_STATS) setText(row.querySelector(`td[data-source="${s}"][data-stat="${k}"]`), statText(p[s], k));
     }
     for (const [id, row] of this.pointRows) {
       if (!seen.has(id)) { row.remove(); this.pointRows.delete(id); }
