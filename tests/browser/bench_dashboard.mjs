@@ -10,6 +10,7 @@
 import fs from 'node:fs';
 import { chromium } from 'playwright-core';
 import { startFeed } from './feed_server.mjs';
+import { chromiumThreads, cpuBetween } from './proc_cpu.mjs';
 
 export const FRAME_MS = 1000 / 60;
 export const JITTER_MS = 1; // rAF timestamps of a steady 60 Hz loop wander by well under 1 ms
@@ -101,6 +102,7 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
       trace.cdp.on('Tracing.dataCollected', (d) => trace.events.push(...d.value));
       await trace.cdp.send('Tracing.start', { categories: 'toplevel,devtools.timeline,cc', transferMode: 'ReportEvents' });
     }
+    const threadsBefore = cpu ? chromiumThreads(process.pid) : null;
     const before = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws, st: window.uwbfuse.streamStats }));
     const frames = await page.evaluate((ms) => new Promise((resolve) => {
       const out = [];
@@ -115,12 +117,13 @@ export async function runBenchmark({ seconds = 20, tags = 100, hz = 10, warmupS 
     }), seconds * 1000);
     const after = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, draws: window.uwbfuse.planDraws, st: window.uwbfuse.streamStats,
       tags: Object.keys(window.uwbfuse.lastFix).length, rate: document.getElementById('msg-rate').textContent }));
+    const threadsAfter = cpu ? chromiumThreads(process.pid) : null;
     let cpuStats;
     if (trace) {
       const done = new Promise((r) => trace.cdp.once('Tracing.tracingComplete', r));
       await trace.cdp.send('Tracing.end');
       await done;
-      cpuStats = threadCpu(trace.events, seconds, after.n - before.n);
+      cpuStats = { ...threadCpu(trace.events, seconds, after.n - before.n), browser: cpuBetween(threadsBefore, threadsAfter, seconds) };
     }
     const hot = cdp ? selfTimes((await cdp.send('Profiler.stop')).profile) : undefined;
     if (screenshot) await page.screenshot({ path: screenshot });
