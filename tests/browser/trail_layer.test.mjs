@@ -38,12 +38,17 @@ test('incremental trails match a full redraw, fade with age and end at the windo
       const at = (t) => 0.05 + 0.09 * t;
       const a = canvas(), b = canvas();
       const END = 9.6;
+      let early = null;
       for (let i = 0; i <= END * 10; i++) {
         const t = i / 10;
         st.accept(parseFix({ tag: 'T0', source: 'fused', run: 1, t, x: at(t), y: 0.5 }));
         st.accept(parseFix({ tag: 'T0', source: 'uwb', run: 1, t, x: at(t), y: 0.3 }));
         inc.sync(st, 'view', geo); // a frame after every fix pair, as the live plan draws
         inc.drawInto(a.getContext('2d'), geo);
+        if (i === 5) { // half a second into the run: the first slice shows already
+          const [u, v] = tf.toPx(at(0.2), 0.5);
+          early = [...a.getContext('2d').getImageData(Math.round(u), Math.round(v), 1, 1).data.slice(0, 3)];
+        }
       }
       const full = new TrailLayer();
       full.sync(st, 'view', geo);
@@ -62,11 +67,12 @@ test('incremental trails match a full redraw, fade with age and end at the windo
         rebuildsInc: inc.rebuilds, rebuildsFull: full.rebuilds, drawn, differ, keptFrom, window: st.trailWindowS, end: END,
         head: px(at(END - 0.05), 0.5), middle: px(at(keptFrom + 1.5), 0.5), tail: px(at(keptFrom + 0.3), 0.5),
         expired: px(at(keptFrom - 0.3), 0.5), long: px(at(2), 0.5), dot: px(at(END - 0.1), 0.3),
-        headAlpha: sliceAlpha(0), colours: colors,
+        headAlpha: sliceAlpha(0), colours: colors, early,
       };
     });
     assert.equal(r.rebuildsInc, 1, 'fed fix by fix, the trail was drawn incrementally (one first build only)');
     assert.equal(r.rebuildsFull, 1);
+    assert.ok(r.early[2] < 250 && r.early[0] < r.early[2], `the trail shows from the run's first second: ${r.early}`);
     assert.ok(r.drawn > 500, `the trail covers pixels (${r.drawn})`);
     assert.ok(r.differ <= r.drawn * 0.02, `incremental and full drawing agree: ${r.differ} of ${r.drawn} drawn pixels differ`);
     // The head: the fused colour #0072b2 blended over white at the newest slice's opacity.

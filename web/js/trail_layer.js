@@ -106,7 +106,7 @@ export class TrailLayer {
 
   // The clock moved into slice idx: the slots of slices now out of the window are cleared.
   #advance(idx) {
-    const from = Math.max(this.cur + 1, idx - SLICES + 1);
+    const from = this.cur === null ? idx - SLICES + 1 : Math.max(this.cur + 1, idx - SLICES + 1);
     for (let i = from; i <= idx; i++) {
       const slot = ((i % SLICES) + SLICES) % SLICES;
       const c = this.slots[slot];
