@@ -19,9 +19,10 @@ const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the
 const SPRITE_ELLIPSE_MAX_PX = 120;      // CSS px: larger ellipses are drawn as paths, not cached
 const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
 export const STALE_AFTER_S = 3;
-// Live data redraws the plan at most this often: fixes come at 10 Hz per tag, and a 60 Hz redraw
-// would double the plan's CPU time without showing more (interaction is redrawn at once).
-const DATA_REDRAW_HZ = 30;
+// Live data redraws the plan at most this often: fixes come at 10 Hz per tag, so twice that shows
+// every fix (at most 50 ms late), and each redraw also costs the compositor a frame; a 60 Hz
+// redraw would triple the CPU time without showing more. Interaction is redrawn at once.
+const DATA_REDRAW_HZ = 20;
 
 function cssVar(style, name, fallback) {
   const v = style.getPropertyValue(name).trim();
