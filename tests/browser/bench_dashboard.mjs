@@ -6,6 +6,7 @@
 //
 // Run: node tests/browser/bench_dashboard.mjs [--seconds 20] [--tags 100] [--hz 10] [--off trails,ellipse] [--profile]
 // (--profile adds the main thread's self time per function, from the DevTools CPU profiler.)
+// (With --profile, PROFILE_LINES=<function name> also prints that function's samples by source line.)
 // Prints one JSON line with the numbers (ms, %); the browser suite runs a 3 s smoke of it.
 import fs from 'node:fs';
 import { chromium } from 'playwright-core';
