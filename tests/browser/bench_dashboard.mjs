@@ -4,7 +4,9 @@
 // measurement; a frame "over 16.7 ms" is one whose interval exceeds 16.7 ms (one 60 Hz frame)
 // by more than the timer jitter (JITTER_MS), i.e. a frame the display would have missed.
 //
-// Run: node tests/browser/bench_dashboard.mjs [--seconds 20] [--tags 100] [--hz 10] [--off trails,ellipse] [--profile]
+// Run: node tests/browser/bench_dashboard.mjs [--seconds 20] [--tags 100] [--hz 10] [--off trails,ellipse] [--cpu] [--profile]
+// (--cpu adds thread CPU time: the main thread per frame and the worker per message from a trace, every
+// Chromium thread from /proc; see docs/dashboard.md.)
 // (--profile adds the main thread's self time per function, from the DevTools CPU profiler.)
 // (With --profile, PROFILE_LINES=<function name> also prints that function's samples by source line.)
 // Prints one JSON line with the numbers (ms, %); the browser suite runs a 3 s smoke of it.
