@@ -14,7 +14,8 @@ set_tests_properties(integration.paper_accuracy PROPERTIES SKIP_RETURN_CODE 77)
 
 # Live sources (issue 4): serve --config with a UWB source over TCP and an IMU source from a file,
 # fed the simulated kit's device bytes; the gateway drops and returns.
-add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp server_process.cpp loopback_client.cpp)
+add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp kit_streams.cpp live_probe.cpp server_process.cpp
+  loopback_client.cpp)
 target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
@@ -54,3 +55,18 @@ target_compile_definitions(uwbfuse_crash_tests PRIVATE UWBFUSE_BIN="$<TARGET_FIL
 add_dependencies(uwbfuse_crash_tests uwbfuse)
 add_test(NAME integration.crash COMMAND uwbfuse_crash_tests)
 set_tests_properties(integration.crash PROPERTIES TIMEOUT 120)
+
+# Issue 4's "each transport": serve --config with both devices on serial ports (pseudo-terminals
+# opened through the real libserialport; the server process gets the test-only pty shim
+# preloaded), unplugged and replugged; and the anchor's bytes on the server's stdin.
+add_executable(uwbfuse_serve_transport_tests serve_serial_test.cpp serve_stdin_test.cpp kit_streams.cpp live_probe.cpp
+  server_process.cpp loopback_client.cpp ../transport/pty_pair.cpp ../transport/test_support.cpp)
+target_include_directories(uwbfuse_serve_transport_tests PRIVATE ../transport)
+target_link_libraries(uwbfuse_serve_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_serve_transport_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
+  UWBFUSE_PTY_SHIM="$<TARGET_FILE:uwbfuse_pty_shim>" UWBFUSE_DATASETS_DIR="${UWBFUSE_DATASETS_DIR}")
+add_dependencies(uwbfuse_serve_transport_tests uwbfuse uwbfuse_pty_shim)
+add_test(NAME integration.serve_serial COMMAND uwbfuse_serve_transport_tests "[serial]")
+add_test(NAME integration.serve_stdin COMMAND uwbfuse_serve_transport_tests "[stdin]")
+set_tests_properties(integration.serve_serial integration.serve_stdin PROPERTIES TIMEOUT 60)

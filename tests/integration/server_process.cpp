@@ -6,29 +6,81 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <stdexcept>
 #include <thread>
 
+extern char** environ;
+
 namespace uwbfuse::test {
 
-ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::string>& args) {
+namespace {
+
+// The inherited environment with `extra` ("NAME=value") added or replacing same-named entries.
+// Built before fork(): the child may only call async-signal-safe functions.
+std::vector<std::string> child_environment(const std::vector<std::string>& extra) {
+  std::vector<std::string> out;
+  auto name_of = [](const std::string& e) { return e.substr(0, e.find('=') + 1); };
+  for (char** e = environ; *e; ++e) {
+    const std::string entry = *e;
+    bool replaced = false;
+    for (const auto& x : extra) replaced = replaced || name_of(x) == name_of(entry);
+    if (!replaced) out.push_back(entry);
+  }
+  out.insert(out.end(), extra.begin(), extra.end());
+  return out;
+}
+
+}  // namespace
+
+ServerProcess::ServerProcess(const std::string& binary, const std::vector<std::string>& args, const ChildOptions& options) {
   int fds[2];
-  if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
+  if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+  int in[2] = {-1, -1};
+  // CLOEXEC on the test's ends: a later child must not hold this one's stdin open.
+  if (options.stdin_pipe && pipe2(in, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+  std::vector<std::string> env = child_environment(options.env);
+  std::vector<char*> envp;
+  for (auto& e : env) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(binary.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
   pid_ = fork();
   if (pid_ < 0) throw std::runtime_error("fork failed");
   if (pid_ == 0) {
-    dup2(fds[1], STDOUT_FILENO);
-    close(fds[0]);
-    close(fds[1]);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(binary.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(binary.c_str(), argv.data());
+    dup2(fds[1], STDOUT_FILENO);  // dup2 clears CLOEXEC on the copy
+    if (in[0] >= 0) dup2(in[0], STDIN_FILENO);
+    ::signal(SIGPIPE, SIG_DFL);  // an ignored signal stays ignored across exec
+    execve(binary.c_str(), argv.data(), envp.data());
     _exit(127);
   }
   close(fds[1]);
   out_fd_ = fds[0];
+  if (in[0] >= 0) {
+    close(in[0]);
+    in_fd_ = in[1];
+  }
+}
+
+bool ServerProcess::write_stdin(const std::string& bytes) {
+  // A child that is gone must fail the write, not kill the test with SIGPIPE.
+  ::signal(SIGPIPE, SIG_IGN);
+  std::size_t at = 0;
+  while (at < bytes.size() && in_fd_ >= 0) {
+    const ssize_t n = ::write(in_fd_, bytes.data() + at, bytes.size() - at);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;  // EPIPE: the child closed its stdin or exited
+    at += static_cast<std::size_t>(n);
+  }
+  return at == bytes.size();
+}
+
+void ServerProcess::close_stdin() {
+  if (in_fd_ >= 0) ::close(in_fd_);
+  in_fd_ = -1;
 }
 
 ServerProcess::~ServerProcess() {
@@ -37,6 +89,7 @@ ServerProcess::~ServerProcess() {
     waitpid(pid_, nullptr, 0);
   }
   if (out_fd_ >= 0) close(out_fd_);
+  close_stdin();
 }
 
 std::optional<std::string> ServerProcess::read_line(std::chrono::milliseconds timeout) {

@@ -1,6 +1,6 @@
 #pragma once
 // Runs the real `uwbfuse` binary as a child process for integration tests: reads its stdout line
-// by line with a deadline, signals it, and waits for its exit status.
+// by line with a deadline, optionally writes its stdin, signals it, and waits for its exit status.
 #include <sys/types.h>
 
 #include <chrono>
@@ -10,9 +10,17 @@
 
 namespace uwbfuse::test {
 
+struct ChildOptions {
+  // "NAME=value" entries added to (or replacing) the inherited environment, e.g. LD_PRELOAD.
+  std::vector<std::string> env;
+  // Give the child a pipe as its standard input (write_stdin / close_stdin); otherwise it
+  // inherits the test's.
+  bool stdin_pipe = false;
+};
+
 class ServerProcess {
  public:
-  ServerProcess(const std::string& binary, const std::vector<std::string>& args);
+  ServerProcess(const std::string& binary, const std::vector<std::string>& args, const ChildOptions& options = {});
   ~ServerProcess();  // kills the child if it is still running
   ServerProcess(const ServerProcess&) = delete;
   ServerProcess& operator=(const ServerProcess&) = delete;
@@ -25,6 +33,11 @@ class ServerProcess {
   const std::string& output() const { return seen_; }
   pid_t pid() const { return pid_; }
 
+  // Writes all of `bytes` to the child's stdin pipe; false if the child closed its end.
+  bool write_stdin(const std::string& bytes);
+  // End of input for the child.
+  void close_stdin();
+
   void signal(int sig);
   // Exit code (or 128 + signal); nullopt if it did not exit in time.
   std::optional<int> wait(std::chrono::milliseconds timeout);
@@ -32,6 +45,7 @@ class ServerProcess {
  private:
   pid_t pid_ = -1;
   int out_fd_ = -1;
+  int in_fd_ = -1;
   std::string buffer_;
   std::string seen_;
   bool exited_ = false;

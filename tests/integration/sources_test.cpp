@@ -20,26 +20,22 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "drivers/sim/paper_devices.h"
+#include "kit_streams.h"
+#include "live_probe.h"
 #include "loopback_client.h"
 #include "server_process.h"
 
 using namespace std::chrono_literals;
 using nlohmann::json;
-using uwbfuse::test::http_get;
+using uwbfuse::test::eventually;
+using uwbfuse::test::fix_count;
+using uwbfuse::test::health;
+using uwbfuse::test::source_named;
+using uwbfuse::test::TempDir;
 using uwbfuse::test::ServerProcess;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/uwbfuse-src-XXXXXX";
-    path = ::mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
 
 // CLOEXEC: the server is forked from this process and must not inherit the gateway's sockets
 // (an inherited listener would keep accepting connections while the gateway is "away").
@@ -71,10 +67,7 @@ int accept_within(int listener, std::chrono::milliseconds timeout) {
   return ::accept4(listener, nullptr, nullptr, SOCK_CLOEXEC);
 }
 
-struct Chunk {
-  double t;  // run-clock arrival of the chunk's last byte, s
-  std::string bytes;
-};
+using uwbfuse::test::Chunk;
 
 // A serial-over-IP gateway in front of the anchor: sends each chunk at its arrival time after
 // the first connection; the device keeps talking while the gateway is away (those bytes are
@@ -160,51 +153,15 @@ class Gateway {
   std::atomic<std::size_t> sent_{0};
 };
 
-json health(int port) { return json::parse(http_get(port, "/api/v1/health").body); }
-
-json source_named(const json& h, const std::string& name) {
-  for (const auto& s : h.at("sources"))
-    if (s.at("name") == name) return s;
-  FAIL("no source " << name << " in " << h.dump());
-  return {};
-}
-
-std::size_t fix_count(int port, const std::string& source) {
-  const auto r = http_get(port, "/api/v1/fixes?source=" + source + "&limit=10000");
-  REQUIRE(r.status == 200);
-  return json::parse(r.body).at("fixes").size();
-}
-
-// Polls `done` every 100 ms for at most `timeout`.
-template <class F>
-bool eventually(F&& done, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  for (;;) {
-    if (done()) return true;
-    if (std::chrono::steady_clock::now() > deadline) return false;
-    std::this_thread::sleep_for(100ms);
-  }
-}
-
 }  // namespace
 
 TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, surviving the gateway going away") {
   constexpr double kSpan = 14.0;  // s of the experiment fed in
-  uwbfuse::drivers::sim::PaperDevices devices;
-  std::vector<Chunk> uwb;
+  const uwbfuse::test::KitStreams kit = uwbfuse::test::paper_kit_streams(kSpan);
+  const std::vector<Chunk>& uwb = kit.uwb;
   std::string imu;
-  double imu_first = -1, imu_last = 0;
-  uwbfuse::drivers::sim::DeviceEvent ev;
-  while (devices.next(ev) && ev.t < kSpan) {
-    const std::string bytes(reinterpret_cast<const char*>(ev.bytes.data()), static_cast<std::size_t>(ev.size));
-    if (ev.kind == uwbfuse::drivers::sim::DeviceEvent::Kind::UwbBytes) {
-      uwb.push_back({ev.t, bytes});
-    } else if (ev.kind == uwbfuse::drivers::sim::DeviceEvent::Kind::ImuBytes) {
-      if (imu_first < 0) imu_first = ev.t;
-      imu_last = ev.t;
-      imu += bytes;
-    }
-  }
+  for (const auto& c : kit.imu) imu += c.bytes;
+  const double imu_first = kit.imu.front().t, imu_last = kit.imu.back().t;
   REQUIRE(uwb.size() > 100);
   REQUIRE(imu.size() > 10000);
   // The IMU's frames are evenly spaced, so one byte rate replays them at their own pace.
@@ -217,7 +174,7 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
   const json config = {
       {"sources",
        {{{"name", "uwb0"}, {"parser", "trek1000"}, {"transport", "tcp://127.0.0.1:" + std::to_string(gateway.port())},
-         {"min_latency_s", devices.uwb_message_latency()}},
+         {"min_latency_s", kit.uwb_message_latency_s}},
         {{"name", "imu0"}, {"parser", "sc-ahrs-100d2"}, {"transport", "file:" + imu_file.string() + "?rate=" + std::to_string(imu_rate)},
          {"tag", "T0"}}}},
       {"reconnect", {{"initial_s", 0.2}, {"max_s", 0.5}}}};

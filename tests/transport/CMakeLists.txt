@@ -15,6 +15,7 @@ add_executable(uwbfuse_transport_tests
   test_support.cpp
   transport_spec_test.cpp
   serial_pty_test.cpp
+  pty_pair.cpp
   tcp_source_test.cpp
   file_source_test.cpp
   measurement_queue_test.cpp

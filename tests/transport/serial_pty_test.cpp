@@ -21,6 +21,7 @@
 #include "drivers/transport/serial_transport.h"
 #include "server/pipeline/live_source.h"
 #include "server/pipeline/measurement_fields.h"
+#include "pty_pair.h"
 #include "test_support.h"
 
 using namespace std::chrono_literals;
@@ -30,6 +31,8 @@ using uwbfuse::pipeline::MeasurementQueue;
 using uwbfuse::pipeline::RunClock;
 using uwbfuse::pipeline::SourceConfig;
 using uwbfuse::pipeline::SourceState;
+using uwbfuse::test::point_link;
+using uwbfuse::test::Pty;
 
 namespace {
 
@@ -37,42 +40,6 @@ bool shim_loaded() {
   const char* p = std::getenv("LD_PRELOAD");
   return p && std::string(p).find("pty_shim") != std::string::npos;
 }
-
-// A pty pair; the master is the device's end.
-struct Pty {
-  int master = -1;
-  std::string slave;
-  Pty() {
-    master = ::posix_openpt(O_RDWR | O_NOCTTY);
-    REQUIRE(master >= 0);
-    REQUIRE(::grantpt(master) == 0);
-    REQUIRE(::unlockpt(master) == 0);
-    slave = ::ptsname(master);
-  }
-  ~Pty() { close(); }
-  void close() {
-    if (master >= 0) ::close(master);
-    master = -1;
-  }
-  void write_all(const std::string& bytes) {
-    uwbfuse::test::in_odd_chunks(bytes, [&](const char* p, std::size_t n) {
-      REQUIRE(::write(master, p, n) == static_cast<ssize_t>(n));
-    });
-  }
-  // What the host sent to the device, waiting up to `timeout` for `n` bytes.
-  std::string read_n(std::size_t n, std::chrono::milliseconds timeout) {
-    std::string out;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (out.size() < n && std::chrono::steady_clock::now() < deadline) {
-      pollfd p{master, POLLIN, 0};
-      if (::poll(&p, 1, 20) <= 0) continue;
-      char buf[256];
-      const ssize_t k = ::read(master, buf, sizeof buf);
-      if (k > 0) out.append(buf, static_cast<std::size_t>(k));
-    }
-    return out;
-  }
-};
 
 struct TempDir {
   fs::path path;
@@ -82,14 +49,6 @@ struct TempDir {
   }
   ~TempDir() { fs::remove_all(path); }
 };
-
-// Points `link` at `target` atomically, as udev does with /dev/serial/by-id names.
-void point_link(const fs::path& link, const std::string& target) {
-  const fs::path tmp = link.string() + ".new";
-  fs::remove(tmp);
-  fs::create_symlink(target, tmp);
-  fs::rename(tmp, link);
-}
 
 uwbfuse::drivers::transport::BackoffPolicy fast_reconnect() { return {0.05, 0.2, 2.0}; }
 

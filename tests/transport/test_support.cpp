@@ -38,6 +38,12 @@ std::vector<drivers::Measurement> reference_parse(const std::string& parser, con
   return out;
 }
 
+drivers::ParserCounters reference_counters(const std::string& parser, const std::string& bytes) {
+  auto p = drivers::make_parser(parser, {});
+  p->feed(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), [](const drivers::Measurement&) {});
+  return p->counters();
+}
+
 void in_odd_chunks(const std::string& bytes, const std::function<void(const char*, std::size_t)>& write) {
   static constexpr std::size_t kSizes[] = {7, 13, 1, 29, 64, 3};
   std::size_t at = 0, k = 0;

@@ -24,6 +24,9 @@ std::string trek1000_capture_path();
 std::vector<drivers::Measurement> reference_parse(const std::string& parser, const std::string& bytes,
                                                   const std::string& tag = "T0");
 
+// The counters of that parser after `bytes` (bad frames, ignored lines, ...).
+drivers::ParserCounters reference_counters(const std::string& parser, const std::string& bytes);
+
 // Calls `write` with consecutive pieces of `bytes` of sizes 7, 13, 1, 29, 64, 3, 7, ...
 void in_odd_chunks(const std::string& bytes, const std::function<void(const char*, std::size_t)>& write);
 
