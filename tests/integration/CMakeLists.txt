@@ -1,4 +1,4 @@
-add_executable(uwbfuse_integration_tests serve_test.cpp server_process.cpp loopback_client.cpp)
+add_executable(uwbfuse_integration_tests serve_test.cpp fix_csv.cpp server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_integration_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
 target_compile_definitions(uwbfuse_integration_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
@@ -59,11 +59,11 @@ set_tests_properties(integration.crash PROPERTIES TIMEOUT 120)
 # Issue 4's "each transport": serve --config with both devices on serial ports (pseudo-terminals
 # opened through the real libserialport; the server process gets the test-only pty shim
 # preloaded), unplugged and replugged; and the anchor's bytes on the server's stdin.
-add_executable(uwbfuse_serve_transport_tests serve_serial_test.cpp serve_stdin_test.cpp kit_streams.cpp live_probe.cpp
+add_executable(uwbfuse_serve_transport_tests serve_serial_test.cpp serve_stdin_test.cpp kit_streams.cpp live_probe.cpp fix_csv.cpp
   server_process.cpp loopback_client.cpp ../transport/pty_pair.cpp ../transport/test_support.cpp)
 target_include_directories(uwbfuse_serve_transport_tests PRIVATE ../transport)
 target_link_libraries(uwbfuse_serve_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline
-  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+  Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
 target_compile_definitions(uwbfuse_serve_transport_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
   UWBFUSE_PTY_SHIM="$<TARGET_FILE:uwbfuse_pty_shim>" UWBFUSE_DATASETS_DIR="${UWBFUSE_DATASETS_DIR}")
 add_dependencies(uwbfuse_serve_transport_tests uwbfuse uwbfuse_pty_shim)

@@ -7,10 +7,12 @@
 // carries on while the server keeps running and fixing.
 #include <fcntl.h>
 #include <signal.h>
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <condition_variable>
@@ -19,9 +21,11 @@
 #include <mutex>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
+#include "fix_csv.h"
 #include "kit_streams.h"
 #include "live_probe.h"
 #include "pty_pair.h"
@@ -58,7 +62,9 @@ class SerialKit {
     ports_[kImu].link = dir / "ttyAHRS";
     for (auto& p : ports_) plug(p);
   }
-  ~SerialKit() {
+  ~SerialKit() { stop(); }
+  // Both devices fall silent (their ports stay open).
+  void stop() {
     {
       std::lock_guard lock(mu_);
       quit_ = true;
@@ -157,6 +163,21 @@ class SerialKit {
   bool quit_ = false;
 };
 
+// The fixes of run 1 in the database, in the order they were made.
+std::vector<uwbfuse::test::FixRow> stored_fixes(const fs::path& db) {
+  sqlite3* h = nullptr;
+  REQUIRE(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  REQUIRE(sqlite3_prepare_v2(h, "SELECT source, t, x, y FROM fixes WHERE run = 1 ORDER BY id", -1, &st, nullptr) == SQLITE_OK);
+  std::vector<uwbfuse::test::FixRow> out;
+  while (sqlite3_step(st) == SQLITE_ROW)
+    out.push_back({reinterpret_cast<const char*>(sqlite3_column_text(st, 0)), std::llround(sqlite3_column_double(st, 1) * 1e6),
+                   sqlite3_column_double(st, 2), sqlite3_column_double(st, 3)});
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return out;
+}
+
 std::string shim_path() { return UWBFUSE_PTY_SHIM; }
 
 // The commands the unit's manual gives, spelled out here rather than taken from the driver:
@@ -247,7 +268,11 @@ TEST_CASE("serve --config: a TREK1000 and an SC-AHRS-100D2 on serial ports, each
   devices.send(kUwb);
   devices.send(kImu);
   devices.start(kit.uwb, kit.imu);
-  CHECK(eventually([&] { return fix_count(port, "uwb") >= 10 && fix_count(port, "fused") >= 10; }, 10s));
+  {
+    const bool fixing = eventually([&] { return fix_count(port, "uwb") >= 10 && fix_count(port, "fused") >= 10; }, 10s);
+    INFO(health(port).dump(2));  // the pipeline's counters say where measurements went
+    CHECK(fixing);
+  }
   CHECK(eventually([&] {
     const json h = health(port);
     return source_named(h, "uwb0").at("messages_per_s").get<double>() > 1 &&
@@ -336,4 +361,34 @@ TEST_CASE("serve --config: a TREK1000 and an SC-AHRS-100D2 on serial ports, each
   CHECK(out.find(uwb_line + "running") != std::string::npos);
   CHECK(out.find(uwb_line + "disconnected - ") != std::string::npos);
   CHECK(out.find(uwb_line + "backing-off - no serial device at " + devices.link(kUwb)) != std::string::npos);
+
+  // Every raw measurement was stored: the run exported as a recording and replayed offline gives
+  // its fixes again, exactly, unplugs and corrupt bytes included.
+  const fs::path recording = dir.path / "run1.jsonl", replayed = dir.path / "replayed.csv";
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"export-recording", "--db", (dir.path / "serial.db").string(), "--run", "1", "--out",
+                                 recording.string()},
+        std::vector<std::string>{"replay", "--in", recording.string(), "--out", replayed.string()}}) {
+    ServerProcess tool(UWBFUSE_BIN, args);
+    const auto tool_code = tool.wait(60s);
+    INFO(args[0] << ": " << tool.output());
+    REQUIRE(tool_code);
+    REQUIRE(*tool_code == 0);
+  }
+  auto by_time = [](std::vector<uwbfuse::test::FixRow> rows) {
+    std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.source, a.t_us) < std::tie(b.source, b.t_us);
+    });
+    return rows;
+  };
+  // The stored fixes, the last range epoch's included (it closes when the sources stop).
+  const auto served = by_time(stored_fixes(dir.path / "serial.db"));
+  const auto again = by_time(uwbfuse::test::fix_rows(uwbfuse::test::parse_csv(uwbfuse::test::slurp(replayed))));
+  REQUIRE(served.size() > 50);
+  REQUIRE(again.size() == served.size());
+  std::size_t same = 0;
+  for (std::size_t k = 0; k < served.size(); ++k)
+    same += again[k].source == served[k].source && again[k].t_us == served[k].t_us &&
+            std::abs(again[k].x - served[k].x) < 1e-9 && std::abs(again[k].y - served[k].y) < 1e-9;
+  CHECK(same == served.size());
 }

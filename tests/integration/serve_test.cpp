@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "fix_csv.h"
 #include "loopback_client.h"
 #include "server_process.h"
 
@@ -20,6 +21,9 @@ using namespace std::chrono_literals;
 using nlohmann::json;
 using uwbfuse::test::http_get;
 using uwbfuse::test::ServerProcess;
+using uwbfuse::test::fixes_by_key;
+using uwbfuse::test::parse_csv;
+using uwbfuse::test::slurp;
 using uwbfuse::test::WsClient;
 
 namespace {
@@ -35,66 +39,12 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-// A minimal RFC 4180 reader (quoted fields, doubled quotes, CRLF or LF) independent of the
-// server's writer.
-std::vector<std::vector<std::string>> parse_csv(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::vector<std::string> row;
-  std::string field;
-  bool quoted = false, any = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') field += '"', ++i;
-      else if (c == '"') quoted = false;
-      else field += c;
-    } else if (c == '"') {
-      quoted = true;
-      any = true;
-    } else if (c == ',') {
-      row.push_back(field), field.clear();
-      any = true;
-    } else if (c == '\n' || c == '\r') {
-      if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
-      if (any || !field.empty()) row.push_back(field);
-      if (!row.empty()) rows.push_back(row);
-      row.clear(), field.clear(), any = false;
-    } else {
-      field += c;
-      any = true;
-    }
-  }
-  if (any || !field.empty()) row.push_back(field), rows.push_back(row);
-  return rows;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 int run_tool(const std::vector<std::string>& args) {
   ServerProcess p(UWBFUSE_BIN, args);
   auto code = p.wait(60s);
   INFO(p.output());
   REQUIRE(code.has_value());
   return *code;
-}
-
-// (source, t in microseconds) -> (x, y) of each fix in a CSV with a header row.
-std::map<std::pair<std::string, long long>, std::pair<double, double>> fixes_by_key(
-    const std::vector<std::vector<std::string>>& rows) {
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < rows.at(0).size(); ++i) col[rows[0][i]] = i;
-  std::map<std::pair<std::string, long long>, std::pair<double, double>> out;
-  for (std::size_t r = 1; r < rows.size(); ++r) {
-    const auto& row = rows[r];
-    const long long t_us = std::llround(std::stod(row.at(col.at("t"))) * 1e6);
-    out[{row.at(col.at("source")), t_us}] = {std::stod(row.at(col.at("x"))), std::stod(row.at(col.at("y")))};
-  }
-  return out;
 }
 
 long long sqlite_count(const fs::path& db, const std::string& sql) {
