@@ -1,7 +1,7 @@
-// The real `uwbfuse serve --config FILE` with the TREK1000 anchor's bytes on its standard input
-// (as from `socat /dev/ttyACM0,raw - | uwbfuse serve ...`): the published capture, then the
-// simulated kit's lines at their arrival times, while the SC-AHRS-100D2's frames come from a
-// paced file. Fixes appear over REST and the WebSocket; closing stdin finishes that source and
+// The real `uwbfuse serve --config FILE --uwb trek1000@stdin` with the TREK1000 anchor's bytes on
+// its standard input (as from `socat /dev/ttyACM0,raw - | uwbfuse serve ...`): the published
+// capture, then the simulated kit's lines at their arrival times, while the SC-AHRS-100D2's
+// frames come from a paced file named in the configuration file. Fixes appear over REST and the WebSocket; closing stdin finishes that source and
 // nothing else: the server keeps serving and the IMU keeps running.
 #include <signal.h>
 
@@ -29,7 +29,7 @@ using uwbfuse::test::source_named;
 using uwbfuse::test::TempDir;
 namespace fs = std::filesystem;
 
-TEST_CASE("serve --config: a TREK1000 on stdin and an SC-AHRS-100D2 from a file; closing stdin ends only that source", "[stdin]") {
+TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only that source", "[stdin]") {
   const auto capture = uwbfuse::test::trek1000_capture();
   if (!capture) {
     WARN("skipped: no TREK1000 capture at " << uwbfuse::test::trek1000_capture_path());
@@ -55,15 +55,15 @@ TEST_CASE("serve --config: a TREK1000 on stdin and an SC-AHRS-100D2 from a file;
   std::ofstream(imu_file, std::ios::binary) << imu;
   const json config = {
       {"sources",
-       {{{"name", "uwb0"}, {"parser", "trek1000"}, {"transport", "stdin"}, {"min_latency_s", kit.uwb_message_latency_s}},
-        {{"name", "imu0"}, {"parser", "sc-ahrs-100d2"}, {"transport", "file:" + imu_file.string() + "?rate=" + std::to_string(imu_rate)},
+       {{{"name", "imu0"}, {"parser", "sc-ahrs-100d2"}, {"transport", "file:" + imu_file.string() + "?rate=" + std::to_string(imu_rate)},
          {"tag", "T0"}}}}};
   const fs::path config_file = dir.path / "uwbfuse.json";
   std::ofstream(config_file) << config.dump(2);
 
   uwbfuse::test::ChildOptions child;
   child.stdin_pipe = true;
-  ServerProcess server(UWBFUSE_BIN, {"serve", "--config", config_file.string(), "--listen", "127.0.0.1:0", "--db",
+  // The anchor on the command line, next to the configuration file's IMU: named uwb0.
+  ServerProcess server(UWBFUSE_BIN, {"serve", "--config", config_file.string(), "--uwb", "trek1000@stdin", "--listen", "127.0.0.1:0", "--db",
                                      (dir.path / "stdin.db").string()},
                        child);
   const auto listening = server.wait_for("listening on", 20s);

@@ -223,3 +223,60 @@ TEST_CASE("permission denied on a serial device says which group to join and how
   REQUIRE(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 0);  // 1: wrong message, 2: opened anyway, 3: could not drop root
 }
+
+TEST_CASE("a DWM1001 on a serial port: a silent tag is put into lec mode, a talking one is left alone", "[pty]") {
+  if (!shim_loaded()) {
+    WARN("skipped: run through CTest (transport.serial_pty), which preloads the pty shim");
+    return;
+  }
+  // One lec report as the PANS shell prints it: three anchors with positions and distances (m),
+  // then the tag's own solution.
+  const std::string lec = "DIST,3,AN0,1A2B,0.00,0.00,0.30,1.23,AN1,3C4D,1.20,0.00,0.30,0.98,AN2,5E6F,0.00,1.20,0.30,1.07,"
+                          "POS,0.70,0.60,0.30,87\r\n";
+  TempDir dir;
+  const fs::path link = dir.path / "ttyDWM";
+  SourceConfig cfg;
+  cfg.name = "uwb0";
+  cfg.parser = "dwm1001";
+  cfg.tag = "T2";
+  cfg.transport = "serial:" + link.string() + "?baud=115200";
+
+  SECTION("silent: after listening first, two carriage returns open the shell, then lec starts it") {
+    Pty pty;
+    point_link(link, pty.slave);
+    MeasurementQueue queue(1024, 1);
+    RunClock clock;
+    LiveSource source(cfg, 0, queue, clock, fast_reconnect());
+    source.start();
+    REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Running; }, 5s));
+    const auto running = std::chrono::steady_clock::now();
+    const std::string enter = pty.read_n(2, 5s);
+    const double listened = std::chrono::duration<double>(std::chrono::steady_clock::now() - running).count();
+    CHECK(enter == "\r\r");
+    CHECK(listened >= 1.0);  // it first listened for a tag already printing
+    const std::string start = pty.read_n(4, 5s);
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - running).count() - listened;
+    CHECK(start == "lec\r");
+    CHECK(waited >= 0.9);  // the shell takes about a second to come up
+    pty.write_all(lec);
+    const auto got = uwbfuse::test::pop_n(queue, 4, 5s);  // three anchor positions, one range report
+    REQUIRE(got.size() == 4);
+    const auto* r = std::get_if<uwbfuse::drivers::RangeReport>(&got[3]);
+    REQUIRE(r);
+    CHECK(r->tag == "T2");
+    CHECK(r->n == 3);
+    CHECK(source.status().write_errors == 0);
+  }
+  SECTION("already printing: nothing is sent (lec is a toggle)") {
+    Pty pty;
+    point_link(link, pty.slave);
+    MeasurementQueue queue(1024, 1);
+    RunClock clock;
+    LiveSource source(cfg, 0, queue, clock, fast_reconnect());
+    source.start();
+    REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Running; }, 5s));
+    pty.write_all(lec);
+    CHECK(uwbfuse::test::pop_n(queue, 4, 5s).size() == 4);
+    CHECK(pty.read_n(1, 3s).empty());  // past the listening time: still nothing
+  }
+}
