@@ -240,15 +240,16 @@ TEST_CASE("a DWM1001 on a serial port: a silent tag is put into lec mode, a talk
   cfg.parser = "dwm1001";
   cfg.tag = "T2";
   cfg.transport = "serial:" + link.string() + "?baud=115200";
+  // Run again for each section (Catch's way): a fresh tag, port and source.
+  Pty pty;
+  point_link(link, pty.slave);
+  MeasurementQueue queue(1024, 1);
+  RunClock clock;
+  LiveSource source(cfg, 0, queue, clock, fast_reconnect());
+  source.start();
+  REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Running; }, 5s));
 
   SECTION("silent: after listening first, two carriage returns open the shell, then lec starts it") {
-    Pty pty;
-    point_link(link, pty.slave);
-    MeasurementQueue queue(1024, 1);
-    RunClock clock;
-    LiveSource source(cfg, 0, queue, clock, fast_reconnect());
-    source.start();
-    REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Running; }, 5s));
     const auto running = std::chrono::steady_clock::now();
     const std::string enter = pty.read_n(2, 5s);
     const double listened = std::chrono::duration<double>(std::chrono::steady_clock::now() - running).count();
@@ -268,13 +269,6 @@ TEST_CASE("a DWM1001 on a serial port: a silent tag is put into lec mode, a talk
     CHECK(source.status().write_errors == 0);
   }
   SECTION("already printing: nothing is sent (lec is a toggle)") {
-    Pty pty;
-    point_link(link, pty.slave);
-    MeasurementQueue queue(1024, 1);
-    RunClock clock;
-    LiveSource source(cfg, 0, queue, clock, fast_reconnect());
-    source.start();
-    REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Running; }, 5s));
     pty.write_all(lec);
     CHECK(uwbfuse::test::pop_n(queue, 4, 5s).size() == 4);
     CHECK(pty.read_n(1, 3s).empty());  // past the listening time: still nothing

@@ -1,6 +1,7 @@
 // A source over TCP (the ser2net / serial-over-IP case): a loopback listener serves the real
 // TREK1000 capture, drops the connection halfway, stops listening, comes back on the same port;
-// the source reports the loss, backs off, reconnects and delivers every range.
+// the source reports the loss, backs off, reconnects and delivers every range. An SC-AHRS-100D2
+// behind a gateway is configured over the connection.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -8,8 +9,11 @@
 
 #include <atomic>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <thread>
 
+#include "drivers/parsers/sc_ahrs_frame.h"
+#include "drivers/sim/sc_ahrs_encoder.h"
 #include "drivers/transport/tcp_transport.h"
 #include "drivers/transport/transport_spec.h"
 #include "server/pipeline/live_source.h"
@@ -173,5 +177,52 @@ TEST_CASE("a TCP connection that goes quiet is reported silent, dropped and reco
   source.stop();
   ::close(conn);
   ::close(quiet);
+  ::close(listener);
+}
+
+TEST_CASE("an SC-AHRS-100D2 behind a TCP gateway gets set-rate and start over the connection, frames decode", "[tcp]") {
+  const int listener = listen_on(0);
+  MeasurementQueue queue(1024, 1);
+  RunClock clock;
+  SourceConfig cfg;
+  cfg.name = "imu0";
+  cfg.parser = "sc-ahrs-100d2";
+  cfg.tag = "T1";
+  cfg.rate_hz = 200;
+  cfg.transport = "tcp://127.0.0.1:" + std::to_string(port_of(listener));
+  LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
+  source.start();
+  const int conn = ::accept(listener, nullptr, nullptr);
+  REQUIRE(conn >= 0);
+  timeval tv{5, 0};
+  ::setsockopt(conn, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  // As the manual spells them: set-rate A5 5A 05 A8 C8 <05+A8+C8 = 0x175 -> 75> AA, start A5 5A 04 01 05 AA.
+  std::string sent;
+  char buf[64];
+  for (ssize_t n; sent.size() < 13 && (n = ::recv(conn, buf, sizeof buf, 0)) > 0;) sent.append(buf, static_cast<std::size_t>(n));
+  CHECK(sent == std::string("\xA5\x5A\x05\xA8\xC8\x75\xAA\xA5\x5A\x04\x01\x05\xAA", 13));
+
+  std::string frames;
+  constexpr int kFrames = 30;
+  for (int k = 0; k < kFrames; ++k) {
+    uwbfuse::drivers::sim::ScAhrsSample s;
+    s.acc = {0.0, 0.05 * k, 9.80665};
+    s.millis = 5000u + 5u * static_cast<unsigned>(k);
+    const auto f = uwbfuse::drivers::sim::encode_sc_ahrs_frame(s);
+    frames.append(reinterpret_cast<const char*>(f.data()), f.size());
+  }
+  send_in_odd_chunks(conn, frames);
+  const auto got = uwbfuse::test::pop_n(queue, kFrames, 5s);
+  REQUIRE(got.size() == kFrames);
+  for (int k = 0; k < kFrames; ++k) {
+    const auto* imu = std::get_if<uwbfuse::drivers::ImuReport>(&got[static_cast<std::size_t>(k)]);
+    REQUIRE(imu);
+    CHECK(imu->tag == "T1");
+    CHECK(std::abs(imu->acc.y() - 0.05 * k) <= 0.5 * uwbfuse::drivers::sc_ahrs::kAccelMs2PerLsb + 1e-12);
+  }
+  CHECK(source.status().write_errors == 0);
+  CHECK(source.status().parser_counters.bad_frames == 0);
+  source.stop();
+  ::close(conn);
   ::close(listener);
 }
