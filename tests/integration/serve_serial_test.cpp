@@ -4,7 +4,8 @@
 // process. The anchor first sends the published TREK1000 capture, then both devices play the
 // simulated kit's bytes at their arrival times. A corrupt line and a corrupt frame are counted;
 // the anchor is unplugged and replugged, then the IMU: each source reports it, retries and
-// carries on while the server keeps running and fixing.
+// carries on while the server keeps running and fixing. Afterwards the run's stored fixes equal
+// the offline replay of its exported recording.
 #include <fcntl.h>
 #include <signal.h>
 #include <sqlite3.h>
