@@ -24,8 +24,8 @@ nlohmann::json source_named(const nlohmann::json& h, const std::string& name) {
   return {};
 }
 
-std::size_t fix_count(int port, const std::string& source) {
-  const auto r = http_get(port, "/api/v1/fixes?source=" + source + "&limit=10000");
+std::size_t fix_count(int port, const std::string& source, const std::string& tag) {
+  const auto r = http_get(port, "/api/v1/fixes?source=" + source + (tag.empty() ? "" : "&tag=" + tag) + "&limit=10000");
   REQUIRE(r.status == 200);
   return nlohmann::json::parse(r.body).at("fixes").size();
 }

@@ -23,8 +23,8 @@ struct TempDir {
 nlohmann::json health(int port);
 // The entry of source `name` in a health document (fails the test if there is none).
 nlohmann::json source_named(const nlohmann::json& health, const std::string& name);
-// Fixes stored for `source` ("uwb", "fused", ...), up to 10000.
-std::size_t fix_count(int port, const std::string& source);
+// Fixes stored for `source` ("uwb", "fused", ...), of one tag or (empty) all, up to 10000.
+std::size_t fix_count(int port, const std::string& source, const std::string& tag = {});
 
 // Polls `done` every 100 ms for at most `timeout`.
 template <class F>

@@ -1,7 +1,8 @@
 // The real `uwbfuse serve --config FILE --uwb trek1000@stdin` with the TREK1000 anchor's bytes on
 // its standard input (as from `socat /dev/ttyACM0,raw - | uwbfuse serve ...`): the published
 // capture, then the simulated kit's lines at their arrival times, while the SC-AHRS-100D2's
-// frames come from a paced file named in the configuration file. Fixes appear over REST and the WebSocket; closing stdin finishes that source and
+// frames come from a paced file named in the configuration file, and a second tag's anchor
+// lines (T1) from another: three sources and two tags at once. Fixes appear over REST and the WebSocket; closing stdin finishes that source and
 // nothing else: the server keeps serving and the IMU keeps running.
 #include <signal.h>
 
@@ -29,7 +30,7 @@ using uwbfuse::test::source_named;
 using uwbfuse::test::TempDir;
 namespace fs = std::filesystem;
 
-TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only that source", "[stdin]") {
+TEST_CASE("serve --config FILE --uwb trek1000@stdin, two tags, three sources: closing stdin ends only that source", "[stdin]") {
   const auto capture = uwbfuse::test::trek1000_capture();
   if (!capture) {
     WARN("skipped: no TREK1000 capture at " << uwbfuse::test::trek1000_capture_path());
@@ -50,13 +51,24 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only tha
   REQUIRE(imu.size() > 10000);
   const double imu_rate = static_cast<double>(imu.size()) / (kit.imu.back().t - kit.imu.front().t + 0.01);
 
+  // Tag T1's ranges, from the same kit with the TREK1000 tag numbered 1, at their byte rate.
+  uwbfuse::drivers::sim::PaperDevicesConfig t1_config;
+  t1_config.tag_number = 1;
+  const auto t1_chunks = uwbfuse::test::paper_kit_streams(30.0, t1_config).uwb;
+  std::string t1;
+  for (const auto& c : t1_chunks) t1 += c.bytes;
+  const double t1_rate = static_cast<double>(t1.size()) / (t1_chunks.back().t - t1_chunks.front().t + 0.01);
+
   TempDir dir("uwbfuse-stdin");
-  const fs::path imu_file = dir.path / "sc-ahrs.bin";
+  const fs::path imu_file = dir.path / "sc-ahrs.bin", t1_file = dir.path / "trek1000-t1.txt";
   std::ofstream(imu_file, std::ios::binary) << imu;
+  std::ofstream(t1_file, std::ios::binary) << t1;
   const json config = {
+      {"tags", {{{"id", "T0"}}, {{"id", "T1"}}}},
       {"sources",
        {{{"name", "imu0"}, {"parser", "sc-ahrs-100d2"}, {"transport", "file:" + imu_file.string() + "?rate=" + std::to_string(imu_rate)},
-         {"tag", "T0"}}}}};
+         {"tag", "T0"}},
+        {{"name", "uwb-t1"}, {"parser", "trek1000"}, {"transport", "file:" + t1_file.string() + "?rate=" + std::to_string(t1_rate)}}}}};
   const fs::path config_file = dir.path / "uwbfuse.json";
   std::ofstream(config_file) << config.dump(2);
 
@@ -71,7 +83,7 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only tha
   REQUIRE(listening);
   const int port = uwbfuse::test::port_from_listening_line(*listening);
   // Open before any fix exists, so every message is a new fix (no snapshot of older ones).
-  uwbfuse::test::WsClient ws(port, "/api/v1/stream?sources=uwb");
+  uwbfuse::test::WsClient ws(port, "/api/v1/stream?tags=T0&sources=uwb");
 
   // The capture through the pipe: every message of it, no error.
   REQUIRE(server.write_stdin(*capture));
@@ -115,7 +127,9 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only tha
     CHECK(fix.at("t").get<double>() >= last_t);  // the capture's came in one burst: one time
     last_t = fix.at("t").get<double>();
   }
-  CHECK(eventually([&] { return fix_count(port, "uwb") >= 10; }, 5s));
+  CHECK(eventually([&] { return fix_count(port, "uwb", "T0") >= 10; }, 5s));
+  CHECK(fix_count(port, "uwb", "T1") >= 10);  // the other tag, from the other file, meanwhile
+  CHECK(fix_count(port, "fused", "T0") >= 10);
   CHECK(eventually([&] { return source_named(health(port), "uwb0").at("bytes") == capture->size() + sent; }, 5s));
   {
     const json h = health(port);
@@ -134,7 +148,7 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only tha
   const auto imu_messages = source_named(health(port), "imu0").at("messages").get<std::uint64_t>();
   CHECK(eventually([&] {
     const json h = health(port);
-    return source_named(h, "imu0").at("state") == "running" &&
+    return source_named(h, "imu0").at("state") == "running" && source_named(h, "uwb-t1").at("state") == "running" &&
            source_named(h, "imu0").at("messages").get<std::uint64_t>() >= imu_messages + 50;
   }, 5s));
   {
@@ -143,8 +157,6 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin: closing stdin ends only tha
     CHECK(u.at("last_error") == "end of stdin");
     CHECK(u.at("disconnects") == 0);  // an end, not a lost connection
   }
-  const std::size_t uwb_fixes = fix_count(port, "uwb");
-  CHECK(uwb_fixes >= 10);
 
   server.signal(SIGTERM);
   const auto code = server.wait(15s);
