@@ -21,6 +21,7 @@
 #include "drivers/transport/serial_transport.h"
 #include "server/pipeline/live_source.h"
 #include "server/pipeline/measurement_fields.h"
+#include "pty_pair.h"
 #include "test_support.h"
 
 using namespace std::chrono_literals;
@@ -30,6 +31,8 @@ using uwbfuse::pipeline::MeasurementQueue;
 using uwbfuse::pipeline::RunClock;
 using uwbfuse::pipeline::SourceConfig;
 using uwbfuse::pipeline::SourceState;
+using uwbfuse::test::point_link;
+using uwbfuse::test::Pty;
 
 namespace {
 
@@ -37,42 +40,6 @@ bool shim_loaded() {
   const char* p = std::getenv("LD_PRELOAD");
   return p && std::string(p).find("pty_shim") != std::string::npos;
 }
-
-// A pty pair; the master is the device's end.
-struct Pty {
-  int master = -1;
-  std::string slave;
-  Pty() {
-    master = ::posix_openpt(O_RDWR | O_NOCTTY);
-    REQUIRE(master >= 0);
-    REQUIRE(::grantpt(master) == 0);
-    REQUIRE(::unlockpt(master) == 0);
-    slave = ::ptsname(master);
-  }
-  ~Pty() { close(); }
-  void close() {
-    if (master >= 0) ::close(master);
-    master = -1;
-  }
-  void write_all(const std::string& bytes) {
-    uwbfuse::test::in_odd_chunks(bytes, [&](const char* p, std::size_t n) {
-      REQUIRE(::write(master, p, n) == static_cast<ssize_t>(n));
-    });
-  }
-  // What the host sent to the device, waiting up to `timeout` for `n` bytes.
-  std::string read_n(std::size_t n, std::chrono::milliseconds timeout) {
-    std::string out;
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (out.size() < n && std::chrono::steady_clock::now() < deadline) {
-      pollfd p{master, POLLIN, 0};
-      if (::poll(&p, 1, 20) <= 0) continue;
-      char buf[256];
-      const ssize_t k = ::read(master, buf, sizeof buf);
-      if (k > 0) out.append(buf, static_cast<std::size_t>(k));
-    }
-    return out;
-  }
-};
 
 struct TempDir {
   fs::path path;
@@ -82,14 +49,6 @@ struct TempDir {
   }
   ~TempDir() { fs::remove_all(path); }
 };
-
-// Points `link` at `target` atomically, as udev does with /dev/serial/by-id names.
-void point_link(const fs::path& link, const std::string& target) {
-  const fs::path tmp = link.string() + ".new";
-  fs::remove(tmp);
-  fs::create_symlink(target, tmp);
-  fs::rename(tmp, link);
-}
 
 uwbfuse::drivers::transport::BackoffPolicy fast_reconnect() { return {0.05, 0.2, 2.0}; }
 
@@ -263,4 +222,55 @@ TEST_CASE("permission denied on a serial device says which group to join and how
   REQUIRE(::waitpid(child, &status, 0) == child);
   REQUIRE(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 0);  // 1: wrong message, 2: opened anyway, 3: could not drop root
+}
+
+TEST_CASE("a DWM1001 on a serial port: a silent tag is put into lec mode, a talking one is left alone", "[pty]") {
+  if (!shim_loaded()) {
+    WARN("skipped: run through CTest (transport.serial_pty), which preloads the pty shim");
+    return;
+  }
+  // One lec report as the PANS shell prints it: three anchors with positions and distances (m),
+  // then the tag's own solution.
+  const std::string lec = "DIST,3,AN0,1A2B,0.00,0.00,0.30,1.23,AN1,3C4D,1.20,0.00,0.30,0.98,AN2,5E6F,0.00,1.20,0.30,1.07,"
+                          "POS,0.70,0.60,0.30,87\r\n";
+  TempDir dir;
+  const fs::path link = dir.path / "ttyDWM";
+  SourceConfig cfg;
+  cfg.name = "uwb0";
+  cfg.parser = "dwm1001";
+  cfg.tag = "T2";
+  cfg.transport = "serial:" + link.string() + "?baud=115200";
+  // Run again for each section (Catch's way): a fresh tag, port and source.
+  Pty pty;
+  point_link(link, pty.slave);
+  MeasurementQueue queue(1024, 1);
+  RunClock clock;
+  LiveSource source(cfg, 0, queue, clock, fast_reconnect());
+  source.start();
+  REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Running; }, 5s));
+
+  SECTION("silent: after listening first, two carriage returns open the shell, then lec starts it") {
+    const auto running = std::chrono::steady_clock::now();
+    const std::string enter = pty.read_n(2, 5s);
+    const double listened = std::chrono::duration<double>(std::chrono::steady_clock::now() - running).count();
+    CHECK(enter == "\r\r");
+    CHECK(listened >= 1.0);  // it first listened for a tag already printing
+    const std::string start = pty.read_n(4, 5s);
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - running).count() - listened;
+    CHECK(start == "lec\r");
+    CHECK(waited >= 0.9);  // the shell takes about a second to come up
+    pty.write_all(lec);
+    const auto got = uwbfuse::test::pop_n(queue, 4, 5s);  // three anchor positions, one range report
+    REQUIRE(got.size() == 4);
+    const auto* r = std::get_if<uwbfuse::drivers::RangeReport>(&got[3]);
+    REQUIRE(r);
+    CHECK(r->tag == "T2");
+    CHECK(r->n == 3);
+    CHECK(source.status().write_errors == 0);
+  }
+  SECTION("already printing: nothing is sent (lec is a toggle)") {
+    pty.write_all(lec);
+    CHECK(uwbfuse::test::pop_n(queue, 4, 5s).size() == 4);
+    CHECK(pty.read_n(1, 3s).empty());  // past the listening time: still nothing
+  }
 }
