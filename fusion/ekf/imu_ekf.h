@@ -9,6 +9,7 @@
 // function that meets a UWB *fix* takes g, the fix's shift per metre of c
 // (fix_offset_sensitivity in range_offset.h), since a fix of offset ranges sits at p + g c.
 #include "fusion/ekf/imu_noise.h"
+#include "fusion/ekf/lever_arm.h"
 #include "fusion/ekf/range_offset.h"
 #include "fusion/ekf/state.h"
 #include "fusion/ekf/update/kalman_update.h"
@@ -19,6 +20,9 @@ struct ImuEkfConfig {
   ImuNoiseDensities noise = paper_imu_noise();
   double noise_inflation = 1.5;   // multiplies the densities: covers scale/misalignment residuals
   double gravity = 9.80665;       // m/s^2
+  // m: the UWB antenna's position in the IMU's body frame (lever_arm.h). Every UWB input (fix,
+  // range, tag height) is of the antenna; the state's p is the IMU's.
+  Vec3 lever_arm = Vec3::Zero();
   double max_dt = 0.1;            // s: a longer IMU gap is bridged in steps of at most this
   // Initial standard deviations.
   double init_sigma_velocity = 0.02;      // m/s (initialised while static)
@@ -54,8 +58,9 @@ class ImuEkf {
  public:
   ImuEkf() = default;
 
-  // p, p_cov: a UWB position (fix or filtered fixes) of offset ranges, so the true position is
-  // p - g c: the prior correlates p with c through g (zero g: p taken as is).
+  // p, p_cov: a UWB position of the antenna (fix or filtered fixes) of offset ranges, so the
+  // IMU is at p - g c - R l: the prior correlates p with c through g and with the attitude
+  // through the lever arm (both zero: p taken as is).
   void initialise(double t, const Vec3& p, const Mat3& p_cov, const Quat& q, const Vec3& gyro_bias,
                   const ImuEkfConfig& config, const Vec3& g = Vec3::Zero());
   bool initialised() const { return initialised_; }
@@ -80,14 +85,19 @@ class ImuEkf {
   // epoch was rejected but all its ranges except one passed their gate.
   void count_epoch(bool accepted, bool outvoted, const Vec3& fix, const Mat3& fix_cov,
                    const Vec3& g = Vec3::Zero());
-  // Believe UWB: position to the fix less the offset's share (fix - g c), velocity uncertainty
-  // reopened, their correlations cut (except p's with c, which the fix implies).
+  // Believe UWB: position to the fix less the offset's share and the lever arm (fix - g c - R l),
+  // velocity uncertainty reopened, their correlations cut (except p's with c and the attitude,
+  // which the fix implies).
   void reset_position(const Vec3& fix, const Mat3& fix_cov, const Vec3& g = Vec3::Zero());
   void update_height(double h);
   // Zero-velocity (+ zero-rate if gyro_quiet) update. With `gated`, v = 0 must pass the NIS test.
   UpdateResult update_static(const Vec3& mean_gyro, bool gyro_quiet, bool gated);
 
   const State& state() const { return s_; }
+  // Where the UWB antenna is (m) and its covariance (m^2): what a fused fix reports.
+  Vec3 antenna_position() const { return ekf::antenna_position(s_.x, cfg_.lever_arm); }
+  Mat3 antenna_covariance() const { return ekf::antenna_covariance(s_, cfg_.lever_arm); }
+  const Vec3& lever_arm() const { return cfg_.lever_arm; }
   State& mutable_state() { return s_; }
   int consecutive_rejections() const { return rejections_; }
   int resets() const { return resets_; }
@@ -115,6 +125,9 @@ class ImuEkf {
   int rejections_ = 0;  // consecutive rejected epochs
   int unexplained_ = 0;  // of those, the ones not outvoted
   int resets_ = 0;
+  // p's dependence on the error state when it is set from a UWB position (initialise, reset):
+  // p = fix - R l - g c makes dp = R[l]x dth - g dc. Zero columns elsewhere.
+  Eigen::Matrix<double, 3, kErr> position_from_fix_jacobian(const Vec3& g) const;
   bool track_transition_ = false;
   TransitionMatrix transition_ = TransitionMatrix::Identity();
   long gated_ranges_ = 0;

@@ -216,7 +216,7 @@ struct TagEngine::Impl {
         } else if (ekf_cfg.estimate_range_offset) {
           const double w = ekf_cfg.range_sigma / cfg.range_sigma;
           const ekf::FixModel model = ekf::predict_fix_xy(
-              std::span<const Vec3>(pr.anchor.data(), pr.n), f.state().x.p, f.state().x.c);
+              std::span<const Vec3>(pr.anchor.data(), pr.n), f.antenna_position(), f.state().x.c);
           r = f.update_fix_xy(sol.p, sol.cov * (w * w), model);
         } else {
           r = f.update_position_xy(sol.p, sol.cov);
@@ -303,6 +303,7 @@ const EngineCounters& TagEngine::counters() const { return impl_->counters; }
 
 void TagEngine::set_node_sink(smoother::NodeSink* sink) {
   impl_->node_sink = sink;
+  if (sink) sink->set_lever_arm(impl_->ekf_cfg.lever_arm);
   for (ekf::ImuEkf& f : impl_->bank) f.track_transition(sink != nullptr);
 }
 
@@ -427,10 +428,12 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   if (imu_active && m.ekf_init) {
     m.update_bank(e, pr, epoch_sol);
     imu_updated = true;
-    const ekf::State& s = m.bank[m.best].state();
-    const Mat3 cov = s.P.block<3, 3>(ekf::kP, ekf::kP);
+    // The fix is the antenna's (the point the UWB-only fixes and the reference points are of);
+    // its velocity the IMU's.
+    const ekf::ImuEkf& f = m.bank[m.best];
+    const Mat3 cov = f.antenna_covariance();
     if ((imu_fix = m.ekf_latch.check(cov, m.cfg.output_sigma)))
-      out.push(m.make_fix(e.t, FixSource::Fused, s.x.p, cov, s.x.v));
+      out.push(m.make_fix(e.t, FixSource::Fused, f.antenna_position(), cov, f.state().x.v));
   } else if (tight_range_only && m.ro.initialised()) {
     if (m.ro_latch.check(m.ro.position_cov(), m.cfg.output_sigma))
       out.push(m.make_fix(e.t, FixSource::Fused, m.ro.position(), m.ro.position_cov(), m.ro.velocity()));

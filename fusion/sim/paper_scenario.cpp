@@ -98,9 +98,16 @@ struct PaperScenario::Impl {
     return cfg.device_quantization ? round_to(t, 1e-3) : t;
   }
 
+  Mat3 imu_attitude(const Pose& pose) const { return rot_zyx(0.0, 0.0, pose.yaw) * R_vb; }
+  // Where the tag's antenna is: the IMU's path plus the rotated lever arm.
+  Vec3 antenna(double t) const {
+    const Pose pose = traj.at(t);
+    return pose.p + imu_attitude(pose) * cfg.lever_arm;
+  }
+
   void make_imu(double t, ImuSample& s) {
     const Pose pose = traj.at(t);
-    const Mat3 R_wb = rot_zyx(0.0, 0.0, pose.yaw) * R_vb;
+    const Mat3 R_wb = imu_attitude(pose);
     // Ideal readings: specific force and rate in the IMU's body frame.
     const Vec3 f = R_wb.transpose() * (pose.a + Vec3(0.0, 0.0, cfg.gravity));
     const Vec3 w = R_vb.transpose() * Vec3(0.0, 0.0, pose.yaw_rate);
@@ -129,7 +136,7 @@ struct PaperScenario::Impl {
   }
 
   void make_ranges(double t, RangeEpoch& e) {
-    const Vec3 p = traj.at(t).p;
+    const Vec3 p = antenna(t);
     e = RangeEpoch{};
     e.t = t;
     for (std::size_t k = 0; k < anchors.size(); ++k) {
@@ -173,7 +180,7 @@ bool PaperScenario::next(SimEvent& out) {
   out.t = t;
   if (tt == t) {
     out.kind = SimEvent::Kind::Truth;
-    out.truth = m.traj.at(t).p;
+    out.truth = m.antenna(t);
     ++m.k_truth;
   } else if (ti == t) {
     out.kind = SimEvent::Kind::Imu;

@@ -53,6 +53,9 @@ struct PaperScenarioConfig {
   // Mounting of the IMU on the vehicle (roll, pitch, yaw in deg): body x is forward but not
   // exactly. Fixed, not seed-dependent.
   double mount_roll_deg = 0.8, mount_pitch_deg = -0.5, mount_yaw_deg = 1.5;
+  // m: the tag's UWB antenna in the IMU's body frame (the paper's: none). The vehicle's path is
+  // the IMU's; ranges and the truth are of the antenna, which a turn in place swings around.
+  Vec3 lever_arm = Vec3::Zero();
   // Vehicle heading at the first point, deg; NaN draws it from the seed (uniform).
   double initial_yaw_deg = std::numeric_limits<double>::quiet_NaN();
   double gravity = 9.80665;  // m/s^2
@@ -63,7 +66,7 @@ struct SimEvent {
   double t = 0.0;         // seconds since the start of the run
   RangeEpoch ranges;      // Kind::Ranges (anchor index k = anchor "Ak")
   ImuSample imu;          // Kind::Imu
-  Vec3 truth = Vec3::Zero();  // Kind::Truth: true tag position, metres
+  Vec3 truth = Vec3::Zero();  // Kind::Truth: true tag (antenna) position, metres
 };
 
 class PaperScenario {

@@ -12,6 +12,9 @@ class NodeSink {
   // A node of the IMU filter the engine outputs; `emits_fix`: the engine emits a fused fix from
   // this node's filtered state (the next fused fix of this tag).
   virtual void imu_node(const ImuNode& node, bool emits_fix) = 0;
+  // The IMU filter's antenna lever arm (m, ekf/lever_arm.h): a fused fix reports the antenna,
+  // not the IMU. Told once, when the sink is attached.
+  virtual void set_lever_arm(const Vec3& lever) = 0;
   // A node of the range-only filter (one per range epoch once it is initialised).
   virtual void range_only_node(const RangeOnlyNode& node, bool emits_fix) = 0;
 };

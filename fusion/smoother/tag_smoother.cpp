@@ -3,15 +3,17 @@
 #include <algorithm>
 #include <span>
 
+#include "fusion/ekf/lever_arm.h"
+
 namespace uwbfuse::fusion::smoother {
 namespace {
 
-Fix fused_fix(const ImuNode& n) {
+Fix fused_fix(const ImuNode& n, const Vec3& lever) {
   Fix f;
   f.t = n.t;
   f.source = FixSource::Fused;
-  f.p = n.filtered.p;
-  f.cov = n.P_filtered.block<3, 3>(ekf::kP, ekf::kP);
+  f.p = ekf::antenna_position(n.filtered, lever);
+  f.cov = ekf::antenna_covariance(ekf::State{n.filtered, n.P_filtered}, lever);
   f.v = n.filtered.v;
   return f;
 }
@@ -61,7 +63,7 @@ void TagSmoother::close_window() {
   if (imu_.empty() && range_only_.empty()) return;
   skipped_ += rts_smooth<ErrorStateModel>(std::span<ImuNode>(imu_));
   skipped_ += rts_smooth<RangeOnlyModel>(std::span<RangeOnlyNode>(range_only_));
-  for (const Output& o : outputs_) ready_.push_back(o.imu ? fused_fix(imu_[o.node]) : fused_fix(range_only_[o.node]));
+  for (const Output& o : outputs_) ready_.push_back(o.imu ? fused_fix(imu_[o.node], lever_) : fused_fix(range_only_[o.node]));
   imu_.clear();
   range_only_.clear();
   outputs_.clear();

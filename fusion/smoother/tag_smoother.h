@@ -24,6 +24,7 @@ class TagSmoother final : public NodeSink {
 
   void imu_node(const ImuNode& node, bool emits_fix) override;
   void range_only_node(const RangeOnlyNode& node, bool emits_fix) override;
+  void set_lever_arm(const Vec3& lever) override { lever_ = lever; }
 
   // Smooths the open window (end of the recording).
   void finish() { close_window(); }
@@ -46,6 +47,7 @@ class TagSmoother final : public NodeSink {
   void close_window();
 
   std::size_t window_bytes_;
+  Vec3 lever_ = Vec3::Zero();
   std::vector<ImuNode> imu_;
   std::vector<RangeOnlyNode> range_only_;
   std::vector<Output> outputs_;

@@ -1,6 +1,7 @@
 #include "server/cli/args.h"
 
 #include <charconv>
+#include <cmath>
 
 namespace uwbfuse::cli {
 
@@ -63,6 +64,23 @@ double Args::take_double(std::string_view name, double fallback, double min, dou
     throw UsageError("--" + std::string(name) + ": expected a number from " + std::to_string(min) +
                      " to " + std::to_string(max) + ", got '" + *v + "'");
   return d;
+}
+
+std::optional<std::array<double, 3>> Args::take_triple(std::string_view name, double max_abs) {
+  auto v = take(name);
+  if (!v) return std::nullopt;
+  std::array<double, 3> out{};
+  const char* p = v->data();
+  const char* const end = v->data() + v->size();
+  for (int i = 0; i < 3; ++i) {
+    auto [next, ec] = std::from_chars(p, end, out[i]);
+    const bool last = i == 2;
+    if (ec != std::errc() || !(std::abs(out[i]) <= max_abs) || (last ? next != end : next == end || *next != ','))
+      throw UsageError("--" + std::string(name) + ": expected three numbers X,Y,Z (each from " + std::to_string(-max_abs) +
+                       " to " + std::to_string(max_abs) + "), got '" + *v + "'");
+    p = next + 1;
+  }
+  return out;
 }
 
 std::uint64_t Args::take_uint(std::string_view name, std::uint64_t fallback) {

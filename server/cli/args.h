@@ -1,6 +1,7 @@
 #pragma once
 // Command-line options of one subcommand: `--name value` or `--name=value`, each taken once,
 // anything left over is an error that names it. Errors say what was expected.
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
@@ -24,6 +25,8 @@ class Args {
   bool take_flag(std::string_view name);
   double take_double(std::string_view name, double fallback, double min, double max);
   std::uint64_t take_uint(std::string_view name, std::uint64_t fallback);
+  // `--name X,Y,Z`: three numbers, each within [-max_abs, max_abs]; nullopt when not given.
+  std::optional<std::array<double, 3>> take_triple(std::string_view name, double max_abs);
 
   // Throws UsageError naming the first option nobody took.
   void finish() const;

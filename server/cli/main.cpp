@@ -26,11 +26,11 @@ commands:
                [--require-read-token] [--log-level info] [--log-format text|json]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
   simulate   write a recording of the simulated experiment
-               --scenario paper --seed N --out RECORDING.jsonl
+               --scenario paper --seed N --out RECORDING.jsonl [--lever-arm X,Y,Z]
   replay     run the engine offline on a recording, as fast as possible
                --in RECORDING.jsonl --out FIXES.csv [--coupling loose|tight] [--zupt on|off]
                [--range-offset on|off] [--imu on|off] [--tag-height M] [--smooth [--smooth-window-mb 256]]
-               [--calib-dir DIR] [--noise FILE[,FILE]]
+               [--calib-dir DIR] [--noise FILE[,FILE]] [--lever-arm X,Y,Z (m, antenna in IMU frame)]
   calibrate-imu  multi-position IMU calibration (Tedaldi et al.): misalignment, scale, bias
                --acc FILE --gyro FILE --out-dir DIR [--g 9.81] [--init-static SECONDS]
   allan      Allan deviation of rate data and the IEEE 952 noise terms

@@ -43,6 +43,8 @@ fusion::EngineConfig engine_options(Args& args) {
   c.estimate_range_offset = on_off(args, "range-offset", c.estimate_range_offset);
   c.use_imu = on_off(args, "imu", c.use_imu);
   c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
+  // m: the UWB antenna in the IMU's body frame, for every tag (docs/fusion.md, "Lever arm").
+  if (const auto l = args.take_triple("lever-arm", 10.0)) c.ekf.lever_arm = fusion::Vec3((*l)[0], (*l)[1], (*l)[2]);
   return c;
 }
 

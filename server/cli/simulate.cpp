@@ -18,6 +18,9 @@ int run_simulate(std::vector<std::string> argv) {
   if (scenario != "paper") throw UsageError("--scenario: the only scenario is 'paper', got '" + scenario + "'");
   drivers::sim::PaperDevicesConfig config;
   config.scenario.seed = args.take_uint("seed", 1);
+  // m: the tag's antenna in the IMU's body frame (the paper's: none); the truth is the antenna's.
+  if (const auto l = args.take_triple("lever-arm", 10.0))
+    config.scenario.lever_arm = fusion::Vec3((*l)[0], (*l)[1], (*l)[2]);
   const std::string out_path = args.take_required("out");
   args.finish();
 

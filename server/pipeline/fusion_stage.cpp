@@ -37,7 +37,9 @@ FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
   if (it == tags_.end()) {
     std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
     if (const auto c = calibrations_.find(tag); c != calibrations_.end()) calibration = c->second;
-    it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config_),
+    fusion::EngineConfig config = config_;
+    if (const auto l = lever_arms_.find(tag); l != lever_arms_.end()) config.ekf.lever_arm = l->second;
+    it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config),
                                      -std::numeric_limits<double>::infinity(), calibration})
              .first;
     if (node_sink_for_) it->second.engine.set_node_sink(node_sink_for_(tag));

@@ -36,6 +36,9 @@ class FusionStage {
   void set_imu_calibration(const std::string& tag, const fusion::calibration::ImuCalibration& c) {
     calibrations_[tag] = c;
   }
+  // Where `tag`'s UWB antenna sits in its IMU's body frame (m, fusion/ekf/lever_arm.h); tags
+  // without one use the engine configuration's. Before the tag's first measurement.
+  void set_lever_arm(const std::string& tag, const fusion::Vec3& lever) { lever_arms_[tag] = lever; }
   const fusion::EngineConfig& engine_config() const { return config_; }
 
   // Replaces the anchor set (engines restart: their state refers to the old geometry).
@@ -90,6 +93,7 @@ class FusionStage {
   std::map<std::string, TagState, std::less<>> tags_;
   std::optional<fusion::calibration::ImuCalibration> default_calibration_;
   std::map<std::string, fusion::calibration::ImuCalibration, std::less<>> calibrations_;
+  std::map<std::string, fusion::Vec3, std::less<>> lever_arms_;
   FusionCounters counters_;
   NodeSinkFor node_sink_for_;
 };

@@ -169,10 +169,16 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     c.tags.clear();
     const json& list = top.array("tags");
     for (std::size_t i = 0; i < list.size(); ++i) {
-      const Fields f(list[i], at_top("tags[" + std::to_string(i) + "]"), {"id"});
+      const Fields f(list[i], at_top("tags[" + std::to_string(i) + "]"), {"id", "lever_arm"});
       const std::string id = f.text("id", "", true);
       check_id(id, f.field("id"));
       c.tags.push_back(id);
+      if (f.has("lever_arm")) {
+        constexpr double kMaxLever = 10.0;  // m: an antenna further from its IMU is a typo
+        const Fields l(f.at("lever_arm"), f.field("lever_arm"), {"x", "y", "z"});
+        c.lever_arms[id] = {l.number("x", 0, -kMaxLever, kMaxLever), l.number("y", 0, -kMaxLever, kMaxLever),
+                            l.number("z", 0, -kMaxLever, kMaxLever)};
+      }
     }
     if (c.tags.empty()) fail(at_top("tags"), "at least one tag is needed");
   }
@@ -287,7 +293,12 @@ nlohmann::json to_json(const LiveConfig& c) {
   doc["anchors"] = json::array();
   for (const auto& a : c.anchors) doc["anchors"].push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
   doc["tags"] = json::array();
-  for (const auto& t : c.tags) doc["tags"].push_back({{"id", t}});
+  for (const auto& t : c.tags) {
+    json tag = {{"id", t}};
+    if (const auto l = c.lever_arms.find(t); l != c.lever_arms.end())
+      tag["lever_arm"] = {{"x", l->second.x()}, {"y", l->second.y()}, {"z", l->second.z()}};
+    doc["tags"].push_back(tag);
+  }
   doc["reference_points"] = json::array();
   for (const auto& p : c.reference_points)
     doc["reference_points"].push_back({{"name", p.name}, {"x", p.p.x()}, {"y", p.p.y()}, {"z", p.p.z()}});

@@ -3,6 +3,7 @@
 // sources, from a JSON configuration file (docs/configuration.md documents every field) and/or
 // `--uwb PARSER@TRANSPORT` / `--imu PARSER@TRANSPORT` options. Unknown fields and bad values are
 // a ConfigError naming the field and saying what is accepted.
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -46,6 +47,9 @@ struct NamedPoint {
 struct LiveConfig {
   std::vector<drivers::AnchorPosition> anchors;  // default: the reference experiment's
   std::vector<std::string> tags;                 // default: {"T0"}
+  // Per tag: where its UWB antenna sits in its IMU's body frame, m ("tags[i].lever_arm"; the
+  // fused fix is the antenna's). Tags not listed: zero.
+  std::map<std::string, fusion::Vec3> lever_arms;
   std::vector<NamedPoint> reference_points;      // default: the reference experiment's nine
   std::vector<SourceConfig> sources;
   drivers::transport::BackoffPolicy reconnect;

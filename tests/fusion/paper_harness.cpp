@@ -32,6 +32,9 @@ static bool set_param(sim::PaperScenarioConfig& sc, EngineConfig& ec, const std:
   else if (k == "ekf_range_sigma") ec.ekf.range_sigma = v;
   else if (k == "initial_yaw_deg") sc.initial_yaw_deg = v;
   else if (k == "quantization") sc.device_quantization = v != 0.0;
+  else if (k.size() == 7 && k.starts_with("lever_") && k[6] >= 'x' && k[6] <= 'z') sc.lever_arm[k[6] - 'x'] = v;
+  else if (k.size() == 14 && k.starts_with("engine_lever_") && k[13] >= 'x' && k[13] <= 'z')
+    ec.ekf.lever_arm[k[13] - 'x'] = v;
   else return false;
   return true;
 }

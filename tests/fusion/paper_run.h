@@ -71,7 +71,9 @@ inline Vec3 truth_at(const PaperRun& run, double t) {
 }
 
 // 2D errors (m) of the fixes of one source while the truth stands still.
-inline std::vector<double> stop_errors(const PaperRun& run, FixSource src, double max_gap = 0.5) {
+// Horizontal errors (m) of `src`'s fixes; `stops_only`: only where the truth stands still (the
+// scorer's --stops), else along the whole path, turns and drives included.
+inline std::vector<double> fix_errors(const PaperRun& run, FixSource src, bool stops_only, double max_gap = 0.5) {
   std::vector<double> errs;
   const auto& tr = run.truth;
   if (tr.size() < 2) return errs;
@@ -83,12 +85,16 @@ inline std::vector<double> stop_errors(const PaperRun& run, FixSource src, doubl
     const TruthSample& p = tr[i - 1];
     const TruthSample& q = tr[i];
     if (q.t - p.t > max_gap) continue;
-    if ((q.p - p.p).norm() >= 1e-3) continue;
+    if (stops_only && (q.p - p.p).norm() >= 1e-3) continue;
     const double w = q.t == p.t ? 0.0 : (f.t - p.t) / (q.t - p.t);
     const Vec3 g = p.p + w * (q.p - p.p);
     errs.push_back((f.p - g).head<2>().norm());
   }
   return errs;
+}
+
+inline std::vector<double> stop_errors(const PaperRun& run, FixSource src, double max_gap = 0.5) {
+  return fix_errors(run, src, true, max_gap);
 }
 
 }  // namespace uwbfuse::fusion::testing

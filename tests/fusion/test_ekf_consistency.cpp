@@ -33,7 +33,8 @@ Vec3 normal3(sim::Rng& r) { return Vec3(r.normal(), r.normal(), r.normal()); }
 // A still tag at `p`, level with heading `yaw`, its IMU with constant biases and white noise of the
 // filter's own densities; ranges with the common offset c and white noise sigma_r.
 struct StaticTruth {
-  Vec3 p;
+  Vec3 p;  // the IMU's
+  Vec3 lever = Vec3::Zero();  // the UWB antenna in the IMU's body frame
   Quat q;
   Vec3 ba, bg;
   double c = 0.0;
@@ -48,8 +49,9 @@ struct StaticTruth {
     s.gyro = bg + noise.gyro_white.cwiseProduct(normal3(r)) * k;
     return s;
   }
+  Vec3 antenna() const { return p + q * lever; }
   double range(int anchor, sim::Rng& r) const {
-    return (p - kAnchors[anchor]).norm() + c + sigma_r * r.normal();
+    return (antenna() - kAnchors[anchor]).norm() + c + sigma_r * r.normal();
   }
 };
 
@@ -68,7 +70,11 @@ TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % 
           "[ekf][consistency]") {
   constexpr int kRuns = 50;
   constexpr double kSeconds = 10.0;
-  const ImuEkfConfig cfg = consistency_config();
+  // Without and with a lever arm: with one, the ranges see the attitude too (lever_arm.h), and
+  // the filter starts from a fix of the antenna, not of the IMU.
+  const Vec3 lever = GENERATE(Vec3(0.0, 0.0, 0.0), Vec3(0.15, 0.05, 0.02));
+  ImuEkfConfig cfg = consistency_config();
+  cfg.lever_arm = lever;
   double nees_p_sum = 0.0, nees_c_sum = 0.0, nis_sum = 0.0;
   long nis_n = 0;
   for (int run = 0; run < kRuns; ++run) {
@@ -81,11 +87,12 @@ TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % 
     tr.c = cfg.init_sigma_range_offset * r.normal();
     tr.noise = cfg.noise;
     tr.sigma_r = cfg.range_sigma;
+    tr.lever = lever;
 
     // The filter starts from the truth less an error drawn from its own prior (nominal biases
     // and offset 0, so their errors are the truth's values, drawn from the same prior above).
     const double sp = 0.05;  // m, initial position sigma
-    const Vec3 p0 = tr.p + sp * normal3(r);
+    const Vec3 p0 = tr.antenna() + sp * normal3(r);
     const Vec3 dth(cfg.init_sigma_tilt * r.normal(), cfg.init_sigma_tilt * r.normal(),
                    cfg.init_sigma_yaw * r.normal());
     const Quat q0 = (tr.q * quat_exp(-dth)).normalized();  // q_true = q0 (x) Exp(dth)
@@ -103,7 +110,7 @@ TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % 
           nis_sum += u.nis;
           ++nis_n;
         }
-        f.update_height(tr.p.z() + cfg.height_sigma * r.normal());
+        f.update_height(tr.antenna().z() + cfg.height_sigma * r.normal());
       }
       f.add_imu(tr.imu(t, r));
     }
@@ -119,7 +126,7 @@ TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % 
   const double c_lo = chi2_quantile(kRuns, -kZ975) / kRuns, c_hi = chi2_quantile(kRuns, kZ975) / kRuns;
   const double n_lo = chi2_quantile(static_cast<double>(nis_n), -kZ975) / nis_n;
   const double n_hi = chi2_quantile(static_cast<double>(nis_n), kZ975) / nis_n;
-  INFO("position NEES " << nees_p << " in [" << p_lo << ", " << p_hi << "]; offset NEES " << nees_c
+  INFO("lever arm " << lever.transpose() << " m: position NEES " << nees_p << " in [" << p_lo << ", " << p_hi << "]; offset NEES " << nees_c
                         << " in [" << c_lo << ", " << c_hi << "]; range NIS " << nis << " over "
                         << nis_n << " updates in [" << n_lo << ", " << n_hi << "]");
   CHECK(nees_p > p_lo);

@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include "fusion/ekf/gravity_alignment.h"
+#include "fusion/ekf/imu_ekf.h"
+#include "fusion/ekf/lever_arm.h"
 #include "fusion/ekf/propagator.h"
 #include "fusion/ekf/range_offset.h"
 #include "fusion/ekf/update/updater_position.h"
@@ -87,6 +89,70 @@ TEST_CASE("measurement Jacobians H match finite differences", "[ekf]") {
     CHECK(Hp(1, j) == Approx(num_p.y()).margin(1e-8));
   }
   CHECK(Hr(0, kC) == 1.0);
+}
+
+TEST_CASE("with a lever arm, the range, fix and height Jacobians match finite differences", "[ekf]") {
+  sim::Rng r(17);
+  const Vec3 anchor(1.2, 0.0, 0.3), lever(0.15, -0.05, 0.08);
+  const double eps = 1e-6;
+  for (int trial = 0; trial < 5; ++trial) {
+    const Nominal x = random_state(r);
+    const auto Hr = range_jacobian(x, anchor, lever);
+    const auto Hp = position_xy_jacobian(x, lever);
+    const auto Ha = antenna_jacobian(x, lever);
+    // Independent model: the antenna at p + R l, R from the quaternion as a matrix.
+    auto antenna = [&](const Nominal& y) -> Vec3 { return y.p + y.q.toRotationMatrix() * lever; };
+    for (int j = 0; j < kErr; ++j) {
+      ErrVec d = ErrVec::Zero();
+      d(j) = eps;
+      Nominal xp = x, xm = x;
+      inject(xp, d);
+      inject(xm, -d);
+      const double num_r = ((antenna(xp) - anchor).norm() + xp.c - (antenna(xm) - anchor).norm() - xm.c) / (2 * eps);
+      CHECK(Hr(0, j) == Approx(num_r).margin(1e-8));
+      const Vec3 num_a = (antenna(xp) - antenna(xm)) / (2 * eps);
+      for (int i = 0; i < 3; ++i) CHECK(Ha(i, j) == Approx(num_a[i]).margin(1e-8));
+      CHECK(Hp(0, j) == Approx(num_a.x()).margin(1e-8));
+      CHECK(Hp(1, j) == Approx(num_a.y()).margin(1e-8));
+    }
+    // The attitude columns are not zero: the lever arm makes the range see the heading.
+    CHECK(Hr.block<1, 3>(0, kTh).norm() > 1e-3);
+  }
+}
+
+TEST_CASE("with a lever arm, a filter started or reset on a fix has the antenna at the fix with "
+          "the fix's covariance", "[ekf]") {
+  // p_imu = fix - R l - g c makes the antenna p_imu + R l = fix - g c exactly, whatever the
+  // attitude error: its covariance is the fix's plus g g^T var_c (closed form), while the IMU's
+  // own position is less certain (the heading's share).
+  const Vec3 lever(0.2, 0.05, 0.03), g(0.6, -0.3, 0.0);
+  const Vec3 fix(0.4, 0.7, 0.3);
+  Mat3 fix_cov;
+  fix_cov << 4e-4, 1e-4, 0, 1e-4, 9e-4, 0, 0, 0, 2.5e-5;
+  ImuEkfConfig cfg;
+  cfg.lever_arm = lever;
+  const Quat q(Eigen::AngleAxisd(0.9, Vec3::UnitZ()) * Eigen::AngleAxisd(0.05, Vec3::UnitX()));
+  ImuEkf f;
+  f.initialise(0.0, fix, fix_cov, q, Vec3::Zero(), cfg, g);
+  const double var_c = cfg.init_sigma_range_offset * cfg.init_sigma_range_offset;
+  CHECK((f.antenna_position() - fix).norm() < 1e-12);
+  CHECK((f.state().x.p - (fix - q * lever)).norm() < 1e-12);
+  const Mat3 expected = fix_cov + g * g.transpose() * var_c;
+  CHECK((f.antenna_covariance() - expected).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(f.state().P(kP, kP) > expected(0, 0) + 1e-4);  // heading sigma 30 deg x 0.2 m lever
+  CHECK(Eigen::LLT<ErrMat>(f.state().P).info() == Eigen::Success);
+
+  // Move the state away, then reset on a new fix: the antenna's x, y land on fix - g c.
+  f.mutable_state().x.p += Vec3(0.3, -0.2, 0.0);
+  f.mutable_state().x.c = 0.12;
+  const Vec3 fix2(0.8, 0.2, 0.3);
+  f.reset_position(fix2, fix_cov, g);
+  const Vec3 ant = f.antenna_position();
+  CHECK((ant.head<2>() - (fix2 - g * 0.12).head<2>()).norm() < 1e-12);
+  const double var_c2 = f.state().P(kC, kC);
+  const Eigen::Matrix2d expected2 = fix_cov.topLeftCorner<2, 2>() + g.head<2>() * g.head<2>().transpose() * var_c2;
+  CHECK((f.antenna_covariance().topLeftCorner<2, 2>() - expected2).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(Eigen::LLT<ErrMat>(f.state().P).info() == Eigen::Success);
 }
 
 TEST_CASE("a level, still IMU reading +g keeps the state still", "[ekf]") {

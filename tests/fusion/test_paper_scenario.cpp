@@ -247,3 +247,32 @@ TEST_CASE("paper scenario: a wrong initial heading converges once the vehicle dr
     CHECK(worst < c.max_err);
   }
 }
+
+TEST_CASE("paper scenario with the antenna 16 cm off the IMU: the modelled lever arm keeps the "
+          "fused targets, an unmodelled one misses them", "[sim][engine][accuracy]") {
+  // The vehicle turns in place at each stop, swinging the antenna through up to 32 cm while the
+  // IMU stays put: without the lever arm the filter must explain that with motion it cannot feel.
+  const Vec3 lever(0.15, 0.05, 0.0);
+  for (std::uint64_t seed : {1u, 2u}) {
+    sim::PaperScenarioConfig sc;
+    sc.seed = seed;
+    sc.lever_arm = lever;
+    EngineConfig modelled, ignored;
+    modelled.ekf.lever_arm = lever;
+    const auto with = testing::run_paper(sc, modelled);
+    const auto without = testing::run_paper(sc, ignored);
+    const auto s_with = stats::summarize(testing::stop_errors(with, FixSource::Fused));
+    const auto s_without = stats::summarize(testing::stop_errors(without, FixSource::Fused));
+    const auto path_with = stats::summarize(testing::fix_errors(with, FixSource::Fused, false));
+    const auto path_without = stats::summarize(testing::fix_errors(without, FixSource::Fused, false));
+    INFO("seed " << seed << ": stops mean/max " << 100 * s_with.mean << " / " << 100 * s_with.max
+                 << " cm modelled, " << 100 * s_without.mean << " / " << 100 * s_without.max
+                 << " cm ignored; whole path rmse " << 100 * path_with.rmse << " vs "
+                 << 100 * path_without.rmse << " cm");
+    REQUIRE(s_with.n > 1000);
+    CHECK(s_with.mean <= 0.05);
+    CHECK(s_with.max <= 0.10);
+    CHECK(s_without.max > 0.15);
+    CHECK(path_with.rmse < 0.5 * path_without.rmse);
+  }
+}

@@ -40,4 +40,21 @@ for name in bad:
 sys.exit(1 if bad else 0)
 PY
 done
+
+# The antenna 16 cm off the IMU (simulate --lever-arm; the vehicle's turns in place swing it
+# around): replayed with --lever-arm the fused fixes still meet the targets; replayed without,
+# they miss them (so the check can fail).
+"$bin" simulate --scenario paper --seed 1 --lever-arm 0.15,0.05,0 --out "$tmp/lever.jsonl" >/dev/null
+"$bin" replay --in "$tmp/lever.jsonl" --out "$tmp/lever_on.csv" --lever-arm 0.15,0.05,0 >/dev/null
+"$bin" replay --in "$tmp/lever.jsonl" --out "$tmp/lever_off.csv" >/dev/null
+python3 "$scorer" --truth "$tmp/lever.jsonl" --stops "$tmp/lever_on.csv" > "$tmp/lever_on.json"
+python3 "$scorer" --truth "$tmp/lever.jsonl" --stops "$tmp/lever_off.csv" > "$tmp/lever_off.json"
+python3 - "$tmp/lever_on.json" "$tmp/lever_off.json" <<'PY' || status=1
+import json, sys
+on, off = (json.load(open(p))["fused"] for p in sys.argv[1:3])
+print(f"lever arm 16 cm, seed 1: fused mean {on['mean']*100:.2f} cm max {on['max']*100:.2f} cm with "
+      f"--lever-arm; mean {off['mean']*100:.2f} cm max {off['max']*100:.2f} cm without")
+if not (on["mean"] <= 0.05 and on["max"] <= 0.10 and off["max"] > 0.15 and on["n"] >= 1000):
+    sys.exit("FAIL: --lever-arm: wanted fused mean <= 5 cm, max <= 10 cm with it and max > 15 cm without")
+PY
 exit $status

@@ -29,13 +29,16 @@ expect_usage '--tag-height' --tag-height 5e3
 expect_usage '--tag-height' --tag-height abc
 expect_usage '--range-offset takes on or off, not "maybe"' --range-offset maybe
 expect_usage 'unknown option --bias' --bias on
+expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2
+expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,abc
+expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,30
 
 # good values: each changes the fused fixes; the uwb rows stay the same
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null
 fused() { grep ',fused,' "$1" | md5sum | cut -d' ' -f1; }
 uwb() { grep ',uwb,' "$1" | md5sum | cut -d' ' -f1; }
-for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off"; do
-  name=$(echo "$opts" | tr -d ' -')
+for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0"; do
+  name=$(echo "$opts" | tr -d ' ,.-')
   # shellcheck disable=SC2086
   "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/$name.csv" $opts >/dev/null
   if [ "$(fused "$tmp/$name.csv")" = "$(fused "$tmp/default.csv")" ]; then

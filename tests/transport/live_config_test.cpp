@@ -2,6 +2,9 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "drivers/sim/paper_devices.h"
+#include "server/pipeline/fusion_stage.h"
+#include "server/pipeline/kit_decoder.h"
 #include "server/pipeline/live_config.h"
 
 using nlohmann::json;
@@ -50,7 +53,7 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   const json doc = json::parse(R"({
     "version": 1,
     "anchors": [{"id":"A0","x":0,"y":0,"z":2.5},{"id":"A1","x":8,"y":0,"z":2.5},{"id":"A2","x":0,"y":6,"z":2.4}],
-    "tags": [{"id":"T0"},{"id":"T1"}],
+    "tags": [{"id":"T0"},{"id":"T1","lever_arm":{"x":0.12,"y":-0.03,"z":0.05}}],
     "reference_points": [{"name":"door","x":1,"y":2}],
     "sources": [
       {"name":"anchor","parser":"trek1000","transport":"tcp://10.0.0.5:4001"},
@@ -68,6 +71,8 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.anchors[2].p.z() == 2.4);
   CHECK(c.tags == std::vector<std::string>{"T0", "T1"});
   CHECK(c.reference_points[0].name == "door");
+  CHECK(c.lever_arms.at("T1") == uwbfuse::fusion::Vec3(0.12, -0.03, 0.05));
+  CHECK(c.lever_arms.count("T0") == 0);
   CHECK(c.reference_points[0].p.z() == 2.5);  // no z: the first anchor's height
   CHECK(c.sources[1].tag == "T1");
   CHECK(c.sources[1].rate_hz == 100);
@@ -123,8 +128,52 @@ TEST_CASE("unknown fields and bad values are errors that name the field") {
   d["storage"] = json::parse(R"({"retention":{"measurements":{"rows":1.5}}})");
   CHECK(error_of(d).find("storage.retention.measurements.rows: expected a whole number, got 1.5") != std::string::npos);
   d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","lever_arm":{"x":20}}])");
+  CHECK(error_of(d).find("tags[0].lever_arm.x: must be from -10") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","lever_arm":[0.1,0,0]}])");
+  CHECK(error_of(d).find("tags[0].lever_arm: expected an object, got array") != std::string::npos);
+  d = minimal();
   d["storage"] = json::parse(R"({"max_db_mb":"big"})");
   CHECK(error_of(d).find("storage.max_db_mb: expected a number, got string") != std::string::npos);
+}
+
+TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") {
+  // The simulated kit with its antenna 16 cm off the IMU, through three stages: one told the
+  // lever arm per tag (as `serve` does from "tags[i].lever_arm"), one with it in the engine
+  // configuration (as `replay --lever-arm` does), one without. The first two give the same
+  // fixes; the third differs once the vehicle turns.
+  json doc = minimal();
+  doc["tags"] = json::parse(R"([{"id":"T0","lever_arm":{"x":0.15,"y":0.05,"z":0}}])");
+  const auto config = parse_live_config(doc, "c.json");
+  uwbfuse::drivers::sim::PaperDevicesConfig kit;
+  kit.scenario.lever_arm = config.lever_arms.at("T0");
+  uwbfuse::drivers::sim::PaperDevices devices(kit);
+  uwbfuse::fusion::EngineConfig with_lever;
+  with_lever.ekf.lever_arm = kit.scenario.lever_arm;
+  uwbfuse::pipeline::FusionStage per_tag, global(with_lever), none;
+  for (const auto& [tag, l] : config.lever_arms) per_tag.set_lever_arm(tag, l);
+  std::vector<uwbfuse::drivers::Measurement> measurements;
+  for (const auto& anchor : devices.anchor_positions()) measurements.emplace_back(anchor);
+  {
+    uwbfuse::pipeline::KitDecoder decoder(devices);
+    uwbfuse::drivers::sim::DeviceEvent ev;
+    const uwbfuse::drivers::MeasurementSink keep = [&](const uwbfuse::drivers::Measurement& m) { measurements.push_back(m); };
+    while (devices.next(ev) && ev.t < 40.0) decoder.feed(ev, keep);  // the first stop and turn
+  }
+  std::vector<uwbfuse::fusion::Fix> a, b, n;
+  for (const auto& m : measurements) {
+    per_tag.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { a.push_back(f); });
+    global.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { b.push_back(f); });
+    none.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { n.push_back(f); });
+  }
+  REQUIRE(a.size() > 300);
+  REQUIRE(a.size() == b.size());
+  double same = 0.0, differs = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) same = std::max(same, (a[i].p - b[i].p).norm());
+  for (std::size_t i = 0; i < std::min(a.size(), n.size()); ++i) differs = std::max(differs, (a[i].p - n[i].p).norm());
+  CHECK(same == 0.0);
+  CHECK(differs > 0.01);  // m
 }
 
 TEST_CASE("--uwb / --imu take PARSER@TRANSPORT and check the role") {
