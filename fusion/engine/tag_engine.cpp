@@ -92,6 +92,12 @@ struct TagEngine::Impl {
     int resets = -1;
   } imu_chain;
   int cv_chain_resets = -1;  // resets() of the range-only filter at its last node; -1: none yet
+  // The tight range-only filter's state after this epoch's predict (before its ranges), and its
+  // chain_breaks() at its last node (-1: none yet).
+  rangeonly::RangeOnlyFilter::VecN ro_predicted = rangeonly::RangeOnlyFilter::VecN::Zero();
+  rangeonly::RangeOnlyFilter::MatN ro_P_predicted = rangeonly::RangeOnlyFilter::MatN::Identity();
+  rangeonly::RangeOnlyFilter::MatN ro_transition = rangeonly::RangeOnlyFilter::MatN::Identity();
+  int ro_chain_breaks = -1;
 
   Impl(std::span<const Vec3> a, const EngineConfig& c)
       : cfg(c), anchors(a.begin(), a.end()), detector(c.static_detector) {
@@ -132,6 +138,11 @@ struct TagEngine::Impl {
       ro.reseed(cv.time(), cv.position(), cv.position_cov());
     }
     ro.predict(e.t);
+    if (node_sink) {
+      ro_predicted = ro.state_vector();
+      ro_P_predicted = ro.covariance();
+      ro_transition = ro.last_transition();
+    }
     for (int i = 0; i < pr.n; ++i) ro.update_range(pr.anchor[i], e.ranges[i].anchor, pr.d[i], cfg.cv.range_sigma);
     if (two_d) ro.update_height(solver.tag_height);
   }
@@ -271,8 +282,21 @@ struct TagEngine::Impl {
     node_sink->imu_node(n, emits_fix);
   }
 
-  // The nodes of one range epoch: the IMU filter's (if it was updated) and the range-only one's.
-  void record_epoch_nodes(double t, bool imu_updated, bool imu_fix, bool cv_was_initialised, bool cv_fix) {
+  // The nodes of one range epoch: the IMU filter's (if it was updated) and the range-only ones'.
+  void record_epoch_nodes(double t, bool imu_updated, bool imu_fix, bool cv_was_initialised, bool cv_fix,
+                          bool ro_was_initialised, bool ro_fix) {
+    if (ro.initialised()) {
+      smoother::TightRangeOnlyNode n;
+      n.t = t;
+      n.continues = ro_was_initialised && ro_chain_breaks == ro.chain_breaks();
+      n.predicted = ro_predicted;
+      n.P_predicted = ro_P_predicted;
+      n.transition = ro_transition;
+      n.filtered = ro.state_vector();
+      n.P_filtered = ro.covariance();
+      ro_chain_breaks = ro.chain_breaks();
+      node_sink->tight_range_only_node(n, ro_fix);
+    }
     if (imu_updated) {
       record_imu_node(t, smoother_predicted[best], imu_fix);
       // Only the output filter's transition is ever used: a chain ends when another filter
@@ -414,9 +438,8 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   } else if (m.cv.initialised()) {
     m.cv.predict(e.t);
   }
-  // The smoother has a model of the constant-velocity filter only: with a node sink (replay
-  // --smooth) a recording without IMU is smoothed from that filter instead.
-  const bool tight_range_only = m.cfg.tight_coupling && !m.node_sink;
+  const bool tight_range_only = m.cfg.tight_coupling;
+  const bool ro_was_initialised = m.ro.initialised();
   if (tight_range_only) m.update_range_only(e, pr);
 
   const bool imu_active = m.cfg.use_imu && m.have_imu && e.t - m.last_imu.t <= m.cfg.imu_timeout;
@@ -424,7 +447,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       m.last_imu.t - m.align_t < 1.0)
     m.init_bank(pr);
 
-  bool imu_updated = false, imu_fix = false, cv_fix = false;  // for the smoother hook
+  bool imu_updated = false, imu_fix = false, cv_fix = false, ro_fix = false;  // for the smoother hook
   if (imu_active && m.ekf_init) {
     m.update_bank(e, pr, epoch_sol);
     imu_updated = true;
@@ -435,13 +458,13 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     if ((imu_fix = m.ekf_latch.check(cov, m.cfg.output_sigma)))
       out.push(m.make_fix(e.t, FixSource::Fused, f.antenna_position(), cov, f.state().x.v));
   } else if (tight_range_only && m.ro.initialised()) {
-    if (m.ro_latch.check(m.ro.position_cov(), m.cfg.output_sigma))
+    if ((ro_fix = m.ro_latch.check(m.ro.position_cov(), m.cfg.output_sigma)))
       out.push(m.make_fix(e.t, FixSource::Fused, m.ro.position(), m.ro.position_cov(), m.ro.velocity()));
   } else if (m.cv.initialised()) {
     if ((cv_fix = m.cv_latch.check(m.cv.position_cov(), m.cfg.output_sigma)))
       out.push(m.make_fix(e.t, FixSource::Fused, m.cv.position(), m.cv.position_cov(), m.cv.velocity()));
   }
-  if (m.node_sink) m.record_epoch_nodes(e.t, imu_updated, imu_fix, cv_was_initialised, cv_fix);
+  if (m.node_sink) m.record_epoch_nodes(e.t, imu_updated, imu_fix, cv_was_initialised, cv_fix, ro_was_initialised, ro_fix);
   return out;
 }
 

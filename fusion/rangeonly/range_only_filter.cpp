@@ -46,7 +46,9 @@ void RangeOnlyFilter::reseed(double t, const Vec3& p, const Mat3& p_cov) {
 
 void RangeOnlyFilter::predict(double t) {
   const double dt = t - t_;
+  last_dt_ = 0.0;
   if (!initialised_ || !(dt > 0.0)) return;
+  last_dt_ = dt;
   // F = [I dt*I 0; 0 I 0; 0 0 I]: P <- F P F^T as row and column operations (no 14x14 product).
   x_.head<3>() += dt * x_.segment<3>(3);
   P_.topRows<3>() += dt * P_.middleRows<3>(3);
@@ -116,6 +118,7 @@ void RangeOnlyFilter::keep_side() {
   if (s * side_ < 0.0) {
     x_.head<3>() -= 2.0 * s * plane_.normal;
     x_.segment<3>(3) -= 2.0 * plane_.normal.dot(x_.segment<3>(3)) * plane_.normal;
+    ++reflections_;
   }
 }
 

@@ -42,6 +42,18 @@ class RangeOnlyFilter {
   double offset(int index) const { return index >= 0 && index < kMaxAnchors ? x_(6 + index) : 0.0; }
   double time() const { return t_; }
   int resets() const { return resets_; }
+  // Jumps a smoother must not smooth across: resets (reopenings, reseeds) and mirror reflections.
+  int chain_breaks() const { return resets_ + reflections_; }
+
+  // For the RTS smoother (fusion/smoother): the full state, and the last predict()'s transition
+  // matrix (identity if time did not advance): F = [I dt*I 0; 0 I 0; 0 0 I].
+  const VecN& state_vector() const { return x_; }
+  const MatN& covariance() const { return P_; }
+  MatN last_transition() const {
+    MatN F = MatN::Identity();
+    F.block<3, 3>(0, 3).diagonal().setConstant(last_dt_);
+    return F;
+  }
 
  private:
   void reopen();
@@ -59,6 +71,8 @@ class RangeOnlyFilter {
   int window_n_ = 0;          // how many of them are in window_ (<= range_window)
   int reopenings_ = 0;        // covariance reopenings since the last healthy window
   int resets_ = 0;
+  int reflections_ = 0;       // keep_side() reflections
+  double last_dt_ = 0.0;      // s, the last predict()'s step
 };
 
 }  // namespace uwbfuse::fusion::rangeonly

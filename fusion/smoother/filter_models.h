@@ -2,6 +2,7 @@
 // The two filters the engine's fused fixes come from, as RTS smoother models.
 #include "fusion/ekf/constant_velocity_filter.h"
 #include "fusion/ekf/state.h"
+#include "fusion/rangeonly/range_only_filter.h"
 #include "fusion/smoother/rts_smoother.h"
 
 namespace uwbfuse::fusion::smoother {
@@ -20,10 +21,13 @@ struct ErrorStateModel {
   static Vec local(const Point& y, const Point& x) { return ekf::difference(y, x); }
 };
 
-// The range-only filter is linear in its own state.
+// The range-only filters are linear in their own state (their dynamics; the smoother needs no
+// measurement model): the loose constant-velocity filter [p v] and the tight one [p v b_k].
 using RangeOnlyModel = LinearModel<ekf::ConstantVelocityFilter::kDim>;
+using TightRangeOnlyModel = LinearModel<rangeonly::RangeOnlyFilter::kN>;
 
 using ImuNode = RtsNode<ErrorStateModel>;
 using RangeOnlyNode = RtsNode<RangeOnlyModel>;
+using TightRangeOnlyNode = RtsNode<TightRangeOnlyModel>;
 
 }  // namespace uwbfuse::fusion::smoother

@@ -15,8 +15,12 @@ class NodeSink {
   // The IMU filter's antenna lever arm (m, ekf/lever_arm.h): a fused fix reports the antenna,
   // not the IMU. Told once, when the sink is attached.
   virtual void set_lever_arm(const Vec3& lever) = 0;
-  // A node of the range-only filter (one per range epoch once it is initialised).
+  // A node of the loose range-only (constant-velocity) filter (one per range epoch once it is
+  // initialised).
   virtual void range_only_node(const RangeOnlyNode& node, bool emits_fix) = 0;
+  // A node of the tight range-only filter (one per range epoch once it is initialised; the
+  // output without IMU under tight coupling).
+  virtual void tight_range_only_node(const TightRangeOnlyNode& node, bool emits_fix) = 0;
 };
 
 }  // namespace uwbfuse::fusion::smoother

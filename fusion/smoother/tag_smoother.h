@@ -24,6 +24,7 @@ class TagSmoother final : public NodeSink {
 
   void imu_node(const ImuNode& node, bool emits_fix) override;
   void range_only_node(const RangeOnlyNode& node, bool emits_fix) override;
+  void tight_range_only_node(const TightRangeOnlyNode& node, bool emits_fix) override;
   void set_lever_arm(const Vec3& lever) override { lever_ = lever; }
 
   // Smooths the open window (end of the recording).
@@ -38,18 +39,20 @@ class TagSmoother final : public NodeSink {
   long skipped_links() const { return skipped_; }    // links not smoothed (P_pred not positive definite)
 
  private:
+  enum class List { Imu, RangeOnly, TightRangeOnly };
   struct Output {
-    bool imu;           // which node list
+    List list;          // which node list
     std::size_t node;   // index into it
   };
   template <class Node>
-  void add(std::vector<Node>& list, const Node& node, bool imu, bool emits_fix);
+  void add(std::vector<Node>& list, const Node& node, List which, bool emits_fix);
   void close_window();
 
   std::size_t window_bytes_;
   Vec3 lever_ = Vec3::Zero();
   std::vector<ImuNode> imu_;
   std::vector<RangeOnlyNode> range_only_;
+  std::vector<TightRangeOnlyNode> tight_range_only_;
   std::vector<Output> outputs_;
   std::deque<Fix> ready_;
   long windows_ = 0;

@@ -104,11 +104,24 @@ TEST_CASE("RTS on the paper scenario: smoothed fused fixes beat the forward EKF 
 TEST_CASE("RTS on the paper scenario, range-only mode: smoothed beats the forward CV filter", "[rts][paper]") {
   EngineConfig ec;
   ec.use_imu = false;
+  ec.tight_coupling = false;  // the fused fix is the constant-velocity filter's on UWB fixes
   // The constant-velocity filter on UWB fixes has no offset state: with the simulator's default
   // uncalibrated tag its error is the common range offset (~13 cm, constant over a stop), which
   // no smoother can see. With the tag's antenna delay calibrated the error is noise, and
   // smoothing must reduce it.
   check_better(run_smoothed(2, ec, std::size_t{256} << 20, true), "seed 2, range-only, calibrated tag");
+}
+
+TEST_CASE("RTS on the paper scenario, tight range-only mode: smoothed beats the forward range filter",
+          "[rts][paper]") {
+  // Without an IMU, tight coupling (the default) outputs the range-only filter [p v b_k] on raw
+  // ranges; the smoother must model it, not fall back to the constant-velocity filter.
+  EngineConfig ec;
+  ec.use_imu = false;
+  for (std::uint64_t seed : {1u, 2u}) {
+    const SmoothedRun run = run_smoothed(seed, ec, std::size_t{256} << 20);
+    check_better(run, seed == 1 ? "seed 1, tight range-only" : "seed 2, tight range-only");
+  }
 }
 
 TEST_CASE("RTS in bounded windows: many windows, still better, same count of fixes", "[rts][paper]") {

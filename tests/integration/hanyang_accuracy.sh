@@ -41,3 +41,27 @@ for name in bad:
     print("FAIL:", name)
 sys.exit(1 if bad else 0)
 PY
+
+# Offline, without any help from the truth: the UWB stamps as recorded (--range-delay 0, no
+# latency fitted to the RTK track) and `replay --smooth` (RTS over the tight range-only filter).
+python3 "$src/tools/hanyang-to-jsonl.py" "$case_dir" "$tmp/h0.jsonl" --range-delay 0
+"$bin" replay --in "$tmp/h0.jsonl" --out "$tmp/f0.csv"
+"$bin" replay --in "$tmp/h0.jsonl" --out "$tmp/f0s.csv" --smooth
+python3 "$scorer" --truth "$tmp/h0.jsonl" --dims 2 "$tmp/f0.csv" > "$tmp/s0.json"
+python3 "$scorer" --truth "$tmp/h0.jsonl" --dims 2 "$tmp/f0s.csv" > "$tmp/s0s.json"
+python3 - "$tmp/s0.json" "$tmp/s0s.json" <<'PY'
+import json, sys
+f, s = (json.load(open(p))["fused"] for p in sys.argv[1:3])
+print(f"stamps as recorded: filtered 2D RMSE {f['rmse']:.3f} m (n {f['n']}); smoothed {s['rmse']:.3f} m "
+      f"(max {s['max']:.3f} m, n {s['n']})")
+# Measured 0.545 m filtered and 0.422 m smoothed (docs/benchmarks.md).
+checks = [
+    ("smoothed 2D RMSE <= 0.50 m without the truth-fitted delay (measured 0.422 m)", s["rmse"] <= 0.50),
+    ("smoothing beats the forward filter", s["rmse"] < f["rmse"]),
+    ("the smoother keeps every fused fix", s["n"] == f["n"]),
+]
+bad = [name for name, ok in checks if not ok]
+for name in bad:
+    print("FAIL:", name)
+sys.exit(1 if bad else 0)
+PY
