@@ -126,32 +126,36 @@ std::vector<std::string> split_commas(const std::string& text) {
   }
 }
 
-HttpFlags take_http_flags(Args& args) {
+// Each flag wins over the configuration file's "http" field of the same name (`file`), which wins
+// over the built-in default; both are checked against the ranges of pipeline/http_config.h.
+HttpFlags take_http_flags(Args& args, const pipeline::HttpConfig& file) {
+  namespace hs = pipeline::http_settings;
   HttpFlags f;
   auto& o = f.http;
-  const auto in_range = [&args](std::string_view name, std::uint64_t fallback, std::uint64_t min, std::uint64_t max,
-                                std::string_view unit) {
-    const std::uint64_t v = args.take_uint(name, fallback);
-    if (v < min || v > max)
-      throw UsageError("--" + std::string(name) + ": must be " + std::to_string(min) + ".." + std::to_string(max) + " " +
-                       std::string(unit) + ", got " + std::to_string(v));
+  const auto in_range = [&args, &file](const pipeline::UintSetting& s, std::uint64_t fallback) {
+    const std::uint64_t v = args.take_uint(s.flag, file.uint(s).value_or(fallback));
+    if (v < s.min || v > s.max)
+      throw UsageError("--" + std::string(s.flag) + ": must be " + std::to_string(s.min) + ".." + std::to_string(s.max) +
+                       " " + s.unit + ", got " + std::to_string(v));
     return v;
   };
-  o.header_limit = in_range("max-header-bytes", o.header_limit, 1024, 1 << 20, "bytes");
-  o.body_limit = in_range("max-body-bytes", o.body_limit, 1, 1u << 30, "bytes");
-  o.ws_read_message_limit = in_range("ws-max-message-bytes", o.ws_read_message_limit, 64, 1 << 20, "bytes");
-  o.read_timeout = std::chrono::seconds(in_range("read-timeout", o.read_timeout.count(), 1, 3600, "s"));
-  o.ws_idle_timeout = std::chrono::seconds(in_range("ws-idle-timeout", o.ws_idle_timeout.count(), 1, 3600, "s"));
-  o.max_connections = in_range("max-connections", o.max_connections, 1, 100000, "connections");
-  o.rate_limit = args.take_double("rate-limit", o.rate_limit, 0, 1e6);
-  o.rate_burst = args.take_double("rate-burst", std::max(o.rate_burst, 2 * o.rate_limit), 1, 1e7);
-  o.threads = static_cast<int>(in_range("io-threads", static_cast<std::uint64_t>(o.threads), 1, 64, "threads"));
-  o.rest_workers = in_range("rest-workers", o.rest_workers, 1, 64, "threads");
-  o.rest_queue_limit = in_range("rest-queue", o.rest_queue_limit, 1, 100000, "requests");
+  o.header_limit = in_range(hs::kMaxHeaderBytes, o.header_limit);
+  o.body_limit = in_range(hs::kMaxBodyBytes, o.body_limit);
+  o.ws_read_message_limit = in_range(hs::kWsMaxMessageBytes, o.ws_read_message_limit);
+  o.read_timeout = std::chrono::seconds(in_range(hs::kReadTimeout, o.read_timeout.count()));
+  o.ws_idle_timeout = std::chrono::seconds(in_range(hs::kWsIdleTimeout, o.ws_idle_timeout.count()));
+  o.max_connections = in_range(hs::kMaxConnections, o.max_connections);
+  o.rate_limit = args.take_double("rate-limit", file.rate_limit.value_or(o.rate_limit), 0, hs::kMaxRateLimit);
+  o.rate_burst = args.take_double("rate-burst", file.rate_burst.value_or(std::max(o.rate_burst, 2 * o.rate_limit)),
+                                  hs::kMinRateBurst, hs::kMaxRateBurst);
+  o.threads = static_cast<int>(in_range(hs::kIoThreads, static_cast<std::uint64_t>(o.threads)));
+  o.rest_workers = in_range(hs::kRestWorkers, o.rest_workers);
+  o.rest_queue_limit = in_range(hs::kRestQueue, o.rest_queue_limit);
+  if (file.allow_origin) o.allowed_origins = *file.allow_origin;
   if (const auto origins = args.take("allow-origin")) o.allowed_origins = split_commas(*origins);
-  f.require_read_token = args.take_flag("require-read-token");
-  const std::string level = args.take_or("log-level", "info");
-  const std::string format = args.take_or("log-format", "text");
+  f.require_read_token = args.take_flag("require-read-token") || file.require_read_token.value_or(false);
+  const std::string level = args.take_or("log-level", file.log_level.value_or("info"));
+  const std::string format = args.take_or("log-format", file.log_format.value_or("text"));
   const auto parsed_level = log::parse_level(level);
   const auto parsed_format = log::parse_format(format);
   if (!parsed_level) throw UsageError("--log-level: one of debug, info, warn, error, off; got '" + level + "'");
@@ -233,7 +237,7 @@ int run_serve(std::vector<std::string> argv) {
     throw UsageError("--sim, --seed and --speed are for the simulator; drop them when sources are given");
   const std::string web_root = args.take_or("web", default_web_root());
   const std::string migrations = args.take_or("migrations", default_migrations_dir());
-  HttpFlags http_flags = take_http_flags(args);
+  HttpFlags http_flags = take_http_flags(args, live_config ? live_config->http : pipeline::HttpConfig{});
   // Storage: retention and a size quota (serve_storage.cpp); the options win over the file's "storage".
   const pipeline::StorageConfig storage =
       take_storage_options(args, live_config ? live_config->storage : pipeline::StorageConfig{});

@@ -8,6 +8,7 @@ add_library(uwbfuse_pipeline STATIC
   reorder_buffer.cpp
   live_config.cpp
   storage_config.cpp
+  http_config.cpp
   source_device.cpp
   live_source.cpp
   live_run.cpp

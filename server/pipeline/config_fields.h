@@ -1,7 +1,7 @@
 #pragma once
 // Reading one object of the configuration file (docs/configuration.md): unknown keys are errors,
 // and every error names the field (`site.json:.sources[0].baud: unknown field (accepted here: ...)`)
-// and says what is accepted. Shared by live_config.cpp and storage_config.cpp.
+// and says what is accepted. Shared by live_config.cpp, storage_config.cpp and http_config.cpp.
 #include <cmath>
 #include <set>
 #include <sstream>

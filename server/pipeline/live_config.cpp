@@ -149,7 +149,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
                                                              "reconnect", "queue", "reorder", "listen", "db", "noise",
-                                                             "storage"});
+                                                             "storage", "http"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
   if (top.has("anchors")) {
@@ -256,6 +256,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   if (top.has("listen")) c.listen = top.text("listen", "");
   if (top.has("db")) c.db = top.text("db", "");
   if (top.has("storage")) c.storage = parse_storage_config(top.at("storage"), at_top("storage"));  // storage_config.cpp
+  if (top.has("http")) c.http = parse_http_config(top.at("http"), at_top("http"));  // http_config.cpp
   return c;
 }
 
@@ -307,6 +308,7 @@ nlohmann::json to_json(const LiveConfig& c) {
   if (c.db) doc["db"] = *c.db;
   if (!c.noise.empty()) doc["noise"] = c.noise;
   doc["storage"] = to_json(c.storage);
+  doc["http"] = to_json(c.http);
   return doc;
 }
 

@@ -12,6 +12,7 @@
 
 #include "drivers/measurement.h"
 #include "drivers/transport/backoff.h"
+#include "server/pipeline/http_config.h"
 #include "server/pipeline/storage_config.h"
 
 namespace uwbfuse::pipeline {
@@ -58,6 +59,7 @@ struct LiveConfig {
   // for the gyroscope, one for the accelerometer). Empty = the built-in (paper) noise.
   std::vector<std::string> noise;
   StorageConfig storage;                 // retention and size quota; --retain-* / --db-max-mb win
+  HttpConfig http;                       // network limits, access, logs; the same `serve` flags win
 };
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each

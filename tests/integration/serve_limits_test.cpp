@@ -11,6 +11,7 @@
 #include <boost/beast/websocket.hpp>
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -173,6 +174,75 @@ TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the f
     ServerProcess p("/bin/sh", via_shell(args));
     const auto code = p.wait(20s);
     INFO(p.output());
+    REQUIRE(code);
+    CHECK(*code == 2);
+    CHECK(p.output().find(expected) != std::string::npos);
+  }
+}
+
+namespace {
+
+// A live configuration (one source reading an empty file, so the server runs without devices)
+// with `http` as its "http" field.
+fs::path write_config(const fs::path& dir, const std::string& http) {
+  const fs::path file = dir / "site.json";
+  std::ofstream(file) << R"({"sources":[{"parser":"trek1000","transport":"file:/dev/null"}],"http":)" << http << "}";
+  return file;
+}
+
+}  // namespace
+
+TEST_CASE("serve --config: the file's \"http\" limits are enforced, and a flag wins over the file") {
+  TempDir tmp;
+  const fs::path config = write_config(tmp.path, R"({"max_header_bytes": 2048, "max_body_bytes": 100,
+      "rate_limit": 1, "rate_burst": 8, "log_format": "json", "rest_workers": 1})");
+  ServerProcess server("/bin/sh", via_shell({"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
+                                             (tmp.path / "t.db").string(), "--max-body-bytes", "1000"}));
+  const auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  INFO(server.output());
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+
+  // max_header_bytes 2048 from the file: 431.
+  const auto big_header = raw(port, "GET /api/v1/health HTTP/1.1\r\nHost: x\r\nX-Pad: " + std::string(3000, 'a') + "\r\n\r\n");
+  CHECK(big_header.result_int() == 431);
+  CHECK(message_of(big_header).find("2048 bytes") != std::string::npos);
+  // The file's max_body_bytes 100 is overridden by --max-body-bytes 1000: 200 bytes reach the
+  // handler (401, no admin token) instead of 413.
+  const std::string body(200, ' ');
+  const auto post = raw(port, "POST /api/v1/reference-points HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                              "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+  CHECK(post.result_int() == 401);
+
+  // rate_limit 1/s with a burst of 8: a quick run of 30 gets 429s.
+  int limited = 0;
+  for (int i = 0; i < 30; ++i)
+    if (raw(port, "GET /api/v1/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").result_int() == 429) ++limited;
+  CHECK(limited >= 18);
+
+  server.signal(SIGTERM);
+  REQUIRE(server.wait(20s));
+  // log_format "json" from the file: the log lines are JSON objects.
+  CHECK(server.output().find("{\"ts\":") != std::string::npos);
+}
+
+TEST_CASE("serve --config: a bad or unknown \"http\" field exits 2 and names the field") {
+  TempDir tmp;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"max_header_bytes": 10})", "http.max_header_bytes: must be from 1024 to 1048576, got 10"},
+      {R"({"read_timeout_s": "30"})", "http.read_timeout_s: expected a whole number"},
+      {R"({"rate_limit": -1})", "http.rate_limit: must be from 0 to"},
+      {R"({"log_level": "verbose"})", "http.log_level: one of debug, info, warn, error, off"},
+      {R"({"require_read_token": 1})", "http.require_read_token: expected true or false"},
+      {R"({"allow_origin": "https://a.example"})", "http.allow_origin: expected an array"},
+      {R"({"max_header": 4096})", "http.max_header: unknown field"},
+  };
+  for (const auto& [http, expected] : cases) {
+    const fs::path config = write_config(tmp.path, http);
+    ServerProcess p("/bin/sh", via_shell({"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
+                                          (tmp.path / "t.db").string()}));
+    const auto code = p.wait(20s);
+    INFO(http << "\n" << p.output());
     REQUIRE(code);
     CHECK(*code == 2);
     CHECK(p.output().find(expected) != std::string::npos);

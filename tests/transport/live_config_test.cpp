@@ -62,7 +62,9 @@ TEST_CASE("every field is read, and to_json reads back the same") {
     "listen": "0.0.0.0:9000",
     "db": "/var/lib/uwbfuse/x.db",
     "storage": {"retention": {"fixes": {"days": 30, "rows": 50000000}, "measurements": {"days": 0.5}},
-                "max_db_mb": 20000}})");
+                "max_db_mb": 20000},
+    "http": {"max_header_bytes": 8192, "read_timeout_s": 10, "rate_limit": 2.5, "allow_origin": ["https://a.example"],
+             "require_read_token": true, "log_level": "warn"}})");
   const auto c = parse_live_config(doc, "c.json");
   check_live_config(c, "c.json");
   CHECK(c.anchors[2].p.z() == 2.4);
@@ -81,6 +83,14 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.storage.retention.measurements.max_age_days == 0.5);
   CHECK(c.storage.retention.measurements.max_rows == 0);  // not given: no limit
   CHECK(c.storage.max_db_bytes() == 20000ULL * 1024 * 1024);
+  namespace hs = uwbfuse::pipeline::http_settings;
+  CHECK(c.http.uint(hs::kMaxHeaderBytes) == 8192u);
+  CHECK(c.http.uint(hs::kReadTimeout) == 10u);
+  CHECK(!c.http.uint(hs::kMaxBodyBytes));  // not given: the flag's default applies
+  CHECK(c.http.rate_limit == 2.5);
+  CHECK(c.http.allow_origin == std::vector<std::string>{"https://a.example"});
+  CHECK(c.http.require_read_token == true);
+  CHECK(c.http.log_level == "warn");
   const auto again = parse_live_config(uwbfuse::pipeline::to_json(c), "again");
   CHECK(uwbfuse::pipeline::to_json(again) == uwbfuse::pipeline::to_json(c));
 }
