@@ -1,5 +1,7 @@
 #include "server/http/http_session.h"
 
+#include <algorithm>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/write.hpp>
@@ -47,6 +49,13 @@ std::string remote_address(const net::ip::tcp::socket& socket) {
 }
 
 std::string status_text(unsigned status) { return std::to_string(status); }
+
+// The request path for a log line: without the query, which may hold a `?token=` (the stream's,
+// or a dashboard address someone typed), and at most 200 characters.
+std::string loggable_path(beast::string_view target) {
+  const std::string_view t = to_std(target);
+  return std::string(t.substr(0, std::min<std::size_t>(t.find('?'), 200)));
+}
 
 std::string number(double v) {
   char buf[32];
@@ -123,7 +132,7 @@ void HttpSession::on_read(beast::error_code ec, std::size_t) {
   const auto admitted = state_->limiter.admit(remote_);
   if (!admitted.allowed) {
     if (admitted.first_refusal)
-      log::warn("rate_limited", {{"remote", remote_}, {"path", to_std(req.target()).substr(0, 200)},
+      log::warn("rate_limited", {{"remote", remote_}, {"path", loggable_path(req.target())},
                                  {"retry_after_s", std::to_string(admitted.retry_after.count())}});
     return send_error(&req, 429, "rate_limited",
                       "more than " + number(state_->options.rate_limit) + " requests/s (burst " +
@@ -221,7 +230,7 @@ void HttpSession::serve_rest(const Request& req, HttpRequest&& rest_req) {
     });
   };
   if (!state_->workers.try_submit(std::move(work))) {
-    log::warn("rest_queue_full", {{"remote", remote_}, {"path", to_std(req.target()).substr(0, 200)}});
+    log::warn("rest_queue_full", {{"remote", remote_}, {"path", loggable_path(req.target())}});
     send_error(&req, 503, "busy",
                "more than " + std::to_string(state_->options.rest_queue_limit) +
                    " requests are waiting for the database; retry after 1 s",

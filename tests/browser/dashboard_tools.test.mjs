@@ -323,7 +323,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.fill('#admin-token', token);
       await page.click('#token-form button[type="submit"]');
       assert.equal(await page.inputValue('#admin-token'), '', 'the token field is cleared');
-      assert.equal(await page.evaluate(() => sessionStorage.getItem('uwbfuse.adminToken')), token);
+      assert.equal(await page.evaluate(() => sessionStorage.getItem('uwbfuse.token')), token);
       assert.ok(!page.url().includes(token), 'the token is not in the URL');
       const ok = async (button, label) => {
         await page.evaluate(() => { document.getElementById('admin-status').dataset.ok = ''; });

@@ -18,10 +18,10 @@ export function serverBinary() {
 
 const TAIL_LINES = 40; // of the server's output kept for failure messages
 
-// Runs `bin serve --listen 127.0.0.1:<port> --db <db> --sim paper --speed <speed>` from the repo
-// root (so the server finds web/ by default) and resolves once it prints its listening line.
-export function startServer({ bin, db, port = 0, speed = 20, timeoutMs = 15000 }) {
-  const args = ['serve', '--listen', `127.0.0.1:${port}`, '--db', db, '--sim', 'paper', '--speed', String(speed)];
+// Runs `bin serve --listen 127.0.0.1:<port> --db <db> --sim paper --speed <speed> <extraArgs>` from
+// the repo root (so the server finds web/ by default) and resolves once it prints its listening line.
+export function startServer({ bin, db, port = 0, speed = 20, timeoutMs = 15000, extraArgs = [] }) {
+  const args = ['serve', '--listen', `127.0.0.1:${port}`, '--db', db, '--sim', 'paper', '--speed', String(speed), ...extraArgs];
   const proc = spawn(bin, args, { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] });
   const tail = [];
   const keep = (prefix) => (line) => {

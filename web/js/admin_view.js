@@ -1,11 +1,9 @@
 // Administration with an admin token: edit anchors and reference points, start and stop a run,
-// mark the tag's arrival at a point. The token is typed into the page and kept in sessionStorage
-// (this tab only, gone when it closes); it is sent in the Authorization header, never in a URL.
+// mark the tag's arrival at a point. The token is the tab's one token (api.js: typed in here or
+// given as `?token=`, kept in sessionStorage); a read token typed here unlocks reading only.
 // Every action reports its outcome in the status line, with the HTTP status when refused.
 
-import { api, requestJson } from './api.js';
-
-const TOKEN_KEY = 'uwbfuse.adminToken';
+import { api, requestJson, storedToken, setToken } from './api.js';
 
 function el(tag, attrs = {}, text) {
   const e = document.createElement(tag);
@@ -28,7 +26,7 @@ export function adviceFor(status) {
 }
 
 export class AdminView {
-  constructor(el, { onChanged = () => {}, currentRun = () => null } = {}) {
+  constructor(el, { onChanged = () => {}, currentRun = () => null, onToken = () => {} } = {}) {
     this.el = el; // {tokenForm, token, tokenState, forget, status, anchorsBody, addAnchor, saveAnchors, pointsBody, newPoint, runName, startRun, stopRun, runState, arrivalTag, arrivalPoint, arrivalT, markArrival}
     this.onChanged = onChanged;
     this.currentRun = currentRun;
@@ -39,12 +37,12 @@ export class AdminView {
     el.token.value = '';
     el.tokenForm.addEventListener('submit', (ev) => {
       ev.preventDefault();
-      const t = el.token.value.trim();
-      if (t) sessionStorage.setItem(TOKEN_KEY, t); else sessionStorage.removeItem(TOKEN_KEY);
+      setToken(el.token.value);
       el.token.value = '';
       this.#renderTokenState();
+      onToken();
     });
-    el.forget.addEventListener('click', () => { sessionStorage.removeItem(TOKEN_KEY); this.#renderTokenState(); });
+    el.forget.addEventListener('click', () => { setToken(''); this.#renderTokenState(); onToken(); });
     el.addAnchor.addEventListener('click', () => this.#anchorRow({ id: `A${this.el.anchorsBody.rows.length}`, x: 0, y: 0, z: 0 }, true));
     el.saveAnchors.addEventListener('click', () => this.saveAnchors());
     el.newPoint.addEventListener('submit', (ev) => { ev.preventDefault(); this.addPoint(); });
@@ -54,10 +52,10 @@ export class AdminView {
     this.#renderTokenState();
   }
 
-  get token() { return sessionStorage.getItem(TOKEN_KEY); }
+  get token() { return storedToken(); }
 
   #renderTokenState() {
-    this.el.tokenState.textContent = this.token ? 'admin token set for this tab' : 'no token: changes will be refused';
+    this.el.tokenState.textContent = this.token ? 'token set for this tab' : 'no token: changes will be refused';
     this.el.forget.disabled = !this.token;
   }
 

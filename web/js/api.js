@@ -12,13 +12,54 @@ export class ApiError extends Error {
 
 const DEFAULT_TIMEOUT_MS = 3000;
 
+// ---- the tab's access token (docs/security.md, docs/dashboard.md) ----------------------------
+// One token per tab, of role read or admin: taken from `?token=` in the page address (and then
+// removed from the address, so it is not bookmarked, shared or kept in the history) or typed into
+// the Administration panel. Kept in sessionStorage: this tab only, gone when it closes. REST calls
+// send it as `Authorization: Bearer`; the stream as `?token=`, since a browser cannot set headers
+// on a WebSocket (the server keeps queries out of its logs).
+export const TOKEN_KEY = 'uwbfuse.token';
+
+export function storedToken() {
+  try {
+    return globalThis.sessionStorage ? sessionStorage.getItem(TOKEN_KEY) : null;
+  } catch {
+    return null; // storage disabled by the browser: no token
+  }
+}
+
+export function setToken(token) {
+  const t = (token || '').trim();
+  if (t) sessionStorage.setItem(TOKEN_KEY, t); else sessionStorage.removeItem(TOKEN_KEY);
+}
+
+// `?token=T` in the page address: stores T and takes it out of the address. True if there was one.
+export function adoptTokenFromUrl(loc = window.location, hist = window.history) {
+  const url = new URL(loc.href);
+  if (!url.searchParams.has('token')) return false;
+  setToken(url.searchParams.get('token'));
+  url.searchParams.delete('token');
+  hist.replaceState(hist.state, '', `${url.pathname}${url.search}${url.hash}`);
+  return true;
+}
+
+// What to tell the user when the server refused a read (HTTP 401) for want of a valid token.
+// `page` is the dashboard's address without a query, e.g. "http://host:8080/".
+export function tokenAdvice(hasToken, page) {
+  const how = `open the dashboard as ${page}?token=TOKEN or enter the token under Administration ` +
+    '(create one with: uwbfuse token create --role read --db DB)';
+  return hasToken
+    ? `The server refused this tab's token (HTTP 401): it is unknown or revoked. Use another one: ${how}.`
+    : `This server needs a read token to show data (it runs with --require-read-token): ${how}.`;
+}
+
 export async function getJson(path, opts = {}) {
   return requestJson('GET', path, opts);
 }
 
-// One JSON request. `token` goes in the Authorization header (never in the URL, which ends up
-// in logs and the history); `body` is sent as JSON. A 204 answers null.
-export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS, token = null, body } = {}) {
+// One JSON request. `token` (default: the tab's) goes in the Authorization header (never in the
+// URL, which ends up in logs and the history); `body` is sent as JSON. A 204 answers null.
+export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS, token = storedToken(), body } = {}) {
   const ctrl = new AbortController();
   const timer = setTimeout(() => ctrl.abort(), timeoutMs);
   let res;
@@ -88,7 +129,7 @@ export const api = {
   runs: () => getJson('/api/v1/runs').then((b) => (Array.isArray(b.runs) ? b.runs : [])),
 };
 
-export function streamUrl(loc = window.location) {
+export function streamUrl(loc = window.location, token = storedToken()) {
   const scheme = loc.protocol === 'https:' ? 'wss:' : 'ws:';
-  return `${scheme}//${loc.host}/api/v1/stream`;
+  return `${scheme}//${loc.host}/api/v1/stream${token ? `?token=${encodeURIComponent(token)}` : ''}`;
 }

@@ -1,7 +1,7 @@
 // Wires the dashboard together: stream -> state -> views, REST resync on every (re)connect,
 // stats polling while live, and the read-only diagnostic handle window.uwbfuse for tests.
 
-import { api, streamUrl, fetchAllFixes } from './api.js';
+import { api, streamUrl, fetchAllFixes, adoptTokenFromUrl, storedToken, tokenAdvice } from './api.js';
 import { FixStream } from './stream.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView, STALE_AFTER_S } from './plan_view.js';
@@ -20,6 +20,8 @@ const HEALTH_PERIOD_MS = 5000;
 const UI_PERIOD_MS = 250;
 
 const $ = (id) => document.getElementById(id);
+
+adoptTokenFromUrl(); // before the first request: `?token=` of the page address becomes the tab's token
 
 const state = new FixState();
 const meter = new RateMeter();
@@ -65,7 +67,7 @@ const admin = new AdminView({
   saveAnchors: $('anchors-save'), pointsBody: $('points-edit').tBodies[0], newPoint: $('point-new'),
   runName: $('run-new-name'), startRun: $('run-start'), stopRun: $('run-stop'), arrivalTag: $('arrival-tag'),
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
-}, { onChanged: () => { resync(); history.refreshRuns(); } });
+}, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow() });
 const fixTable = new FixTable($('fix-table'), state);
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
@@ -151,9 +153,24 @@ async function resync() {
   history.refreshRuns();
 }
 
-const stream = new FixStream(streamUrl(), {
+// A stream that will not open may be refused for want of a token (--require-read-token): the
+// browser does not tell why a WebSocket failed, so ask REST once per failed attempt.
+async function checkAccess() {
+  try {
+    await api.health();
+    notice('token-notice', '');
+  } catch (e) {
+    if (e.status === 401) notice('token-notice', tokenAdvice(Boolean(storedToken()), `${location.origin}${location.pathname}`));
+  }
+}
+
+const stream = new FixStream(() => streamUrl(), {
   onMessage,
-  onState: (s) => { conn = s; renderConn(); plan.setStale(s.name !== 'live'); if (s.name === 'live') pollStats(); },
+  onState: (s) => {
+    conn = s; renderConn(); plan.setStale(s.name !== 'live');
+    if (s.name === 'live') { notice('token-notice', ''); pollStats(); }
+    if (s.name === 'reconnecting') checkAccess();
+  },
   onOpen: () => { state.newConnection(); resync(); },
 });
 
@@ -220,6 +237,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get fixesReceived() { return state.fixesReceived; },
     get lastFix() { return state.lastFixSnapshot(); },
     get connection() { return conn.name; },
+    get tokenNotice() { return $('token-notice').hidden ? '' : $('token-notice').textContent; },
     get rejected() { return state.rejected; },
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },

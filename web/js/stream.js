@@ -11,6 +11,8 @@ const JITTER = 0.2;            // +-20 % of the delay
 const CONNECT_TIMEOUT_MS = 5000; // an attempt that neither opens nor fails is abandoned
 
 export class FixStream {
+  // `url`: a string, or a function called before every attempt (the address carries the tab's
+  // token, which may change between attempts).
   constructor(url, { onMessage, onState, onOpen } = {}) {
     this.url = url;
     this.onMessage = onMessage || (() => {});
@@ -36,6 +38,13 @@ export class FixStream {
     if (this.ws) this.ws.close();
   }
 
+  // Tries at once instead of at the end of the backoff (a token was just given); nothing when
+  // the socket is open or an attempt is in flight.
+  retryNow() {
+    if (this.stopped || this.state.name !== 'reconnecting') return;
+    this.#connect();
+  }
+
   #setState(name, retryAt = null) {
     this.state = { name, retryAt, attempt: this.failures };
     this.onState(this.state);
@@ -46,7 +55,7 @@ export class FixStream {
     if (this.state.name !== 'reconnecting') this.#setState('connecting');
     let ws;
     try {
-      ws = new WebSocket(this.url);
+      ws = new WebSocket(typeof this.url === 'function' ? this.url() : this.url);
     } catch {
       this.#scheduleRetry();
       return;
