@@ -18,6 +18,7 @@
 #include "server/cli/defaults.h"
 #include "server/cli/serve_storage.h"
 #include "server/http/http_server.h"
+#include "server/http/tls_context.h"
 #include "server/log/logger.h"
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/live_config.h"
@@ -161,6 +162,16 @@ HttpFlags take_http_flags(Args& args, const pipeline::HttpConfig& file) {
   if (!parsed_level) throw UsageError("--log-level: one of debug, info, warn, error, off; got '" + level + "'");
   if (!parsed_format) throw UsageError("--log-format: text or json; got '" + format + "'");
   log::logger().configure(*parsed_level, *parsed_format);
+  // TLS: both files or neither; a certificate or key that cannot be used stops serve here.
+  const std::optional<std::string> cert = args.take("tls-cert"), key = args.take("tls-key");
+  const std::string cert_file = cert ? *cert : file.tls_cert.value_or(""), key_file = key ? *key : file.tls_key.value_or("");
+  if (!cert_file.empty() || !key_file.empty()) {
+    try {
+      o.tls = server::http::make_tls_context(cert_file, key_file);
+    } catch (const server::http::TlsConfigError& e) {
+      throw UsageError(e.what());
+    }
+  }
   return f;
 }
 
@@ -185,6 +196,9 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
               {{"reason", "origin"}});
     m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.stream_auth_refused),
               {{"reason", "token"}});
+    m.counter("uwbfuse_http_tls_handshake_failures_total",
+              "TLS handshakes that failed or timed out (--read-timeout), and plain HTTP sent to the TLS port",
+              static_cast<double>(net.tls_handshake_failures));
     m.counter("uwbfuse_http_handler_errors_total", "REST handlers or streamed bodies that threw",
               static_cast<double>(net.handler_errors));
     m.counter("uwbfuse_http_rest_queue_full_total", "REST requests answered 503 because the worker queue was full",
@@ -326,16 +340,17 @@ int run_serve(std::vector<std::string> argv) {
   http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_read(r); });
   add_http_metrics(api, *http);
   const std::uint16_t port = http->start();
+  const char* scheme = http_options.tls ? "https" : "http";
   // The first line is the one scripts (and the tests) read the port from.
-  std::printf("listening on http://%s:%u\n", listen.host.c_str(), port);
+  std::printf("listening on %s://%s:%u\n", scheme, listen.host.c_str(), port);
   if (live_run)
-    std::printf("uwbfuse %s: dashboard at http://%s:%u/, database %s, run %lld (%s); source states at "
-                "http://%s:%u/api/v1/health\n",
-                UWBFUSE_VERSION, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
-                run_name.c_str(), listen.host.c_str(), port);
+    std::printf("uwbfuse %s: dashboard at %s://%s:%u/, database %s, run %lld (%s); source states at "
+                "%s://%s:%u/api/v1/health\n",
+                UWBFUSE_VERSION, scheme, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
+                run_name.c_str(), scheme, listen.host.c_str(), port);
   else
-    std::printf("uwbfuse %s: dashboard at http://%s:%u/, database %s, run %lld (%s, %gx real time)\n",
-                UWBFUSE_VERSION, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
+    std::printf("uwbfuse %s: dashboard at %s://%s:%u/, database %s, run %lld (%s, %gx real time)\n",
+                UWBFUSE_VERSION, scheme, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
                 run_name.c_str(), sim_options.speed);
   std::fflush(stdout);
 

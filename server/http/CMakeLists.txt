@@ -12,11 +12,14 @@ add_library(uwbfuse_http STATIC
   rest_workers.cpp
   send_queue.cpp
   static_files.cpp
+  tls_context.cpp
   stream_filter.cpp
   websocket_hub.cpp
   websocket_session.cpp
 )
 target_include_directories(uwbfuse_http PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_http PUBLIC Boost::system Boost::headers Threads::Threads uwbfuse_log
+# TLS (serve --tls-cert/--tls-key): boost/asio/ssl over OpenSSL (Debian: libssl-dev).
+find_package(OpenSSL REQUIRED)
+target_link_libraries(uwbfuse_http PUBLIC Boost::system Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto uwbfuse_log
                                    PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(uwbfuse_http PUBLIC cxx_std_20)

@@ -116,6 +116,7 @@ NetworkCounters HttpServer::network_counters() const {
   c.origin_refused = s.origin_refused.load();
   c.stream_auth_refused = s.stream_auth_refused.load();
   c.handler_errors = s.handler_errors.load();
+  c.tls_handshake_failures = s.tls_handshake_failures.load();
   c.rest_queue_full = s.workers.refused();
   c.rest_queued = s.workers.queued();
   c.rest_busy = s.workers.busy();

@@ -31,6 +31,7 @@ struct NetworkCounters {
   std::uint64_t origin_refused = 0;        // WebSocket upgrades from a foreign Origin (403)
   std::uint64_t stream_auth_refused = 0;   // WebSocket upgrades refused for the token (401/403)
   std::uint64_t handler_errors = 0;        // REST handler or streamed body threw
+  std::uint64_t tls_handshake_failures = 0;  // TLS: handshakes failed or timed out, plain HTTP refused
   std::uint64_t rest_queue_full = 0;       // REST requests answered 503 (workers' queue full)
   std::size_t rest_queued = 0;             // REST tasks waiting for a worker now
   std::size_t rest_busy = 0;               // workers running a handler now

@@ -6,6 +6,7 @@
 #include <boost/asio/post.hpp>
 #include <boost/asio/write.hpp>
 #include <boost/beast/core/bind_handler.hpp>
+#include <boost/beast/core/detect_ssl.hpp>
 #include <boost/beast/http/chunk_encode.hpp>
 #include <boost/beast/http/file_body.hpp>
 #include <boost/beast/http/read.hpp>
@@ -77,21 +78,70 @@ void log_rest_answer(const std::string& remote, const std::string& method, const
 
 HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state)
     // Whole headers must fit, plus one read's worth of body; the body itself goes to the parser.
-    : stream_(std::move(socket)),
+    : stream_(std::move(socket), state->options.tls.get()),
+      ex_(stream_.get_executor()),
       state_(std::move(state)),
-      remote_(remote_address(stream_.socket())),
+      remote_(remote_address(tcp().socket())),
       buffer_(state_->options.header_limit + 64 * 1024) {}
 
 HttpSession::~HttpSession() { state_->connections.remove(this); }
 
 void HttpSession::run() {
-  net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
+  net::dispatch(ex_, beast::bind_front_handler(stream_.is_tls() ? &HttpSession::do_detect : &HttpSession::do_read,
+                                                                  shared_from_this()));
+}
+
+void HttpSession::do_detect() {
+  if (state_->stopping.load()) return do_close(false);
+  // One deadline for the detection and the handshake: a client that connects and stalls (or
+  // trickles a handshake) holds the connection for read_timeout at most.
+  tcp().expires_after(state_->options.read_timeout);
+  reading_ = true;
+  beast::async_detect_ssl(tcp(), buffer_, beast::bind_front_handler(&HttpSession::on_detect, shared_from_this()));
+}
+
+void HttpSession::on_detect(beast::error_code ec, bool tls) {
+  reading_ = false;
+  if (ec) {
+    if (ec == beast::error::timeout) state_->tls_handshake_failures.fetch_add(1);
+    return do_close(false);
+  }
+  if (!tls) return refuse_plain();
+  reading_ = true;
+  stream_.tls().async_handshake(net::ssl::stream_base::server, buffer_.data(),
+                                beast::bind_front_handler(&HttpSession::on_handshake, shared_from_this()));
+}
+
+void HttpSession::on_handshake(beast::error_code ec, std::size_t used) {
+  reading_ = false;
+  if (ec) {
+    state_->tls_handshake_failures.fetch_add(1);
+    log::info("tls_handshake_failed", {{"remote", remote_}, {"reason", ec == beast::error::timeout ? "timeout" : ec.message()}});
+    return do_close(false);
+  }
+  buffer_.consume(used);
+  do_read();
+}
+
+// Plain HTTP on the TLS port: one plain answer saying what to use instead, then close. Nothing
+// else is served unencrypted (tokens would cross the network in clear).
+void HttpSession::refuse_plain() {
+  static const std::string kBody =
+      R"json({"error":{"code":"tls_required","message":"this port speaks HTTPS only: use https:// (and wss:// for the stream)"}})json";
+  static const std::string kAnswer = "HTTP/1.1 400 Bad Request\r\nContent-Type: application/json\r\nConnection: close\r\n"
+                                     "Content-Length: " + std::to_string(kBody.size()) + "\r\n\r\n" + kBody;
+  state_->tls_handshake_failures.fetch_add(1);
+  log::info("tls_required", {{"remote", remote_}});
+  tcp().expires_after(state_->options.read_timeout);
+  net::async_write(tcp(), net::buffer(kAnswer), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    self->do_close(!ec);
+  });
 }
 
 void HttpSession::shutdown() {
-  net::post(stream_.get_executor(), [self = shared_from_this()] {
+  net::post(ex_, [self = shared_from_this()] {
     // Idle between requests: end now. Busy: on_write sees `stopping` and closes after the answer.
-    if (self->reading_) self->stream_.cancel();
+    if (self->reading_) self->tcp().cancel();
   });
 }
 
@@ -100,7 +150,7 @@ void HttpSession::do_read() {
   parser_.emplace();
   parser_->body_limit(state_->options.body_limit);
   parser_->header_limit(static_cast<std::uint32_t>(state_->options.header_limit));
-  stream_.expires_after(state_->options.read_timeout);
+  tcp().expires_after(state_->options.read_timeout);
   reading_ = true;
   bh::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }
@@ -184,7 +234,7 @@ void HttpSession::start_upgrade(Request&& req, RequestTarget&& target) {
     }
     if (!filter)
       return self->send_error(&req, 400, "bad_parameter", filter_error.message + " (parameter: " + filter_error.parameter + ")");
-    auto ws = std::make_shared<WebsocketSession>(self->stream_.release_socket(), self->state_, std::move(*filter));
+    auto ws = std::make_shared<WebsocketSession>(std::move(self->stream_), self->state_, std::move(*filter));
     self->state_->connections.add(ws);
     ws->run(std::move(req));
     // This session ends here; the socket belongs to the WebSocket session now.
@@ -198,7 +248,7 @@ void HttpSession::start_upgrade(Request&& req, RequestTarget&& target) {
     } catch (const std::exception& e) {
       verdict = HttpResponse{500, "application/json", {}, error_json("internal", std::string("token check failed: ") + e.what()), {}};
     }
-    net::post(self->stream_.get_executor(), [upgrade = std::move(upgrade), verdict = std::move(verdict)]() mutable {
+    net::post(self->ex_, [upgrade = std::move(upgrade), verdict = std::move(verdict)]() mutable {
       upgrade(std::move(verdict));
     });
   };
@@ -225,7 +275,7 @@ void HttpSession::serve_rest(const Request& req, HttpRequest&& rest_req) {
       res = HttpResponse{500, "application/json", {}, error_json("internal", "request handler failed"), {}};
     }
     log_rest_answer(self->remote_, rest_req.method, rest_req.path, res.status);
-    net::post(self->stream_.get_executor(), [self, version, keep_alive, head, res = std::move(res)]() mutable {
+    net::post(self->ex_, [self, version, keep_alive, head, res = std::move(res)]() mutable {
       self->send_rest(version, keep_alive, head, std::move(res));
     });
   };
@@ -302,7 +352,7 @@ void HttpSession::send_error(const Request* req, unsigned status, std::string_vi
 template <class Body>
 void HttpSession::send(bh::response<Body>&& res) {
   auto sp = std::make_shared<bh::response<Body>>(std::move(res));
-  stream_.expires_after(state_->options.read_timeout);
+  tcp().expires_after(state_->options.read_timeout);
   bh::async_write(stream_, *sp, [self = shared_from_this(), sp](beast::error_code ec, std::size_t n) {
     self->on_write(sp->need_eof(), ec, n);
   });
@@ -325,7 +375,7 @@ void HttpSession::start_stream(unsigned version, bool keep_alive, bool head, Htt
   s.next_chunk = std::move(res.next_chunk);
   s.pending = std::move(res.body);
   s.head_only = head;
-  stream_.expires_after(state_->options.read_timeout);
+  tcp().expires_after(state_->options.read_timeout);
   bh::async_write_header(stream_, s.serializer, beast::bind_front_handler(&HttpSession::on_stream_header, shared_from_this()));
 }
 
@@ -365,7 +415,7 @@ void HttpSession::gather_chunk() {
     s.pending += s.piece;
     if (!more) s.done = true;
   }
-  net::post(stream_.get_executor(), [self = shared_from_this(), failed] { self->send_gathered(failed); });
+  net::post(ex_, [self = shared_from_this(), failed] { self->send_gathered(failed); });
 }
 
 void HttpSession::send_gathered(bool failed) {
@@ -376,7 +426,7 @@ void HttpSession::send_gathered(bool failed) {
     return do_close(false);
   }
   auto& s = *streaming_;
-  stream_.expires_after(state_->options.read_timeout);
+  tcp().expires_after(state_->options.read_timeout);
   if (!s.pending.empty()) {
     s.writing.swap(s.pending);
     s.pending.clear();
@@ -386,7 +436,7 @@ void HttpSession::send_gathered(bool failed) {
   }
   if (!s.done) {
     // Only empty pieces so far: yield the strand, then ask again.
-    net::post(stream_.get_executor(), beast::bind_front_handler(&HttpSession::write_next_chunk, shared_from_this()));
+    net::post(ex_, beast::bind_front_handler(&HttpSession::write_next_chunk, shared_from_this()));
     return;
   }
   net::async_write(stream_, bh::make_chunk_last(), [self = shared_from_this()](beast::error_code ec2, std::size_t n) {
@@ -407,23 +457,24 @@ void HttpSession::on_chunk_written(beast::error_code ec, std::size_t) {
 void HttpSession::do_close(bool linger) {
   if (closed_) return;
   beast::error_code ec;
-  stream_.socket().shutdown(net::ip::tcp::socket::shutdown_send, ec);
+  tcp().socket().shutdown(net::ip::tcp::socket::shutdown_send, ec);
   if (!linger || state_->stopping.load() || ec) {
     closed_ = true;
-    stream_.socket().close(ec);
+    tcp().socket().close(ec);
     return;
   }
   drain_budget_ = kDrainLimit;
-  stream_.expires_after(kDrainTimeout);
+  tcp().expires_after(kDrainTimeout);
   do_drain();
 }
 
+// Reads the TCP layer: TLS records are discarded unread like plain bytes.
 void HttpSession::do_drain() {
-  stream_.async_read_some(net::buffer(drain_buffer_), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+  tcp().async_read_some(net::buffer(drain_buffer_), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
     if (ec || n >= self->drain_budget_) {
       self->closed_ = true;
       beast::error_code ignored;
-      self->stream_.socket().close(ignored);
+      self->tcp().socket().close(ignored);
       return;
     }
     self->drain_budget_ -= n;

@@ -1,11 +1,11 @@
 #pragma once
 // One HTTP connection (advanced_server's http_session): a strand, a timeout on every read and
-// write, body and header limits, one request at a time. Routes to the WebSocket stream, the REST
+// write, body and header limits, one request at a time. With TLS (server-flex's ssl session):
+// first a check that the client speaks TLS at all, then the handshake, both within read_timeout. Routes to the WebSocket stream, the REST
 // handler (buffered or chunked streamed responses) or the static files.
 #include <array>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
-#include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/http/empty_body.hpp>
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/parser.hpp>
@@ -20,6 +20,7 @@
 #include "server/http/connection_tracker.h"
 #include "server/http/request_target.h"
 #include "server/http/rest_types.h"
+#include "server/http/session_stream.h"
 
 namespace uwbfuse::server::http {
 
@@ -36,6 +37,10 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void shutdown() override;
 
  private:
+  void do_detect();  // TLS: does the client speak TLS? (a plain request gets a plain 400)
+  void on_detect(boost::beast::error_code ec, bool tls);
+  void on_handshake(boost::beast::error_code ec, std::size_t used);
+  void refuse_plain();  // plain HTTP on the TLS port
   void do_read();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void handle(Request&& req);
@@ -66,7 +71,10 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void do_close(bool linger);
   void do_drain();
 
-  boost::beast::tcp_stream stream_;
+  boost::beast::tcp_stream& tcp() { return stream_.next_layer(); }  // timeouts and the socket
+
+  SessionStream stream_;
+  const SessionStream::executor_type ex_;  // the strand; stays when stream_ moves to a WebsocketSession
   std::shared_ptr<ServerState> state_;
   std::string remote_;  // the client's address, for the rate limit and the logs
   boost::beast::flat_buffer buffer_;

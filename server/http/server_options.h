@@ -3,8 +3,13 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
+
+namespace boost::asio::ssl {
+class context;
+}
 
 namespace uwbfuse::server::http {
 
@@ -13,6 +18,9 @@ struct HttpServerOptions {
   std::uint16_t port = 8080;  // 0 = an ephemeral port, see HttpServer::start()
   std::string web_root;       // static files; empty = serve none (404)
   int threads = 1;            // io threads
+  // TLS (make_tls_context, tls_context.h): set = every connection speaks HTTPS / WSS, the TLS
+  // handshake bounded by read_timeout; null = plain HTTP.
+  std::shared_ptr<boost::asio::ssl::context> tls;
 
   std::size_t body_limit = 1 << 20;        // bytes per request body, larger -> 413
   std::size_t header_limit = 16 * 1024;    // bytes of request line + headers, larger -> 431

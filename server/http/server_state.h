@@ -47,6 +47,7 @@ struct ServerState {
   std::atomic<std::uint64_t> read_timeouts{0};         // a request not complete within read_timeout
   std::atomic<std::uint64_t> origin_refused{0};        // WebSocket upgrades from a foreign Origin
   std::atomic<std::uint64_t> stream_auth_refused{0};   // WebSocket upgrades refused for the token
+  std::atomic<std::uint64_t> tls_handshake_failures{0};  // TLS: failed or timed-out handshakes, plain HTTP
 };
 
 }  // namespace uwbfuse::server::http

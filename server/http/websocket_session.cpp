@@ -20,8 +20,8 @@ namespace {
 constexpr StreamKey kControlKey = 0xffffffffu;
 }  // namespace
 
-WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, StreamFilter filter)
-    : ws_(std::move(socket)), state_(std::move(state)), queue_(state_->options.ws_queue_limit), filter_(std::move(filter)) {}
+WebsocketSession::WebsocketSession(SessionStream&& stream, std::shared_ptr<ServerState> state, StreamFilter filter)
+    : ws_(std::move(stream)), state_(std::move(state)), queue_(state_->options.ws_queue_limit), filter_(std::move(filter)) {}
 
 WebsocketSession::~WebsocketSession() { state_->connections.remove(this); }
 

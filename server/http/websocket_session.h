@@ -2,7 +2,6 @@
 // One WebSocket client of /api/v1/stream: a strand, one outstanding write, a bounded SendQueue.
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
-#include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/string_body.hpp>
 #include <boost/beast/websocket/stream.hpp>
@@ -11,6 +10,7 @@
 
 #include "server/http/connection_tracker.h"
 #include "server/http/send_queue.h"
+#include "server/http/session_stream.h"
 #include "server/http/stream_filter.h"
 
 namespace uwbfuse::server::http {
@@ -19,7 +19,8 @@ struct ServerState;
 
 class WebsocketSession : public Connection, public std::enable_shared_from_this<WebsocketSession> {
  public:
-  WebsocketSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, StreamFilter filter);
+  // `stream`: the HTTP session's, plain or TLS (already handshaken), handed over with the upgrade.
+  WebsocketSession(SessionStream&& stream, std::shared_ptr<ServerState> state, StreamFilter filter);
   ~WebsocketSession() override;
 
   // Completes the upgrade `request` asked for, then joins the hub.
@@ -47,7 +48,7 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void close_with(boost::beast::websocket::close_code code);  // any thread
   void do_close(boost::beast::websocket::close_code code);    // on the strand
 
-  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  boost::beast::websocket::stream<SessionStream> ws_;
   std::shared_ptr<ServerState> state_;
   boost::beast::flat_buffer read_buffer_;
   Message writing_;  // the one frame being written; keeps its bytes alive

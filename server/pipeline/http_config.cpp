@@ -35,7 +35,8 @@ std::optional<std::uint64_t> HttpConfig::uint(const UintSetting& s) const {
 
 HttpConfig parse_http_config(const json& doc, const std::string& field) {
   namespace hs = http_settings;
-  std::set<std::string> known = {"rate_limit", "rate_burst", "allow_origin", "require_read_token", "log_level", "log_format"};
+  std::set<std::string> known = {"rate_limit", "rate_burst", "allow_origin", "require_read_token", "log_level", "log_format",
+                                 "tls_cert", "tls_key"};
   for (const auto& s : hs::kUint) known.insert(s.field);
   const Fields f(doc, field, known);
   HttpConfig c;
@@ -62,6 +63,11 @@ HttpConfig parse_http_config(const json& doc, const std::string& field) {
   }
   c.log_level = one_of(f, "log_level", hs::kLogLevels);
   c.log_format = one_of(f, "log_format", hs::kLogFormats);
+  for (const auto& [key, value] : {std::pair{"tls_cert", &c.tls_cert}, std::pair{"tls_key", &c.tls_key}}) {
+    if (!f.has(key)) continue;
+    *value = f.text(key, "");
+    if ((*value)->empty()) fail(f.field(key), "expected a file name (PEM)");
+  }
   return c;
 }
 
@@ -74,6 +80,8 @@ json to_json(const HttpConfig& c) {
   if (c.require_read_token) doc["require_read_token"] = *c.require_read_token;
   if (c.log_level) doc["log_level"] = *c.log_level;
   if (c.log_format) doc["log_format"] = *c.log_format;
+  if (c.tls_cert) doc["tls_cert"] = *c.tls_cert;
+  if (c.tls_key) doc["tls_key"] = *c.tls_key;
   return doc;
 }
 

@@ -48,6 +48,8 @@ struct HttpConfig {
   std::optional<std::vector<std::string>> allow_origin;
   std::optional<bool> require_read_token;
   std::optional<std::string> log_level, log_format;
+  // TLS: the PEM certificate chain and private key (relative paths: to the configuration file).
+  std::optional<std::string> tls_cert, tls_key;
 
   std::optional<std::uint64_t> uint(const UintSetting& s) const;
 };

@@ -279,6 +279,8 @@ LiveConfig load_live_config(const std::string& path) {
     resolve(s.gyro_calib);
   }
   for (auto& n : c.noise) resolve(n);
+  if (c.http.tls_cert) resolve(*c.http.tls_cert);
+  if (c.http.tls_key) resolve(*c.http.tls_key);
   return c;
 }
 

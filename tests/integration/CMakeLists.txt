@@ -54,3 +54,13 @@ target_compile_definitions(uwbfuse_crash_tests PRIVATE UWBFUSE_BIN="$<TARGET_FIL
 add_dependencies(uwbfuse_crash_tests uwbfuse)
 add_test(NAME integration.crash COMMAND uwbfuse_crash_tests)
 set_tests_properties(integration.crash PROPERTIES TIMEOUT 120)
+
+# TLS (issue 5): serve --tls-cert/--tls-key with a certificate the openssl tool makes at test time.
+add_executable(uwbfuse_serve_tls_tests serve_tls_test.cpp server_process.cpp loopback_client.cpp)
+find_package(OpenSSL REQUIRED)
+target_link_libraries(uwbfuse_serve_tls_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
+target_compile_definitions(uwbfuse_serve_tls_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_serve_tls_tests uwbfuse)
+add_test(NAME integration.serve_tls COMMAND uwbfuse_serve_tls_tests)
+set_tests_properties(integration.serve_tls PROPERTIES TIMEOUT 120)

@@ -20,6 +20,8 @@
 
 using namespace std::chrono_literals;
 using uwbfuse::test::ServerProcess;
+using TempDir = uwbfuse::test::TempDir;
+using uwbfuse::test::with_stderr;
 
 namespace {
 
@@ -29,22 +31,6 @@ namespace beast = boost::beast;
 namespace bh = beast::http;
 namespace websocket = beast::websocket;
 using tcp = net::ip::tcp;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/uwbfuse-limits-XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-// The server with its stderr (the structured log) merged into the stdout the test reads.
-std::vector<std::string> via_shell(const std::vector<std::string>& args) {
-  std::vector<std::string> v{"-c", "exec \"$0\" \"$@\" 2>&1", UWBFUSE_BIN};
-  v.insert(v.end(), args.begin(), args.end());
-  return v;
-}
 
 bh::response<bh::string_body> raw(int port, const std::string& bytes) {
   net::io_context ioc;
@@ -65,8 +51,8 @@ std::string message_of(const bh::response<bh::string_body>& r) {
 }  // namespace
 
 TEST_CASE("serve: every network limit flag takes effect and is answered with its status") {
-  TempDir tmp;
-  ServerProcess server("/bin/sh", via_shell({"serve", "--listen", "127.0.0.1:0", "--db", (tmp.path / "t.db").string(),
+  TempDir tmp("uwbfuse-limits");
+  ServerProcess server("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", (tmp.path / "t.db").string(),
                                              "--sim", "paper", "--max-header-bytes", "2048", "--max-body-bytes", "100",
                                              "--ws-max-message-bytes", "128", "--rate-limit", "1", "--rate-burst", "5",
                                              "--read-timeout", "5", "--ws-idle-timeout", "5", "--rest-workers", "1",
@@ -157,7 +143,7 @@ TEST_CASE("serve: every network limit flag takes effect and is answered with its
 }
 
 TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the flag") {
-  TempDir tmp;
+  TempDir tmp("uwbfuse-limits");
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--max-body-bytes", "0"}, "--max-body-bytes: must be 1.."},
       {{"--max-header-bytes", "10"}, "--max-header-bytes: must be 1024.."},
@@ -171,7 +157,7 @@ TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the f
   for (const auto& [flags, expected] : cases) {
     std::vector<std::string> args{"serve", "--listen", "127.0.0.1:0", "--db", (tmp.path / "t.db").string()};
     args.insert(args.end(), flags.begin(), flags.end());
-    ServerProcess p("/bin/sh", via_shell(args));
+    ServerProcess p("/bin/sh", with_stderr(UWBFUSE_BIN, args));
     const auto code = p.wait(20s);
     INFO(p.output());
     REQUIRE(code);
@@ -193,10 +179,10 @@ fs::path write_config(const fs::path& dir, const std::string& http) {
 }  // namespace
 
 TEST_CASE("serve --config: the file's \"http\" limits are enforced, and a flag wins over the file") {
-  TempDir tmp;
+  TempDir tmp("uwbfuse-limits");
   const fs::path config = write_config(tmp.path, R"({"max_header_bytes": 2048, "max_body_bytes": 100,
       "rate_limit": 1, "rate_burst": 8, "log_format": "json", "rest_workers": 1})");
-  ServerProcess server("/bin/sh", via_shell({"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
+  ServerProcess server("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
                                              (tmp.path / "t.db").string(), "--max-body-bytes", "1000"}));
   const auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
   INFO(server.output());
@@ -227,7 +213,7 @@ TEST_CASE("serve --config: the file's \"http\" limits are enforced, and a flag w
 }
 
 TEST_CASE("serve --config: a bad or unknown \"http\" field exits 2 and names the field") {
-  TempDir tmp;
+  TempDir tmp("uwbfuse-limits");
   const std::vector<std::pair<std::string, std::string>> cases = {
       {R"({"max_header_bytes": 10})", "http.max_header_bytes: must be from 1024 to 1048576, got 10"},
       {R"({"read_timeout_s": "30"})", "http.read_timeout_s: expected a whole number"},
@@ -239,7 +225,7 @@ TEST_CASE("serve --config: a bad or unknown \"http\" field exits 2 and names the
   };
   for (const auto& [http, expected] : cases) {
     const fs::path config = write_config(tmp.path, http);
-    ServerProcess p("/bin/sh", via_shell({"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
+    ServerProcess p("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
                                           (tmp.path / "t.db").string()}));
     const auto code = p.wait(20s);
     INFO(http << "\n" << p.output());

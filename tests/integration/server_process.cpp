@@ -93,6 +93,23 @@ std::optional<int> ServerProcess::wait(std::chrono::milliseconds timeout) {
   return std::nullopt;
 }
 
+std::vector<std::string> with_stderr(const std::string& binary, const std::vector<std::string>& args) {
+  std::vector<std::string> v{"-c", "exec \"$0\" \"$@\" 2>&1", binary};
+  v.insert(v.end(), args.begin(), args.end());
+  return v;
+}
+
+TempDir::TempDir(const std::string& prefix) {
+  std::string tmpl = "/tmp/" + prefix + "-XXXXXX";
+  if (!mkdtemp(tmpl.data())) throw std::runtime_error("cannot create a temporary directory " + tmpl);
+  path = tmpl;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path, ec);
+}
+
 int port_from_listening_line(const std::string& line) {
   const auto colon = line.rfind(':');
   if (colon == std::string::npos) return -1;

@@ -4,6 +4,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,7 +38,20 @@ class ServerProcess {
   bool exited_ = false;
 };
 
-// The port in "listening on http://127.0.0.1:PORT".
+// Arguments for ServerProcess("/bin/sh", ...) that run `binary args...` with its stderr (the
+// structured log, the error messages) merged into the stdout the test reads.
+std::vector<std::string> with_stderr(const std::string& binary, const std::vector<std::string>& args);
+
+// A fresh directory under /tmp named after `prefix`, removed with everything in it.
+struct TempDir {
+  explicit TempDir(const std::string& prefix);
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::filesystem::path path;
+};
+
+// The port in "listening on http://127.0.0.1:PORT" (or https://).
 int port_from_listening_line(const std::string& line);
 
 }  // namespace uwbfuse::test
