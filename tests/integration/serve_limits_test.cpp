@@ -222,6 +222,10 @@ TEST_CASE("serve --config: a bad or unknown \"http\" field exits 2 and names the
       {R"({"require_read_token": 1})", "http.require_read_token: expected true or false"},
       {R"({"allow_origin": "https://a.example"})", "http.allow_origin: expected an array"},
       {R"({"max_header": 4096})", "http.max_header: unknown field"},
+      {R"({"tls_cert": ""})", "http.tls_cert: expected a file name (PEM)"},
+      // Relative to the configuration file's folder, and named in the error.
+      {R"({"tls_cert": "no-cert.pem", "tls_key": "no-key.pem"})",
+       "cannot read the TLS certificate " + (tmp.path / "no-cert.pem").string()},
   };
   for (const auto& [http, expected] : cases) {
     const fs::path config = write_config(tmp.path, http);
