@@ -11,6 +11,7 @@
 #include <boost/beast/websocket.hpp>
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -19,6 +20,8 @@
 
 using namespace std::chrono_literals;
 using uwbfuse::test::ServerProcess;
+using TempDir = uwbfuse::test::TempDir;
+using uwbfuse::test::with_stderr;
 
 namespace {
 
@@ -28,22 +31,6 @@ namespace beast = boost::beast;
 namespace bh = beast::http;
 namespace websocket = beast::websocket;
 using tcp = net::ip::tcp;
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    char tmpl[] = "/tmp/uwbfuse-limits-XXXXXX";
-    path = mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
-
-// The server with its stderr (the structured log) merged into the stdout the test reads.
-std::vector<std::string> via_shell(const std::vector<std::string>& args) {
-  std::vector<std::string> v{"-c", "exec \"$0\" \"$@\" 2>&1", UWBFUSE_BIN};
-  v.insert(v.end(), args.begin(), args.end());
-  return v;
-}
 
 bh::response<bh::string_body> raw(int port, const std::string& bytes) {
   net::io_context ioc;
@@ -64,8 +51,8 @@ std::string message_of(const bh::response<bh::string_body>& r) {
 }  // namespace
 
 TEST_CASE("serve: every network limit flag takes effect and is answered with its status") {
-  TempDir tmp;
-  ServerProcess server("/bin/sh", via_shell({"serve", "--listen", "127.0.0.1:0", "--db", (tmp.path / "t.db").string(),
+  TempDir tmp("uwbfuse-limits");
+  ServerProcess server("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", (tmp.path / "t.db").string(),
                                              "--sim", "paper", "--max-header-bytes", "2048", "--max-body-bytes", "100",
                                              "--ws-max-message-bytes", "128", "--rate-limit", "1", "--rate-burst", "5",
                                              "--read-timeout", "5", "--ws-idle-timeout", "5", "--rest-workers", "1",
@@ -156,7 +143,7 @@ TEST_CASE("serve: every network limit flag takes effect and is answered with its
 }
 
 TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the flag") {
-  TempDir tmp;
+  TempDir tmp("uwbfuse-limits");
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
       {{"--max-body-bytes", "0"}, "--max-body-bytes: must be 1.."},
       {{"--max-header-bytes", "10"}, "--max-header-bytes: must be 1024.."},
@@ -170,9 +157,82 @@ TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the f
   for (const auto& [flags, expected] : cases) {
     std::vector<std::string> args{"serve", "--listen", "127.0.0.1:0", "--db", (tmp.path / "t.db").string()};
     args.insert(args.end(), flags.begin(), flags.end());
-    ServerProcess p("/bin/sh", via_shell(args));
+    ServerProcess p("/bin/sh", with_stderr(UWBFUSE_BIN, args));
     const auto code = p.wait(20s);
     INFO(p.output());
+    REQUIRE(code);
+    CHECK(*code == 2);
+    CHECK(p.output().find(expected) != std::string::npos);
+  }
+}
+
+namespace {
+
+// A live configuration (one source reading an empty file, so the server runs without devices)
+// with `http` as its "http" field.
+fs::path write_config(const fs::path& dir, const std::string& http) {
+  const fs::path file = dir / "site.json";
+  std::ofstream(file) << R"({"sources":[{"parser":"trek1000","transport":"file:/dev/null"}],"http":)" << http << "}";
+  return file;
+}
+
+}  // namespace
+
+TEST_CASE("serve --config: the file's \"http\" limits are enforced, and a flag wins over the file") {
+  TempDir tmp("uwbfuse-limits");
+  const fs::path config = write_config(tmp.path, R"({"max_header_bytes": 2048, "max_body_bytes": 100,
+      "rate_limit": 1, "rate_burst": 8, "log_format": "json", "rest_workers": 1})");
+  ServerProcess server("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
+                                             (tmp.path / "t.db").string(), "--max-body-bytes", "1000"}));
+  const auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  INFO(server.output());
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+
+  // max_header_bytes 2048 from the file: 431.
+  const auto big_header = raw(port, "GET /api/v1/health HTTP/1.1\r\nHost: x\r\nX-Pad: " + std::string(3000, 'a') + "\r\n\r\n");
+  CHECK(big_header.result_int() == 431);
+  CHECK(message_of(big_header).find("2048 bytes") != std::string::npos);
+  // The file's max_body_bytes 100 is overridden by --max-body-bytes 1000: 200 bytes reach the
+  // handler (401, no admin token) instead of 413.
+  const std::string body(200, ' ');
+  const auto post = raw(port, "POST /api/v1/reference-points HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                              "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+  CHECK(post.result_int() == 401);
+
+  // rate_limit 1/s with a burst of 8: a quick run of 30 gets 429s.
+  int limited = 0;
+  for (int i = 0; i < 30; ++i)
+    if (raw(port, "GET /api/v1/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").result_int() == 429) ++limited;
+  CHECK(limited >= 18);
+
+  server.signal(SIGTERM);
+  REQUIRE(server.wait(20s));
+  // log_format "json" from the file: the log lines are JSON objects.
+  CHECK(server.output().find("{\"ts\":") != std::string::npos);
+}
+
+TEST_CASE("serve --config: a bad or unknown \"http\" field exits 2 and names the field") {
+  TempDir tmp("uwbfuse-limits");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {R"({"max_header_bytes": 10})", "http.max_header_bytes: must be from 1024 to 1048576, got 10"},
+      {R"({"read_timeout_s": "30"})", "http.read_timeout_s: expected a whole number"},
+      {R"({"rate_limit": -1})", "http.rate_limit: must be from 0 to"},
+      {R"({"log_level": "verbose"})", "http.log_level: one of debug, info, warn, error, off"},
+      {R"({"require_read_token": 1})", "http.require_read_token: expected true or false"},
+      {R"({"allow_origin": "https://a.example"})", "http.allow_origin: expected an array"},
+      {R"({"max_header": 4096})", "http.max_header: unknown field"},
+      {R"({"tls_cert": ""})", "http.tls_cert: expected a file name (PEM)"},
+      // Relative to the configuration file's folder, and named in the error.
+      {R"({"tls_cert": "no-cert.pem", "tls_key": "no-key.pem"})",
+       "cannot read the TLS certificate " + (tmp.path / "no-cert.pem").string()},
+  };
+  for (const auto& [http, expected] : cases) {
+    const fs::path config = write_config(tmp.path, http);
+    ServerProcess p("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--config", config.string(), "--listen", "127.0.0.1:0", "--db",
+                                          (tmp.path / "t.db").string()}));
+    const auto code = p.wait(20s);
+    INFO(http << "\n" << p.output());
     REQUIRE(code);
     CHECK(*code == 2);
     CHECK(p.output().find(expected) != std::string::npos);

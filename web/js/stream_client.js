@@ -1,6 +1,7 @@
 // The page's end of the fix stream: runs FixStream and the decoding in a module worker
 // (stream_worker.js) and falls back to the same code on the main thread where a module worker
 // cannot be started. Callbacks: onBatch(batch) (fix_batcher.js), onState(state), onOpen().
+// retryNow(url): connect again at once, to `url` from now on (the tab's token changed).
 
 import { FixStream } from './stream.js';
 import { FixBatcher } from './fix_batcher.js';
@@ -20,7 +21,11 @@ export function startFixStream(url, { onBatch, onState, onOpen }) {
     };
     worker.onerror = (ev) => { console.error(`stream worker: ${ev.message}`); };
     worker.postMessage({ cmd: 'start', url });
-    return { inWorker: true, stop: () => worker.postMessage({ cmd: 'stop' }) };
+    return {
+      inWorker: true,
+      stop: () => worker.postMessage({ cmd: 'stop' }),
+      retryNow: (next) => worker.postMessage({ cmd: 'retry', url: next }),
+    };
   }
   const batcher = new FixBatcher(onBatch);
   const stream = new FixStream(url, {
@@ -29,5 +34,9 @@ export function startFixStream(url, { onBatch, onState, onOpen }) {
     onOpen: () => { batcher.flush(); onOpen(); },
   });
   stream.start();
-  return { inWorker: false, stop: () => stream.stop() };
+  return {
+    inWorker: false,
+    stop: () => stream.stop(),
+    retryNow: (next) => { stream.url = next; stream.retryNow(); },
+  };
 }

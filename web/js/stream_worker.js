@@ -1,7 +1,8 @@
 // Module worker: the WebSocket, its reconnects and the decoding of every message run here, off
 // the page's main thread; the page gets batches of validated fixes (fix_batcher.js) and the
 // connection state, in the order they happened.
-//   page -> worker: { cmd: 'start', url } | { cmd: 'stop' }
+//   page -> worker: { cmd: 'start', url } | { cmd: 'retry', url } | { cmd: 'stop' }
+//   ('retry': a new address, the tab's token having changed; try it at once)
 //   worker -> page: { kind: 'batch', batch } | { kind: 'state', state } | { kind: 'open' }
 
 import { FixStream } from './stream.js';
@@ -18,6 +19,9 @@ onmessage = ({ data }) => {
       onOpen: () => { batcher.flush(); postMessage({ kind: 'open' }); },
     });
     stream.start();
+  } else if (data.cmd === 'retry' && stream) {
+    stream.url = data.url;
+    stream.retryNow();
   } else if (data.cmd === 'stop' && stream) {
     batcher.flush();
     stream.stop();
