@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -42,7 +43,12 @@ using namespace uwbfuse;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-constexpr int kFixes = 1'000'000;
+// One million; UWBFUSE_BENCH_STORE_FIXES overrides it for profiling runs (callgrind on 1M rows
+// takes a quarter of an hour), not for reported numbers.
+const int kFixes = [] {
+  const char* v = std::getenv("UWBFUSE_BENCH_STORE_FIXES");
+  return v && std::atoi(v) >= 30'000 ? std::atoi(v) : 1'000'000;  // the page bench needs 20 pages
+}();
 constexpr int kTags = 10;               // x 2 sources = 20 streams
 constexpr std::int64_t kStartTs = 1'765'584'000'000;  // epoch ms
 constexpr std::int64_t kStepMs = 5;     // 200 fixes/s over all streams: 10 tags at 10 Hz, both sources

@@ -1,13 +1,59 @@
 #include "server/store/fix_csv_cursor.h"
 
 #include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <string_view>
 
 namespace uwbfuse::server::store {
+namespace {
+
+// One export row (kExportColumns) formatted straight from the statement's columns: no FixRecord,
+// no std::string per row, one append for the numbers on each side of the tag. Byte for byte what
+// append_csv_row(kExportColumns) writes for read_fix_row of the same row (store.csv tests compare
+// the two); at a million rows per export the decode-then-format path cost twice the CPU.
+void append_export_row(std::string& out, sqlite3_stmt* s) {
+  // Up to 16 numbers of at most 24 characters with their commas, "fused", CRLF: under 400 bytes.
+  // The slack past `end` is for the commas and CRLF, which are written unchecked.
+  char buf[512 + 32];
+  char* const end = buf + 512;
+  char* p = buf;
+  const auto integer = [&](int col) { p = std::to_chars(p, end, sqlite3_column_int64(s, col)).ptr; };
+  const auto real = [&](int col) {  // NULL (= NaN when stored) and non-finite are empty cells
+    if (sqlite3_column_type(s, col) == SQLITE_NULL) return;
+    const double v = sqlite3_column_double(s, col);
+    if (std::isfinite(v)) p = std::to_chars(p, end, v).ptr;
+  };
+  const auto comma = [&] { *p++ = ','; };
+  integer(kColId), comma(), integer(kColRun), comma(), real(kColT), comma(), integer(kColTs), comma();
+  out.append(buf, p);
+  const auto* tag = reinterpret_cast<const char*>(sqlite3_column_text(s, kColTag));
+  append_csv_text(out, std::string_view(tag ? tag : "", static_cast<std::size_t>(sqlite3_column_bytes(s, kColTag))));
+  p = buf;
+  comma();
+  // As read_fix_row decodes it: anything but "fused" is uwb (the schema allows only the two).
+  const auto* source = reinterpret_cast<const char*>(sqlite3_column_text(s, kColSource));
+  const std::string_view src = source && std::string_view(source) == "fused" ? "fused" : "uwb";
+  p = std::copy(src.begin(), src.end(), p);
+  for (int col = kColX; col <= kColVz; ++col) comma(), real(col);
+  comma();
+  if (sqlite3_column_type(s, kColRefPoint) != SQLITE_NULL && sqlite3_column_int64(s, kColRefPoint) >= 0) integer(kColRefPoint);
+  comma();
+  real(kColErr);
+  *p++ = '\r';
+  *p++ = '\n';
+  out.append(buf, p);
+}
+
+}  // namespace
 
 FixCsvCursor::FixCsvCursor(const std::string& db_path, FixFilter filter, int rows_per_chunk,
                            std::optional<FixKey> after, std::shared_ptr<std::atomic<int>> open_count)
     : open_count_(std::move(open_count)),
-      db_(db_path, SQLITE_OPEN_READONLY | SQLITE_OPEN_FULLMUTEX),
+      // No mutex of its own: the calls come one at a time (the request's worker, then the network
+      // layer's next_chunk calls, never two at once), and a serialized connection took two mutex
+      // operations per column read, 8 % of the export's CPU.
+      db_(db_path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX),
       rows_per_chunk_(std::max(rows_per_chunk, 1)),
       after_(after) {
   sqlite3_busy_timeout(db_.raw(), 5000);
@@ -29,10 +75,13 @@ std::string FixCsvCursor::header() {
 
 bool FixCsvCursor::next(std::string& out) {
   if (done_) return false;
-  const int n = select_->read(after_, rows_per_chunk_, [&](const StoredFix& r) {
-    append_csv_row(out, kExportColumns, r.fix, r.id);
-    after_ = r.key();
+  std::int64_t last_ts = 0, last_id = 0;
+  const int n = select_->read_rows(after_, rows_per_chunk_, [&](const Stmt& s) {
+    append_export_row(out, s.raw());
+    last_ts = s.i64(kColTs);
+    last_id = s.i64(kColId);
   });
+  if (n > 0) after_ = FixKey{last_ts, last_id};
   rows_ += static_cast<std::uint64_t>(n);
   if (n < rows_per_chunk_) done_ = true;
   return n > 0;

@@ -1,6 +1,6 @@
 #pragma once
 // A constant-memory CSV export of a fix selection, a chunk of rows per call: usable directly as
-// HttpResponse::next_chunk. It owns its own read-only connection (opened serialized, so the network
+// HttpResponse::next_chunk. It owns its own read-only connection (multi-thread mode: the network
 // layer may call it from its io thread, one call at a time) and a prepared statement that is reset
 // after every chunk, so no read transaction is held between calls and the writer and checkpoints
 // are never blocked by a slow client. The selection is frozen at construction (rows with

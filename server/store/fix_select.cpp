@@ -47,6 +47,10 @@ FixSelect::FixSelect(const Db& db, FixFilter filter, std::optional<std::int64_t>
 
 int FixSelect::read(std::optional<FixKey> after, int limit,
                     const std::function<void(const StoredFix&)>& on_row) {
+  return read_rows(after, limit, [&](const Stmt& s) { on_row(read_fix_row(s)); });
+}
+
+int FixSelect::read_rows(std::optional<FixKey> after, int limit, const std::function<void(const Stmt&)>& on_row) {
   constexpr auto kMin = std::numeric_limits<std::int64_t>::min();
   struct ResetOnExit {
     Stmt& s;
@@ -64,7 +68,7 @@ int FixSelect::read(std::optional<FixKey> after, int limit,
   stmt_.bind(9, limit);
   int n = 0;
   while (stmt_.step()) {
-    on_row(read_fix_row(stmt_));
+    on_row(stmt_);
     ++n;
   }
   last_vm_steps_ = sqlite3_stmt_status(stmt_.raw(), SQLITE_STMTSTATUS_VM_STEP, 1);

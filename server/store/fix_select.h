@@ -37,6 +37,9 @@ struct StoredFix {
 inline constexpr const char* kFixSelectColumns =
     "id, run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err";
 StoredFix read_fix_row(const Stmt& s);
+// Positions in kFixSelectColumns.
+enum FixSelectColumn : int { kColId, kColRun, kColTag, kColSource, kColT, kColTs, kColX, kColY, kColZ,
+                             kColSxx, kColSyy, kColSzz, kColSxy, kColVx, kColVy, kColVz, kColRefPoint, kColErr };
 
 class FixSelect {
  public:
@@ -48,6 +51,10 @@ class FixSelect {
   // each, in (ts, id) order. Returns the number of rows read. The statement is reset before
   // returning, so no read transaction stays open between calls (the WAL can checkpoint).
   int read(std::optional<FixKey> after, int limit, const std::function<void(const StoredFix&)>& on_row);
+  // The same read, handing `on_row` the statement positioned on each row (columns as in
+  // kFixSelectColumns, see FixSelectColumn) rather than a decoded StoredFix: for the CSV export,
+  // which formats the columns straight from SQLite.
+  int read_rows(std::optional<FixKey> after, int limit, const std::function<void(const Stmt&)>& on_row);
   // SQLite virtual-machine steps the last read() took: proportional to the index entries it
   // visited, so a test can check that a page costs its own size, not its distance from the start.
   int last_read_vm_steps() const { return last_vm_steps_; }

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <set>
 #include <thread>
@@ -257,6 +258,38 @@ TEST_CASE("the CSV cursor streams the frozen selection in bounded chunks from an
   CHECK(max_rows_in_chunk <= 10);
   CHECK(chunks == static_cast<int>((expect + 9) / 10));
   CHECK(all.find(",100000,") == std::string::npos);
+}
+
+TEST_CASE("the CSV export writes each stored row as append_csv_row writes its decoded fix", "[store.queries]") {
+  // The cursor formats straight from SQLite's columns; the decoded path is the reference, over
+  // unknown values (NULL cells), negatives, exponents and tags that need quoting or defusing.
+  TempDir dir;
+  Store store(test::options_for(dir));
+  const auto run = store.begin_run("csv", 1000, "{}");
+  const char* tags[] = {"T0", "=cmd|x", "a,\"b\"", "-1", "@x\r\ny", ""};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i < 240; ++i) {
+    auto f = test::make_fix(run, tags[i % 6], i % 2 ? FixSource::Fused : FixSource::Uwb, i * 0.37 - 20, 5'000 + i / 3);
+    f.p = {-1.5e-7 * i, 123456.789 * i, i % 5 ? 0.3 : nan};
+    f.sxy = i % 7 ? -3e-5 : nan;
+    f.v = {i % 3 ? 0.01 : nan, 1e300, -0.0};
+    if (i % 4) f.ref_point = 1 + i % 3;
+    if (i % 4) f.err = i % 8 ? 0.042 * i : nan;
+    store.submit(f);
+  }
+  store.flush();
+  const auto page = store.fixes_page({}, std::nullopt, 1000);
+  REQUIRE(page.fixes.size() == 240);
+  std::string expect = FixCsvCursor::header();
+  for (const auto& r : page.fixes) append_csv_row(expect, kExportColumns, r.fix, r.id);
+
+  auto cursor = store.open_fixes_csv({}, std::nullopt, 7);
+  REQUIRE(cursor);
+  std::string all = FixCsvCursor::header();
+  while (cursor->next(all)) {
+  }
+  CHECK(all == expect);
+  CHECK(cursor->rows_written() == 240);
 }
 
 TEST_CASE("concurrent CSV exports are bounded", "[store.queries]") {
