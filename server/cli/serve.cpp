@@ -188,7 +188,7 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
     m.gauge("uwbfuse_http_rest_queue_depth", "REST requests waiting for a worker", static_cast<double>(net.rest_queued));
     m.gauge("uwbfuse_http_rest_busy_workers", "REST workers running a handler", static_cast<double>(net.rest_busy));
     m.gauge("uwbfuse_ws_clients", "WebSocket clients connected", static_cast<double>(hub.clients));
-    m.counter("uwbfuse_ws_messages_sent_total", "WebSocket frames written", static_cast<double>(hub.messages_sent));
+    m.counter("uwbfuse_ws_messages_sent_total", "WebSocket messages written (a batch frame counts each fix)", static_cast<double>(hub.messages_sent));
     m.counter("uwbfuse_ws_dropped_total", "queued fixes replaced by a newer one of the same tag and source (slow clients)",
               static_cast<double>(hub.dropped));
     m.counter("uwbfuse_ws_closed_slow_total", "WebSocket clients closed 1008 for being too slow",

@@ -13,12 +13,15 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <unordered_map>
+#include <vector>
 
 namespace uwbfuse::server::http {
 
 using StreamKey = std::uint32_t;  // interned (tag, source), see WebsocketHub
 using Message = std::shared_ptr<const std::string>;
+// The key of a session's protocol messages (subscribed, error): one key, so a newer one may
+// replace an older one still queued; never a hub key (the hub has far fewer).
+inline constexpr StreamKey kControlKey = 0xffffffffu;
 
 class SendQueue {
  public:
@@ -37,11 +40,20 @@ class SendQueue {
   std::size_t size() const { return items_.size(); }
   bool empty() const { return items_.empty(); }
   std::size_t limit() const { return limit_; }
+  // The key of the next message pop() returns; the queue must not be empty.
+  StreamKey front_key() const { return items_.front().key; }
 
  private:
+  std::uint32_t& queued(StreamKey key);
+
   std::size_t limit_;
   std::deque<Item> items_;
-  std::unordered_map<StreamKey, std::uint32_t> queued_per_key_;  // at most limit_ entries
+  // Messages queued per key, indexed by key: the hub interns keys densely from 0, so this holds at
+  // most the hub's key limit entries, and a vector index is much cheaper than a hash lookup on
+  // every push and pop (it showed in the fan-out profile). The one sparse key (the session's
+  // kControlKey) has its own counter.
+  std::vector<std::uint32_t> queued_per_key_;
+  std::uint32_t queued_control_ = 0;
 };
 
 }  // namespace uwbfuse::server::http

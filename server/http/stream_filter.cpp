@@ -70,6 +70,14 @@ std::optional<StreamFilter> filter_from_query(const std::vector<std::pair<std::s
   bool seen_tags = false, seen_sources = false;
   for (const auto& [k, v] : query) {
     if (k == "token") continue;
+    if (k == "batch") {
+      if (v != "0" && v != "1") {
+        error = {"batch", "parameter 'batch' must be 0 or 1"};
+        return std::nullopt;
+      }
+      f.batch = v == "1";
+      continue;
+    }
     if (k == "tags" || k == "sources") {
       bool& seen = k == "tags" ? seen_tags : seen_sources;
       if (seen) {
@@ -82,7 +90,7 @@ std::optional<StreamFilter> filter_from_query(const std::vector<std::pair<std::s
       if (!ok) return std::nullopt;
       continue;
     }
-    error = {k.substr(0, 64), "unknown parameter '" + k.substr(0, 64) + "'; the stream takes tags, sources and token"};
+    error = {k.substr(0, 64), "unknown parameter '" + k.substr(0, 64) + "'; the stream takes tags, sources, batch and token"};
     return std::nullopt;
   }
   return f;

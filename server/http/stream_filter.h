@@ -13,6 +13,9 @@ namespace uwbfuse::server::http {
 struct StreamFilter {
   std::vector<std::string> tags;     // empty = every tag
   std::vector<std::string> sources;  // empty = every source ("uwb", "fused")
+  // `?batch=1` (query only, fixed for the connection): a WebSocket message may carry several fix
+  // messages as one JSON array, so a client that fell behind catches up in one frame.
+  bool batch = false;
 
   bool matches(std::string_view tag, std::string_view source) const;
   std::string to_json() const;  // {"type":"subscribed","tags":[...],"sources":[...]}
@@ -27,7 +30,7 @@ struct FilterError {
 };
 
 // From the upgrade's decoded query; `token` is authentication and ignored here. Any parameter but
-// tags, sources and token is an error (a typo should not silently subscribe to everything).
+// tags, sources, batch and token is an error (a typo should not silently subscribe to everything).
 std::optional<StreamFilter> filter_from_query(const std::vector<std::pair<std::string, std::string>>& query,
                                               FilterError& error);
 // From a client message; see docs/api.md for the shape.

@@ -20,7 +20,7 @@ class WebsocketSession;
 
 struct HubCounters {
   std::size_t clients = 0;            // WebSocket clients connected now
-  std::uint64_t messages_sent = 0;    // frames written to clients, snapshot included
+  std::uint64_t messages_sent = 0;    // messages written to clients, snapshot included (a batch frame counts each)
   std::uint64_t dropped = 0;          // queued messages replaced by a newer one of the same key
   std::uint64_t closed_slow = 0;      // clients closed (1008) because their queue had no room
   std::uint64_t rejected_keys = 0;    // messages refused because stream_key_limit keys exist
@@ -46,7 +46,7 @@ class WebsocketHub {
   // After the io threads stopped: release every session still held.
   void clear();
 
-  void count_sent() { sent_.fetch_add(1, std::memory_order_relaxed); }
+  void count_sent(std::size_t messages) { sent_.fetch_add(messages, std::memory_order_relaxed); }
   void count_dropped() { dropped_.fetch_add(1, std::memory_order_relaxed); }
   void count_closed_slow() { closed_slow_.fetch_add(1, std::memory_order_relaxed); }
   HubCounters counters() const;

@@ -1,5 +1,9 @@
 #include "server/http/websocket_session.h"
 
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core/bind_handler.hpp>
@@ -16,12 +20,17 @@ namespace websocket = beast::websocket;
 namespace net = boost::asio;
 
 namespace {
-// Protocol messages share one key: a newer one may replace an older one still queued.
-constexpr StreamKey kControlKey = 0xffffffffu;
+// A corked socket sends only full segments (64 KiB on loopback); flushing after this many frames
+// bounds how long a frame of a client that is always a little behind can wait in the kernel.
+constexpr unsigned kCorkFlushFrames = 64;
 }  // namespace
 
 WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, StreamFilter filter)
-    : ws_(std::move(socket)), state_(std::move(state)), queue_(state_->options.ws_queue_limit), filter_(std::move(filter)) {}
+    : ws_(std::move(socket)),
+      state_(std::move(state)),
+      batch_(filter.batch),
+      queue_(state_->options.ws_queue_limit),
+      filter_(std::move(filter)) {}
 
 WebsocketSession::~WebsocketSession() { state_->connections.remove(this); }
 
@@ -131,16 +140,48 @@ void WebsocketSession::offer(StreamKey key, std::string_view tag, std::string_vi
 }
 
 void WebsocketSession::do_write() {
+  bool as_array = false, more = false;
   {
     std::lock_guard lock(mutex_);
-    auto item = closing_ ? std::nullopt : queue_.pop();
-    if (!item) {
+    if (closing_ || queue_.empty()) {
       write_scheduled_ = false;
-      return;
+    } else {
+      // Protocol messages are never batched: a batch client tells them apart as objects.
+      as_array = batch_ && queue_.front_key() != kControlKey;
+      writing_ = std::move(queue_.pop()->message);
+      // Only pointers move under the lock (the hub's publish waits on it); the frame is built below.
+      if (as_array)
+        while (!queue_.empty() && queue_.front_key() != kControlKey) batch_items_.push_back(std::move(queue_.pop()->message));
+      more = !queue_.empty();
     }
-    writing_ = std::move(item->message);
   }
-  ws_.async_write(net::buffer(*writing_), beast::bind_front_handler(&WebsocketSession::on_write, shared_from_this()));
+  if (!writing_) {
+    set_cork(false);  // a write ended the backlog early (closing): let its tail go
+    return;
+  }
+  writing_count_ = 1 + batch_items_.size();
+  net::const_buffer frame = net::buffer(*writing_);
+  if (as_array) {
+    // The queue limit bounds the batch, so this buffer stays at most a queue's worth of messages.
+    batch_frame_.assign(1, '[');
+    batch_frame_ += *writing_;
+    for (const auto& m : batch_items_) {
+      batch_frame_ += ',';
+      batch_frame_ += *m;
+    }
+    batch_frame_ += ']';
+    batch_items_.clear();
+    frame = net::buffer(batch_frame_);
+  }
+  if (more && (!corked_ || corked_frames_ >= kCorkFlushFrames)) {
+    set_cork(false);  // flushes what the previous frames left corked
+    set_cork(true);
+  }
+  if (corked_) ++corked_frames_;
+  ws_.async_write(frame, beast::bind_front_handler(&WebsocketSession::on_write, shared_from_this()));
+  // Asio tries the send inside async_write, so the frame is usually in the kernel by now: the last
+  // frame of a backlog must not wait for a next one that may be half a second away.
+  if (!more) set_cork(false);
 }
 
 void WebsocketSession::on_write(beast::error_code ec, std::size_t) {
@@ -152,8 +193,21 @@ void WebsocketSession::on_write(beast::error_code ec, std::size_t) {
     queue_.clear();
     return;
   }
-  state_->hub->count_sent();
+  state_->hub->count_sent(writing_count_);
   do_write();
+}
+
+void WebsocketSession::set_cork(bool on) {
+#ifdef TCP_CORK
+  if (on == corked_) return;
+  corked_ = on;
+  corked_frames_ = 0;
+  // Linux only; where it fails (or under another transport) frames simply leave one by one.
+  const int value = on ? 1 : 0;
+  ::setsockopt(beast::get_lowest_layer(ws_).socket().native_handle(), IPPROTO_TCP, TCP_CORK, &value, sizeof value);
+#else
+  (void)on;
+#endif
 }
 
 void WebsocketSession::shutdown() { close_with(websocket::close_code::going_away); }

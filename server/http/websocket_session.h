@@ -1,5 +1,8 @@
 #pragma once
 // One WebSocket client of /api/v1/stream: a strand, one outstanding write, a bounded SendQueue.
+// With `?batch=1` (StreamFilter::batch) each write carries every fix message queued at that moment
+// as one JSON array frame; otherwise one frame per message, the socket corked while more are
+// queued so a backlog leaves in few TCP segments.
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
@@ -8,6 +11,8 @@
 #include <boost/beast/websocket/stream.hpp>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include "server/http/connection_tracker.h"
 #include "server/http/send_queue.h"
@@ -44,6 +49,7 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void schedule_write_locked();  // mutex_ held
   void do_write();
   void on_write(boost::beast::error_code ec, std::size_t bytes);
+  void set_cork(bool on);  // strand-only
   void close_with(boost::beast::websocket::close_code code);  // any thread
   void do_close(boost::beast::websocket::close_code code);    // on the strand
 
@@ -53,6 +59,12 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   Message writing_;  // the one frame being written; keeps its bytes alive
 
   // Strand-only.
+  const bool batch_;                  // fixed at the upgrade: a resubscribe does not change it
+  std::vector<Message> batch_items_;  // the messages of the batch frame being built (reused)
+  std::string batch_frame_;           // the batch frame being written (reused: no allocation per frame)
+  std::size_t writing_count_ = 0;     // messages in the frame being written
+  bool corked_ = false;               // TCP_CORK set on the socket
+  unsigned corked_frames_ = 0;        // frames written since the cork was set
   bool accepted_ = false;
   bool close_started_ = false;
   bool joined_ = false;

@@ -19,8 +19,9 @@ target_sources(test_server_http PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/http_limits.cpp
   ${CMAKE_CURRENT_LIST_DIR}/http_workers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/http_subscribe.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/http_batch.cpp
   ${CMAKE_CURRENT_LIST_DIR}/log_logger_test.cpp)
-foreach(part limits workers subscribe log)
+foreach(part limits workers subscribe batch log)
   add_test(NAME server.http.${part} COMMAND test_server_http "[${part}]")
   set_tests_properties(server.http.${part} PROPERTIES TIMEOUT 120)
 endforeach()
