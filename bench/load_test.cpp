@@ -9,12 +9,17 @@
 // milliseconds), what the slow clients cost (drops, 1008 closes), and whether every fix the
 // pipeline made is in SQLite after SIGTERM.
 //
-//   uwbfuse-load [--tags 100] [--clients 50] [--slow 5] [--seconds 60] [--io-threads 1] [--bin PATH]
+//   uwbfuse-load [--tags 100] [--clients 50] [--slow 5] [--seconds 60] [--io-threads 1]
+//                [--client-threads 2] [--batch 0|1] [--bin PATH]
 #include <signal.h>
+#include <unistd.h>
 #include <sqlite3.h>
 
 #include <algorithm>
 #include <atomic>
+#include <boost/asio/steady_timer.hpp>
+#include <charconv>
+#include <memory>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/write.hpp>
 #include <boost/beast/core.hpp>
@@ -24,10 +29,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -45,7 +53,8 @@ using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
 struct Options {
-  int tags = 100, clients = 50, slow = 5, seconds = 60, io_threads = 1;
+  int tags = 100, clients = 50, slow = 5, seconds = 60, io_threads = 1, client_threads = 2;
+  bool batch = false;  // clients subscribe with ?batch=1
   std::string bin = UWBFUSE_BIN;
 };
 
@@ -58,6 +67,8 @@ Options parse(int argc, char** argv) {
     else if (k == "--slow") o.slow = std::stoi(v);
     else if (k == "--seconds") o.seconds = std::stoi(v);
     else if (k == "--io-threads") o.io_threads = std::stoi(v);
+    else if (k == "--client-threads") o.client_threads = std::max(1, std::stoi(v));
+    else if (k == "--batch") o.batch = std::stoi(v) != 0;
     else if (k == "--bin") o.bin = v;
     else throw std::runtime_error("unknown option " + k + " (see the comment at the top of bench/load_test.cpp)");
   }
@@ -134,45 +145,63 @@ void feed(tcp::acceptor& acceptor, const std::vector<Tag>& tags, Clock::time_poi
 
 struct ClientResult {
   std::vector<float> latency_ms;  // fast clients only
-  long messages = 0;
+  long fixes = 0;                 // fix messages received (a batch frame counts each fix it holds)
   int close_code = 0;
 };
 
-// One WebSocket client. A fast one reads as fast as it can and records the latency of every fix;
-// a slow one reads one message per 100 ms through a small kernel buffer.
-void client(int port, bool slow, std::atomic<bool>& stop, ClientResult& out) {
-  net::io_context ioc;
-  websocket::stream<tcp::socket> ws(ioc);
-  ws.next_layer().open(tcp::v4());
-  if (slow) ws.next_layer().set_option(net::socket_base::receive_buffer_size(16 * 1024));
-  ws.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
-  ws.handshake("127.0.0.1", "/api/v1/stream");
-  beast::flat_buffer buffer;
-  out.latency_ms.reserve(slow ? 0 : 1 << 20);
-  while (!stop) {
-    beast::error_code ec;
-    buffer.consume(buffer.size());
-    ws.read(buffer, ec);
+long long now_us() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// One WebSocket client, asynchronous so a few threads serve all of them: the load tool shares the
+// two cores with the server, and 50 threads each waking per frame cost more than the server's own
+// fan-out. A fast client reads as fast as it can and records the latency of every fix (found by
+// substring, no JSON parse); a slow one reads one frame per 100 ms through a small kernel buffer.
+class Client {
+ public:
+  Client(net::io_context& ioc, int port, bool slow, bool batch, ClientResult& out)
+      : ws_(ioc), timer_(ioc), slow_(slow), out_(out) {
+    ws_.next_layer().open(tcp::v4());
+    if (slow) ws_.next_layer().set_option(net::socket_base::receive_buffer_size(16 * 1024));
+    ws_.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+    ws_.handshake("127.0.0.1", batch ? "/api/v1/stream?batch=1" : "/api/v1/stream");
+    if (!slow) out_.latency_ms.reserve(1 << 20);
+  }
+  void start() { read(); }
+
+ private:
+  void read() {
+    buffer_.consume(buffer_.size());
+    ws_.async_read(buffer_, [this](beast::error_code ec, std::size_t) { on_read(ec); });
+  }
+  void on_read(beast::error_code ec) {
     if (ec) {
-      out.close_code = ws.reason().code;
+      out_.close_code = ws_.reason().code;
       return;
     }
-    ++out.messages;
-    if (slow) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      continue;
+    const auto at_us = now_us();
+    const std::string_view data(static_cast<const char*>(buffer_.cdata().data()), buffer_.size());
+    for (auto at = data.find("\"ts\":"); at != std::string_view::npos; at = data.find("\"ts\":", at + 5)) {
+      ++out_.fixes;
+      if (slow_) continue;
+      long long ts_ms = 0;
+      std::from_chars(data.data() + at + 5, data.data() + data.size(), ts_ms);
+      out_.latency_ms.push_back(static_cast<float>(at_us - ts_ms * 1000) / 1000.0f);
     }
-    const auto now_us = std::chrono::duration_cast<std::chrono::microseconds>(
-                            std::chrono::system_clock::now().time_since_epoch()).count();
-    const auto data = beast::buffers_to_string(buffer.data());
-    const auto at = data.find("\"ts\":");
-    if (at == std::string::npos) continue;
-    const long long ts_ms = std::atoll(data.c_str() + at + 5);
-    out.latency_ms.push_back(static_cast<float>(now_us - ts_ms * 1000) / 1000.0f);
+    if (!slow_) return read();
+    timer_.expires_after(std::chrono::milliseconds(100));
+    timer_.async_wait([this](beast::error_code e) {
+      if (!e) read();
+    });
   }
-  beast::error_code ec;
-  ws.next_layer().close(ec);
-}
+
+  websocket::stream<tcp::socket> ws_;
+  net::steady_timer timer_;
+  beast::flat_buffer buffer_;
+  bool slow_;
+  ClientResult& out_;
+};
 
 long rss_kib(int pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -198,6 +227,21 @@ long long sqlite_count(const fs::path& db) {
   sqlite3_finalize(st);
   sqlite3_close(h);
   return n;
+}
+
+// CPU seconds (user + system) the process has used: on a shared machine a steadier measure of what
+// the fan-out costs than latency, which also counts waiting for a core.
+double cpu_s(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto close = stat.rfind(')');  // the command name may contain spaces
+  if (close == std::string::npos) return NAN;
+  std::istringstream fields(stat.substr(close + 2));
+  std::string skip;
+  for (int i = 3; i < 14; ++i) fields >> skip;  // state .. cmajflt
+  double utime = 0, stime = 0;
+  fields >> utime >> stime;
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
 double percentile(std::vector<float>& v, double p) {
@@ -232,11 +276,18 @@ int main(int argc, char** argv) try {
   const int port = uwbfuse::test::port_from_listening_line(*listening);
   const int pid = server.pid();
 
-  std::atomic<bool> stop_clients{false}, stop_feed{false};
+  std::atomic<bool> stop_feed{false};
   std::vector<ClientResult> results(static_cast<std::size_t>(o.clients));
-  std::vector<std::thread> threads;
+  // Clients spread round-robin over client_threads io_contexts, one thread each.
+  std::vector<std::unique_ptr<net::io_context>> client_ioc;
+  for (int i = 0; i < o.client_threads; ++i) client_ioc.push_back(std::make_unique<net::io_context>());
+  std::vector<std::unique_ptr<Client>> clients;
   for (int i = 0; i < o.clients; ++i)
-    threads.emplace_back(client, port, i < o.slow, std::ref(stop_clients), std::ref(results[static_cast<std::size_t>(i)]));
+    clients.push_back(std::make_unique<Client>(*client_ioc[static_cast<std::size_t>(i % o.client_threads)], port, i < o.slow,
+                                               o.batch, results[static_cast<std::size_t>(i)]));
+  for (auto& c : clients) c->start();
+  std::vector<std::thread> threads;
+  for (auto& c : client_ioc) threads.emplace_back([&ioc = *c] { ioc.run(); });
   std::atomic<long> measurements{0};
   std::thread feeder(feed, std::ref(acceptor), std::cref(tags), run_zero, o.seconds, std::ref(measurements), std::ref(stop_feed));
 
@@ -253,37 +304,42 @@ int main(int argc, char** argv) try {
   std::this_thread::sleep_for(std::chrono::seconds(2));  // the reorder window and the last writes
   const json health = json::parse(uwbfuse::test::http_get(port, "/api/v1/health").body);
   const std::string metrics = uwbfuse::test::http_get(port, "/metrics").body;
-  stop_clients = true;
+  const double server_cpu_s = cpu_s(pid), load_cpu_s = cpu_s(getpid());
+  for (auto& c : client_ioc) c->stop();
+  for (auto& t : threads) t.join();
+  clients.clear();  // closes the sockets: the server's shutdown need not wait for close replies
   server.signal(SIGTERM);
   const auto code = server.wait(std::chrono::seconds(60));
-  for (auto& t : threads) t.join();
 
   const long long pipeline_fixes = health.at("pipeline").at("fusion").at("fixes").get<long long>();
   const long long stored = sqlite_count(dir / "load.db");
   std::vector<float> fast;
-  long fast_messages = 0, slow_messages = 0;
+  long fast_fixes = 0, slow_fixes = 0;
   int slow_closed = 0;
   for (int i = 0; i < o.clients; ++i) {
     auto& r = results[static_cast<std::size_t>(i)];
     if (i < o.slow) {
-      slow_messages += r.messages;
+      slow_fixes += r.fixes;
       slow_closed += r.close_code == 1008 ? 1 : 0;
     } else {
-      fast_messages += r.messages;
+      fast_fixes += r.fixes;
       fast.insert(fast.end(), r.latency_ms.begin(), r.latency_ms.end());
     }
   }
-  std::printf("load: %d tags x (100 Hz IMU + 4 x 10 Hz ranges), %d WebSocket clients (%d slow), %d s\n", o.tags,
-              o.clients, o.slow, o.seconds);
+  std::printf("load: %d tags x (100 Hz IMU + 4 x 10 Hz ranges), %d WebSocket clients (%d slow, %s, %d client threads), %d s\n",
+              o.tags, o.clients, o.slow, o.batch ? "?batch=1" : "one message per fix", o.client_threads, o.seconds);
   std::printf("measurements sent            %ld (%.0f /s)\n", measurements.load(), measurements.load() / double(o.seconds));
   std::printf("fixes made by the pipeline   %lld (%.0f /s)\n", pipeline_fixes, pipeline_fixes / double(o.seconds));
   std::printf("fixes in SQLite after SIGTERM %lld (%s)\n", stored, stored == pipeline_fixes ? "none lost" : "MISMATCH");
   std::printf("server exit status           %d\n", code ? *code : -1);
   std::printf("server RSS                   %.1f MiB at 5 s, %.1f MiB max, %.1f MiB at the end\n", rss_first / 1024.0,
               rss_max / 1024.0, rss_last / 1024.0);
-  std::printf("fast clients                 %ld messages, latency p50 %.2f ms, p99 %.2f ms, max %.2f ms\n", fast_messages,
-              percentile(fast, 0.5), percentile(fast, 0.99), percentile(fast, 1.0));
-  std::printf("slow clients                 %ld messages read, %d of %d closed 1008\n", slow_messages, slow_closed, o.slow);
+  const long long fast_due = pipeline_fixes * (o.clients - o.slow);
+  std::printf("fast clients                 %ld fixes of %lld made x clients (%.0f %%), latency p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
+              fast_fixes, fast_due, fast_due ? 100.0 * fast_fixes / fast_due : 0.0, percentile(fast, 0.5), percentile(fast, 0.99),
+              percentile(fast, 1.0));
+  std::printf("CPU used                     server %.1f s, this tool (feed + clients) %.1f s\n", server_cpu_s, load_cpu_s);
+  std::printf("slow clients                 %ld fixes read, %d of %d closed 1008\n", slow_fixes, slow_closed, o.slow);
   std::printf("server counters              ws dropped %.0f, ws closed slow %.0f, queue drops %s\n",
               metric(metrics, "uwbfuse_ws_dropped_total"), metric(metrics, "uwbfuse_ws_closed_slow_total"),
               health.at("pipeline").at("queue").dump().c_str());
