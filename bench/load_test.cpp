@@ -301,8 +301,17 @@ int main(int argc, char** argv) try {
     rss_max = std::max(rss_max, rss_last);
   }
   feeder.join();
-  std::this_thread::sleep_for(std::chrono::seconds(2));  // the reorder window and the last writes
-  const json health = json::parse(uwbfuse::test::http_get(port, "/api/v1/health").body);
+  // The reorder window and the last writes; on a loaded machine the pipeline may still be working
+  // through its queue, so wait (at most 60 s) until the queue is empty and the fix count settled.
+  json health;
+  long long settled_fixes = -1;
+  for (int i = 0; i < 120; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(i == 0 ? 2000 : 500));
+    health = json::parse(uwbfuse::test::http_get(port, "/api/v1/health").body);
+    const long long fixes = health.at("pipeline").at("fusion").at("fixes").get<long long>();
+    if (health.at("pipeline").at("queue").at("depth").get<long long>() == 0 && fixes == settled_fixes) break;
+    settled_fixes = fixes;
+  }
   const std::string metrics = uwbfuse::test::http_get(port, "/metrics").body;
   const double server_cpu_s = cpu_s(pid), load_cpu_s = cpu_s(getpid());
   for (auto& c : client_ioc) c->stop();
