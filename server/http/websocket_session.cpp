@@ -26,11 +26,7 @@ constexpr unsigned kCorkFlushFrames = 64;
 }  // namespace
 
 WebsocketSession::WebsocketSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, StreamFilter filter)
-    : ws_(std::move(socket)),
-      state_(std::move(state)),
-      batch_(filter.batch),
-      queue_(state_->options.ws_queue_limit),
-      filter_(std::move(filter)) {}
+    : ws_(std::move(socket)), state_(std::move(state)), queue_(state_->options.ws_queue_limit), filter_(std::move(filter)) {}
 
 WebsocketSession::~WebsocketSession() { state_->connections.remove(this); }
 
@@ -101,6 +97,8 @@ void WebsocketSession::on_client_message(std::string_view text) {
 
 void WebsocketSession::set_filter(StreamFilter filter) {
   std::lock_guard lock(mutex_);
+  // The mode is fixed at the upgrade (a subscribe message has no batch field).
+  filter.batch = filter_.batch;
   filter_ = std::move(filter);
 }
 
@@ -147,7 +145,7 @@ void WebsocketSession::do_write() {
       write_scheduled_ = false;
     } else {
       // Protocol messages are never batched: a batch client tells them apart as objects.
-      as_array = batch_ && queue_.front_key() != kControlKey;
+      as_array = filter_.batch && queue_.front_key() != kControlKey;
       writing_ = std::move(queue_.pop()->message);
       // Only pointers move under the lock (the hub's publish waits on it); the frame is built below.
       if (as_array)

@@ -1,8 +1,8 @@
 #pragma once
 // One WebSocket client of /api/v1/stream: a strand, one outstanding write, a bounded SendQueue.
-// With `?batch=1` (StreamFilter::batch) each write carries every fix message queued at that moment
-// as one JSON array frame; otherwise one frame per message, the socket corked while more are
-// queued so a backlog leaves in few TCP segments.
+// With `?batch=1` (StreamFilter::batch, kept across resubscribes) each write carries every fix
+// message queued at that moment as one JSON array frame; otherwise one frame per message, the
+// socket corked while more are queued so a backlog leaves in few TCP segments.
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
@@ -59,7 +59,6 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   Message writing_;  // the one frame being written; keeps its bytes alive
 
   // Strand-only.
-  const bool batch_;                  // fixed at the upgrade: a resubscribe does not change it
   std::vector<Message> batch_items_;  // the messages of the batch frame being built (reused)
   std::string batch_frame_;           // the batch frame being written (reused: no allocation per frame)
   std::size_t writing_count_ = 0;     // messages in the frame being written
