@@ -52,7 +52,7 @@ FixCsvCursor::FixCsvCursor(const std::string& db_path, FixFilter filter, int row
     : open_count_(std::move(open_count)),
       // No mutex of its own: the calls come one at a time (the request's worker, then the network
       // layer's next_chunk calls, never two at once), and a serialized connection took two mutex
-      // operations per column read, 8 % of the export's CPU.
+      // operations per column read (perf: the largest single cost after SQLite's VM).
       db_(db_path, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX),
       rows_per_chunk_(std::max(rows_per_chunk, 1)),
       after_(after) {
