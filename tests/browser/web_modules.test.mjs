@@ -295,3 +295,21 @@ test('web.fix_batcher: every message counted once, fixes validated and kept in o
   b.flush();
   assert.equal(batches.length, 2, 'an empty flush sends nothing');
 });
+
+test('web.fix_batcher: a batched-stream frame (JSON array) counts each element as a message, in order', async () => {
+  const batches = [];
+  const b = new FixBatcher((x) => batches.push(x), { ms: 5, max: 100 });
+  const fix = (o) => ({ type: 'fix', tag: 'T1', source: 'uwb', run: 1, x: 0.1, y: 0.2, t: 1, ...o });
+  b.push(JSON.stringify([fix({ t: 1 }), fix({ t: 2, source: 'fused' }), { type: 'hello' }, fix({ x: 'far' }), null, [fix({ t: 9 })]]));
+  b.push(JSON.stringify({ type: 'subscribed', tags: [], sources: [] })); // protocol messages stay objects
+  b.push(JSON.stringify([fix({ t: 3 })]));
+  b.push('[]');
+  b.flush();
+  const all = batches.flatMap((x) => x.fixes);
+  assert.deepEqual(all.map((f) => [f.t, f.source]), [[1, 'uwb'], [2, 'fused'], [3, 'uwb']]);
+  const sum = (k) => batches.reduce((a, x) => a + x[k], 0);
+  assert.equal(sum('messages'), 9, 'six elements, an object, one element, an empty frame');
+  assert.equal(sum('ignored'), 2, 'hello and subscribed');
+  assert.equal(sum('bad'), 4, 'an invalid fix, a null, a nested array, an empty frame');
+  assert.equal(sum('messages'), all.length + sum('bad') + sum('ignored'));
+});

@@ -129,7 +129,10 @@ export const api = {
   runs: () => getJson('/api/v1/runs').then((b) => (Array.isArray(b.runs) ? b.runs : [])),
 };
 
+// The batched stream (`?batch=1`: a frame carries every fix queued for this client, as a JSON
+// array): at 100 tags the browser's cost of delivering a WebSocket message, not the decoding, is
+// what a frame per fix spends.
 export function streamUrl(loc = window.location, token = storedToken()) {
   const scheme = loc.protocol === 'https:' ? 'wss:' : 'ws:';
-  return `${scheme}//${loc.host}/api/v1/stream${token ? `?token=${encodeURIComponent(token)}` : ''}`;
+  return `${scheme}//${loc.host}/api/v1/stream?batch=1${token ? `&token=${encodeURIComponent(token)}` : ''}`;
 }

@@ -3,7 +3,9 @@
 // The page then does its per-fix work a few dozen times a second instead of once per message.
 // A batch: { fixes: [parseFix() results], messages, bad (not JSON or not a valid fix),
 // ignored (valid JSON of another type), decodeMs (time spent decoding them, for the benchmark) }
-// -- every message is counted in exactly one of fixes, bad and ignored.
+// -- every message is counted in exactly one of fixes, bad and ignored. A frame of the batched
+// stream (`?batch=1`, docs/api.md) is a JSON array of fix messages: each element counts as one
+// message.
 
 import { parseFix } from './fix_state.js';
 
@@ -29,18 +31,27 @@ export class FixBatcher {
 
   push(text) {
     const t0 = performance.now();
-    this.messages += 1;
     let msg = null;
     try { msg = JSON.parse(text); } catch { /* counted as bad below */ }
-    if (msg === null || typeof msg !== 'object') this.bad += 1;
+    if (Array.isArray(msg)) {
+      for (const m of msg) this.#take(m);
+      if (msg.length === 0) { this.messages += 1; this.bad += 1; } // an empty frame is no fix either
+    } else {
+      this.#take(msg);
+    }
+    this.decodeMs += performance.now() - t0;
+    if (this.fixes.length >= this.max) this.flush();
+    else if (this.timer === null) this.timer = setTimeout(() => this.flush(), this.ms);
+  }
+
+  #take(msg) {
+    this.messages += 1;
+    if (msg === null || typeof msg !== 'object' || Array.isArray(msg)) this.bad += 1;
     else if (msg.type !== 'fix') this.ignored += 1;
     else {
       const fix = parseFix(msg);
       if (fix) this.fixes.push(fix); else this.bad += 1;
     }
-    this.decodeMs += performance.now() - t0;
-    if (this.fixes.length >= this.max) this.flush();
-    else if (this.timer === null) this.timer = setTimeout(() => this.flush(), this.ms);
   }
 
   // Hands on what is waiting now (also before a state change, so that order is kept).
