@@ -16,6 +16,7 @@ void ClockAligner::reset() {
   ring_head_ = ring_size_ = 0;
   block_open_ = false;
   offset_ = rate_ = ref_u_ = 0.0;
+  run_ = false;
 }
 
 double ClockAligner::unwrap(double device_s) {
@@ -53,11 +54,59 @@ double ClockAligner::align(double device_s, double arrival_s) {
     started_ = true;
     last_u_ = u;
   }
+  const bool has_line = block_open_;   // false for the first message after a (re)start
+  const Line before{offset_, rate_, ref_u_};
   last_u_ = std::max(last_u_, u);
   ++samples_;
   add_point(u, o);
   place_line();
+  if (has_line) watch(u, o, before);
   return u + offset_at(u) - cfg_.min_latency_s;
+}
+
+// Single late messages (spikes) end a run at the next normal one; a draining queue fails the
+// spread test. What is left is a level change: every message off by about the same amount.
+void ClockAligner::watch(double u, double o, const Line& before) {
+  const double margin = cfg_.relearn_margin_s;
+  if (run_) {
+    const double r = o - run_line_.at(u);
+    const bool same_side = run_lo_ > 0 ? r > margin : r < -margin;
+    const double lo = std::min(run_lo_, r), hi = std::max(run_hi_, r);
+    if (same_side && hi - lo <= cfg_.relearn_spread_s) {
+      run_lo_ = lo;
+      run_hi_ = hi;
+      ++run_count_;
+      if (run_count_ >= cfg_.relearn_min_messages && std::fabs(u - run_start_u_) >= cfg_.relearn_after_s) {
+        relearn(lo);   // the run's lower envelope: its latency is never negative either
+        last_u_ = u;   // a step back: device time continues from here
+        place_line();
+        run_ = false;
+      }
+      return;
+    }
+    run_ = false;
+  }
+  // Against the line before this message (place_line may already have moved it onto a lower one).
+  const double r = o - before.at(u);
+  if (std::fabs(r) > margin) {
+    run_ = true;
+    run_line_ = before;
+    run_start_u_ = u;
+    run_lo_ = run_hi_ = r;
+    run_count_ = 1;
+  }
+}
+
+// Moves every window point of the old level by d; points already on the new level (within the
+// spread of d) stay.
+void ClockAligner::relearn(double d) {
+  ++relearns_;
+  const auto shift = [&](Point& p) {
+    const double r = p.o - run_line_.at(p.u);
+    if (std::fabs(r - d) > cfg_.relearn_spread_s) p.o += d;
+  };
+  for (int i = 0; i < ring_size_; ++i) shift(ring_[(ring_head_ + i) % kMaxBlocks]);
+  if (block_open_) shift(block_min_);
 }
 
 void ClockAligner::add_point(double u, double o) {

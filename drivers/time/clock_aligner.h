@@ -5,6 +5,11 @@
 // we take the minimum per block of device time, keep the last N block minima (bounded ring), fit
 // the drift from the lowest minima of the window's oldest and newest thirds, and lower the line
 // onto the lowest minimum (details in clock_aligner.cpp).
+// A clock that falls behind the line without a jump (a step back under reset_threshold_s, or a
+// latency that rises and stays) is not a minimum, so the line would keep it as latency for a whole
+// window; instead, when every message for relearn_after_s sits on the same side of the line by more
+// than relearn_margin_s, and those offsets agree within relearn_spread_s (a queue draining after a
+// stall does not: its latency falls), the window is shifted onto the new level (relearns()).
 // Device timestamps may wrap (e.g. a uint32 millisecond counter); they are unwrapped first.
 // Stamps are assumed truncated to their resolution (as ms counters are), never rounded up.
 #include <array>
@@ -20,6 +25,10 @@ struct ClockAlignerConfig {
   bool estimate_drift = true;          // fit offset + rate; false: constant offset (window min)
   double min_latency_s = 0.0;          // known minimum transport latency, subtracted
   double reset_threshold_s = 1.0;      // clock jumps larger than this restart the estimate
+  double relearn_margin_s = 0.05;      // offsets this far off the line (s, >> jitter) are suspect...
+  double relearn_after_s = 1.0;        // ...for this long in device time (s)...
+  int relearn_min_messages = 10;       // ...and this many messages in a row...
+  double relearn_spread_s = 0.05;      // ...agreeing within this (s): then the window is re-anchored
 };
 
 class ClockAligner {
@@ -41,6 +50,7 @@ class ClockAligner {
   std::uint64_t samples() const { return samples_; }
   std::uint64_t wraps() const { return wraps_; }
   std::uint64_t clock_jumps() const { return jumps_; }     // automatic restarts
+  std::uint64_t relearns() const { return relearns_; }     // re-anchored offsets (see above)
 
  private:
   struct Point {
@@ -51,6 +61,12 @@ class ClockAligner {
   double unwrap(double device_s);
   void add_point(double u, double o);
   void place_line();
+  struct Line {
+    double offset = 0.0, rate = 0.0, ref_u = 0.0;
+    double at(double u) const { return offset + rate * (u - ref_u); }
+  };
+  void watch(double u, double o, const Line& before);
+  void relearn(double d);
   double offset_at(double u) const { return offset_ + rate_ * (u - ref_u_); }
 
   ClockAlignerConfig cfg_;
@@ -69,6 +85,13 @@ class ClockAligner {
   double offset_ = 0.0, rate_ = 0.0, ref_u_ = 0.0;
   std::uint64_t samples_ = 0;
   std::uint64_t jumps_ = 0;
+  // A run of messages off the line on one side, judged against the line as it was at its start
+  // (a line that follows a lower level at once must not hide the run).
+  bool run_ = false;
+  Line run_line_;
+  double run_start_u_ = 0.0, run_lo_ = 0.0, run_hi_ = 0.0;
+  int run_count_ = 0;
+  std::uint64_t relearns_ = 0;
 };
 
 }  // namespace uwbfuse::drivers
