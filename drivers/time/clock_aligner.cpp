@@ -79,6 +79,7 @@ void ClockAligner::watch(double u, double o, const Line& before) {
       if (run_count_ >= cfg_.relearn_min_messages && std::fabs(u - run_start_u_) >= cfg_.relearn_after_s) {
         relearn(lo);   // the run's lower envelope: its latency is never negative either
         last_u_ = u;   // a step back: device time continues from here
+        rate_ = run_line_.rate;   // place_line starts from it; a fit across the step may have tilted it
         place_line();
         run_ = false;
       }

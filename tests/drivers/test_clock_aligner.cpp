@@ -177,8 +177,10 @@ TEST_CASE("clock aligner: a device clock step back of 0.6 s is re-learned within
   // step, and forward again at the re-learn): that is what the re-learn bounds.
   CHECK(r.max_error_unsettled == Approx(0.6).margin(0.02));
   // The drift fit survives the re-anchoring (a restart would have no drift for 12 s, a fit across
-  // the step one of thousands of ppm).
-  INFO("drift after " << r.drift_after_relearn * 1e6); CHECK(r.drift_after_relearn * 1e6 == Approx(-100.0).margin(10.0));
+  // the step one of thousands of ppm). The re-anchored minima carry the bias of the run's minimum
+  // (about 0.1 ms at 100 Hz), which tilts the fit by up to ~20 ppm until they leave the window.
+  INFO("drift after " << r.drift_after_relearn * 1e6 << " ppm");
+  CHECK(r.drift_after_relearn * 1e6 == Approx(-100.0).margin(25.0));
 }
 
 TEST_CASE("clock aligner: steps back adding up to 2 s are each re-learned", "[clock]") {
@@ -192,6 +194,23 @@ TEST_CASE("clock aligner: steps back adding up to 2 s are each re-learned", "[cl
   for (double d : r.relearn_delay) CHECK(d <= 2.0);
   CHECK(a.clock_jumps() == 0);
   CHECK(r.max_error_settled < 0.001);
+}
+
+TEST_CASE("clock aligner: a device clock step forward of 0.5 s keeps the drift fit", "[clock]") {
+  // The line follows a lower level at once (it is the new minimum), but the window's older minima
+  // would tilt the drift fit by the step over the window once the step's block closes.
+  ClockAligner a;
+  LevelChanges c;
+  c.step_at = {60.0};
+  c.step_back_s = -0.5;
+  const LevelRun r = simulate_levels(a, c, 120.0, 2.0, 29);
+  INFO("settled max error " << r.max_error_settled * 1e3 << " ms, before " << r.max_error_unsettled * 1e3 << " ms");
+  REQUIRE(r.relearn_delay.size() == 1);
+  CHECK(r.relearn_delay[0] <= 2.0);
+  CHECK(a.clock_jumps() == 0);
+  CHECK(r.max_error_settled < 0.001);
+  INFO("drift after " << r.drift_after_relearn * 1e6 << " ppm");
+  CHECK(r.drift_after_relearn * 1e6 == Approx(-100.0).margin(25.0));   // as for the step back
 }
 
 TEST_CASE("clock aligner: a lasting 300 ms latency rise is re-learned within 2 s", "[clock]") {
