@@ -133,6 +133,7 @@ nlohmann::json LiveRun::sources_health() const {
                    {"failed_attempts", s.failed_attempts},
                    {"write_errors", s.write_errors},
                    {"clock_resets", s.clock_resets},
+                   {"clock_relearns", s.clock_relearns},
                    {"silent_after_s", c.silent_after_s},
                    {"silences", s.silences},
                    {"silent_reconnects", s.silent_reconnects},

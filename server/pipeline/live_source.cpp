@@ -283,13 +283,14 @@ drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
 void LiveSource::feed(const std::uint8_t* data, std::size_t n, double arrival_s) {
   // Every message this chunk completes arrived with the chunk's last byte.
   const drivers::MeasurementSink sink = sink_for(arrival_s);
-  const std::uint64_t jumps_before = aligner_.clock_jumps();
+  const std::uint64_t jumps_before = aligner_.clock_jumps(), relearns_before = aligner_.relearns();
   parser_->feed(data, n, sink);
   std::lock_guard lock(status_mu_);
   status_.bytes += n;
   status_.parser_counters = parser_->counters();
   status_.messages = status_.parser_counters.messages;
   status_.clock_resets += aligner_.clock_jumps() - jumps_before;
+  status_.clock_relearns += aligner_.relearns() - relearns_before;
   last_byte_s_ = arrival_s;
   meter_.sample(arrival_s, status_.bytes, status_.messages);
 }

@@ -54,6 +54,7 @@ struct SourceStatus {
   std::uint64_t failed_attempts = 0;  // opens that failed
   std::uint64_t write_errors = 0;     // connect commands that could not be sent
   std::uint64_t clock_resets = 0;     // clock alignment restarted (reconnect or device clock jump)
+  std::uint64_t clock_relearns = 0;   // clock offset re-anchored (a lasting step under the jump threshold)
   std::uint64_t silences = 0;         // times the connection went silent (see silent_after_s)
   std::uint64_t silent_reconnects = 0;  // silent TCP / serial connections dropped and reopened
   std::string last_error;             // the latest failure, for the user
