@@ -306,6 +306,11 @@ TEST_CASE("serve --config: a TREK1000 and an SC-AHRS-100D2 on serial ports, each
     CHECK(i.at("queue_drops") == 0);
     CHECK(u.at("connects") == 1);
     CHECK(i.at("connects") == 1);
+    // A steady stream over a real pty: its latency jitter must not look like a clock step. The
+    // anchor's clock continues the capture's from an estimate of the time in between, so it may
+    // step by more than the re-learn margin once, when the kit starts.
+    CHECK(u.at("clock_relearns").get<int>() <= 1);
+    CHECK(i.at("clock_relearns") == 0);
   }
 
   // The anchor's cable comes out: the source says so and retries; the IMU carries on.
