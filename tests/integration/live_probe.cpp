@@ -8,13 +8,6 @@
 
 namespace uwbfuse::test {
 
-TempDir::TempDir(const std::string& prefix) {
-  std::string tmpl = "/tmp/" + prefix + "-XXXXXX";
-  path = ::mkdtemp(tmpl.data());
-}
-
-TempDir::~TempDir() { std::filesystem::remove_all(path); }
-
 nlohmann::json health(int port) { return nlohmann::json::parse(http_get(port, "/api/v1/health").body); }
 
 nlohmann::json source_named(const nlohmann::json& h, const std::string& name) {

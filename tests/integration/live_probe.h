@@ -1,7 +1,6 @@
 #pragma once
 // What the live-source integration tests ask a running `uwbfuse serve`: its /api/v1/health, one
-// source's entry there, how many fixes of an estimator it has stored; plus a bounded poll and a
-// scratch folder.
+// source's entry there, how many fixes of an estimator it has stored; plus a bounded poll.
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
@@ -10,15 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-namespace uwbfuse::test {
+#include "server_process.h"  // TempDir
 
-struct TempDir {
-  std::filesystem::path path;
-  explicit TempDir(const std::string& prefix = "uwbfuse-src");
-  ~TempDir();
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-};
+namespace uwbfuse::test {
 
 nlohmann::json health(int port);
 // The entry of source `name` in a health document (fails the test if there is none).

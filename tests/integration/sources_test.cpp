@@ -167,7 +167,7 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
   // The IMU's frames are evenly spaced, so one byte rate replays them at their own pace.
   const double imu_rate = static_cast<double>(imu.size()) / (imu_last - imu_first + 0.01);
 
-  TempDir dir;
+  TempDir dir("uwbfuse-src");
   const fs::path imu_file = dir.path / "sc-ahrs.bin";
   std::ofstream(imu_file, std::ios::binary) << imu;
   Gateway gateway(uwb);
@@ -262,7 +262,7 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
 }
 
 TEST_CASE("serve --config with a bad field exits 2 and names the field") {
-  TempDir dir;
+  TempDir dir("uwbfuse-src");
   const fs::path config_file = dir.path / "bad.json";
   std::ofstream(config_file) << R"({"sources":[{"parser":"trek1000","transport":"serial:/dev/ttyACM0","baud":9600}]})";
   ServerProcess p("/bin/sh", {"-c", std::string(UWBFUSE_BIN) + " serve --config " + config_file.string() +
