@@ -34,3 +34,13 @@ set_tests_properties(transport.serial_pty PROPERTIES
   ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:uwbfuse_pty_shim>;ASAN_OPTIONS=verify_asan_link_order=0"
   TIMEOUT 60)
 set_tests_properties(transport.unit PROPERTIES TIMEOUT 60)
+
+# `uwbfuse ports` (issue 4) through the real libserialport on a fake /sys/class/tty the test
+# builds; the shim redirects libserialport's sysfs lookups there (UWBFUSE_FAKE_SYSFS).
+add_library(uwbfuse_sysfs_shim MODULE sysfs_shim.c)
+target_link_libraries(uwbfuse_sysfs_shim PRIVATE ${CMAKE_DL_LIBS})
+target_compile_options(uwbfuse_sysfs_shim PRIVATE -fno-sanitize=all)
+target_link_options(uwbfuse_sysfs_shim PRIVATE -fno-sanitize=all)
+add_test(NAME transport.ports
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ports_test.sh $<TARGET_FILE:uwbfuse> $<TARGET_FILE:uwbfuse_sysfs_shim>)
+set_tests_properties(transport.ports PROPERTIES TIMEOUT 30)
