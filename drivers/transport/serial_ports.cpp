@@ -16,7 +16,8 @@ std::vector<SerialPortInfo> list_serial_ports() {
     char* msg = sp_last_error_message();
     const std::string why = msg ? msg : "unknown error";
     sp_free_error_message(msg);
-    throw TransportError("cannot list serial ports: " + why);
+    throw TransportError("cannot list serial ports: " + why +
+                         " (libserialport reads /sys/class/tty: is sysfs mounted, or is this a container without it?)");
   }
   std::vector<SerialPortInfo> out;
   for (int i = 0; ports[i]; ++i) {

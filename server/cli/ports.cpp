@@ -1,5 +1,6 @@
 // `uwbfuse ports`: the serial ports this machine has, with USB VID:PID, manufacturer, product and
 // serial number, so the user can tell which one is the TREK1000 anchor and which the IMU.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -28,7 +29,11 @@ int run_ports(std::vector<std::string> argv) {
     if (!p.product.empty()) std::printf("  product:      %s\n", p.product.c_str());
     if (!p.serial_number.empty()) std::printf("  serial:       %s\n", p.serial_number.c_str());
   }
-  std::printf("use one as a source: uwbfuse serve --uwb trek1000@serial:%s\n", ports.front().name.c_str());
+  // The hint names a USB port when there is one: the kit's anchor and the IMU are USB devices,
+  // a native COM port (ttyS*) rarely is what the user plugged in.
+  const auto usb = std::find_if(ports.begin(), ports.end(), [](const auto& p) { return p.bus == "usb"; });
+  std::printf("use one as a source: uwbfuse serve --uwb trek1000@serial:%s\n",
+              (usb != ports.end() ? *usb : ports.front()).name.c_str());
   return 0;
 }
 

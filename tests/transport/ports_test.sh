@@ -85,9 +85,9 @@ check "ttyS0 (native)" "/dev/ttyS0
 check "the listed ports (virtual tty0 and UART-less ttyS1 skipped)" "/dev/ttyACM0
 /dev/ttyS0
 /dev/ttyUSB0" "$(grep '^/dev/' "$tmp/out" | sort)"
-first=$(grep -m1 '^/dev/' "$tmp/out")
-check "the hint names the first port listed, last" \
-  "use one as a source: uwbfuse serve --uwb trek1000@serial:$first" "$(tail -n1 "$tmp/out")"
+first_usb=$(grep -B2 '^  bus:          usb' "$tmp/out" | grep -m1 '^/dev/')
+check "the hint names the first USB port listed (not the native ttyS0), last" \
+  "use one as a source: uwbfuse serve --uwb trek1000@serial:$first_usb" "$(tail -n1 "$tmp/out")"
 
 mkdir -p "$tmp/empty/class/tty"
 run_ports "$tmp/empty"
@@ -96,6 +96,6 @@ check "advice without ports" "no serial ports found (plug the device in; USB CDC
 
 run_ports "$tmp/no-sysfs"
 check "exit status when /sys/class/tty cannot be read" 1 "$rc"
-check "error when /sys/class/tty cannot be read" "uwbfuse ports: cannot list serial ports: No such file or directory" "$(cat "$tmp/err")"
+check "error when /sys/class/tty cannot be read" "uwbfuse ports: cannot list serial ports: No such file or directory (libserialport reads /sys/class/tty: is sysfs mounted, or is this a container without it?)" "$(cat "$tmp/err")"
 
 exit $fail
