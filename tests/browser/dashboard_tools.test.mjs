@@ -122,14 +122,25 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
     });
 
     await step('hover readout shows tag, source, x/y/z, sigma and age', async () => {
-      const spot = await page.evaluate(() => {
-        const [tag, s] = Object.entries(window.uwbfuse.lastFix).find(([, v]) => v.fused);
-        const [x, y] = window.uwbfuse.worldToPlanPx(s.fused.x, s.fused.y);
-        const r = document.getElementById('plan').getBoundingClientRect();
-        return { tag, x: r.left + x, y: r.top + y };
-      });
-      await page.mouse.move(spot.x, spot.y);
-      await page.waitForSelector('#plan-hover:not([hidden])', { timeout: 3000 });
+      // The simulated tag moves (speed 20) and the plan redraws at most 20 times a second: aim at
+      // its latest fix, and aim again if it moved away before the pointer arrived.
+      let spot = null;
+      for (let attempt = 0; attempt < 5; attempt++) {
+        spot = await page.evaluate(() => {
+          const [tag, s] = Object.entries(window.uwbfuse.lastFix).find(([, v]) => v.fused);
+          const [x, y] = window.uwbfuse.worldToPlanPx(s.fused.x, s.fused.y);
+          const r = document.getElementById('plan').getBoundingClientRect();
+          return { tag, x: r.left + x, y: r.top + y };
+        });
+        await page.mouse.move(spot.x, spot.y);
+        try {
+          await page.waitForSelector('#plan-hover:not([hidden])', { timeout: 1000 });
+          break;
+        } catch (e) {
+          if (attempt === 4) throw e;
+          await page.mouse.move(5, 5);
+        }
+      }
       const text = await page.textContent('#plan-hover');
       assert.match(text, new RegExp(spot.tag));
       assert.match(text, /(EKF fused|UWB-only)/);

@@ -61,7 +61,11 @@ export async function startFeed({ tags = 100, hz = 10 } = {}) {
     fs.createReadStream(file).pipe(res);
   });
   server.on('upgrade', (req, socket) => {
-    if (req.url !== '/api/v1/stream') { socket.destroy(); return; }
+    const url = new URL(req.url, 'http://feed');
+    if (url.pathname !== '/api/v1/stream') { socket.destroy(); return; }
+    // ?batch=1 (docs/api.md): a frame carries the fixes of one timer tick as a JSON array, as the
+    // server writes every fix queued for a client in one frame.
+    socket.batched = url.searchParams.get('batch') === '1';
     const accept = crypto.createHash('sha1').update(req.headers['sec-websocket-key'] + WS_GUID).digest('base64');
     socket.write(`HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Accept: ${accept}\r\n\r\n`);
     socket.setNoDelay(true);
@@ -78,7 +82,7 @@ export async function startFeed({ tags = 100, hz = 10 } = {}) {
   const SLOTS = 10; // timer ticks per fix period
   const timer = setInterval(() => {
     const slot = tick % SLOTS;
-    const frames = [];
+    const fixes = [];
     for (let k = slot; k < tags; k += SLOTS) {
       const t = (Date.now() - t0) / 1000;
       const cx = 0.15 + 0.9 * ((k % 10) / 9), cy = 0.15 + 0.9 * (Math.floor(k / 10) / 9);
@@ -89,13 +93,14 @@ export async function startFeed({ tags = 100, hz = 10 } = {}) {
         const fix = { type: 'fix', id: ++id, run: 1, tag: `T${k}`, source, t, ts: Date.now(),
           x: x + noise * (Math.random() - 0.5), y: y + noise * (Math.random() - 0.5), z: 0.3,
           sxx: 4e-4, syy: 2.5e-4, szz: 1e-6, sxy: 5e-5, vx: 0, vy: 0, vz: 0, ref_point: null, err: null };
-        frames.push(textFrame(JSON.stringify(fix)));
+        fixes.push(fix);
       }
     }
     tick += 1;
-    if (frames.length === 0) return;
-    const chunk = Buffer.concat(frames);
-    for (const s of sockets) { s.write(chunk); sent += frames.length; }
+    if (fixes.length === 0) return;
+    const single = Buffer.concat(fixes.map((f) => textFrame(JSON.stringify(f))));
+    const batched = textFrame(JSON.stringify(fixes));
+    for (const s of sockets) { s.write(s.batched ? batched : single); sent += fixes.length; }
   }, 1000 / hz / SLOTS);
 
   return {
