@@ -199,7 +199,11 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.waitForFunction((n) => window.uwbfuse.history.loaded === n, runFixes.length, { timeout: 15000 });
       assert.match(await page.textContent('#hist-status'), new RegExp(`${runFixes.length.toLocaleString('en-US')} fixes`));
       const h0 = await page.evaluate(() => window.uwbfuse.history);
-      assert.equal(h0.index, 1, 'at the start: the first fix is shown');
+      // Every fix stamped at the first fix's wall-clock millisecond is shown (a UWB and a fused fix
+      // from one range often share it).
+      const firstTs = Math.min(...runFixes.map((f) => f.ts));
+      const atStart = runFixes.filter((f) => f.ts === firstTs).length;
+      assert.equal(h0.index, atStart, `at the start: the fixes at the first time are shown (${atStart})`);
       await page.selectOption('#hist-speed', '5');
       await page.click('#hist-play');
       await sleep(600);
@@ -224,7 +228,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.keyboard.press('Home'); // the focused slider goes back to the start by keyboard
       await page.focus('#hist-slider');
       await page.keyboard.press('Home');
-      await page.waitForFunction(() => window.uwbfuse.history.index <= 2);
+      await page.waitForFunction((n) => window.uwbfuse.history.index === n, atStart);
       await page.locator('#history-title').scrollIntoViewIfNeeded();
       await page.screenshot({ path: path.join(ARTIFACTS, 'history.png') });
     });
