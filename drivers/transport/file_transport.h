@@ -21,6 +21,7 @@ class FileTransport final : public Transport {
   void close() override;
   std::string describe() const override { return text_; }
   bool end_is_final() const override { return true; }
+  bool pausing_is_lossless() const override { return true; }
 
  private:
   FileSettings settings_;

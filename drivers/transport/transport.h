@@ -42,6 +42,9 @@ class Transport {
   virtual std::string describe() const = 0;
   // True when Closed means "there is no more" (file, stdin) rather than "connection lost, retry".
   virtual bool end_is_final() const { return false; }
+  // True when the reader may pause without losing bytes (a file: they wait on disk). Its messages
+  // then wait for room in the pipeline instead of displacing older ones.
+  virtual bool pausing_is_lossless() const { return false; }
 };
 
 }  // namespace uwbfuse::drivers::transport

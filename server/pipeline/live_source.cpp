@@ -276,6 +276,16 @@ drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
           }
         },
         copy);
+    if (transport_->pausing_is_lossless()) {
+      // A file waits for the fusion thread (its bytes stay on disk); stopping ends the wait.
+      for (;;) {
+        {
+          std::lock_guard lock(wake_mu_);
+          if (stop_) break;  // stopping: queued like any source's (the oldest IMU sample may go)
+        }
+        if (queue_.push_when_room(index_, copy, kReadTimeout)) return;
+      }
+    }
     queue_.push(index_, std::move(copy));
   };
 }

@@ -11,9 +11,11 @@ MeasurementQueue::MeasurementQueue(std::size_t capacity, int sources)
 }
 
 void MeasurementQueue::push(int source, drivers::Measurement m) {
+  bool was_empty = false;
   {
     std::lock_guard lock(mu_);
     if (closed_) return;
+    was_empty = items_.empty();
     if (items_.size() >= capacity_) {
       // Linear scan only when full, which a healthy run never is.
       auto victim = std::find_if(items_.begin(), items_.end(), [](const QueuedMeasurement& q) {
@@ -32,7 +34,27 @@ void MeasurementQueue::push(int source, drivers::Measurement m) {
     ++c_.pushed;
     c_.high_water = std::max(c_.high_water, items_.size());
   }
-  ready_.notify_one();
+  // One consumer, which waits only on an empty queue: waking it for every push cost a futex call
+  // and a context switch per measurement (perf: a fifth of the ingest on one core).
+  if (was_empty) ready_.notify_one();
+}
+
+bool MeasurementQueue::push_when_room(int source, drivers::Measurement& m, std::chrono::milliseconds timeout) {
+  bool was_empty = false;
+  {
+    std::unique_lock lock(mu_);
+    ++waiting_for_room_;
+    const bool room = room_.wait_for(lock, timeout, [this] { return closed_ || items_.size() < capacity_; });
+    --waiting_for_room_;
+    if (!room) return false;
+    if (closed_) return true;
+    was_empty = items_.empty();
+    items_.push_back({source, std::move(m)});
+    ++c_.pushed;
+    c_.high_water = std::max(c_.high_water, items_.size());
+  }
+  if (was_empty) ready_.notify_one();
+  return true;
 }
 
 bool MeasurementQueue::pop(QueuedMeasurement& out, std::chrono::milliseconds timeout) {
@@ -41,6 +63,9 @@ bool MeasurementQueue::pop(QueuedMeasurement& out, std::chrono::milliseconds tim
   if (items_.empty()) return false;
   out = std::move(items_.front());
   items_.pop_front();
+  // A waiting producer is woken once half the queue is free, not for every slot: one wake-up per
+  // capacity/2 measurements instead of a ping-pong per measurement.
+  if (waiting_for_room_ > 0 && items_.size() <= capacity_ / 2) room_.notify_all();
   return true;
 }
 
@@ -50,6 +75,7 @@ void MeasurementQueue::close() {
     closed_ = true;
   }
   ready_.notify_all();
+  room_.notify_all();
 }
 
 bool MeasurementQueue::closed() const {

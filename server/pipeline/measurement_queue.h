@@ -5,6 +5,8 @@
 // samples come at ~100 Hz and the filter bridges a missing one; range epochs are rarer and each
 // corrects the position); only when no IMU sample is queued does it drop the oldest measurement
 // of any kind. Every drop is counted against the source that produced the dropped measurement.
+// A source whose bytes wait without loss (a file) uses push_when_room instead: it waits for the
+// fusion thread rather than dropping, so a recording is ingested whole at the pipeline's pace.
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -35,6 +37,9 @@ class MeasurementQueue {
   MeasurementQueue(std::size_t capacity, int sources);
 
   void push(int source, drivers::Measurement m);
+  // Queues m once there is room; waits at most `timeout` for it. False (m untouched) when the
+  // queue stayed full that long; true once queued, or when closed (m is then ignored, as by push).
+  bool push_when_room(int source, drivers::Measurement& m, std::chrono::milliseconds timeout);
   // Waits up to `timeout` for a measurement; false on timeout, or when closed and empty.
   bool pop(QueuedMeasurement& out, std::chrono::milliseconds timeout);
   // Wakes the consumer; later pushes are ignored, what is queued can still be popped.
@@ -48,6 +53,8 @@ class MeasurementQueue {
   const std::size_t capacity_;
   mutable std::mutex mu_;
   std::condition_variable ready_;
+  std::condition_variable room_;
+  int waiting_for_room_ = 0;  // pop signals room_ only when someone waits
   std::deque<QueuedMeasurement> items_;
   std::vector<std::uint64_t> drops_;
   QueueCounters c_;

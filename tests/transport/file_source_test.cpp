@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "drivers/sim/paper_devices.h"
 #include "drivers/transport/file_transport.h"
@@ -197,4 +198,60 @@ TEST_CASE("file:PATH?pace=device plays a capture at the pace of its own device t
   CHECK(paced_messages == parsed.size());
   CHECK(fast_messages == parsed.size());
   CHECK(double_messages == parsed.size());
+}
+
+TEST_CASE("a file longer than the queue waits for the fusion thread: every message arrives, none dropped") {
+  const std::string bytes = simulated_trek1000_bytes(20.0);
+  const auto parsed = uwbfuse::test::reference_parse("trek1000", bytes);
+  REQUIRE(parsed.size() > 100);
+  const fs::path p = temp_file("long.trek", bytes);
+  MeasurementQueue queue(8, 1);  // far smaller than the file
+  RunClock clock;
+  SourceConfig cfg;
+  cfg.name = "uwb0";
+  cfg.parser = "trek1000";
+  cfg.transport = "file:" + p.string();
+  LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
+  source.start();
+  // A slow consumer: the reader must keep waiting for room rather than drop.
+  std::vector<uwbfuse::drivers::Measurement> got;
+  uwbfuse::pipeline::QueuedMeasurement m;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (queue.pop(m, 50ms)) {
+      got.push_back(std::move(m.m));
+      std::this_thread::sleep_for(200us);
+    } else if (source.status().state == SourceState::Finished) {
+      break;
+    }
+  }
+  fs::remove(p);
+  const auto c = queue.counters();
+  CHECK(c.dropped_imu + c.dropped_other == 0);
+  CHECK(c.high_water == 8);  // it did fill up
+  CHECK(got.size() == parsed.size());
+  CHECK(uwbfuse::test::range_signature(got) == uwbfuse::test::range_signature(parsed));
+}
+
+TEST_CASE("stop() ends a file source that waits on a full queue; what it still had is counted as dropped") {
+  const std::string bytes = simulated_trek1000_bytes(5.0);
+  const fs::path p = temp_file("stuck.trek", bytes);
+  MeasurementQueue queue(4, 1);  // nobody pops
+  RunClock clock;
+  SourceConfig cfg;
+  cfg.name = "uwb0";
+  cfg.parser = "trek1000";
+  cfg.transport = "file:" + p.string();
+  LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
+  source.start();
+  REQUIRE(uwbfuse::test::wait_until([&] { return queue.counters().depth == 4; }, 5s));
+  std::this_thread::sleep_for(300ms);  // longer than one wait slice: it is still waiting, not dropping
+  CHECK(queue.counters().dropped_other == 0);
+  CHECK(source.status().state == SourceState::Running);
+  source.stop();
+  fs::remove(p);
+  CHECK(source.status().state == SourceState::Stopped);
+  const auto c = queue.counters();
+  CHECK(c.depth == 4);
+  CHECK(c.pushed == 4 + c.dropped_other);  // every message after the stop displaced one, counted
 }

@@ -1,6 +1,8 @@
 // The bounded queue between the readers and the fusion thread: drop-oldest-IMU-first when full,
-// drops counted per source, never blocking the producer.
+// drops counted per source, never blocking a live producer; a file waits for room instead.
 #include <catch2/catch.hpp>
+
+#include <thread>
 
 #include "server/pipeline/measurement_queue.h"
 
@@ -64,4 +66,40 @@ TEST_CASE("pop times out on an empty queue; close wakes it and keeps what is que
   CHECK(t_of(m) == 1);
   CHECK_FALSE(q.pop(m, 10ms));
   CHECK(q.closed());
+}
+
+TEST_CASE("push_when_room waits for a pop instead of dropping, times out when none comes, and returns on close") {
+  MeasurementQueue q(2, 1);
+  q.push(0, imu(1));
+  q.push(0, imu(2));
+  Measurement third = imu(3);
+  CHECK_FALSE(q.push_when_room(0, third, 20ms));  // full, nobody pops: not queued, not dropped
+  CHECK(q.counters().dropped_imu == 0);
+  CHECK(std::get<ImuReport>(third).t == 3);  // untouched: the caller still has it
+
+  std::thread consumer([&] {
+    std::this_thread::sleep_for(50ms);
+    QueuedMeasurement m;
+    q.pop(m, 0ms);
+  });
+  CHECK(q.push_when_room(0, third, 5000ms));
+  consumer.join();
+  std::vector<double> order;
+  QueuedMeasurement m;
+  while (q.pop(m, 0ms)) order.push_back(t_of(m));
+  CHECK(order == std::vector<double>{2, 3});
+  const auto c = q.counters();
+  CHECK(c.dropped_imu + c.dropped_other == 0);
+  CHECK(c.pushed == 3);
+
+  q.push(0, imu(4));
+  q.push(0, imu(5));
+  std::thread closer([&] {
+    std::this_thread::sleep_for(50ms);
+    q.close();
+  });
+  Measurement sixth = imu(6);
+  CHECK(q.push_when_room(0, sixth, 5000ms));  // woken by close; ignored like a push after close
+  closer.join();
+  CHECK(q.counters().depth == 2);
 }
