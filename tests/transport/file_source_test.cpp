@@ -30,6 +30,14 @@ fs::path temp_file(const std::string& name, const std::string& bytes) {
   return p;
 }
 
+SourceConfig source_config(const std::string& name, const std::string& parser, const std::string& transport) {
+  SourceConfig cfg;
+  cfg.name = name;
+  cfg.parser = parser;
+  cfg.transport = transport;
+  return cfg;
+}
+
 std::string read_all(tp::Transport& t) {
   std::string out;
   std::uint8_t buf[512];
@@ -67,10 +75,7 @@ TEST_CASE("a file source delivers every range of the capture, then is finished")
   const auto expected = uwbfuse::test::reference_parse("trek1000", *capture);
   MeasurementQueue queue(1024, 1);
   RunClock clock;
-  SourceConfig cfg;
-  cfg.name = "uwb0";
-  cfg.parser = "trek1000";
-  cfg.transport = "file:" + uwbfuse::test::trek1000_capture_path();
+  const SourceConfig cfg = source_config("uwb0", "trek1000", "file:" + uwbfuse::test::trek1000_capture_path());
   LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
   source.start();
   REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Finished; }, 5s));
@@ -84,10 +89,7 @@ TEST_CASE("a file source delivers every range of the capture, then is finished")
 TEST_CASE("a missing file backs off and says why") {
   MeasurementQueue queue(16, 1);
   RunClock clock;
-  SourceConfig cfg;
-  cfg.name = "uwb0";
-  cfg.parser = "trek1000";
-  cfg.transport = "file:/nonexistent/uwbfuse/capture.txt";
+  const SourceConfig cfg = source_config("uwb0", "trek1000", "file:/nonexistent/uwbfuse/capture.txt");
   LiveSource source(cfg, 0, queue, clock, {0.05, 1.0, 2.0});
   source.start();
   REQUIRE(uwbfuse::test::wait_until([&] { return source.status().failed_attempts >= 2; }, 5s));
@@ -124,10 +126,7 @@ TEST_CASE("a jsonl recording as a file source keeps its clock and ends with its 
   const fs::path p = temp_file("rec.jsonl", rec);
   MeasurementQueue queue(64, 1);
   RunClock clock;
-  SourceConfig cfg;
-  cfg.name = "rec";
-  cfg.parser = "jsonl";
-  cfg.transport = "file:" + p.string();
+  const SourceConfig cfg = source_config("rec", "jsonl", "file:" + p.string());
   LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
   source.start();
   REQUIRE(uwbfuse::test::wait_until([&] { return source.status().state == SourceState::Finished; }, 5s));
@@ -162,10 +161,7 @@ std::string simulated_trek1000_bytes(double span_s) {
 double seconds_to_finish(const std::string& transport, std::size_t& messages) {
   MeasurementQueue queue(4096, 1);
   RunClock clock;
-  SourceConfig cfg;
-  cfg.name = "uwb0";
-  cfg.parser = "trek1000";
-  cfg.transport = transport;
+  const SourceConfig cfg = source_config("uwb0", "trek1000", transport);
   LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
   const double t0 = clock.now_s();
   source.start();
@@ -207,10 +203,7 @@ TEST_CASE("a file longer than the queue waits for the fusion thread: every messa
   const fs::path p = temp_file("long.trek", bytes);
   MeasurementQueue queue(8, 1);  // far smaller than the file
   RunClock clock;
-  SourceConfig cfg;
-  cfg.name = "uwb0";
-  cfg.parser = "trek1000";
-  cfg.transport = "file:" + p.string();
+  const SourceConfig cfg = source_config("uwb0", "trek1000", "file:" + p.string());
   LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
   source.start();
   // A slow consumer: the reader must keep waiting for room rather than drop.
@@ -238,10 +231,7 @@ TEST_CASE("stop() ends a file source that waits on a full queue; what it still h
   const fs::path p = temp_file("stuck.trek", bytes);
   MeasurementQueue queue(4, 1);  // nobody pops
   RunClock clock;
-  SourceConfig cfg;
-  cfg.name = "uwb0";
-  cfg.parser = "trek1000";
-  cfg.transport = "file:" + p.string();
+  const SourceConfig cfg = source_config("uwb0", "trek1000", "file:" + p.string());
   LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
   source.start();
   REQUIRE(uwbfuse::test::wait_until([&] { return queue.counters().depth == 4; }, 5s));
