@@ -34,6 +34,10 @@ void WebsocketSession::run(beast::http::request<beast::http::string_body> reques
   net::dispatch(ws_.get_executor(), [self = shared_from_this(), req = std::move(request)]() mutable {
     // The websocket layer has its own timeouts from here on.
     beast::get_lowest_layer(self->ws_).expires_never();
+    // Nagle would hold each write behind the client's ACK of the previous one, and the client's
+    // delayed ACK can take up to 40 ms: that, not the fan-out work, was most of the stream's p99.
+    beast::error_code nodelay_ec;  // where it fails, frames wait for ACKs as before
+    beast::get_lowest_layer(self->ws_).socket().set_option(net::ip::tcp::no_delay(true), nodelay_ec);
     auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
     timeouts.handshake_timeout = self->state_->options.read_timeout;  // opening and closing
     // A client that reads nothing answers no ping either: it is dropped after this long.
@@ -43,6 +47,10 @@ void WebsocketSession::run(beast::http::request<beast::http::string_body> reques
     self->ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) { add_security_headers(res.base()); }));
     self->ws_.read_message_max(self->state_->options.ws_read_message_limit);
     self->ws_.text(true);
+    // Beast splits an outgoing message into 4 KiB frames by default, one socket write and one
+    // trip through the io queue (behind every other client's work) each: a batch frame of a
+    // burst took a dozen such trips. Messages are bounded by the send queue, so send each whole.
+    self->ws_.auto_fragment(false);
     self->ws_.async_accept(req, beast::bind_front_handler(&WebsocketSession::on_accept, self));
   });
 }

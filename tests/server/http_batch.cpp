@@ -75,7 +75,8 @@ TEST_CASE("?batch=1: the snapshot is one array; protocol messages stay objects",
   m = client.read();
   REQUIRE(m);
   CHECK(seqs_of(*m) == std::vector<long>{7});
-  CHECK(server.counters().messages_sent == 3 + 1 + 2 + 1);  // every fix in a frame counts
+  // Counted when the write completes, which may be just after the client read the frame.
+  CHECK(eventually([&] { return server.counters().messages_sent == 3 + 1 + 2 + 1; }));  // every fix in a frame counts
 }
 
 TEST_CASE("?batch=1 delivers every fix exactly once, in publish order", "[batch]") {
@@ -109,7 +110,7 @@ TEST_CASE("?batch=1 delivers every fix exactly once, in publish order", "[batch]
   for (long i = 0; i < kFixes; ++i) REQUIRE(seen[static_cast<std::size_t>(i)] == i);
   CHECK(frames <= kFixes);
   CHECK(server.counters().dropped == 0);
-  CHECK(server.counters().messages_sent == static_cast<std::uint64_t>(kFixes));
+  CHECK(eventually([&] { return server.counters().messages_sent == static_cast<std::uint64_t>(kFixes); }));
 }
 
 TEST_CASE("?batch=1 keeps the slow-client policy: newest fix of every key, in order, drops counted", "[batch]") {

@@ -1,5 +1,7 @@
 // The live stream through a real server: snapshot, order, slow clients, shutdown.
 #include <atomic>
+#include <boost/asio/read.hpp>
+#include <boost/asio/read_until.hpp>
 #include <catch2/catch.hpp>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -87,6 +89,57 @@ TEST_CASE("a new client first gets the latest message of every tag and source", 
   CHECK(parse(*next).tag == "T2");
 }
 
+namespace {
+
+// The first WebSocket frame header the server sends after a raw upgrade to `target`: the header's
+// first byte (FIN and opcode) and the payload length. Raw because Beast's client joins fragments
+// before a test could see them.
+std::pair<unsigned, std::uint64_t> first_frame_header(std::uint16_t port, const std::string& target) {
+  net::io_context ioc;
+  tcp::socket s(ioc);
+  s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+  const std::string upgrade = "GET " + target +
+                              " HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                              "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+  net::write(s, net::buffer(upgrade));
+  std::string in;
+  const std::size_t head = net::read_until(s, net::dynamic_buffer(in), "\r\n\r\n");
+  REQUIRE(in.rfind("HTTP/1.1 101", 0) == 0);
+  in.erase(0, head);
+  auto need = [&](std::size_t n) {
+    if (in.size() < n) {
+      const std::size_t have = in.size();
+      in.resize(n);
+      net::read(s, net::buffer(&in[have], n - have));
+    }
+  };
+  need(2);
+  const auto b0 = static_cast<unsigned char>(in[0]), len7 = static_cast<unsigned char>(in[1] & 0x7f);
+  std::uint64_t len = len7;
+  const std::size_t extra = len7 == 126 ? 2 : len7 == 127 ? 8 : 0;
+  need(2 + extra);
+  if (extra) {
+    len = 0;
+    for (std::size_t i = 0; i < extra; ++i) len = (len << 8) | static_cast<unsigned char>(in[2 + i]);
+  }
+  return {b0, len};
+}
+
+}  // namespace
+
+TEST_CASE("a message larger than 4 KiB leaves as one frame, not Beast's 4 KiB fragments", "[http][websocket]") {
+  HttpServer server(options(), nullptr);
+  const auto port = server.start();
+  const auto big = fix("T0", "uwb", 1, 10000);
+  server.publish("T0", "uwb", big);
+  for (const std::string target : {"/api/v1/stream", "/api/v1/stream?batch=1"}) {
+    INFO(target);
+    const auto [b0, len] = first_frame_header(port, target);
+    CHECK(b0 == 0x81);  // FIN set, opcode text: the whole message in this frame
+    CHECK(len == big->size() + (target.find("batch") != std::string::npos ? 2 : 0));  // [ ] around a batch
+  }
+}
+
 TEST_CASE("published messages arrive complete and in order", "[http][websocket]") {
   HttpServer server(options(), nullptr);
   const auto port = server.start();
@@ -106,7 +159,8 @@ TEST_CASE("published messages arrive complete and in order", "[http][websocket]"
   REQUIRE(reader.messages.size() == static_cast<std::size_t>(kMessages));
   for (long i = 0; i < kMessages; ++i) REQUIRE(parse(reader.messages[static_cast<std::size_t>(i)]).seq == i);
   CHECK(server.counters().dropped == 0);
-  CHECK(server.counters().messages_sent == static_cast<std::uint64_t>(kMessages));
+  // Counted when the write completes, which may be just after the client read the last frame.
+  CHECK(eventually([&] { return server.counters().messages_sent == static_cast<std::uint64_t>(kMessages); }));
 }
 
 TEST_CASE("a client that never reads costs nobody else anything", "[http][websocket]") {
