@@ -34,8 +34,8 @@ void WebsocketSession::run(beast::http::request<beast::http::string_body> reques
   net::dispatch(ws_.get_executor(), [self = shared_from_this(), req = std::move(request)]() mutable {
     // The websocket layer has its own timeouts from here on.
     beast::get_lowest_layer(self->ws_).expires_never();
-    // Nagle would hold each write behind the client's ACK of the previous one, and the client's
-    // delayed ACK can take up to 40 ms: that, not the fan-out work, was most of the stream's p99.
+    // Nagle would hold a write behind the client's ACK of the previous one, and the client's
+    // delayed ACK can take up to 40 ms.
     beast::error_code nodelay_ec;  // where it fails, frames wait for ACKs as before
     beast::get_lowest_layer(self->ws_).socket().set_option(net::ip::tcp::no_delay(true), nodelay_ec);
     auto timeouts = websocket::stream_base::timeout::suggested(beast::role_type::server);
@@ -48,8 +48,9 @@ void WebsocketSession::run(beast::http::request<beast::http::string_body> reques
     self->ws_.read_message_max(self->state_->options.ws_read_message_limit);
     self->ws_.text(true);
     // Beast splits an outgoing message into 4 KiB frames by default, one socket write and one
-    // trip through the io queue (behind every other client's work) each: a batch frame of a
-    // burst took a dozen such trips. Messages are bounded by the send queue, so send each whole.
+    // trip through the io queue (behind every other client's work) each: a batch frame of a burst
+    // took several such trips, most of the batched stream's p99 (docs/benchmarks.md). A batch is
+    // bounded by the send queue, so each message goes whole.
     self->ws_.auto_fragment(false);
     self->ws_.async_accept(req, beast::bind_front_handler(&WebsocketSession::on_accept, self));
   });
