@@ -3,6 +3,7 @@ add_library(uwbfuse_data STATIC
   sqlite_db.cpp
   migrations.cpp
   stats_book.cpp
+  shortest_double.cpp
   fixes_csv.cpp
   fix_json.cpp
   fix_select.cpp

@@ -5,24 +5,29 @@
 #include <cmath>
 #include <string_view>
 
+#include "server/store/shortest_double.h"
+
 namespace uwbfuse::server::store {
 namespace {
 
 // One export row (kExportColumns) formatted straight from the statement's columns: no FixRecord,
-// no std::string per row, one append for the numbers on each side of the tag. Byte for byte what
+// no std::string per row, one append for the numbers on each side of the tag, doubles through
+// write_shortest_double (std::to_chars' bytes at under half its cost). Byte for byte what
 // append_csv_row(kExportColumns) writes for read_fix_row of the same row (store.csv tests compare
 // the two); at a million rows per export the decode-then-format path cost twice the CPU.
 void append_export_row(std::string& out, sqlite3_stmt* s) {
   // Up to 16 numbers of at most 24 characters with their commas, "fused", CRLF: under 400 bytes.
-  // The slack past `end` is for the commas and CRLF, which are written unchecked.
-  char buf[512 + 32];
+  // The slack past `end` is for the commas and CRLF, which are written unchecked, and for the
+  // scratch bytes write_shortest_double may write past the number's end.
+  char buf[512 + kShortestDoubleBufferSize];
   char* const end = buf + 512;
   char* p = buf;
   const auto integer = [&](int col) { p = std::to_chars(p, end, sqlite3_column_int64(s, col)).ptr; };
   const auto real = [&](int col) {  // NULL (= NaN when stored) and non-finite are empty cells
-    if (sqlite3_column_type(s, col) == SQLITE_NULL) return;
     const double v = sqlite3_column_double(s, col);
-    if (std::isfinite(v)) p = std::to_chars(p, end, v).ptr;
+    // NULL reads as 0.0, so only a zero needs the type asked (one call less per cell).
+    if (v == 0 && sqlite3_column_type(s, col) == SQLITE_NULL) return;
+    if (std::isfinite(v)) p = write_shortest_double(p, v);
   };
   const auto comma = [&] { *p++ = ','; };
   integer(kColId), comma(), integer(kColRun), comma(), real(kColT), comma(), integer(kColTs), comma();
@@ -37,7 +42,10 @@ void append_export_row(std::string& out, sqlite3_stmt* s) {
   p = std::copy(src.begin(), src.end(), p);
   for (int col = kColX; col <= kColVz; ++col) comma(), real(col);
   comma();
-  if (sqlite3_column_type(s, kColRefPoint) != SQLITE_NULL && sqlite3_column_int64(s, kColRefPoint) >= 0) integer(kColRefPoint);
+  // As with the doubles, NULL reads as 0: only a 0 needs the type asked.
+  if (const auto ref = sqlite3_column_int64(s, kColRefPoint);
+      ref > 0 || (ref == 0 && sqlite3_column_type(s, kColRefPoint) != SQLITE_NULL))
+    p = std::to_chars(p, end, ref).ptr;
   comma();
   real(kColErr);
   *p++ = '\r';

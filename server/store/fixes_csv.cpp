@@ -3,6 +3,8 @@
 #include <charconv>
 #include <cmath>
 
+#include "server/store/shortest_double.h"
+
 namespace uwbfuse::server::store {
 
 const char* column_name(FixColumn c) {
@@ -44,9 +46,8 @@ void append_csv_text(std::string& out, std::string_view text) {
 
 void append_csv_number(std::string& out, double v) {
   if (!std::isfinite(v)) return;
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  out.append(buf, r.ptr);
+  char buf[kShortestDoubleBufferSize];
+  out.append(buf, write_shortest_double(buf, v));
 }
 
 void append_csv_integer(std::string& out, std::int64_t v) {

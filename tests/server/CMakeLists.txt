@@ -6,6 +6,7 @@ if(TARGET uwbfuse_data)
     store_writer_test.cpp
     store_queries_test.cpp
     store_csv_test.cpp
+    store_shortest_double_test.cpp
     store_stats_test.cpp
     api_time_param_test.cpp
     api_rest_test.cpp
