@@ -43,6 +43,14 @@ inline void remove_digits(std::uint64_t& vr, std::uint64_t& vp, std::uint64_t& v
   removed += count;
 }
 
+// floor(x / 2^s) for a quotient known to fit 64 bits, 1 <= s <= 63: two 64-bit shifts.
+inline std::uint64_t shift_right(u128 x, std::uint32_t s) {
+  return static_cast<std::uint64_t>(x >> 64) << (64 - s) | static_cast<std::uint64_t>(x) >> s;
+}
+inline bool low_bits_zero(u128 x, std::uint32_t s) {
+  return (static_cast<std::uint64_t>(x) & ((std::uint64_t{1} << s) - 1)) == 0;
+}
+
 // Ryu's shortest-decimal search (d2d, the branch for binary exponents below zero) on exact
 // values: vr, vp, vm are floor(v, upper bound, lower bound x 10^k), their "exact" flags are the
 // remainders, which is what Ryu's trailing-zero bookkeeping tracks. Returns false outside the
@@ -53,21 +61,22 @@ bool to_decimal(std::uint64_t ieee_mantissa, std::uint32_t ieee_exponent, Decima
   const std::uint32_t i = 1077 - ieee_exponent;                  // -e2 >= 3
   const std::uint32_t q = log10_pow5(i) - 1;
   const std::uint32_t k = i - q;                                 // the values are scaled by 10^k
-  if (k > kMaxPow5) return false;                                // |v| below about 1.2e-10
+  if (k > kMaxPow5 || q > 63) return false;                      // |v| below about 1.2e-10
   const std::uint64_t m2 = ieee_mantissa | (std::uint64_t{1} << 52);
   const bool accept_bounds = (m2 & 1) == 0;
   const std::uint64_t mv = 4 * m2;
-  const std::uint64_t mp = mv + 2;
-  const std::uint64_t mm = mv - 1 - (ieee_mantissa != 0 || ieee_exponent <= 1 ? 1 : 0);  // closer below 2^n
-  const u128 pow5 = kPow5[k];
-  const u128 low_bits = (u128{1} << q) - 1;
-  const u128 r = mv * pow5, up = mp * pow5, lo = mm * pow5;
-  std::uint64_t vr = static_cast<std::uint64_t>(r >> q);
-  std::uint64_t vp = static_cast<std::uint64_t>(up >> q);
-  std::uint64_t vm = static_cast<std::uint64_t>(lo >> q);
-  bool vr_exact = (r & low_bits) == 0;
-  bool vm_exact = accept_bounds && (lo & low_bits) == 0;
-  if (!accept_bounds && (up & low_bits) == 0) --vp;  // an excluded upper bound
+  // Bounds: mv + 2 and mv - 2 in these units, mv - 1 below a power of two (a closer neighbour).
+  const std::uint64_t below = ieee_mantissa != 0 || ieee_exponent <= 1 ? 2 : 1;
+  const std::uint64_t pow5 = kPow5[k];
+  const u128 r = static_cast<u128>(mv) * pow5;      // one multiply: the bounds are r -/+ multiples
+  const u128 up = r + static_cast<u128>(2 * pow5);  // of 5^k (< 2^63, so 2 x 5^k fits)
+  const u128 lo = r - static_cast<u128>(below * pow5);
+  std::uint64_t vr = shift_right(r, q);
+  std::uint64_t vp = shift_right(up, q);
+  std::uint64_t vm = shift_right(lo, q);
+  bool vr_exact = low_bits_zero(r, q);
+  bool vm_exact = accept_bounds && low_bits_zero(lo, q);
+  if (!accept_bounds && low_bits_zero(up, q)) --vp;  // an excluded upper bound
   int removed = 0;
   std::uint64_t output;
   if (vm_exact || vr_exact) {
