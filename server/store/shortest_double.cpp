@@ -125,20 +125,37 @@ constexpr char kDigitPairs[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-// Writes the n decimal digits of x to d[0..n), two at a time from the right.
+void write_pair(char* d, std::uint32_t two_digits) { std::memcpy(d, kDigitPairs + 2 * two_digits, 2); }
+
+// Writes v < 10^8 as exactly eight digits (leading zeros): independent 32-bit steps, no loop.
+void write_8_digits(char* d, std::uint32_t v) {
+  const std::uint32_t hi = v / 10'000, lo = v % 10'000;
+  write_pair(d, hi / 100);
+  write_pair(d + 2, hi % 100);
+  write_pair(d + 4, lo / 100);
+  write_pair(d + 6, lo % 100);
+}
+
+// Writes the n decimal digits of x to d[0..n): eight at a time from the right, then pairs.
 void write_digits(char* d, std::uint64_t x, int n) {
-  char* p = d + n;
-  while (x >= 100) {
-    const std::uint64_t q = x / 100;
-    p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * (x - q * 100), 2);
+  while (n > 8) {
+    const std::uint64_t q = x / 100'000'000;
+    n -= 8;
+    write_8_digits(d + n, static_cast<std::uint32_t>(x - q * 100'000'000));
     x = q;
   }
-  if (x >= 10) {
+  auto y = static_cast<std::uint32_t>(x);  // < 10^8
+  char* p = d + n;
+  while (y >= 100) {
+    const std::uint32_t q = y / 100;
     p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * x, 2);
+    write_pair(p, y - q * 100);
+    y = q;
+  }
+  if (y >= 10) {
+    write_pair(p - 2, y);
   } else {
-    *--p = static_cast<char>('0' + x);
+    p[-1] = static_cast<char>('0' + y);
   }
 }
 
