@@ -2,10 +2,11 @@
 // RFC 4180 CSV for fixes: one writer, two column sets.
 //  - Export (REST /api/v1/fixes.csv): id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err
 //  - Replay (`uwbfuse replay --out`):  t,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz
-// Rows end in CRLF as RFC 4180 says. Numbers are shortest round-trip (std::to_chars); unknown
-// values (NaN, ref_point < 0) are empty cells. Text cells (tag) are quoted when they contain
-// `,` `"` CR or LF, and defused against spreadsheet formula injection with a leading `'` when they
-// start with = + - @ — numbers are never touched, so negative coordinates stay numeric.
+// Rows end in CRLF as RFC 4180 says. Numbers are shortest round-trip (std::to_chars' bytes,
+// written by write_shortest_double); unknown values (NaN, ref_point < 0) are empty cells. Text
+// cells (tag) are quoted when they contain `,` `"` CR or LF, and defused against spreadsheet
+// formula injection with a leading `'` when they start with = + - @ — numbers are never touched,
+// so negative coordinates stay numeric.
 #include <cstdint>
 #include <span>
 #include <string>

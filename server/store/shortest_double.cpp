@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cstdint>
 #include <cstring>
-#include <type_traits>
 
 namespace uwbfuse::server::store {
 namespace {
@@ -178,7 +177,7 @@ char* write_shortest_double(char* p, double v) {
   // The digits are moved into place with fixed-size copies (a few wide loads and stores rather
   // than a loop per character); what lands past the returned end is scratch, hence the buffer size.
   char digits[32];
-  const int n = decimal_length(d.digits);  // <= 18
+  const int n = decimal_length(d.digits);  // <= 17: a shortest form
   write_digits(digits, d.digits, n);
   const int e = d.exponent + n - 1;  // the scientific exponent: d1.d2d3... x 10^e
   const int abs_e = e < 0 ? -e : e;
