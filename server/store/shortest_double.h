@@ -1,13 +1,12 @@
 #pragma once
 // std::to_chars(first, last, double) — the shortest decimal that reads back as the same double,
-// fixed or scientific notation, whichever is shorter (fixed on a tie) — byte for byte, at about a
-// quarter of libstdc++'s cost for the magnitudes a fix holds. The CSV export formats twelve
+// fixed or scientific notation, whichever is shorter (fixed on a tie) — byte for byte, at a fraction of
+// libstdc++'s cost. The CSV export formats twelve
 // doubles a row, and libstdc++'s to_chars was half of the export's CPU (callgrind, Dec 2026).
 //
-// How: Ryu's digit search (the one libstdc++'s to_chars runs), but the scaled value and interval
-// bounds are computed exactly with one 64x64->128-bit multiply by 5^k instead of Ryu's 128-bit
-// power tables, which covers 1.2e-10 <= |v| < 2^52; zero is written directly, and everything
-// else (subnormals, tiny and huge magnitudes) is passed to std::to_chars itself.
+// How: Dragonbox (libdragonbox-dev) finds the digits; they are laid out as libstdc++ does (fixed
+// or scientific, whichever is shorter) with wide copies. Magnitudes of 2^53 and more, which
+// libstdc++ prints as exact integers in fixed notation, go to std::to_chars itself.
 // tests/server/store_shortest_double_test.cpp compares the two over millions of doubles.
 
 namespace uwbfuse::server::store {
