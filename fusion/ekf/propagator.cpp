@@ -43,32 +43,46 @@ void add_process_noise(ErrMat& P, const Nominal& x, double dt, const ImuNoiseDen
   P(kC, kC) += range_offset_rw * range_offset_rw * dt;
 }
 
-// Products are lazy (coefficient-based): Eigen would send these 15x3x3 shapes to its general
-// GEMM kernel, whose packing costs more than the arithmetic at this size.
-// out = F * in, using the block structure (rows ba, bg, c of F are identity rows).
-void left_multiply(const TransitionBlocks& b, const ErrMat& in, ErrMat& out) {
-  out.middleRows<3>(kP).noalias() = in.middleRows<3>(kP) + b.dt * in.middleRows<3>(kV);
-  out.middleRows<3>(kP).noalias() += b.p_th.lazyProduct(in.middleRows<3>(kTh));
-  out.middleRows<3>(kP).noalias() += b.p_ba.lazyProduct(in.middleRows<3>(kBa));
-  out.middleRows<3>(kV) = in.middleRows<3>(kV);
-  out.middleRows<3>(kV).noalias() += b.v_th.lazyProduct(in.middleRows<3>(kTh));
-  out.middleRows<3>(kV).noalias() += b.v_ba.lazyProduct(in.middleRows<3>(kBa));
-  out.middleRows<3>(kTh).noalias() = b.th_th.lazyProduct(in.middleRows<3>(kTh));
-  out.middleRows<3>(kTh).noalias() += b.th_bg.lazyProduct(in.middleRows<3>(kBg));
-  out.middleRows<7>(kBa) = in.middleRows<7>(kBa);
+// The rows of F that are not identity rows: p, v, th (the first kMoved error states). Every
+// row from ba on is an identity row, so F P F^T only changes P's first kMoved rows and columns.
+constexpr int kMoved = kBa;
+constexpr int kKept = kErr - kMoved;
+static_assert(kP == 0 && kV == 3 && kTh == 6 && kBa == 9, "propagate assumes p, v, th first");
+
+using MovedCols = Eigen::Matrix<double, kErr, kMoved>;
+
+// At = P F[moved rows]^T = (F[moved rows] P)^T (P is symmetric): each of its 9 columns is a sum of
+// P's columns with F's entries as weights, 16-long vectors that vectorise fully. p_th and p_ba
+// are dt / 2 times v_th and v_ba, so the p columns reuse the v columns' sums.
+void left_multiply(const TransitionBlocks& b, const ErrMat& P, MovedCols& At) {
+  using Col = Eigen::Matrix<double, kErr, 1>;
+  for (int r = 0; r < 3; ++r) {
+    const Col x = b.v_th(r, 0) * P.col(kTh) + b.v_th(r, 1) * P.col(kTh + 1) + b.v_th(r, 2) * P.col(kTh + 2) +
+                  b.v_ba(r, 0) * P.col(kBa) + b.v_ba(r, 1) * P.col(kBa + 1) + b.v_ba(r, 2) * P.col(kBa + 2);
+    At.col(kV + r) = P.col(kV + r) + x;
+    At.col(kP + r) = P.col(kP + r) + b.dt * (P.col(kV + r) + 0.5 * x);
+    At.col(kTh + r) = b.th_th(r, 0) * P.col(kTh) + b.th_th(r, 1) * P.col(kTh + 1) + b.th_th(r, 2) * P.col(kTh + 2) +
+                      b.th_bg(r, 0) * P.col(kBg) + b.th_bg(r, 1) * P.col(kBg + 1) + b.th_bg(r, 2) * P.col(kBg + 2);
+  }
 }
 
-// out = in * F^T.
-void right_multiply_transpose(const TransitionBlocks& b, const ErrMat& in, ErrMat& out) {
-  out.middleCols<3>(kP).noalias() = in.middleCols<3>(kP) + b.dt * in.middleCols<3>(kV);
-  out.middleCols<3>(kP).noalias() += in.middleCols<3>(kTh).lazyProduct(b.p_th.transpose());
-  out.middleCols<3>(kP).noalias() += in.middleCols<3>(kBa).lazyProduct(b.p_ba.transpose());
-  out.middleCols<3>(kV) = in.middleCols<3>(kV);
-  out.middleCols<3>(kV).noalias() += in.middleCols<3>(kTh).lazyProduct(b.v_th.transpose());
-  out.middleCols<3>(kV).noalias() += in.middleCols<3>(kBa).lazyProduct(b.v_ba.transpose());
-  out.middleCols<3>(kTh).noalias() = in.middleCols<3>(kTh).lazyProduct(b.th_th.transpose());
-  out.middleCols<3>(kTh).noalias() += in.middleCols<3>(kBg).lazyProduct(b.th_bg.transpose());
-  out.middleCols<7>(kBa) = in.middleCols<7>(kBa);
+// P' = F P F^T. Its moved x moved corner is F[moved] At; as it is symmetric, only the upper
+// triangle is formed (rows p: all nine columns; rows v: v and th; rows th: th) and mirrored. Its
+// moved x kept block is (F P)[moved, kept] = At[kept, :]^T, since F's kept rows are unit rows,
+// which also leave the kept x kept block as P's own.
+void multiply_into(const TransitionBlocks& b, const MovedCols& At, ErrMat& P) {
+  using Rows3x6 = Eigen::Matrix<double, 3, 6>;
+  // Y = [v_th v_ba] At[th ba rows][v th cols]: the v rows' sum that the p rows reuse.
+  const Rows3x6 Y = b.v_th.lazyProduct(At.block<3, 6>(kTh, kV)) + b.v_ba.lazyProduct(At.block<3, 6>(kBa, kV));
+  P.block<3, 6>(kV, kV) = At.block<3, 6>(kV, kV) + Y;
+  P.block<3, 6>(kP, kV) = At.block<3, 6>(kP, kV) + b.dt * (At.block<3, 6>(kV, kV) + 0.5 * Y);
+  P.block<3, 3>(kP, kP) = At.block<3, 3>(kP, kP) + b.dt * At.block<3, 3>(kV, kP) +
+                          b.p_th.lazyProduct(At.block<3, 3>(kTh, kP)) + b.p_ba.lazyProduct(At.block<3, 3>(kBa, kP));
+  P.block<3, 3>(kTh, kTh) = b.th_th.lazyProduct(At.block<3, 3>(kTh, kTh)) + b.th_bg.lazyProduct(At.block<3, 3>(kBg, kTh));
+  P.block<kMoved, kKept>(0, kMoved) = At.bottomRows<kKept>().transpose();
+  P.block<kKept, kMoved>(kMoved, 0) = At.bottomRows<kKept>();
+  for (int j = 0; j < kMoved; ++j)
+    for (int i = j + 1; i < kMoved; ++i) P(i, j) = P(j, i);
 }
 
 }  // namespace
@@ -105,12 +119,15 @@ ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n,
 void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gravity,
                const ImuNoiseDensities& n, double range_offset_rw) {
   const TransitionBlocks b = transition_blocks(s.x, acc, gyro, dt);
-  ErrMat FP;
-  left_multiply(b, s.P, FP);
-  right_multiply_transpose(b, FP, s.P);
+  MovedCols At;
+  left_multiply(b, s.P, At);
+  multiply_into(b, At, s.P);
   add_process_noise(s.P, s.x, dt, n, range_offset_rw);  // Q uses the attitude at the step's start
   propagate_nominal(s.x, acc, gyro, dt, gravity);
-  symmetrize(s.P);
+  // Exactly symmetric: the moved x moved corner from its upper triangle (Q's p-v blocks are
+  // rounded differently above and below the diagonal); everything else is symmetric already.
+  for (int j = 0; j < kMoved; ++j)
+    for (int i = j + 1; i < kMoved; ++i) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
 }
 
 }  // namespace uwbfuse::fusion::ekf
