@@ -1,5 +1,8 @@
 #include "drivers/recording/jsonl_reader.h"
 
+#include <algorithm>
+#include <array>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -28,14 +31,83 @@ constexpr std::size_t kMaxKeyLength = 8;   // longer keys cannot be known ones
 // Unknown fields may nest; deeper than this is refused (a clear error, not a deep recursion).
 constexpr int kMaxDepth = 256;
 
+// A key of at most 6 bytes as one integer: its bytes, and its length in the top byte (so "t"
+// and "t\u0000" differ). Every known key fits; comparing integers, not strings, because this
+// runs for every key of every line.
+constexpr std::size_t kMaxPackedKey = 6;
+constexpr std::uint64_t pack_key(std::string_view k) {
+  std::uint64_t code = static_cast<std::uint64_t>(k.size()) << 56;
+  for (std::size_t i = 0; i < k.size(); ++i) code |= static_cast<std::uint64_t>(static_cast<unsigned char>(k[i])) << (8 * i);
+  return code;
+}
+constexpr auto kKeyCodes = [] {
+  std::array<std::uint64_t, kNumKeys> codes{};
+  for (int i = 0; i < kNumKeys; ++i) codes[i] = pack_key(kKeyNames[i]);
+  return codes;
+}();
+static_assert([] {
+  for (const auto k : kKeyNames)
+    if (k.size() > kMaxPackedKey) return false;
+  return true;
+}());
+
+// A perfect hash of the known keys' codes into 64 slots, (code * M) >> 58, with the first odd M
+// from a fixed start that separates them all (found at compile time).
+constexpr int kKeySlotBits = 6;
+constexpr int key_slot(std::uint64_t code, std::uint64_t mul) { return static_cast<int>((code * mul) >> (64 - kKeySlotBits)); }
+constexpr std::uint64_t kKeyHashMul = [] {
+  for (std::uint64_t mul = 0x9E3779B97F4A7C15u;; mul += 2) {
+    std::uint64_t used = 0;
+    bool clash = false;
+    for (const auto code : kKeyCodes) {
+      const std::uint64_t bit = std::uint64_t{1} << key_slot(code, mul);
+      clash = clash || (used & bit);
+      used |= bit;
+    }
+    if (!clash) return mul;
+  }
+}();
+constexpr auto kKeySlots = [] {
+  std::array<std::int8_t, 1 << kKeySlotBits> slots{};
+  for (auto& s : slots) s = -1;
+  for (int i = 0; i < kNumKeys; ++i) slots[key_slot(kKeyCodes[i], kKeyHashMul)] = static_cast<std::int8_t>(i);
+  return slots;
+}();
+
 int key_index(std::string_view k) {
-  for (int i = 0; i < kNumKeys; ++i)
-    if (k == kKeyNames[i]) return i;
-  return kOther;
+  if (k.size() > kMaxPackedKey) return kOther;
+  const std::uint64_t code = pack_key(k);
+  const int i = kKeySlots[key_slot(code, kKeyHashMul)];
+  return i >= 0 && kKeyCodes[i] == code ? i : kOther;
 }
 
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
+// Eight digits at a time (SWAR, as in fast_float): the bytes at p as a little-endian word, the
+// test that all eight are ASCII digits, and their value.
+static_assert(std::endian::native == std::endian::little, "eight_digits assumes a little-endian load");
+std::uint64_t load8(const char* p) {
+  std::uint64_t w;
+  std::memcpy(&w, p, sizeof w);
+  return w;
+}
+bool eight_digits(std::uint64_t w) {
+  return ((w & 0xF0F0F0F0F0F0F0F0u) | (((w + 0x0606060606060606u) & 0xF0F0F0F0F0F0F0F0u) >> 4)) == 0x3333333333333333u;
+}
+std::uint32_t eight_digits_value(std::uint64_t w) {
+  constexpr std::uint64_t kMask = 0x000000FF000000FFu;
+  constexpr std::uint64_t kMul1 = 100 + (1000000ull << 32);
+  constexpr std::uint64_t kMul2 = 1 + (10000ull << 32);
+  w -= 0x3030303030303030u;
+  w = w * 10 + (w >> 8);   // pairs of digits
+  return static_cast<std::uint32_t>((((w & kMask) * kMul1) + (((w >> 16) & kMask) * kMul2)) >> 32);
+}
+
+// Printable ASCII that stands for itself inside a JSON string.
+bool is_plain(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  return u >= 0x20 && u < 0x80 && u != '"' && u != '\\';
+}
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -108,6 +180,10 @@ class LineParser {
     return false;
   }
   bool syntax(const char* what) { return fail("invalid JSON at column " + std::to_string(column()) + ": " + what); }
+  bool syntax_at(const char* at, const char* what) {
+    p_ = at;
+    return syntax(what);
+  }
   bool field_error(int k, const char* what) {
     std::string message("field \"");
     message.append(kKeyNames[k]).append("\" ").append(what);
@@ -175,36 +251,68 @@ class LineParser {
   }
 
   // -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?; out == nullptr only validates.
+  // While validating, the digits are gathered as an integer m and a decimal exponent e. When m
+  // has at most 19 digits and m <= 2^53 and |e| <= 22, m and 10^|e| are both exact doubles, so
+  // one IEEE multiplication or division gives the correctly rounded value, exactly what
+  // std::from_chars returns (Clinger's fast path); other numbers go to std::from_chars.
   bool number(double* out) {
-    const char* start = p_;
-    if (*p_ == '-') ++p_;
-    if (p_ == end_) return syntax("invalid number");
-    if (*p_ == '0') {
-      ++p_;
-    } else if (is_digit(*p_)) {
-      while (p_ < end_ && is_digit(*p_)) ++p_;
+    const char* q = p_;   // a local: the member would be stored back on every digit
+    const char* start = q;
+    const bool negative = *q == '-';
+    if (negative) ++q;
+    std::uint64_t m = 0;
+    int digits = 0, e = 0;
+    const auto gather = [&](int scale) {
+      for (std::uint64_t w; end_ - q >= 8 && digits <= 11 && eight_digits(w = load8(q)); q += 8) {
+        m = m * 100000000 + eight_digits_value(w);
+        digits += 8;
+        e += 8 * scale;
+      }
+      for (; q < end_ && is_digit(*q); ++q) {
+        if (++digits <= 19) m = m * 10 + static_cast<std::uint64_t>(*q - '0');
+        e += scale;
+      }
+    };
+    if (q == end_) return syntax_at(q, "invalid number");
+    if (*q == '0') {
+      ++q;
+      ++digits;
+    } else if (is_digit(*q)) {
+      gather(0);
     } else {
-      return syntax("invalid number");
+      return syntax_at(q, "invalid number");
     }
-    if (p_ < end_ && *p_ == '.') {
-      ++p_;
-      if (p_ == end_ || !is_digit(*p_)) return syntax("invalid number");
-      while (p_ < end_ && is_digit(*p_)) ++p_;
+    if (q < end_ && *q == '.') {
+      ++q;
+      if (q == end_ || !is_digit(*q)) return syntax_at(q, "invalid number");
+      gather(-1);
     }
-    if (p_ < end_ && (*p_ == 'e' || *p_ == 'E')) {
-      ++p_;
-      if (p_ < end_ && (*p_ == '+' || *p_ == '-')) ++p_;
-      if (p_ == end_ || !is_digit(*p_)) return syntax("invalid number");
-      while (p_ < end_ && is_digit(*p_)) ++p_;
+    if (q < end_ && (*q == 'e' || *q == 'E')) {
+      ++q;
+      int sign = 1;
+      if (q < end_ && (*q == '+' || *q == '-')) sign = *q++ == '-' ? -1 : 1;
+      if (q == end_ || !is_digit(*q)) return syntax_at(q, "invalid number");
+      int x = 0;
+      for (; q < end_ && is_digit(*q); ++q) x = std::min(x * 10 + (*q - '0'), 100000);
+      e += sign * x;
     }
+    p_ = q;
     if (!out) return true;
+    if (digits <= 19 && m <= (std::uint64_t{1} << 53) && e >= -22 && e <= 22) {
+      static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                          1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                          1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+      const double v = e < 0 ? static_cast<double>(m) / kPow10[-e] : static_cast<double>(m) * kPow10[e];
+      *out = negative ? -v : v;
+      return true;
+    }
     const auto r = std::from_chars(start, p_, *out);
     if (r.ec == std::errc::result_out_of_range) {
       // Overflow is an error (reported by the caller); underflow reads as a signed zero, as
       // strtod-based JSON parsers do.
       bool tiny = false;
-      for (const char* q = start; q < p_; ++q)
-        if (*q == 'e' || *q == 'E') tiny = q[1] == '-';
+      for (const char* c = start; c < p_; ++c)
+        if (*c == 'e' || *c == 'E') tiny = c[1] == '-';
       *out = tiny ? (*start == '-' ? -0.0 : 0.0) : HUGE_VAL;
       return true;
     }
@@ -222,6 +330,20 @@ class LineParser {
       else too_long = true;
     };
     while (p_ < end_) {
+      // A run of plain ASCII (no quote, backslash or control character) is copied in one go.
+      const char* run = p_;
+      while (run < end_ && is_plain(*run)) ++run;
+      if (run != p_) {
+        if (out) {
+          const std::size_t len = static_cast<std::size_t>(run - p_);
+          const std::size_t take = std::min(len, cap - n);
+          std::memcpy(out + n, p_, take);
+          n += take;
+          if (take < len) too_long = true;
+        }
+        p_ = run;
+        if (p_ == end_) break;
+      }
       const auto c = static_cast<unsigned char>(*p_);
       if (c == '"') {
         ++p_;

@@ -1,7 +1,10 @@
 // The JSON Lines recording format: writer/reader round trip, range grouping, malformed lines.
 #include <catch2/catch.hpp>
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -153,6 +156,44 @@ TEST_CASE("jsonl: malformed lines are counted with their line numbers and skippe
   CHECK(r.counters().ignored == 1);
   CHECK(r.lines() == 15);
   CHECK(r.last_error().line == 14);
+}
+
+TEST_CASE("jsonl: every number reads as std::from_chars reads it, bit for bit", "[jsonl]") {
+  // The reader takes a fast path for numbers of few digits and small exponents; whatever the
+  // path, the value must be the correctly rounded one. Numbers of every shape: shortest
+  // round-trip, 15 and 17 significant digits, fixed point, exponents near the fast path's edge
+  // (|e| 22, 23), integers around 2^53, many leading zeros, and 19 or more digits.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> mantissa(1.0, 10.0);
+  std::uniform_int_distribution<int> exponent(-30, 30);
+  std::vector<std::string> numbers = {"0", "-0", "9007199254740992", "9007199254740993", "9007199254740991",
+                                      "18446744073709551615", "18446744073709551616", "1e22", "1e23", "1e-22",
+                                      "1e-23", "123456789012345678901234567890", "0.0000000000000000000000001",
+                                      "4.9406564584124654e-324", "1.7976931348623157e308", "0.1", "1E+2", "5e-0",
+                                      "12345678.87654321", "1234567890123456789", "0.12345678901234567890"};
+  char buf[64];
+  for (int i = 0; i < 20000; ++i) {
+    double v = mantissa(rng) * std::pow(10.0, exponent(rng));
+    if (i % 2) v = -v;
+    const auto shortest = std::to_chars(buf, buf + sizeof buf, v);
+    numbers.emplace_back(buf, shortest.ptr);
+    std::snprintf(buf, sizeof buf, i % 3 ? "%.17g" : "%.15g", v);
+    numbers.emplace_back(buf);
+    std::snprintf(buf, sizeof buf, "%.*f", i % 12, std::fmod(v, 1e6));
+    numbers.emplace_back(buf);
+  }
+  std::string text;
+  for (const auto& n : numbers) text += R"({"type":"anchor","id":"A0","x":)" + n + R"(,"y":0,"z":0})" "\n";
+  const auto c = read_all(text);
+  CHECK(c.errors.empty());
+  REQUIRE(c.out.size() == numbers.size());
+  for (std::size_t i = 0; i < numbers.size(); ++i) {
+    double want = 0;
+    std::from_chars(numbers[i].data(), numbers[i].data() + numbers[i].size(), want);
+    const double got = std::get<AnchorPosition>(c.out[i]).p.x();
+    INFO(numbers[i]);
+    CHECK(std::memcmp(&got, &want, sizeof got) == 0);
+  }
 }
 
 TEST_CASE("jsonl: non-finite values are not written", "[jsonl]") {

@@ -35,16 +35,28 @@ bool gain(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, M, 1
           const Eigen::Matrix<double, M, N>& H, const Eigen::Matrix<double, M, M>& R, double gate,
           UpdateResult& res, Eigen::Matrix<double, N, M>& PHt, Eigen::Matrix<double, M, M>& S,
           Eigen::Matrix<double, N, M>& K) {
-  // Lazy products: at 16 x M x 16 Eigen's GEMM kernel costs more than the arithmetic.
+  // Lazy products: at 16 x M x 16 (and M x 16 x M) Eigen's GEMM kernel costs more than the
+  // arithmetic.
   PHt = P.lazyProduct(H.transpose());
-  S = H * PHt + R;
+  S = H.lazyProduct(PHt) + R;
   const Eigen::LLT<Eigen::Matrix<double, M, M>> llt(S);
   if (llt.info() != Eigen::Success) return false;
   res.nis = r.dot(llt.solve(r));
   const auto L = llt.matrixL();
   for (int i = 0; i < M; ++i) res.log_det_s += 2.0 * std::log(L(i, i));
   if (!std::isfinite(res.nis) || (gate > 0.0 && res.nis > gate)) return false;
-  K = llt.solve(PHt.transpose()).transpose();
+  // K^T = S^-1 PHt^T by substitution with L, row by row: llt.solve() on an M x N right-hand
+  // side goes through Eigen's blocked triangular solver, sized for matrices far larger than M.
+  Eigen::Matrix<double, M, N> X = PHt.transpose();
+  for (int i = 0; i < M; ++i) {   // L Y = PHt^T
+    for (int k = 0; k < i; ++k) X.row(i) -= L(i, k) * X.row(k);
+    X.row(i) /= L(i, i);
+  }
+  for (int i = M - 1; i >= 0; --i) {   // L^T X = Y
+    for (int k = i + 1; k < M; ++k) X.row(i) -= L(k, i) * X.row(k);
+    X.row(i) /= L(i, i);
+  }
+  K = X.transpose();
   return true;
 }
 
