@@ -13,19 +13,42 @@ struct TransitionBlocks {
   Mat3 th_th, th_bg; // dth' / dth, dth' / dbg
 };
 
-TransitionBlocks transition_blocks(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt) {
-  const Mat3 R = x.q.toRotationMatrix();
+// The attitude terms of one step, computed once for F and the mechanisation: R(q) at the
+// step's start and the step's rotation Exp((w - bg) dt).
+struct StepAttitude {
+  Mat3 R;
+  Vec3 wdt;
+  Quat dq;
+};
+
+StepAttitude step_attitude(const Nominal& x, const Vec3& gyro, double dt) {
+  StepAttitude a;
+  a.R = x.q.toRotationMatrix();
+  a.wdt = (gyro - x.bg) * dt;
+  a.dq = quat_exp(a.wdt);
+  return a;
+}
+
+TransitionBlocks transition_blocks(const Nominal& x, const StepAttitude& a, const Vec3& acc, double dt) {
+  const Mat3& R = a.R;
   const Vec3 f = acc - x.ba;
-  const Vec3 wdt = (gyro - x.bg) * dt;
   TransitionBlocks b;
   b.dt = dt;
   b.v_th = -R * skew(f) * dt;
   b.v_ba = -R * dt;
   b.p_th = -0.5 * R * skew(f) * dt * dt;
   b.p_ba = -0.5 * R * dt * dt;
-  b.th_th = quat_exp(wdt).toRotationMatrix().transpose();
-  b.th_bg = -right_jacobian(wdt) * dt;
+  b.th_th = a.dq.toRotationMatrix().transpose();
+  b.th_bg = -right_jacobian(a.wdt) * dt;
   return b;
+}
+
+void advance_nominal(Nominal& x, const StepAttitude& att, const Vec3& acc, double dt, double gravity) {
+  const Vec3 a = att.R * (acc - x.ba) - Vec3(0.0, 0.0, gravity);
+  x.p += x.v * dt + 0.5 * a * dt * dt;
+  x.v += a * dt;
+  x.q = (x.q * att.dq).normalized();
+  x.t += dt;
 }
 
 void add_process_noise(ErrMat& P, const Nominal& x, double dt, const ImuNoiseDensities& n,
@@ -88,16 +111,11 @@ void multiply_into(const TransitionBlocks& b, const MovedCols& At, ErrMat& P) {
 }  // namespace
 
 void propagate_nominal(Nominal& x, const Vec3& acc, const Vec3& gyro, double dt, double gravity) {
-  const Mat3 R = x.q.toRotationMatrix();
-  const Vec3 a = R * (acc - x.ba) - Vec3(0.0, 0.0, gravity);
-  x.p += x.v * dt + 0.5 * a * dt * dt;
-  x.v += a * dt;
-  x.q = (x.q * quat_exp((gyro - x.bg) * dt)).normalized();
-  x.t += dt;
+  advance_nominal(x, step_attitude(x, gyro, dt), acc, dt, gravity);
 }
 
 ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt) {
-  const TransitionBlocks b = transition_blocks(x, acc, gyro, dt);
+  const TransitionBlocks b = transition_blocks(x, step_attitude(x, gyro, dt), acc, dt);
   ErrMat F = ErrMat::Identity();
   F.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
   F.block<3, 3>(kP, kTh) = b.p_th;
@@ -118,12 +136,13 @@ ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n,
 
 void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gravity,
                const ImuNoiseDensities& n, double range_offset_rw) {
-  const TransitionBlocks b = transition_blocks(s.x, acc, gyro, dt);
+  const StepAttitude att = step_attitude(s.x, gyro, dt);
+  const TransitionBlocks b = transition_blocks(s.x, att, acc, dt);
   MovedCols At;
   left_multiply(b, s.P, At);
   multiply_into(b, At, s.P);
   add_process_noise(s.P, s.x, dt, n, range_offset_rw);  // Q uses the attitude at the step's start
-  propagate_nominal(s.x, acc, gyro, dt, gravity);
+  advance_nominal(s.x, att, acc, dt, gravity);
   // Exactly symmetric: the moved x moved corner from its upper triangle (Q's p-v blocks are
   // rounded differently above and below the diagonal); everything else is symmetric already.
   for (int j = 0; j < kMoved; ++j)

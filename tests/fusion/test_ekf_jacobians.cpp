@@ -169,6 +169,35 @@ TEST_CASE("a level, still IMU reading +g keeps the state still", "[ekf]") {
   CHECK(Eigen::LLT<ErrMat>(s.P).info() == Eigen::Success);
 }
 
+TEST_CASE("predicts and every kind of update keep P exactly symmetric", "[ekf]") {
+  // The predict and the update's attitude reset only form one triangle of what they change and
+  // mirror it; this holds them to it, with a lever arm so the attitude enters every H.
+  sim::Rng r(17);
+  ImuEkfConfig cfg;
+  cfg.lever_arm = Vec3(0.05, -0.02, 0.1);
+  ImuEkf f;
+  f.initialise(0.0, Vec3(0.6, 0.6, 0.3), Mat3::Identity() * 0.01, quat_exp(Vec3(0.02, -0.01, 0.7)),
+               Vec3(0.001, -0.002, 0.0005), cfg);
+  const Vec3 anchors[] = {{0.0, 0.0, 0.3}, {1.2, 0.0, 0.3}, {0.0, 1.2, 0.3}, {1.2, 1.2, 2.0}};
+  const Mat3 fix_cov = Mat3::Identity() * 1e-3;
+  double worst = 0.0;
+  int accepted = 0;
+  for (int i = 1; i <= 400; ++i) {
+    f.add_imu({i * 0.01, Vec3(0.1, -0.05, 9.80665) + rvec(r, 0.3), rvec(r, 0.2)});
+    worst = std::max(worst, (f.state().P - f.state().P.transpose()).cwiseAbs().maxCoeff());
+    const Vec3 ant = f.antenna_position();
+    for (const Vec3& a : anchors) accepted += f.update_range(a, (ant - a).norm() + 0.02 * r.normal(), 0.05).accepted;
+    if (i % 4 == 0) accepted += f.update_static(rvec(r, 0.01), true, false).accepted;
+    if (i % 5 == 0) accepted += f.update_position_3d(ant + rvec(r, 0.02), fix_cov).accepted;
+    if (i % 6 == 0) accepted += f.update_position_xy(ant + rvec(r, 0.02), fix_cov).accepted;
+    if (i % 7 == 0) f.update_height(ant.z() + 0.005 * r.normal());
+    worst = std::max(worst, (f.state().P - f.state().P.transpose()).cwiseAbs().maxCoeff());
+  }
+  CHECK(accepted > 1000);
+  CHECK(worst == 0.0);
+  CHECK(Eigen::LLT<ErrMat>(f.state().P).info() == Eigen::Success);
+}
+
 TEST_CASE("discrete process noise is spectral density times dt", "[ekf]") {
   Nominal x;
   x.q = quat_exp(Vec3(0.0, 0.0, 0.7));  // yaw must not matter for isotropic noise

@@ -90,12 +90,15 @@ UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
   // Reset: the attitude error is now measured from the corrected q (first order):
   // P = G P G^T with G = I except its attitude block; only those rows and columns change (the
   // other errors, the range offset c among them, are additive: their reset is the identity).
+  // P is exactly symmetric here (the Joseph correction keeps it so), so the attitude columns are
+  // the new attitude rows transposed, and only the attitude block Gth P Gth^T, whose two
+  // triangles are rounded differently, needs symmetrizing: no pass over all of P.
   const Mat3 Gth = Mat3::Identity() - 0.5 * skew(dx.segment<3>(kTh));
   const Eigen::Matrix<double, 3, kErr> rows = Gth.lazyProduct(s.P.template middleRows<3>(kTh));
+  const Mat3 block = rows.template middleCols<3>(kTh).lazyProduct(Gth.transpose());
   s.P.template middleRows<3>(kTh) = rows;
-  const Eigen::Matrix<double, kErr, 3> cols = s.P.template middleCols<3>(kTh).lazyProduct(Gth.transpose());
-  s.P.template middleCols<3>(kTh) = cols;
-  symmetrize(s.P);
+  s.P.template middleCols<3>(kTh) = rows.transpose();
+  s.P.template block<3, 3>(kTh, kTh) = 0.5 * (block + block.transpose());
   res.accepted = true;
   return res;
 }
