@@ -4,8 +4,8 @@ namespace uwbfuse::fusion::ekf {
 namespace {
 
 // The non-identity blocks of F (rows/columns p v th ba bg; c is untouched). Everything else in F
-// is I or 0, so F P F^T is done block by block: ~1/4 of the work of two dense products (see
-// docs/benchmarks.md), with exactly the same F.
+// is I or 0, so F P F^T is done block by block, on the rows and columns F changes only (see
+// propagate below and docs/benchmarks.md), with exactly the same F.
 struct TransitionBlocks {
   double dt;
   Mat3 p_th, p_ba;   // dp' / dth, dp' / dba
