@@ -6,7 +6,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 packages=(build-essential cmake pkg-config git python3
           libeigen3-dev libboost-dev libboost-system-dev nlohmann-json3-dev
-          libsqlite3-dev sqlite3 libserialport-dev catch2
+          libsqlite3-dev sqlite3 libserialport-dev catch2 libfast-float-dev
           libssl-dev openssl)  # TLS (serve --tls-cert); the openssl tool makes the tests' certificates
 # The test command also needs the browser test's Chromium and Node, and clang for the fuzzers.
 if [ "${UWBFUSE_WITH_BROWSER:-0}" = 1 ]; then

@@ -2,14 +2,14 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 #include <system_error>
 #include <utility>
+
+#include <fast_float/fast_float.h>
 
 namespace uwbfuse::drivers {
 namespace {
@@ -83,26 +83,6 @@ int key_index(std::string_view k) {
 
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
-// Eight digits at a time (SWAR, as in fast_float): the bytes at p as a little-endian word, the
-// test that all eight are ASCII digits, and their value.
-static_assert(std::endian::native == std::endian::little, "eight_digits assumes a little-endian load");
-std::uint64_t load8(const char* p) {
-  std::uint64_t w;
-  std::memcpy(&w, p, sizeof w);
-  return w;
-}
-bool eight_digits(std::uint64_t w) {
-  return ((w & 0xF0F0F0F0F0F0F0F0u) | (((w + 0x0606060606060606u) & 0xF0F0F0F0F0F0F0F0u) >> 4)) == 0x3333333333333333u;
-}
-std::uint32_t eight_digits_value(std::uint64_t w) {
-  constexpr std::uint64_t kMask = 0x000000FF000000FFu;
-  constexpr std::uint64_t kMul1 = 100 + (1000000ull << 32);
-  constexpr std::uint64_t kMul2 = 1 + (10000ull << 32);
-  w -= 0x3030303030303030u;
-  w = w * 10 + (w >> 8);   // pairs of digits
-  return static_cast<std::uint32_t>((((w & kMask) * kMul1) + (((w >> 16) & kMask) * kMul2)) >> 32);
-}
-
 // Printable ASCII that stands for itself inside a JSON string.
 bool is_plain(char c) {
   const auto u = static_cast<unsigned char>(c);
@@ -131,7 +111,7 @@ struct LineFields {
 
 // A strict JSON parser for one line holding one object (RFC 8259: grammar, escapes including
 // \u with surrogate pairs, UTF-8 validity). Known top-level fields are decoded into Fields;
-// everything else is validated and skipped. Numbers are read with std::from_chars, which is
+// everything else is validated and skipped. Numbers are read with fast_float, which is
 // correctly rounded, so the writer's shortest round-trip output reads back bit for bit.
 class LineParser {
  public:
@@ -250,72 +230,40 @@ class LineParser {
     return true;
   }
 
-  // -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?; out == nullptr only validates.
-  // While validating, the digits are gathered as an integer m and a decimal exponent e. When m
-  // has at most 19 digits and m <= 2^53 and |e| <= 22, m and 10^|e| are both exact doubles, so
-  // one IEEE multiplication or division gives the correctly rounded value, exactly what
-  // std::from_chars returns (Clinger's fast path); other numbers go to std::from_chars.
+  // -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?; out == nullptr only validates. The grammar
+  // is checked here (JSON's is stricter than from_chars': no "1.", ".5", "+1", "01"); the value
+  // comes from fast_float (Lemire; Debian's libfast-float-dev), correctly rounded like
+  // std::from_chars, at a fraction of libstdc++'s cost (its strtod-based path was the largest
+  // part of reading a recording).
   bool number(double* out) {
     const char* q = p_;   // a local: the member would be stored back on every digit
     const char* start = q;
-    const bool negative = *q == '-';
-    if (negative) ++q;
-    std::uint64_t m = 0;
-    int digits = 0, e = 0;
-    const auto gather = [&](int scale) {
-      for (std::uint64_t w; end_ - q >= 8 && digits <= 11 && eight_digits(w = load8(q)); q += 8) {
-        m = m * 100000000 + eight_digits_value(w);
-        digits += 8;
-        e += 8 * scale;
-      }
-      for (; q < end_ && is_digit(*q); ++q) {
-        if (++digits <= 19) m = m * 10 + static_cast<std::uint64_t>(*q - '0');
-        e += scale;
-      }
-    };
+    if (*q == '-') ++q;
+    const auto digits = [&] { while (q < end_ && is_digit(*q)) ++q; };
     if (q == end_) return syntax_at(q, "invalid number");
     if (*q == '0') {
       ++q;
-      ++digits;
     } else if (is_digit(*q)) {
-      gather(0);
+      digits();
     } else {
       return syntax_at(q, "invalid number");
     }
     if (q < end_ && *q == '.') {
       ++q;
       if (q == end_ || !is_digit(*q)) return syntax_at(q, "invalid number");
-      gather(-1);
+      digits();
     }
     if (q < end_ && (*q == 'e' || *q == 'E')) {
       ++q;
-      int sign = 1;
-      if (q < end_ && (*q == '+' || *q == '-')) sign = *q++ == '-' ? -1 : 1;
+      if (q < end_ && (*q == '+' || *q == '-')) ++q;
       if (q == end_ || !is_digit(*q)) return syntax_at(q, "invalid number");
-      int x = 0;
-      for (; q < end_ && is_digit(*q); ++q) x = std::min(x * 10 + (*q - '0'), 100000);
-      e += sign * x;
+      digits();
     }
     p_ = q;
     if (!out) return true;
-    if (digits <= 19 && m <= (std::uint64_t{1} << 53) && e >= -22 && e <= 22) {
-      static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                          1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                          1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
-      const double v = e < 0 ? static_cast<double>(m) / kPow10[-e] : static_cast<double>(m) * kPow10[e];
-      *out = negative ? -v : v;
-      return true;
-    }
-    const auto r = std::from_chars(start, p_, *out);
-    if (r.ec == std::errc::result_out_of_range) {
-      // Overflow is an error (reported by the caller); underflow reads as a signed zero, as
-      // strtod-based JSON parsers do.
-      bool tiny = false;
-      for (const char* c = start; c < p_; ++c)
-        if (*c == 'e' || *c == 'E') tiny = c[1] == '-';
-      *out = tiny ? (*start == '-' ? -0.0 : 0.0) : HUGE_VAL;
-      return true;
-    }
+    // Overflow reads as an infinity (the caller reports the field as out of range); underflow as
+    // a signed zero, as strtod-based JSON parsers do.
+    const auto r = fast_float::from_chars(start, p_, *out);
     if (r.ec != std::errc() || r.ptr != p_) return syntax("invalid number");
     return true;
   }
