@@ -1,12 +1,15 @@
 #include "drivers/recording/jsonl_reader.h"
 
-#include <charconv>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 #include <system_error>
 #include <utility>
+
+#include <fast_float/fast_float.h>
 
 namespace uwbfuse::drivers {
 namespace {
@@ -28,14 +31,63 @@ constexpr std::size_t kMaxKeyLength = 8;   // longer keys cannot be known ones
 // Unknown fields may nest; deeper than this is refused (a clear error, not a deep recursion).
 constexpr int kMaxDepth = 256;
 
+// A key of at most 6 bytes as one integer: its bytes, and its length in the top byte (so "t"
+// and "t\u0000" differ). Every known key fits; comparing integers, not strings, because this
+// runs for every key of every line.
+constexpr std::size_t kMaxPackedKey = 6;
+constexpr std::uint64_t pack_key(std::string_view k) {
+  std::uint64_t code = static_cast<std::uint64_t>(k.size()) << 56;
+  for (std::size_t i = 0; i < k.size(); ++i) code |= static_cast<std::uint64_t>(static_cast<unsigned char>(k[i])) << (8 * i);
+  return code;
+}
+constexpr auto kKeyCodes = [] {
+  std::array<std::uint64_t, kNumKeys> codes{};
+  for (int i = 0; i < kNumKeys; ++i) codes[i] = pack_key(kKeyNames[i]);
+  return codes;
+}();
+static_assert([] {
+  for (const auto k : kKeyNames)
+    if (k.size() > kMaxPackedKey) return false;
+  return true;
+}());
+
+// A perfect hash of the known keys' codes into 64 slots, (code * M) >> 58, with the first odd M
+// from a fixed start that separates them all (found at compile time).
+constexpr int kKeySlotBits = 6;
+constexpr int key_slot(std::uint64_t code, std::uint64_t mul) { return static_cast<int>((code * mul) >> (64 - kKeySlotBits)); }
+constexpr std::uint64_t kKeyHashMul = [] {
+  for (std::uint64_t mul = 0x9E3779B97F4A7C15u;; mul += 2) {
+    std::uint64_t used = 0;
+    bool clash = false;
+    for (const auto code : kKeyCodes) {
+      const std::uint64_t bit = std::uint64_t{1} << key_slot(code, mul);
+      clash = clash || (used & bit);
+      used |= bit;
+    }
+    if (!clash) return mul;
+  }
+}();
+constexpr auto kKeySlots = [] {
+  std::array<std::int8_t, 1 << kKeySlotBits> slots{};
+  for (auto& s : slots) s = -1;
+  for (int i = 0; i < kNumKeys; ++i) slots[key_slot(kKeyCodes[i], kKeyHashMul)] = static_cast<std::int8_t>(i);
+  return slots;
+}();
+
 int key_index(std::string_view k) {
-  for (int i = 0; i < kNumKeys; ++i)
-    if (k == kKeyNames[i]) return i;
-  return kOther;
+  if (k.size() > kMaxPackedKey) return kOther;
+  const std::uint64_t code = pack_key(k);
+  const int i = kKeySlots[key_slot(code, kKeyHashMul)];
+  return i >= 0 && kKeyCodes[i] == code ? i : kOther;
 }
 
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
+// Printable ASCII that stands for itself inside a JSON string.
+bool is_plain(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  return u >= 0x20 && u < 0x80 && u != '"' && u != '\\';
+}
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -59,7 +111,7 @@ struct LineFields {
 
 // A strict JSON parser for one line holding one object (RFC 8259: grammar, escapes including
 // \u with surrogate pairs, UTF-8 validity). Known top-level fields are decoded into Fields;
-// everything else is validated and skipped. Numbers are read with std::from_chars, which is
+// everything else is validated and skipped. Numbers are read with fast_float, which is
 // correctly rounded, so the writer's shortest round-trip output reads back bit for bit.
 class LineParser {
  public:
@@ -108,6 +160,10 @@ class LineParser {
     return false;
   }
   bool syntax(const char* what) { return fail("invalid JSON at column " + std::to_string(column()) + ": " + what); }
+  bool syntax_at(const char* at, const char* what) {
+    p_ = at;
+    return syntax(what);
+  }
   bool field_error(int k, const char* what) {
     std::string message("field \"");
     message.append(kKeyNames[k]).append("\" ").append(what);
@@ -174,40 +230,40 @@ class LineParser {
     return true;
   }
 
-  // -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?; out == nullptr only validates.
+  // -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?; out == nullptr only validates. The grammar
+  // is checked here (JSON's is stricter than from_chars': no "1.", ".5", "+1", "01"); the value
+  // comes from fast_float (Lemire; Debian's libfast-float-dev), correctly rounded like
+  // std::from_chars, at a fraction of libstdc++'s cost (its strtod-based path was the largest
+  // part of reading a recording).
   bool number(double* out) {
-    const char* start = p_;
-    if (*p_ == '-') ++p_;
-    if (p_ == end_) return syntax("invalid number");
-    if (*p_ == '0') {
-      ++p_;
-    } else if (is_digit(*p_)) {
-      while (p_ < end_ && is_digit(*p_)) ++p_;
+    const char* q = p_;   // a local: the member would be stored back on every digit
+    const char* start = q;
+    if (*q == '-') ++q;
+    const auto digits = [&] { while (q < end_ && is_digit(*q)) ++q; };
+    if (q == end_) return syntax_at(q, "invalid number");
+    if (*q == '0') {
+      ++q;
+    } else if (is_digit(*q)) {
+      digits();
     } else {
-      return syntax("invalid number");
+      return syntax_at(q, "invalid number");
     }
-    if (p_ < end_ && *p_ == '.') {
-      ++p_;
-      if (p_ == end_ || !is_digit(*p_)) return syntax("invalid number");
-      while (p_ < end_ && is_digit(*p_)) ++p_;
+    if (q < end_ && *q == '.') {
+      ++q;
+      if (q == end_ || !is_digit(*q)) return syntax_at(q, "invalid number");
+      digits();
     }
-    if (p_ < end_ && (*p_ == 'e' || *p_ == 'E')) {
-      ++p_;
-      if (p_ < end_ && (*p_ == '+' || *p_ == '-')) ++p_;
-      if (p_ == end_ || !is_digit(*p_)) return syntax("invalid number");
-      while (p_ < end_ && is_digit(*p_)) ++p_;
+    if (q < end_ && (*q == 'e' || *q == 'E')) {
+      ++q;
+      if (q < end_ && (*q == '+' || *q == '-')) ++q;
+      if (q == end_ || !is_digit(*q)) return syntax_at(q, "invalid number");
+      digits();
     }
+    p_ = q;
     if (!out) return true;
-    const auto r = std::from_chars(start, p_, *out);
-    if (r.ec == std::errc::result_out_of_range) {
-      // Overflow is an error (reported by the caller); underflow reads as a signed zero, as
-      // strtod-based JSON parsers do.
-      bool tiny = false;
-      for (const char* q = start; q < p_; ++q)
-        if (*q == 'e' || *q == 'E') tiny = q[1] == '-';
-      *out = tiny ? (*start == '-' ? -0.0 : 0.0) : HUGE_VAL;
-      return true;
-    }
+    // Overflow reads as an infinity (the caller reports the field as out of range); underflow as
+    // a signed zero, as strtod-based JSON parsers do.
+    const auto r = fast_float::from_chars(start, p_, *out);
     if (r.ec != std::errc() || r.ptr != p_) return syntax("invalid number");
     return true;
   }
@@ -222,6 +278,20 @@ class LineParser {
       else too_long = true;
     };
     while (p_ < end_) {
+      // A run of plain ASCII (no quote, backslash or control character) is copied in one go.
+      const char* run = p_;
+      while (run < end_ && is_plain(*run)) ++run;
+      if (run != p_) {
+        if (out) {
+          const std::size_t len = static_cast<std::size_t>(run - p_);
+          const std::size_t take = std::min(len, cap - n);
+          std::memcpy(out + n, p_, take);
+          n += take;
+          if (take < len) too_long = true;
+        }
+        p_ = run;
+        if (p_ == end_) break;
+      }
       const auto c = static_cast<unsigned char>(*p_);
       if (c == '"') {
         ++p_;
