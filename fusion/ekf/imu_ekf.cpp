@@ -1,6 +1,7 @@
 #include "fusion/ekf/imu_ekf.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 
 #include "fusion/ekf/propagator.h"
 #include "fusion/ekf/update/updater_height.h"
@@ -49,6 +50,10 @@ void ImuEkf::initialise(double t, const Vec3& p, const Mat3& p_cov, const Quat& 
     s_.P.block<1, 3>(j, kP) = MP.col(j).transpose();
   }
   symmetrize(s_.P);
+  // Per-anchor biases: b = 0 with the prior variance and no correlation. The start position is
+  // made of biased ranges too, but at ~1 cm prior that correlation is left out (unlike c's).
+  s_.bias.n = std::clamp(cfg_.anchor_biases, 0, kMaxAnchors);
+  s_.bias.P.diagonal().head(s_.bias.n).setConstant(cfg_.init_sigma_anchor_bias * cfg_.init_sigma_anchor_bias);
   initialised_ = true;
   rejections_ = unexplained_ = 0;
   transition_.setIdentity();
@@ -62,6 +67,7 @@ void ImuEkf::propagate_to(double t) {
   while (t > s_.x.t) {
     const double dt = std::min(t - s_.x.t, cfg_.max_dt);
     if (track_transition_) transition_ = transition_matrix(s_.x, last_.acc, last_.gyro, dt) * transition_;
+    if (s_.bias.n > 0) propagate_anchor_biases(s_.bias, s_.x, last_.acc, last_.gyro, dt, cfg_.anchor_bias_rw);
     propagate(s_, last_.acc, last_.gyro, dt, cfg_.gravity, noise_, range_offset_rw_);
     if (t - s_.x.t < 1e-12) s_.x.t = t;
   }
@@ -138,6 +144,14 @@ void ImuEkf::reset_position(const Vec3& fix, const Mat3& fix_cov, const Vec3& g)
   s_.P(kP + 2, kP + 2) = cfg_.height_sigma * cfg_.height_sigma;
   s_.P.block<3, 3>(kV, kV).diagonal().setConstant(cfg_.reset_sigma_velocity * cfg_.reset_sigma_velocity);
   symmetrize(s_.P);
+  if (s_.bias.n > 0) {
+    // The same for the biases' cross block: p_xy's rows follow from the fix (M, evaluated on the
+    // other states' rows, which this reset left alone), z and v are new and uncorrelated. The
+    // b_k themselves are kept: they belong to the anchors, not to the lost track.
+    s_.bias.cross.middleRows<3>(kV).setZero();
+    s_.bias.cross.row(kP + 2).setZero();
+    s_.bias.cross.middleRows<2>(kP) = M * s_.bias.cross;
+  }
   rejections_ = unexplained_ = 0;
   ++resets_;
 }
@@ -150,6 +164,12 @@ UpdateResult ImuEkf::update_position_3d(const Vec3& p, const Mat3& cov) {
 
 UpdateResult ImuEkf::update_range(const Vec3& anchor, double d, double sigma) {
   const UpdateResult r = ekf::update_range(s_, anchor, d, sigma, cfg_.range_gate, cfg_.lever_arm);
+  if (!r.accepted) ++gated_ranges_;
+  return r;
+}
+
+UpdateResult ImuEkf::update_range(const Vec3& anchor, int index, double d, double sigma) {
+  const UpdateResult r = ekf::update_range(s_, anchor, index, d, sigma, cfg_.range_gate, cfg_.lever_arm);
   if (!r.accepted) ++gated_ranges_;
   return r;
 }

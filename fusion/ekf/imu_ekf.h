@@ -37,6 +37,15 @@ struct ImuEkfConfig {
   bool estimate_range_offset = true;
   double init_sigma_range_offset = 0.15;  // m
   double range_offset_rw = 1e-4;          // m/sqrt(s)
+  // Per-anchor range biases b_k (m): a range to anchor k reads |p + R l - a_k| + c + b_k (an
+  // anchor's own antenna-delay residual, or a fixed multipath share). anchor_biases: how many
+  // anchors (0 .. anchor_biases-1, at most kMaxAnchors) get a state; 0 = off, the default (the
+  // filter is then exactly the 16-state one). Only the tight update sees them. Prior sigma: the
+  // residual an anchor calibration leaves (~1 cm); small on purpose, since only c + b_k is
+  // observable from ranges (updater_range.h). Random walk as c's.
+  int anchor_biases = 0;
+  double init_sigma_anchor_bias = 0.01;  // m
+  double anchor_bias_rw = 1e-4;          // m/sqrt(s)
   // Updates.
   double position_gate = kChi2_999[2];    // NIS threshold for the 2D position update
   double range_gate = kChi2_999[1];       // NIS threshold for one range (tight)
@@ -78,6 +87,9 @@ class ImuEkf {
   // Loose update with a full 3D fix (non-coplanar anchors).
   UpdateResult update_position_3d(const Vec3& p, const Mat3& cov);
   UpdateResult update_range(const Vec3& anchor, double d, double sigma);
+  // The same for anchor number `index` (into the engine's anchor list): with per-anchor biases
+  // on, its b_k is part of the model (other indices: the update above).
+  UpdateResult update_range(const Vec3& anchor, int index, double d, double sigma);
   // NIS of a UWB fix (x, y) against the fix the state predicts (p + g c), without updating.
   double fix_nis(const Vec3& p, const Mat3& cov, const Vec3& g = Vec3::Zero()) const;
   // Recovery bookkeeping for callers that gate several updates per epoch (tight mode): one
@@ -94,6 +106,8 @@ class ImuEkf {
   UpdateResult update_static(const Vec3& mean_gyro, bool gyro_quiet, bool gated);
 
   const State& state() const { return s_; }
+  // The per-anchor range biases (n = 0 when off): b (m), cov(b) = P (m^2).
+  const AnchorBiases& anchor_biases() const { return s_.bias; }
   // Where the UWB antenna is (m) and its covariance (m^2): what a fused fix reports.
   Vec3 antenna_position() const { return ekf::antenna_position(s_.x, cfg_.lever_arm); }
   Mat3 antenna_covariance() const { return ekf::antenna_covariance(s_, cfg_.lever_arm); }

@@ -25,4 +25,10 @@ ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n,
 void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gravity,
                const ImuNoiseDensities& n, double range_offset_rw = 0.0);
 
+// The per-anchor range biases' share of the same step (no-op when s.bias.n == 0): call it with
+// the nominal state *before* propagate() moves it. cross' = F cross, Pb' = Pb + q_b dt with
+// anchor_bias_rw in m/sqrt(s). Separate from propagate() so the 16-state step stays as it is.
+void propagate_anchor_biases(AnchorBiases& ab, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
+                             double anchor_bias_rw);
+
 }  // namespace uwbfuse::fusion::ekf

@@ -8,6 +8,9 @@
 //   c  the tag's common range offset, m: every raw range reads |p - a| + c (an uncalibrated tag
 //      antenna delay). Additive; only the tight range update observes it.
 // Error state dx = [dp dv dth dba dbg dc]; the true attitude is q (x) Exp(dth).
+// Optional augmentation (AnchorBiases, off unless enabled): per-anchor range biases b_k, so a raw
+// range to anchor k reads |p + R l - a_k| + c + b_k. Kept outside the 16-state ErrMat (its own
+// cross-covariance and covariance blocks) so the default filter pays nothing for it.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -32,9 +35,26 @@ struct Nominal {
   double c = 0.0;  // m
 };
 
+// The per-anchor range biases b_k (m) and their covariance with the error state: the augmented
+// covariance is [P cross; cross^T Pb]. n = 0 (the default): not estimated, every update and
+// propagation is exactly the 16-state filter's. Slots k >= n stay zero with zero variance.
+// The b_k are additive (their reset Jacobian is the identity), constants with a tiny random walk.
+using BiasVec = Eigen::Matrix<double, kMaxAnchors, 1>;
+using BiasMat = Eigen::Matrix<double, kMaxAnchors, kMaxAnchors>;
+using BiasCross = Eigen::Matrix<double, kErr, kMaxAnchors>;
+inline constexpr int kAug = kErr + kMaxAnchors;  // the augmented error state's dimension
+
+struct AnchorBiases {
+  int n = 0;                            // estimated biases (anchors 0 .. n-1); 0 = off
+  BiasVec b = BiasVec::Zero();          // m
+  BiasCross cross = BiasCross::Zero();  // cov(dx, db), m-based units of dx times m
+  BiasMat P = BiasMat::Zero();          // cov(db), m^2
+};
+
 struct State {
   Nominal x;
   ErrMat P = ErrMat::Identity();
+  AnchorBiases bias;  // off (n = 0) unless ImuEkfConfig::anchor_biases > 0
 };
 
 inline Mat3 skew(const Vec3& w) {

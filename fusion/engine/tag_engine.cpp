@@ -120,6 +120,11 @@ struct TagEngine::Impl {
     // Without the offset state the offset is part of every range's error: the tight update must
     // not trust a range more than the solver does.
     if (!ekf_cfg.estimate_range_offset) ekf_cfg.range_sigma = std::max(ekf_cfg.range_sigma, cfg.range_sigma);
+    // One bias state per anchor (the engine's anchor indices), tight coupling only: a fix mixes
+    // all anchors' biases into one shift the loose model has no place for.
+    ekf_cfg.anchor_biases = cfg.estimate_anchor_biases && cfg.tight_coupling
+                                ? std::min(static_cast<int>(anchors.size()), kMaxAnchors)
+                                : 0;
     min_ranges = two_d ? 3 : 4;
     anchor_plane = rangeonly::AnchorPlane::fit(anchors.data(), static_cast<int>(anchors.size()));
   }
@@ -207,7 +212,7 @@ struct TagEngine::Impl {
         const double nis_before = sol.ok() ? f.fix_nis(sol.p, sol.cov, g) : 0.0;
         int gated = 0;
         for (int i = 0; i < pr.n; ++i) {
-          const ekf::UpdateResult r = f.update_range(pr.anchor[i], pr.d[i], ekf_cfg.range_sigma);
+          const ekf::UpdateResult r = f.update_range(pr.anchor[i], e.ranges[i].anchor, pr.d[i], ekf_cfg.range_sigma);
           score[k] += std::min(r.nis, kScoreNisCap) + r.log_det_s;
           if (!r.accepted) ++gated;
         }
@@ -339,6 +344,19 @@ RangeOffsetEstimate TagEngine::range_offset() const {
   r.estimated = true;
   r.c = s.x.c;
   r.sigma = std::sqrt(s.P(ekf::kC, ekf::kC));
+  return r;
+}
+
+AnchorBiasEstimate TagEngine::anchor_biases() const {
+  const Impl& m = *impl_;
+  AnchorBiasEstimate r;
+  if (!m.ekf_init) return r;
+  const ekf::AnchorBiases& ab = m.bank[m.best].anchor_biases();
+  r.n = ab.n;
+  for (int k = 0; k < ab.n; ++k) {
+    r.b[k] = ab.b(k);
+    r.sigma[k] = std::sqrt(ab.P(k, k));
+  }
   return r;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // The per-tag estimator as the server and replay use it: IMU calibration applied, the UWB-only
 // solver, and the EKF. Pure: inputs in time order in, fixes out; no I/O, clocks or threads.
+#include <array>
 #include <limits>
 #include <memory>
 #include <span>
@@ -33,6 +34,10 @@ struct EngineConfig {
   // range); loose coupling (2D only) through the exact fix model h(p, c), and only once the drives
   // between stops have shown it (docs/fusion.md). false with loose coupling: the paper's scheme.
   bool estimate_range_offset = true;
+  // Estimate a range bias b_k per anchor as well (ekf.anchor_biases, docs/fusion.md): for anchors
+  // whose own antenna delays are not calibrated to the tag's c. Tight coupling only; off by
+  // default (the prior ekf.init_sigma_anchor_bias, 1 cm, splits c + b_k: only the sum is seen).
+  bool estimate_anchor_biases = false;
   int yaw_hypotheses = 8;        // heading is unobservable at start: one EKF per initial heading
   // Once the heading is resolved the bank is pruned to its best filter (steady state runs one).
   // Resolved: for `prune_epochs` consecutive range epochs with the same best filter, its heading
@@ -73,6 +78,14 @@ struct RangeOffsetEstimate {
   double sigma = 0.0;      // m
 };
 
+// The selected filter's per-anchor range biases (EngineConfig::estimate_anchor_biases), in the
+// engine's anchor order: what each anchor adds to its ranges beyond the tag's common offset c.
+struct AnchorBiasEstimate {
+  int n = 0;  // 0: not estimated (off, loose coupling, or no IMU filter yet)
+  std::array<double, kMaxAnchors> b{};      // m
+  std::array<double, kMaxAnchors> sigma{};  // m
+};
+
 class TagEngine {
  public:
   TagEngine(std::span<const Vec3> anchors, const EngineConfig& config);
@@ -88,8 +101,10 @@ class TagEngine {
 
   const EngineCounters& counters() const;
   RangeOffsetEstimate range_offset() const;
+  AnchorBiasEstimate anchor_biases() const;
 
-  // Offline smoothing (`replay --smooth`): reports every node of the filters the fused fixes come
+  // Offline smoothing (`replay --smooth`; not with estimate_anchor_biases, whose states the
+  // smoother's 16-state nodes do not carry: replay refuses the combination): reports every node of the filters the fused fixes come
   // from to `sink` (not owned; must outlive the engine's use; null detaches). Costs one 15x15
   // product per IMU sample and filter while attached; the live server never attaches one.
   void set_node_sink(smoother::NodeSink* sink);

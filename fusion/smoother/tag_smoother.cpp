@@ -13,7 +13,7 @@ Fix fused_fix(const ImuNode& n, const Vec3& lever) {
   f.t = n.t;
   f.source = FixSource::Fused;
   f.p = ekf::antenna_position(n.filtered, lever);
-  f.cov = ekf::antenna_covariance(ekf::State{n.filtered, n.P_filtered}, lever);
+  f.cov = ekf::antenna_covariance(ekf::State{n.filtered, n.P_filtered, {}}, lever);
   f.v = n.filtered.v;
   return f;
 }

@@ -29,7 +29,8 @@ commands:
                --scenario paper --seed N --out RECORDING.jsonl [--lever-arm X,Y,Z]
   replay     run the engine offline on a recording, as fast as possible
                --in RECORDING.jsonl --out FIXES.csv [--coupling loose|tight] [--zupt on|off]
-               [--range-offset on|off] [--imu on|off] [--tag-height M] [--smooth [--smooth-window-mb 256]]
+               [--range-offset on|off] [--anchor-bias on|off [--anchor-bias-sigma 0.01]] [--imu on|off]
+               [--tag-height M] [--smooth [--smooth-window-mb 256]]
                [--calib-dir DIR] [--noise FILE[,FILE]] [--lever-arm X,Y,Z (m, antenna in IMU frame)]
   calibrate-imu  multi-position IMU calibration (Tedaldi et al.): misalignment, scale, bias
                --acc FILE --gyro FILE --out-dir DIR [--g 9.81] [--init-static SECONDS]

@@ -1,5 +1,5 @@
 # Unit tests of the pure fusion library, plus the paper harness (writes CSVs for score-fixes.py).
-set(fusion_tests multilateration ekf_jacobians ekf_static ekf_consistency stats paper_scenario rts_linear rts_paper
+set(fusion_tests multilateration ekf_jacobians ekf_static ekf_consistency ekf_anchor_bias stats paper_scenario rts_linear rts_paper
     constant_velocity_range_only)
 foreach(name ${fusion_tests})
   add_executable(test_fusion_${name} test_${name}.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
