@@ -26,6 +26,8 @@ VARIANTS = [
     ("EKF tight", "fused", ["--coupling", "tight", "--zupt", "off", "--range-offset", "off"]),
     ("tight + ZUPT", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "off"]),
     ("tight + bias calibration", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "on"]),
+    ("tight + per-anchor bias", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "on",
+                                          "--anchor-bias", "on"]),
     ("range-only (no IMU)", "fused", ["--imu", "off"]),
 ]
 PAPER = {"UWB-only LS": "14.82 / 26.40", "EKF loose (paper's)": "10.33 / 13.68"}

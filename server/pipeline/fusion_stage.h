@@ -39,6 +39,9 @@ class FusionStage {
   // Where `tag`'s UWB antenna sits in its IMU's body frame (m, fusion/ekf/lever_arm.h); tags
   // without one use the engine configuration's. Before the tag's first measurement.
   void set_lever_arm(const std::string& tag, const fusion::Vec3& lever) { lever_arms_[tag] = lever; }
+  // Per-anchor range biases for `tag` with this prior sigma (m; EngineConfig::
+  // estimate_anchor_biases). Before the tag's first measurement.
+  void set_anchor_bias(const std::string& tag, double sigma) { anchor_bias_sigmas_[tag] = sigma; }
   const fusion::EngineConfig& engine_config() const { return config_; }
 
   // Replaces the anchor set (engines restart: their state refers to the old geometry).
@@ -94,6 +97,7 @@ class FusionStage {
   std::optional<fusion::calibration::ImuCalibration> default_calibration_;
   std::map<std::string, fusion::calibration::ImuCalibration, std::less<>> calibrations_;
   std::map<std::string, fusion::Vec3, std::less<>> lever_arms_;
+  std::map<std::string, double, std::less<>> anchor_bias_sigmas_;
   FusionCounters counters_;
   NodeSinkFor node_sink_for_;
 };

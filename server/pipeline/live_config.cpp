@@ -11,6 +11,7 @@
 
 #include "drivers/parsers/parser_registry.h"
 #include "drivers/sim/paper_devices.h"
+#include "fusion/ekf/imu_ekf.h"
 #include "drivers/transport/transport_spec.h"
 #include "server/pipeline/config_fields.h"
 
@@ -169,7 +170,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     c.tags.clear();
     const json& list = top.array("tags");
     for (std::size_t i = 0; i < list.size(); ++i) {
-      const Fields f(list[i], at_top("tags[" + std::to_string(i) + "]"), {"id", "lever_arm"});
+      const Fields f(list[i], at_top("tags[" + std::to_string(i) + "]"), {"id", "lever_arm", "anchor_bias"});
       const std::string id = f.text("id", "", true);
       check_id(id, f.field("id"));
       c.tags.push_back(id);
@@ -178,6 +179,11 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
         const Fields l(f.at("lever_arm"), f.field("lever_arm"), {"x", "y", "z"});
         c.lever_arms[id] = {l.number("x", 0, -kMaxLever, kMaxLever), l.number("y", 0, -kMaxLever, kMaxLever),
                             l.number("z", 0, -kMaxLever, kMaxLever)};
+      }
+      if (f.has("anchor_bias")) {
+        // m: an anchor residual beyond 1 m is no bias but a wrong anchor position.
+        const Fields b(f.at("anchor_bias"), f.field("anchor_bias"), {"sigma"});
+        c.anchor_bias_sigmas[id] = b.number("sigma", fusion::ekf::ImuEkfConfig{}.init_sigma_anchor_bias, 1e-4, 1.0);
       }
     }
     if (c.tags.empty()) fail(at_top("tags"), "at least one tag is needed");
@@ -300,6 +306,8 @@ nlohmann::json to_json(const LiveConfig& c) {
     json tag = {{"id", t}};
     if (const auto l = c.lever_arms.find(t); l != c.lever_arms.end())
       tag["lever_arm"] = {{"x", l->second.x()}, {"y", l->second.y()}, {"z", l->second.z()}};
+    if (const auto b = c.anchor_bias_sigmas.find(t); b != c.anchor_bias_sigmas.end())
+      tag["anchor_bias"] = {{"sigma", b->second}};
     doc["tags"].push_back(tag);
   }
   doc["reference_points"] = json::array();

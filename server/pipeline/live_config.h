@@ -51,6 +51,9 @@ struct LiveConfig {
   // Per tag: where its UWB antenna sits in its IMU's body frame, m ("tags[i].lever_arm"; the
   // fused fix is the antenna's). Tags not listed: zero.
   std::map<std::string, fusion::Vec3> lever_arms;
+  // Per tag: estimate a range bias per anchor, with this prior sigma, m ("tags[i].anchor_bias":
+  // {"sigma": 0.01}; docs/fusion.md, "Per-anchor range biases"). Tags not listed: off.
+  std::map<std::string, double> anchor_bias_sigmas;
   std::vector<NamedPoint> reference_points;      // default: the reference experiment's nine
   std::vector<SourceConfig> sources;
   drivers::transport::BackoffPolicy reconnect;

@@ -53,6 +53,7 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
   FusionStage stage(engine_config_);
   for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
   for (const auto& [tag, l] : config_.lever_arms) stage.set_lever_arm(tag, l);
+  for (const auto& [tag, sigma] : config_.anchor_bias_sigmas) stage.set_anchor_bias(tag, sigma);
   FixFanout fanout(run_id, tracker, std::move(sinks));
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 

@@ -53,7 +53,7 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   const json doc = json::parse(R"({
     "version": 1,
     "anchors": [{"id":"A0","x":0,"y":0,"z":2.5},{"id":"A1","x":8,"y":0,"z":2.5},{"id":"A2","x":0,"y":6,"z":2.4}],
-    "tags": [{"id":"T0"},{"id":"T1","lever_arm":{"x":0.12,"y":-0.03,"z":0.05}}],
+    "tags": [{"id":"T0","anchor_bias":{"sigma":0.02}},{"id":"T1","lever_arm":{"x":0.12,"y":-0.03,"z":0.05}}],
     "reference_points": [{"name":"door","x":1,"y":2}],
     "sources": [
       {"name":"anchor","parser":"trek1000","transport":"tcp://10.0.0.5:4001"},
@@ -75,6 +75,8 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.reference_points[0].name == "door");
   CHECK(c.lever_arms.at("T1") == uwbfuse::fusion::Vec3(0.12, -0.03, 0.05));
   CHECK(c.lever_arms.count("T0") == 0);
+  CHECK(c.anchor_bias_sigmas.at("T0") == 0.02);
+  CHECK(c.anchor_bias_sigmas.count("T1") == 0);
   CHECK(c.reference_points[0].p.z() == 2.5);  // no z: the first anchor's height
   CHECK(c.sources[1].tag == "T1");
   CHECK(c.sources[1].rate_hz == 100);
@@ -144,9 +146,30 @@ TEST_CASE("unknown fields and bad values are errors that name the field") {
   d["tags"] = json::parse(R"([{"id":"T0","lever_arm":[0.1,0,0]}])");
   CHECK(error_of(d).find("tags[0].lever_arm: expected an object, got array") != std::string::npos);
   d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","anchor_bias":{"sigma":0}}])");
+  CHECK(error_of(d).find("tags[0].anchor_bias.sigma: must be from 0.0001 to 1") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","anchor_bias":true}])");
+  CHECK(error_of(d).find("tags[0].anchor_bias: expected an object, got boolean") != std::string::npos);
+  d = minimal();
   d["storage"] = json::parse(R"({"max_db_mb":"big"})");
   CHECK(error_of(d).find("storage.max_db_mb: expected a number, got string") != std::string::npos);
 }
+
+namespace {
+
+// The simulated kit's measurements (anchor positions first) up to simulated time `seconds`.
+std::vector<uwbfuse::drivers::Measurement> kit_measurements(uwbfuse::drivers::sim::PaperDevices& devices, double seconds) {
+  std::vector<uwbfuse::drivers::Measurement> measurements;
+  for (const auto& anchor : devices.anchor_positions()) measurements.emplace_back(anchor);
+  uwbfuse::pipeline::KitDecoder decoder(devices);
+  uwbfuse::drivers::sim::DeviceEvent ev;
+  const uwbfuse::drivers::MeasurementSink keep = [&](const uwbfuse::drivers::Measurement& m) { measurements.push_back(m); };
+  while (devices.next(ev) && ev.t < seconds) decoder.feed(ev, keep);
+  return measurements;
+}
+
+}  // namespace
 
 TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") {
   // The simulated kit with its antenna 16 cm off the IMU, through three stages: one told the
@@ -163,14 +186,7 @@ TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") 
   with_lever.ekf.lever_arm = kit.scenario.lever_arm;
   uwbfuse::pipeline::FusionStage per_tag, global(with_lever), none;
   for (const auto& [tag, l] : config.lever_arms) per_tag.set_lever_arm(tag, l);
-  std::vector<uwbfuse::drivers::Measurement> measurements;
-  for (const auto& anchor : devices.anchor_positions()) measurements.emplace_back(anchor);
-  {
-    uwbfuse::pipeline::KitDecoder decoder(devices);
-    uwbfuse::drivers::sim::DeviceEvent ev;
-    const uwbfuse::drivers::MeasurementSink keep = [&](const uwbfuse::drivers::Measurement& m) { measurements.push_back(m); };
-    while (devices.next(ev) && ev.t < 40.0) decoder.feed(ev, keep);  // the first stop and turn
-  }
+  const auto measurements = kit_measurements(devices, 40.0);  // the first stop and turn
   std::vector<uwbfuse::fusion::Fix> a, b, n;
   for (const auto& m : measurements) {
     per_tag.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { a.push_back(f); });
@@ -184,6 +200,35 @@ TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") 
   for (std::size_t i = 0; i < std::min(a.size(), n.size()); ++i) differs = std::max(differs, (a[i].p - n[i].p).norm());
   CHECK(same == 0.0);
   CHECK(differs > 0.01);  // m
+}
+
+TEST_CASE("a tag's per-anchor range biases from the configuration reach that tag's engine") {
+  // As for the lever arm: the stage told per tag ("tags[i].anchor_bias") and one with the biases
+  // in its engine configuration (`replay --anchor-bias on --anchor-bias-sigma`) give the same
+  // fixes; a stage without them differs.
+  json doc = minimal();
+  doc["tags"] = json::parse(R"([{"id":"T0","anchor_bias":{"sigma":0.03}}])");
+  const auto config = parse_live_config(doc, "c.json");
+  uwbfuse::drivers::sim::PaperDevices devices{uwbfuse::drivers::sim::PaperDevicesConfig{}};
+  const auto measurements = kit_measurements(devices, 40.0);
+  uwbfuse::fusion::EngineConfig with_bias;
+  with_bias.estimate_anchor_biases = true;
+  with_bias.ekf.init_sigma_anchor_bias = 0.03;
+  uwbfuse::pipeline::FusionStage per_tag, global(with_bias), none;
+  for (const auto& [tag, sigma] : config.anchor_bias_sigmas) per_tag.set_anchor_bias(tag, sigma);
+  std::vector<uwbfuse::fusion::Fix> a, b, n;
+  for (const auto& m : measurements) {
+    per_tag.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { a.push_back(f); });
+    global.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { b.push_back(f); });
+    none.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { n.push_back(f); });
+  }
+  REQUIRE(a.size() > 300);
+  REQUIRE(a.size() == b.size());
+  double same = 0.0, differs = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) same = std::max(same, (a[i].p - b[i].p).norm());
+  for (std::size_t i = 0; i < std::min(a.size(), n.size()); ++i) differs = std::max(differs, (a[i].p - n[i].p).norm());
+  CHECK(same == 0.0);
+  CHECK(differs > 1e-4);  // m
 }
 
 TEST_CASE("--uwb / --imu take PARSER@TRANSPORT and check the role") {
