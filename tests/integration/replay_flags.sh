@@ -29,6 +29,9 @@ expect_usage '--tag-height' --tag-height 5e3
 expect_usage '--tag-height' --tag-height abc
 expect_usage '--range-offset takes on or off, not "maybe"' --range-offset maybe
 expect_usage 'unknown option --bias' --bias on
+expect_usage '--anchor-bias takes on or off, not "yes"' --anchor-bias yes
+expect_usage '--anchor-bias-sigma' --anchor-bias on --anchor-bias-sigma 0
+expect_usage '--smooth does not support --anchor-bias on' --anchor-bias on --smooth
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,abc
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,30
@@ -37,7 +40,8 @@ expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,30
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null
 fused() { grep ',fused,' "$1" | md5sum | cut -d' ' -f1; }
 uwb() { grep ',uwb,' "$1" | md5sum | cut -d' ' -f1; }
-for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0"; do
+for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0" "--anchor-bias on" \
+    "--anchor-bias on --anchor-bias-sigma 0.05"; do
   name=$(echo "$opts" | tr -d ' ,.-')
   # shellcheck disable=SC2086
   "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/$name.csv" $opts >/dev/null
@@ -51,8 +55,15 @@ for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off" "--
   fi
 done
 # the defaults spelled out are the defaults
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --coupling tight --zupt on --imu on --range-offset on >/dev/null
-cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --coupling tight --zupt on --imu on --range-offset on differs from the default"; fail=1; }
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --coupling tight --zupt on --imu on --range-offset on \
+  --anchor-bias off >/dev/null
+cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --coupling tight --zupt on --imu on --range-offset on --anchor-bias off differs from the default"; fail=1; }
+# the prior sigma matters only with the biases on
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/sigma_only.csv" --anchor-bias-sigma 0.05 >/dev/null
+cmp -s "$tmp/sigma_only.csv" "$tmp/default.csv" || { echo "FAIL: --anchor-bias-sigma without --anchor-bias on changed the fixes"; fail=1; }
+if cmp -s "$tmp/anchorbiason.csv" "$tmp/anchorbiasonanchorbiassigma005.csv"; then
+  echo "FAIL: --anchor-bias-sigma 0.05 did not reach the engine"; fail=1
+fi
 # --imu off: no IMU filter, so its fixes carry no ZUPT difference: --zupt off changes nothing
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/imuoff_zuptoff.csv" --imu off --zupt off >/dev/null
 cmp -s "$tmp/imuoff_zuptoff.csv" "$tmp/imuoff.csv" || { echo "FAIL: --zupt off changed a replay without IMU"; fail=1; }
