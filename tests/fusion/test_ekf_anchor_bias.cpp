@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numeric>
+#include <span>
 #include <vector>
 
 #include "fusion/ekf/imu_ekf.h"
@@ -196,4 +197,38 @@ TEST_CASE("known per-anchor biases on four anchors are found, and the fix is bet
   CHECK(e_with.n > 1000);
   CHECK(e_with.mean < 0.7 * e_without.mean);
   CHECK(e_with.max < e_without.max);
+}
+
+TEST_CASE("paper scenario (three anchors, b_k ~ N(0, 7 mm)): each anchor's total offset c + b_k is "
+          "found better than by c alone", "[ekf][anchor-bias][paper]") {
+  // With three anchors in 2D only the motion between stops separates the three c + b_k (one
+  // redundant range per epoch fixes one combination); the 1 cm prior does the rest.
+  const std::uint64_t seed = GENERATE(1, 2, 3);
+  sim::PaperScenarioConfig sc;
+  sc.seed = seed;
+  const sim::PaperScenario scenario(sc);
+  const double c = scenario.common_range_offset();
+  const std::span<const double> b = scenario.anchor_range_offsets();
+  EngineConfig off;
+  EngineConfig on = off;
+  on.estimate_anchor_biases = true;
+  testing::PaperRun run_off = testing::run_paper(sc, off);
+  sim::PaperScenario again(sc);
+  TagEngine engine(again.anchors(), on);
+  sim::SimEvent ev;
+  while (again.next(ev)) {
+    if (ev.kind == sim::SimEvent::Kind::Imu) engine.add_imu(ev.imu);
+    if (ev.kind == sim::SimEvent::Kind::Ranges) engine.add_ranges(ev.ranges);
+  }
+  const AnchorBiasEstimate est = engine.anchor_biases();
+  REQUIRE(est.n == 3);
+  double worst_on = 0.0, worst_off = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    worst_on = std::max(worst_on, std::abs(engine.range_offset().c + est.b[k] - c - b[k]));
+    worst_off = std::max(worst_off, std::abs(run_off.range_offset.c - c - b[k]));
+  }
+  INFO("seed " << seed << ": worst |c + b_k| error " << worst_on * 1000 << " mm with biases, " << worst_off * 1000
+               << " mm with c alone");
+  CHECK(worst_on < worst_off);
+  CHECK(worst_on < 0.01);
 }
