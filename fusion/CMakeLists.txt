@@ -6,6 +6,7 @@ add_library(uwbfuse_fusion STATIC
   multilateration/solver.cpp
   ekf/propagator.cpp
   ekf/imu_ekf.cpp
+  ekf/update/kalman_update_augmented.cpp
   ekf/constant_velocity_filter.cpp
   stats/error_stats.cpp
   sim/trajectory.cpp

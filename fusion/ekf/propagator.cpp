@@ -118,12 +118,11 @@ void propagate_anchor_biases(AnchorBiases& ab, const Nominal& x, const Vec3& acc
   if (ab.n <= 0) return;
   // The b_k are constants with a random walk: F is the identity on them and Q has no cross
   // terms, so the cross block is F * cross and only Pb's diagonal grows.
-  // The cross block rides in the first columns of a 16 x 16 so left_multiply serves it as is
-  // (the rest is zero; the extra columns cost only while the biases are on).
-  ErrMat in = ErrMat::Zero(), out;
-  in.leftCols<kMaxAnchors>() = ab.cross;
-  left_multiply(transition_blocks(x, acc, gyro, dt), in, out);
-  ab.cross = out.leftCols<kMaxAnchors>();
+  // The dense F, not left_multiply: a second caller made GCC stop inlining left_multiply into
+  // propagate(), +2.6 % instructions per predict with the biases off (callgrind). Lazy product:
+  // 16 x 16 x 8 is too small for Eigen's GEMM kernel.
+  const BiasCross cross = transition_matrix(x, acc, gyro, dt).lazyProduct(ab.cross);
+  ab.cross = cross;
   ab.P.diagonal().head(ab.n).array() += anchor_bias_rw * anchor_bias_rw * dt;
 }
 

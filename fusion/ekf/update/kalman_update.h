@@ -68,41 +68,14 @@ void add_joseph_correction(Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<d
 // k >= n have zero rows and columns, so they stay zero). Every update of a filter with biases
 // must come here, even one that does not see them (Hb = 0): it still corrects b through their
 // correlation with the state and must shrink the cross block with P (kalman_update does that).
-// gate <= 0 disables gating.
+// gate <= 0 disables gating. Defined in kalman_update_augmented.cpp for M = 1, 2, 3: in its own
+// translation unit, because Eigen's solver kernels instantiated for 24 states next to the 16-state
+// ones cost the 16-state update 5 % more instructions (GCC can no longer specialise them).
 template <int M>
 UpdateResult kalman_update_augmented(State& s, const Eigen::Matrix<double, M, 1>& r,
                                      const Eigen::Matrix<double, M, kErr>& H,
                                      const Eigen::Matrix<double, M, kMaxAnchors>& Hb,
-                                     const Eigen::Matrix<double, M, M>& R, double gate) {
-  using AugMat = Eigen::Matrix<double, kAug, kAug>;
-  AugMat P;
-  P.template topLeftCorner<kErr, kErr>() = s.P;
-  P.template topRightCorner<kErr, kMaxAnchors>() = s.bias.cross;
-  P.template bottomLeftCorner<kMaxAnchors, kErr>() = s.bias.cross.transpose();
-  P.template bottomRightCorner<kMaxAnchors, kMaxAnchors>() = s.bias.P;
-  Eigen::Matrix<double, M, kAug> Ha;
-  Ha << H, Hb;
-  UpdateResult res;
-  Eigen::Matrix<double, kAug, M> PHt, K;
-  Eigen::Matrix<double, M, M> S;
-  if (!detail::gain(P, r, Ha, R, gate, res, PHt, S, K)) return res;
-  const Eigen::Matrix<double, kAug, 1> dx = K * r;
-  detail::add_joseph_correction(P, K, S, PHt);
-  inject(s.x, dx.template head<kErr>());
-  s.bias.b += dx.template tail<kMaxAnchors>();
-  // Attitude reset as in kalman_update: G = I but its attitude block (the b_k are additive).
-  const Mat3 Gth = Mat3::Identity() - 0.5 * skew(dx.template segment<3>(kTh));
-  const Eigen::Matrix<double, 3, kAug> rows = Gth.lazyProduct(P.template middleRows<3>(kTh));
-  P.template middleRows<3>(kTh) = rows;
-  const Eigen::Matrix<double, kAug, 3> cols = P.template middleCols<3>(kTh).lazyProduct(Gth.transpose());
-  P.template middleCols<3>(kTh) = cols;
-  symmetrize(P);
-  s.P = P.template topLeftCorner<kErr, kErr>();
-  s.bias.cross = P.template topRightCorner<kErr, kMaxAnchors>();
-  s.bias.P = P.template bottomRightCorner<kMaxAnchors, kMaxAnchors>();
-  res.accepted = true;
-  return res;
-}
+                                     const Eigen::Matrix<double, M, M>& R, double gate);
 
 // gate <= 0 disables gating.
 template <int M>
