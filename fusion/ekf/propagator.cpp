@@ -149,4 +149,17 @@ void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gr
     for (int i = j + 1; i < kMoved; ++i) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
 }
 
+void propagate_anchor_biases(AnchorBiases& ab, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
+                             double anchor_bias_rw) {
+  if (ab.n <= 0) return;
+  // The b_k are constants with a random walk: F is the identity on them and Q has no cross
+  // terms, so the cross block is F * cross and only Pb's diagonal grows.
+  // The dense F, not left_multiply: a second caller made GCC stop inlining left_multiply into
+  // propagate(), +2.6 % instructions per predict with the biases off (callgrind). Lazy product:
+  // 16 x 16 x 8 is too small for Eigen's GEMM kernel.
+  const BiasCross cross = transition_matrix(x, acc, gyro, dt).lazyProduct(ab.cross);
+  ab.cross = cross;
+  ab.P.diagonal().head(ab.n).array() += anchor_bias_rw * anchor_bias_rw * dt;
+}
+
 }  // namespace uwbfuse::fusion::ekf

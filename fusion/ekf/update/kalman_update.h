@@ -75,11 +75,26 @@ void add_joseph_correction(Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<d
 
 }  // namespace detail
 
+// The same update on the state augmented with the per-anchor range biases (State::bias, n > 0):
+// H = [H Hb], on the augmented covariance [P cross; cross^T Pb] (kAug = 24, fixed size; slots
+// k >= n have zero rows and columns, so they stay zero). Every update of a filter with biases
+// must come here, even one that does not see them (Hb = 0): it still corrects b through their
+// correlation with the state and must shrink the cross block with P (kalman_update does that).
+// gate <= 0 disables gating. Defined in kalman_update_augmented.cpp for M = 1, 2, 3: in its own
+// translation unit, because Eigen's solver kernels instantiated for 24 states next to the 16-state
+// ones cost the 16-state update 5 % more instructions (GCC can no longer specialise them).
+template <int M>
+UpdateResult kalman_update_augmented(State& s, const Eigen::Matrix<double, M, 1>& r,
+                                     const Eigen::Matrix<double, M, kErr>& H,
+                                     const Eigen::Matrix<double, M, kMaxAnchors>& Hb,
+                                     const Eigen::Matrix<double, M, M>& R, double gate);
+
 // gate <= 0 disables gating.
 template <int M>
 UpdateResult kalman_update(State& s, const Eigen::Matrix<double, M, 1>& r,
                            const Eigen::Matrix<double, M, kErr>& H,
                            const Eigen::Matrix<double, M, M>& R, double gate) {
+  if (s.bias.n > 0) return kalman_update_augmented<M>(s, r, H, Eigen::Matrix<double, M, kMaxAnchors>::Zero(), R, gate);
   UpdateResult res;
   Eigen::Matrix<double, kErr, M> PHt, K;
   Eigen::Matrix<double, M, M> S;
