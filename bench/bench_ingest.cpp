@@ -55,7 +55,9 @@ struct IngestRun {
 IngestRun ingest_once(const fs::path& recording, const fs::path& db_path, std::uint64_t expected_measurements) {
   fs::remove(db_path);
   IngestRun out;
-  server::store::Store store({db_path.string()});
+  server::store::StoreOptions options;
+  options.path = db_path.string();
+  server::store::Store store(options);
   pipeline::LiveConfig config = pipeline::default_live_config();
   pipeline::SourceConfig source;
   source.name = "rec";

@@ -101,7 +101,9 @@ TEST_CASE("biases on but not excited: the 16-state filter is the one without the
         const UpdateResult ua = a.update_range(anchors[i], d, 0.03);
         const UpdateResult ub = b.update_range(anchors[i], -1, d, 0.03);
         CHECK(ua.accepted == ub.accepted);
-        CHECK(ua.nis == Approx(ub.nis).epsilon(1e-12));
+        // Relative to rounding of the innovation (~1e-16 m on ~1 m ranges), not of the NIS itself,
+        // which is tiny when the range agrees with the state: the 16-state gain sums in another order.
+        CHECK(ua.nis == Approx(ub.nis).epsilon(1e-9).margin(1e-12));
       }
       a.update_height(0.3);
       b.update_height(0.3);
