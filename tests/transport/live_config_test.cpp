@@ -169,6 +169,29 @@ std::vector<uwbfuse::drivers::Measurement> kit_measurements(uwbfuse::drivers::si
   return measurements;
 }
 
+// The same measurements through three stages: how far (m) the first stage's fixes are from the
+// second's and from the third's, fix by fix (the largest gap), and whether the first two made
+// as many fixes.
+struct StageGaps {
+  std::size_t fixes = 0;
+  bool same_count = false;
+  double to_second = 0.0, to_third = 0.0;
+};
+StageGaps stage_gaps(uwbfuse::pipeline::FusionStage& first, uwbfuse::pipeline::FusionStage& second,
+                     uwbfuse::pipeline::FusionStage& third, const std::vector<uwbfuse::drivers::Measurement>& ms) {
+  std::vector<uwbfuse::fusion::Fix> a, b, n;
+  for (const auto& m : ms) {
+    first.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { a.push_back(f); });
+    second.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { b.push_back(f); });
+    third.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { n.push_back(f); });
+  }
+  StageGaps g;
+  g.fixes = a.size();
+  g.same_count = a.size() == b.size();
+  for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i) g.to_second = std::max(g.to_second, (a[i].p - b[i].p).norm());
+  for (std::size_t i = 0; i < std::min(a.size(), n.size()); ++i) g.to_third = std::max(g.to_third, (a[i].p - n[i].p).norm());
+  return g;
+}
 }  // namespace
 
 TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") {
@@ -187,19 +210,11 @@ TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") 
   uwbfuse::pipeline::FusionStage per_tag, global(with_lever), none;
   for (const auto& [tag, l] : config.lever_arms) per_tag.set_lever_arm(tag, l);
   const auto measurements = kit_measurements(devices, 40.0);  // the first stop and turn
-  std::vector<uwbfuse::fusion::Fix> a, b, n;
-  for (const auto& m : measurements) {
-    per_tag.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { a.push_back(f); });
-    global.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { b.push_back(f); });
-    none.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { n.push_back(f); });
-  }
-  REQUIRE(a.size() > 300);
-  REQUIRE(a.size() == b.size());
-  double same = 0.0, differs = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) same = std::max(same, (a[i].p - b[i].p).norm());
-  for (std::size_t i = 0; i < std::min(a.size(), n.size()); ++i) differs = std::max(differs, (a[i].p - n[i].p).norm());
-  CHECK(same == 0.0);
-  CHECK(differs > 0.01);  // m
+  const StageGaps g = stage_gaps(per_tag, global, none, measurements);
+  REQUIRE(g.fixes > 300);
+  REQUIRE(g.same_count);
+  CHECK(g.to_second == 0.0);
+  CHECK(g.to_third > 0.01);  // m
 }
 
 TEST_CASE("a tag's per-anchor range biases from the configuration reach that tag's engine") {
@@ -216,19 +231,11 @@ TEST_CASE("a tag's per-anchor range biases from the configuration reach that tag
   with_bias.ekf.init_sigma_anchor_bias = 0.03;
   uwbfuse::pipeline::FusionStage per_tag, global(with_bias), none;
   for (const auto& [tag, sigma] : config.anchor_bias_sigmas) per_tag.set_anchor_bias(tag, sigma);
-  std::vector<uwbfuse::fusion::Fix> a, b, n;
-  for (const auto& m : measurements) {
-    per_tag.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { a.push_back(f); });
-    global.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { b.push_back(f); });
-    none.feed(m, [&](const std::string&, const uwbfuse::fusion::Fix& f) { n.push_back(f); });
-  }
-  REQUIRE(a.size() > 300);
-  REQUIRE(a.size() == b.size());
-  double same = 0.0, differs = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) same = std::max(same, (a[i].p - b[i].p).norm());
-  for (std::size_t i = 0; i < std::min(a.size(), n.size()); ++i) differs = std::max(differs, (a[i].p - n[i].p).norm());
-  CHECK(same == 0.0);
-  CHECK(differs > 1e-4);  // m
+  const StageGaps g = stage_gaps(per_tag, global, none, measurements);
+  REQUIRE(g.fixes > 300);
+  REQUIRE(g.same_count);
+  CHECK(g.to_second == 0.0);
+  CHECK(g.to_third > 1e-4);  // m
 }
 
 TEST_CASE("--uwb / --imu take PARSER@TRANSPORT and check the role") {
