@@ -104,8 +104,8 @@ class TagEngine {
   AnchorBiasEstimate anchor_biases() const;
 
   // Offline smoothing (`replay --smooth`; not with estimate_anchor_biases, whose states the
-  // smoother's 16-state nodes do not carry: replay refuses the combination): reports every node of the filters the fused fixes come
-  // from to `sink` (not owned; must outlive the engine's use; null detaches). Costs one 15x15
+  // smoother's 16-state nodes do not carry: replay refuses the combination): reports every node
+  // of the filters the fused fixes come from to `sink` (not owned; must outlive the engine's use; null detaches). Costs one 15x15
   // product per IMU sample and filter while attached; the live server never attaches one.
   void set_node_sink(smoother::NodeSink* sink);
 
