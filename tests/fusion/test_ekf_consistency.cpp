@@ -3,6 +3,7 @@
 // simulated here with exactly the filter's models (white IMU noise of the filter's densities,
 // ranges |p - a| + c + white noise), so a consistent filter must land inside the bounds.
 #include <catch2/catch.hpp>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -133,6 +134,82 @@ TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % 
   CHECK(nees_p < p_hi);
   CHECK(nees_c > c_lo);
   CHECK(nees_c < c_hi);
+  CHECK(nis > n_lo);
+  CHECK(nis < n_hi);
+}
+
+TEST_CASE("with per-anchor bias states: Monte Carlo NEES of [p c b_k] and NIS of ranges inside their 95 % bounds",
+          "[ekf][consistency][anchor-bias]") {
+  // Four anchors, each range |antenna - a_k| + c + b_k + noise with c and the b_k drawn from the
+  // filter's priors: the augmented covariance [P cross; cross^T Pb] must describe the joint error
+  // of position, common offset and every b_k (8 dimensions), not only the 16-state part.
+  const std::vector<Vec3> anchors = {{0.0, 0.0, 0.3}, {1.2, 0.0, 0.3}, {0.0, 1.2, 0.3}, {1.2, 1.2, 0.3}};
+  constexpr int kRuns = 250, kN = 4, kDim = 3 + 1 + kN;  // 250 runs: bounds of +-6 % on the mean NEES
+  constexpr double kSeconds = 10.0;
+  ImuEkfConfig cfg = consistency_config();
+  cfg.anchor_biases = kN;
+  cfg.init_sigma_anchor_bias = 0.02;  // m: large enough that the ranges, not only the prior, move them
+  double nees_sum = 0.0, nis_sum = 0.0;
+  long nis_n = 0;
+  for (int run = 0; run < kRuns; ++run) {
+    sim::Rng r(3000 + run);
+    StaticTruth tr;
+    tr.p = Vec3(0.2 + 0.8 * r.uniform(), 0.2 + 0.8 * r.uniform(), 0.3);
+    tr.q = Quat(Eigen::AngleAxisd(2.0 * std::numbers::pi * r.uniform(), Vec3::UnitZ()));
+    tr.ba = cfg.init_sigma_accel_bias * normal3(r);
+    tr.bg = cfg.init_sigma_gyro_bias * normal3(r);
+    tr.c = cfg.init_sigma_range_offset * r.normal();
+    tr.noise = cfg.noise;
+    std::array<double, kN> b{};
+    for (double& bk : b) bk = cfg.init_sigma_anchor_bias * r.normal();  // nominal 0: error = truth
+
+    const double sp = 0.05;  // m, initial position sigma
+    const Vec3 p0 = tr.antenna() + sp * normal3(r);
+    const Vec3 dth(cfg.init_sigma_tilt * r.normal(), cfg.init_sigma_tilt * r.normal(),
+                   cfg.init_sigma_yaw * r.normal());
+    ImuEkf f;
+    f.initialise(0.0, p0, Mat3::Identity() * sp * sp, (tr.q * quat_exp(-dth)).normalized(), Vec3::Zero(), cfg);
+    REQUIRE(f.anchor_biases().n == kN);
+    f.mutable_state().x.v = cfg.init_sigma_velocity * normal3(r);  // truth v = 0
+    f.add_imu(tr.imu(0.0, r));
+    for (int k = 1; k <= static_cast<int>(kSeconds / kImuDt); ++k) {
+      const double t = k * kImuDt;
+      if (k % 10 == 5) {
+        f.propagate_to(t - 0.005);
+        for (int a = 0; a < kN; ++a) {
+          const double d = (tr.antenna() - anchors[a]).norm() + tr.c + b[a] + cfg.range_sigma * r.normal();
+          const UpdateResult u = f.update_range(anchors[a], a, d, cfg.range_sigma);
+          REQUIRE(u.accepted);
+          nis_sum += u.nis;
+          ++nis_n;
+        }
+        f.update_height(tr.antenna().z() + cfg.height_sigma * r.normal());
+      }
+      f.add_imu(tr.imu(t, r));
+    }
+    const State& s = f.state();
+    // The joint error [dp dc db] and its covariance, gathered from the three blocks.
+    Eigen::Matrix<double, kDim, 1> e;
+    Eigen::Matrix<double, kDim, kDim> P;
+    const std::array<int, 4> idx16 = {kP, kP + 1, kP + 2, kC};
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) P(i, j) = s.P(idx16[i], idx16[j]);
+      for (int j = 0; j < kN; ++j) P(i, 4 + j) = P(4 + j, i) = s.bias.cross(idx16[i], j);
+    }
+    P.bottomRightCorner<kN, kN>() = s.bias.P.topLeftCorner<kN, kN>();
+    e.head<3>() = tr.p - s.x.p;
+    e(3) = tr.c - s.x.c;
+    for (int j = 0; j < kN; ++j) e(4 + j) = b[j] - s.bias.b(j);
+    nees_sum += e.dot(P.ldlt().solve(e));
+  }
+  const double nees = nees_sum / kRuns, nis = nis_sum / nis_n;
+  const double lo = chi2_quantile(kDim * kRuns, -kZ975) / kRuns, hi = chi2_quantile(kDim * kRuns, kZ975) / kRuns;
+  const double n_lo = chi2_quantile(static_cast<double>(nis_n), -kZ975) / nis_n;
+  const double n_hi = chi2_quantile(static_cast<double>(nis_n), kZ975) / nis_n;
+  INFO("NEES of [p c b_0..b_3] " << nees << " in [" << lo << ", " << hi << "]; range NIS " << nis << " over " << nis_n
+                                 << " updates in [" << n_lo << ", " << n_hi << "]");
+  CHECK(nees > lo);
+  CHECK(nees < hi);
   CHECK(nis > n_lo);
   CHECK(nis < n_hi);
 }
