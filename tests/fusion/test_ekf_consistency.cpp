@@ -65,6 +65,59 @@ ImuEkfConfig consistency_config() {
   return cfg;
 }
 
+// A still tag somewhere in [0.2, 0.2 + side]^2 m at the anchors' height, any heading, its IMU
+// biases and range offset drawn from the filter's priors (with the filter's noise and lever arm).
+StaticTruth draw_truth(sim::Rng& r, const ImuEkfConfig& cfg, double side) {
+  StaticTruth tr;
+  tr.p = Vec3(0.2 + side * r.uniform(), 0.2 + side * r.uniform(), 0.3);
+  tr.q = Quat(Eigen::AngleAxisd(2.0 * std::numbers::pi * r.uniform(), Vec3::UnitZ()));
+  tr.ba = cfg.init_sigma_accel_bias * normal3(r);
+  tr.bg = cfg.init_sigma_gyro_bias * normal3(r);
+  tr.c = cfg.init_sigma_range_offset * r.normal();
+  tr.noise = cfg.noise;
+  tr.sigma_r = cfg.range_sigma;
+  tr.lever = cfg.lever_arm;
+  return tr;
+}
+
+// The filter starts from the truth less an error drawn from its own prior (nominal biases and
+// offset 0, so their errors are the truth's values, drawn from the same prior by draw_truth), and
+// has taken the first IMU sample.
+ImuEkf start_from_prior(const StaticTruth& tr, const ImuEkfConfig& cfg, sim::Rng& r) {
+  const double sp = 0.05;  // m, initial position sigma
+  const Vec3 p0 = tr.antenna() + sp * normal3(r);
+  const Vec3 dth(cfg.init_sigma_tilt * r.normal(), cfg.init_sigma_tilt * r.normal(),
+                 cfg.init_sigma_yaw * r.normal());
+  const Quat q0 = (tr.q * quat_exp(-dth)).normalized();  // q_true = q0 (x) Exp(dth)
+  ImuEkf f;
+  f.initialise(0.0, p0, Mat3::Identity() * sp * sp, q0, Vec3::Zero(), cfg);
+  f.mutable_state().x.v = cfg.init_sigma_velocity * normal3(r);  // truth v = 0
+  f.add_imu(tr.imu(0.0, r));
+  return f;
+}
+
+// Runs `f` on the still truth for `seconds`: the 100 Hz IMU, and at 10 Hz (5 ms off the IMU grid)
+// `update_range(a)` for anchors 0 .. n_anchors-1, each of which must pass, then a height fix.
+// Adds every range's NIS to nis_sum, nis_n.
+template <class RangeUpdate>
+void run_still(ImuEkf& f, const StaticTruth& tr, const ImuEkfConfig& cfg, sim::Rng& r, double seconds,
+               int n_anchors, double& nis_sum, long& nis_n, RangeUpdate update_range) {
+  for (int k = 1; k <= static_cast<int>(seconds / kImuDt); ++k) {
+    const double t = k * kImuDt;
+    if (k % 10 == 5) {
+      f.propagate_to(t - 0.005);
+      for (int a = 0; a < n_anchors; ++a) {
+        const UpdateResult u = update_range(a);
+        REQUIRE(u.accepted);
+        nis_sum += u.nis;
+        ++nis_n;
+      }
+      f.update_height(tr.antenna().z() + cfg.height_sigma * r.normal());
+    }
+    f.add_imu(tr.imu(t, r));
+  }
+}
+
 }  // namespace
 
 TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % bounds",
@@ -80,41 +133,10 @@ TEST_CASE("Monte Carlo NEES of position and NIS of ranges are inside their 95 % 
   long nis_n = 0;
   for (int run = 0; run < kRuns; ++run) {
     sim::Rng r(1000 + run);
-    StaticTruth tr;
-    tr.p = Vec3(0.2 + 0.6 * r.uniform(), 0.2 + 0.6 * r.uniform(), 0.3);
-    tr.q = Quat(Eigen::AngleAxisd(2.0 * std::numbers::pi * r.uniform(), Vec3::UnitZ()));
-    tr.ba = cfg.init_sigma_accel_bias * normal3(r);
-    tr.bg = cfg.init_sigma_gyro_bias * normal3(r);
-    tr.c = cfg.init_sigma_range_offset * r.normal();
-    tr.noise = cfg.noise;
-    tr.sigma_r = cfg.range_sigma;
-    tr.lever = lever;
-
-    // The filter starts from the truth less an error drawn from its own prior (nominal biases
-    // and offset 0, so their errors are the truth's values, drawn from the same prior above).
-    const double sp = 0.05;  // m, initial position sigma
-    const Vec3 p0 = tr.antenna() + sp * normal3(r);
-    const Vec3 dth(cfg.init_sigma_tilt * r.normal(), cfg.init_sigma_tilt * r.normal(),
-                   cfg.init_sigma_yaw * r.normal());
-    const Quat q0 = (tr.q * quat_exp(-dth)).normalized();  // q_true = q0 (x) Exp(dth)
-    ImuEkf f;
-    f.initialise(0.0, p0, Mat3::Identity() * sp * sp, q0, Vec3::Zero(), cfg);
-    f.mutable_state().x.v = cfg.init_sigma_velocity * normal3(r);  // truth v = 0
-    f.add_imu(tr.imu(0.0, r));
-    for (int k = 1; k <= static_cast<int>(kSeconds / kImuDt); ++k) {
-      const double t = k * kImuDt;
-      if (k % 10 == 5) {  // 10 Hz ranges, 5 ms off the IMU grid
-        f.propagate_to(t - 0.005);
-        for (int a = 0; a < 3; ++a) {
-          const UpdateResult u = f.update_range(kAnchors[a], tr.range(a, r), cfg.range_sigma);
-          REQUIRE(u.accepted);
-          nis_sum += u.nis;
-          ++nis_n;
-        }
-        f.update_height(tr.antenna().z() + cfg.height_sigma * r.normal());
-      }
-      f.add_imu(tr.imu(t, r));
-    }
+    const StaticTruth tr = draw_truth(r, cfg, 0.6);
+    ImuEkf f = start_from_prior(tr, cfg, r);
+    run_still(f, tr, cfg, r, kSeconds, 3, nis_sum, nis_n,
+              [&](int a) { return f.update_range(kAnchors[a], tr.range(a, r), cfg.range_sigma); });
     const State& s = f.state();
     const Vec3 ep = tr.p - s.x.p;
     nees_p_sum += ep.dot(s.P.block<3, 3>(kP, kP).ldlt().solve(ep));
@@ -153,40 +175,15 @@ TEST_CASE("with per-anchor bias states: Monte Carlo NEES of [p c b_k] and NIS of
   long nis_n = 0;
   for (int run = 0; run < kRuns; ++run) {
     sim::Rng r(3000 + run);
-    StaticTruth tr;
-    tr.p = Vec3(0.2 + 0.8 * r.uniform(), 0.2 + 0.8 * r.uniform(), 0.3);
-    tr.q = Quat(Eigen::AngleAxisd(2.0 * std::numbers::pi * r.uniform(), Vec3::UnitZ()));
-    tr.ba = cfg.init_sigma_accel_bias * normal3(r);
-    tr.bg = cfg.init_sigma_gyro_bias * normal3(r);
-    tr.c = cfg.init_sigma_range_offset * r.normal();
-    tr.noise = cfg.noise;
+    const StaticTruth tr = draw_truth(r, cfg, 0.8);
+    ImuEkf f = start_from_prior(tr, cfg, r);
+    REQUIRE(f.anchor_biases().n == kN);
     std::array<double, kN> b{};
     for (double& bk : b) bk = cfg.init_sigma_anchor_bias * r.normal();  // nominal 0: error = truth
-
-    const double sp = 0.05;  // m, initial position sigma
-    const Vec3 p0 = tr.antenna() + sp * normal3(r);
-    const Vec3 dth(cfg.init_sigma_tilt * r.normal(), cfg.init_sigma_tilt * r.normal(),
-                   cfg.init_sigma_yaw * r.normal());
-    ImuEkf f;
-    f.initialise(0.0, p0, Mat3::Identity() * sp * sp, (tr.q * quat_exp(-dth)).normalized(), Vec3::Zero(), cfg);
-    REQUIRE(f.anchor_biases().n == kN);
-    f.mutable_state().x.v = cfg.init_sigma_velocity * normal3(r);  // truth v = 0
-    f.add_imu(tr.imu(0.0, r));
-    for (int k = 1; k <= static_cast<int>(kSeconds / kImuDt); ++k) {
-      const double t = k * kImuDt;
-      if (k % 10 == 5) {
-        f.propagate_to(t - 0.005);
-        for (int a = 0; a < kN; ++a) {
-          const double d = (tr.antenna() - anchors[a]).norm() + tr.c + b[a] + cfg.range_sigma * r.normal();
-          const UpdateResult u = f.update_range(anchors[a], a, d, cfg.range_sigma);
-          REQUIRE(u.accepted);
-          nis_sum += u.nis;
-          ++nis_n;
-        }
-        f.update_height(tr.antenna().z() + cfg.height_sigma * r.normal());
-      }
-      f.add_imu(tr.imu(t, r));
-    }
+    run_still(f, tr, cfg, r, kSeconds, kN, nis_sum, nis_n, [&](int a) {
+      const double d = (tr.antenna() - anchors[a]).norm() + tr.c + b[a] + cfg.range_sigma * r.normal();
+      return f.update_range(anchors[a], a, d, cfg.range_sigma);
+    });
     const State& s = f.state();
     // The joint error [dp dc db] and its covariance, gathered from the three blocks.
     Eigen::Matrix<double, kDim, 1> e;
