@@ -74,12 +74,12 @@ constexpr auto kKeySlots = [] {
   return slots;
 }();
 
-int key_index(std::string_view k) {
-  if (k.size() > kMaxPackedKey) return kOther;
-  const std::uint64_t code = pack_key(k);
+int key_of_code(std::uint64_t code) {
   const int i = kKeySlots[key_slot(code, kKeyHashMul)];
   return i >= 0 && kKeyCodes[i] == code ? i : kOther;
 }
+
+int key_index(std::string_view k) { return k.size() > kMaxPackedKey ? kOther : key_of_code(pack_key(k)); }
 
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
@@ -175,17 +175,35 @@ class LineParser {
 
   bool member() {
     if (p_ == end_ || *p_ != '"') return syntax("expected a string key");
-    char key[kMaxKeyLength];
-    std::size_t key_len = 0;
-    bool key_long = false;
-    if (!read_string(key, sizeof key, key_len, key_long)) return false;
+    int k = kOther;
+    if (!packed_key(k)) {
+      char key[kMaxKeyLength];
+      std::size_t key_len = 0;
+      bool key_long = false;
+      if (!read_string(key, sizeof key, key_len, key_long)) return false;
+      if (!key_long) k = key_index({key, key_len});
+    }
     ws();
     if (p_ == end_ || *p_ != ':') return syntax("expected ':'");
     ++p_;
     ws();
-    const int k = key_long ? kOther : key_index({key, key_len});
     if (k == kOther) return skip_value();
     return known_value(k);
+  }
+
+  // p_ at the opening quote of a key. The usual key, at most kMaxPackedKey bytes of plain ASCII,
+  // is packed as it is scanned and looked up (no copy, no second pass over it); false leaves
+  // p_ alone for read_string (escapes, other bytes, longer keys, errors).
+  bool packed_key(int& k) {
+    const char* q = p_ + 1;
+    std::uint64_t code = 0;
+    std::size_t n = 0;
+    for (; q < end_ && n <= kMaxPackedKey && is_plain(*q); ++q, ++n)
+      code |= static_cast<std::uint64_t>(static_cast<unsigned char>(*q)) << (8 * n);
+    if (q == end_ || *q != '"' || n > kMaxPackedKey) return false;
+    k = key_of_code(code | static_cast<std::uint64_t>(n) << 56);
+    p_ = q + 1;
+    return true;
   }
 
   bool known_value(int k) {
@@ -236,6 +254,7 @@ class LineParser {
   // std::from_chars, at a fraction of libstdc++'s cost (its strtod-based path was the largest
   // part of reading a recording).
   bool number(double* out) {
+    if (out && fast_number(out)) return true;
     const char* q = p_;   // a local: the member would be stored back on every digit
     const char* start = q;
     if (*q == '-') ++q;
@@ -268,6 +287,28 @@ class LineParser {
     return true;
   }
 
+  // One pass for the usual number instead of a grammar check and fast_float's own scan:
+  // fast_float scans and converts it, then only the places where its grammar is wider than
+  // JSON's are checked: the integer part (missing, as in ".5", "-inf" and "nan", or with a
+  // leading zero), a '.' without a digit after it, and an exponent without digits, which
+  // fast_float leaves unread (its 'e' is the next byte). Anything in doubt returns false and
+  // number() reads the number the strict way, so values and error messages are unchanged.
+  bool fast_number(double* out) {
+    const auto r = fast_float::from_chars(p_, end_, *out);
+    if (r.ec != std::errc()) return false;
+    const char* q = p_ + (*p_ == '-' ? 1 : 0);
+    if (q == r.ptr || !is_digit(*q)) return false;
+    if (*q == '0') {
+      if (++q < r.ptr && is_digit(*q)) return false;
+    } else {
+      while (q < r.ptr && is_digit(*q)) ++q;
+    }
+    if (q < r.ptr && *q == '.' && (q + 1 == r.ptr || !is_digit(q[1]))) return false;
+    if (r.ptr < end_ && (*r.ptr == 'e' || *r.ptr == 'E')) return false;
+    p_ = r.ptr;
+    return true;
+  }
+
   // p_ at the opening quote. Decodes into out (capacity cap; too_long set past it) or, with
   // out == nullptr, only validates.
   bool read_string(char* out, std::size_t cap, std::size_t& n, bool& too_long) {
@@ -279,16 +320,18 @@ class LineParser {
     };
     while (p_ < end_) {
       // A run of plain ASCII (no quote, backslash or control character) is copied in one go.
+      // Copied as it is scanned: the strings are ids of a few bytes, for which a call to memcpy
+      // cost more than the copy.
       const char* run = p_;
-      while (run < end_ && is_plain(*run)) ++run;
-      if (run != p_) {
-        if (out) {
-          const std::size_t len = static_cast<std::size_t>(run - p_);
-          const std::size_t take = std::min(len, cap - n);
-          std::memcpy(out + n, p_, take);
-          n += take;
-          if (take < len) too_long = true;
+      if (out) {
+        for (; run < end_ && is_plain(*run); ++run) {
+          if (n < cap) out[n++] = *run;
+          else too_long = true;
         }
+      } else {
+        while (run < end_ && is_plain(*run)) ++run;
+      }
+      if (run != p_) {
         p_ = run;
         if (p_ == end_) break;
       }

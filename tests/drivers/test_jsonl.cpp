@@ -196,6 +196,35 @@ TEST_CASE("jsonl: every number reads as std::from_chars reads it, bit for bit", 
   }
 }
 
+TEST_CASE("jsonl: numbers fast_float reads but JSON does not are refused where the grammar fails", "[jsonl]") {
+  // Known fields' numbers are read by fast_float first and only checked against JSON's grammar
+  // afterwards; these are the spellings fast_float accepts (or partly accepts) and JSON does
+  // not. Each must be refused with the strict grammar's message, at the byte where it fails.
+  struct Case {
+    const char* number;
+    std::size_t fails_at;   // offset in `number` of the byte the error points at
+    const char* what;
+  };
+  const Case cases[] = {{"01", 1, "expected ',' or '}'"}, {"-01.5", 2, "expected ',' or '}'"},
+                        {"1.", 2, "invalid number"},      {"1.e5", 2, "invalid number"},
+                        {"-inf", 1, "invalid number"},    {"-nan", 1, "invalid number"},
+                        {"-", 1, "invalid number"},       {"1e", 2, "invalid number"},
+                        {"2E+", 3, "invalid number"},     {"1.5e-", 5, "invalid number"},
+                        {"1.5.3", 3, "expected ',' or '}'"}, {"1e5e", 3, "expected ',' or '}'"}};
+  const std::string prefix = R"({"type":"anchor","id":"A0","x":)";
+  std::string text;
+  for (const auto& k : cases) text += prefix + k.number + R"(,"y":0,"z":0})" "\n";
+  const auto c = read_all(text);
+  CHECK(c.out.empty());
+  REQUIRE(c.errors.size() == std::size(cases));
+  for (std::size_t i = 0; i < std::size(cases); ++i) {
+    const std::string want = "invalid JSON at column " + std::to_string(prefix.size() + cases[i].fails_at + 1) +
+                             ": " + cases[i].what;
+    INFO(cases[i].number);
+    CHECK(c.errors[i].message == want);
+  }
+}
+
 TEST_CASE("jsonl: non-finite values are not written", "[jsonl]") {
   std::ostringstream os;
   JsonlWriter w(os);
