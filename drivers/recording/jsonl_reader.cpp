@@ -81,13 +81,18 @@ int key_of_code(std::uint64_t code) {
 
 int key_index(std::string_view k) { return k.size() > kMaxPackedKey ? kOther : key_of_code(pack_key(k)); }
 
-bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+// Byte classes as one table look-up each: these run for every byte of every line.
+enum : std::uint8_t { kWs = 1, kPlain = 2 };
+constexpr auto kByteClass = [] {
+  std::array<std::uint8_t, 256> c{};
+  for (int u = 0x20; u < 0x80; ++u) c[u] = u == '"' || u == '\\' ? 0 : kPlain;   // stands for itself in a string
+  for (const int u : {' ', '\t', '\r', '\n'}) c[u] |= kWs;
+  return c;
+}();
+bool is_ws(char c) { return kByteClass[static_cast<unsigned char>(c)] & kWs; }
 bool is_digit(char c) { return c >= '0' && c <= '9'; }
 // Printable ASCII that stands for itself inside a JSON string.
-bool is_plain(char c) {
-  const auto u = static_cast<unsigned char>(c);
-  return u >= 0x20 && u < 0x80 && u != '"' && u != '\\';
-}
+bool is_plain(char c) { return kByteClass[static_cast<unsigned char>(c)] & kPlain; }
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';

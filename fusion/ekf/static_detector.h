@@ -23,8 +23,8 @@ class StaticDetector {
   explicit StaticDetector(const StaticDetectorConfig& c = {}) : cfg_(c) {}
 
   void push(const Vec3& acc, const Vec3& gyro) {
-    acc_[head_] = acc;
-    gyro_[head_] = gyro;
+    window_[head_].head<3>() = acc;
+    window_[head_].tail<3>() = gyro;
     head_ = (head_ + 1) % kWindow;
     if (count_ < kWindow) ++count_;
     cache_.valid = false;
@@ -52,30 +52,28 @@ class StaticDetector {
     Vec3 mean_acc, mean_gyro;
     double max_std_acc, max_std_gyro;
   };
+  // Specific force and rate side by side, [acc; gyro]: the sums over the window run on both at
+  // once, two components per SIMD operation (a 3-vector does not vectorise). Each component is
+  // summed in the same order as on its own, so the results are the same bits.
+  using Six = Eigen::Matrix<double, 6, 1>;
   const Summary& summary() const {
     if (!cache_.valid) {
-      cache_.mean_acc = mean(acc_);
-      cache_.mean_gyro = mean(gyro_);
-      cache_.max_std_acc = max_std(acc_, cache_.mean_acc);
-      cache_.max_std_gyro = max_std(gyro_, cache_.mean_gyro);
+      Six sum = Six::Zero();
+      for (int i = 0; i < count_; ++i) sum += window_[i];
+      const Six mean = count_ > 0 ? Six(sum / count_) : sum;
+      Six var = Six::Zero();
+      for (int i = 0; i < count_; ++i) var += (window_[i] - mean).cwiseAbs2();
+      cache_.mean_acc = mean.head<3>();
+      cache_.mean_gyro = mean.tail<3>();
+      cache_.max_std_acc = count_ > 0 ? std::sqrt(var.head<3>().maxCoeff() / count_) : 0.0;
+      cache_.max_std_gyro = count_ > 0 ? std::sqrt(var.tail<3>().maxCoeff() / count_) : 0.0;
       cache_.valid = true;
     }
     return cache_;
   }
-  Vec3 mean(const std::array<Vec3, kWindow>& a) const {
-    Vec3 m = Vec3::Zero();
-    for (int i = 0; i < count_; ++i) m += a[i];
-    return count_ > 0 ? Vec3(m / count_) : m;
-  }
-  double max_std(const std::array<Vec3, kWindow>& a, const Vec3& m) const {
-    Vec3 var = Vec3::Zero();
-    for (int i = 0; i < count_; ++i) var += (a[i] - m).cwiseAbs2();
-    return count_ > 0 ? std::sqrt(var.maxCoeff() / count_) : 0.0;
-  }
 
   StaticDetectorConfig cfg_;
-  std::array<Vec3, kWindow> acc_{};
-  std::array<Vec3, kWindow> gyro_{};
+  std::array<Six, kWindow> window_{};
   int head_ = 0;
   int count_ = 0;
   mutable Summary cache_;

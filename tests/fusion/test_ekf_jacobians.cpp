@@ -2,6 +2,8 @@
 // building blocks (injection, gravity alignment, process noise) against closed forms.
 #include <catch2/catch.hpp>
 
+#include <cstring>
+
 #include "fusion/ekf/gravity_alignment.h"
 #include "fusion/ekf/imu_ekf.h"
 #include "fusion/ekf/lever_arm.h"
@@ -9,6 +11,7 @@
 #include "fusion/ekf/range_offset.h"
 #include "fusion/ekf/update/updater_position.h"
 #include "fusion/ekf/update/updater_range.h"
+#include "fusion/ekf/update/updater_zero_velocity.h"
 #include "fusion/multilateration/solver.h"
 #include "fusion/sim/random.h"
 
@@ -246,6 +249,78 @@ TEST_CASE("Joseph update with a consistent measurement shrinks the covariance; g
   const UpdateResult bad = update_position_xy(s, Eigen::Vector2d(5.0, 5.0), R, kChi2_999[2]);
   CHECK_FALSE(bad.accepted);
   CHECK(s.x.p == before);
+}
+
+namespace {
+// The Joseph correction forms only P's upper triangle and mirrors it: the same bits as the
+// full expression P + K W^T + W K^T, for every shape the filters use.
+template <int N, int M>
+void check_joseph_triangle(sim::Rng& rng) {
+  using PM = Eigen::Matrix<double, N, N>;
+  using NM = Eigen::Matrix<double, N, M>;
+  for (int trial = 0; trial < 20; ++trial) {
+    PM A;
+    for (int j = 0; j < N; ++j)
+      for (int i = 0; i < N; ++i) A(i, j) = rng.normal();
+    PM P = A * A.transpose() + PM::Identity();
+    symmetrize(P);
+    NM K, PHt;
+    Eigen::Matrix<double, M, M> S;
+    for (int j = 0; j < M; ++j) {
+      for (int i = 0; i < N; ++i) K(i, j) = rng.normal(), PHt(i, j) = rng.normal();
+      for (int i = 0; i < M; ++i) S(i, j) = rng.normal();
+    }
+    const NM W = 0.5 * (K * S) - PHt;
+    PM want = P;
+    want.noalias() += K.lazyProduct(W.transpose()) + W.lazyProduct(K.transpose());
+    detail::add_joseph_correction(P, K, S, PHt);
+    INFO("N " << N << " M " << M);
+    CHECK(std::memcmp(P.data(), want.data(), sizeof(double) * N * N) == 0);
+    CHECK(P == P.transpose());
+  }
+}
+}  // namespace
+
+TEST_CASE("Joseph correction from its upper triangle equals the full expression bit for bit", "[ekf]") {
+  sim::Rng rng(11);
+  check_joseph_triangle<16, 1>(rng);
+  check_joseph_triangle<16, 2>(rng);
+  check_joseph_triangle<16, 3>(rng);
+  check_joseph_triangle<14, 1>(rng);
+  check_joseph_triangle<kAug, 1>(rng);
+  check_joseph_triangle<kAug, 3>(rng);
+  check_joseph_triangle<6, 2>(rng);
+  check_joseph_triangle<5, 1>(rng);
+}
+
+TEST_CASE("zero-velocity and zero-rate updates pick P's columns: the dense-H update's result", "[ekf]") {
+  sim::Rng rng(12);
+  for (int trial = 0; trial < 10; ++trial) {
+    State s;
+    s.x = random_state(rng);
+    ErrMat A;
+    for (int j = 0; j < kErr; ++j)
+      for (int i = 0; i < kErr; ++i) A(i, j) = 0.1 * rng.normal();
+    s.P = A * A.transpose() + 1e-4 * ErrMat::Identity();
+    symmetrize(s.P);
+    for (const int first : {kV, kBg}) {
+      State dense = s, picked = s;
+      Eigen::Matrix<double, 3, kErr> H = Eigen::Matrix<double, 3, kErr>::Zero();
+      H.middleCols<3>(first).setIdentity();
+      const Vec3 r = rvec(rng, 0.01);
+      const Mat3 R = Mat3::Identity() * 1e-4;
+      const UpdateResult a = kalman_update<3>(dense, r, H, R, 0.0);
+      const UpdateResult b = kalman_update_states<3>(picked, r, first, R, 0.0);
+      REQUIRE(a.accepted);
+      REQUIRE(b.accepted);
+      CHECK(a.nis == b.nis);
+      CHECK(dense.P == picked.P);
+      CHECK(dense.x.p == picked.x.p);
+      CHECK(dense.x.v == picked.x.v);
+      CHECK(dense.x.q.coeffs() == picked.x.q.coeffs());
+      CHECK(dense.x.bg == picked.x.bg);
+    }
+  }
 }
 
 TEST_CASE("the fix model of offset ranges matches the UWB solver and, for small c, p + g c",

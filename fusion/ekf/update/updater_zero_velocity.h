@@ -10,18 +10,14 @@ namespace uwbfuse::fusion::ekf {
 // gate > 0: skip the update unless v = 0 is statistically consistent with the filter (NIS test),
 // which tells a real stop from a constant-velocity cruise that only looks quiet to the IMU.
 inline UpdateResult update_zero_velocity(State& s, double sigma_v, double gate = 0.0) {
-  Eigen::Matrix<double, 3, kErr> H = Eigen::Matrix<double, 3, kErr>::Zero();
-  H.block<3, 3>(0, kV).setIdentity();
   const Mat3 R = Mat3::Identity() * sigma_v * sigma_v;
-  return kalman_update<3>(s, Vec3(-s.x.v), H, R, gate);
+  return kalman_update_states<3>(s, Vec3(-s.x.v), kV, R, gate);
 }
 
 // mean_gyro: average raw gyro reading over the static window (rad/s); sigma in rad/s.
 inline UpdateResult update_zero_rate(State& s, const Vec3& mean_gyro, double sigma) {
-  Eigen::Matrix<double, 3, kErr> H = Eigen::Matrix<double, 3, kErr>::Zero();
-  H.block<3, 3>(0, kBg).setIdentity();
   const Mat3 R = Mat3::Identity() * sigma * sigma;
-  return kalman_update<3>(s, Vec3(mean_gyro - s.x.bg), H, R, 0.0);
+  return kalman_update_states<3>(s, Vec3(mean_gyro - s.x.bg), kBg, R, 0.0);
 }
 
 }  // namespace uwbfuse::fusion::ekf
