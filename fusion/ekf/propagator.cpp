@@ -143,10 +143,12 @@ void propagate(State& s, const Vec3& acc, const Vec3& gyro, double dt, double gr
   multiply_into(b, At, s.P);
   add_process_noise(s.P, s.x, dt, n, range_offset_rw);  // Q uses the attitude at the step's start
   advance_nominal(s.x, att, acc, dt, gravity);
-  // Exactly symmetric: the moved x moved corner from its upper triangle (Q's p-v blocks are
-  // rounded differently above and below the diagonal); everything else is symmetric already.
-  for (int j = 0; j < kMoved; ++j)
-    for (int i = j + 1; i < kMoved; ++i) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
+  // Exactly symmetric: Q's p-v blocks (R diag R^T) are rounded differently above and below the
+  // diagonal, so the p-v corner's pairs are averaged. Everything else is symmetric already (F P
+  // F^T was mirrored, Q adds only diagonals there) and its average would be the entry itself,
+  // so averaging these 15 of the moved corner's 36 pairs gives the same bits.
+  for (int j = 0; j < kTh; ++j)
+    for (int i = j + 1; i < kTh; ++i) s.P(i, j) = s.P(j, i) = 0.5 * (s.P(i, j) + s.P(j, i));
 }
 
 void propagate_anchor_biases(AnchorBiases& ab, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
