@@ -1,6 +1,5 @@
 #include "drivers/recording/jsonl_reader.h"
 
-#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -324,9 +323,8 @@ class LineParser {
       else too_long = true;
     };
     while (p_ < end_) {
-      // A run of plain ASCII (no quote, backslash or control character) is copied in one go.
-      // Copied as it is scanned: the strings are ids of a few bytes, for which a call to memcpy
-      // cost more than the copy.
+      // A run of plain ASCII (no quote, backslash or control character), copied as it is
+      // scanned: the strings are ids of a few bytes, for which a memcpy call cost more than the copy.
       const char* run = p_;
       if (out) {
         for (; run < end_ && is_plain(*run); ++run) {
