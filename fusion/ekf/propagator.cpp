@@ -34,9 +34,12 @@ TransitionBlocks transition_blocks(const Nominal& x, const StepAttitude& a, cons
   const Vec3 f = acc - x.ba;
   TransitionBlocks b;
   b.dt = dt;
-  b.v_th = -R * skew(f) * dt;
+  // R [f]x once for both blocks: scaling it by -1 or -0.5 is exact, so these are the bits of
+  // forming the product twice.
+  const Mat3 Rf = R * skew(f);
+  b.v_th = -Rf * dt;
   b.v_ba = -R * dt;
-  b.p_th = -0.5 * R * skew(f) * dt * dt;
+  b.p_th = -0.5 * Rf * dt * dt;
   b.p_ba = -0.5 * R * dt * dt;
   b.th_th = a.dq.toRotationMatrix().transpose();
   b.th_bg = -right_jacobian(a.wdt) * dt;
