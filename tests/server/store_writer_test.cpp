@@ -83,9 +83,15 @@ TEST_CASE("a full queue blocks submitters and loses nothing", "[store.writer]") 
   std::thread producer([&] {
     for (int i = 0; i < kRows; ++i) store.submit(test::make_fix(run, "T0", FixSource::Uwb, i, i));
   });
-  // With the writer stalled, the producer must fill the queue and then wait.
-  CHECK(eventually([&] { return store.counters().blocked_submits >= 1; }));
-  CHECK(store.counters().queue_depth == 4);
+  // With the writer stalled, the producer must fill the queue and then wait. The first block can
+  // come before the writer takes its (stalling) first batch, which empties part of the queue for a
+  // moment: the settled state is a full queue with the producer blocked.
+  CHECK(eventually([&] {
+    const auto c = store.counters();
+    return c.blocked_submits >= 1 && c.queue_depth == 4;
+  }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  CHECK(store.counters().queue_depth == 4);  // and it stays full: nothing is written past the lock
   locker.exec("ROLLBACK");
   producer.join();
   store.flush();
