@@ -7,9 +7,12 @@
 //    network) on those one million fixes, 400 pages at random start times over four filter shapes.
 //    store_history_page_p99_cpu_ms: the same pages' p99 in thread CPU time (what the code costs on
 //    a machine shared with other work).
-//  - store_csv_rows_per_s (and _per_cpu_s, thread CPU time): GET /api/v1/fixes.csv of all one
-//    million rows, the streamed body drained chunk by chunk exactly as the network layer does
-//    (next_chunk), best of 3.
+//  - store_csv_rows_per_s (and _per_cpu_s, CPU time of the whole process): GET /api/v1/fixes.csv
+//    of all one million rows, the streamed body drained chunk by chunk exactly as the network
+//    layer does (next_chunk), best of 3. The server's export is pipelined (a reader thread steps
+//    SQLite while the caller formats), so it uses more CPU than wall time on two cores.
+//    store_csv_serial_rows_per_s / _per_cpu_s: the same export with FixCsvCursor in serial mode
+//    (one thread), for the single-thread cost.
 //  - store_prune_step_ms: one retention step (Pruner::step, a transaction deleting the default
 //    RetentionOptions::batch_rows = 500 oldest fixes through the fixes_ts index) on the
 //    million-row file, mean of 20 steps: how long pruning can hold up the writer between two
@@ -22,6 +25,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -70,6 +74,19 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
 
+// CPU time of the whole process, s: a pipelined CSV export's reader thread included (the store's
+// own threads are idle while the export runs).
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+struct CsvRates {
+  double wall = 0;  // rows/s
+  double cpu = 0;   // rows per CPU second of the process
+};
+
 struct StorageFixture {
   fs::path dir;
   std::unique_ptr<server::store::Store> store;
@@ -77,7 +94,7 @@ struct StorageFixture {
   double fixes_per_s = 0;
   std::optional<std::pair<double, double>> page_ms;  // p50, p99 wall time, computed once
   double page_cpu_p99_ms = 0;                        // p99 thread CPU time
-  double csv_rows_per_cpu_s = 0;                     // set by csv_rows_per_s
+  std::optional<CsvRates> csv_pipelined, csv_serial; // computed once each
 
   StorageFixture() {
     dir = fs::temp_directory_path() / ("uwbfuse-bench-storage-" + std::to_string(getpid()));
@@ -181,37 +198,61 @@ bench::Result page_cpu_p99() {
   return {"store_history_page_p99_cpu_ms", fixture().page_cpu_p99_ms, "ms"};
 }
 
-bench::Result csv_rows_per_s() {
+// One CSV export of all rows, drained chunk by chunk as the network layer does, best of 3.
+// Pipelined: through the REST handler (GET /api/v1/fixes.csv, the server's path). Serial: a
+// FixCsvCursor in serial mode on the same file, same chunk size (the Store's default).
+CsvRates csv_rates(server::store::CsvExportMode mode) {
+  using server::store::FixCsvCursor;
   auto& fx = fixture();
   server::api::RestApi api(*fx.store, [] { return nlohmann::json{{"status", "ok"}}; });
   std::uint64_t bytes = 0;
   double best_cpu_s = 1e300;
   const double s = bench::best_of(3, [&] {
-    const double c0 = thread_cpu_s();
-    auto res = api.handle(get("/api/v1/fixes.csv", {}));
-    if (res.status != 200 || !res.next_chunk) throw std::runtime_error("csv export: HTTP " + std::to_string(res.status));
+    const double c0 = process_cpu_s();
+    std::string body;
+    std::function<bool(std::string&)> next_chunk;
+    if (mode == server::store::CsvExportMode::Pipelined) {
+      auto res = api.handle(get("/api/v1/fixes.csv", {}));
+      if (res.status != 200 || !res.next_chunk) throw std::runtime_error("csv export: HTTP " + std::to_string(res.status));
+      body = std::move(res.body);
+      next_chunk = std::move(res.next_chunk);
+    } else {
+      auto cursor = std::make_shared<FixCsvCursor>(fx.store->path(), server::store::FixFilter{}, 1000, std::nullopt,
+                                                   nullptr, mode);
+      body = FixCsvCursor::header();
+      next_chunk = [cursor](std::string& out) { return cursor->next(out); };
+    }
     std::string chunk;
-    std::uint64_t lines = static_cast<std::uint64_t>(std::count(res.body.begin(), res.body.end(), '\n'));
-    bytes = res.body.size();
+    std::uint64_t lines = static_cast<std::uint64_t>(std::count(body.begin(), body.end(), '\n'));
+    bytes = body.size();
     for (;;) {
       chunk.clear();  // the network layer sends each chunk and reuses the buffer
-      if (!res.next_chunk(chunk)) break;
+      if (!next_chunk(chunk)) break;
       bytes += chunk.size();
       lines += static_cast<std::uint64_t>(std::count(chunk.begin(), chunk.end(), '\n'));
     }
     if (lines != static_cast<std::uint64_t>(kFixes) + 1)
       throw std::runtime_error("csv export: " + std::to_string(lines) + " lines, expected header + " +
                                std::to_string(kFixes));
-    best_cpu_s = std::min(best_cpu_s, thread_cpu_s() - c0);
+    next_chunk = nullptr;  // the cursor (and a pipelined one's reader thread) ends inside the timing
+    best_cpu_s = std::min(best_cpu_s, process_cpu_s() - c0);
   });
   bench::keep(static_cast<double>(bytes));
-  fixture().csv_rows_per_cpu_s = kFixes / best_cpu_s;
-  return {"store_csv_rows_per_s", kFixes / s, "rows/s"};
+  return {kFixes / s, kFixes / best_cpu_s};
 }
 
-bench::Result csv_rows_per_cpu_s() {
-  if (fixture().csv_rows_per_cpu_s == 0) csv_rows_per_s();
-  return {"store_csv_rows_per_cpu_s", fixture().csv_rows_per_cpu_s, "rows/s"};
+const CsvRates& csv(server::store::CsvExportMode mode) {
+  auto& slot = mode == server::store::CsvExportMode::Pipelined ? fixture().csv_pipelined : fixture().csv_serial;
+  if (!slot) slot = csv_rates(mode);
+  return *slot;
+}
+
+using server::store::CsvExportMode;
+bench::Result csv_rows_per_s() { return {"store_csv_rows_per_s", csv(CsvExportMode::Pipelined).wall, "rows/s"}; }
+bench::Result csv_rows_per_cpu_s() { return {"store_csv_rows_per_cpu_s", csv(CsvExportMode::Pipelined).cpu, "rows/s"}; }
+bench::Result csv_serial_rows_per_s() { return {"store_csv_serial_rows_per_s", csv(CsvExportMode::Serial).wall, "rows/s"}; }
+bench::Result csv_serial_rows_per_cpu_s() {
+  return {"store_csv_serial_rows_per_cpu_s", csv(CsvExportMode::Serial).cpu, "rows/s"};
 }
 
 bench::Result prune_step_ms() {
@@ -241,6 +282,8 @@ const bool registered = bench::add("store_fixes_per_s", fixes_per_s) &&
                         bench::add("store_history_page_p99_cpu_ms", page_cpu_p99) &&
                         bench::add("store_csv_rows_per_s", csv_rows_per_s) &&
                         bench::add("store_csv_rows_per_cpu_s", csv_rows_per_cpu_s) &&
+                        bench::add("store_csv_serial_rows_per_s", csv_serial_rows_per_s) &&
+                        bench::add("store_csv_serial_rows_per_cpu_s", csv_serial_rows_per_cpu_s) &&
                         bench::add("store_prune_step_ms", prune_step_ms);
 
 }  // namespace

@@ -7,6 +7,8 @@ add_library(uwbfuse_data STATIC
   fixes_csv.cpp
   fix_json.cpp
   fix_select.cpp
+  export_row.cpp
+  read_ahead.cpp
   fix_csv_cursor.cpp
   store.cpp
   retention.cpp

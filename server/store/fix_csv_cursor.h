@@ -5,17 +5,27 @@
 // after every chunk, so no read transaction is held between calls and the writer and checkpoints
 // are never blocked by a slow client. The selection is frozen at construction (rows with
 // id <= the max id then), so an export during live writing ends.
+//
+// Pipelined (the default), a reader thread of the cursor's own steps SQLite and copies each
+// chunk's rows into one of two batches while the caller formats the previous one (read_ahead.h):
+// on two cores the two halves of a row's cost overlap, for more CPU in total (the handoff). The
+// reader resets the statement after each chunk as well, and stops when both batches wait for
+// the caller, so a slow client still holds no read transaction. Serial, next() does both.
 #include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "server/store/fix_select.h"
 #include "server/store/fixes_csv.h"
+#include "server/store/read_ahead.h"
 #include "server/store/sqlite_db.h"
 
 namespace uwbfuse::server::store {
+
+enum class CsvExportMode { Serial, Pipelined };
 
 class FixCsvCursor {
  public:
@@ -24,7 +34,9 @@ class FixCsvCursor {
   // `after`: start strictly after this (ts, id), as a page cursor does.
   FixCsvCursor(const std::string& db_path, FixFilter filter, int rows_per_chunk,
                std::optional<FixKey> after = std::nullopt,
-               std::shared_ptr<std::atomic<int>> open_count = nullptr);
+               std::shared_ptr<std::atomic<int>> open_count = nullptr,
+               CsvExportMode mode = CsvExportMode::Pipelined);
+  // Pipelined: stops and joins the reader thread (it ends its current chunk first).
   ~FixCsvCursor();
   FixCsvCursor(const FixCsvCursor&) = delete;
   FixCsvCursor& operator=(const FixCsvCursor&) = delete;
@@ -32,12 +44,16 @@ class FixCsvCursor {
   static std::string header();   // the export header row, CRLF-terminated
 
   // Appends up to rows_per_chunk rows to `out`. Returns false (appending nothing) when the
-  // selection is exhausted. Throws SqliteError if the database fails mid-export.
+  // selection is exhausted. Throws SqliteError if the database fails mid-export (pipelined:
+  // after the chunks read before the failure), and returns false after that.
   bool next(std::string& out);
 
   std::uint64_t rows_written() const { return rows_; }
 
  private:
+  // Reads the next chunk after after_, calling on_row(row, tag) for each; returns the row count.
+  int read_chunk(const std::function<void(const ExportRow&, std::string_view)>& on_row);
+
   std::shared_ptr<std::atomic<int>> open_count_;
   Db db_;
   std::optional<FixSelect> select_;
@@ -45,6 +61,7 @@ class FixCsvCursor {
   std::optional<FixKey> after_;
   bool done_ = false;
   std::uint64_t rows_ = 0;
+  std::optional<ReadAhead> read_ahead_;  // pipelined only; last: joined before the rest goes
 };
 
 }  // namespace uwbfuse::server::store

@@ -1,5 +1,6 @@
 #include "server/store/fixes_csv.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 
@@ -31,17 +32,25 @@ const char* column_name(FixColumn c) {
   return "?";
 }
 
-void append_csv_text(std::string& out, std::string_view text) {
+char* write_csv_text(char* p, std::string_view text) {
   const bool formula = !text.empty() &&
                        (text[0] == '=' || text[0] == '+' || text[0] == '-' || text[0] == '@');
   const bool quote = text.find_first_of(",\"\r\n") != std::string_view::npos;
-  if (quote) out.push_back('"');
-  if (formula) out.push_back('\'');
+  if (!quote && !formula) return std::copy(text.begin(), text.end(), p);  // the common case
+  if (quote) *p++ = '"';
+  if (formula) *p++ = '\'';
   for (char ch : text) {
-    if (ch == '"') out.push_back('"');
-    out.push_back(ch);
+    if (ch == '"') *p++ = '"';
+    *p++ = ch;
   }
-  if (quote) out.push_back('"');
+  if (quote) *p++ = '"';
+  return p;
+}
+
+void append_csv_text(std::string& out, std::string_view text) {
+  const std::size_t old = out.size();
+  out.resize(old + csv_text_max_size(text.size()));
+  out.resize(static_cast<std::size_t>(write_csv_text(out.data() + old, text) - out.data()));
 }
 
 void append_csv_number(std::string& out, double v) {

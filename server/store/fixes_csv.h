@@ -41,6 +41,10 @@ void append_csv_row(std::string& out, FixColumns columns, const FixRecord& fix, 
 
 // Cell encoders, exposed for tests and other CSV writers.
 void append_csv_text(std::string& out, std::string_view text);   // quoting + formula defusing
+// The same cell written at `p`, for writers that build a row in a buffer: at most
+// csv_text_max_size(text.size()) bytes. Returns the end.
+char* write_csv_text(char* p, std::string_view text);
+constexpr std::size_t csv_text_max_size(std::size_t n) { return 2 * n + 3; }  // "'…" with every char doubled
 void append_csv_number(std::string& out, double v);             // empty when not finite
 void append_csv_integer(std::string& out, std::int64_t v);
 

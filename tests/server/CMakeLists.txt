@@ -6,6 +6,7 @@ if(TARGET uwbfuse_data)
     store_writer_test.cpp
     store_queries_test.cpp
     store_csv_test.cpp
+    store_csv_export_test.cpp
     store_shortest_double_test.cpp
     store_stats_test.cpp
     api_time_param_test.cpp
@@ -23,7 +24,7 @@ if(TARGET uwbfuse_data)
   target_link_libraries(test_server_data PRIVATE uwbfuse_data Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
-  foreach(area store.migrations store.writer store.queries store.csv store.stats store.admin
+  foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
                store.retention store.full store.upgrade
                api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")

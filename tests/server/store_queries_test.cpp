@@ -262,14 +262,18 @@ TEST_CASE("the CSV cursor streams the frozen selection in bounded chunks from an
 
 TEST_CASE("the CSV export writes each stored row as append_csv_row writes its decoded fix", "[store.queries]") {
   // The cursor formats straight from SQLite's columns; the decoded path is the reference, over
-  // unknown values (NULL cells), negatives, exponents and tags that need quoting or defusing.
+  // unknown values (NULL cells), negatives, exponents and tags that need quoting or defusing, one
+  // longer than the row writer's inline tag buffer, in both modes and at chunk sizes that end
+  // with a short chunk (7), with an empty one (8: 240 rows), one row each and all in one.
   TempDir dir;
-  Store store(test::options_for(dir));
+  const auto o = test::options_for(dir);
+  Store store(o);
   const auto run = store.begin_run("csv", 1000, "{}");
-  const char* tags[] = {"T0", "=cmd|x", "a,\"b\"", "-1", "@x\r\ny", ""};
+  const std::string long_tag = "=" + std::string(150, 'x') + ",\"q\"";
+  const std::string tags[] = {"T0", "=cmd|x", "a,\"b\"", "-1", "@x\r\ny", "", long_tag};
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < 240; ++i) {
-    auto f = test::make_fix(run, tags[i % 6], i % 2 ? FixSource::Fused : FixSource::Uwb, i * 0.37 - 20, 5'000 + i / 3);
+    auto f = test::make_fix(run, tags[i % 7], i % 2 ? FixSource::Fused : FixSource::Uwb, i * 0.37 - 20, 5'000 + i / 3);
     f.p = {-1.5e-7 * i, 123456.789 * i, i % 5 ? 0.3 : nan};
     f.sxy = i % 7 ? -3e-5 : nan;
     f.v = {i % 3 ? 0.01 : nan, 1e300, -0.0};
@@ -283,13 +287,19 @@ TEST_CASE("the CSV export writes each stored row as append_csv_row writes its de
   std::string expect = FixCsvCursor::header();
   for (const auto& r : page.fixes) append_csv_row(expect, kExportColumns, r.fix, r.id);
 
-  auto cursor = store.open_fixes_csv({}, std::nullopt, 7);
-  REQUIRE(cursor);
-  std::string all = FixCsvCursor::header();
-  while (cursor->next(all)) {
+  for (const auto mode : {CsvExportMode::Serial, CsvExportMode::Pipelined}) {
+    for (const int chunk : {7, 8, 1, 1000}) {
+      CAPTURE(mode == CsvExportMode::Pipelined, chunk);
+      FixCsvCursor cursor(o.path, {}, chunk, std::nullopt, nullptr, mode);
+      std::string all = FixCsvCursor::header();
+      int calls = 0;
+      while (cursor.next(all)) ++calls;
+      CHECK(all == expect);
+      CHECK(cursor.rows_written() == 240);
+      CHECK(calls == (240 + chunk - 1) / chunk);
+      CHECK_FALSE(cursor.next(all));  // and stays ended
+    }
   }
-  CHECK(all == expect);
-  CHECK(cursor->rows_written() == 240);
 }
 
 TEST_CASE("concurrent CSV exports are bounded", "[store.queries]") {
