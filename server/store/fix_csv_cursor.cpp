@@ -4,6 +4,14 @@
 
 namespace uwbfuse::server::store {
 
+template <class OnRow>
+int FixCsvCursor::read_chunk(OnRow&& on_row) {
+  FixKey last;
+  const int n = select_->read_rows(after_, rows_per_chunk_, [&](const Stmt& s) { last = on_row(s.raw()); });
+  if (n > 0) after_ = last;
+  return n;
+}
+
 FixCsvCursor::FixCsvCursor(const std::string& db_path, FixFilter filter, int rows_per_chunk,
                            std::optional<FixKey> after, std::shared_ptr<std::atomic<int>> open_count,
                            CsvExportMode mode)
@@ -25,11 +33,13 @@ FixCsvCursor::FixCsvCursor(const std::string& db_path, FixFilter filter, int row
   select_.emplace(db_, std::move(filter), max_id);
   if (mode == CsvExportMode::Pipelined) {
     read_ahead_.emplace([this](ExportBatch& b) {
-      const int n = read_chunk([&](const ExportRow& row, std::string_view tag) {
-        b.rows.push_back(row);
-        b.rows.back().tag_offset = static_cast<std::uint32_t>(b.tags.size());
-        b.rows.back().tag_size = static_cast<std::uint32_t>(tag.size());
+      const int n = read_chunk([&](sqlite3_stmt* s) {
+        ExportRow& row = b.rows.emplace_back();  // in place: the batch's rows are reused storage
+        const std::string_view tag = read_export_row(s, row);
+        row.tag_offset = static_cast<std::uint32_t>(b.tags.size());
+        row.tag_size = static_cast<std::uint32_t>(tag.size());
         b.tags.append(tag);
+        return FixKey{row.ts, row.id};
       });
       return n == rows_per_chunk_;
     });
@@ -47,21 +57,16 @@ std::string FixCsvCursor::header() {
   return h;
 }
 
-int FixCsvCursor::read_chunk(const std::function<void(const ExportRow&, std::string_view)>& on_row) {
-  ExportRow row;
-  const int n = select_->read_rows(after_, rows_per_chunk_, [&](const Stmt& s) {
-    on_row(row, read_export_row(s.raw(), row));
-  });
-  if (n > 0) after_ = FixKey{row.ts, row.id};
-  return n;
-}
-
 bool FixCsvCursor::next(std::string& out) {
   if (done_) return false;
   int n = 0;
   try {
     if (!read_ahead_) {
-      n = read_chunk([&](const ExportRow& row, std::string_view tag) { append_export_row(out, row, tag); });
+      ExportRow row;
+      n = read_chunk([&](sqlite3_stmt* s) {
+        append_export_row(out, row, read_export_row(s, row));
+        return FixKey{row.ts, row.id};
+      });
     } else if (!read_ahead_->take([&](const ExportBatch& b) {
                  for (const ExportRow& row : b.rows) append_export_row(out, row, b.tag(row));
                  n = static_cast<int>(b.rows.size());

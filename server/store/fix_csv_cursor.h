@@ -51,8 +51,11 @@ class FixCsvCursor {
   std::uint64_t rows_written() const { return rows_; }
 
  private:
-  // Reads the next chunk after after_, calling on_row(row, tag) for each; returns the row count.
-  int read_chunk(const std::function<void(const ExportRow&, std::string_view)>& on_row);
+  // Reads the next chunk after after_, calling on_row(statement) for each row; returns the row
+  // count. on_row returns the key of the row it read (the next chunk starts after the last).
+  // A template (defined and used in the .cpp only): one indirect call less per row.
+  template <class OnRow>
+  int read_chunk(OnRow&& on_row);
 
   std::shared_ptr<std::atomic<int>> open_count_;
   Db db_;
