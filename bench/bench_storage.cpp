@@ -11,6 +11,8 @@
 //    of all one million rows, the streamed body drained chunk by chunk exactly as the network
 //    layer does (next_chunk), best of 3. The server's export is pipelined (a reader thread steps
 //    SQLite while the caller formats), so it uses more CPU than wall time on two cores.
+//    store_csv_rss_growth_kib: resident memory after the third export minus after the first (two
+//    million rows streamed in between; constant memory is about zero).
 //    store_csv_serial_rows_per_s / _per_cpu_s: the same export with FixCsvCursor in serial mode
 //    (one thread), for the single-thread cost.
 //  - store_prune_step_ms: one retention step (Pruner::step, a transaction deleting the default
@@ -36,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/bench_registry.h"
+#include "bench/proc_status.h"
 #include "server/api/rest_api.h"
 #include "server/store/retention.h"
 #include "server/store/sqlite_db.h"
@@ -85,6 +88,9 @@ double process_cpu_s() {
 struct CsvRates {
   double wall = 0;  // rows/s
   double cpu = 0;   // rows per CPU second of the process
+  // Resident memory after the last of the three exports minus after the first, KiB: the first
+  // one warms SQLite's page cache and the chunk buffer; constant memory is a growth near zero.
+  long rss_growth_kib = 0;
 };
 
 struct StorageFixture {
@@ -207,6 +213,7 @@ CsvRates csv_rates(server::store::CsvExportMode mode) {
   server::api::RestApi api(*fx.store, [] { return nlohmann::json{{"status", "ok"}}; });
   std::uint64_t bytes = 0;
   double best_cpu_s = 1e300;
+  std::vector<long> rss_after;
   const double s = bench::best_of(3, [&] {
     const double c0 = process_cpu_s();
     std::string body;
@@ -236,9 +243,10 @@ CsvRates csv_rates(server::store::CsvExportMode mode) {
                                std::to_string(kFixes));
     next_chunk = nullptr;  // the cursor (and a pipelined one's reader thread) ends inside the timing
     best_cpu_s = std::min(best_cpu_s, process_cpu_s() - c0);
+    rss_after.push_back(bench::rss_kib(getpid()));
   });
   bench::keep(static_cast<double>(bytes));
-  return {kFixes / s, kFixes / best_cpu_s};
+  return {kFixes / s, kFixes / best_cpu_s, rss_after.back() - rss_after.front()};
 }
 
 const CsvRates& csv(server::store::CsvExportMode mode) {
@@ -250,6 +258,9 @@ const CsvRates& csv(server::store::CsvExportMode mode) {
 using server::store::CsvExportMode;
 bench::Result csv_rows_per_s() { return {"store_csv_rows_per_s", csv(CsvExportMode::Pipelined).wall, "rows/s"}; }
 bench::Result csv_rows_per_cpu_s() { return {"store_csv_rows_per_cpu_s", csv(CsvExportMode::Pipelined).cpu, "rows/s"}; }
+bench::Result csv_rss_growth_kib() {
+  return {"store_csv_rss_growth_kib", static_cast<double>(csv(CsvExportMode::Pipelined).rss_growth_kib), "KiB"};
+}
 bench::Result csv_serial_rows_per_s() { return {"store_csv_serial_rows_per_s", csv(CsvExportMode::Serial).wall, "rows/s"}; }
 bench::Result csv_serial_rows_per_cpu_s() {
   return {"store_csv_serial_rows_per_cpu_s", csv(CsvExportMode::Serial).cpu, "rows/s"};
@@ -282,6 +293,7 @@ const bool registered = bench::add("store_fixes_per_s", fixes_per_s) &&
                         bench::add("store_history_page_p99_cpu_ms", page_cpu_p99) &&
                         bench::add("store_csv_rows_per_s", csv_rows_per_s) &&
                         bench::add("store_csv_rows_per_cpu_s", csv_rows_per_cpu_s) &&
+                        bench::add("store_csv_rss_growth_kib", csv_rss_growth_kib) &&
                         bench::add("store_csv_serial_rows_per_s", csv_serial_rows_per_s) &&
                         bench::add("store_csv_serial_rows_per_cpu_s", csv_serial_rows_per_cpu_s) &&
                         bench::add("store_prune_step_ms", prune_step_ms);

@@ -39,6 +39,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/proc_status.h"
 #include "tests/integration/loopback_client.h"
 #include "tests/integration/server_process.h"
 
@@ -51,6 +52,7 @@ namespace websocket = beast::websocket;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
+using uwbfuse::bench::rss_kib;
 
 struct Options {
   int tags = 100, clients = 50, slow = 5, seconds = 60, io_threads = 1, client_threads = 2;
@@ -202,20 +204,6 @@ class Client {
   bool slow_;
   ClientResult& out_;
 };
-
-long rss_kib(int pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string key;
-  long value = 0;
-  while (in >> key) {
-    if (key == "VmRSS:") {
-      in >> value;
-      return value;
-    }
-    in.ignore(1 << 10, '\n');
-  }
-  return -1;
-}
 
 long long sqlite_count(const fs::path& db) {
   sqlite3* h = nullptr;
