@@ -4,10 +4,16 @@
 // It plays a TCP serial-over-IP gateway that carries a JSONL stream (the `jsonl` parser) of N
 // simulated static tags, each with a 100 Hz IMU and four 10 Hz ranges, paced in real time; connects
 // C WebSocket clients of which S read slowly (one message per 100 ms); and after D seconds reports
-// the server's resident memory over the run, fix-to-WebSocket latency of the fast clients (client
-// receive time minus the fix's `ts`, so it includes up to 1 ms of `ts`'s truncation to whole
-// milliseconds), what the slow clients cost (drops, 1008 closes), and whether every fix the
-// pipeline made is in SQLite after SIGTERM.
+// the server's resident memory over the run, fix-to-WebSocket latency of the fast clients, what the
+// slow clients cost (drops, 1008 closes), whether every fix the pipeline made is in SQLite after
+// SIGTERM, and what the stream cost the server per fix (CPU and context switches per thread, hub
+// fan-outs, write wakeups and frames; from 5 s to the end of the feed).
+//
+// Latency is a time of the client minus the fix's `ts` (the server's wall clock, CLOCK_REALTIME,
+// when the pipeline made the fix, truncated to whole milliseconds: each value is 0 to 1 ms more
+// than the true one), for every fix in every frame: "arrival" is when the kernel received the
+// frame's last bytes (SO_TIMESTAMPNS, see stamped_socket.h), "read" when the client thread had
+// read the frame, which also counts the tool waiting for a core.
 //
 //   uwbfuse-load [--tags 100] [--clients 50] [--slow 5] [--seconds 60] [--io-threads 1]
 //                [--client-threads 2] [--batch 0|1] [--bin PATH]
@@ -39,6 +45,8 @@
 #include <thread>
 #include <vector>
 
+#include "bench/proc_threads.h"
+#include "bench/stamped_socket.h"
 #include "tests/integration/loopback_client.h"
 #include "tests/integration/server_process.h"
 
@@ -144,7 +152,7 @@ void feed(tcp::acceptor& acceptor, const std::vector<Tag>& tags, Clock::time_poi
 }
 
 struct ClientResult {
-  std::vector<float> latency_ms;  // fast clients only
+  std::vector<float> arrival_ms, read_ms;  // fast clients only: latency at arrival and at read
   long fixes = 0;                 // fix messages received (a batch frame counts each fix it holds)
   int close_code = 0;
 };
@@ -160,13 +168,18 @@ long long now_us() {
 // substring, no JSON parse); a slow one reads one frame per 100 ms through a small kernel buffer.
 class Client {
  public:
-  Client(net::io_context& ioc, int port, bool slow, bool batch, ClientResult& out)
+  Client(net::io_context& ioc, int port, bool slow, bool batch, std::size_t expected_fixes, ClientResult& out)
       : ws_(ioc), timer_(ioc), slow_(slow), out_(out) {
-    ws_.next_layer().open(tcp::v4());
-    if (slow) ws_.next_layer().set_option(net::socket_base::receive_buffer_size(16 * 1024));
-    ws_.next_layer().connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+    tcp::socket& s = ws_.next_layer().socket();
+    s.open(tcp::v4());
+    if (slow) s.set_option(net::socket_base::receive_buffer_size(16 * 1024));
+    s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+    ws_.next_layer().enable_timestamps();
     ws_.handshake("127.0.0.1", batch ? "/api/v1/stream?batch=1" : "/api/v1/stream");
-    if (!slow) out_.latency_ms.reserve(1 << 20);
+    if (!slow) {
+      out_.arrival_ms.reserve(expected_fixes);
+      out_.read_ms.reserve(expected_fixes);
+    }
   }
   void start() { read(); }
 
@@ -180,14 +193,15 @@ class Client {
       out_.close_code = ws_.reason().code;
       return;
     }
-    const auto at_us = now_us();
+    const auto read_us = now_us(), arrival_us = ws_.next_layer().last_arrival_us();
     const std::string_view data(static_cast<const char*>(buffer_.cdata().data()), buffer_.size());
     for (auto at = data.find("\"ts\":"); at != std::string_view::npos; at = data.find("\"ts\":", at + 5)) {
       ++out_.fixes;
       if (slow_) continue;
       long long ts_ms = 0;
       std::from_chars(data.data() + at + 5, data.data() + data.size(), ts_ms);
-      out_.latency_ms.push_back(static_cast<float>(at_us - ts_ms * 1000) / 1000.0f);
+      out_.arrival_ms.push_back(static_cast<float>(arrival_us - ts_ms * 1000) / 1000.0f);
+      out_.read_ms.push_back(static_cast<float>(read_us - ts_ms * 1000) / 1000.0f);
     }
     if (!slow_) return read();
     timer_.expires_after(std::chrono::milliseconds(100));
@@ -196,7 +210,7 @@ class Client {
     });
   }
 
-  websocket::stream<tcp::socket> ws_;
+  websocket::stream<uwbfuse::bench::StampedSocket> ws_;
   net::steady_timer timer_;
   beast::flat_buffer buffer_;
   bool slow_;
@@ -229,20 +243,9 @@ long long sqlite_count(const fs::path& db) {
   return n;
 }
 
-// CPU seconds (user + system) the process has used: on a shared machine a steadier measure of what
-// the fan-out costs than latency, which also counts waiting for a core.
-double cpu_s(int pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto close = stat.rfind(')');  // the command name may contain spaces
-  if (close == std::string::npos) return NAN;
-  std::istringstream fields(stat.substr(close + 2));
-  std::string skip;
-  for (int i = 3; i < 14; ++i) fields >> skip;  // state .. cmajflt
-  double utime = 0, stime = 0;
-  fields >> utime >> stime;
-  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
+// CPU seconds the process has used: on a shared machine a steadier measure of what the fan-out
+// costs than latency, which also counts waiting for a core.
+double cpu_s(int pid) { return uwbfuse::bench::proc_cpu_s("/proc/" + std::to_string(pid) + "/stat"); }
 
 double percentile(std::vector<float>& v, double p) {
   if (v.empty()) return NAN;
@@ -254,6 +257,39 @@ double percentile(std::vector<float>& v, double p) {
 double metric(const std::string& text, const std::string& name) {
   const auto at = text.find("\n" + name + " ");
   return at == std::string::npos ? NAN : std::atof(text.c_str() + at + name.size() + 2);
+}
+
+// What the server has done so far, for the per-fix costs over the steady part of the run.
+struct Sample {
+  double fixes = 0;
+  std::string metrics;
+  std::map<std::string, uwbfuse::bench::ThreadGroupStats> threads;
+};
+
+Sample sample(int port, int pid) {
+  Sample s;
+  s.metrics = uwbfuse::test::http_get(port, "/metrics").body;
+  const auto health = json::parse(uwbfuse::test::http_get(port, "/api/v1/health").body);
+  s.fixes = health.at("pipeline").at("fusion").at("fixes").get<double>();
+  s.threads = uwbfuse::bench::thread_stats(pid);
+  return s;
+}
+
+// Per fix between two samples: each thread group's CPU and context switches, and the hub's work.
+void print_costs(const Sample& a, const Sample& b, int fast_clients) {
+  const double fixes = b.fixes - a.fixes;
+  std::printf("server cost per fix          over %.0f fixes (5 s to the end of the feed)\n", fixes);
+  for (const auto& [name, t] : b.threads) {
+    const auto before = a.threads.count(name) ? a.threads.at(name) : uwbfuse::bench::ThreadGroupStats{};
+    std::printf("  thread %-15s x%d  CPU %6.1f us, context switches %.3f voluntary + %.3f involuntary\n", name.c_str(),
+                t.threads, 1e6 * (t.cpu_s - before.cpu_s) / fixes, (t.voluntary - before.voluntary) / fixes,
+                (t.involuntary - before.involuntary) / fixes);
+  }
+  auto per_fix = [&](const char* name) { return (metric(b.metrics, name) - metric(a.metrics, name)) / fixes; };
+  const double frames = per_fix("uwbfuse_ws_frames_sent_total"), sent = per_fix("uwbfuse_ws_messages_sent_total");
+  std::printf("  hub: %.3f fan-outs, %.3f client write wakeups (%.4f per fast client), %.3f frames of %.1f messages each\n",
+              per_fix("uwbfuse_ws_fan_outs_total"), per_fix("uwbfuse_ws_write_wakeups_total"),
+              per_fix("uwbfuse_ws_write_wakeups_total") / fast_clients, frames, frames > 0 ? sent / frames : 0.0);
 }
 
 }  // namespace
@@ -284,7 +320,8 @@ int main(int argc, char** argv) try {
   std::vector<std::unique_ptr<Client>> clients;
   for (int i = 0; i < o.clients; ++i)
     clients.push_back(std::make_unique<Client>(*client_ioc[static_cast<std::size_t>(i % o.client_threads)], port, i < o.slow,
-                                               o.batch, results[static_cast<std::size_t>(i)]));
+                                               o.batch, static_cast<std::size_t>(o.tags) * 25 * o.seconds,
+                                               results[static_cast<std::size_t>(i)]));
   for (auto& c : clients) c->start();
   std::vector<std::thread> threads;
   for (auto& c : client_ioc) threads.emplace_back([&ioc = *c] { ioc.run(); });
@@ -292,15 +329,20 @@ int main(int argc, char** argv) try {
   std::thread feeder(feed, std::ref(acceptor), std::cref(tags), run_zero, o.seconds, std::ref(measurements), std::ref(stop_feed));
 
   long rss_first = -1, rss_max = 0, rss_last = 0;
+  Sample steady_from;
   for (int s = 0; s < o.seconds; ++s) {
     std::this_thread::sleep_for(std::chrono::seconds(1));
     while (server.read_line(std::chrono::milliseconds(1))) {
     }
     rss_last = rss_kib(pid);
-    if (s == 4) rss_first = rss_last;  // after the warm-up (engines made, queues at their working size)
+    if (s == 4) {  // after the warm-up (engines made, queues at their working size)
+      rss_first = rss_last;
+      steady_from = sample(port, pid);
+    }
     rss_max = std::max(rss_max, rss_last);
   }
   feeder.join();
+  const Sample steady_to = sample(port, pid);
   // The reorder window and the last writes; on a loaded machine the pipeline may still be working
   // through its queue, so wait (at most 60 s) until the queue is empty and the fix count settled.
   json health;
@@ -322,7 +364,7 @@ int main(int argc, char** argv) try {
 
   const long long pipeline_fixes = health.at("pipeline").at("fusion").at("fixes").get<long long>();
   const long long stored = sqlite_count(dir / "load.db");
-  std::vector<float> fast;
+  std::vector<float> arrival, read;
   long fast_fixes = 0, slow_fixes = 0;
   int slow_closed = 0;
   for (int i = 0; i < o.clients; ++i) {
@@ -332,7 +374,8 @@ int main(int argc, char** argv) try {
       slow_closed += r.close_code == 1008 ? 1 : 0;
     } else {
       fast_fixes += r.fixes;
-      fast.insert(fast.end(), r.latency_ms.begin(), r.latency_ms.end());
+      arrival.insert(arrival.end(), r.arrival_ms.begin(), r.arrival_ms.end());
+      read.insert(read.end(), r.read_ms.begin(), r.read_ms.end());
     }
   }
   std::printf("load: %d tags x (100 Hz IMU + 4 x 10 Hz ranges), %d WebSocket clients (%d slow, %s, %d client threads), %d s\n",
@@ -344,14 +387,18 @@ int main(int argc, char** argv) try {
   std::printf("server RSS                   %.1f MiB at 5 s, %.1f MiB max, %.1f MiB at the end\n", rss_first / 1024.0,
               rss_max / 1024.0, rss_last / 1024.0);
   const long long fast_due = pipeline_fixes * (o.clients - o.slow);
-  std::printf("fast clients                 %ld fixes of %lld made x clients (%.0f %%), latency p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
-              fast_fixes, fast_due, fast_due ? 100.0 * fast_fixes / fast_due : 0.0, percentile(fast, 0.5), percentile(fast, 0.99),
-              percentile(fast, 1.0));
+  std::printf("fast clients                 %ld fixes of %lld made x clients (%.0f %%)\n", fast_fixes, fast_due,
+              fast_due ? 100.0 * fast_fixes / fast_due : 0.0);
+  std::printf("  latency at arrival         p50 %.2f ms, p99 %.2f ms, max %.2f ms\n", percentile(arrival, 0.5),
+              percentile(arrival, 0.99), percentile(arrival, 1.0));
+  std::printf("  latency at read            p50 %.2f ms, p99 %.2f ms, max %.2f ms\n", percentile(read, 0.5), percentile(read, 0.99),
+              percentile(read, 1.0));
   std::printf("CPU used                     server %.1f s, this tool (feed + clients) %.1f s\n", server_cpu_s, load_cpu_s);
   std::printf("slow clients                 %ld fixes read, %d of %d closed 1008\n", slow_fixes, slow_closed, o.slow);
   std::printf("server counters              ws dropped %.0f, ws closed slow %.0f, queue drops %s\n",
               metric(metrics, "uwbfuse_ws_dropped_total"), metric(metrics, "uwbfuse_ws_closed_slow_total"),
               health.at("pipeline").at("queue").dump().c_str());
+  print_costs(steady_from, steady_to, o.clients - o.slow);
   fs::remove_all(dir);
   return stored == pipeline_fixes && code && *code == 0 ? 0 : 1;
 } catch (const std::exception& e) {

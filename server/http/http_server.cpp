@@ -1,5 +1,7 @@
 #include "server/http/http_server.h"
 
+#include <pthread.h>
+
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/strand.hpp>
 #include <stdexcept>
@@ -73,7 +75,12 @@ std::uint16_t HttpServer::start() {
   listener_->run();
   started_ = true;
   threads_.reserve(static_cast<std::size_t>(o.threads));
-  for (int i = 0; i < o.threads; ++i) threads_.emplace_back([ioc = ioc_.get()] { ioc->run(); });
+  for (int i = 0; i < o.threads; ++i)
+    threads_.emplace_back([ioc = ioc_.get()] {
+      // Named so per-thread CPU and context switches can be told apart (uwbfuse-load, top -H).
+      pthread_setname_np(pthread_self(), "uwbfuse-io");
+      ioc->run();
+    });
   return port_;
 }
 

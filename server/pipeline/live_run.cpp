@@ -1,5 +1,7 @@
 #include "server/pipeline/live_run.h"
 
+#include <pthread.h>
+
 #include <cmath>
 
 #include "drivers/recording/jsonl_writer.h"
@@ -46,6 +48,7 @@ void LiveRun::stop() {
 }
 
 void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
+  pthread_setname_np(pthread_self(), "uwbfuse-fusion");  // for per-thread CPU (uwbfuse-load, top -H)
   std::vector<ReferencePointRef> refs;
   for (std::size_t i = 0; i < point_ids.size() && i < config_.reference_points.size(); ++i)
     refs.push_back({point_ids[i], config_.reference_points[i].p});
