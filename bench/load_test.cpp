@@ -287,9 +287,9 @@ void print_costs(const Sample& a, const Sample& b, int fast_clients) {
   }
   auto per_fix = [&](const char* name) { return (metric(b.metrics, name) - metric(a.metrics, name)) / fixes; };
   const double frames = per_fix("uwbfuse_ws_frames_sent_total"), sent = per_fix("uwbfuse_ws_messages_sent_total");
-  std::printf("  hub: %.3f fan-outs, %.3f client write wakeups (%.4f per fast client), %.3f frames of %.1f messages each\n",
-              per_fix("uwbfuse_ws_fan_outs_total"), per_fix("uwbfuse_ws_write_wakeups_total"),
-              per_fix("uwbfuse_ws_write_wakeups_total") / fast_clients, frames, frames > 0 ? sent / frames : 0.0);
+  std::printf("  hub: %.3f client write wakeups (%.4f per fast client), %.3f frames of %.1f messages each\n",
+              per_fix("uwbfuse_ws_write_wakeups_total"), per_fix("uwbfuse_ws_write_wakeups_total") / fast_clients, frames,
+              frames > 0 ? sent / frames : 0.0);
 }
 
 }  // namespace

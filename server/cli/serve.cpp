@@ -214,8 +214,6 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
     m.counter("uwbfuse_ws_frames_sent_total", "WebSocket frames written (a batch frame counts once)",
               static_cast<double>(hub.frames_sent));
     m.counter("uwbfuse_ws_published_total", "fixes published to the WebSocket hub", static_cast<double>(hub.published));
-    m.counter("uwbfuse_ws_fan_outs_total", "hub fan-outs (one per burst of published fixes, on an io thread)",
-              static_cast<double>(hub.fan_outs));
     m.counter("uwbfuse_ws_write_wakeups_total", "client writes scheduled (posts to a client's strand)",
               static_cast<double>(hub.write_wakeups));
   });

@@ -70,7 +70,6 @@ std::uint16_t HttpServer::start() {
   if (ec) throw std::runtime_error("cannot listen on " + host_port(o.host, o.port) + ": " + ec.message());
   port_ = acceptor.local_endpoint().port();
 
-  state_->hub->attach(ioc_->get_executor());
   listener_ = std::make_shared<Listener>(*ioc_, std::move(acceptor), state_);
   listener_->run();
   started_ = true;
@@ -94,14 +93,12 @@ void HttpServer::stop() {
   stopped_ = true;
   state_->stopping.store(true, std::memory_order_release);
   listener_->stop();
-  state_->hub->flush();
   for (const auto& connection : state_->connections.live()) connection->shutdown();
   state_->connections.wait_until_empty(state_->options.stop_grace);
 
   ioc_->stop();
   for (auto& t : threads_) t.join();
   threads_.clear();
-  state_->hub->detach();  // before the io_context goes: a later publish must not post into it
   // A handler still running finishes and posts its answer into the stopped io_context, which
   // drops it; requests still waiting for a worker are dropped here.
   state_->workers.stop();

@@ -25,7 +25,7 @@ struct ServerState {
       : options(std::move(opts)),
         rest(std::move(handler)),
         files(options.web_root),
-        hub(std::make_shared<WebsocketHub>(options.stream_key_limit, options.ws_queue_limit)),
+        hub(std::make_shared<WebsocketHub>(options.stream_key_limit)),
         connections(options.max_connections),
         limiter(options.rate_limit, options.rate_burst, options.rate_clients),
         origins(options.host, options.allowed_origins),

@@ -111,17 +111,7 @@ void WebsocketSession::set_filter(StreamFilter filter) {
   filter_ = std::move(filter);
 }
 
-void WebsocketSession::offer_control(Message message) {
-  std::size_t dropped = 0;
-  bool overflowed = false;
-  {
-    std::lock_guard lock(mutex_);
-    if (closing_) return;
-    overflowed = !push_locked(kControlKey, message, dropped);
-    if (!overflowed) schedule_write_locked();
-  }
-  after_push(overflowed, dropped);
-}
+void WebsocketSession::offer_control(Message message) { offer(kControlKey, {}, {}, message); }
 
 void WebsocketSession::schedule_write_locked() {
   if (write_scheduled_) return;
@@ -130,47 +120,31 @@ void WebsocketSession::schedule_write_locked() {
   net::post(ws_.get_executor(), beast::bind_front_handler(&WebsocketSession::do_write, shared_from_this()));
 }
 
-bool WebsocketSession::push_locked(StreamKey key, const Message& message, std::size_t& dropped) {
-  switch (queue_.push(key, message)) {
-    case SendQueue::Push::queued:
-      return true;
-    case SendQueue::Push::replaced_older:
-      ++dropped;
-      return true;
-    case SendQueue::Push::overflow:
-      break;
-  }
-  closing_ = true;
-  queue_.clear();
-  return false;
-}
-
-void WebsocketSession::offer_batch(const std::vector<FanoutItem>& items) {
-  std::size_t dropped = 0;
-  bool overflowed = false;
+void WebsocketSession::offer(StreamKey key, std::string_view tag, std::string_view source, const Message& message) {
+  bool overflow = false;
   {
     std::lock_guard lock(mutex_);
     if (closing_) return;
-    bool queued = false;
-    for (const auto& item : items) {
-      if (!filter_.matches(item.tag, item.source)) continue;
-      if (!push_locked(item.key, item.message, dropped)) {
-        overflowed = true;
+    if (key != kControlKey && !filter_.matches(tag, source)) return;
+    switch (queue_.push(key, message)) {
+      case SendQueue::Push::queued:
         break;
-      }
-      queued = true;
+      case SendQueue::Push::replaced_older:
+        state_->hub->count_dropped();
+        break;
+      case SendQueue::Push::overflow:
+        overflow = true;
+        closing_ = true;
+        queue_.clear();
+        break;
     }
-    if (queued && !overflowed) schedule_write_locked();
+    if (!overflow) schedule_write_locked();
   }
-  after_push(overflowed, dropped);
-}
-
-void WebsocketSession::after_push(bool overflowed, std::size_t dropped) {
-  if (dropped) state_->hub->count_dropped(dropped);
-  if (!overflowed) return;
-  state_->hub->count_closed_slow();
-  log::warn("websocket_closed_slow", {{"reason", "send queue full: client too slow"}, {"code", "1008"}});
-  close_with(websocket::close_code::policy_error);
+  if (overflow) {
+    state_->hub->count_closed_slow();
+    log::warn("websocket_closed_slow", {{"reason", "send queue full: client too slow"}, {"code", "1008"}});
+    close_with(websocket::close_code::policy_error);
+  }
 }
 
 void WebsocketSession::do_write() {

@@ -17,7 +17,6 @@
 #include "server/http/send_queue.h"
 #include "server/http/session_stream.h"
 #include "server/http/stream_filter.h"
-#include "server/http/websocket_hub.h"
 
 namespace uwbfuse::server::http {
 
@@ -32,13 +31,13 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   // Completes the upgrade `request` asked for, then joins the hub.
   void run(boost::beast::http::request<boost::beast::http::string_body> request);
 
-  // Any thread (the hub's fan-out, join or resubscribe): queue every item in order by the
-  // SendQueue overflow policy, under one lock, and make sure one write is scheduled. Never blocks
-  // on the network. Items whose (tag, source) the client's filter does not match are skipped.
-  void offer_batch(const std::vector<FanoutItem>& items);
+  // Any thread (the hub, under its lock): queue `message` by the SendQueue overflow policy and
+  // make sure a write is scheduled. Never blocks on the network.
+  // Messages whose (tag, source) the client's filter does not match are skipped.
+  void offer(StreamKey key, std::string_view tag, std::string_view source, const Message& message);
   // A message of the protocol itself (subscribed, error): not filtered.
   void offer_control(Message message);
-  // The hub, between fan-outs (see WebsocketHub::resubscribe).
+  // The hub, under its lock (see WebsocketHub::resubscribe).
   void set_filter(StreamFilter filter);
 
   void shutdown() override;  // close frame 1001 going away
@@ -49,10 +48,6 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void on_client_message(std::string_view text);
   void schedule_write_locked();  // mutex_ held
-  // mutex_ held: queues one item; false when the queue overflowed (closing_ set, queue cleared).
-  bool push_locked(StreamKey key, const Message& message, std::size_t& dropped);
-  // After the lock is released: counts what push_locked dropped, closes the client on overflow.
-  void after_push(bool overflowed, std::size_t dropped);
   void do_write();
   void on_write(boost::beast::error_code ec, std::size_t bytes);
   void set_cork(bool on);  // strand-only

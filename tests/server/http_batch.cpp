@@ -111,6 +111,12 @@ TEST_CASE("?batch=1 delivers every fix exactly once, in publish order", "[batch]
   CHECK(frames <= kFixes);
   CHECK(server.counters().dropped == 0);
   CHECK(eventually([&] { return server.counters().messages_sent == static_cast<std::uint64_t>(kFixes); }));
+  // The server counted the frames the client read, and the fixes it was given.
+  const auto c = server.counters();
+  CHECK(c.frames_sent == static_cast<std::uint64_t>(frames));
+  CHECK(c.published == static_cast<std::uint64_t>(kFixes));
+  CHECK(c.write_wakeups >= 1);
+  CHECK(c.write_wakeups <= c.frames_sent);  // a write is scheduled for one or more frames
 }
 
 TEST_CASE("?batch=1 keeps the slow-client policy: newest fix of every key, in order, drops counted", "[batch]") {

@@ -161,6 +161,11 @@ TEST_CASE("published messages arrive complete and in order", "[http][websocket]"
   CHECK(server.counters().dropped == 0);
   // Counted when the write completes, which may be just after the client read the last frame.
   CHECK(eventually([&] { return server.counters().messages_sent == static_cast<std::uint64_t>(kMessages); }));
+  const auto c = server.counters();
+  CHECK(c.frames_sent == c.messages_sent);  // one message per frame without ?batch=1
+  CHECK(c.published == static_cast<std::uint64_t>(kMessages));
+  CHECK(c.write_wakeups >= 1);
+  CHECK(c.write_wakeups <= c.frames_sent);
 }
 
 TEST_CASE("a client that never reads costs nobody else anything", "[http][websocket]") {
