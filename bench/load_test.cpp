@@ -6,8 +6,8 @@
 // C WebSocket clients of which S read slowly (one message per 100 ms); and after D seconds reports
 // the server's resident memory over the run, fix-to-WebSocket latency of the fast clients, what the
 // slow clients cost (drops, 1008 closes), whether every fix the pipeline made is in SQLite after
-// SIGTERM, and what the stream cost the server per fix (CPU and context switches per thread, hub
-// fan-outs, write wakeups and frames; from 5 s to the end of the feed).
+// SIGTERM, and what the stream cost the server per fix (CPU and context switches per thread, client
+// write wakeups and frames; from 5 s to the end of the feed).
 //
 // Latency is a time of the client minus the fix's `ts` (the server's wall clock, CLOCK_REALTIME,
 // when the pipeline made the fix, truncated to whole milliseconds: each value is 0 to 1 ms more
@@ -36,6 +36,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <sstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -245,7 +246,10 @@ long long sqlite_count(const fs::path& db) {
 
 // CPU seconds the process has used: on a shared machine a steadier measure of what the fan-out
 // costs than latency, which also counts waiting for a core.
-double cpu_s(int pid) { return uwbfuse::bench::proc_cpu_s("/proc/" + std::to_string(pid) + "/stat"); }
+double cpu_s(int pid) {
+  const double s = uwbfuse::bench::proc_cpu_s("/proc/" + std::to_string(pid) + "/stat");
+  return s < 0 ? NAN : s;
+}
 
 double percentile(std::vector<float>& v, double p) {
   if (v.empty()) return NAN;
