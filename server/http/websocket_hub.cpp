@@ -7,6 +7,7 @@
 namespace uwbfuse::server::http {
 
 void WebsocketHub::publish(std::string_view tag, std::string_view source, Message message) {
+  published_.fetch_add(1, std::memory_order_relaxed);
   std::lock_guard lock(mutex_);
   scratch_key_.assign(tag);
   scratch_key_.push_back('\0');
@@ -64,6 +65,9 @@ HubCounters WebsocketHub::counters() const {
     c.clients = sessions_.size();
   }
   c.messages_sent = sent_.load(std::memory_order_relaxed);
+  c.frames_sent = frames_.load(std::memory_order_relaxed);
+  c.published = published_.load(std::memory_order_relaxed);
+  c.write_wakeups = write_wakeups_.load(std::memory_order_relaxed);
   c.dropped = dropped_.load(std::memory_order_relaxed);
   c.closed_slow = closed_slow_.load(std::memory_order_relaxed);
   c.rejected_keys = rejected_keys_.load(std::memory_order_relaxed);

@@ -21,9 +21,12 @@ class WebsocketSession;
 struct HubCounters {
   std::size_t clients = 0;            // WebSocket clients connected now
   std::uint64_t messages_sent = 0;    // messages written to clients, snapshot included (a batch frame counts each)
+  std::uint64_t frames_sent = 0;      // WebSocket frames written (a batch frame counts once)
   std::uint64_t dropped = 0;          // queued messages replaced by a newer one of the same key
   std::uint64_t closed_slow = 0;      // clients closed (1008) because their queue had no room
   std::uint64_t rejected_keys = 0;    // messages refused because stream_key_limit keys exist
+  std::uint64_t published = 0;        // messages published (fixes)
+  std::uint64_t write_wakeups = 0;    // client writes scheduled (posts to a client's strand)
 };
 
 class WebsocketHub {
@@ -46,7 +49,11 @@ class WebsocketHub {
   // After the io threads stopped: release every session still held.
   void clear();
 
-  void count_sent(std::size_t messages) { sent_.fetch_add(messages, std::memory_order_relaxed); }
+  void count_sent(std::size_t messages) {
+    sent_.fetch_add(messages, std::memory_order_relaxed);
+    frames_.fetch_add(1, std::memory_order_relaxed);
+  }
+  void count_write_wakeup() { write_wakeups_.fetch_add(1, std::memory_order_relaxed); }
   void count_dropped() { dropped_.fetch_add(1, std::memory_order_relaxed); }
   void count_closed_slow() { closed_slow_.fetch_add(1, std::memory_order_relaxed); }
   HubCounters counters() const;
@@ -64,7 +71,8 @@ class WebsocketHub {
   std::map<std::string, Latest, std::less<>> latest_;  // "tag\0source" -> latest
   std::string scratch_key_;                             // reused to avoid an allocation per publish
   std::vector<std::shared_ptr<WebsocketSession>> sessions_;
-  std::atomic<std::uint64_t> sent_{0}, dropped_{0}, closed_slow_{0}, rejected_keys_{0};
+  std::atomic<std::uint64_t> sent_{0}, frames_{0}, dropped_{0}, closed_slow_{0}, rejected_keys_{0}, published_{0},
+      write_wakeups_{0};
 };
 
 }  // namespace uwbfuse::server::http

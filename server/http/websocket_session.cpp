@@ -116,6 +116,7 @@ void WebsocketSession::offer_control(Message message) { offer(kControlKey, {}, {
 void WebsocketSession::schedule_write_locked() {
   if (write_scheduled_) return;
   write_scheduled_ = true;
+  state_->hub->count_write_wakeup();
   net::post(ws_.get_executor(), beast::bind_front_handler(&WebsocketSession::do_write, shared_from_this()));
 }
 
