@@ -15,8 +15,12 @@
 // frame's last bytes (SO_TIMESTAMPNS, see stamped_socket.h), "read" when the client thread had
 // read the frame, which also counts the tool waiting for a core.
 //
+// Ranging is time-slotted as on real UWB (--range-slots, default 10): tags on one channel cannot
+// range at once, so a TDMA schedule spreads them over the 100 ms cycle, tag i in the 10 ms slot
+// i mod N. --range-slots 1 makes every tag range in the same 10 ms tick: the worst-case burst.
+//
 //   uwbfuse-load [--tags 100] [--clients 50] [--slow 5] [--seconds 60] [--io-threads 1]
-//                [--client-threads 2] [--batch 0|1] [--bin PATH]
+//                [--client-threads 2] [--batch 0|1] [--range-slots 1..10] [--bin PATH]
 #include <signal.h>
 #include <unistd.h>
 #include <sqlite3.h>
@@ -65,6 +69,7 @@ using uwbfuse::bench::rss_kib;
 
 struct Options {
   int tags = 100, clients = 50, slow = 5, seconds = 60, io_threads = 1, client_threads = 2;
+  int range_slots = 10;  // TDMA slots of 10 ms in the 100 ms ranging cycle
   bool batch = false;  // clients subscribe with ?batch=1
   std::string bin = UWBFUSE_BIN;
 };
@@ -80,6 +85,10 @@ Options parse(int argc, char** argv) {
     else if (k == "--io-threads") o.io_threads = std::stoi(v);
     else if (k == "--client-threads") o.client_threads = std::max(1, std::stoi(v));
     else if (k == "--batch") o.batch = std::stoi(v) != 0;
+    else if (k == "--range-slots") {
+      o.range_slots = std::stoi(v);
+      if (o.range_slots < 1 || o.range_slots > 10) throw std::runtime_error("--range-slots must be 1 to 10 (10 ms slots in the 100 ms cycle)");
+    }
     else if (k == "--bin") o.bin = v;
     else throw std::runtime_error("unknown option " + k + " (see the comment at the top of bench/load_test.cpp)");
   }
@@ -97,9 +106,11 @@ struct Tag {
 std::vector<Tag> make_tags(int n) {
   std::vector<Tag> tags;
   const int side = static_cast<int>(std::ceil(std::sqrt(n)));
-  for (int i = 0; i < n; ++i)
-    tags.push_back({"T" + std::to_string(i), 1 + 8.0 * (i % side) / std::max(1, side - 1),
-                    1 + 8.0 * (i / side) / std::max(1, side - 1), 1.0});
+  for (int i = 0; i < n; ++i) {
+    std::string id = "T";  // not "T" + to_string(i): GCC 12's false -Wrestrict (PR 105651)
+    id += std::to_string(i);
+    tags.push_back({id, 1 + 8.0 * (i % side) / std::max(1, side - 1), 1 + 8.0 * (i / side) / std::max(1, side - 1), 1.0});
+  }
   return tags;
 }
 
@@ -116,9 +127,9 @@ void write_site(const fs::path& path, const std::vector<Tag>& tags, int port) {
 }
 
 // The gateway: accepts the server's connection and writes every 10 ms tick's lines (IMU for every
-// tag, and on every tenth tick four ranges per tag), t on the server's run clock.
-void feed(tcp::acceptor& acceptor, const std::vector<Tag>& tags, Clock::time_point run_zero, int seconds,
-          std::atomic<long>& measurements, std::atomic<bool>& stop) {
+// tag, and four ranges for each tag whose TDMA slot the tick is), t on the server's run clock.
+void feed(tcp::acceptor& acceptor, const std::vector<Tag>& tags, int range_slots, Clock::time_point run_zero,
+          int seconds, std::atomic<long>& measurements, std::atomic<bool>& stop) {
   tcp::socket s(acceptor.get_executor());
   acceptor.accept(s);
   std::mt19937 rng(7);
@@ -131,8 +142,9 @@ void feed(tcp::acceptor& acceptor, const std::vector<Tag>& tags, Clock::time_poi
     std::this_thread::sleep_until(due);
     const double t = std::chrono::duration<double>(Clock::now() - run_zero).count();
     batch.clear();
-    for (const auto& tag : tags) {
-      if (tick % 10 == 0)
+    for (std::size_t i = 0; i < tags.size(); ++i) {
+      const Tag& tag = tags[i];
+      if (tick % 10 == static_cast<long>(i % range_slots) * 10 / range_slots)
         for (int a = 0; a < 4; ++a) {
           const double d = std::hypot(tag.x - kAnchors[a][0], tag.y - kAnchors[a][1], tag.z - kAnchors[a][2]);
           std::snprintf(line, sizeof line, "{\"type\":\"range\",\"t\":%.4f,\"tag\":\"%s\",\"anchor\":\"A%d\",\"d\":%.4f}\n", t,
@@ -318,7 +330,7 @@ int main(int argc, char** argv) try {
   std::vector<std::thread> threads;
   for (auto& c : client_ioc) threads.emplace_back([&ioc = *c] { ioc.run(); });
   std::atomic<long> measurements{0};
-  std::thread feeder(feed, std::ref(acceptor), std::cref(tags), run_zero, o.seconds, std::ref(measurements), std::ref(stop_feed));
+  std::thread feeder(feed, std::ref(acceptor), std::cref(tags), o.range_slots, run_zero, o.seconds, std::ref(measurements), std::ref(stop_feed));
 
   long rss_first = -1, rss_max = 0, rss_last = 0;
   Sample steady_from;
@@ -370,8 +382,8 @@ int main(int argc, char** argv) try {
       read.insert(read.end(), r.read_ms.begin(), r.read_ms.end());
     }
   }
-  std::printf("load: %d tags x (100 Hz IMU + 4 x 10 Hz ranges), %d WebSocket clients (%d slow, %s, %d client threads), %d s\n",
-              o.tags, o.clients, o.slow, o.batch ? "?batch=1" : "one message per fix", o.client_threads, o.seconds);
+  std::printf("load: %d tags x (100 Hz IMU + 4 x 10 Hz ranges in %d TDMA slots of 10 ms), %d WebSocket clients (%d slow, %s, %d client threads), %d s\n",
+              o.tags, o.range_slots, o.clients, o.slow, o.batch ? "?batch=1" : "one message per fix", o.client_threads, o.seconds);
   std::printf("measurements sent            %ld (%.0f /s)\n", measurements.load(), measurements.load() / double(o.seconds));
   std::printf("fixes made by the pipeline   %lld (%.0f /s)\n", pipeline_fixes, pipeline_fixes / double(o.seconds));
   std::printf("fixes in SQLite after SIGTERM %lld (%s)\n", stored, stored == pipeline_fixes ? "none lost" : "MISMATCH");
