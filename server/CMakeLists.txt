@@ -4,8 +4,9 @@
 #   http/   Boost.Beast listener, sessions, WebSocket hub                          -> uwbfuse_http
 #   pipeline/ sources -> parsers -> time alignment -> engines -> fan-out          -> uwbfuse_pipeline
 #   log/    structured log lines with levels                                      -> uwbfuse_log
+#   os/     thread names and scheduling roles                                      -> uwbfuse_os
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part log store http pipeline cli)
+foreach(part log os store http pipeline cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

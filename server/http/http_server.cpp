@@ -1,12 +1,11 @@
 #include "server/http/http_server.h"
 
-#include <pthread.h>
-
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/strand.hpp>
 #include <stdexcept>
 
 #include "server/http/listener.h"
+#include "server/os/thread_role.h"
 #include "server/http/server_state.h"
 
 namespace uwbfuse::server::http {
@@ -76,8 +75,7 @@ std::uint16_t HttpServer::start() {
   threads_.reserve(static_cast<std::size_t>(o.threads));
   for (int i = 0; i < o.threads; ++i)
     threads_.emplace_back([ioc = ioc_.get()] {
-      // Named so per-thread CPU and context switches can be told apart (uwbfuse-load, top -H).
-      pthread_setname_np(pthread_self(), "uwbfuse-io");
+      os::set_thread_role("uwbfuse-io", os::ThreadRole::Latency);
       ioc->run();
     });
   return port_;

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "server/os/thread_role.h"
+
 namespace uwbfuse::server::http {
 
 RestWorkers::RestWorkers(std::size_t threads, std::size_t queue_limit) : queue_limit_(queue_limit) {
@@ -40,6 +42,7 @@ void RestWorkers::submit_continuation(Task task) {
 }
 
 void RestWorkers::run() {
+  os::set_thread_role("uwbfuse-rest", os::ThreadRole::Normal);
   for (;;) {
     Task task;
     {

@@ -1,10 +1,9 @@
 #include "server/pipeline/live_run.h"
 
-#include <pthread.h>
-
 #include <cmath>
 
 #include "drivers/recording/jsonl_writer.h"
+#include "server/os/thread_role.h"
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/measurement_fields.h"
 #include "server/pipeline/reference_tracker.h"
@@ -48,7 +47,7 @@ void LiveRun::stop() {
 }
 
 void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
-  pthread_setname_np(pthread_self(), "uwbfuse-fusion");  // for per-thread CPU (uwbfuse-load, top -H)
+  server::os::set_thread_role("uwbfuse-fusion", server::os::ThreadRole::Normal);
   std::vector<ReferencePointRef> refs;
   for (std::size_t i = 0; i < point_ids.size() && i < config_.reference_points.size(); ++i)
     refs.push_back({point_ids[i], config_.reference_points[i].p});

@@ -6,6 +6,7 @@
 
 #include "drivers/recording/jsonl_reader.h"
 #include "drivers/transport/transport_spec.h"
+#include "server/os/thread_role.h"
 #include "server/pipeline/measurement_fields.h"
 
 namespace uwbfuse::pipeline {
@@ -123,6 +124,7 @@ void LiveSource::note_error(const std::string& e) {
 }
 
 void LiveSource::run() {
+  server::os::set_thread_role("uwbfuse-source", server::os::ThreadRole::Normal);
   for (;;) {
     {
       std::lock_guard lock(wake_mu_);

@@ -26,7 +26,7 @@ add_library(uwbfuse_data STATIC
 )
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_data PUBLIC
-  SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion)
+  SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os)
 target_link_libraries(uwbfuse_data PRIVATE dragonbox::dragonbox)
 
 # The OpenAPI document is a static file, embedded as a string at build time (re-run on change).

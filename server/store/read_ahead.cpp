@@ -1,5 +1,7 @@
 #include "server/store/read_ahead.h"
 
+#include "server/os/thread_role.h"
+
 namespace uwbfuse::server::store {
 
 ReadAhead::ReadAhead(Fill fill) : fill_(std::move(fill)), thread_([this] { run(); }) {}
@@ -14,6 +16,8 @@ ReadAhead::~ReadAhead() {
 }
 
 void ReadAhead::run() {
+  // An export may take seconds of a core: it yields to the live stream, not the other way round.
+  os::set_thread_role("uwbfuse-csv", os::ThreadRole::Batch);
   for (;;) {
     ExportBatch* b = nullptr;
     {

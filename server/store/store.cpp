@@ -7,6 +7,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "server/os/thread_role.h"
 #include "server/store/migrations.h"
 
 namespace uwbfuse::server::store {
@@ -213,6 +214,7 @@ void Store::close() {
 }
 
 void Store::writer_loop() {
+  os::set_thread_role("uwbfuse-store", os::ThreadRole::Batch);
   std::vector<Item> batch;
   batch.reserve(static_cast<std::size_t>(opt_.batch_max_rows));
   const std::size_t max_rows = static_cast<std::size_t>(opt_.batch_max_rows);
