@@ -16,8 +16,7 @@ ReadAhead::~ReadAhead() {
 }
 
 void ReadAhead::run() {
-  // An export may take seconds of a core: it yields to the live stream, not the other way round.
-  os::set_thread_role("uwbfuse-csv", os::ThreadRole::Batch);
+  os::set_thread_role("uwbfuse-csv", os::ThreadRole::Normal);
   for (;;) {
     ExportBatch* b = nullptr;
     {

@@ -214,7 +214,7 @@ void Store::close() {
 }
 
 void Store::writer_loop() {
-  os::set_thread_role("uwbfuse-store", os::ThreadRole::Batch);
+  os::set_thread_role("uwbfuse-store", os::ThreadRole::Normal);
   std::vector<Item> batch;
   batch.reserve(static_cast<std::size_t>(opt_.batch_max_rows));
   const std::size_t max_rows = static_cast<std::size_t>(opt_.batch_max_rows);

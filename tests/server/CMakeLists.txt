@@ -20,13 +20,12 @@ if(TARGET uwbfuse_data)
     store_retention_test.cpp
     store_full_disk_test.cpp
     store_upgrade_test.cpp
-    os_thread_role_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   target_link_libraries(test_server_data PRIVATE uwbfuse_data Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
-               store.retention store.full store.upgrade os.thread_role
+               store.retention store.full store.upgrade
                api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()

@@ -30,7 +30,8 @@ endforeach()
 if(TARGET uwbfuse_data)
   add_executable(test_server_http_api
     ${CMAKE_CURRENT_LIST_DIR}/http_ws_access.cpp
-    ${CMAKE_CURRENT_LIST_DIR}/http_abuse.cpp)
+    ${CMAKE_CURRENT_LIST_DIR}/http_abuse.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/os_thread_role_test.cpp)
   target_link_libraries(test_server_http_api PRIVATE uwbfuse_http uwbfuse_data uwbfuse_catch_main Catch2::Catch2
                                                      nlohmann_json::nlohmann_json)
   target_include_directories(test_server_http_api PRIVATE ${CMAKE_CURRENT_LIST_DIR})
@@ -40,4 +41,5 @@ if(TARGET uwbfuse_data)
     add_test(NAME server.http.${part} COMMAND test_server_http_api "[${part}]")
     set_tests_properties(server.http.${part} PROPERTIES TIMEOUT 120)
   endforeach()
+  add_test(NAME server.os.thread_role COMMAND test_server_http_api "[os.thread_role]")
 endif()

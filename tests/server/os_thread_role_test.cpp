@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "server/http/http_server.h"
 #include "server/os/thread_role.h"
 #include "store_test_util.h"
 
@@ -69,46 +70,52 @@ bool kernel_has_custom_slices() {  // EEVDF custom slices arrived in Linux 6.12
 
 }  // namespace
 
-TEST_CASE("a batch thread runs 10 nice levels below its creator, a latency thread asks for a 100 us slice",
+TEST_CASE("a latency thread asks for a 100 us slice and keeps its nice; a normal thread is only named",
           "[os.thread_role]") {
   const int base = nice_of(std::filesystem::path("/proc/self/task") / std::to_string(syscall(SYS_gettid)));
-  int batch_nice = 99, normal_nice = 99;
+  int latency_nice = 99;
   std::uint64_t latency_slice = 1, normal_slice = 1;
-  std::string batch_name;
-  std::thread([&] {
-    set_thread_role("test-batch", ThreadRole::Batch);
-    batch_name = read_line("/proc/thread-self/comm");
-    batch_nice = nice_of("/proc/thread-self");
-  }).join();
+  std::string latency_name, normal_name;
   std::thread([&] {
     set_thread_role("test-latency", ThreadRole::Latency);
+    latency_name = read_line("/proc/thread-self/comm");
     latency_slice = slice_ns(static_cast<pid_t>(syscall(SYS_gettid)));
-    normal_nice = nice_of("/proc/thread-self");  // a latency thread keeps its nice
+    latency_nice = nice_of("/proc/thread-self");
   }).join();
   std::thread([&] {
     set_thread_role("test-normal", ThreadRole::Normal);
+    normal_name = read_line("/proc/thread-self/comm");
     normal_slice = slice_ns(static_cast<pid_t>(syscall(SYS_gettid)));
   }).join();
-  CHECK(batch_name == "test-batch");
-  CHECK(batch_nice == std::min(base + 10, 19));
-  CHECK(normal_nice == base);
+  CHECK(latency_name == "test-latency");
+  CHECK(normal_name == "test-normal");
+  CHECK(latency_nice == base);
   if (kernel_has_custom_slices()) {
     CHECK(latency_slice == 100'000);
-    CHECK(normal_slice != 100'000);  // the kernel's default (3 ms on 6.12)
+    CHECK(normal_slice != 100'000);  // the kernel's default (about 3 ms)
   } else {
     WARN("kernel before 6.12: no custom slices, the latency hint is ignored");
   }
 }
 
-TEST_CASE("the store's SQLite writer runs as a batch thread", "[os.thread_role]") {
+TEST_CASE("a running server's io thread is a latency thread; the SQLite writer is named", "[os.thread_role]") {
+  uwbfuse::server::http::HttpServerOptions o;
+  o.port = 0;
+  uwbfuse::server::http::HttpServer server(o, nullptr);
+  server.start();
   uwbfuse::test::TempDir dir;
   uwbfuse::server::store::Store store(uwbfuse::test::options_for(dir));
-  std::filesystem::path writer;
-  for (int i = 0; i < 200 && writer.empty(); ++i) {  // named as soon as the thread runs
+  std::filesystem::path io, writer;
+  for (int i = 0; i < 200 && (io.empty() || writer.empty()); ++i) {  // named once each thread runs
+    io = task_named("uwbfuse-io");
     writer = task_named("uwbfuse-store");
-    if (writer.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (io.empty() || writer.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  REQUIRE_FALSE(io.empty());
   REQUIRE_FALSE(writer.empty());
-  const int base = nice_of(std::filesystem::path("/proc/self/task") / std::to_string(syscall(SYS_gettid)));
-  CHECK(nice_of(writer) == std::min(base + 10, 19));
+  if (kernel_has_custom_slices()) {
+    CHECK(slice_ns(static_cast<pid_t>(std::stoi(io.filename().string()))) == 100'000);
+    CHECK(slice_ns(static_cast<pid_t>(std::stoi(writer.filename().string()))) != 100'000);
+  }
+  server.stop();
 }
