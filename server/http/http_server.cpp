@@ -5,8 +5,8 @@
 #include <stdexcept>
 
 #include "server/http/listener.h"
-#include "server/os/thread_role.h"
 #include "server/http/server_state.h"
+#include "server/os/thread_role.h"
 
 namespace uwbfuse::server::http {
 namespace net = boost::asio;

@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "drivers/recording/jsonl_writer.h"
+#include "server/os/thread_role.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/kit_decoder.h"
 #include "server/pipeline/measurement_fields.h"
@@ -45,6 +46,7 @@ void SimRun::stop() {
 
 void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
                  std::function<void()> on_finished) {
+  server::os::set_thread_role("uwbfuse-sim", server::os::ThreadRole::Normal);
   drivers::sim::PaperDevices devices(devices_config_);
   std::vector<ReferencePointRef> refs;
   for (std::size_t i = 0; i < point_ids.size() && i < devices.reference_points().size(); ++i)
