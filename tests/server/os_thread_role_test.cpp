@@ -1,11 +1,9 @@
 // Thread roles as the OS sees them: read back through /proc and sched_getattr(2), not through the
 // code that set them.
-#include <sys/resource.h>
 #include <sys/syscall.h>
 #include <sys/utsname.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cstdint>
