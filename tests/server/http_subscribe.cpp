@@ -170,7 +170,11 @@ TEST_CASE("StreamFilter matching and message parsing", "[subscribe]") {
   CHECK_FALSE(f->matches("T2", "fused"));
   CHECK(StreamFilter{}.matches("anything", "uwb"));
   nlohmann::json many{{"type", "subscribe"}, {"tags", nlohmann::json::array()}};
-  for (int i = 0; i < 257; ++i) many["tags"].push_back("T" + std::to_string(i));
+  for (int i = 0; i < 257; ++i) {
+    std::string tag = "T";  // not "T" + to_string(i): GCC 12's false -Wrestrict (PR 105651)
+    tag += std::to_string(i);
+    many["tags"].push_back(tag);
+  }
   CHECK_FALSE(filter_from_message(many.dump(), e));
   CHECK(e.parameter == "tags");
 }

@@ -76,8 +76,11 @@ TEST_CASE("while a slow streamed export runs, WebSocket fixes and other requests
   REQUIRE(eventually([&] { return gate.waiting.load() == 1; }));
 
   // The export is stuck in its handler; fixes are published and must arrive meanwhile.
-  for (int i = 0; i < 50; ++i)
-    server.publish("T" + std::to_string(i), "fused", std::make_shared<const std::string>("fix " + std::to_string(i)));
+  for (int i = 0; i < 50; ++i) {
+    std::string tag = "T";  // not "T" + to_string(i): GCC 12's false -Wrestrict (PR 105651)
+    tag += std::to_string(i);
+    server.publish(tag, "fused", std::make_shared<const std::string>("fix " + std::to_string(i)));
+  }
   for (int i = 0; i < 50; ++i) CHECK(ws.read().value() == "fix " + std::to_string(i));
   CHECK(get(port, "/api/v1/health").result_int() == 200);  // another request too (the second worker)
   CHECK(export_done.wait_for(std::chrono::seconds(0)) == std::future_status::timeout);
