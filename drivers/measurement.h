@@ -21,7 +21,8 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct AnchorRange {
   std::string anchor;   // "A0".."A7"
   double d = 0.0;       // metres
-  double rssi = kNaN;   // dBm, when the device reports it
+  double rssi = kNaN;     // dBm, total received power, when the device reports it
+  double fp_rssi = kNaN;  // dBm, first-path power, when the device reports it (rssi - fp_rssi: NLOS)
 };
 
 // One tag's ranges of one epoch (a TREK1000 `mc`/`mr` line, a DWM1001 `lec` line, a run of

@@ -23,7 +23,7 @@ struct ConstantVelocityConfig {
   double range_vertical_accel_psd = 0.01;  // m^2/s^3
   double range_init_sigma_velocity = 1.0;  // m/s: the tag may already be moving at the start
   double range_gate = kChi2_999[1];        // chi-square, 1 dof, per range
-  // m, one range's standard deviation in the tight filter: above EngineConfig::range_sigma
+  // m, one range's standard deviation in the tight filter: above TagConfig::range_sigma
   // because the range errors it sees are heavier-tailed than Gaussian (and position-dependent).
   double range_sigma = 0.15;
   int max_consecutive_range_rejections = 12;  // ~3 cycles of 4 ranges before the reopening

@@ -42,7 +42,7 @@ struct ConvergenceLatch {
 }  // namespace
 
 struct TagEngine::Impl {
-  EngineConfig cfg;
+  TagConfig cfg;
   ekf::ImuEkfConfig ekf_cfg;  // cfg.ekf with the engine-level switches applied
   std::vector<Vec3> anchors;  // fixed at construction
   ml::SolverConfig solver;
@@ -99,7 +99,7 @@ struct TagEngine::Impl {
   rangeonly::RangeOnlyFilter::MatN ro_transition = rangeonly::RangeOnlyFilter::MatN::Identity();
   int ro_chain_breaks = -1;
 
-  Impl(std::span<const Vec3> a, const EngineConfig& c)
+  Impl(std::span<const Vec3> a, const TagConfig& c)
       : cfg(c), anchors(a.begin(), a.end()), detector(c.static_detector) {
     n_hyp = std::clamp(cfg.yaw_hypotheses, 1, kMaxHypotheses);
     double zmin = 1e300, zmax = -1e300, zsum = 0.0;
@@ -248,7 +248,7 @@ struct TagEngine::Impl {
     counters.ranges_gated = bank[best].gated_ranges();
   }
 
-  // The criterion is documented at EngineConfig::prune_hypotheses. Pruning keeps the best
+  // The criterion is documented at TagConfig::prune_hypotheses. Pruning keeps the best
   // filter exactly as it is, so the output only changes if a pruned filter would have become the
   // best later; on the paper scenario (seeds 1..20) none did except converged duplicates.
   void prune_if_resolved(bool same_best) {
@@ -322,7 +322,7 @@ struct TagEngine::Impl {
   }
 };
 
-TagEngine::TagEngine(std::span<const Vec3> anchors, const EngineConfig& config)
+TagEngine::TagEngine(std::span<const Vec3> anchors, const TagConfig& config)
     : impl_(std::make_unique<Impl>(anchors, config)) {}
 TagEngine::~TagEngine() = default;
 TagEngine::TagEngine(TagEngine&&) noexcept = default;

@@ -6,9 +6,7 @@
 #include <memory>
 #include <span>
 
-#include "fusion/ekf/constant_velocity_filter.h"
-#include "fusion/ekf/imu_ekf.h"
-#include "fusion/ekf/static_detector.h"
+#include "fusion/engine/tag_config.h"
 #include "fusion/types/measurements.h"
 
 namespace uwbfuse::fusion {
@@ -16,49 +14,6 @@ namespace uwbfuse::fusion {
 namespace smoother {
 class NodeSink;
 }
-
-struct EngineConfig {
-  // Known tag height (m) for 2D solutions; NaN means "use the mean anchor height" (the paper's
-  // coplanar set-up). Fusion modules may add fields; every field has a working default.
-  double tag_height = std::numeric_limits<double>::quiet_NaN();
-  bool use_imu = true;
-
-  // m, one range's total error (LS/GN weights, fix covariance); the tight update's R is
-  // ekf.range_sigma (white noise only: the common offset is estimated).
-  double range_sigma = 0.10;
-  // true: the EKF corrects with each raw range (gated one by one); false: with the UWB-only fix
-  // (the paper's loose coupling). Tight is the default: it rejects a single NLOS range.
-  bool tight_coupling = true;
-  // Estimate the tag's common range offset (uncalibrated tag antenna delay) as a 16th EKF state,
-  // so an uncalibrated tag just works. Tight coupling sees it in every epoch (one redundant
-  // range); loose coupling (2D only) through the exact fix model h(p, c), and only once the drives
-  // between stops have shown it (docs/fusion.md). false with loose coupling: the paper's scheme.
-  bool estimate_range_offset = true;
-  // Estimate a range bias b_k per anchor as well (ekf.anchor_biases, docs/fusion.md): for anchors
-  // whose own antenna delays are not calibrated to the tag's c. Tight coupling only; off by
-  // default (the prior ekf.init_sigma_anchor_bias, 1 cm, splits c + b_k: only the sum is seen).
-  bool estimate_anchor_biases = false;
-  int yaw_hypotheses = 8;        // heading is unobservable at start: one EKF per initial heading
-  // Once the heading is resolved the bank is pruned to its best filter (steady state runs one).
-  // Resolved: for `prune_epochs` consecutive range epochs with the same best filter, its heading
-  // sigma is below prune_max_yaw_sigma_deg and every other filter either trails it by at least
-  // prune_score_margin (the score is a -2 log likelihood, so 10 is a likelihood ratio of about
-  // e^5 = 150) or has converged to the same attitude (within prune_duplicate_deg).
-  bool prune_hypotheses = true;
-  int prune_epochs = 20;                 // range epochs (2 s at 10 Hz)
-  double prune_score_margin = 10.0;
-  double prune_max_yaw_sigma_deg = 5.0;  // deg
-  double prune_duplicate_deg = 2.0;      // deg
-  double output_sigma = 0.03;    // m: first fused fix only once horizontal sigma is below this
-  double imu_timeout = 0.5;      // s without IMU samples -> range-only (constant-velocity) mode
-  double zupt_max_speed = 0.03;  // m/s: ZUPT only if the filter agrees the target is slow
-  double zupt_max_accel = 0.05;  // m/s^2: ZUPT only if the filter's world acceleration is small
-  int zupt_every = 10;           // apply the static updates on every n-th IMU sample
-  bool zupt = true;              // zero-velocity / zero-rate updates when the IMU is still
-  ekf::ImuEkfConfig ekf;
-  ekf::ConstantVelocityConfig cv;
-  ekf::StaticDetectorConfig static_detector;
-};
 
 // What the engine has dropped or done, for health reporting (all counts since construction).
 struct EngineCounters {
@@ -70,7 +25,7 @@ struct EngineCounters {
   long ranges_gated = 0;      // raw ranges the tight update's NIS gate rejected (NLOS, outliers)
 };
 
-// The selected filter's estimate of the tag's common range offset (EngineConfig::
+// The selected filter's estimate of the tag's common range offset (TagConfig::
 // estimate_range_offset): what an antenna-delay calibration of this tag would remove.
 struct RangeOffsetEstimate {
   bool estimated = false;  // false: not estimated (off, loose coupling, or no IMU filter yet)
@@ -78,7 +33,7 @@ struct RangeOffsetEstimate {
   double sigma = 0.0;      // m
 };
 
-// The selected filter's per-anchor range biases (EngineConfig::estimate_anchor_biases), in the
+// The selected filter's per-anchor range biases (TagConfig::estimate_anchor_biases), in the
 // engine's anchor order: what each anchor adds to its ranges beyond the tag's common offset c.
 struct AnchorBiasEstimate {
   int n = 0;  // 0: not estimated (off, loose coupling, or no IMU filter yet)
@@ -88,7 +43,7 @@ struct AnchorBiasEstimate {
 
 class TagEngine {
  public:
-  TagEngine(std::span<const Vec3> anchors, const EngineConfig& config);
+  TagEngine(std::span<const Vec3> anchors, const TagConfig& config);
   ~TagEngine();
   TagEngine(TagEngine&&) noexcept;
   TagEngine& operator=(TagEngine&&) noexcept;

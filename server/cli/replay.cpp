@@ -32,8 +32,8 @@ bool on_off(Args& args, std::string_view name, bool fallback) {
 }
 
 // The estimator variants the accuracy benchmark compares (tools/accuracy.py, docs/benchmarks.md).
-fusion::EngineConfig engine_options(Args& args) {
-  fusion::EngineConfig c;
+fusion::TagConfig engine_options(Args& args) {
+  fusion::TagConfig c;
   if (const auto v = args.take("coupling")) {
     if (*v != "loose" && *v != "tight")
       throw UsageError("--coupling takes loose (the UWB-only fix) or tight (each range), not \"" + *v + "\"");
@@ -64,7 +64,7 @@ int run_replay(std::vector<std::string> argv) {
   // IMU calibration and noise files, as `serve` takes them (docs/configuration.md).
   const std::optional<std::string> calib_dir = args.take("calib-dir");
   const std::optional<std::string> noise = args.take("noise");
-  const fusion::EngineConfig engine = engine_options(args);
+  const fusion::TagConfig engine = engine_options(args);
   args.finish();
   if (!std::isnan(window_mb_given) && !smooth)
     throw UsageError("--smooth-window-mb only applies with --smooth: add --smooth, or drop it");
@@ -73,7 +73,7 @@ int run_replay(std::vector<std::string> argv) {
   if (smooth && engine.estimate_anchor_biases)
     throw UsageError("--smooth does not support --anchor-bias on (the smoother has no bias states): drop one of them");
   const double smooth_window_mb = std::isnan(window_mb_given) ? 256.0 : window_mb_given;
-  fusion::EngineConfig engine_config = engine;
+  fusion::TagConfig engine_config = engine;
   std::optional<fusion::calibration::ImuCalibration> calibration;
   try {
     if (noise) engine_config = pipeline::engine_config_with_noise(pipeline::split_file_list(*noise, "--noise"), engine);

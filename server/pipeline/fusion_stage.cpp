@@ -4,7 +4,7 @@
 
 namespace uwbfuse::pipeline {
 
-FusionStage::FusionStage(fusion::EngineConfig config) : config_(config) {}
+FusionStage::FusionStage(fusion::TagConfig config) : config_(config) {}
 
 void FusionStage::set_anchors(const std::vector<drivers::AnchorPosition>& anchors) {
   anchors_ = anchors;
@@ -37,7 +37,7 @@ FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
   if (it == tags_.end()) {
     std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
     if (const auto c = calibrations_.find(tag); c != calibrations_.end()) calibration = c->second;
-    fusion::EngineConfig config = config_;
+    fusion::TagConfig config = config_;
     if (const auto l = lever_arms_.find(tag); l != lever_arms_.end()) config.ekf.lever_arm = l->second;
     if (const auto b = anchor_bias_sigmas_.find(tag); b != anchor_bias_sigmas_.end()) {
       config.estimate_anchor_biases = true;

@@ -27,7 +27,7 @@ struct FusionCounters {
 
 class FusionStage {
  public:
-  explicit FusionStage(fusion::EngineConfig config = {});
+  explicit FusionStage(fusion::TagConfig config = {});
 
   // The IMU calibration X' = T*K*(X - B) applied to every sample of `tag` before its engine sees
   // it (docs/imu-calibration.md); the one without a tag applies to every tag that has none.
@@ -39,10 +39,10 @@ class FusionStage {
   // Where `tag`'s UWB antenna sits in its IMU's body frame (m, fusion/ekf/lever_arm.h); tags
   // without one use the engine configuration's. Before the tag's first measurement.
   void set_lever_arm(const std::string& tag, const fusion::Vec3& lever) { lever_arms_[tag] = lever; }
-  // Per-anchor range biases for `tag` with this prior sigma (m; EngineConfig::
+  // Per-anchor range biases for `tag` with this prior sigma (m; TagConfig::
   // estimate_anchor_biases). Before the tag's first measurement.
   void set_anchor_bias(const std::string& tag, double sigma) { anchor_bias_sigmas_[tag] = sigma; }
-  const fusion::EngineConfig& engine_config() const { return config_; }
+  const fusion::TagConfig& engine_config() const { return config_; }
 
   // Replaces the anchor set (engines restart: their state refers to the old geometry).
   void set_anchors(const std::vector<drivers::AnchorPosition>& anchors);
@@ -90,7 +90,7 @@ class FusionStage {
   TagState& engine_for(const std::string& tag);
   int anchor_index(const std::string& id) const;
 
-  fusion::EngineConfig config_;
+  fusion::TagConfig config_;
   std::vector<drivers::AnchorPosition> anchors_;
   std::vector<fusion::Vec3> anchor_positions_;
   std::map<std::string, TagState, std::less<>> tags_;

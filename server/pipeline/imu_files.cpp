@@ -172,7 +172,7 @@ std::vector<std::string> split_file_list(const std::string& text, const std::str
   }
 }
 
-fusion::EngineConfig engine_config_with_noise(const std::vector<std::string>& noise_files, fusion::EngineConfig base) {
+fusion::TagConfig engine_config_with_noise(const std::vector<std::string>& noise_files, fusion::TagConfig base) {
   for (const auto& path : noise_files) base.ekf.noise = fusion::allan::merged_into(load_noise_file(path), base.ekf.noise);
   return base;
 }

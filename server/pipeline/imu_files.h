@@ -37,8 +37,8 @@ fusion::allan::ImuNoise parse_noise_document(const nlohmann::json& doc, const st
 fusion::allan::ImuNoise load_noise_file(const std::string& path);
 // `base` with the densities of each file in turn (a gyro file and an accelerometer file, say):
 // every term a file gives replaces the one before; terms no file gives keep the base's value.
-fusion::EngineConfig engine_config_with_noise(const std::vector<std::string>& noise_files,
-                                              fusion::EngineConfig base = {});
+fusion::TagConfig engine_config_with_noise(const std::vector<std::string>& noise_files,
+                                              fusion::TagConfig base = {});
 
 // "gyro.json,accel.json" -> the two names (`--noise`); an empty name is a ConfigError naming `option`.
 std::vector<std::string> split_file_list(const std::string& text, const std::string& option);

@@ -48,7 +48,7 @@ class LiveRun {
   void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
 
   // The engine's configuration (with the noise files applied).
-  const fusion::EngineConfig& engine_config() const { return engine_config_; }
+  const fusion::TagConfig& engine_config() const { return engine_config_; }
 
   // Per source: state, counters, rates (see docs/configuration.md). Thread-safe.
   nlohmann::json sources_health() const;
@@ -59,7 +59,7 @@ class LiveRun {
   void fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
 
   LiveConfig config_;
-  fusion::EngineConfig engine_config_;
+  fusion::TagConfig engine_config_;
   std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
   GeometryMailbox geometry_;
   RunClock clock_;

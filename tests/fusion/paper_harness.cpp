@@ -12,7 +12,7 @@
 
 using namespace uwbfuse::fusion;
 
-static bool set_param(sim::PaperScenarioConfig& sc, EngineConfig& ec, const std::string& kv) {
+static bool set_param(sim::PaperScenarioConfig& sc, TagConfig& ec, const std::string& kv) {
   const auto eq = kv.find('=');
   if (eq == std::string::npos) return false;
   const std::string k = kv.substr(0, eq);
@@ -41,7 +41,7 @@ static bool set_param(sim::PaperScenarioConfig& sc, EngineConfig& ec, const std:
 
 int main(int argc, char** argv) {
   sim::PaperScenarioConfig sc;
-  EngineConfig ec;
+  TagConfig ec;
   std::string out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];

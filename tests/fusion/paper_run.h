@@ -27,7 +27,7 @@ struct PaperRun {
 };
 
 // Runs the scenario to its end, or up to simulated time `until` (s).
-inline PaperRun run_paper(const sim::PaperScenarioConfig& sc, const EngineConfig& ec,
+inline PaperRun run_paper(const sim::PaperScenarioConfig& sc, const TagConfig& ec,
                           double until = std::numeric_limits<double>::infinity()) {
   sim::PaperScenario scenario(sc);
   TagEngine engine(scenario.anchors(), ec);

@@ -145,7 +145,7 @@ TEST_CASE("range-only filter rides out a burst of outlier ranges and recovers") 
 
 TEST_CASE("engine, range-only: one anchor per epoch, a 5 m jump of the tag is recovered from") {
   const std::vector<Vec3> room = {{0, 0, 2.5}, {6, 0, 2.5}, {0, 6, 2.5}, {6, 6, 1.0}};
-  EngineConfig cfg;
+  TagConfig cfg;
   cfg.use_imu = false;
   TagEngine engine(room, cfg);
   sim::Rng rng(3);
@@ -178,7 +178,7 @@ TEST_CASE("engine, range-only: one anchor per epoch, a 5 m jump of the tag is re
 TEST_CASE("engine, range-only: clustered anchors and the tag 10 m away degrade gracefully") {
   // The Hanyang Case_1 anchors: a 1.9 m x 1.7 m box, heights 0.5 and 1.97 m.
   const std::vector<Vec3> cluster = {{0.69, 0.87, 0.5}, {2.5775, 0.87, 1.97}, {2.5775, -0.87, 1.97}, {2.5775, -0.87, 0.5}};
-  EngineConfig cfg;
+  TagConfig cfg;
   cfg.use_imu = false;
   TagEngine engine(cluster, cfg);
   sim::Rng rng(11);

@@ -1,5 +1,5 @@
 // The optional per-anchor range biases b_k of the IMU EKF (ImuEkfConfig::anchor_biases,
-// EngineConfig::estimate_anchor_biases): the augmented range Jacobian against finite differences,
+// TagConfig::estimate_anchor_biases): the augmented range Jacobian against finite differences,
 // the off (or unexcited) path bit for bit the 16-state filter's, and a simulation with known
 // biases on four anchors in which the b_k are found and the fused fix beats the filter without them.
 #include <catch2/catch.hpp>
@@ -138,7 +138,7 @@ struct FourAnchorRun {
   AnchorBiasEstimate estimate;
 };
 
-FourAnchorRun run_four_anchors(std::uint64_t seed, const EngineConfig& ec) {
+FourAnchorRun run_four_anchors(std::uint64_t seed, const TagConfig& ec) {
   FourAnchorRun out;
   sim::PaperScenarioConfig sc;
   sc.seed = seed;
@@ -175,8 +175,8 @@ FourAnchorRun run_four_anchors(std::uint64_t seed, const EngineConfig& ec) {
 TEST_CASE("known per-anchor biases on four anchors are found, and the fix is better for it",
           "[ekf][anchor-bias][paper]") {
   const std::uint64_t seed = GENERATE(1, 2);
-  EngineConfig off;
-  EngineConfig on = off;
+  TagConfig off;
+  TagConfig on = off;
   on.estimate_anchor_biases = true;
   on.ekf.init_sigma_anchor_bias = 0.05;  // m: these anchors are known to be poorly calibrated
   const FourAnchorRun with = run_four_anchors(seed, on);
@@ -211,8 +211,8 @@ TEST_CASE("paper scenario (three anchors, b_k ~ N(0, 7 mm)): each anchor's total
   const sim::PaperScenario scenario(sc);
   const double c = scenario.common_range_offset();
   const std::span<const double> b = scenario.anchor_range_offsets();
-  EngineConfig off;
-  EngineConfig on = off;
+  TagConfig off;
+  TagConfig on = off;
   on.estimate_anchor_biases = true;
   testing::PaperRun run_off = testing::run_paper(sc, off);
   sim::PaperScenario again(sc);

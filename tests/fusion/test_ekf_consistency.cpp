@@ -250,7 +250,7 @@ TEST_CASE("an outlier burst on one anchor is gated out: no jump, no reset, bound
           "[engine][consistency]") {
   // The default engine (tight, offset estimated) on a still tag with the paper's IMU noise and a
   // 12 cm common range offset; from 10 s to 12 s every range to A1 reads 1 m long (NLOS).
-  TagEngine engine(kAnchors, EngineConfig{});
+  TagEngine engine(kAnchors, TagConfig{});
   StaticTruth tr;
   tr.p = Vec3(0.5, 0.4, 0.3);
   tr.q = Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ()));

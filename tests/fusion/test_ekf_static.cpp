@@ -24,7 +24,7 @@ struct StaticResult {
 // Still tag at `truth` for `seconds`; IMU level and still at 100 Hz (when with_imu), 10 Hz
 // ranges with Gaussian noise `sigma`. Errors are scored after `skip` seconds.
 StaticResult run_static(const Vec3& truth, bool with_imu, double sigma, double seconds,
-                        double skip, EngineConfig cfg = {}, Vec3 jump = Vec3::Zero(),
+                        double skip, TagConfig cfg = {}, Vec3 jump = Vec3::Zero(),
                         double jump_t = 1e9) {
   cfg.ekf.range_sigma = sigma;  // the tight update's R is the sensor's white noise, as it is told
   TagEngine engine(kAnchors, cfg);
@@ -85,7 +85,7 @@ TEST_CASE("static target with IMU: fused converges and beats UWB-only", "[engine
 TEST_CASE("static target without IMU: constant-velocity fallback still beats UWB-only",
           "[engine]") {
   for (bool use_imu_flag : {true, false}) {
-    EngineConfig cfg;
+    TagConfig cfg;
     cfg.use_imu = use_imu_flag;  // true but no samples arrive: must fall back as well
     // The range-only default is tuned for a moving tag (range_accel_psd 0.5 m^2/s^3, the
     // Hanyang vehicle); a tag known to stand still is better served by the still-target density.
@@ -103,7 +103,7 @@ TEST_CASE("static target without IMU: constant-velocity fallback still beats UWB
 
 TEST_CASE("a jump of the target is recovered from (gate, then reset to UWB)", "[engine]") {
   for (bool tight : {false, true}) {
-    EngineConfig cfg;
+    TagConfig cfg;
     cfg.tight_coupling = tight;
     // The tag is carried 0.4 m within one epoch at t = 10 s: the IMU saw nothing, the filter is
     // confident, every UWB update is gated out -- until the recovery policy resets position.
@@ -118,7 +118,7 @@ TEST_CASE("a jump of the target is recovered from (gate, then reset to UWB)", "[
 }
 
 TEST_CASE("bad input is counted and dropped, never fatal", "[engine]") {
-  TagEngine engine(kAnchors, EngineConfig{});
+  TagEngine engine(kAnchors, TagConfig{});
   RangeEpoch e;
   e.t = 1.0;
   e.n = 3;

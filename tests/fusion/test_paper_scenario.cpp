@@ -67,8 +67,8 @@ TEST_CASE("paper scenario at rest reads gravity: a level still IMU reads about (
 TEST_CASE("same seed gives identical output bit for bit; another seed differs", "[sim][engine]") {
   sim::PaperScenarioConfig sc;
   sc.seed = 4;
-  const auto a = testing::run_paper(sc, EngineConfig{});
-  const auto b = testing::run_paper(sc, EngineConfig{});
+  const auto a = testing::run_paper(sc, TagConfig{});
+  const auto b = testing::run_paper(sc, TagConfig{});
   REQUIRE(a.fixes.size() == b.fixes.size());
   REQUIRE(a.truth.size() == b.truth.size());
   bool same = true;
@@ -80,7 +80,7 @@ TEST_CASE("same seed gives identical output bit for bit; another seed differs", 
   }
   CHECK(same);
   sc.seed = 5;
-  const auto c = testing::run_paper(sc, EngineConfig{});
+  const auto c = testing::run_paper(sc, TagConfig{});
   bool differs = c.fixes.size() != a.fixes.size();
   for (std::size_t i = 0; !differs && i < a.fixes.size(); ++i) differs = a.fixes[i].p != c.fixes[i].p;
   CHECK(differs);
@@ -91,7 +91,7 @@ TEST_CASE("paper scenario accuracy over the stops, seeds 1..3", "[sim][engine][a
   for (std::uint64_t seed : {1, 2, 3}) {
     sim::PaperScenarioConfig sc;
     sc.seed = seed;
-    const auto run = testing::run_paper(sc, EngineConfig{});
+    const auto run = testing::run_paper(sc, TagConfig{});
     const auto uwb = stats::summarize(testing::stop_errors(run, FixSource::Uwb));
     const auto fused = stats::summarize(testing::stop_errors(run, FixSource::Fused));
     INFO("seed " << seed << ": uwb mean " << 100 * uwb.mean << " cm max " << 100 * uwb.max
@@ -121,7 +121,7 @@ TEST_CASE("paper scenario without IMU: range-only fallback still emits fused fix
   // scenario's UWB error: it cuts the max, not the mean.
   sim::PaperScenarioConfig sc;
   sc.seed = 1;
-  EngineConfig ec;
+  TagConfig ec;
   ec.use_imu = false;
   const auto run = testing::run_paper(sc, ec);
   const auto uwb = stats::summarize(testing::stop_errors(run, FixSource::Uwb));
@@ -144,7 +144,7 @@ TEST_CASE("paper scenario, loose coupling: the paper's carries the tag's range o
   // first stop, whose error stays ~1.35 c = 16 cm (docs/fusion.md).
   sim::PaperScenarioConfig sc;
   sc.seed = 2;
-  EngineConfig paper, with_offset;
+  TagConfig paper, with_offset;
   paper.tight_coupling = with_offset.tight_coupling = false;
   paper.estimate_range_offset = false;
   const auto run_p = testing::run_paper(sc, paper);
@@ -169,7 +169,7 @@ TEST_CASE("paper scenario, tight coupling without the offset state is worse than
           "[sim][engine]") {
   sim::PaperScenarioConfig sc;
   sc.seed = 2;
-  EngineConfig with, without;
+  TagConfig with, without;
   without.estimate_range_offset = false;
   const auto a = stats::summarize(testing::stop_errors(testing::run_paper(sc, with), FixSource::Fused));
   const auto b = stats::summarize(testing::stop_errors(testing::run_paper(sc, without), FixSource::Fused));
@@ -193,7 +193,7 @@ TEST_CASE("paper scenario: the tag's range offset is found by the end of the fir
       sc.seed = seed;
       sc.range_bias_sigma = bias_sigma;
       const double t_leave = testing::first_departure(sc);
-      const auto run = testing::run_paper(sc, EngineConfig{}, t_leave);
+      const auto run = testing::run_paper(sc, TagConfig{}, t_leave);
       const RangeOffsetEstimate& est = run.range_offset;
       const double err = std::abs(est.c - run.true_range_offset);
       INFO("b_k sigma " << 100 * bias_sigma << " cm, seed " << seed << ": at t = " << t_leave
@@ -229,7 +229,7 @@ TEST_CASE("paper scenario: a wrong initial heading converges once the vehicle dr
     sim::PaperScenarioConfig sc;
     sc.seed = 1;
     sc.initial_yaw_deg = c.yaw_deg;
-    EngineConfig ec;
+    TagConfig ec;
     ec.yaw_hypotheses = c.hypotheses;
     const double t_leave = testing::first_departure(sc);
     const auto run = testing::run_paper(sc, ec);
@@ -257,7 +257,7 @@ TEST_CASE("paper scenario with the antenna 16 cm off the IMU: the modelled lever
     sim::PaperScenarioConfig sc;
     sc.seed = seed;
     sc.lever_arm = lever;
-    EngineConfig modelled, ignored;
+    TagConfig modelled, ignored;
     modelled.ekf.lever_arm = lever;
     const auto with = testing::run_paper(sc, modelled);
     const auto without = testing::run_paper(sc, ignored);

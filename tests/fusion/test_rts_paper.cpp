@@ -20,7 +20,7 @@ struct SmoothedRun {
   long skipped = 0;
 };
 
-SmoothedRun run_smoothed(std::uint64_t seed, const EngineConfig& ec, std::size_t window_bytes,
+SmoothedRun run_smoothed(std::uint64_t seed, const TagConfig& ec, std::size_t window_bytes,
                          bool calibrated_tag = false) {
   sim::PaperScenarioConfig sc;
   sc.seed = seed;
@@ -93,7 +93,7 @@ void check_better(const SmoothedRun& run, const char* what) {
 }  // namespace
 
 TEST_CASE("RTS on the paper scenario: smoothed fused fixes beat the forward EKF over the stops", "[rts][paper]") {
-  const SmoothedRun run = run_smoothed(1, EngineConfig{}, std::size_t{256} << 20);
+  const SmoothedRun run = run_smoothed(1, TagConfig{}, std::size_t{256} << 20);
   CHECK(run.windows == 1);
   check_better(run, "seed 1, IMU");
   // The UWB-only rows are untouched.
@@ -102,7 +102,7 @@ TEST_CASE("RTS on the paper scenario: smoothed fused fixes beat the forward EKF 
 }
 
 TEST_CASE("RTS on the paper scenario, range-only mode: smoothed beats the forward CV filter", "[rts][paper]") {
-  EngineConfig ec;
+  TagConfig ec;
   ec.use_imu = false;
   ec.tight_coupling = false;  // the fused fix is the constant-velocity filter's on UWB fixes
   // The constant-velocity filter on UWB fixes has no offset state: with the simulator's default
@@ -116,7 +116,7 @@ TEST_CASE("RTS on the paper scenario, tight range-only mode: smoothed beats the 
           "[rts][paper]") {
   // Without an IMU, tight coupling (the default) outputs the range-only filter [p v b_k] on raw
   // ranges; the smoother must model it, not fall back to the constant-velocity filter.
-  EngineConfig ec;
+  TagConfig ec;
   ec.use_imu = false;
   for (std::uint64_t seed : {1u, 2u}) {
     const SmoothedRun run = run_smoothed(seed, ec, std::size_t{256} << 20);
@@ -126,7 +126,7 @@ TEST_CASE("RTS on the paper scenario, tight range-only mode: smoothed beats the 
 
 TEST_CASE("RTS in bounded windows: many windows, still better, same count of fixes", "[rts][paper]") {
   // 3 MB holds about 500 IMU nodes: the ~150 s run is smoothed in several windows.
-  const SmoothedRun run = run_smoothed(3, EngineConfig{}, std::size_t{3} << 20);
+  const SmoothedRun run = run_smoothed(3, TagConfig{}, std::size_t{3} << 20);
   CHECK(run.windows > 5);
   check_better(run, "seed 3, IMU, 3 MB windows");
 }

@@ -157,7 +157,7 @@ TEST_CASE("noise files set the EKF's densities; its process noise grows the bias
                                                           {null, null, null}).dump());
   const auto accel = dir.write("accel.json", allan_document({null, null, null}, {null, null, null}, {2e-3, 2e-3, 3e-3},
                                                             {4e-4, 5e-4, 6e-4}).dump());
-  const uwbfuse::fusion::EngineConfig base;
+  const uwbfuse::fusion::TagConfig base;
   const auto config = uwbfuse::pipeline::engine_config_with_noise({gyro.string(), accel.string()});
   const auto& n = config.ekf.noise;
   CHECK(n.gyro_white == Vec3(1e-4, 2e-4, 3e-4));

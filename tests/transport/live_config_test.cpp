@@ -205,7 +205,7 @@ TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") 
   uwbfuse::drivers::sim::PaperDevicesConfig kit;
   kit.scenario.lever_arm = config.lever_arms.at("T0");
   uwbfuse::drivers::sim::PaperDevices devices(kit);
-  uwbfuse::fusion::EngineConfig with_lever;
+  uwbfuse::fusion::TagConfig with_lever;
   with_lever.ekf.lever_arm = kit.scenario.lever_arm;
   uwbfuse::pipeline::FusionStage per_tag, global(with_lever), none;
   for (const auto& [tag, l] : config.lever_arms) per_tag.set_lever_arm(tag, l);
@@ -226,7 +226,7 @@ TEST_CASE("a tag's per-anchor range biases from the configuration reach that tag
   const auto config = parse_live_config(doc, "c.json");
   uwbfuse::drivers::sim::PaperDevices devices{uwbfuse::drivers::sim::PaperDevicesConfig{}};
   const auto measurements = kit_measurements(devices, 40.0);
-  uwbfuse::fusion::EngineConfig with_bias;
+  uwbfuse::fusion::TagConfig with_bias;
   with_bias.estimate_anchor_biases = true;
   with_bias.ekf.init_sigma_anchor_bias = 0.03;
   uwbfuse::pipeline::FusionStage per_tag, global(with_bias), none;
