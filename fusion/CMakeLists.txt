@@ -4,14 +4,18 @@ add_library(uwbfuse_fusion STATIC
   multilateration/gauss_newton.cpp
   multilateration/dop.cpp
   multilateration/solver.cpp
-  ekf/propagator.cpp
-  ekf/imu_ekf.cpp
-  ekf/update/kalman_update_augmented.cpp
-  ekf/constant_velocity_filter.cpp
+  multilateration/anchor_geometry.cpp
+  multilateration/robust_solver.cpp
+  state/propagator.cpp
+  filter/range_track.cpp
+  filter/imu_filter.cpp
+  engine/heading_bank.cpp
+  engine/range_cycle.cpp
+  engine/track_starter.cpp
+  engine/tag_engine.cpp
   stats/error_stats.cpp
   sim/trajectory.cpp
   sim/paper_scenario.cpp
-  engine/tag_engine.cpp
   smoother/tag_smoother.cpp
 )
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
@@ -19,6 +23,6 @@ target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)
 set_target_properties(uwbfuse_fusion PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Modules written as separate pieces of work list their own sources (fusion/<module>/sources.cmake).
-foreach(module calibration allan twr rangeonly)
+foreach(module calibration allan twr)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${module}/sources.cmake OPTIONAL)
 endforeach()

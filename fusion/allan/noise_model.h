@@ -11,7 +11,7 @@
 #include <array>
 
 #include "fusion/allan/noise_terms.h"
-#include "fusion/ekf/imu_noise.h"
+#include "fusion/state/imu_noise.h"
 #include "fusion/types/measurements.h"
 
 namespace uwbfuse::fusion::allan {
@@ -67,7 +67,7 @@ inline constexpr AxisTerms kPaperGyroAllan = {
 
 // Fill an EKF density set from a fitted noise model: each finite entry of `n` replaces the
 // corresponding entry of `base` (so terms a recording could not show keep the base's values).
-inline ekf::ImuNoiseDensities merged_into(const ImuNoise& n, ekf::ImuNoiseDensities base) {
+inline state::ImuNoiseDensities merged_into(const ImuNoise& n, state::ImuNoiseDensities base) {
   auto take = [](const Vec3& from, Vec3& to) {
     for (int i = 0; i < 3; ++i)
       if (std::isfinite(from[i]) && from[i] > 0) to[i] = from[i];

@@ -1,11 +1,17 @@
 #pragma once
-// What one tag's estimator is told: every setting of TagEngine, with its unit and default. The
-// server keeps one per tag (defaults, then the configuration file's tags[] entries).
+// What one tag's estimator is told: every setting of TagEngine, with its unit and default
+// (docs/fusion.md, "Settings"). The server keeps one per tag: the defaults, then the
+// configuration file's site and tags[] entries. Defaults suit a site nobody has tuned: an
+// uncalibrated tag and anchors, an unknown MEMS IMU, NLOS ranges, any anchor layout.
 #include <limits>
 
-#include "fusion/ekf/constant_velocity_filter.h"
-#include "fusion/ekf/imu_ekf.h"
-#include "fusion/ekf/static_detector.h"
+#include "fusion/engine/heading_bank.h"
+#include "fusion/engine/integrity_monitor.h"
+#include "fusion/filter/imu_filter.h"
+#include "fusion/filter/range_track.h"
+#include "fusion/update/robust_weight.h"
+#include "fusion/update/static_detector.h"
+#include "fusion/update/updater_zero_velocity.h"
 
 namespace uwbfuse::fusion {
 
@@ -26,8 +32,8 @@ inline constexpr const char* to_string(PlaneSide s) {
 }
 
 struct TagConfig {
-  // Known tag height (m) for 2D solutions; NaN means "use the mean anchor height" (the paper's
-  // coplanar set-up). Fusion modules may add fields; every field has a working default.
+  // m: an explicit constraint for a tag at a known height (a cart's antenna, the paper's table).
+  // NaN (the default): the height is estimated.
   double tag_height = std::numeric_limits<double>::quiet_NaN();
   // Coplanar anchors leave a tag's height known only up to its mirror through their plane: the
   // side a track starts on (docs/fusion.md, "Mirror policy"). Where a track starts, not a
@@ -36,41 +42,41 @@ struct TagConfig {
   double floor_z = 0.0;  // m, the floor's height in the anchors' frame (PlaneSide::Floor)
   bool use_imu = true;
 
-  // m, one range's total error (LS/GN weights, fix covariance); the tight update's R is
-  // ekf.range_sigma (white noise only: the common offset is estimated).
-  double range_sigma = 0.10;
-  // true: the EKF corrects with each raw range (gated one by one); false: with the UWB-only fix
-  // (the paper's loose coupling). Tight is the default: it rejects a single NLOS range.
-  bool tight_coupling = true;
-  // Estimate the tag's common range offset (uncalibrated tag antenna delay) as a 16th EKF state,
-  // so an uncalibrated tag just works. Tight coupling sees it in every epoch (one redundant
-  // range); loose coupling (2D only) through the exact fix model h(p, c), and only once the drives
-  // between stops have shown it (docs/fusion.md). false with loose coupling: the paper's scheme.
+  // Ranges. range_sigma is the white noise of one line-of-sight range (m): the filters' R. The
+  // UWB-only per-cycle solution has no offset states, so its weights and covariance use the
+  // total error of one uncorrected range, uwb_fix_range_sigma.
+  double range_sigma = 0.05;          // m
+  double uwb_fix_range_sigma = 0.10;  // m
+  update::RobustConfig robust;
+  update::RangeUpdateOptions iterated;
+  // The tag's common range offset c (its antenna delay; 1 DW1000 tick = 4.69 mm, an
+  // uncalibrated kit is commonly 5-30 cm off) and each anchor's own bias b_k beyond it.
   bool estimate_range_offset = true;
-  // Estimate a range bias b_k per anchor as well (ekf.anchor_biases, docs/fusion.md): for anchors
-  // whose own antenna delays are not calibrated to the tag's c. Tight coupling only; off by
-  // default (the prior ekf.init_sigma_anchor_bias, 1 cm, splits c + b_k: only the sum is seen).
-  bool estimate_anchor_biases = false;
-  int yaw_hypotheses = 8;        // heading is unobservable at start: one EKF per initial heading
-  // Once the heading is resolved the bank is pruned to its best filter (steady state runs one).
-  // Resolved: for `prune_epochs` consecutive range epochs with the same best filter, its heading
-  // sigma is below prune_max_yaw_sigma_deg and every other filter either trails it by at least
-  // prune_score_margin (the score is a -2 log likelihood, so 10 is a likelihood ratio of about
-  // e^5 = 150) or has converged to the same attitude (within prune_duplicate_deg).
-  bool prune_hypotheses = true;
-  int prune_epochs = 20;                 // range epochs (2 s at 10 Hz)
-  double prune_score_margin = 10.0;
-  double prune_max_yaw_sigma_deg = 5.0;  // deg
-  double prune_duplicate_deg = 2.0;      // deg
-  double output_sigma = 0.03;    // m: first fused fix only once horizontal sigma is below this
-  double imu_timeout = 0.5;      // s without IMU samples -> range-only (constant-velocity) mode
-  double zupt_max_speed = 0.03;  // m/s: ZUPT only if the filter agrees the target is slow
-  double zupt_max_accel = 0.05;  // m/s^2: ZUPT only if the filter's world acceleration is small
-  int zupt_every = 10;           // apply the static updates on every n-th IMU sample
-  bool zupt = true;              // zero-velocity / zero-rate updates when the IMU is still
-  ekf::ImuEkfConfig ekf;
-  ekf::ConstantVelocityConfig cv;
-  ekf::StaticDetectorConfig static_detector;
+  double init_sigma_range_offset = 0.2;  // m
+  bool estimate_anchor_biases = true;
+  double init_sigma_anchor_bias = 0.05;  // m
+
+  // The range-only track and the UWB/IMU filter.
+  filter::TrackConfig track;
+  filter::ImuFilterConfig imu;
+  engine::HeadingBankConfig heading;
+  update::ZeroVelocityConfig zupt;
+  update::StaticDetectorConfig static_detector;
+  engine::IntegrityConfig integrity;
+  double imu_timeout = 0.5;  // s without IMU samples: the IMU filter is dropped
+  double imu_retry = 2.0;    // s after the IMU filter was dropped before it is started again
+  // The IMU filter becomes the output only while its recent range likelihood (an average of
+  // min(nu^2, 9) + log S per range) is within this of the track's (hysteresis: back once better).
+  double imu_loss_margin = 0.5;
+  // Consecutive epochs the IMU filter may disagree with the track (horizontal Mahalanobis
+  // distance beyond the 99.9 % gate) before it is dropped.
+  int imu_disagreement_epochs = 30;
+
+  // Output and quality (docs/fusion.md, "Quality").
+  double output_sigma = 0.05;   // m: a new track's first fused fix once its horizontal sigma is below this (or stops shrinking)
+  double quality_max_sigma = 0.3;  // m: sqrt(sxx + syy) above this -> degraded
+  double quality_max_hdop = 10.0;  // horizontal DOP of the ranged anchors above this -> degraded
+  double reinit_hold = 1.0;        // s: fixes are `reinit` this long after a (re-)initialisation
 };
 
 }  // namespace uwbfuse::fusion

@@ -2,323 +2,337 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
+#include <limits>
 #include <vector>
 
-#include "fusion/ekf/gravity_alignment.h"
-#include "fusion/ekf/range_offset.h"
-#include "fusion/multilateration/solver.h"
+#include "fusion/engine/bias_slots.h"
+#include "fusion/engine/mirror_guard.h"
+#include "fusion/engine/range_cycle.h"
+#include "fusion/engine/recent_ranges.h"
+#include "fusion/engine/track_starter.h"
+#include "fusion/multilateration/robust_solver.h"
 #include "fusion/smoother/node_sink.h"
-#include "fusion/rangeonly/range_cycle.h"
-#include "fusion/rangeonly/range_only_filter.h"
+#include "fusion/state/gravity_alignment.h"
+
+#ifdef UWBFUSE_TRACE
+#include <cstdio>
+#include <cstdlib>
+#define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
+#else
+#define TRACE(...) ((void)0)
+#endif
 
 namespace uwbfuse::fusion {
 namespace {
 
 namespace ml = multilateration;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
-constexpr int kMaxHypotheses = 16;
-// NIS contribution cap in the heading-hypothesis score: one outlier must not decide the heading.
-constexpr double kScoreNisCap = 30.0;
-
-bool finite(const Vec3& v) { return v.allFinite(); }
-
-// Latches once the horizontal position sigma is small enough, or has stopped shrinking (a
-// moving target's steady state may sit above the threshold).
+// The first fused fix of a new track waits until its horizontal sigma is small enough, or has
+// stopped shrinking (a moving tag's steady state may sit above the threshold).
 struct ConvergenceLatch {
   bool done = false;
-  double last = std::numeric_limits<double>::infinity();
-  int updates = 0;
+  double last = kInf;
+  int checks = 0;
   void reset() { *this = ConvergenceLatch{}; }
   bool check(const Mat3& cov, double threshold) {
     const double s = std::sqrt(cov(0, 0) + cov(1, 1));
-    ++updates;
-    if (s < threshold || (updates > 5 && s >= last)) done = true;
+    ++checks;
+    if (s < threshold || (checks > 5 && s >= last)) done = true;
     last = s;
     return done;
   }
 };
 
+// An exponentially weighted average of each range's -2 log likelihood under a filter's
+// prediction (capped NIS + log S): how well that filter predicts the ranges lately.
+struct RangeLoss {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  void add(const update::RangeUpdateResult& r) {
+    const double nis = r.gated ? 9.0 : std::min(r.nu * r.nu, 9.0);
+    const double loss = nis + r.log_det_s;
+    value = std::isnan(value) ? loss : value + 0.05 * (loss - value);
+  }
+};
+
+// The side of the anchors' plane a track starts on (+1: the side the normal points to).
+int preferred_side(const ml::AnchorGeometry& g, const TagConfig& c) {
+  if (!g.coplanar) return 0;
+  switch (c.anchor_plane_side) {
+    case PlaneSide::Above: return g.normal.z() >= 0.0 ? 1 : -1;
+    case PlaneSide::Below: return g.normal.z() >= 0.0 ? -1 : 1;
+    case PlaneSide::Floor: {
+      const double s = g.signed_distance(Vec3(g.centroid.x(), g.centroid.y(), c.floor_z));
+      return std::abs(s) < 1e-6 ? 0 : (s > 0.0 ? 1 : -1);
+    }
+  }
+  return 0;
+}
+
+// Horizontal DOP of the anchors in `pr` seen from p (inf when degenerate).
+double horizontal_dop(const ml::Problem& pr, const Vec3& p) {
+  Mat3 N = Mat3::Zero();
+  for (int i = 0; i < pr.n; ++i) {
+    const Vec3 d = p - pr.anchor[i];
+    const double rho = d.norm();
+    if (rho < 1e-9) continue;
+    const Vec3 u = d / rho;
+    N += u * u.transpose();
+  }
+  // Offset-free horizontal DOP with the height held (what the ranges say about x, y).
+  const Eigen::Matrix2d Nh = N.topLeftCorner<2, 2>();
+  const double det = Nh.determinant();
+  if (!(det > 1e-12)) return kInf;
+  return std::sqrt(Nh.trace() / det);
+}
+
 }  // namespace
 
 struct TagEngine::Impl {
   TagConfig cfg;
-  ekf::ImuEkfConfig ekf_cfg;  // cfg.ekf with the engine-level switches applied
-  std::vector<Vec3> anchors;  // fixed at construction
-  ml::SolverConfig solver;
-  bool two_d = true;
+  std::vector<Vec3> anchors;
+  ml::AnchorGeometry geometry;
+  int side = 0;
   EngineCounters counters;
 
-  // Range-only mode. `cv` (loose, on the UWB-only fixes) seeds the IMU bank and is the output
-  // without an IMU when tight_coupling is off; `ro` (tight, one range at a time) is the output
-  // without an IMU otherwise. `cycle` regroups ranges that arrive one anchor at a time.
-  ekf::ConstantVelocityFilter cv;
-  ConvergenceLatch cv_latch;
-  rangeonly::RangeOnlyFilter ro;
-  ConvergenceLatch ro_latch;
-  rangeonly::AnchorPlane anchor_plane;
-  rangeonly::RangeCycle cycle;
-  int min_ranges = 3;  // the solver's minimum: 3 in 2D, 4 in 3D
+  engine::BiasSlots slots;
+  engine::RecentRanges recent;
+  engine::RangeCycle cycle;
+  ml::Problem last_cycle;  // the anchors of the last closed cycle (for the geometry check)
+  bool have_uwb = false;
+  Vec3 last_uwb = Vec3::Zero();
+  double last_uwb_t = -kInf;
 
-  std::array<ekf::ImuEkf, kMaxHypotheses> bank;
-  std::array<double, kMaxHypotheses> score{};
-  int n_hyp = 1;     // configured bank size
-  int n_active = 1;  // filters still running: n_hyp until the heading is resolved, then 1
-  int best = 0;
-  int resolved_epochs = 0;
-  bool ekf_init = false;
-  ConvergenceLatch ekf_latch;
+  filter::RangeTrack track;
+  engine::MirrorGuard track_mirror;
+  engine::IntegrityMonitor track_integrity;
+  RangeLoss track_loss;
+  ConvergenceLatch track_latch;
 
-  ekf::StaticDetector detector;
+  engine::HeadingBank bank;
+  engine::IntegrityMonitor imu_integrity;
+  RangeLoss imu_loss;
+  ConvergenceLatch imu_latch;
+  double imu_start_t = -kInf;
+  double imu_drop_t = -kInf;
+  int disagreement = 0;
+  bool output_imu = false;
+
+  update::StaticDetector detector;
+  update::ZeroVelocityPolicy zupt;
   bool have_imu = false;
   ImuSample last_imu;
   long imu_count = 0;
-  bool have_align = false;
-  double align_t = 0.0;
-  Vec3 align_acc = Vec3::Zero(), align_gyro = Vec3::Zero();
 
   bool have_epoch = false;
   double last_epoch_t = 0.0;
+  double reinit_t = -kInf;  // the output's last (re-)initialisation
 
-  // Offline smoothing hook (fusion/smoother/node_sink.h); null in the live server. A chain of
-  // nodes continues while the same filter (same bank initialisation, same slot, no recovery
-  // reset) stays the output.
   smoother::NodeSink* node_sink = nullptr;
-  std::array<ekf::State, kMaxHypotheses> smoother_predicted{};  // each filter before the updates
-  long bank_generation = 0;
-  struct ImuChain {
-    long generation = -1;
-    int filter = -1;
-    int resets = -1;
-  } imu_chain;
-  int cv_chain_resets = -1;  // resets() of the range-only filter at its last node; -1: none yet
-  // The tight range-only filter's state after this epoch's predict (before its ranges), and its
-  // chain_breaks() at its last node (-1: none yet).
-  rangeonly::RangeOnlyFilter::VecN ro_predicted = rangeonly::RangeOnlyFilter::VecN::Zero();
-  rangeonly::RangeOnlyFilter::MatN ro_P_predicted = rangeonly::RangeOnlyFilter::MatN::Identity();
-  rangeonly::RangeOnlyFilter::MatN ro_transition = rangeonly::RangeOnlyFilter::MatN::Identity();
-  int ro_chain_breaks = -1;
 
   Impl(std::span<const Vec3> a, const TagConfig& c)
-      : cfg(c), anchors(a.begin(), a.end()), detector(c.static_detector) {
-    n_hyp = std::clamp(cfg.yaw_hypotheses, 1, kMaxHypotheses);
-    double zmin = 1e300, zmax = -1e300, zsum = 0.0;
-    for (const Vec3& v : anchors) {
-      zmin = std::min(zmin, v.z());
-      zmax = std::max(zmax, v.z());
-      zsum += v.z();
-    }
-    const double zmean = anchors.empty() ? 0.0 : zsum / static_cast<double>(anchors.size());
-    // 3D only when the anchors span height and there are enough of them; else 2D at known height.
-    two_d = !std::isnan(cfg.tag_height) || anchors.size() < 4 || zmax - zmin < 0.05;
-    solver.dim = two_d ? ml::Dim::Two : ml::Dim::Three;
-    solver.tag_height = std::isnan(cfg.tag_height) ? zmean : cfg.tag_height;
-    solver.sigma_range = cfg.range_sigma;
-    ekf_cfg = cfg.ekf;
-    // The loose update models the offset only for 2D fixes (the paper's geometry).
-    ekf_cfg.estimate_range_offset = cfg.estimate_range_offset && (cfg.tight_coupling || two_d);
-    // Without the offset state the offset is part of every range's error: the tight update must
-    // not trust a range more than the solver does.
-    if (!ekf_cfg.estimate_range_offset) ekf_cfg.range_sigma = std::max(ekf_cfg.range_sigma, cfg.range_sigma);
-    // One bias state per anchor (the engine's anchor indices), tight coupling only: a fix mixes
-    // all anchors' biases into one shift the loose model has no place for.
-    ekf_cfg.anchor_biases = cfg.estimate_anchor_biases && cfg.tight_coupling
-                                ? std::min(static_cast<int>(anchors.size()), kMaxAnchors)
-                                : 0;
-    min_ranges = two_d ? 3 : 4;
-    anchor_plane = rangeonly::AnchorPlane::fit(anchors.data(), static_cast<int>(anchors.size()));
+      : cfg(c),
+        anchors(a.begin(), a.end()),
+        track_integrity(c.integrity),
+        imu_integrity(c.integrity),
+        detector(c.static_detector),
+        zupt(c.zupt) {
+    geometry = ml::AnchorGeometry::fit(anchors);
+    side = preferred_side(geometry, cfg);
   }
 
-  // The tight range-only filter starts from the loose one once it has accepted this many UWB
-  // fixes in a row: one fix can be a mirror solution, a consistent run is not.
-  static constexpr int kSeedAccepts = 3;
+  bool known_height() const { return std::isfinite(cfg.tag_height); }
 
-  void update_range_only(const RangeEpoch& e, const ml::Problem& pr) {
-    // pr holds the epoch's ranges in order (gather() rejects a whole epoch, never skips one).
-    if (!ro.initialised()) {
-      if (!cv.initialised() || cv.consecutive_accepts() < kSeedAccepts) return;
-      ro.initialise(cv.time(), cv.position(), cv.position_cov(), cfg.cv, anchor_plane);
-      ro_latch.reset();
-    } else if (ro.lost() && cv.consecutive_accepts() >= kSeedAccepts) {
-      ro.reseed(cv.time(), cv.position(), cv.position_cov());
+  int slot_of(int anchor) {
+    if (!cfg.estimate_anchor_biases) return engine::BiasSlots::kNone;
+    bool fresh = false;
+    const int s = slots.slot_for(anchor, fresh);
+    if (fresh) {
+      if (track.initialised()) track.activate_slot(s, 0.0, cfg.init_sigma_anchor_bias);
+      for (int k = 0; k < bank.size(); ++k) bank.filter(k).activate_slot(s, 0.0, cfg.init_sigma_anchor_bias);
     }
-    ro.predict(e.t);
-    if (node_sink) {
-      ro_predicted = ro.state_vector();
-      ro_P_predicted = ro.covariance();
-      ro_transition = ro.last_transition();
-    }
-    for (int i = 0; i < pr.n; ++i) ro.update_range(pr.anchor[i], e.ranges[i].anchor, pr.d[i], cfg.cv.range_sigma);
-    if (two_d) ro.update_height(solver.tag_height);
+    return s;
   }
 
-  Fix make_fix(double t, FixSource src, const Vec3& p, const Mat3& cov, const Vec3& v) const {
+  // ---- UWB-only fix of a ranging cycle -------------------------------------------------------
+  void uwb_fix(const RangeEpoch& e, const ml::Problem& pr, FixBatch& out) {
+    ml::Problem group = pr;
+    double t = e.t;
+    const int need = 3;
+    if (pr.n < std::min<int>(need, static_cast<int>(anchors.size())) || pr.n < 3) {
+      if (!cycle.add(e, anchors, group, t)) return;
+    }
+    last_cycle = group;
+    ml::RobustSolveInput in;
+    for (int i = 0; i < group.n; ++i) {
+      ml::WindowRange w;
+      w.anchor = group.anchor[i];
+      // Distinct anchors are what the solver counts; positions identify them within a cycle.
+      w.anchor_index = i;
+      w.d = group.d[i];
+      w.sigma = cfg.uwb_fix_range_sigma;
+      in.add(w);
+    }
+    in.tag_height = cfg.tag_height;
+    in.preferred_side = side;
+    if (have_uwb && t - last_uwb_t < 2.0) {
+      in.has_hint = true;
+      in.hint = last_uwb;
+    }
+    const ml::RobustSolution s = ml::robust_solve(in, geometry);
+    if (!s.ok || s.anchors < 3) {
+      ++counters.uwb_failures;
+      return;
+    }
+    have_uwb = true;
+    last_uwb = s.p;
+    last_uwb_t = t;
     Fix f;
     f.t = t;
-    f.source = src;
-    f.p = p;
-    f.cov = cov;
-    f.v = v;
-    return f;
+    f.source = FixSource::Uwb;
+    f.p = s.p;
+    f.cov = s.cov;
+    if (known_height()) f.cov(2, 2) = cfg.track.height_sigma * cfg.track.height_sigma;
+    const double hdop = s.dop.ok ? s.dop.hdop : horizontal_dop(group, s.p);
+    const bool degraded = !(std::sqrt(f.cov(0, 0) + f.cov(1, 1)) <= cfg.quality_max_sigma) ||
+                          !(hdop <= cfg.quality_max_hdop) || s.mirror_tie;
+    f.quality = degraded ? FixQuality::Degraded : FixQuality::Ok;
+    out.push(f);
   }
 
-  // How a common range offset shifts this epoch's UWB fix (zero when the offset is not
-  // estimated, so every fix-facing call reduces to the 15-state filter's).
-  Vec3 offset_gain(const ml::Problem& pr, const Vec3& p) const {
-    if (!ekf_cfg.estimate_range_offset) return Vec3::Zero();
-    return ekf::fix_offset_sensitivity(std::span<const Vec3>(pr.anchor.data(), pr.n), p, two_d);
+  // ---- the range-only track ------------------------------------------------------------------
+  engine::TrackStartInput start_input(double t, bool restart) const {
+    engine::TrackStartInput in;
+    in.t = t;
+    in.window = 0.4;
+    in.previous = &track;
+    in.hint_previous = restart;
+    in.tag_height = cfg.tag_height;
+    in.preferred_side = side;
+    in.sigma_c = cfg.estimate_range_offset ? cfg.init_sigma_range_offset : 0.0;
+    in.sigma_b = cfg.init_sigma_anchor_bias;
+    in.slots = slots.size();
+    in.sigma_velocity = cfg.track.init_sigma_velocity;
+    in.sigma_vertical_velocity = cfg.track.init_sigma_vertical_velocity;
+    return in;
   }
 
-  // Whether the epoch's ranges, less the offset c, agree with the position their fix implies
-  // (fix - g c): chi-square of the residuals with n - dim degrees of freedom against the range
-  // gate's 99.9 % quantile. Without a redundant range there is nothing to test (true).
-  bool ranges_agree(const ml::Problem& pr, const Vec3& fix, const Vec3& g, double c) const {
-    const int dof = pr.n - (two_d ? 2 : 3);
-    if (dof < 1) return true;
-    const Vec3 p = fix - g * c;
-    double chi2 = 0.0;
-    for (int i = 0; i < pr.n; ++i) {
-      const double r = (pr.d[i] - c - (p - pr.anchor[i]).norm()) / ekf_cfg.range_sigma;
-      chi2 += r * r;
+  bool try_start_track(double t) {
+    const engine::TrackStart s = engine::start_track(start_input(t, false), recent, anchors, geometry);
+    if (!s.ok || s.fix.anchors < 3 || s.fix.scale > 3.0) return false;
+    track.initialise(t, s.x, s.P, cfg.track);
+    track_mirror.start(geometry, track.position());
+    TRACE("%.3f track start p %.2f %.2f %.2f scale %.2f anchors %d tie %d\n", t, s.x(0), s.x(1), s.x(2), s.fix.scale, s.fix.anchors, s.fix.mirror_tie);
+    track_integrity.clear();
+    track_latch.reset();
+    ++counters.track_starts;
+    reinit_t = t;
+    return true;
+  }
+
+  void restart_track(double t) {
+    const engine::TrackStart s = engine::start_track(start_input(t, true), recent, anchors, geometry);
+    TRACE("%.3f track restart ok %d p %.2f %.2f %.2f (was %.2f %.2f %.2f) scale %.2f\n", t, s.ok, s.x(0), s.x(1), s.x(2), track.position().x(), track.position().y(), track.position().z(), s.fix.scale);
+    if (s.ok && s.fix.anchors >= 3) {
+      track.initialise(t, s.x, s.P, cfg.track);
+      track_mirror.start(geometry, track.position());
+      ++counters.track_starts;
+    } else {
+      track.reopen(cfg.track.init_sigma_velocity, cfg.track.init_sigma_velocity);
+      ++counters.track_reopens;
     }
-    return chi2 <= ekf::chi2_999(dof);
+    track_integrity.clear();
+    reinit_t = t;
   }
 
-  void init_bank(const ml::Problem& pr) {
-    // The range-only filter's position is made of offset ranges too: it sits g c off the truth.
-    const Vec3 g = offset_gain(pr, cv.position());
-    for (int k = 0; k < n_hyp; ++k) {
-      const double yaw = 2.0 * std::numbers::pi * k / n_hyp;
-      const ekf::Quat q = ekf::attitude_from_gravity(align_acc, yaw);
-      bank[k].initialise(last_imu.t, cv.position(), cv.position_cov(), q, align_gyro, ekf_cfg, g);
-      bank[k].add_imu(last_imu);
-      score[k] = 0.0;
-    }
-    best = 0;
-    n_active = n_hyp;
-    resolved_epochs = 0;
-    ++bank_generation;
-    ekf_init = true;
-    ekf_latch.reset();
+  update::RangeObservation observation(const RangeEpoch& e, int i, const ml::Problem& pr, int slot) const {
+    update::RangeObservation o;
+    o.anchor = pr.anchor[i];
+    o.slot = slot;
+    o.d = pr.d[i];
+    o.t = e.t;
+    o.sigma = cfg.range_sigma * update::first_path_inflation(e.ranges[i].rssi, e.ranges[i].fp_rssi, cfg.robust);
+    return o;
   }
 
-  void update_bank(const RangeEpoch& e, const ml::Problem& pr, const ml::Solution& sol) {
-    const Vec3 g = sol.ok() ? offset_gain(pr, sol.p) : Vec3::Zero();
-    for (int k = 0; k < n_active; ++k) {
-      ekf::ImuEkf& f = bank[k];
-      f.propagate_to(e.t);
-      if (node_sink) smoother_predicted[k] = f.state();
-      if (cfg.tight_coupling) {
-        const double nis_before = sol.ok() ? f.fix_nis(sol.p, sol.cov, g) : 0.0;
-        int gated = 0;
-        for (int i = 0; i < pr.n; ++i) {
-          const ekf::UpdateResult r = f.update_range(pr.anchor[i], e.ranges[i].anchor, pr.d[i], ekf_cfg.range_sigma);
-          score[k] += std::min(r.nis, kScoreNisCap) + r.log_det_s;
-          if (!r.accepted) ++gated;
-        }
-        const bool outvoted = gated == 1 && pr.n - 1 >= (two_d ? 2 : 3);
-        // Per-range gating can settle on a wrong intersection of the circles it still accepts
-        // (e.g. after the tag was carried away); the epoch's UWB fix must agree as a whole. A fix
-        // whose own ranges disagree (one NLOS range) says nothing about that and must never
-        // become the reset target: such an epoch is left out of the count.
-        if (sol.ok() && ranges_agree(pr, sol.p, g, f.state().x.c))
-          f.count_epoch(nis_before <= ekf_cfg.position_gate, outvoted, sol.p, sol.cov, g);
-      } else if (sol.ok()) {
-        // With the offset a state, what is left in the fix is the ranges' white noise: its
-        // covariance scales from the solver's sigma (total range error) to the filter's.
-        ekf::UpdateResult r;
-        if (!two_d) {
-          r = f.update_position_3d(sol.p, sol.cov);
-        } else if (ekf_cfg.estimate_range_offset) {
-          const double w = ekf_cfg.range_sigma / cfg.range_sigma;
-          const ekf::FixModel model = ekf::predict_fix_xy(
-              std::span<const Vec3>(pr.anchor.data(), pr.n), f.antenna_position(), f.state().x.c);
-          r = f.update_fix_xy(sol.p, sol.cov * (w * w), model);
-        } else {
-          r = f.update_position_xy(sol.p, sol.cov);
-        }
-        score[k] += std::min(r.nis, kScoreNisCap) + r.log_det_s;
-      }
-      if (two_d) f.update_height(solver.tag_height);
+  // ---- the UWB/IMU bank ------------------------------------------------------------------------
+  bool attitude_prior(filter::AttitudePrior& a) const {
+    if (!detector.full()) return false;
+    const Vec3 f = detector.mean_acc();
+    const double g = cfg.imu.gravity;
+    const double dev = std::abs(f.norm() - g);
+    if (dev > 2.0 || detector.mean_gyro().norm() > 1.0) return false;
+    a.q = state::attitude_from_gravity(f, 0.0);
+    a.sigma_tilt = std::min(2.0 * state::kDeg + std::atan((dev + detector.acc_spread()) / g), 20.0 * state::kDeg);
+    a.sigma_yaw = 180.0 / std::max(cfg.heading.hypotheses, 1) * 0.75 * state::kDeg;
+    if (cfg.heading.hypotheses <= 1) a.sigma_yaw = 180.0 * state::kDeg;
+    if (detector.is_static()) {
+      a.gyro_bias = detector.mean_gyro();
+      a.sigma_gyro_bias = 0.2 * state::kDeg;
     }
-    const int prev_best = best;
-    best = static_cast<int>(std::min_element(score.begin(), score.begin() + n_active) - score.begin());
-    if (n_active > 1 && cfg.prune_hypotheses) prune_if_resolved(best == prev_best);
-    counters.ekf_resets = bank[best].resets();
-    counters.ranges_gated = bank[best].gated_ranges();
+    return true;
   }
 
-  // The criterion is documented at TagConfig::prune_hypotheses. Pruning keeps the best
-  // filter exactly as it is, so the output only changes if a pruned filter would have become the
-  // best later; on the paper scenario (seeds 1..20) none did except converged duplicates.
-  void prune_if_resolved(bool same_best) {
-    constexpr double kDeg = std::numbers::pi / 180.0;
-    const ekf::State& b = bank[best].state();
-    bool resolved = std::sqrt(b.P(ekf::kTh + 2, ekf::kTh + 2)) < cfg.prune_max_yaw_sigma_deg * kDeg;
-    for (int k = 0; resolved && k < n_active; ++k)
-      resolved = k == best || score[k] - score[best] >= cfg.prune_score_margin ||
-                 bank[k].state().x.q.angularDistance(b.x.q) < cfg.prune_duplicate_deg * kDeg;
-    resolved_epochs = resolved ? (same_best ? resolved_epochs + 1 : 1) : 0;
-    if (resolved_epochs < cfg.prune_epochs) return;
-    if (best != 0) {
-      bank[0] = bank[best];
-      score[0] = score[best];
-      smoother_predicted[0] = smoother_predicted[best];
-      if (imu_chain.filter == best) imu_chain.filter = 0;  // the same filter, moved
-    }
-    best = 0;
-    n_active = 1;
+  void start_bank(double t) {
+    filter::AttitudePrior a;
+    if (!attitude_prior(a)) return;
+    bank.initialise(last_imu.t, track, slots.size(), a, cfg.imu, cfg.heading, geometry);
+    bank.add_imu(last_imu);
+    bank.propagate_to(t);
+    imu_integrity.clear();
+    imu_loss = track_loss;
+    imu_latch.reset();
+    imu_start_t = t;
+    disagreement = 0;
+    ++counters.imu_starts;
+    TRACE("%.3f imu start tilt_sigma %.1f deg static %d\n", t, a.sigma_tilt / state::kDeg, detector.is_static());
   }
 
-  // One node of the output IMU filter: `pred` is its state before the updates at t.
-  void record_imu_node(double t, const ekf::State& pred, bool emits_fix) {
-    ekf::ImuEkf& f = bank[best];
-    smoother::ImuNode n;
-    n.t = t;
-    n.continues = imu_chain.generation == bank_generation && imu_chain.filter == best &&
-                  imu_chain.resets == f.resets();
-    n.predicted = pred.x;
-    n.P_predicted = pred.P;
-    n.transition = f.transition_since_mark();
-    n.filtered = f.state().x;
-    n.P_filtered = f.state().P;
-    imu_chain = {bank_generation, best, f.resets()};
-    f.mark_transition();
-    node_sink->imu_node(n, emits_fix);
+  void drop_bank(double t) {
+    if (!bank.active()) return;
+    TRACE("%.3f imu drop lost %d disagreement %d loss imu %.2f track %.2f\n", t, imu_integrity.lost(), disagreement, imu_loss.value, track_loss.value);
+    bank.clear();
+    imu_drop_t = t;
+    ++counters.imu_drops;
+    if (output_imu) reinit_t = t;  // the output jumps to the track
+    output_imu = false;
   }
 
-  // The nodes of one range epoch: the IMU filter's (if it was updated) and the range-only ones'.
-  void record_epoch_nodes(double t, bool imu_updated, bool imu_fix, bool cv_was_initialised, bool cv_fix,
-                          bool ro_was_initialised, bool ro_fix) {
-    if (ro.initialised()) {
-      smoother::TightRangeOnlyNode n;
-      n.t = t;
-      n.continues = ro_was_initialised && ro_chain_breaks == ro.chain_breaks();
-      n.predicted = ro_predicted;
-      n.P_predicted = ro_P_predicted;
-      n.transition = ro_transition;
-      n.filtered = ro.state_vector();
-      n.P_filtered = ro.covariance();
-      ro_chain_breaks = ro.chain_breaks();
-      node_sink->tight_range_only_node(n, ro_fix);
+  // The IMU filter and the track must agree within their uncertainties (in 3D: a filter on the
+  // wrong side of coplanar anchors agrees horizontally).
+  bool disagrees() {
+    filter::ImuFilter& f = bank.best();
+    const Vec3 d = f.antenna_position() - track.position();
+    const Mat3 S = f.antenna_covariance() + track.position_cov();
+    const Eigen::LDLT<Mat3> l(S);
+    return l.info() == Eigen::Success && d.dot(l.solve(d)) > core::kChi2_999[3];
+  }
+
+  bool imu_usable(double t) const {
+    return cfg.use_imu && have_imu && t - last_imu.t <= cfg.imu_timeout;
+  }
+
+  // ---- output -------------------------------------------------------------------------------
+  FixQuality quality(double t, const Fix& f) const {
+    if (t - reinit_t < cfg.reinit_hold) return FixQuality::Reinit;
+    const double s = std::sqrt(f.cov(0, 0) + f.cov(1, 1));
+    if (!(s <= cfg.quality_max_sigma)) return FixQuality::Degraded;
+    if (last_cycle.n > 0 && !(horizontal_dop(last_cycle, f.p) <= cfg.quality_max_hdop)) return FixQuality::Degraded;
+    return FixQuality::Ok;
+  }
+
+  void choose_output(double t) {
+    const bool was = output_imu;
+    bool want = false;
+    if (bank.active() && t - imu_start_t >= 0.5 && !imu_integrity.lost() && !std::isnan(imu_loss.value)) {
+      const double margin = was ? cfg.imu_loss_margin : 0.0;
+      want = std::isnan(track_loss.value) || imu_loss.value <= track_loss.value + margin;
     }
-    if (imu_updated) {
-      record_imu_node(t, smoother_predicted[best], imu_fix);
-      // Only the output filter's transition is ever used: a chain ends when another filter
-      // becomes the output. So only it composes F (and starts again from identity here).
-      for (int k = 0; k < n_active; ++k) bank[k].track_transition(k == best);
+    if (want != was) TRACE("%.3f output -> %s (loss imu %.2f track %.2f)\n", t, want ? "imu" : "track", imu_loss.value, track_loss.value);
+    output_imu = want;
+    if (was != output_imu) {
+      (output_imu ? imu_latch : track_latch).done = true;  // both filters have been running
     }
-    if (!cv.initialised()) return;
-    smoother::RangeOnlyNode n;
-    n.t = t;
-    n.continues = cv_was_initialised && cv_chain_resets == cv.resets();
-    n.predicted = cv.predicted_state_vector();
-    n.P_predicted = cv.predicted_covariance();
-    n.transition = cv.last_transition();
-    n.filtered = cv.state_vector();
-    n.P_filtered = cv.covariance();
-    cv_chain_resets = cv.resets();
-    node_sink->range_only_node(n, cv_fix);
   }
 };
 
@@ -329,33 +343,41 @@ TagEngine::TagEngine(TagEngine&&) noexcept = default;
 TagEngine& TagEngine::operator=(TagEngine&&) noexcept = default;
 
 const EngineCounters& TagEngine::counters() const { return impl_->counters; }
+bool TagEngine::imu_output() const { return impl_->output_imu; }
 
-void TagEngine::set_node_sink(smoother::NodeSink* sink) {
-  impl_->node_sink = sink;
-  if (sink) sink->set_lever_arm(impl_->ekf_cfg.lever_arm);
-  for (ekf::ImuEkf& f : impl_->bank) f.track_transition(sink != nullptr);
-}
+void TagEngine::set_node_sink(smoother::NodeSink* sink) { impl_->node_sink = sink; }
 
 RangeOffsetEstimate TagEngine::range_offset() const {
-  const Impl& m = *impl_;
+  Impl& m = *impl_;
   RangeOffsetEstimate r;
-  if (!m.ekf_init || !m.ekf_cfg.estimate_range_offset) return r;
-  const ekf::State& s = m.bank[m.best].state();
-  r.estimated = true;
-  r.c = s.x.c;
-  r.sigma = std::sqrt(s.P(ekf::kC, ekf::kC));
+  if (!m.cfg.estimate_range_offset) return r;
+  if (m.output_imu && m.bank.active()) {
+    const state::ImuState& s = m.bank.best().state_unsettled();
+    r = {true, s.x.c, std::sqrt(s.P(state::kC, state::kC))};
+  } else if (m.track.initialised()) {
+    r = {true, m.track.state_vector()(filter::RangeTrack::kC),
+         std::sqrt(m.track.covariance()(filter::RangeTrack::kC, filter::RangeTrack::kC))};
+  }
   return r;
 }
 
 AnchorBiasEstimate TagEngine::anchor_biases() const {
-  const Impl& m = *impl_;
+  Impl& m = *impl_;
   AnchorBiasEstimate r;
-  if (!m.ekf_init) return r;
-  const ekf::AnchorBiases& ab = m.bank[m.best].anchor_biases();
-  r.n = ab.n;
-  for (int k = 0; k < ab.n; ++k) {
-    r.b[k] = ab.b(k);
-    r.sigma[k] = std::sqrt(ab.P(k, k));
+  if (!m.cfg.estimate_anchor_biases || !m.track.initialised()) return r;
+  r.n = std::min(static_cast<int>(m.anchors.size()), kMaxAnchors);
+  for (int a = 0; a < r.n; ++a) {
+    const int s = m.slots.slot_of(a);
+    if (s < 0) continue;
+    r.has[a] = true;
+    if (m.output_imu && m.bank.active()) {
+      const state::ImuState& st = m.bank.best().state_unsettled();
+      r.b[a] = st.x.b(s);
+      r.sigma[a] = std::sqrt(st.P(state::kB + s, state::kB + s));
+    } else {
+      r.b[a] = m.track.state_vector()(filter::RangeTrack::kB + s);
+      r.sigma[a] = std::sqrt(m.track.covariance()(filter::RangeTrack::kB + s, filter::RangeTrack::kB + s));
+    }
   }
   return r;
 }
@@ -363,51 +385,40 @@ AnchorBiasEstimate TagEngine::anchor_biases() const {
 FixBatch TagEngine::add_imu(const ImuSample& s) {
   Impl& m = *impl_;
   FixBatch out;
-  if (!std::isfinite(s.t) || !finite(s.acc) || !finite(s.gyro) ||
-      (m.have_imu && s.t < m.last_imu.t)) {
+  if (!std::isfinite(s.t) || !s.acc.allFinite() || !s.gyro.allFinite() || (m.have_imu && s.t < m.last_imu.t)) {
     ++m.counters.bad_imu;
     return out;
   }
   if (m.have_imu && s.t - m.last_imu.t > m.cfg.imu_timeout) {
     // The IMU went away and came back: the filter's inertial state is stale; start over.
-    m.ekf_init = false;
+    m.drop_bank(s.t);
     m.detector.clear();
-    m.have_align = false;
   }
   m.detector.push(s.acc, s.gyro);
   m.last_imu = s;
   m.have_imu = true;
   ++m.imu_count;
-  const bool is_static = m.detector.is_static();
-  if (is_static) {
-    m.have_align = true;
-    m.align_t = s.t;
-    m.align_acc = m.detector.mean_acc();
-    m.align_gyro = m.detector.mean_gyro();
+  if (!m.cfg.use_imu) return out;
+  const bool due = m.zupt.due(m.imu_count, m.detector);
+  bool stop_confirmed = false;  // the output-candidate IMU filter applied v = 0
+  if (m.bank.active()) {
+    m.bank.add_imu(s);
+    if (due)
+      for (int k = 0; k < m.bank.size(); ++k) {
+        const bool applied = m.bank.filter(k).update_zero_velocity(m.zupt, m.detector);
+        if (applied && k == m.bank.best_index()) {
+          stop_confirmed = true;
+          if (m.output_imu) ++m.counters.zupts;
+        }
+      }
   }
-  if (!m.cfg.use_imu || !m.ekf_init) return out;
-  const bool zupt_now = m.cfg.zupt_every <= 1 || m.imu_count % m.cfg.zupt_every == 0;
-  const bool quiet = m.cfg.zupt && zupt_now && m.detector.accel_quiet();
-  const Vec3 mean_gyro = quiet ? m.detector.mean_gyro() : Vec3::Zero();
-  const Vec3 mean_acc = quiet ? m.detector.mean_acc() : Vec3::Zero();
-  for (int k = 0; k < m.n_active; ++k) {
-    ekf::ImuEkf& f = m.bank[k];
-    f.add_imu(s);
-    // A constant-velocity drive is also quiet to an IMU: above zupt_max_speed the filter must
-    // find v = 0 statistically plausible (NIS gate) before it is told so.
-    // A quiet IMU can still be accelerating steadily: the filter's own attitude and bias turn the
-    // mean specific force into a world acceleration, which must be near zero too.
-    if (!quiet) continue;
-    const ekf::Nominal& x = f.state().x;
-    const Vec3 a_world = x.q * (mean_acc - x.ba) - Vec3(0.0, 0.0, m.cfg.ekf.gravity);
-    if (a_world.norm() < m.cfg.zupt_max_accel) {
-      const bool gated = f.state().x.v.norm() >= m.cfg.zupt_max_speed;
-      const bool record = m.node_sink && k == m.best;  // a static update is a smoother node too
-      if (record) m.smoother_predicted[k] = f.state();
-      const bool accepted = f.update_static(mean_gyro, is_static, gated).accepted;
-      if (accepted && k == m.best) ++m.counters.zupts;
-      if (accepted && record) m.record_imu_node(s.t, m.smoother_predicted[k], false);
-    }
+  // The track cannot feel a stop; the IMU can. A still IMU is not enough: a smooth acceleration
+  // is still to it as well. So the track is stopped only when the IMU filter found its world
+  // acceleration near zero, or, without one, when the track itself is nearly at rest.
+  if (due && m.detector.is_static() && m.track.initialised() &&
+      (stop_confirmed || (!m.bank.active() && m.track.velocity().norm() < m.cfg.zupt.max_speed))) {
+    m.track.predict(std::max(s.t, m.track.time()));
+    if (m.track.update_zero_velocity().accepted && !m.output_imu) ++m.counters.zupts;
   }
   return out;
 }
@@ -417,72 +428,125 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   FixBatch out;
   ml::Problem pr;
   if (!std::isfinite(e.t) || (m.have_epoch && e.t < m.last_epoch_t) ||
-      ml::gather(m.anchors, e, pr) != ml::Status::Ok) {
+      ml::gather(m.anchors, e, pr) != ml::Status::Ok || pr.n == 0) {
     ++m.counters.bad_epochs;
     return out;
   }
   m.have_epoch = true;
   m.last_epoch_t = e.t;
 
-  const ml::Solution epoch_sol = ml::solve(pr, m.solver);
-  // A tag that reports its anchors one at a time gives epochs too small to solve: the UWB-only
-  // fix then comes from the ranging cycle they form (at the time of its last range).
-  ml::Solution sol = epoch_sol;
-  double sol_t = e.t;
-  bool solved = true;
-  if (pr.n < m.min_ranges) {
-    ml::Problem group;
-    solved = m.cycle.add(e, m.anchors, group, sol_t);
-    if (solved) sol = ml::solve(group, m.solver);
+  std::array<int, kMaxAnchors> slot{};
+  for (int i = 0; i < pr.n; ++i) {
+    slot[i] = m.slot_of(e.ranges[i].anchor);
+    const update::RangeObservation o = m.observation(e, i, pr, slot[i]);
+    m.recent.add({e.t, e.ranges[i].anchor, slot[i], o.d, o.sigma});
   }
-  if (sol.ok()) {
-    if (m.two_d) sol.cov(2, 2) = m.cfg.ekf.height_sigma * m.cfg.ekf.height_sigma;
-    out.push(m.make_fix(sol_t, FixSource::Uwb, sol.p, sol.cov, Vec3::Zero()));
-  } else if (solved) {
-    ++m.counters.uwb_failures;
-  }
+  m.uwb_fix(e, pr, out);
 
-  // Range-only filter: always kept current; it is the fused output without an IMU and the
-  // position the IMU filter starts from.
-  const bool cv_was_initialised = m.cv.initialised();
-  if (sol.ok()) {
-    if (!m.cv.initialised()) {
-      m.cv.initialise(sol_t, sol.p, sol.cov, m.cfg.cv);
-    } else {
-      m.cv.predict(sol_t);
-      m.cv.update_position_xy(sol.p, sol.cov);
+  // The range-only track.
+  bool track_updated = false;
+  if (!m.track.initialised()) {
+    m.try_start_track(e.t);
+  } else {
+    m.track.predict(e.t);
+    for (int i = 0; i < pr.n; ++i) {
+      const update::RangeUpdateResult r = m.track.update_range(m.observation(e, i, pr, slot[i]), m.cfg.robust, m.cfg.iterated);
+      m.track_integrity.add(r.nu, r.gated);
+      m.track_loss.add(r);
+      if (!m.output_imu) {
+        m.counters.ranges_gated += r.gated;
+        m.counters.ranges_downweighted += r.accepted && (r.inflation > 1.0 || m.observation(e, i, pr, slot[i]).sigma > m.cfg.range_sigma);
+      }
     }
-    if (m.two_d) m.cv.update_height(m.solver.tag_height);
-  } else if (m.cv.initialised()) {
-    m.cv.predict(e.t);
+    if (m.known_height()) m.track.update_height(m.cfg.tag_height);
+    {
+      const Vec3& n = m.geometry.normal;
+      const double var_vn = n.dot(m.track.covariance().block<3, 3>(filter::RangeTrack::kV, filter::RangeTrack::kV) * n);
+      if (m.track_mirror.check(m.track.position(), m.track.velocity(), var_vn).reflect) m.track.reflect(n, m.geometry.centroid);
+    }
+    track_updated = true;
+    if (m.track_integrity.lost()) {
+      m.restart_track(e.t);
+    } else if (m.track_integrity.inconsistent()) {
+      const double k = std::clamp(m.track_integrity.short_median() / 0.674, 1.5, 4.0);
+      TRACE("%.3f track reopen short median %.2f\n", e.t, m.track_integrity.short_median());
+      m.track.reopen(k * std::sqrt(m.track.position_cov().topLeftCorner<2, 2>().trace() / 2.0),
+                     k * std::sqrt(m.track.covariance().block<2, 2>(filter::RangeTrack::kV, filter::RangeTrack::kV).trace() / 2.0));
+      m.track_integrity.clear();
+      ++m.counters.track_reopens;
+    }
   }
-  const bool tight_range_only = m.cfg.tight_coupling;
-  const bool ro_was_initialised = m.ro.initialised();
-  if (tight_range_only) m.update_range_only(e, pr);
 
-  const bool imu_active = m.cfg.use_imu && m.have_imu && e.t - m.last_imu.t <= m.cfg.imu_timeout;
-  if (imu_active && !m.ekf_init && m.cv.initialised() && m.have_align &&
-      m.last_imu.t - m.align_t < 1.0)
-    m.init_bank(pr);
-
-  bool imu_updated = false, imu_fix = false, cv_fix = false, ro_fix = false;  // for the smoother hook
-  if (imu_active && m.ekf_init) {
-    m.update_bank(e, pr, epoch_sol);
-    imu_updated = true;
-    // The fix is the antenna's (the point the UWB-only fixes and the reference points are of);
-    // its velocity the IMU's.
-    const ekf::ImuEkf& f = m.bank[m.best];
-    const Mat3 cov = f.antenna_covariance();
-    if ((imu_fix = m.ekf_latch.check(cov, m.cfg.output_sigma)))
-      out.push(m.make_fix(e.t, FixSource::Fused, f.antenna_position(), cov, f.state().x.v));
-  } else if (tight_range_only && m.ro.initialised()) {
-    if ((ro_fix = m.ro_latch.check(m.ro.position_cov(), m.cfg.output_sigma)))
-      out.push(m.make_fix(e.t, FixSource::Fused, m.ro.position(), m.ro.position_cov(), m.ro.velocity()));
-  } else if (m.cv.initialised()) {
-    if ((cv_fix = m.cv_latch.check(m.cv.position_cov(), m.cfg.output_sigma)))
-      out.push(m.make_fix(e.t, FixSource::Fused, m.cv.position(), m.cv.position_cov(), m.cv.velocity()));
+  // The UWB/IMU bank.
+  if (m.bank.active() && !m.imu_usable(e.t)) m.drop_bank(e.t);
+  if (m.bank.active()) {
+    m.bank.propagate_to(e.t);
+    for (int i = 0; i < pr.n; ++i) {
+      const update::RangeUpdateResult r = m.bank.update_range(m.observation(e, i, pr, slot[i]), m.cfg.robust, m.cfg.iterated);
+      m.imu_integrity.add(r.nu, r.gated);
+      m.imu_loss.add(r);
+      if (m.output_imu) {
+        m.counters.ranges_gated += r.gated;
+        m.counters.ranges_downweighted += r.accepted && r.inflation > 1.0;
+      }
+    }
+    if (m.known_height())
+      for (int k = 0; k < m.bank.size(); ++k) m.bank.filter(k).update_height(m.cfg.tag_height, m.cfg.track.height_sigma);
+    m.bank.keep_sides();
+    bool moved = false;
+    m.bank.end_epoch(moved);
+    // Only a disagreement in which the IMU filter predicts the ranges worse counts against it.
+    const bool imu_worse = !(m.imu_loss.value < m.track_loss.value);
+    m.disagreement = m.track_integrity.lost() || !imu_worse || !m.disagrees() ? 0 : m.disagreement + 1;
+    if (m.imu_integrity.lost() || m.disagreement > m.cfg.imu_disagreement_epochs) {
+      m.drop_bank(e.t);
+    } else if (m.imu_integrity.inconsistent()) {
+      const double k = std::clamp(m.imu_integrity.short_median() / 0.674, 1.5, 4.0);
+      TRACE("%.3f imu reopen short median %.2f\n", e.t, m.imu_integrity.short_median());
+      for (int j = 0; j < m.bank.size(); ++j) {
+        filter::ImuFilter& f = m.bank.filter(j);
+        const state::ErrMat& P = f.state().P;
+        f.reopen(k * std::sqrt(P.block<2, 2>(state::kP, state::kP).trace() / 2.0),
+                 k * std::sqrt(P.block<2, 2>(state::kV, state::kV).trace() / 2.0));
+      }
+      m.imu_integrity.clear();
+    }
+  } else if (m.imu_usable(e.t) && track_updated && e.t - m.imu_drop_t >= m.cfg.imu_retry &&
+             std::sqrt(m.track.position_cov().topLeftCorner<2, 2>().trace()) < 0.5 && !m.track_integrity.lost()) {
+    m.start_bank(e.t);
   }
-  if (m.node_sink) m.record_epoch_nodes(e.t, imu_updated, imu_fix, cv_was_initialised, cv_fix, ro_was_initialised, ro_fix);
+
+  // The fused fix.
+  m.choose_output(e.t);
+#ifdef UWBFUSE_TRACE
+  if (std::getenv("UWBFUSE_TRACE_EPOCHS") && m.track.initialised()) {
+    const Vec3 tp = m.track.position();
+    Vec3 ip = Vec3::Constant(NAN);
+    if (m.bank.active()) ip = m.bank.best().antenna_position();
+    TRACE("E %.3f track %.3f %.3f %.3f s %.3f c %.3f imu %.3f %.3f %.3f out %d shortmed %.2f/%.2f\n", e.t, tp.x(), tp.y(), tp.z(),
+          std::sqrt(m.track.position_cov().trace()), m.track.state_vector()(filter::RangeTrack::kC), ip.x(), ip.y(), ip.z(), m.output_imu,
+          m.track_integrity.short_median(), m.imu_integrity.short_median());
+  }
+#endif
+  Fix f;
+  f.t = e.t;
+  f.source = FixSource::Fused;
+  if (m.output_imu) {
+    filter::ImuFilter& b = m.bank.best();
+    f.p = b.antenna_position();
+    f.cov = b.antenna_covariance();
+    f.v = b.state_unsettled().x.v;
+    if (!m.imu_latch.check(f.cov, m.cfg.output_sigma)) return out;
+  } else if (m.track.initialised()) {
+    f.p = m.track.position();
+    f.cov = m.track.position_cov();
+    f.v = m.track.velocity();
+    if (!m.track_latch.check(f.cov, m.cfg.output_sigma)) return out;
+  } else {
+    return out;
+  }
+  f.quality = m.quality(e.t, f);
+  out.push(f);
   return out;
 }
 

@@ -1,8 +1,14 @@
 #pragma once
-// The per-tag estimator as the server and replay use it: IMU calibration applied, the UWB-only
-// solver, and the EKF. Pure: inputs in time order in, fixes out; no I/O, clocks or threads.
+// The per-tag estimator as the server and replay use it (docs/fusion.md, "Engine"): the UWB-only
+// fix of each ranging cycle, the range-only track, and the UWB/IMU filter bank, with the
+// supervision between them. Pure: inputs in time order in, fixes out; no I/O, clocks or threads.
+//   ranges -> bias slots -> UWB-only fix (robust multilateration of the cycle)
+//          -> range-only track (always; restarted from a robust multilateration when lost)
+//          -> UWB/IMU bank (started from the track once the IMU gives an attitude; dropped when
+//             it disagrees with the ranges or the track, started again later)
+//          -> output: the IMU filter while its range likelihood holds up, else the track;
+//             every fix with its covariance and quality
 #include <array>
-#include <limits>
 #include <memory>
 #include <span>
 
@@ -17,26 +23,30 @@ class NodeSink;
 
 // What the engine has dropped or done, for health reporting (all counts since construction).
 struct EngineCounters {
-  long bad_epochs = 0;        // epochs with invalid ranges/anchor indices/non-monotonic time
-  long bad_imu = 0;           // non-finite or out-of-order IMU samples
-  long uwb_failures = 0;      // epochs without a UWB-only fix (too few ranges, degenerate, ...)
-  long ekf_resets = 0;        // recovery resets of the selected filter
-  long zupts = 0;             // static updates applied
-  long ranges_gated = 0;      // raw ranges the tight update's NIS gate rejected (NLOS, outliers)
+  long bad_epochs = 0;           // epochs with invalid ranges/anchor indices/non-monotonic time
+  long bad_imu = 0;              // non-finite or out-of-order IMU samples
+  long uwb_failures = 0;         // ranging cycles without a UWB-only fix
+  long ranges_gated = 0;         // ranges the output's gate rejected (NLOS, outliers)
+  long ranges_downweighted = 0;  // ranges the robust weight (or the first-path diagnostic) trusted less
+  long track_starts = 0;         // range-only track (re)started from a multilateration
+  long track_reopens = 0;        // its covariance reopened (residuals too large for it)
+  long imu_starts = 0;           // UWB/IMU filter bank started
+  long imu_drops = 0;            // UWB/IMU filter dropped (disagreed with the ranges or the track)
+  long zupts = 0;                // zero-velocity updates applied to the output filter
 };
 
-// The selected filter's estimate of the tag's common range offset (TagConfig::
-// estimate_range_offset): what an antenna-delay calibration of this tag would remove.
+// The output filter's estimate of the tag's common range offset: what an antenna-delay
+// calibration of this tag would remove.
 struct RangeOffsetEstimate {
-  bool estimated = false;  // false: not estimated (off, loose coupling, or no IMU filter yet)
+  bool estimated = false;  // false: not estimated (off, or no track yet)
   double c = 0.0;          // m, added to every raw range (1 DW1000 antenna-delay tick = 4.69 mm)
   double sigma = 0.0;      // m
 };
 
-// The selected filter's per-anchor range biases (TagConfig::estimate_anchor_biases), in the
-// engine's anchor order: what each anchor adds to its ranges beyond the tag's common offset c.
+// The output filter's per-anchor range biases beyond c, in the engine's anchor order.
 struct AnchorBiasEstimate {
-  int n = 0;  // 0: not estimated (off, loose coupling, or no IMU filter yet)
+  int n = 0;  // anchors reported (0: not estimated)
+  std::array<bool, kMaxAnchors> has{};      // the anchor has a bias state
   std::array<double, kMaxAnchors> b{};      // m
   std::array<double, kMaxAnchors> sigma{};  // m
 };
@@ -48,20 +58,21 @@ class TagEngine {
   TagEngine(TagEngine&&) noexcept;
   TagEngine& operator=(TagEngine&&) noexcept;
 
-  // One ranging epoch: yields the UWB-only fix (if the geometry allows one) and, once the filter
-  // is initialised, the fused fix at the same time.
+  // One ranging epoch: yields the UWB-only fix (when its ranging cycle closes and solves) and the
+  // fused fix at the same time (once a track exists).
   FixBatch add_ranges(const RangeEpoch& epoch);
-  // One IMU sample: propagates the filter; yields no fix.
+  // One IMU sample: propagates the IMU filters; yields no fix.
   FixBatch add_imu(const ImuSample& sample);
 
   const EngineCounters& counters() const;
   RangeOffsetEstimate range_offset() const;
   AnchorBiasEstimate anchor_biases() const;
+  // True while the fused output comes from the UWB/IMU filter (false: the range-only track).
+  bool imu_output() const;
 
-  // Offline smoothing (`replay --smooth`; not with estimate_anchor_biases, whose states the
-  // smoother's 16-state nodes do not carry: replay refuses the combination): reports every node
-  // of the filters the fused fixes come from to `sink` (not owned; must outlive the engine's use; null detaches). Costs one 15x15
-  // product per IMU sample and filter while attached; the live server never attaches one.
+  // Offline smoothing (`replay --smooth`): reports every node of the filters the fused fixes come
+  // from to `sink` (not owned; must outlive the engine's use; null detaches). The live server
+  // never attaches one.
   void set_node_sink(smoother::NodeSink* sink);
 
  private:

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <vector>
 
-#include "fusion/ekf/imu_noise.h"
+#include "fusion/state/imu_noise.h"
 #include "fusion/sim/random.h"
 #include "fusion/sim/trajectory.h"
 #include "fusion/twr/dw1000_time.h"
@@ -51,7 +51,7 @@ struct PaperScenario::Impl {
   Mat3 R_vb;                 // IMU body -> vehicle
   Mat3 Tg, Ta;               // gyro / accel triad errors
   Vec3 bg, ba;               // current biases (turn-on + random walk)
-  ekf::ImuNoiseDensities noise = ekf::paper_imu_noise();
+  state::ImuNoiseDensities noise = state::paper_imu_noise();
   std::uint64_t k_truth = 0, k_imu = 0, k_uwb = 0;
 
   static std::vector<Vec3> stops() {

@@ -44,7 +44,7 @@ struct PaperScenarioConfig {
   double uwb_offset_s = 0.005;  // UWB epochs are not aligned with IMU samples
 
   // IMU (residual errors after the multi-position calibration, plus the noise of the paper's
-  // Allan figures). White-noise and random-walk densities are those of ekf::paper_imu_noise().
+  // Allan figures). White-noise and random-walk densities are those of state::paper_imu_noise().
   double gyro_bias_sigma = 0.3;        // deg/s, turn-on bias per axis
   double accel_bias_sigma = 0.03;      // m/s^2, turn-on bias per axis
   double gyro_scale_sigma = 0.002;     // relative scale error per axis

@@ -1,33 +1,30 @@
 #pragma once
 // The two filters the engine's fused fixes come from, as RTS smoother models.
-#include "fusion/ekf/constant_velocity_filter.h"
-#include "fusion/ekf/state.h"
-#include "fusion/rangeonly/range_only_filter.h"
+#include "fusion/filter/range_track.h"
 #include "fusion/smoother/rts_smoother.h"
+#include "fusion/state/imu_state.h"
 
 namespace uwbfuse::fusion::smoother {
 
-// The UWB/IMU error-state EKF: the smoother runs on the error state (dimension ekf::kErr) around
-// the filtered nominal state; (+) is ekf::inject, (-) is ekf::difference.
+// The UWB/IMU error-state EKF: the smoother runs on the error state (dimension state::kDim)
+// around the filtered nominal state; (+) is state::inject, (-) is state::difference.
 struct ErrorStateModel {
-  static constexpr int kDim = ekf::kErr;
-  using Point = ekf::Nominal;
+  static constexpr int kDim = state::kDim;
+  using Point = state::Nominal;
   using Vec = Eigen::Matrix<double, kDim, 1>;
   static Point retract(const Point& x, const Vec& dx) {
     Point y = x;
-    ekf::inject(y, dx);
+    state::inject(y, dx);
     return y;
   }
-  static Vec local(const Point& y, const Point& x) { return ekf::difference(y, x); }
+  static Vec local(const Point& y, const Point& x) { return state::difference(y, x); }
 };
 
-// The range-only filters are linear in their own state (their dynamics; the smoother needs no
-// measurement model): the loose constant-velocity filter [p v] and the tight one [p v b_k].
-using RangeOnlyModel = LinearModel<ekf::ConstantVelocityFilter::kDim>;
-using TightRangeOnlyModel = LinearModel<rangeonly::RangeOnlyFilter::kN>;
+// The range-only track is linear in its own state (its dynamics: the smoother needs no
+// measurement model).
+using TrackModel = LinearModel<filter::RangeTrack::kN>;
 
 using ImuNode = RtsNode<ErrorStateModel>;
-using RangeOnlyNode = RtsNode<RangeOnlyModel>;
-using TightRangeOnlyNode = RtsNode<TightRangeOnlyModel>;
+using TrackNode = RtsNode<TrackModel>;
 
 }  // namespace uwbfuse::fusion::smoother

@@ -9,18 +9,14 @@ namespace uwbfuse::fusion::smoother {
 class NodeSink {
  public:
   virtual ~NodeSink() = default;
-  // A node of the IMU filter the engine outputs; `emits_fix`: the engine emits a fused fix from
-  // this node's filtered state (the next fused fix of this tag).
+  // A node of the UWB/IMU filter the engine outputs; `emits_fix`: the engine emits a fused fix
+  // from this node's filtered state (the next fused fix of this tag).
   virtual void imu_node(const ImuNode& node, bool emits_fix) = 0;
-  // The IMU filter's antenna lever arm (m, ekf/lever_arm.h): a fused fix reports the antenna,
+  // The IMU filter's antenna lever arm (m, state/lever_arm.h): a fused fix reports the antenna,
   // not the IMU. Told once, when the sink is attached.
   virtual void set_lever_arm(const Vec3& lever) = 0;
-  // A node of the loose range-only (constant-velocity) filter (one per range epoch once it is
-  // initialised).
-  virtual void range_only_node(const RangeOnlyNode& node, bool emits_fix) = 0;
-  // A node of the tight range-only filter (one per range epoch once it is initialised; the
-  // output without IMU under tight coupling).
-  virtual void tight_range_only_node(const TightRangeOnlyNode& node, bool emits_fix) = 0;
+  // A node of the range-only track (every range epoch and every update between them).
+  virtual void track_node(const TrackNode& node, bool emits_fix) = 0;
 };
 
 }  // namespace uwbfuse::fusion::smoother

@@ -64,7 +64,12 @@ int rts_smooth(std::span<RtsNode<Model>> nodes) {
     const Node& next = nodes[i];
     Node& cur = nodes[i - 1];
     if (!next.continues) continue;
-    const Eigen::LDLT<Mat> ldlt(next.P_predicted);
+    // States a filter does not use (a bias slot no anchor has, a time offset not estimated) have
+    // zero variance: a floor far below any used state's variance keeps the factorisation defined
+    // without touching the others (their cross terms with those states are zero too).
+    Mat Pp = next.P_predicted;
+    Pp.diagonal().array() += 1e-18;
+    const Eigen::LDLT<Mat> ldlt(Pp);
     if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
       ++skipped;
       continue;

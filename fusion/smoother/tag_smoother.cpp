@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <span>
 
-#include "fusion/ekf/lever_arm.h"
+#include "fusion/state/lever_arm.h"
 
 namespace uwbfuse::fusion::smoother {
 namespace {
@@ -12,21 +12,19 @@ Fix fused_fix(const ImuNode& n, const Vec3& lever) {
   Fix f;
   f.t = n.t;
   f.source = FixSource::Fused;
-  f.p = ekf::antenna_position(n.filtered, lever);
-  f.cov = ekf::antenna_covariance(ekf::State{n.filtered, n.P_filtered, {}}, lever);
+  f.p = state::antenna_position(n.filtered, lever);
+  f.cov = state::antenna_covariance(state::ImuState{n.filtered, n.P_filtered}, lever);
   f.v = n.filtered.v;
   return f;
 }
 
-// Both range-only filters' states start [p v].
-template <class Node>
-Fix range_only_fix(const Node& n) {
+Fix track_fix(const TrackNode& n) {
   Fix f;
   f.t = n.t;
   f.source = FixSource::Fused;
-  f.p = n.filtered.template head<3>();
-  f.cov = n.P_filtered.template topLeftCorner<3, 3>();
-  f.v = n.filtered.template segment<3>(3);
+  f.p = n.filtered.segment<3>(filter::RangeTrack::kP);
+  f.cov = n.P_filtered.block<3, 3>(filter::RangeTrack::kP, filter::RangeTrack::kP);
+  f.v = n.filtered.segment<3>(filter::RangeTrack::kV);
   return f;
 }
 
@@ -36,8 +34,7 @@ TagSmoother::TagSmoother(std::size_t window_bytes)
     : window_bytes_(std::max<std::size_t>(window_bytes, 4 * sizeof(ImuNode))) {}
 
 std::size_t TagSmoother::held_bytes() const {
-  return imu_.size() * sizeof(ImuNode) + range_only_.size() * sizeof(RangeOnlyNode) +
-         tight_range_only_.size() * sizeof(TightRangeOnlyNode) + outputs_.size() * sizeof(Output);
+  return imu_.size() * sizeof(ImuNode) + track_.size() * sizeof(TrackNode) + outputs_.size() * sizeof(Output);
 }
 
 template <class Node>
@@ -57,29 +54,20 @@ void TagSmoother::add(std::vector<Node>& list, const Node& node, List which, boo
 
 void TagSmoother::imu_node(const ImuNode& node, bool emits_fix) { add(imu_, node, List::Imu, emits_fix); }
 
-void TagSmoother::range_only_node(const RangeOnlyNode& node, bool emits_fix) {
-  add(range_only_, node, List::RangeOnly, emits_fix);
-}
-
-void TagSmoother::tight_range_only_node(const TightRangeOnlyNode& node, bool emits_fix) {
-  add(tight_range_only_, node, List::TightRangeOnly, emits_fix);
-}
+void TagSmoother::track_node(const TrackNode& node, bool emits_fix) { add(track_, node, List::Track, emits_fix); }
 
 void TagSmoother::close_window() {
-  if (imu_.empty() && range_only_.empty() && tight_range_only_.empty()) return;
+  if (imu_.empty() && track_.empty()) return;
   skipped_ += rts_smooth<ErrorStateModel>(std::span<ImuNode>(imu_));
-  skipped_ += rts_smooth<RangeOnlyModel>(std::span<RangeOnlyNode>(range_only_));
-  skipped_ += rts_smooth<TightRangeOnlyModel>(std::span<TightRangeOnlyNode>(tight_range_only_));
+  skipped_ += rts_smooth<TrackModel>(std::span<TrackNode>(track_));
   for (const Output& o : outputs_) {
     switch (o.list) {
       case List::Imu: ready_.push_back(fused_fix(imu_[o.node], lever_)); break;
-      case List::RangeOnly: ready_.push_back(range_only_fix(range_only_[o.node])); break;
-      case List::TightRangeOnly: ready_.push_back(range_only_fix(tight_range_only_[o.node])); break;
+      case List::Track: ready_.push_back(track_fix(track_[o.node])); break;
     }
   }
   imu_.clear();
-  range_only_.clear();
-  tight_range_only_.clear();
+  track_.clear();
   outputs_.clear();
   ++windows_;
 }

@@ -4,9 +4,9 @@
 // RTS backward pass over them and hands out the smoothed fused fixes, one per fused fix the
 // engine emitted, in the same order.
 //
-// Memory: the nodes of one window are held (one IMU node is sizeof(ImuNode) = 5.8 KB, one
-// range-only node 1 KB; the engine makes one of each per range epoch plus one IMU node per
-// accepted static update). A window closes when its nodes reach `window_bytes`; the next window
+// Memory: the nodes of one window are held (one IMU node is sizeof(ImuNode), about 15 KB, one
+// track node about 5.6 KB; the engine makes one of each per range epoch plus one per update in
+// between, such as a zero-velocity update). A window closes when its nodes reach `window_bytes`; the next window
 // starts a new chain (its first fix is as good as the forward filter's, and the previous window's
 // last fix equals the forward filter's), so any length of recording smooths in bounded memory.
 #include <cstddef>
@@ -23,8 +23,7 @@ class TagSmoother final : public NodeSink {
   explicit TagSmoother(std::size_t window_bytes);
 
   void imu_node(const ImuNode& node, bool emits_fix) override;
-  void range_only_node(const RangeOnlyNode& node, bool emits_fix) override;
-  void tight_range_only_node(const TightRangeOnlyNode& node, bool emits_fix) override;
+  void track_node(const TrackNode& node, bool emits_fix) override;
   void set_lever_arm(const Vec3& lever) override { lever_ = lever; }
 
   // Smooths the open window (end of the recording).
@@ -39,7 +38,7 @@ class TagSmoother final : public NodeSink {
   long skipped_links() const { return skipped_; }    // links not smoothed (P_pred not positive definite)
 
  private:
-  enum class List { Imu, RangeOnly, TightRangeOnly };
+  enum class List { Imu, Track };
   struct Output {
     List list;          // which node list
     std::size_t node;   // index into it
@@ -51,8 +50,7 @@ class TagSmoother final : public NodeSink {
   std::size_t window_bytes_;
   Vec3 lever_ = Vec3::Zero();
   std::vector<ImuNode> imu_;
-  std::vector<RangeOnlyNode> range_only_;
-  std::vector<TightRangeOnlyNode> tight_range_only_;
+  std::vector<TrackNode> track_;
   std::vector<Output> outputs_;
   std::deque<Fix> ready_;
   long windows_ = 0;

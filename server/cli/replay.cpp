@@ -34,20 +34,17 @@ bool on_off(Args& args, std::string_view name, bool fallback) {
 // The estimator variants the accuracy benchmark compares (tools/accuracy.py, docs/benchmarks.md).
 fusion::TagConfig engine_options(Args& args) {
   fusion::TagConfig c;
-  if (const auto v = args.take("coupling")) {
-    if (*v != "loose" && *v != "tight")
-      throw UsageError("--coupling takes loose (the UWB-only fix) or tight (each range), not \"" + *v + "\"");
-    c.tight_coupling = *v == "tight";
-  }
-  c.zupt = on_off(args, "zupt", c.zupt);
+  if (args.take("coupling"))
+    throw UsageError("--coupling is gone: every filter now takes each raw range (the old \"tight\"); drop the option");
+  c.zupt.enabled = on_off(args, "zupt", c.zupt.enabled);
   c.estimate_range_offset = on_off(args, "range-offset", c.estimate_range_offset);
   // Per-anchor range biases (docs/fusion.md, "Per-anchor range biases"); prior sigma in m.
   c.estimate_anchor_biases = on_off(args, "anchor-bias", c.estimate_anchor_biases);
-  c.ekf.init_sigma_anchor_bias = args.take_double("anchor-bias-sigma", c.ekf.init_sigma_anchor_bias, 1e-4, 1.0);
+  c.init_sigma_anchor_bias = args.take_double("anchor-bias-sigma", c.init_sigma_anchor_bias, 1e-4, 1.0);
   c.use_imu = on_off(args, "imu", c.use_imu);
   c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
   // m: the UWB antenna in the IMU's body frame, for every tag (docs/fusion.md, "Lever arm").
-  if (const auto l = args.take_triple("lever-arm", 10.0)) c.ekf.lever_arm = fusion::Vec3((*l)[0], (*l)[1], (*l)[2]);
+  if (const auto l = args.take_triple("lever-arm", 10.0)) c.imu.lever_arm = fusion::Vec3((*l)[0], (*l)[1], (*l)[2]);
   return c;
 }
 
@@ -68,10 +65,6 @@ int run_replay(std::vector<std::string> argv) {
   args.finish();
   if (!std::isnan(window_mb_given) && !smooth)
     throw UsageError("--smooth-window-mb only applies with --smooth: add --smooth, or drop it");
-  // The smoother's nodes are the 16-state filter's: smoothing it as if the biases were not there
-  // would silently drop their correlations, so the combination is refused.
-  if (smooth && engine.estimate_anchor_biases)
-    throw UsageError("--smooth does not support --anchor-bias on (the smoother has no bias states): drop one of them");
   const double smooth_window_mb = std::isnan(window_mb_given) ? 256.0 : window_mb_given;
   fusion::TagConfig engine_config = engine;
   std::optional<fusion::calibration::ImuCalibration> calibration;

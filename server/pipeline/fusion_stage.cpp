@@ -38,10 +38,10 @@ FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
     std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
     if (const auto c = calibrations_.find(tag); c != calibrations_.end()) calibration = c->second;
     fusion::TagConfig config = config_;
-    if (const auto l = lever_arms_.find(tag); l != lever_arms_.end()) config.ekf.lever_arm = l->second;
+    if (const auto l = lever_arms_.find(tag); l != lever_arms_.end()) config.imu.lever_arm = l->second;
     if (const auto b = anchor_bias_sigmas_.find(tag); b != anchor_bias_sigmas_.end()) {
       config.estimate_anchor_biases = true;
-      config.ekf.init_sigma_anchor_bias = b->second;
+      config.init_sigma_anchor_bias = b->second;
     }
     it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config),
                                      -std::numeric_limits<double>::infinity(), calibration})

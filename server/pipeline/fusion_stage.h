@@ -36,7 +36,7 @@ class FusionStage {
   void set_imu_calibration(const std::string& tag, const fusion::calibration::ImuCalibration& c) {
     calibrations_[tag] = c;
   }
-  // Where `tag`'s UWB antenna sits in its IMU's body frame (m, fusion/ekf/lever_arm.h); tags
+  // Where `tag`'s UWB antenna sits in its IMU's body frame (m, fusion/state/lever_arm.h); tags
   // without one use the engine configuration's. Before the tag's first measurement.
   void set_lever_arm(const std::string& tag, const fusion::Vec3& lever) { lever_arms_[tag] = lever; }
   // Per-anchor range biases for `tag` with this prior sigma (m; TagConfig::

@@ -173,7 +173,7 @@ std::vector<std::string> split_file_list(const std::string& text, const std::str
 }
 
 fusion::TagConfig engine_config_with_noise(const std::vector<std::string>& noise_files, fusion::TagConfig base) {
-  for (const auto& path : noise_files) base.ekf.noise = fusion::allan::merged_into(load_noise_file(path), base.ekf.noise);
+  for (const auto& path : noise_files) base.imu.noise = fusion::allan::merged_into(load_noise_file(path), base.imu.noise);
   return base;
 }
 

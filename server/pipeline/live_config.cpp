@@ -11,7 +11,7 @@
 
 #include "drivers/parsers/parser_registry.h"
 #include "drivers/sim/paper_devices.h"
-#include "fusion/ekf/imu_ekf.h"
+#include "fusion/engine/tag_config.h"
 #include "drivers/transport/transport_spec.h"
 #include "server/pipeline/config_fields.h"
 
@@ -183,7 +183,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
       if (f.has("anchor_bias")) {
         // m: an anchor residual beyond 1 m is no bias but a wrong anchor position.
         const Fields b(f.at("anchor_bias"), f.field("anchor_bias"), {"sigma"});
-        c.anchor_bias_sigmas[id] = b.number("sigma", fusion::ekf::ImuEkfConfig{}.init_sigma_anchor_bias, 1e-4, 1.0);
+        c.anchor_bias_sigmas[id] = b.number("sigma", fusion::TagConfig{}.init_sigma_anchor_bias, 1e-4, 1.0);
       }
     }
     if (c.tags.empty()) fail(at_top("tags"), "at least one tag is needed");

@@ -1,0 +1,149 @@
+#include "fusion/state/propagator.h"
+
+namespace uwbfuse::fusion::state {
+namespace {
+
+// The non-identity blocks of F (rows p v th; columns v th ba bg). Every other row of F is a unit
+// row, so F P F^T is formed block by block on the rows and columns F changes only.
+struct TransitionBlocks {
+  double dt;
+  Mat3 p_th, p_ba;    // dp' / dth, dp' / dba
+  Mat3 v_th, v_ba;    // dv' / dth, dv' / dba
+  Mat3 th_th, th_bg;  // dth' / dth, dth' / dbg
+};
+
+// The attitude terms of one step, computed once for F and the mechanisation: R(q) at the step's
+// start and the step's rotation Exp((w - bg) dt).
+struct StepAttitude {
+  Mat3 R;
+  Vec3 wdt;
+  Quat dq;
+};
+
+StepAttitude step_attitude(const Nominal& x, const Vec3& gyro, double dt) {
+  StepAttitude a;
+  a.R = x.q.toRotationMatrix();
+  a.wdt = (gyro - x.bg) * dt;
+  a.dq = quat_exp(a.wdt);
+  return a;
+}
+
+TransitionBlocks transition_blocks(const Nominal& x, const StepAttitude& a, const Vec3& acc, double dt) {
+  const Mat3& R = a.R;
+  const Vec3 f = acc - x.ba;
+  TransitionBlocks b;
+  b.dt = dt;
+  const Mat3 Rf = R * skew(f);
+  b.v_th = -Rf * dt;
+  b.v_ba = -R * dt;
+  b.p_th = -0.5 * Rf * dt * dt;
+  b.p_ba = -0.5 * R * dt * dt;
+  b.th_th = a.dq.toRotationMatrix().transpose();
+  b.th_bg = -right_jacobian(a.wdt) * dt;
+  return b;
+}
+
+void add_process_noise(ErrMat& P, const Nominal& x, double dt, const ImuNoiseDensities& n, const ParameterWalks& w,
+                       int slots) {
+  const Mat3 R = x.q.toRotationMatrix();
+  // Accelerometer white noise is body-frame; it reaches p and v rotated into the world.
+  const Mat3 Sa = R * n.accel_white.cwiseAbs2().asDiagonal() * R.transpose();
+  P.block<3, 3>(kP, kP) += Sa * (dt * dt * dt / 3.0);
+  P.block<3, 3>(kP, kV) += Sa * (dt * dt / 2.0);
+  P.block<3, 3>(kV, kP) += Sa * (dt * dt / 2.0);
+  P.block<3, 3>(kV, kV) += Sa * dt;
+  P.block<3, 3>(kTh, kTh).diagonal() += n.gyro_white.cwiseAbs2() * dt;
+  P.block<3, 3>(kBa, kBa).diagonal() += n.accel_bias_rw.cwiseAbs2() * dt;
+  P.block<3, 3>(kBg, kBg).diagonal() += n.gyro_bias_rw.cwiseAbs2() * dt;
+  P(kTd, kTd) += w.td * w.td * dt;
+  P(kC, kC) += w.c * w.c * dt;
+  // Unused slots keep zero variance: nothing can then correlate with them.
+  for (int k = 0; k < slots && k < kMaxAnchors; ++k) P(kB + k, kB + k) += w.b * w.b * dt;
+}
+
+void advance_nominal(Nominal& x, const StepAttitude& att, const Vec3& acc, double dt, double gravity) {
+  const Vec3 a = att.R * (acc - x.ba) - Vec3(0.0, 0.0, gravity);
+  x.p += x.v * dt + 0.5 * a * dt * dt;
+  x.v += a * dt;
+  x.q = (x.q * att.dq).normalized();
+  x.t += dt;
+}
+
+// The rows of F that are not unit rows: p, v, th (the first kMoved error states).
+constexpr int kMoved = kBa;
+constexpr int kKept = kDim - kMoved;
+static_assert(kP == 0 && kV == 3 && kTh == 6 && kBa == 9, "the propagator assumes p, v, th first");
+
+using MovedCols = Eigen::Matrix<double, kDim, kMoved>;
+
+// At = P F[moved rows]^T = (F[moved rows] P)^T (P is symmetric): each of its 9 columns is a sum of
+// P's columns with F's entries as weights. p_th and p_ba are dt / 2 times v_th and v_ba, so the p
+// columns reuse the v columns' sums.
+void left_multiply(const TransitionBlocks& b, const ErrMat& P, MovedCols& At) {
+  using Col = Eigen::Matrix<double, kDim, 1>;
+  for (int r = 0; r < 3; ++r) {
+    const Col x = b.v_th(r, 0) * P.col(kTh) + b.v_th(r, 1) * P.col(kTh + 1) + b.v_th(r, 2) * P.col(kTh + 2) +
+                  b.v_ba(r, 0) * P.col(kBa) + b.v_ba(r, 1) * P.col(kBa + 1) + b.v_ba(r, 2) * P.col(kBa + 2);
+    At.col(kV + r) = P.col(kV + r) + x;
+    At.col(kP + r) = P.col(kP + r) + b.dt * (P.col(kV + r) + 0.5 * x);
+    At.col(kTh + r) = b.th_th(r, 0) * P.col(kTh) + b.th_th(r, 1) * P.col(kTh + 1) + b.th_th(r, 2) * P.col(kTh + 2) +
+                      b.th_bg(r, 0) * P.col(kBg) + b.th_bg(r, 1) * P.col(kBg + 1) + b.th_bg(r, 2) * P.col(kBg + 2);
+  }
+}
+
+// P' = F P F^T. Its moved x moved corner is F[moved] At, formed on its upper triangle and
+// mirrored; its moved x kept block is At[kept, :]^T (F's kept rows are unit rows, which also leave
+// the kept x kept block as it is).
+void multiply_into(const TransitionBlocks& b, const MovedCols& At, ErrMat& P) {
+  using Rows3x6 = Eigen::Matrix<double, 3, 6>;
+  const Rows3x6 Y = b.v_th.lazyProduct(At.block<3, 6>(kTh, kV)) + b.v_ba.lazyProduct(At.block<3, 6>(kBa, kV));
+  P.block<3, 6>(kV, kV) = At.block<3, 6>(kV, kV) + Y;
+  P.block<3, 6>(kP, kV) = At.block<3, 6>(kP, kV) + b.dt * (At.block<3, 6>(kV, kV) + 0.5 * Y);
+  P.block<3, 3>(kP, kP) = At.block<3, 3>(kP, kP) + b.dt * At.block<3, 3>(kV, kP) +
+                          b.p_th.lazyProduct(At.block<3, 3>(kTh, kP)) + b.p_ba.lazyProduct(At.block<3, 3>(kBa, kP));
+  P.block<3, 3>(kTh, kTh) = b.th_th.lazyProduct(At.block<3, 3>(kTh, kTh)) + b.th_bg.lazyProduct(At.block<3, 3>(kBg, kTh));
+  P.block<kMoved, kKept>(0, kMoved) = At.bottomRows<kKept>().transpose();
+  P.block<kKept, kMoved>(kMoved, 0) = At.bottomRows<kKept>();
+  for (int j = 0; j < kMoved; ++j)
+    for (int i = j + 1; i < kMoved; ++i) P(i, j) = P(j, i);
+}
+
+}  // namespace
+
+void propagate_nominal(Nominal& x, const Vec3& acc, const Vec3& gyro, double dt, double gravity) {
+  advance_nominal(x, step_attitude(x, gyro, dt), acc, dt, gravity);
+}
+
+ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt) {
+  const TransitionBlocks b = transition_blocks(x, step_attitude(x, gyro, dt), acc, dt);
+  ErrMat F = ErrMat::Identity();
+  F.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
+  F.block<3, 3>(kP, kTh) = b.p_th;
+  F.block<3, 3>(kP, kBa) = b.p_ba;
+  F.block<3, 3>(kV, kTh) = b.v_th;
+  F.block<3, 3>(kV, kBa) = b.v_ba;
+  F.block<3, 3>(kTh, kTh) = b.th_th;
+  F.block<3, 3>(kTh, kBg) = b.th_bg;
+  return F;
+}
+
+ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
+  ErrMat Q = ErrMat::Zero();
+  add_process_noise(Q, x, dt, n, w, slots);
+  return Q;
+}
+
+void propagate_covariance(ErrMat& P, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
+                          const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
+  const TransitionBlocks b = transition_blocks(x, step_attitude(x, gyro, dt), acc, dt);
+  MovedCols At;
+  left_multiply(b, P, At);
+  multiply_into(b, At, P);
+  add_process_noise(P, x, dt, n, w, slots);
+  // Q's p-v blocks (R diag R^T) round differently above and below the diagonal; everything else
+  // is symmetric already.
+  for (int j = 0; j < kTh; ++j)
+    for (int i = j + 1; i < kTh; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
+}
+
+}  // namespace uwbfuse::fusion::state
