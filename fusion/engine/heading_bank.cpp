@@ -73,13 +73,16 @@ void HeadingBank::end_epoch(bool& moved_best) {
   n_active_ = 1;
 }
 
-int HeadingBank::keep_sides() {
+int HeadingBank::keep_sides(double t) {
   int reflected = 0;
   for (int k = 0; k < n_active_; ++k) {
     filter::ImuFilter& f = bank_[k];
+    if (!guard_[k].active()) continue;
     const Vec3& n = guard_[k].geometry().normal;
-    const double var_vn = n.dot(f.state().P.block<3, 3>(state::kV, state::kV) * n);
-    if (guard_[k].check(f.antenna_position(), f.state_unsettled().x.v, var_vn).reflect) {
+    const state::ErrMat& P = f.state().P;
+    const double var_s = n.dot(f.antenna_covariance() * n);
+    const double var_vn = n.dot(P.block<3, 3>(state::kV, state::kV) * n);
+    if (guard_[k].check(t, f.antenna_position(), f.state_unsettled().x.v, var_s, var_vn).reflect) {
       f.reflect(n, guard_[k].geometry().centroid);
       ++reflected;
     }

@@ -53,7 +53,8 @@ class HeadingBank {
   // output filter changed identity (another hypothesis, or pruning moved it to slot 0).
   void end_epoch(bool& moved_best);
   // The mirror policy (mirror_guard.h) for every filter; returns how many were reflected.
-  int keep_sides();
+  int keep_sides(double t);
+  MirrorGuard& guard(int k) { return guard_[k]; }
 
  private:
   HeadingBankConfig cfg_;

@@ -406,6 +406,13 @@ FixBatch TagEngine::add_imu(const ImuSample& s) {
     if (due)
       for (int k = 0; k < m.bank.size(); ++k) {
         const bool applied = m.bank.filter(k).update_zero_velocity(m.zupt, m.detector);
+#ifdef UWBFUSE_TRACE
+        if (k == m.bank.best_index() && std::getenv("UWBFUSE_TRACE_ZUPT")) {
+          const state::ImuState& st = m.bank.filter(k).state();
+          const Vec3 aw = st.x.q * (m.detector.mean_acc() - st.x.ba) - Vec3(0, 0, 9.80665);
+          TRACE("Z %.3f applied %d v %.3f a %.3f %.3f %.3f static %d\n", s.t, applied, st.x.v.norm(), aw.x(), aw.y(), aw.z(), m.detector.is_static());
+        }
+#endif
         if (applied && k == m.bank.best_index()) {
           stop_confirmed = true;
           if (m.output_imu) ++m.counters.zupts;
@@ -459,10 +466,14 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       }
     }
     if (m.known_height()) m.track.update_height(m.cfg.tag_height);
-    {
+    if (m.track_mirror.active()) {
       const Vec3& n = m.geometry.normal;
+      const double var_s = n.dot(m.track.position_cov() * n);
       const double var_vn = n.dot(m.track.covariance().block<3, 3>(filter::RangeTrack::kV, filter::RangeTrack::kV) * n);
-      if (m.track_mirror.check(m.track.position(), m.track.velocity(), var_vn).reflect) m.track.reflect(n, m.geometry.centroid);
+      if (m.track_mirror.check(e.t, m.track.position(), m.track.velocity(), var_s, var_vn).reflect) {
+        TRACE("%.3f track mirror -> side %d\n", e.t, m.track_mirror.side());
+        m.track.reflect(n, m.geometry.centroid);
+      }
     }
     track_updated = true;
     if (m.track_integrity.lost()) {
@@ -492,7 +503,18 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     }
     if (m.known_height())
       for (int k = 0; k < m.bank.size(); ++k) m.bank.filter(k).update_height(m.cfg.tag_height, m.cfg.track.height_sigma);
-    m.bank.keep_sides();
+    m.bank.keep_sides(e.t);
+    // A trusted IMU filter is the better witness of the side (its vertical channel is the
+    // accelerometer's): a track on the other side follows it.
+    if (m.output_imu && m.track_mirror.active() && m.bank.guard(m.bank.best_index()).side() != m.track_mirror.side() &&
+        !m.imu_integrity.inconsistent()) {
+      const double s_imu = m.geometry.signed_distance(m.bank.best().antenna_position());
+      if (std::abs(s_imu) > engine::MirrorGuard::kBand) {
+        TRACE("%.3f track to the imu's side %d\n", e.t, m.bank.guard(m.bank.best_index()).side());
+        m.track.reflect(m.geometry.normal, m.geometry.centroid);
+        m.track_mirror.set_side(m.bank.guard(m.bank.best_index()).side());
+      }
+    }
     bool moved = false;
     m.bank.end_epoch(moved);
     // Only a disagreement in which the IMU filter predicts the ranges worse counts against it.
@@ -522,9 +544,17 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   if (std::getenv("UWBFUSE_TRACE_EPOCHS") && m.track.initialised()) {
     const Vec3 tp = m.track.position();
     Vec3 ip = Vec3::Constant(NAN);
-    if (m.bank.active()) ip = m.bank.best().antenna_position();
-    TRACE("E %.3f track %.3f %.3f %.3f s %.3f c %.3f imu %.3f %.3f %.3f out %d shortmed %.2f/%.2f\n", e.t, tp.x(), tp.y(), tp.z(),
-          std::sqrt(m.track.position_cov().trace()), m.track.state_vector()(filter::RangeTrack::kC), ip.x(), ip.y(), ip.z(), m.output_imu,
+    double ic = NAN, ibaz = NAN, itd = NAN, isz = NAN;
+    if (m.bank.active()) {
+      ip = m.bank.best().antenna_position();
+      const state::ImuState& st = m.bank.best().state();
+      ic = st.x.c;
+      ibaz = st.x.ba.z();
+      itd = st.x.td;
+      isz = std::sqrt(st.P(2, 2));
+    }
+    TRACE("E %.3f track %.3f %.3f %.3f s %.3f c %.3f imu %.3f %.3f %.3f sz %.3f c %.3f baz %.3f td %.3f out %d shortmed %.2f/%.2f\n", e.t, tp.x(), tp.y(), tp.z(),
+          std::sqrt(m.track.position_cov().trace()), m.track.state_vector()(filter::RangeTrack::kC), ip.x(), ip.y(), ip.z(), isz, ic, ibaz, itd, m.output_imu,
           m.track_integrity.short_median(), m.imu_integrity.short_median());
   }
 #endif

@@ -24,7 +24,7 @@ struct ImuFilterConfig {
   // The IMU's time offset against the UWB clock: a state when on (stamps of separately clocked
   // devices routinely disagree by tens of ms), fixed at 0 when off.
   bool estimate_time_offset = true;
-  double init_sigma_time_offset = 0.05;  // s
+  double init_sigma_time_offset = 0.02;  // s
   state::ParameterWalks walks{1e-4, 1e-4, 1e-4};  // s/sqrt(s), m/sqrt(s), m/sqrt(s)
 };
 

@@ -1,8 +1,11 @@
 #pragma once
 // Decides from the IMU alone whether the target is standing still: over the last `kWindow`
-// samples the specific force and the rate must both be quiet (small spread) and the rate small.
-// A constant-velocity drive is also "quiet" to an IMU, so callers combine this with the
-// filter's own speed estimate before applying a zero-velocity update.
+// samples the specific force and the rate must both be quiet (small spread) and the rate small,
+// and the mean specific force must stay where it was when the quiet began: a vehicle that starts
+// off smoothly (jerk-limited, as a lift truck does) keeps a quiet window while its specific force
+// tilts by its acceleration, and zero-velocity updates would fold that acceleration into the
+// accelerometer bias. A constant-velocity drive is also "quiet" to an IMU, so callers combine
+// this with the filter's own speed estimate before applying a zero-velocity update.
 #include <array>
 #include <cmath>
 
@@ -14,6 +17,7 @@ struct StaticDetectorConfig {
   double accel_std_max = 0.04;   // m/s^2, per-axis spread of the specific force
   double gyro_std_max = 0.02;    // rad/s, per-axis spread of the rate
   double gyro_mean_max = 0.05;   // rad/s, |mean rate| (covers an uncalibrated gyro bias)
+  double accel_drift_max = 0.05; // m/s^2, |mean specific force - its value when the quiet began|
 };
 
 class StaticDetector {
@@ -28,11 +32,19 @@ class StaticDetector {
     head_ = (head_ + 1) % kWindow;
     if (count_ < kWindow) ++count_;
     cache_.valid = false;
+    const bool quiet = window_quiet();
+    if (quiet && !have_reference_) {
+      reference_ = summary().mean_acc;
+      have_reference_ = true;
+    } else if (!quiet) {
+      have_reference_ = false;
+    }
   }
   void clear() {
     count_ = 0;
     head_ = 0;
     cache_.valid = false;
+    have_reference_ = false;
   }
   bool full() const { return count_ == kWindow; }
 
@@ -40,7 +52,9 @@ class StaticDetector {
   // for them several times per sample).
   Vec3 mean_acc() const { return summary().mean_acc; }
   Vec3 mean_gyro() const { return summary().mean_gyro; }
-  bool accel_quiet() const { return full() && summary().max_std_acc < cfg_.accel_std_max; }
+  bool accel_quiet() const {
+    return window_quiet() && have_reference_ && (summary().mean_acc - reference_).norm() < cfg_.accel_drift_max;
+  }
   // The largest per-axis standard deviation over the window: specific force (m/s^2), rate (rad/s).
   double acc_spread() const { return summary().max_std_acc; }
   double gyro_spread() const { return summary().max_std_gyro; }
@@ -75,8 +89,12 @@ class StaticDetector {
     return cache_;
   }
 
+  bool window_quiet() const { return full() && summary().max_std_acc < cfg_.accel_std_max; }
+
   StaticDetectorConfig cfg_;
   std::array<Six, kWindow> window_{};
+  Vec3 reference_ = Vec3::Zero();  // m/s^2, the mean specific force when the quiet began
+  bool have_reference_ = false;
   int head_ = 0;
   int count_ = 0;
   mutable Summary cache_;

@@ -4,7 +4,11 @@
 // not sufficient: a steady drive is quiet to an IMU too. So v = 0 is applied only when the
 // filter's own world acceleration is near zero and either its speed is small or v = 0 passes a
 // chi-square test; the mean rate then measures the gyro bias (the true rate is zero), which stops
-// heading drift during stops.
+// heading drift during stops. "Near zero" is a chi-square test of a = R (f - ba) - g against
+// its covariance from the filter's tilt and bias (J P J^T, J = [-R [f]x, -R]) plus (max_accel/3)^2
+// per axis: a filter that has just started knows neither and needs the stops to learn them,
+// while at a settled stop the tilt and bias errors cancel in a (their combination is what a still
+// IMU measures), so the test is then about as tight as |a| < max_accel.
 #include "fusion/state/state_helper.h"
 #include "fusion/update/static_detector.h"
 
@@ -31,8 +35,17 @@ class ZeroVelocityPolicy {
   // The filter's side, then the update. True: v = 0 was applied.
   bool apply(state::ImuState& s, const StaticDetector& d, double gravity) const {
     using namespace state;
-    const Vec3 a_world = s.x.q * (d.mean_acc() - s.x.ba) - Vec3(0.0, 0.0, gravity);
-    if (a_world.norm() >= cfg_.max_accel) return false;
+    const Mat3 R = s.x.q.toRotationMatrix();
+    const Vec3 f = d.mean_acc() - s.x.ba;
+    const Vec3 a_world = R * f - Vec3(0.0, 0.0, gravity);
+    Eigen::Matrix<double, 3, 6> J;
+    J.leftCols<3>() = -R * skew(f);
+    J.rightCols<3>() = -R;
+    Eigen::Matrix<double, 6, 6> Pq;
+    Pq << s.P.block<3, 3>(kTh, kTh), s.P.block<3, 3>(kTh, kBa), s.P.block<3, 3>(kBa, kTh), s.P.block<3, 3>(kBa, kBa);
+    const double floor = cfg_.max_accel / 3.0;
+    const Mat3 Sa = J * Pq * J.transpose() + Mat3::Identity() * (floor * floor);
+    if (a_world.dot(Sa.ldlt().solve(a_world)) > core::kChi2_999[3]) return false;
     const double gate = s.x.v.norm() >= cfg_.max_speed ? core::kChi2_999[3] : 0.0;
     const Mat3 Rv = Mat3::Identity() * (cfg_.sigma_v * cfg_.sigma_v);
     if (!StateHelper::update_states<3>(s, Vec3(-s.x.v), kV, Rv, gate).accepted) return false;

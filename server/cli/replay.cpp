@@ -42,6 +42,8 @@ fusion::TagConfig engine_options(Args& args) {
   c.estimate_anchor_biases = on_off(args, "anchor-bias", c.estimate_anchor_biases);
   c.init_sigma_anchor_bias = args.take_double("anchor-bias-sigma", c.init_sigma_anchor_bias, 1e-4, 1.0);
   c.use_imu = on_off(args, "imu", c.use_imu);
+  // The IMU-to-UWB time offset as a state (docs/fusion.md, "Time offset").
+  c.imu.estimate_time_offset = on_off(args, "imu-time-offset", c.imu.estimate_time_offset);
   c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
   // m: the UWB antenna in the IMU's body frame, for every tag (docs/fusion.md, "Lever arm").
   if (const auto l = args.take_triple("lever-arm", 10.0)) c.imu.lever_arm = fusion::Vec3((*l)[0], (*l)[1], (*l)[2]);
