@@ -45,16 +45,19 @@ struct TagConfig {
   // Ranges. range_sigma is the white noise of one line-of-sight range (m): the filters' R. The
   // UWB-only per-cycle solution has no offset states, so its weights and covariance use the
   // total error of one uncorrected range, uwb_fix_range_sigma.
-  double range_sigma = 0.05;          // m
+  double range_sigma = 0.05;          // m, at zero distance
+  // m per m: a range's noise grows with distance (signal to noise falls): sigma(d) =
+  // sqrt(range_sigma^2 + (range_sigma_per_m d)^2).
+  double range_sigma_per_m = 0.0;
   double uwb_fix_range_sigma = 0.10;  // m
   update::RobustConfig robust;
   update::RangeUpdateOptions iterated;
   // The tag's common range offset c (its antenna delay; 1 DW1000 tick = 4.69 mm, an
   // uncalibrated kit is commonly 5-30 cm off) and each anchor's own bias b_k beyond it.
   bool estimate_range_offset = true;
-  double init_sigma_range_offset = 0.2;  // m
+  double init_sigma_range_offset = 0.1;  // m
   bool estimate_anchor_biases = true;
-  double init_sigma_anchor_bias = 0.05;  // m
+  double init_sigma_anchor_bias = 0.03;  // m
 
   // The range-only track and the UWB/IMU filter.
   filter::TrackConfig track;

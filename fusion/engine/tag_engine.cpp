@@ -8,6 +8,7 @@
 #include "fusion/engine/bias_slots.h"
 #include "fusion/engine/mirror_guard.h"
 #include "fusion/engine/range_cycle.h"
+#include "fusion/engine/range_noise_scale.h"
 #include "fusion/engine/recent_ranges.h"
 #include "fusion/engine/track_starter.h"
 #include "fusion/multilateration/robust_solver.h"
@@ -51,7 +52,7 @@ struct RangeLoss {
   void add(const update::RangeUpdateResult& r) {
     const double nis = r.gated ? 9.0 : std::min(r.nu * r.nu, 9.0);
     const double loss = nis + r.log_det_s;
-    value = std::isnan(value) ? loss : value + 0.05 * (loss - value);
+    value = std::isnan(value) ? loss : value + 0.02 * (loss - value);  // about the last 50 ranges
   }
 };
 
@@ -106,6 +107,7 @@ struct TagEngine::Impl {
   filter::RangeTrack track;
   engine::MirrorGuard track_mirror;
   engine::IntegrityMonitor track_integrity;
+  engine::RangeNoiseScale noise_scale;
   RangeLoss track_loss;
   ConvergenceLatch track_latch;
 
@@ -116,6 +118,8 @@ struct TagEngine::Impl {
   double imu_start_t = -kInf;
   double imu_drop_t = -kInf;
   int disagreement = 0;
+  int worse_epochs = 0;              // consecutive epochs the IMU filter predicted clearly worse
+  double track_disturbed_t = -kInf;  // the track's last start, restart or reopening
   bool output_imu = false;
 
   update::StaticDetector detector;
@@ -227,6 +231,7 @@ struct TagEngine::Impl {
     track_latch.reset();
     ++counters.track_starts;
     reinit_t = t;
+    track_disturbed_t = t;
     return true;
   }
 
@@ -242,7 +247,8 @@ struct TagEngine::Impl {
       ++counters.track_reopens;
     }
     track_integrity.clear();
-    reinit_t = t;
+    track_disturbed_t = t;
+    if (!output_imu) reinit_t = t;
   }
 
   update::RangeObservation observation(const RangeEpoch& e, int i, const ml::Problem& pr, int slot) const {
@@ -251,7 +257,9 @@ struct TagEngine::Impl {
     o.slot = slot;
     o.d = pr.d[i];
     o.t = e.t;
-    o.sigma = cfg.range_sigma * update::first_path_inflation(e.ranges[i].rssi, e.ranges[i].fp_rssi, cfg.robust);
+    const double k = cfg.range_sigma_per_m * o.d;
+    o.sigma = std::sqrt(cfg.range_sigma * cfg.range_sigma + k * k) * noise_scale.scale() *
+              update::first_path_inflation(e.ranges[i].rssi, e.ranges[i].fp_rssi, cfg.robust);
     return o;
   }
 
@@ -321,13 +329,28 @@ struct TagEngine::Impl {
     return FixQuality::Ok;
   }
 
+  // The track is a reference only while it is itself settled: not just (re)started or reopened.
+  bool track_settled(double t) const {
+    return track.initialised() && t - track_disturbed_t >= cfg.imu_retry && !track_integrity.inconsistent();
+  }
+
+  // The IMU filter is the output while it is sound and predicts the ranges about as well as the
+  // track; it hands over to the track only when a settled track does clearly better for a while.
   void choose_output(double t) {
     const bool was = output_imu;
     bool want = false;
     if (bank.active() && t - imu_start_t >= 0.5 && !imu_integrity.lost() && !std::isnan(imu_loss.value)) {
-      const double margin = was ? cfg.imu_loss_margin : 0.0;
-      want = std::isnan(track_loss.value) || imu_loss.value <= track_loss.value + margin;
+      const bool reference = track_settled(t) && !std::isnan(track_loss.value);
+      if (!reference) {
+        want = true;
+      } else if (was) {
+        worse_epochs = imu_loss.value > track_loss.value + cfg.imu_loss_margin ? worse_epochs + 1 : 0;
+        want = worse_epochs < cfg.imu_disagreement_epochs;
+      } else {
+        want = imu_loss.value <= track_loss.value;
+      }
     }
+    if (want != was) worse_epochs = 0;
     if (want != was) TRACE("%.3f output -> %s (loss imu %.2f track %.2f)\n", t, want ? "imu" : "track", imu_loss.value, track_loss.value);
     output_imu = want;
     if (was != output_imu) {
@@ -442,11 +465,10 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   m.have_epoch = true;
   m.last_epoch_t = e.t;
 
-  std::array<int, kMaxAnchors> slot{};
+  std::array<update::RangeObservation, kMaxAnchors> obs;
   for (int i = 0; i < pr.n; ++i) {
-    slot[i] = m.slot_of(e.ranges[i].anchor);
-    const update::RangeObservation o = m.observation(e, i, pr, slot[i]);
-    m.recent.add({e.t, e.ranges[i].anchor, slot[i], o.d, o.sigma});
+    obs[i] = m.observation(e, i, pr, m.slot_of(e.ranges[i].anchor));
+    m.recent.add({e.t, e.ranges[i].anchor, obs[i].slot, obs[i].d, obs[i].sigma});
   }
   m.uwb_fix(e, pr, out);
 
@@ -457,12 +479,13 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   } else {
     m.track.predict(e.t);
     for (int i = 0; i < pr.n; ++i) {
-      const update::RangeUpdateResult r = m.track.update_range(m.observation(e, i, pr, slot[i]), m.cfg.robust, m.cfg.iterated);
+      const update::RangeUpdateResult r = m.track.update_range(obs[i], m.cfg.robust, m.cfg.iterated);
       m.track_integrity.add(r.nu, r.gated);
+      m.noise_scale.add(r.nu, r.gated);
       m.track_loss.add(r);
       if (!m.output_imu) {
         m.counters.ranges_gated += r.gated;
-        m.counters.ranges_downweighted += r.accepted && (r.inflation > 1.0 || m.observation(e, i, pr, slot[i]).sigma > m.cfg.range_sigma);
+        m.counters.ranges_downweighted += r.accepted && r.inflation > 1.0;
       }
     }
     if (m.known_height()) m.track.update_height(m.cfg.tag_height);
@@ -484,6 +507,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       m.track.reopen(k * std::sqrt(m.track.position_cov().topLeftCorner<2, 2>().trace() / 2.0),
                      k * std::sqrt(m.track.covariance().block<2, 2>(filter::RangeTrack::kV, filter::RangeTrack::kV).trace() / 2.0));
       m.track_integrity.clear();
+      m.track_disturbed_t = e.t;
       ++m.counters.track_reopens;
     }
   }
@@ -493,7 +517,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   if (m.bank.active()) {
     m.bank.propagate_to(e.t);
     for (int i = 0; i < pr.n; ++i) {
-      const update::RangeUpdateResult r = m.bank.update_range(m.observation(e, i, pr, slot[i]), m.cfg.robust, m.cfg.iterated);
+      const update::RangeUpdateResult r = m.bank.update_range(obs[i], m.cfg.robust, m.cfg.iterated);
       m.imu_integrity.add(r.nu, r.gated);
       m.imu_loss.add(r);
       if (m.output_imu) {
@@ -519,7 +543,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     m.bank.end_epoch(moved);
     // Only a disagreement in which the IMU filter predicts the ranges worse counts against it.
     const bool imu_worse = !(m.imu_loss.value < m.track_loss.value);
-    m.disagreement = m.track_integrity.lost() || !imu_worse || !m.disagrees() ? 0 : m.disagreement + 1;
+    m.disagreement = !m.track_settled(e.t) || !imu_worse || !m.disagrees() ? 0 : m.disagreement + 1;
     if (m.imu_integrity.lost() || m.disagreement > m.cfg.imu_disagreement_epochs) {
       m.drop_bank(e.t);
     } else if (m.imu_integrity.inconsistent()) {
@@ -553,6 +577,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       itd = st.x.td;
       isz = std::sqrt(st.P(2, 2));
     }
+    TRACE("NS %.3f\n", m.noise_scale.scale());
     TRACE("E %.3f track %.3f %.3f %.3f s %.3f c %.3f imu %.3f %.3f %.3f sz %.3f c %.3f baz %.3f td %.3f out %d shortmed %.2f/%.2f\n", e.t, tp.x(), tp.y(), tp.z(),
           std::sqrt(m.track.position_cov().trace()), m.track.state_vector()(filter::RangeTrack::kC), ip.x(), ip.y(), ip.z(), isz, ic, ibaz, itd, m.output_imu,
           m.track_integrity.short_median(), m.imu_integrity.short_median());

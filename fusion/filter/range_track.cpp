@@ -62,7 +62,8 @@ update::RangeUpdateResult RangeTrack::update_range(const update::RangeObservatio
     H.segment<3>(kV) = D * u;
   };
   VecN dx;
-  const update::RangeUpdateResult r = update::robust_range_update<kN>(P_, o.d, o.sigma, rc, opt, kP, model, dx);
+  const double sigma = std::sqrt(o.sigma * o.sigma + cfg_.model_sigma * cfg_.model_sigma);
+  const update::RangeUpdateResult r = update::robust_range_update<kN>(P_, o.d, sigma, rc, opt, kP, model, dx);
   if (r.accepted) {
     x_ += dx;
     state::symmetrize(P_);

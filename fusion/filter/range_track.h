@@ -19,7 +19,7 @@ namespace uwbfuse::fusion::filter {
 struct TrackConfig {
   // A walking person or a driven cart: accelerations of ~1 m/s^2 over ~1 s, so q ~ 0.5 m^2/s^3
   // horizontally; a tag that may fly or be lifted needs some vertical freedom too.
-  double accel_psd_horizontal = 0.5;  // m^2/s^3
+  double accel_psd_horizontal = 1.0;  // m^2/s^3
   double accel_psd_vertical = 0.2;    // m^2/s^3
   double init_sigma_velocity = 1.0;   // m/s: the tag may already be moving
   double init_sigma_vertical_velocity = 0.5;  // m/s
@@ -27,6 +27,10 @@ struct TrackConfig {
   double bias_rw = 1e-4;              // m/sqrt(s), each b
   double zupt_sigma = 0.01;           // m/s, v = 0 while the IMU says still
   double height_sigma = 0.005;        // m, the known-height pseudo-measurement
+  // m, added in quadrature to every range's sigma: between two ranges a real tag does not move
+  // as a white-acceleration model says (it turns, brakes, is carried), and that shows up in the
+  // range residuals as noise the IMU filter, which measures the motion, does not have.
+  double model_sigma = 0.15;
 };
 
 class RangeTrack {

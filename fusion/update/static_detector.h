@@ -14,7 +14,7 @@
 namespace uwbfuse::fusion::update {
 
 struct StaticDetectorConfig {
-  double accel_std_max = 0.04;   // m/s^2, per-axis spread of the specific force
+  double accel_std_max = 0.1;    // m/s^2, per-axis spread of the specific force (sensor noise and vibration)
   double gyro_std_max = 0.02;    // rad/s, per-axis spread of the rate
   double gyro_mean_max = 0.05;   // rad/s, |mean rate| (covers an uncalibrated gyro bias)
   double accel_drift_max = 0.05; // m/s^2, |mean specific force - its value when the quiet began|
