@@ -18,6 +18,7 @@ struct RangeUpdateResult {
   bool accepted = false;   // used (perhaps down-weighted)
   bool gated = false;      // beyond the gate: not used
   double nu = 0.0;         // normalised residual before the update (sign: + the range is long)
+  double residual = 0.0;   // m, the same before normalising
   double log_det_s = 0.0;  // log S (m^2) before the update, for likelihood comparisons
   double inflation = 1.0;  // the robust variance inflation applied (1: full weight)
 };
@@ -44,7 +45,8 @@ RangeUpdateResult robust_range_update(Eigen::Matrix<double, N, N>& P, double z, 
   Col PHt = P.lazyProduct(H.transpose());
   double S = H.dot(PHt) + sigma * sigma;
   if (!(S > 0.0) || !std::isfinite(z - h)) return res;
-  res.nu = (z - h) / std::sqrt(S);
+  res.residual = z - h;
+  res.nu = res.residual / std::sqrt(S);
   res.log_det_s = std::log(S);
   if (std::abs(res.nu) > rc.reject_nu) {
     res.gated = true;
