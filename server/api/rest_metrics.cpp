@@ -38,6 +38,19 @@ void store_metrics(MetricsText& m, const store::StoreCounters& c) {
   m.histogram("uwbfuse_store_batch_seconds", "Time to write and commit one batch, seconds.", c.batch_seconds);
 }
 
+// Every source and quality, zeros included, so a rate() over any of them exists from the first
+// scrape (a series that appears only with its first degraded fix hides the step from 0).
+void fix_quality_metrics(MetricsText& m, const store::StoreCounters& c) {
+  for (const auto source : {fusion::FixSource::Uwb, fusion::FixSource::Fused})
+    for (const auto quality : store::kFixQualities)
+      m.counter("uwbfuse_fixes_total",
+                "Fixes made, by source and quality (ok, degraded: covariance over the bound or degenerate "
+                "anchor geometry, reinit: the filter was just initialised), counted when handed to the store.",
+                static_cast<double>(c.accepted_fixes[source == fusion::FixSource::Uwb ? 0 : 1]
+                                                    [store::fix_quality_index(quality)]),
+                {{"source", fusion::to_string(source)}, {"quality", fusion::to_string(quality)}});
+}
+
 }  // namespace
 
 HttpResponse RestApi::openapi(const HttpRequest& req, std::int64_t) {
@@ -50,7 +63,9 @@ HttpResponse RestApi::openapi(const HttpRequest& req, std::int64_t) {
 HttpResponse RestApi::metrics(const HttpRequest& req, std::int64_t) {
   if (auto e = check_known_params(req, {})) return bad_parameter(*e);
   MetricsText m;
-  store_metrics(m, store_.counters());
+  const store::StoreCounters counters = store_.counters();
+  store_metrics(m, counters);
+  fix_quality_metrics(m, counters);
   static constexpr const char* kClasses[] = {"", "1xx", "2xx", "3xx", "4xx", "5xx"};
   for (int i = 1; i <= 5; ++i)
     m.counter("uwbfuse_api_responses_total", "REST answers by status class.",

@@ -22,6 +22,7 @@ server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, c
   r.szz = fix.cov(2, 2);
   r.sxy = fix.cov(0, 1);
   r.v = fix.v;
+  r.quality = fix.quality;
   return r;
 }
 

@@ -31,7 +31,7 @@ class FixFanout {
   FixSinks sinks_;
 };
 
-// The FixRecord for a fix (covariance terms copied), stamped with the given wall-clock time.
+// The FixRecord for a fix (covariance terms and quality copied), stamped with the given wall-clock time.
 server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, const fusion::Fix& fix,
                                   std::int64_t ts_ms = 0);
 

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 
+#include "server/store/fix_quality.h"
 #include "server/store/fix_select.h"
 #include "server/store/fixes_csv.h"
 #include "server/store/shortest_double.h"
@@ -38,6 +39,7 @@ std::string_view read_export_row(sqlite3_stmt* s, ExportRow& r) {
   r.ref_point = sqlite3_column_int64(s, kColRefPoint);
   if (r.ref_point == 0 && sqlite3_column_type(s, kColRefPoint) == SQLITE_NULL) r.ref_point = -1;
   r.err = real(s, kColErr);
+  r.quality = stored_fix_quality(reinterpret_cast<const char*>(sqlite3_column_text(s, kColQuality)));
   // Text last: sqlite3_column_bytes after sqlite3_column_text gives the text's length.
   const auto* tag = reinterpret_cast<const char*>(sqlite3_column_text(s, kColTag));
   return {tag ? tag : "", static_cast<std::size_t>(sqlite3_column_bytes(s, kColTag))};
@@ -45,8 +47,8 @@ std::string_view read_export_row(sqlite3_stmt* s, ExportRow& r) {
 
 void append_export_row(std::string& out, const ExportRow& r, std::string_view tag) {
   // 16 numbers of at most 24 characters with their commas, a tag of up to kInlineTag characters
-  // quoted and escaped (2n + 3), "fused", CRLF: under 700 bytes. The slack past that is for the
-  // scratch bytes write_shortest_double may write past a number's end.
+  // quoted and escaped (2n + 3), "fused", ",degraded", CRLF: under 700 bytes. The slack past that
+  // is for the scratch bytes write_shortest_double may write past a number's end.
   char buf[704 + kShortestDoubleBufferSize];
   char* const end = buf + 704;
   char* p = buf;
@@ -70,6 +72,9 @@ void append_export_row(std::string& out, const ExportRow& r, std::string_view ta
   if (r.ref_point >= 0) integer(r.ref_point);
   *p++ = ',';
   number(r.err);
+  *p++ = ',';
+  const std::string_view quality = fusion::to_string(r.quality);
+  p = std::copy(quality.begin(), quality.end(), p);
   *p++ = '\r';
   *p++ = '\n';
   out.append(buf, p);

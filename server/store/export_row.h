@@ -8,6 +8,8 @@
 
 #include <sqlite3.h>
 
+#include "fusion/types/measurements.h"
+
 namespace uwbfuse::server::store {
 
 struct ExportRow {
@@ -16,6 +18,7 @@ struct ExportRow {
   double t = 0, err = 0;        // NaN: unknown (NULL)
   double state[10] = {};        // x, y, z, sxx, syy, szz, sxy, vx, vy, vz (kColX..kColVz)
   bool fused = false;           // source: anything but "fused" is uwb, as read_fix_row decodes it
+  fusion::FixQuality quality = fusion::FixQuality::Ok;  // decoded by stored_fix_quality, as read_fix_row
   // Where the tag is in the batch's text (ExportBatch::tags); unused by the serial export.
   std::uint32_t tag_offset = 0, tag_size = 0;
 };

@@ -32,6 +32,7 @@ nlohmann::json fix_to_json(const FixRecord& f, std::optional<std::int64_t> id) {
   j["vz"] = number(f.v.z());
   j["ref_point"] = f.ref_point >= 0 ? nlohmann::json(f.ref_point) : nlohmann::json(nullptr);
   j["err"] = number(f.err);
+  j["quality"] = fusion::to_string(f.quality);
   return j;
 }
 

@@ -10,7 +10,8 @@
 
 namespace uwbfuse::server::store {
 
-// {"id":17,"run":1,"tag":"T0","source":"fused","t":..,"ts":..,"x":..,...,"ref_point":1,"err":0.04}
+// {"id":17,"run":1,"tag":"T0","source":"fused","t":..,"ts":..,"x":..,...,"ref_point":1,"err":0.04,
+//  "quality":"ok"}
 // "id" only when given; ref_point and err are null when unknown; non-finite numbers are null.
 nlohmann::json fix_to_json(const FixRecord& fix, std::optional<std::int64_t> id = std::nullopt);
 

@@ -19,6 +19,7 @@ struct FixRecord {
   fusion::Vec3 v = fusion::Vec3::Zero(); // m/s (fused only)
   std::int64_t ref_point = -1;           // reference_points.id the tag stood on, -1 if none
   double err = std::numeric_limits<double>::quiet_NaN();  // horizontal error to the truth, m
+  fusion::FixQuality quality = fusion::FixQuality::Ok;    // the estimator's trust in the fix
 };
 
 }  // namespace uwbfuse::server

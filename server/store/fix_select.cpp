@@ -2,6 +2,8 @@
 
 #include <limits>
 
+#include "server/store/fix_quality.h"
+
 namespace uwbfuse::server::store {
 namespace {
 
@@ -39,6 +41,7 @@ StoredFix read_fix_row(const Stmt& s) {
   f.v = {s.f64(13), s.f64(14), s.f64(15)};
   f.ref_point = s.is_null(16) ? -1 : s.i64(16);
   f.err = s.f64(17);
+  f.quality = stored_fix_quality(reinterpret_cast<const char*>(sqlite3_column_text(s.raw(), kColQuality)));
   return row;
 }
 

@@ -35,11 +35,12 @@ struct StoredFix {
 
 // The column list every fixes query selects, and the decoder for a row of it.
 inline constexpr const char* kFixSelectColumns =
-    "id, run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err";
+    "id, run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err, quality";
 StoredFix read_fix_row(const Stmt& s);
 // Positions in kFixSelectColumns.
 enum FixSelectColumn : int { kColId, kColRun, kColTag, kColSource, kColT, kColTs, kColX, kColY, kColZ,
-                             kColSxx, kColSyy, kColSzz, kColSxy, kColVx, kColVy, kColVz, kColRefPoint, kColErr };
+                             kColSxx, kColSyy, kColSzz, kColSxy, kColVx, kColVy, kColVz, kColRefPoint, kColErr,
+                             kColQuality };
 
 class FixSelect {
  public:

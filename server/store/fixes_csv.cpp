@@ -28,6 +28,7 @@ const char* column_name(FixColumn c) {
     case FixColumn::Vz: return "vz";
     case FixColumn::RefPoint: return "ref_point";
     case FixColumn::Err: return "err";
+    case FixColumn::Quality: return "quality";
   }
   return "?";
 }
@@ -97,6 +98,7 @@ void append_csv_row(std::string& out, FixColumns columns, const FixRecord& f, st
         if (f.ref_point >= 0) append_csv_integer(out, f.ref_point);
         break;
       case FixColumn::Err: append_csv_number(out, f.err); break;
+      case FixColumn::Quality: out += fusion::to_string(f.quality); break;
     }
   }
   out += "\r\n";

@@ -1,7 +1,8 @@
 #pragma once
 // RFC 4180 CSV for fixes: one writer, two column sets.
-//  - Export (REST /api/v1/fixes.csv): id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err
-//  - Replay (`uwbfuse replay --out`):  t,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz
+//  - Export (REST /api/v1/fixes.csv): id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err,quality
+//  - Replay (`uwbfuse replay --out`):  t,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,quality
+// New columns go last, so readers that take columns by position keep working.
 // Rows end in CRLF as RFC 4180 says. Numbers are shortest round-trip (std::to_chars' bytes,
 // written by write_shortest_double); unknown values (NaN, ref_point < 0) are empty cells. Text
 // cells (tag) are quoted when they contain `,` `"` CR or LF, and defused against spreadsheet
@@ -17,18 +18,19 @@
 namespace uwbfuse::server::store {
 
 enum class FixColumn : std::uint8_t {
-  Id, Run, T, Ts, Tag, Source, X, Y, Z, Sxx, Syy, Szz, Sxy, Vx, Vy, Vz, RefPoint, Err
+  Id, Run, T, Ts, Tag, Source, X, Y, Z, Sxx, Syy, Szz, Sxy, Vx, Vy, Vz, RefPoint, Err, Quality
 };
 
 inline constexpr FixColumn kExportColumns[] = {
     FixColumn::Id, FixColumn::Run, FixColumn::T, FixColumn::Ts, FixColumn::Tag, FixColumn::Source,
     FixColumn::X, FixColumn::Y, FixColumn::Z, FixColumn::Sxx, FixColumn::Syy, FixColumn::Szz,
-    FixColumn::Sxy, FixColumn::Vx, FixColumn::Vy, FixColumn::Vz, FixColumn::RefPoint, FixColumn::Err};
+    FixColumn::Sxy, FixColumn::Vx, FixColumn::Vy, FixColumn::Vz, FixColumn::RefPoint, FixColumn::Err,
+    FixColumn::Quality};
 
 inline constexpr FixColumn kReplayColumns[] = {
     FixColumn::T, FixColumn::Tag, FixColumn::Source, FixColumn::X, FixColumn::Y, FixColumn::Z,
     FixColumn::Sxx, FixColumn::Syy, FixColumn::Szz, FixColumn::Sxy, FixColumn::Vx, FixColumn::Vy,
-    FixColumn::Vz};
+    FixColumn::Vz, FixColumn::Quality};
 
 using FixColumns = std::span<const FixColumn>;
 

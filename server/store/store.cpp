@@ -184,6 +184,8 @@ void Store::enqueue(Item item) {
   }
   queue_.push_back(std::move(item));
   ++submitted_;
+  if (const auto* f = std::get_if<FixRecord>(&queue_.back()))
+    ++counters_.accepted_fixes[f->source == fusion::FixSource::Uwb ? 0 : 1][fix_quality_index(f->quality)];
   // Wake the writer only when it has something new to decide on, not on every row.
   const std::size_t fill = std::min<std::size_t>(static_cast<std::size_t>(opt_.batch_max_rows), opt_.queue_capacity);
   if (queue_.size() == 1 || queue_.size() >= fill) not_empty_.notify_one();
@@ -359,8 +361,8 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
     try {
       Transaction tx(*writer_db_);
       auto fix_ins = writer_db_->prepare(
-          "INSERT INTO fixes (run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err) "
-          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
+          "INSERT INTO fixes (run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err, quality) "
+          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
       // Prepared only when the batch has measurements, so a batch of fixes does not depend on them.
       std::optional<Stmt> meas_ins;
       if (n_meas > 0)
@@ -372,7 +374,8 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
               .bind(3, std::string_view(fusion::to_string(f->source))).bind(4, f->t).bind(5, f->ts_ms)
               .bind(6, f->p.x()).bind(7, f->p.y()).bind(8, f->p.z())
               .bind(9, f->sxx).bind(10, f->syy).bind(11, f->szz).bind(12, f->sxy)
-              .bind(13, f->v.x()).bind(14, f->v.y()).bind(15, f->v.z()).bind(17, f->err);
+              .bind(13, f->v.x()).bind(14, f->v.y()).bind(15, f->v.z()).bind(17, f->err)
+              .bind(18, std::string_view(fusion::to_string(f->quality)));
           if (f->ref_point >= 0) fix_ins.bind(16, f->ref_point);
           fix_ins.run();
           fix_ins.reset();

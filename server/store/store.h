@@ -13,6 +13,7 @@
 // Retention (retention.h) is pruned by the writer thread between batches.
 // Run, anchor and reference-point writes are synchronous. Reads use their own connection,
 // serialized by a mutex, and are safe from any thread.
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -30,6 +31,7 @@
 #include "drivers/measurement.h"
 #include "fusion/stats/error_stats.h"
 #include "server/store/fix_csv_cursor.h"
+#include "server/store/fix_quality.h"
 #include "server/store/fix_record.h"
 #include "server/store/fix_select.h"
 #include "server/store/latency_histogram.h"
@@ -59,6 +61,11 @@ struct StoreOptions {
   int full_retry_ms = 1000;              // while full: how often one batch is tried again
 };
 
+// Fixes accepted onto the write queue, by source ([0] uwb, [1] fused) and quality
+// (fix_quality_index): every fix the pipeline made, also those a failed batch or a full disk
+// later drops (they reached the WebSocket clients all the same); /metrics `uwbfuse_fixes_total`.
+using FixCountsByQuality = std::array<std::array<std::uint64_t, kFixQualityCount>, 2>;
+
 struct StoreCounters {
   std::size_t queue_depth = 0;
   std::size_t queue_capacity = 0;
@@ -70,6 +77,7 @@ struct StoreCounters {
   std::uint64_t errors = 0;              // failed batch attempts and rejected submits
   std::uint64_t dropped_rows = 0;        // rows lost because SQLite failed their batch twice
   std::uint64_t rejected_rows = 0;       // refused at submit: non-finite t, line > 64 KiB, after close()
+  FixCountsByQuality accepted_fixes{};   // [source][quality], counted at submit (above)
   std::string state = "ok";              // "ok" | "error" | "full" | "closed"
   std::string last_error;
   std::string alarm;                     // set while state is "full": what happened, what to do

@@ -31,4 +31,15 @@ if(TARGET uwbfuse_data)
   endforeach()
 endif()
 
+# The per-fix quality end to end: the store, REST, the CSV export, FixFanout and the stream
+# through a real HttpServer, so this binary links the network layer and the pipeline too.
+if(TARGET uwbfuse_data AND TARGET uwbfuse_http AND TARGET uwbfuse_pipeline)
+  add_executable(test_server_quality fix_quality_test.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
+  target_link_libraries(test_server_quality PRIVATE uwbfuse_data uwbfuse_http uwbfuse_pipeline Catch2::Catch2)
+  target_compile_definitions(test_server_quality PRIVATE
+    UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
+  add_test(NAME server.quality COMMAND test_server_quality "[quality]")
+  set_tests_properties(server.quality PROPERTIES TIMEOUT 120)  # a hung socket fails, not stalls
+endif()
+
 include(${CMAKE_CURRENT_SOURCE_DIR}/http_tests.cmake OPTIONAL)

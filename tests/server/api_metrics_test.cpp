@@ -9,6 +9,7 @@
 #include <set>
 #include <regex>
 #include <sstream>
+#include <tuple>
 
 #include "api_test_util.h"
 
@@ -185,4 +186,49 @@ TEST_CASE("GET /metrics: the store's counters, the API's, and the providers'", "
   CHECK(again.status == 200);
   CHECK(again.content_type == r.content_type);
   CHECK(fx.get("/metrics", {{"x", "1"}}).status == 400);
+}
+
+TEST_CASE("GET /metrics: uwbfuse_fixes_total counts fixes by source and quality, zeros included", "[api.metrics]") {
+  ApiFixture fx;
+  // (source, quality) -> fixes submitted: the fixture's 250 are ok, 126 uwb (i % 4 < 2) and 124 fused.
+  std::map<std::pair<std::string, std::string>, int> expect{{{"uwb", "ok"}, 126}, {{"fused", "ok"}, 124}};
+  const std::tuple<fusion::FixSource, fusion::FixQuality, int> more[] = {
+      {fusion::FixSource::Fused, fusion::FixQuality::Degraded, 3}, {fusion::FixSource::Fused, fusion::FixQuality::Reinit, 2},
+      {fusion::FixSource::Uwb, fusion::FixQuality::Reinit, 1}, {fusion::FixSource::Uwb, fusion::FixQuality::Degraded, 4}};
+  double t = 100;
+  for (const auto& [source, quality, n] : more) {
+    for (int i = 0; i < n; ++i) {
+      auto f = test::make_fix(fx.run, "T5", source, t += 0.1, 1'765'584'100'000);
+      f.quality = quality;
+      fx.store.submit(f);
+    }
+    expect[{fusion::to_string(source), fusion::to_string(quality)}] += n;
+  }
+  // Refused by the store (non-finite t): not a fix it accepted, so not counted.
+  auto refused = test::make_fix(fx.run, "T5", fusion::FixSource::Fused, std::nan(""), 1'765'584'100'000);
+  refused.quality = fusion::FixQuality::Degraded;
+  fx.store.submit(refused);
+  fx.store.flush();
+
+  const auto p = parse_exposition(fx.get("/metrics").body);
+  CHECK(p.type.at("uwbfuse_fixes_total") == "counter");
+  double total = 0;
+  int series = 0;
+  for (const char* source : {"uwb", "fused"}) {
+    for (const char* quality : {"ok", "degraded", "reinit"}) {
+      INFO(source << " " << quality);
+      const std::string labels = std::string("{source=\"") + source + "\",quality=\"" + quality + "\"}";
+      const double v = sample(p, "uwbfuse_fixes_total", labels);
+      CHECK(v == expect[{source, quality}]);
+      total += v;
+      ++series;
+    }
+  }
+  CHECK(series == 6);
+  CHECK(expect[{"uwb", "degraded"}] == 4);
+  // Every series is one of the six above (no stray labels).
+  CHECK(std::count_if(p.samples.begin(), p.samples.end(), [](const auto& s) { return std::get<0>(s) == "uwbfuse_fixes_total"; }) == 6);
+  // Nothing failed, so every accepted fix was written.
+  CHECK(total == sample(p, "uwbfuse_store_fixes_written_total"));
+  CHECK(total == 260);
 }

@@ -227,3 +227,40 @@ TEST_CASE("documented operations and answered routes are the same set", "[api.op
   // Something undocumented is a 404.
   CHECK(fx.get("/api/v1/tokens").status == 404);
 }
+
+namespace {
+
+// Every `required` and `enum` array in the document, with where it is.
+void collect_lists(const json& node, const std::string& where, std::vector<std::pair<std::string, const json*>>& out) {
+  if (node.is_object()) {
+    for (const auto& [k, v] : node.items()) {
+      if ((k == "required" || k == "enum") && v.is_array()) out.emplace_back(where + "." + k, &v);
+      collect_lists(v, where + "." + k, out);
+    }
+  } else if (node.is_array()) {
+    for (std::size_t i = 0; i < node.size(); ++i) collect_lists(node[i], where + "[" + std::to_string(i) + "]", out);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("the document keeps OpenAPI 3.0's rules the response validator does not check", "[api.openapi]") {
+  ApiFixture fx;
+  const json doc = load_document(fx.api);
+  // OpenAPI 3.0 (JSON Schema draft 5): `required` and `enum` need at least one element; a schema
+  // with nothing required leaves `required` out.
+  std::vector<std::pair<std::string, const json*>> lists;
+  collect_lists(doc, "$", lists);
+  CHECK(lists.size() > 20);
+  for (const auto& [where, list] : lists) {
+    INFO(where);
+    CHECK_FALSE(list->empty());
+  }
+  // The fix's quality: the engine's three names, required in every FIX.
+  const json& fix = doc["components"]["schemas"]["Fix"];
+  std::vector<std::string> names;
+  for (const auto q : store::kFixQualities) names.emplace_back(fusion::to_string(q));
+  CHECK(fix["properties"]["quality"]["enum"].get<std::vector<std::string>>() == names);
+  const auto required = fix["required"].get<std::vector<std::string>>();
+  CHECK(std::find(required.begin(), required.end(), "quality") != required.end());
+}

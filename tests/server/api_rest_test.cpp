@@ -31,11 +31,12 @@ json body(const HttpResponse& r) {
 
 void check_fix_shape(const json& f, bool with_id) {
   for (const char* k : {"run", "tag", "source", "t", "ts", "x", "y", "z", "sxx", "syy", "szz", "sxy", "vx", "vy", "vz",
-                        "ref_point", "err"})
+                        "ref_point", "err", "quality"})
     CHECK(f.contains(k));
   CHECK(f.contains("id") == with_id);
   CHECK(f["ts"].is_number_integer());
   CHECK((f["source"] == "uwb" || f["source"] == "fused"));
+  CHECK((f["quality"] == "ok" || f["quality"] == "degraded" || f["quality"] == "reinit"));
 }
 
 struct Fixture {
@@ -187,7 +188,7 @@ TEST_CASE("fixes.csv streams the selection through next_chunk", "[api.rest]") {
   REQUIRE(r.status == 200);
   CHECK_THAT(r.content_type, Catch::StartsWith("text/csv"));
   REQUIRE(r.next_chunk);
-  CHECK(r.body == "id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err\r\n");
+  CHECK(r.body == "id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err,quality\r\n");
   std::string all = r.body, piece;
   int calls = 0;
   for (bool more = true; more && calls < 1000; ++calls) {

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "server/store/fix_quality.h"
 #include "server/store/fixes_csv.h"
 #include "store_test_util.h"
 
@@ -53,10 +54,10 @@ server::FixRecord fix_with_tag(const std::string& tag) {
 TEST_CASE("headers of both column sets", "[store.csv]") {
   std::string h;
   append_csv_header(h, kExportColumns);
-  CHECK(h == "id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err\r\n");
+  CHECK(h == "id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err,quality\r\n");
   h.clear();
   append_csv_header(h, kReplayColumns);
-  CHECK(h == "t,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz\r\n");
+  CHECK(h == "t,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,quality\r\n");
 }
 
 TEST_CASE("awkward tag names round-trip through an RFC 4180 reader", "[store.csv]") {
@@ -67,7 +68,7 @@ TEST_CASE("awkward tag names round-trip through an RFC 4180 reader", "[store.csv
   const auto rows = read_csv(csv);
   REQUIRE(rows.size() == tags.size() + 1);
   for (std::size_t i = 0; i < tags.size(); ++i) {
-    REQUIRE(rows[i + 1].size() == 18);
+    REQUIRE(rows[i + 1].size() == 19);
     CHECK(rows[i + 1][4] == tags[i]);
     CHECK(rows[i + 1][0] == std::to_string(i + 1));
     CHECK(rows[i + 1][5] == "fused");
@@ -116,12 +117,28 @@ TEST_CASE("numbers are written with round-trip precision; unknowns are empty", "
   CHECK(r[13].empty());   // vx NaN
   CHECK(r[16].empty());   // ref_point unknown
   CHECK(r[17].empty());   // err unknown
+  CHECK(r[18] == "ok");   // quality, the default
 
   std::string replay;
   append_csv_row(replay, kReplayColumns, f);
   const auto rr = read_csv(replay);
-  REQUIRE(rr[0].size() == 13);
+  REQUIRE(rr[0].size() == 14);
   CHECK(num(rr[0][0]) == f.t);
   CHECK(rr[0][1] == "T0");
   CHECK(num(rr[0][3]) == f.p.x());
+  CHECK(rr[0][13] == "ok");
+}
+
+TEST_CASE("the quality cell is the quality's name, last in both column sets", "[store.csv]") {
+  for (const auto q : kFixQualities) {
+    auto f = fix_with_tag("T0");
+    f.quality = q;
+    std::string csv;
+    append_csv_row(csv, kExportColumns, f, 1);
+    append_csv_row(csv, kReplayColumns, f);
+    const auto rows = read_csv(csv);
+    REQUIRE(rows.size() == 2);
+    CHECK(rows[0].back() == fusion::to_string(q));
+    CHECK(rows[1].back() == fusion::to_string(q));
+  }
 }

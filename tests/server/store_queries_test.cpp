@@ -262,7 +262,7 @@ TEST_CASE("the CSV cursor streams the frozen selection in bounded chunks from an
 
 TEST_CASE("the CSV export writes each stored row as append_csv_row writes its decoded fix", "[store.queries]") {
   // The cursor formats straight from SQLite's columns; the decoded path is the reference, over
-  // unknown values (NULL cells), negatives, exponents and tags that need quoting or defusing, one
+  // unknown values (NULL cells), negatives, exponents, every quality, tags that need quoting or defusing, one
   // longer than the row writer's inline tag buffer, in both modes and at chunk sizes that end
   // with a short chunk (7), with an empty one (8: 240 rows), one row each and all in one.
   TempDir dir;
@@ -279,6 +279,7 @@ TEST_CASE("the CSV export writes each stored row as append_csv_row writes its de
     f.v = {i % 3 ? 0.01 : nan, 1e300, -0.0};
     if (i % 4) f.ref_point = 1 + i % 3;
     if (i % 4) f.err = i % 8 ? 0.042 * i : nan;
+    f.quality = kFixQualities[i % 3];
     store.submit(f);
   }
   store.flush();

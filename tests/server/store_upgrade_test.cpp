@@ -56,6 +56,7 @@ TEST_CASE("a database built by the real scripts at each earlier version upgrades
         raw.exec("INSERT INTO arrivals (run, tag, ref_point, t, ts) VALUES (7, 'T0', 1, 0.25, 1250)");
       }
       if (from < 3) CHECK_FALSE(has_column(raw, "measurements", "ts"));  // 003 adds it
+      if (from < 4) CHECK_FALSE(has_column(raw, "fixes", "quality"));     // 004 adds it
     }
     auto o = uwbfuse::test::options_for(dir, "old.db");
     {
@@ -66,6 +67,7 @@ TEST_CASE("a database built by the real scripts at each earlier version upgrades
       const auto page = store.fixes_page({}, std::nullopt, 10);
       REQUIRE(page.fixes.size() == 1);
       CHECK(page.fixes[0].fix.p.x() == 1.0);
+      CHECK(page.fixes[0].fix.quality == uwbfuse::fusion::FixQuality::Ok);
       CHECK(store.stats(7).size() == 1);
       std::vector<std::string> lines;
       store.for_each_recording_line(7, [&](std::string_view l) { lines.emplace_back(l); });
@@ -92,5 +94,50 @@ TEST_CASE("a database built by the real scripts at each earlier version upgrades
     CHECK(raw.scalar("SELECT COUNT(*) FROM measurements WHERE ts > 1000000000000") == 1);  // the new one
     CHECK(raw.scalar("SELECT COUNT(*) FROM sqlite_master WHERE name = 'api_tokens'") == 1);
     CHECK(raw.scalar("SELECT COUNT(*) FROM fixes") == 1);
+    CHECK(has_column(raw, "fixes", "quality"));
+    CHECK(raw.scalar("SELECT COUNT(*) FROM fixes WHERE quality = 'ok'") == 1);
   }
+}
+
+TEST_CASE("004 gives the fixes of a version-3 database quality 'ok' and admits only the three names", "[store.upgrade]") {
+  const auto files = list_migrations(uwbfuse::test::migrations_dir());
+  REQUIRE(files.size() >= 4);
+  REQUIRE(files[3].path.filename() == "004_fix_quality.sql");
+  TempDir dir;
+  const std::string path = dir.file("v3.db");
+  {
+    sqlite3* db = nullptr;
+    REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+    sqlite3_close(db);
+    RawDb raw(path);
+    for (std::size_t i = 0; i < 3; ++i) raw.exec(slurp(files[i].path));
+    raw.exec("PRAGMA user_version = 3");
+    raw.exec("INSERT INTO runs (id, name, started_ts, config) VALUES (1, 'v3 run', 1000, '{}')");
+    for (int i = 0; i < 5; ++i)
+      raw.exec("INSERT INTO fixes (run, tag, source, t, ts, x, y, z) VALUES (1, 'T0', '" +
+               std::string(i % 2 ? "fused" : "uwb") + "', " + std::to_string(i) + ", " + std::to_string(1000 + i) +
+               ", 1, 2, 0.3)");
+  }
+  {
+    Store store(uwbfuse::test::options_for(dir, "v3.db"));
+    CHECK(store.schema_version() == static_cast<int>(files.size()));
+    const auto page = store.fixes_page({}, std::nullopt, 10);
+    REQUIRE(page.fixes.size() == 5);
+    for (const auto& f : page.fixes) CHECK(f.fix.quality == uwbfuse::fusion::FixQuality::Ok);
+    auto degraded = uwbfuse::test::make_fix(1, "T0", uwbfuse::fusion::FixSource::Fused, 9.0, 2000);
+    degraded.quality = uwbfuse::fusion::FixQuality::Degraded;
+    store.submit(degraded);
+    store.flush();
+    CHECK(store.counters().written_fixes == 1);
+  }
+  RawDb raw(path);
+  CHECK(raw.scalar("SELECT COUNT(*) FROM fixes WHERE quality = 'ok'") == 5);
+  CHECK(raw.scalar("SELECT COUNT(*) FROM fixes WHERE quality = 'degraded'") == 1);
+  // NOT NULL with the default 'ok' (pragma_table_info gives the default as SQL text, quotes included).
+  CHECK(raw.scalar("SELECT COUNT(*) FROM pragma_table_info('fixes') WHERE name = 'quality' AND \"notnull\" = 1 "
+                   "AND dflt_value = '''ok'''") == 1);
+  // The column's CHECK: a fourth name or NULL is refused, whoever writes.
+  CHECK_THROWS(raw.exec("INSERT INTO fixes (run, tag, source, t, ts, quality) VALUES (1, 'T0', 'uwb', 1, 1, 'meh')"));
+  CHECK_THROWS(raw.exec("INSERT INTO fixes (run, tag, source, t, ts, quality) VALUES (1, 'T0', 'uwb', 1, 1, NULL)"));
+  CHECK_NOTHROW(raw.exec("INSERT INTO fixes (run, tag, source, t, ts, quality) VALUES (1, 'T0', 'uwb', 1, 1, 'reinit')"));
 }
