@@ -241,7 +241,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       const file = path.join(tmp, 'fixes.csv');
       await download.saveAs(file);
       const lines = fs.readFileSync(file, 'utf8').split('\r\n').filter(Boolean);
-      assert.equal(lines[0], 'id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err');
+      assert.equal(lines[0], 'id,run,t,ts,tag,source,x,y,z,sxx,syy,szz,sxy,vx,vy,vz,ref_point,err,quality');
       const fused = runFixes.filter((f) => f.source === 'fused');
       assert.equal(lines.length - 1, fused.length, 'one row per stored fused fix');
       assert.equal(Number(lines[1].split(',')[0]), fused[0].id);

@@ -1,7 +1,10 @@
 // A stand-in feed for the browser benchmark: serves web/ and the REST reads the page makes, and
 // streams FIX messages in the server's exact JSON (docs/api.md) over a real WebSocket (RFC 6455,
 // written out here: server-to-client text frames need no masking). The real server's simulator
-// has one tag; this one moves `tags` tags at `hz` fixes per second per source.
+// has one tag; this one moves `tags` tags at `hz` fixes per second per source. `quality(k, source)`
+// gives each fix of tag k its quality (default 'ok'; the real engine's degraded and reinit fixes
+// cannot be provoked on demand, so the dashboard test of their markers feeds them from here), and
+// `centre(k)` the [x, y] (m) it circles (default: a 10 x 10 grid over the area).
 import http from 'node:http';
 import crypto from 'node:crypto';
 import fs from 'node:fs';
@@ -24,7 +27,9 @@ function textFrame(s) {
   return Buffer.concat([head, payload]);
 }
 
-export async function startFeed({ tags = 100, hz = 10 } = {}) {
+const gridCentre = (k) => [0.15 + 0.9 * ((k % 10) / 9), 0.15 + 0.9 * (Math.floor(k / 10) / 9)];
+
+export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', centre = gridCentre } = {}) {
   const sockets = new Set();
   const rest = {
     '/api/v1/anchors': { anchors: ANCHORS },
@@ -85,14 +90,15 @@ export async function startFeed({ tags = 100, hz = 10 } = {}) {
     const fixes = [];
     for (let k = slot; k < tags; k += SLOTS) {
       const t = (Date.now() - t0) / 1000;
-      const cx = 0.15 + 0.9 * ((k % 10) / 9), cy = 0.15 + 0.9 * (Math.floor(k / 10) / 9);
+      const [cx, cy] = centre(k);
       const a = 2 * Math.PI * 0.2 * t + k;
       const x = cx + 0.05 * Math.cos(a), y = cy + 0.05 * Math.sin(a);
       for (const source of ['uwb', 'fused']) {
         const noise = source === 'uwb' ? 0.02 : 0.005;
         const fix = { type: 'fix', id: ++id, run: 1, tag: `T${k}`, source, t, ts: Date.now(),
           x: x + noise * (Math.random() - 0.5), y: y + noise * (Math.random() - 0.5), z: 0.3,
-          sxx: 4e-4, syy: 2.5e-4, szz: 1e-6, sxy: 5e-5, vx: 0, vy: 0, vz: 0, ref_point: null, err: null };
+          sxx: 4e-4, syy: 2.5e-4, szz: 1e-6, sxy: 5e-5, vx: 0, vy: 0, vz: 0, ref_point: null, err: null,
+          quality: quality(k, source) };
         fixes.push(fix);
       }
     }

@@ -3,7 +3,8 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from '../../web/js/plan_geometry.js';
-import { FixState, parseFix, TRAIL_WINDOW_S, MAX_TAGS, TRAIL_LOG_MAX } from '../../web/js/fix_state.js';
+import { FixState, parseFix, QUALITIES, TRAIL_WINDOW_S, MAX_TAGS, TRAIL_LOG_MAX } from '../../web/js/fix_state.js';
+import { markerLook } from '../../web/js/plan_view.js';
 import { FixBatcher } from '../../web/js/fix_batcher.js';
 import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis } from '../../web/js/chart_math.js';
 import { parseAllanCsv, parseAllanJson, parseCalibration, classifyImuFile } from '../../web/js/imu_files.js';
@@ -77,6 +78,21 @@ test('web.fix_state: parseFix rejects what is not a fix', () => {
   const f = parseFix({ tag: 'T0', source: 'uwb', x: 1, y: 2, t: 3, ref_point: null, err: null });
   assert.equal(f.refPoint, null);
   assert.equal(f.err, null);
+});
+
+test('web.fix_state: parseFix keeps the quality; none reads as ok, an unknown one is no fix', () => {
+  assert.deepEqual(QUALITIES, ['ok', 'degraded', 'reinit']);
+  for (const q of QUALITIES) assert.equal(fix({ quality: q }).quality, q);
+  assert.equal(fix({}).quality, 'ok', 'a server before the field sends none');
+  for (const q of ['OK', 'bad', '', null, 1]) assert.equal(fix({ quality: q }), null, `quality ${JSON.stringify(q)}`);
+});
+
+test('web.plan_view: the marker look is the quality, unless the tag is stale', () => {
+  for (const q of QUALITIES) {
+    assert.equal(markerLook(fix({ quality: q }), false), q);
+    assert.equal(markerLook(fix({ quality: q }), true), 'stale');
+  }
+  assert.equal(markerLook({ x: 0, y: 0 }, false), 'ok', 'a fix object without quality');
 });
 
 test('web.fix_state: within a connection only newer fixes are taken; a new connection resets', () => {

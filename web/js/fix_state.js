@@ -10,6 +10,9 @@
 // The log is bounded too (TRAIL_LOG_MAX): a full log is dropped and counts as an epoch change.
 
 export const SOURCES = ['uwb', 'fused'];
+// How far the estimator trusts a fix (docs/api.md, FIX `quality`): ok; degraded (covariance over
+// the bound, or degenerate anchor geometry); reinit (the filter was just (re-)initialised).
+export const QUALITIES = ['ok', 'degraded', 'reinit'];
 export const TRAIL_WINDOW_S = 5;
 const TRAIL_MAX_POINTS = 2000;
 export const MAX_TAGS = 256; // the browser benchmark renders 100 tags
@@ -25,10 +28,13 @@ export function parseFix(m) {
   if (typeof m.tag !== 'string' || m.tag === '' || !SOURCES.includes(m.source)) return null;
   const x = num(m.x), y = num(m.y), t = num(m.t);
   if (x === null || y === null || t === null) return null;
+  // A server older than the field sends none: its engine had no other quality than ok.
+  const quality = m.quality === undefined ? 'ok' : m.quality;
+  if (!QUALITIES.includes(quality)) return null;
   return {
     tag: m.tag, source: m.source, run: num(m.run) ?? 0, t, ts: num(m.ts), x, y, z: num(m.z),
     sxx: num(m.sxx), syy: num(m.syy), sxy: num(m.sxy), id: num(m.id),
-    refPoint: num(m.ref_point), err: num(m.err),
+    refPoint: num(m.ref_point), err: num(m.err), quality,
   };
 }
 

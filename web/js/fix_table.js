@@ -1,4 +1,5 @@
-// The "last fix" table: per tag and source, the latest position in metres and its age.
+// The "last fix" table: per tag and source, the latest position in metres, its quality (ok,
+// degraded, reinit: the row carries it as data-quality for the style) and its age.
 // Updated on a timer (main.js, once a second: the stream can bring thousands of fixes a second),
 // and then only the rows on screen and only the cells whose text changed: with 100 tags,
 // rewriting 200 rows 4 times a second re-laid out the page and cost a frame each time.
@@ -40,8 +41,10 @@ export class FixTable {
     src.className = 'src';
     src.innerHTML = `<span class="swatch swatch-${source}" aria-hidden="true"></span>`;
     src.append(SOURCE_LABEL[source]);
-    const cells = {};
-    row.append(th, src);
+    const quality = document.createElement('td');
+    quality.dataset.field = 'quality';
+    const cells = { quality };
+    row.append(th, src, quality);
     for (const f of ['x', 'y', 'err', 'age']) {
       const td = document.createElement('td');
       td.dataset.field = f;
@@ -72,6 +75,8 @@ export class FixTable {
         const ageText = seconds(Math.max(0, (now - made) / 1000));
         // Stale by the same rule as the plan view: nothing received for STALE_AFTER_S.
         const stale = (now - track.receivedAt) / 1000 > STALE_AFTER_S;
+        this.#set(r, 'quality', f.quality);
+        if (r.row.dataset.quality !== f.quality) r.row.dataset.quality = f.quality;
         this.#set(r, 'x', metres(f.x));
         this.#set(r, 'y', metres(f.y));
         this.#set(r, 'err', f.err === null ? DASH : cmWithUnit(f.err, 1));

@@ -42,6 +42,7 @@ function hoverReadout(box) {
     line('x', metres(f.x)); line('y', metres(f.y)); line('z', metres(f.z));
     line('σ', sigma === null ? '–' : `${cmWithUnit(sigma, 1)} (√(σx²+σy²))`);
     line('age', `${seconds(hit.ageS)}${hit.stale ? ' (stale)' : ''}`);
+    line('quality', f.quality);
     if (f.err !== null) line('error', cmWithUnit(f.err, 1));
     box.dataset.tag = hit.tag;
     box.dataset.source = hit.source;
@@ -260,6 +261,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },
     get planDraws() { return { ...plan.drawStats }; },
+    get planMarkers() { return plan.drawnMarkers(); },
     get zoom() { return plan.zoom; },
     get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
     get history() { return history.snapshot(); },

@@ -5,7 +5,8 @@
 // Zoom and pan: mouse wheel (about the pointer), drag, or the keyboard on the focused canvas
 // (+ / - zoom, arrow keys pan, 0 resets to the auto-fit). Hovering over a marker reports the
 // fix through onHover (the page shows it in a readout box). A tag whose last fix is older than
-// staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale".
+// staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale"; a fix
+// the estimator marks degraded or reinit has a look of its own (markerLook, #markerSprite).
 
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from './plan_geometry.js';
 import { SOURCES } from './fix_state.js';
@@ -23,6 +24,12 @@ export const STALE_AFTER_S = 3;
 // every fix (at most 50 ms late), and each redraw also costs the compositor a frame; a 60 Hz
 // redraw would triple the CPU time without showing more. Interaction is redrawn at once.
 const DATA_REDRAW_HZ = 20;
+
+// How a marker is drawn: 'stale' (no fix for staleAfterS: the position is old, whatever its
+// quality), else the fix's quality: 'ok', 'degraded' or 'reinit' (fix_state.js QUALITIES).
+export function markerLook(fix, stale) {
+  return stale ? 'stale' : fix.quality ?? 'ok';
+}
 
 function cssVar(style, name, fallback) {
   const v = style.getPropertyValue(name).trim();
@@ -51,6 +58,7 @@ export class PlanView {
     this.refPoints = [];
     this.layers = { uwb: true, fused: true, trails: true, ellipse: true };
     this.stale = false; // no live connection: positions are the last known, drawn faded
+    this.lastShown = []; // the markers of the last frame ({tag, f, u, stale}), for drawnMarkers()
     this.drawnVersion = -1;
     this.pending = false;
     this.cssW = 0; this.cssH = 0; this.dpr = 1;
@@ -171,6 +179,21 @@ export class PlanView {
   #ageS(track) { return Math.max(0, (this.now() - track.receivedAt) / 1000); }
 
   #isStale(track) { return this.#ageS(track) > this.staleAfterS; }
+
+  // The markers the last frame drew: {tag, source, look, x, y} with the position in CSS px. For
+  // tests and the console; nothing on the drawing path builds this.
+  drawnMarkers() {
+    if (!this.tf) return [];
+    const out = [];
+    for (const { tag, f, u, stale } of this.lastShown) {
+      for (const [source, fix] of [['uwb', u], ['fused', f]]) {
+        if (!fix) continue;
+        const [x, y] = this.tf.toPx(fix.x, fix.y);
+        out.push({ tag, source, look: markerLook(fix, stale), x, y });
+      }
+    }
+    return out;
+  }
 
   // Tags whose newest fix (either source) is older than staleAfterS.
   staleTags() {
@@ -472,6 +495,7 @@ export class PlanView {
       const stale = [entry.fused, entry.uwb].filter(Boolean).every((tr) => this.#isStale(tr));
       shown.push({ tag, f, u, stale });
     }
+    this.lastShown = shown;
     const dpr = this.dpr;
     ctx.setTransform(1, 0, 0, 1, 0, 0); // sprites are copied in device pixels (the clip stays)
     if (this.layers.ellipse) {
@@ -480,12 +504,12 @@ export class PlanView {
     for (const { u, stale } of shown) {
       if (!u) continue;
       const [px, py] = tf.toPx(u.x, u.y);
-      blit(ctx, this.#markerSprite('uwb', stale, c), px, py, dpr);
+      blit(ctx, this.#markerSprite('uwb', markerLook(u, stale), c), px, py, dpr);
     }
     for (const { f, stale } of shown) {
       if (!f) continue;
       const [px, py] = tf.toPx(f.x, f.y);
-      blit(ctx, this.#markerSprite('fused', stale, c), px, py, dpr);
+      blit(ctx, this.#markerSprite('fused', markerLook(f, stale), c), px, py, dpr);
     }
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     const labels = shown.length > 1;
@@ -534,27 +558,65 @@ export class PlanView {
     blit(ctx, this.sprites.get(key, qa + 2, this.dpr, (g) => paint(g, 0, 0, qa, qb, (qdeg * Math.PI) / 180)), px, py, this.dpr);
   }
 
-  // UWB-only: a diamond; EKF fused: a disc. Stale markers are hollow: the outline in the source
-  // colour, dashed, no fill.
-  #markerSprite(kind, stale, c) {
+  // UWB-only: a diamond; EKF fused: a disc, in the source colour. The look (markerLook):
+  //   ok        filled, with a halo;
+  //   degraded  a pale fill hatched with diagonal lines and a solid outline: the fix is there but
+  //             wide (its covariance, not its point, is the answer);
+  //   reinit    hollow with a second, outer ring: a track that just (re)started;
+  //   stale     hollow and dashed.
+  // One sprite per (kind, look): at most 8, drawn once each.
+  #markerSprite(kind, look, c) {
     const u = this.u;
     const r = 7 * u;
-    return this.sprites.get(`m|${kind}|${stale}`, r + 3, this.dpr, (g) => {
-      g.beginPath();
-      if (kind === 'uwb') {
-        g.moveTo(0, -r); g.lineTo(r, 0); g.lineTo(0, r); g.lineTo(-r, 0);
-        g.closePath();
-      } else {
-        g.arc(0, 0, r, 0, 2 * Math.PI);
-      }
-      if (stale) {
+    const colour = c[kind];
+    return this.sprites.get(`m|${kind}|${look}`, r + 4, this.dpr, (g) => {
+      const shape = (rr) => {
+        g.beginPath();
+        if (kind === 'uwb') {
+          g.moveTo(0, -rr); g.lineTo(rr, 0); g.lineTo(0, rr); g.lineTo(-rr, 0);
+          g.closePath();
+        } else {
+          g.arc(0, 0, rr, 0, 2 * Math.PI);
+        }
+      };
+      shape(r);
+      if (look === 'stale') {
         g.lineWidth = 2;
-        g.strokeStyle = c[kind];
+        g.strokeStyle = colour;
         g.setLineDash([3, 2]);
         g.stroke();
         return;
       }
-      g.fillStyle = c[kind];
+      if (look === 'reinit') {
+        g.lineWidth = 2;
+        g.strokeStyle = colour;
+        g.stroke();
+        shape(r + 3 * u);
+        g.lineWidth = 1;
+        g.stroke();
+        return;
+      }
+      if (look === 'degraded') {
+        g.save();
+        g.clip();
+        g.globalAlpha = 0.3;
+        g.fillStyle = colour;
+        g.fillRect(-r, -r, 2 * r, 2 * r);
+        g.globalAlpha = 1;
+        g.beginPath();
+        const gap = 3.5 * u; // px between hatch lines
+        for (let d = -2 * r; d <= 2 * r; d += gap) { g.moveTo(d - r, r); g.lineTo(d + r, -r); }
+        g.lineWidth = 1.2;
+        g.strokeStyle = colour;
+        g.stroke();
+        g.restore();
+        shape(r);
+        g.lineWidth = 1.5;
+        g.strokeStyle = colour;
+        g.stroke();
+        return;
+      }
+      g.fillStyle = colour;
       g.fill();
       g.lineWidth = kind === 'uwb' ? 1.5 : 2;
       g.strokeStyle = c.halo;
