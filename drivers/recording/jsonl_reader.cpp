@@ -13,16 +13,17 @@
 namespace uwbfuse::drivers {
 namespace {
 
-enum Key : int { kType, kT, kTag, kAnchor, kId, kD, kRssi, kX, kY, kZ, kAx, kAy, kAz, kGx, kGy, kGz,
+enum Key : int { kType, kT, kTag, kAnchor, kId, kD, kRssi, kFpRssi, kX, kY, kZ, kAx, kAy, kAz, kGx, kGy, kGz,
                  kRaw, kFrom, kTo, kNumKeys, kOther = kNumKeys };
 
-constexpr std::string_view kKeyNames[kNumKeys] = {"type", "t", "tag", "anchor", "id", "d", "rssi", "x", "y", "z",
-                                             "ax", "ay", "az", "gx", "gy", "gz", "raw", "from", "to"};
+constexpr std::string_view kKeyNames[kNumKeys] = {"type", "t", "tag", "anchor", "id", "d", "rssi", "fp_rssi", "x", "y",
+                                                  "z", "ax", "ay", "az", "gx", "gy", "gz", "raw", "from", "to"};
 enum class Kind { Number, String, Bool };
 constexpr Kind kKeyKinds[kNumKeys] = {Kind::String, Kind::Number, Kind::String, Kind::String, Kind::String,
                                       Kind::Number, Kind::Number, Kind::Number, Kind::Number, Kind::Number,
                                       Kind::Number, Kind::Number, Kind::Number, Kind::Number, Kind::Number,
-                                      Kind::Number, Kind::Bool,   Kind::String, Kind::String};
+                                      Kind::Number, Kind::Number, Kind::Bool,   Kind::String, Kind::String};
+static_assert(kNumKeys <= 32, "LineFields::have is a 32-bit mask");
 constexpr const char* kKindName[] = {"a number", "a string", "true or false"};
 
 constexpr std::size_t kMaxIdLength = 64;   // bytes of the decoded (UTF-8) string
@@ -30,10 +31,11 @@ constexpr std::size_t kMaxKeyLength = 8;   // longer keys cannot be known ones
 // Unknown fields may nest; deeper than this is refused (a clear error, not a deep recursion).
 constexpr int kMaxDepth = 256;
 
-// A key of at most 6 bytes as one integer: its bytes, and its length in the top byte (so "t"
-// and "t\u0000" differ). Every known key fits; comparing integers, not strings, because this
-// runs for every key of every line.
-constexpr std::size_t kMaxPackedKey = 6;
+// A key of at most 7 bytes ("fp_rssi") as one integer: its bytes, and its length in the top byte
+// (so "t" and "t\u0000" differ). Every known key fits; comparing integers, not strings, because
+// this runs for every key of every line.
+constexpr std::size_t kMaxPackedKey = 7;
+static_assert(kMaxPackedKey < 8, "the length byte must stay clear of the key's bytes");
 constexpr std::uint64_t pack_key(std::string_view k) {
   std::uint64_t code = static_cast<std::uint64_t>(k.size()) << 56;
   for (std::size_t i = 0; i < k.size(); ++i) code |= static_cast<std::uint64_t>(static_cast<unsigned char>(k[i])) << (8 * i);
@@ -634,6 +636,7 @@ void JsonlReader::parse_line(std::string_view line, const MeasurementSink& sink)
     r.anchor = f.sv(kAnchor);
     r.d = f.num[kD];
     r.rssi = f.has(kRssi) ? f.num[kRssi] : kNaN;
+    r.fp_rssi = f.has(kFpRssi) ? f.num[kFpRssi] : kNaN;
     return;
   }
   if (type == "imu") {

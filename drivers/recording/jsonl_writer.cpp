@@ -70,6 +70,7 @@ bool format_jsonl(const Measurement& m, std::string& out) {
               field(out, "anchor", r.ranges[i].anchor);
               field(out, "d", r.ranges[i].d);
               if (std::isfinite(r.ranges[i].rssi)) field(out, "rssi", r.ranges[i].rssi);
+              if (std::isfinite(r.ranges[i].fp_rssi)) field(out, "fp_rssi", r.ranges[i].fp_rssi);
               if (r.raw) out += ",\"raw\":true";
               out += "}\n";
             }

@@ -16,7 +16,8 @@ inline std::string to_text(const Measurement& m) {
     std::snprintf(buf, sizeof buf, "range t=%.17g tag=%s raw=%d n=%d", r->t, r->tag.c_str(), r->raw, r->n);
     s = buf;
     for (int i = 0; i < r->n; ++i) {
-      std::snprintf(buf, sizeof buf, " %s=%.17g/%.17g", r->ranges[i].anchor.c_str(), r->ranges[i].d, r->ranges[i].rssi);
+      std::snprintf(buf, sizeof buf, " %s=%.17g/%.17g/%.17g", r->ranges[i].anchor.c_str(), r->ranges[i].d,
+                    r->ranges[i].rssi, r->ranges[i].fp_rssi);
       s += buf;
     }
   } else if (auto* a = std::get_if<InterAnchorRange>(&m)) {

@@ -54,7 +54,9 @@ std::vector<Measurement> random_measurements(unsigned seed) {
         for (int k = 0; k < r.n; ++k) {
           r.ranges[k].anchor = indexed_id('A', k);
           r.ranges[k].d = std::abs(u(rng)) / 100.0;
+          // Both powers, either one alone, or neither: each must come back as it was written.
           if (k % 2) r.ranges[k].rssi = -80.0 + u(rng) / 100.0;
+          if (k % 3 != 2) r.ranges[k].fp_rssi = -82.0 + u(rng) / 100.0;
         }
         ms.push_back(r);
         break;
@@ -109,7 +111,9 @@ TEST_CASE("jsonl: one range line per anchor, grouped back by t and tag", "[jsonl
   CHECK(g0.ranges[1].anchor == "A1");
   CHECK(g0.ranges[1].d == 2.0);
   CHECK(g0.ranges[1].rssi == -79.5);
+  CHECK(g0.ranges[1].fp_rssi == -81.0);
   CHECK(std::isnan(g0.ranges[0].rssi));
+  CHECK(std::isnan(g0.ranges[0].fp_rssi));
   CHECK(std::get<RangeReport>(c.out[1]).n == 1);
   CHECK(std::get<RangeReport>(c.out[2]).ranges[0].d == 3.1);
   CHECK(std::get<RangeReport>(c.out[3]).t == 1.6);
@@ -156,6 +160,67 @@ TEST_CASE("jsonl: malformed lines are counted with their line numbers and skippe
   CHECK(r.counters().ignored == 1);
   CHECK(r.lines() == 15);
   CHECK(r.last_error().line == 14);
+}
+
+TEST_CASE("jsonl: fp_rssi is read like rssi, and refused like it when it is not a number", "[jsonl]") {
+  const std::string range = R"({"type":"range","t":1,"tag":"T0","anchor":"A0","d":2)";
+  const std::string text =
+      range + R"(,"fp_rssi":-81.25})" "\n"                        // 1 alone, no rssi
+      + range + R"(,"fp_rssi":"-81"})" "\n"                       // 2 a string
+      + range + R"(,"fp_rssi":null})" "\n"                        // 3 null
+      + range + R"(,"fp_rssi":true})" "\n"                        // 4 a bool
+      + range + R"(,"fp_rssi":[-81]})" "\n"                       // 5 an array
+      + range + R"(,"fp_rssi":1e999})" "\n"                       // 6 out of range
+      + range + R"(,"fp_rssi":-81.})" "\n"                        // 7 not JSON's number grammar
+      + range + R"(,"fp_rssi":-80,"rssi":-78.5})" "\n"            // 8 ok, either order
+      + range + R"(,"fp\u005frssi":-77})" "\n"                    // 9 ok, an escaped key is the same key
+      + range + R"(,"fp_rssi2":"x","fp_rss":"y","fp_rssj":{}})" "\n";   // 10 near names: unknown, ignored
+  const auto c = read_all(text, 3);
+  std::vector<std::uint64_t> lines;
+  for (const auto& e : c.errors) lines.push_back(e.line);
+  CHECK(lines == std::vector<std::uint64_t>{2, 3, 4, 5, 6, 7});
+  REQUIRE(c.errors.size() == 6);
+  CHECK(c.errors[0].message == R"(field "fp_rssi" must be a number)");
+  CHECK(c.errors[1].message == R"(field "fp_rssi" is null)");
+  CHECK(c.errors[2].message == R"(field "fp_rssi" must be a number)");
+  CHECK(c.errors[3].message == R"(field "fp_rssi" must be a number)");
+  CHECK(c.errors[4].message == R"(field "fp_rssi" is out of range)");
+  CHECK(c.errors[5].message.find("invalid number") != std::string::npos);
+  // Lines 1, 8, 9 and 10 repeat anchor A0 at the same t: four one-range groups.
+  REQUIRE(c.out.size() == 4);
+  const auto& r1 = std::get<RangeReport>(c.out[0]).ranges[0];
+  CHECK(r1.fp_rssi == -81.25);
+  CHECK(std::isnan(r1.rssi));
+  const auto& r8 = std::get<RangeReport>(c.out[1]).ranges[0];
+  CHECK(r8.fp_rssi == -80.0);
+  CHECK(r8.rssi == -78.5);
+  CHECK(std::get<RangeReport>(c.out[2]).ranges[0].fp_rssi == -77.0);
+  CHECK(std::isnan(std::get<RangeReport>(c.out[3]).ranges[0].fp_rssi));
+}
+
+TEST_CASE("jsonl: the writer puts fp_rssi beside rssi and leaves out whichever is NaN", "[jsonl]") {
+  RangeReport r;
+  r.t = 2.5;
+  r.tag = "T0";
+  r.n = 3;
+  r.ranges[0] = {"A0", 1.0, -79.5, -81.25};
+  r.ranges[1] = {"A1", 2.0, kNaN, -90.0};
+  r.ranges[2] = {"A2", 3.0, -80.0, kNaN};
+  std::string out;
+  REQUIRE(format_jsonl(r, out));
+  CHECK(out ==
+        R"({"type":"range","t":2.5,"tag":"T0","anchor":"A0","d":1,"rssi":-79.5,"fp_rssi":-81.25})" "\n"
+        R"({"type":"range","t":2.5,"tag":"T0","anchor":"A1","d":2,"fp_rssi":-90})" "\n"
+        R"({"type":"range","t":2.5,"tag":"T0","anchor":"A2","d":3,"rssi":-80})" "\n");
+  // Bit for bit back, including the values the shortest form is tight on.
+  r.ranges[0].fp_rssi = std::nextafter(-81.25, 0.0);
+  r.ranges[2].rssi = -79.71000000000001;
+  out.clear();
+  REQUIRE(format_jsonl(r, out));
+  const auto back = read_all(out);
+  CHECK(back.errors.empty());
+  REQUIRE(back.out.size() == 1);
+  CHECK(texts(back.out) == texts({Measurement{r}}));
 }
 
 TEST_CASE("jsonl: every number reads as std::from_chars reads it, bit for bit", "[jsonl]") {
