@@ -10,10 +10,13 @@ namespace uwbfuse::drivers {
 namespace {
 
 constexpr std::string_view kMarker = "twr,";
-constexpr int kMaxFields = 10;   // 9 + 1 to detect a surplus field
+// The optional receive-diagnostics tail: the marker, the PRF and the five register values.
+constexpr std::string_view kDiagMarker = "rxdiag";
+constexpr int kDiagFields = 7;
+constexpr int kMaxFields = 9 + kDiagFields + 1;   // + 1 to detect a surplus field
 
-// Decimal or 0x-prefixed hex, strictly below 2^40.
-bool parse_ticks(std::string_view s, std::uint64_t& out) {
+// Decimal or 0x-prefixed hex, strictly below `limit` (at most 2^40).
+bool parse_uint(std::string_view s, std::uint64_t limit, std::uint64_t& out) {
   std::uint64_t v = 0;
   if (s.size() > 2 && s[0] == '0' && (s[1] == 'x' || s[1] == 'X')) {
     s.remove_prefix(2);
@@ -33,9 +36,31 @@ bool parse_ticks(std::string_view s, std::uint64_t& out) {
       v = v * 10 + static_cast<std::uint64_t>(c - '0');
     }
   }
-  if (v >= dw1000::kTimestampModulo) return false;
+  if (v >= limit) return false;
   out = v;
   return true;
+}
+
+bool parse_ticks(std::string_view s, std::uint64_t& out) { return parse_uint(s, dw1000::kTimestampModulo, out); }
+
+bool parse_register(std::string_view s, std::uint64_t limit, std::uint16_t& out) {
+  std::uint64_t v = 0;
+  if (!parse_uint(s, limit, v)) return false;
+  out = static_cast<std::uint16_t>(v);
+  return true;
+}
+
+// f = the seven fields from the marker on: rxdiag,<prf MHz>,<fp_ampl1>,<fp_ampl2>,<fp_ampl3>,
+// <cir_pwr>,<rxpacc>. FP_AMPL1..3 and CIR_PWR are 16-bit registers, RXPACC a 12-bit field; a
+// reception always accumulates some preamble, so RXPACC = 0 is not a reading.
+bool parse_diagnostics(const std::string_view* f, dw1000::RxDiagnostics& d) {
+  if (f[0] != kDiagMarker) return false;
+  if (f[1] == "16") d.prf = dw1000::Prf::Mhz16;
+  else if (f[1] == "64") d.prf = dw1000::Prf::Mhz64;
+  else return false;
+  return parse_register(f[2], 1u << 16, d.fp_ampl1) && parse_register(f[3], 1u << 16, d.fp_ampl2) &&
+         parse_register(f[4], 1u << 16, d.fp_ampl3) && parse_register(f[5], 1u << 16, d.cir_pwr) &&
+         parse_register(f[6], 1u << 12, d.rxpacc) && d.rxpacc > 0;
 }
 
 bool is_id(std::string_view s) {
@@ -85,15 +110,24 @@ bool RawTwrParser::parse_exchange(std::string_view seg, const MeasurementSink& s
     if (end == std::string_view::npos) break;
     start = end + 1;
   }
-  if ((n != 7 && n != 9) || f[0] != "twr" || !is_id(f[1]) || !is_id(f[2])) return false;
+  // 7 or 9 fields of exchange, then the diagnostics tail or nothing.
+  int exchange_fields = n;
+  if (n > 7 && f[7] == kDiagMarker) exchange_fields = 7;
+  else if (n > 9 && f[9] == kDiagMarker) exchange_fields = 9;
+  const bool has_diag = exchange_fields != n;
+  if ((exchange_fields != 7 && exchange_fields != 9) || (has_diag && n != exchange_fields + kDiagFields) ||
+      f[0] != "twr" || !is_id(f[1]) || !is_id(f[2]))
+    return false;
   RawTwrTimestamps ts;
   if (!parse_ticks(f[3], ts.poll_tx) || !parse_ticks(f[4], ts.poll_rx) || !parse_ticks(f[5], ts.resp_tx) ||
       !parse_ticks(f[6], ts.resp_rx))
     return false;
-  if (n == 9) {
+  if (exchange_fields == 9) {
     if (!parse_ticks(f[7], ts.final_tx) || !parse_ticks(f[8], ts.final_rx)) return false;
     ts.has_final = true;
   }
+  dw1000::RxDiagnostics diag;
+  if (has_diag && !parse_diagnostics(&f[exchange_fields], diag)) return false;
   const double d = distance_ ? distance_(ts) : kNaN;
   if (!std::isfinite(d)) {
     ++rejected_;
@@ -105,6 +139,10 @@ bool RawTwrParser::parse_exchange(std::string_view seg, const MeasurementSink& s
   rep.n = 1;
   rep.ranges[0].anchor = std::string(f[2]);
   rep.ranges[0].d = d;
+  if (has_diag) {
+    rep.ranges[0].rssi = dw1000::rx_power_dbm(diag);
+    rep.ranges[0].fp_rssi = dw1000::first_path_power_dbm(diag);
+  }
   ++counters_.messages;
   sink(rep);
   return true;

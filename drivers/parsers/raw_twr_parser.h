@@ -2,10 +2,13 @@
 // Parser for raw DW1000 two-way-ranging timestamps, one exchange per line, so the time of flight
 // is computed by fusion from the timestamps instead of trusted from the firmware:
 //   twr,<tag>,<anchor>,<poll_tx>,<poll_rx>,<resp_tx>,<resp_rx>[,<final_tx>,<final_rx>]
+//      [,rxdiag,<prf MHz>,<fp_ampl1>,<fp_ampl2>,<fp_ampl3>,<cir_pwr>,<rxpacc>]
 // Timestamps are DW1000 device-time ticks (40 bits, 1 tick = 1 / (128 * 499.2 MHz) = 15.65 ps),
 // decimal or 0x-prefixed hex. poll_tx, resp_rx, final_tx are on the initiator's clock (the device
 // that sent the poll), poll_rx, resp_tx, final_rx on the responder's. The distance comes from a
 // function given at construction (the ToF code of fusion/twr/): this parser does no ranging math.
+// The optional tail is the logging chip's receive diagnostics of the exchange (dwt_rxdiag_t,
+// PRF 16 or 64): from it the report's rssi and fp_rssi (dBm, dw1000_rx_power.h).
 // Output: one RangeReport per exchange, t = poll_tx in seconds of the initiator's clock (wraps
 // every 2^40 ticks = 17.2 s). Format and counters: docs/devices.md.
 #include <array>
@@ -15,6 +18,7 @@
 #include <string_view>
 
 #include "drivers/measurement.h"
+#include "drivers/parsers/dw1000_rx_power.h"
 #include "drivers/parsers/text_lines.h"
 
 namespace uwbfuse::drivers {
@@ -36,7 +40,7 @@ using TwrDistanceFunction = std::function<double(const RawTwrTimestamps&)>;
 
 class RawTwrParser final : public Parser {
  public:
-  static constexpr std::size_t kMaxLine = 200;     // a full line with 0x hex is < 140 characters
+  static constexpr std::size_t kMaxLine = 200;     // a full line with 0x hex and diagnostics is < 160
   static constexpr std::size_t kMaxIdLength = 15;  // tag / anchor ids: [A-Za-z0-9_-], 1..15
 
   explicit RawTwrParser(TwrDistanceFunction distance);

@@ -152,10 +152,16 @@ Stream raw_twr_stream(std::mt19937& rng) {
   for (int i = 0; i < kUnits; ++i) {
     const std::uint64_t m = 1ull << 40, a = t(rng), b = t(rng), f = tof(rng), reply = 63897600;
     char buf[200];
-    std::snprintf(buf, sizeof buf, i % 2 ? "twr,T%d,A%d,%llu,%llu,%llu,%llu\n" : "twr,T%d,A%d,0x%llx,0x%llx,0x%llx,0x%llx\n",
+    std::snprintf(buf, sizeof buf, i % 2 ? "twr,T%d,A%d,%llu,%llu,%llu,%llu" : "twr,T%d,A%d,0x%llx,0x%llx,0x%llx,0x%llx",
                   i % 3, i % 5, static_cast<unsigned long long>(a), static_cast<unsigned long long>((b + f) % m),
                   static_cast<unsigned long long>((b + f + reply) % m), static_cast<unsigned long long>((a + 2 * f + reply) % m));
-    s.units.push_back(buf);
+    std::string unit = buf;
+    if (i % 3 == 0) {   // a third carry the receive-diagnostics tail
+      std::snprintf(buf, sizeof buf, ",rxdiag,%d,%u,%u,%u,%u,%u", i % 2 ? 16 : 64, 10000u + i % 5000u, 9000u + i % 4000u,
+                    8000u + i % 3000u, 5000u + i % 2000u, 1u + i % 1024u);
+      unit += buf;
+    }
+    s.units.push_back(unit + "\n");
   }
   s.expected_messages = kUnits;
   return s;
@@ -168,8 +174,14 @@ Stream jsonl_stream(std::mt19937& rng) {
   char buf[256];
   for (int i = 0; i < kUnits; ++i) {
     if (i % 2) {
-      std::snprintf(buf, sizeof buf, "{\"type\":\"range\",\"t\":%.17g,\"tag\":\"T0\",\"anchor\":\"A%d\",\"d\":%.17g}\n",
-                    0.05 * i, i % 4, std::fabs(v(rng)));
+      if (i % 3 == 0)   // with the receive powers, dBm
+        std::snprintf(buf, sizeof buf,
+                      "{\"type\":\"range\",\"t\":%.17g,\"tag\":\"T0\",\"anchor\":\"A%d\",\"d\":%.17g,\"rssi\":%.17g,"
+                      "\"fp_rssi\":%.17g}\n",
+                      0.05 * i, i % 4, std::fabs(v(rng)), -80.0 + v(rng), -85.0 + v(rng));
+      else
+        std::snprintf(buf, sizeof buf, "{\"type\":\"range\",\"t\":%.17g,\"tag\":\"T0\",\"anchor\":\"A%d\",\"d\":%.17g}\n",
+                      0.05 * i, i % 4, std::fabs(v(rng)));
     } else {
       std::snprintf(buf, sizeof buf,
                     "{\"type\":\"imu\",\"t\":%.17g,\"tag\":\"T0\",\"ax\":%.17g,\"ay\":%.17g,\"az\":%.17g,\"gx\":%.17g,\"gy\":%.17g,\"gz\":%.17g}\n",

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "drivers/parsers/dw1000_rx_power.h"
 #include "fusion/twr/time_of_flight.h"
 
 namespace uwbfuse::tests::twr {
@@ -75,13 +76,40 @@ DatasetAnalysis analyse(const std::vector<HanyangFile>& files) {
   return a;
 }
 
-IndicatorSummary nlos_indicator(const std::vector<HanyangFile>& files, bool los) {
+namespace {
+
+drivers::dw1000::RxDiagnostics diagnostics(const HanyangRow& r) {
+  return {drivers::dw1000::Prf::Mhz64, r.fp_ampl1, r.fp_ampl2, r.fp_ampl3, r.cir_pwr, r.rxpacc};
+}
+
+}  // namespace
+
+double first_path_gap_db(const HanyangRow& r, GapSource source) {
+  if (source == GapSource::Firmware) return r.rssi_dbm - r.rssi_fp_dbm;
+  const auto d = diagnostics(r);
+  return drivers::dw1000::rx_power_dbm(d) - drivers::dw1000::first_path_power_dbm(d);
+}
+
+std::size_t rows_with_reproduced_rssi(const std::vector<HanyangFile>& files) {
+  std::size_t n = 0;
+  for (const auto& f : files)
+    for (const auto& r : f.rows) n += std::fabs(drivers::dw1000::rx_power_dbm(diagnostics(r)) - r.rssi_dbm) <= 0.006;
+  return n;
+}
+
+IndicatorSummary nlos_indicator(const std::vector<HanyangFile>& files, bool los, GapSource source) {
   std::vector<double> v;
   for (const auto& f : files)
     if (f.los == los)
-      for (const auto& r : f.rows) v.push_back(r.rssi_dbm - r.rssi_fp_dbm);
+      for (const auto& r : f.rows) v.push_back(first_path_gap_db(r, source));
   IndicatorSummary s;
   s.db = ft::signed_stats(v);
+  if (!v.empty()) {
+    std::vector<double> sorted = v;
+    std::sort(sorted.begin(), sorted.end());
+    const std::size_t m = sorted.size() / 2;
+    s.median_db = sorted.size() % 2 ? sorted[m] : 0.5 * (sorted[m - 1] + sorted[m]);
+  }
   for (double x : v) {
     s.above_6db += x > 6.0;
     s.above_10db += x > 10.0;

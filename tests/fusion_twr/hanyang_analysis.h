@@ -54,13 +54,27 @@ struct PooledEvaluation {
   std::size_t files = 0, rows = 0;
   double mean_abs_bias_m = 0, max_abs_bias_m = 0, mean_std_m = 0;
 };
-// RSSI - RSSI_fp over every row of one condition, and the share of rows above the usual
-// thresholds (Decawave APS006: < 6 dB likely LOS, > 10 dB likely NLOS).
+// Total minus first-path receive power of one row, dB, two ways:
+//   Firmware:  the logged `RSSI(dBm)` - `RSSI_fp(dBm)`, as the firmware computed them;
+//   Registers: recomputed from the logged registers with the DW1000 user manual's formulas
+//              (drivers/parsers/dw1000_rx_power.h, the raw-twr parser's; 64 MHz PRF, whose
+//              constant reproduces the RSSI column). They differ because the firmware's RSSI_fp
+//              is the manual's formula with FP_AMPL2 in place of FP_AMPL3 (docs/twr.md).
+enum class GapSource { Firmware, Registers };
+double first_path_gap_db(const HanyangRow& r, GapSource source);
+// The rows whose RSSI recomputed from the registers equals the logged RSSI to its two decimals
+// (0.006 dB: the rounding of the firmware's arithmetic).
+std::size_t rows_with_reproduced_rssi(const std::vector<HanyangFile>& files);
+
+// The gap over every row of one condition, and the share of rows above the usual thresholds
+// (Decawave APS006: < 6 dB likely LOS, > 10 dB likely NLOS).
 struct IndicatorSummary {
   SignedStats db;
+  double median_db = 0;
   double above_6db = 0, above_10db = 0;  // fractions of rows
 };
-IndicatorSummary nlos_indicator(const std::vector<HanyangFile>& files, bool los);
+IndicatorSummary nlos_indicator(const std::vector<HanyangFile>& files, bool los,
+                                GapSource source = GapSource::Firmware);
 
 PooledEvaluation pool(const DatasetAnalysis& a, bool los, bool held_out, SignedStats FileAnalysis::*which);
 

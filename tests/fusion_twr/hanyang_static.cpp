@@ -37,6 +37,14 @@ bool parse_ticks(const std::string& s, std::int64_t& v) {
   return true;
 }
 
+// A 16-bit register value, written as a float ("14563.0").
+bool parse_register(const std::string& s, std::uint16_t& v) {
+  double d = 0;
+  if (!parse_double(s, d) || d != std::floor(d) || d < 0 || d > 65535) return false;
+  v = static_cast<std::uint16_t>(d);
+  return true;
+}
+
 }  // namespace
 
 HanyangFile read_hanyang_static_csv(const std::filesystem::path& path, bool los, double anchor_height_m,
@@ -61,7 +69,8 @@ HanyangFile read_hanyang_static_csv(const std::filesystem::path& path, bool los,
   const std::size_t c_time = col("timestamp"), c_dist = col("Distance"), c_rssi = col("RSSI(dBm)"),
                     c_fp = col("RSSI_fp(dBm)"), c_ri = col("rtd_init"), c_rr = col("rtd_resp"),
                     c_arx = col("resp_rx_ts"), c_atx = col("poll_tx_ts"), c_btx = col("resp_tx_ts"),
-                    c_brx = col("poll_rx_ts");
+                    c_brx = col("poll_rx_ts"), c_f1 = col("FirstPathAmp1"), c_f2 = col("FirstPathAmp2"),
+                    c_f3 = col("FirstPathAmp3"), c_cir = col("Max Growth CIR"), c_pacc = col("Rx Preamble Count");
 
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -75,7 +84,10 @@ HanyangFile read_hanyang_static_csv(const std::filesystem::path& path, bool los,
                     parse_double(v[c_rssi], r.rssi_dbm) && parse_double(v[c_fp], r.rssi_fp_dbm) &&
                     parse_ticks(v[c_ri], r.rtd_init) && parse_ticks(v[c_rr], r.rtd_resp) &&
                     parse_ticks(v[c_arx], r.resp_rx) && parse_ticks(v[c_atx], r.poll_tx) &&
-                    parse_ticks(v[c_btx], r.resp_tx) && parse_ticks(v[c_brx], r.poll_rx);
+                    parse_ticks(v[c_btx], r.resp_tx) && parse_ticks(v[c_brx], r.poll_rx) &&
+                    parse_register(v[c_f1], r.fp_ampl1) && parse_register(v[c_f2], r.fp_ampl2) &&
+                    parse_register(v[c_f3], r.fp_ampl3) && parse_register(v[c_cir], r.cir_pwr) &&
+                    parse_register(v[c_pacc], r.rxpacc);
     if (!ok) {
       ++f.bad_lines;
       continue;

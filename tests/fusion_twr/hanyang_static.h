@@ -15,6 +15,9 @@ struct HanyangRow {
   double distance_fw_m = 0;    // `Distance`, what the firmware reported
   double rssi_dbm = 0;         // `RSSI(dBm)`
   double rssi_fp_dbm = 0;      // `RSSI_fp(dBm)`
+  // The DW1000 receive-diagnostics registers the firmware logged beside them (register values):
+  // `FirstPathAmp1..3` (FP_AMPL1..3), `Max Growth CIR` (CIR_PWR), `Rx Preamble Count` (RXPACC).
+  std::uint16_t fp_ampl1 = 0, fp_ampl2 = 0, fp_ampl3 = 0, cir_pwr = 0, rxpacc = 0;
   std::int64_t rtd_init = 0, rtd_resp = 0;                               // ticks, int32 in the file
   std::int64_t poll_tx = 0, poll_rx = 0, resp_tx = 0, resp_rx = 0;       // ticks, low 32 bits, signed
 };

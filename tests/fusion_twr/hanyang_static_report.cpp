@@ -80,12 +80,17 @@ int main(int argc, char** argv) try {
   print_pool(a, "firmware, calibrated", &FileAnalysis::cal_fw_minus_true);
   print_pool(a, "firmware, antenna delay only", &FileAnalysis::ad_fw_minus_true);
 
-  std::printf("\n| cond | rows | RSSI-RSSI_fp mean dB | std dB | rows > 6 dB | rows > 10 dB |\n|---|---|---|---|---|---|\n");
-  for (const bool los : {true, false}) {
-    const auto s = nlos_indicator(files, los);
-    std::printf("| %s | %zu | %.2f | %.2f | %.1f %% | %.1f %% |\n", los ? "LOS" : "NLOS", s.db.n, s.db.mean, s.db.std,
-                100 * s.above_6db, 100 * s.above_10db);
-  }
+  std::printf("\nRSSI recomputed from the registers (user manual, 64 MHz PRF) equal to the logged RSSI within "
+              "0.006 dB: %zu of %zu rows.\n", rows_with_reproduced_rssi(files), rows);
+  std::printf("\n| cond | rssi - fp_rssi from | rows | mean dB | std dB | median dB | rows > 6 dB | rows > 10 dB |\n"
+              "|---|---|---|---|---|---|---|---|\n");
+  for (const bool los : {true, false})
+    for (const auto source : {GapSource::Firmware, GapSource::Registers}) {
+      const auto s = nlos_indicator(files, los, source);
+      std::printf("| %s | %s | %zu | %.2f | %.2f | %.2f | %.1f %% | %.1f %% |\n", los ? "LOS" : "NLOS",
+                  source == GapSource::Firmware ? "firmware columns" : "registers (user manual)", s.db.n, s.db.mean,
+                  s.db.std, s.median_db, 100 * s.above_6db, 100 * s.above_10db);
+    }
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "twr_hanyang_report: %s\n", e.what());

@@ -120,12 +120,50 @@ TEST_CASE("fusion.twr.hanyang: NLOS ranges read long after the LOS calibration",
 
 TEST_CASE("fusion.twr.hanyang: RSSI - RSSI_fp does not flag these NLOS recordings", "[twr][dataset]") {
   // A finding, kept as a check so a column mix-up (e.g. RSSI_fp read as RSSI) would show: both
-  // conditions sit well under Decawave's 6 dB "likely LOS" threshold.
-  for (const bool los : {true, false}) {
-    const auto s = nlos_indicator(dataset(), los);
-    INFO((los ? "LOS" : "NLOS") << " mean " << s.db.mean << " dB, > 6 dB: " << s.above_6db);
-    CHECK(s.db.mean > 0.0);
-    CHECK(s.db.mean < 3.0);
-    CHECK(s.above_6db < 0.05);
+  // conditions sit well under Decawave's 6 dB "likely LOS" threshold, whether the gap is the
+  // firmware's or recomputed from the registers with the user manual's formulas.
+  for (const auto source : {GapSource::Firmware, GapSource::Registers})
+    for (const bool los : {true, false}) {
+      const auto s = nlos_indicator(dataset(), los, source);
+      INFO((source == GapSource::Firmware ? "firmware " : "registers ")
+           << (los ? "LOS" : "NLOS") << " mean " << s.db.mean << " dB, median " << s.median_db << " dB, > 6 dB: "
+           << s.above_6db);
+      CHECK(s.db.mean > 0.0);
+      CHECK(s.db.mean < 3.0);
+      CHECK(s.above_6db < 0.05);
+    }
+}
+
+TEST_CASE("fusion.twr.hanyang: the registers give the logged RSSI; the NLOS gap is not larger than the LOS gap",
+          "[twr][dataset]") {
+  // The raw-twr parser's formulas (drivers/parsers/dw1000_rx_power.h) on every logged register
+  // set give the firmware's RSSI column (measured: every row, worst 0.0050 dB).
+  std::size_t rows = 0;
+  for (const auto& f : dataset()) rows += f.rows.size();
+  CHECK(rows_with_reproduced_rssi(dataset()) == rows);
+  for (const auto source : {GapSource::Firmware, GapSource::Registers}) {
+    const auto los = nlos_indicator(dataset(), true, source), nlos = nlos_indicator(dataset(), false, source);
+    INFO((source == GapSource::Firmware ? "firmware" : "registers") << ": median LOS " << los.median_db
+                                                                    << " dB, NLOS " << nlos.median_db << " dB");
+    // Measured (docs/twr.md): the NLOS median is 0.22 dB (firmware) / 0.20 dB (registers) *below*
+    // the LOS median, and not one NLOS row passes 6 dB. An indicator that worked would put NLOS
+    // several dB above LOS; the bounds leave 0.5 dB for a re-cut of the data, no more.
+    CHECK(std::fabs(nlos.median_db - los.median_db) < 0.5);
+    CHECK(nlos.above_6db == 0.0);
+    CHECK(nlos.above_10db == 0.0);
   }
+  // Recomputed with FP_AMPL3 (the manual), the gap is tighter than the firmware's (measured std
+  // 0.49 against 0.86 dB in LOS): the firmware's F2-for-F3 adds the F2/F3 difference as noise.
+  CHECK(nlos_indicator(dataset(), true, GapSource::Registers).db.std <
+        nlos_indicator(dataset(), true, GapSource::Firmware).db.std);
+  // ... and puts the first path above the total in many rows (measured 21.5 % LOS, 27.8 % NLOS),
+  // which the registers never do.
+  std::size_t firmware_negative = 0, registers_negative = 0;
+  for (const auto& f : dataset())
+    for (const auto& r : f.rows) {
+      firmware_negative += first_path_gap_db(r, GapSource::Firmware) < 0.0;
+      registers_negative += first_path_gap_db(r, GapSource::Registers) < 0.0;
+    }
+  CHECK(registers_negative == 0);
+  CHECK(firmware_negative > rows / 10);
 }

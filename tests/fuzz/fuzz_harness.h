@@ -40,8 +40,11 @@ inline void check_sane(const drivers::Measurement& m) {
   using namespace drivers;
   if (auto* r = std::get_if<RangeReport>(&m)) {
     if (r->n < 1 || r->n > fusion::kMaxAnchors) fail("range report anchor count");
-    for (int k = 0; k < r->n; ++k)
+    for (int k = 0; k < r->n; ++k) {
       if (!std::isfinite(r->ranges[k].d) || r->ranges[k].anchor.empty()) fail("range value");
+      // A receive power is a number or NaN ("not reported"), never an infinity (log of zero).
+      if (std::isinf(r->ranges[k].rssi) || std::isinf(r->ranges[k].fp_rssi)) fail("range receive power");
+    }
     if (std::isinf(r->t)) fail("range time");
   } else if (auto* u = std::get_if<ImuReport>(&m)) {
     if (!u->acc.allFinite() || !u->gyro.allFinite() || std::isinf(u->t)) fail("imu value");

@@ -91,11 +91,16 @@ int main(int argc, char** argv) {
   write(out / "raw_twr", 0,
         "# tag T0\r\ntwr,T0,A1,123456789,987654321311,987718218911,187354815\n"
         "twr,T0,A2,0xfffffffc18,0xfffffffffb,0x3cf0b7b,0x3cf1100,0x5cf0b7b,0x5cf1100\n");
+  // ... with the receive-diagnostics tail (PRF 64 and 16 MHz, decimal and hex registers).
+  write(out / "raw_twr", 1,
+        "twr,T0,A12,123456789,987654321311,987718218911,187354815,rxdiag,64,14563,14297,7811,7260,230\n"
+        "twr,T0,A2,0xfffffffc18,0xfffffffffb,0x3cf0b7b,0x3cf1100,0x5cf0b7b,0x5cf1100,rxdiag,16,0x38e3,0x37d9,0x1e83,"
+        "0x1c5c,0xe6\n");
 
   // JSONL recording lines of every type.
   write(out / "jsonl", 0,
         "{\"type\":\"anchor\",\"id\":\"A0\",\"x\":0.0,\"y\":0.0,\"z\":0.3}\n"
-        "{\"type\":\"range\",\"t\":12.345,\"tag\":\"T0\",\"anchor\":\"A0\",\"d\":1.234,\"rssi\":-80.5}\n"
+        "{\"type\":\"range\",\"t\":12.345,\"tag\":\"T0\",\"anchor\":\"A0\",\"d\":1.234,\"rssi\":-80.5,\"fp_rssi\":-82.25}\n"
         "{\"type\":\"range\",\"t\":12.345,\"tag\":\"T0\",\"anchor\":\"A1\",\"d\":0.9}\n"
         "{\"type\":\"imu\",\"t\":12.350,\"tag\":\"T0\",\"ax\":0.1,\"ay\":0.0,\"az\":9.8,\"gx\":0.0,\"gy\":0.0,\"gz\":0.01}\n"
         "{\"type\":\"truth\",\"t\":12.3,\"tag\":\"T0\",\"x\":0.9,\"y\":0.9,\"z\":0.3}\n");
