@@ -4,9 +4,11 @@
 Usage: hanyang-to-jsonl.py CASE_DIR OUT.jsonl [--tag T0] [--range-delay 0.2] [--authors-out DIR]
 
 CASE_DIR holds one CSV per anchor (A3.csv A5.csv A9.csv A12.csv: columns %time, field.stamp,
-field.id, field.x/y/z, field.distanceFromTag, field.rssi, ...) and trajectory.csv (the RTK-GNSS
-reference: timestamp, x, y, z). Output (docs/recording-format.md): the anchor lines, then every
-range and truth line merged in time order, one clock in seconds since the first sample.
+field.id, field.x/y/z, field.distanceFromTag, field.rssi, field.rssi_fp) and trajectory.csv (the
+RTK-GNSS reference: timestamp, x, y, z). Output (docs/recording-format.md): the anchor lines, then
+every range and truth line merged in time order, one clock in seconds since the first sample.
+Each range line carries the firmware's receive powers as `rssi` (field.rssi) and `fp_rssi`
+(field.rssi_fp), dBm; a value that is not a finite number is left out of its line (reported).
 
 Time: each range gets its own `field.stamp` (the driver's header stamp, ns); `%time` (the ROS
 receive time) is at most 3 ms later and gives the same alignment. The RTK `timestamp` is on the
@@ -18,9 +20,12 @@ height: score this recording in 2D (score-fixes.py --dims 2).
 --authors-out DIR also writes the dataset authors' estimates (LS.csv, ESKF.csv) as fixes CSVs
 (t,source,x,y,z; source "ls" / "eskf") on the recording's clock, to score them the same way.
 Standard library only."""
-import argparse, csv, json, os, sys
+import argparse, csv, json, math, os, sys
 
 RANGE_COLUMNS = ("field.stamp", "field.id", "field.x", "field.y", "field.z", "field.distanceFromTag")
+# The DW1000 receive powers (dBm) and their recording fields: total received, first path. Optional
+# per line: a range is kept without them.
+POWER_COLUMNS = (("field.rssi", "rssi"), ("field.rssi_fp", "fp_rssi"))
 TRUTH_COLUMNS = ("timestamp", "x", "y", "z")
 
 
@@ -28,20 +33,36 @@ def fail(msg):
     sys.exit("hanyang-to-jsonl: " + msg)
 
 
-def read_csv(path, required):
+def finite_or_none(text):
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None  # JSON has no NaN or infinity
+
+
+def read_csv(path, required, optional=()):
+    """Rows of `required` columns as floats (a row with a non-number is skipped) and of `optional`
+    columns as a float or None (the row is kept). Every column must be in the header."""
     if not os.path.isfile(path):
         fail(f"{path} is missing: pass the Case_N folder of the Hanyang dynamic recording")
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
-        missing = [c for c in required if c not in (reader.fieldnames or [])]
+        missing = [c for c in required + optional if c not in (reader.fieldnames or [])]
         if missing:
             fail(f"{path} lacks column(s) {', '.join(missing)} (has: {', '.join(reader.fieldnames or [])})")
         rows = []
         for n, r in enumerate(reader, start=2):
             try:
-                rows.append({c: float(r[c]) for c in required})
+                row = {c: float(r[c]) for c in required}
             except (TypeError, ValueError):
                 print(f"hanyang-to-jsonl: {path} line {n}: not a number, line skipped", file=sys.stderr)
+                continue
+            for c in optional:
+                row[c] = finite_or_none(r[c])
+                if row[c] is None:
+                    print(f"hanyang-to-jsonl: {path} line {n}: {c} is not a number, left out", file=sys.stderr)
+            rows.append(row)
         return rows
 
 
@@ -76,9 +97,9 @@ def main():
         fail(f"{a.case_dir} is not a folder: pass .../Dynamic_measurements/LOS/Trajectory_A/Case_1")
 
     anchors, events = {}, []  # events: (t_ns, kind order, json object)
-    skipped = 0
+    skipped = powers_left_out = 0
     for name in anchor_files(a.case_dir):
-        for r in read_csv(os.path.join(a.case_dir, name), RANGE_COLUMNS):
+        for r in read_csv(os.path.join(a.case_dir, name), RANGE_COLUMNS, tuple(c for c, _ in POWER_COLUMNS)):
             aid = "A%d" % int(r["field.id"])
             pos = (r["field.x"], r["field.y"], r["field.z"])
             if anchors.setdefault(aid, pos) != pos:
@@ -87,7 +108,13 @@ def main():
             if not d > 0.0:
                 skipped += 1
                 continue
-            events.append((r["field.stamp"] - a.range_delay * 1e9, 1, {"type": "range", "tag": a.tag, "anchor": aid, "d": d}))
+            obj = {"type": "range", "tag": a.tag, "anchor": aid, "d": d}
+            for column, key in POWER_COLUMNS:
+                if r[column] is None:
+                    powers_left_out += 1
+                else:
+                    obj[key] = r[column]
+            events.append((r["field.stamp"] - a.range_delay * 1e9, 1, obj))
     for r in read_csv(os.path.join(a.case_dir, "trajectory.csv"), TRUTH_COLUMNS):
         events.append((r["timestamp"], 0, {"type": "truth", "tag": a.tag, "x": r["x"], "y": r["y"], "z": r["z"]}))
     if not any(e[1] == 0 for e in events):
@@ -104,7 +131,9 @@ def main():
         write_authors(a.case_dir, a.authors_out, t0)  # as stamped: the authors' own clock
     n_range = sum(1 for e in events if e[1] == 1)
     print(f"hanyang-to-jsonl: {len(anchors)} anchors, {n_range} ranges, {len(events) - n_range} truth rows, "
-          f"{skipped} non-positive ranges skipped, ranges moved {a.range_delay} s earlier, "
+          f"{skipped} non-positive ranges skipped, "
+          + (f"{powers_left_out} non-numeric powers left out, " if powers_left_out else "")
+          + f"ranges moved {a.range_delay} s earlier, "
           f"t0 = {t0 * 1e-9:.3f} s unix -> {a.out}")
 
 

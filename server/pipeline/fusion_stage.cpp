@@ -2,6 +2,8 @@
 
 #include <limits>
 
+#include "server/pipeline/range_input.h"
+
 namespace uwbfuse::pipeline {
 
 FusionStage::FusionStage(fusion::TagConfig config) : config_(config) {}
@@ -68,7 +70,7 @@ fusion::FixBatch FusionStage::on_ranges(const drivers::RangeReport& r) {
       ++counters_.unknown_anchor;
       continue;
     }
-    epoch.ranges[epoch.n++] = fusion::Range{k, r.ranges[i].d};
+    epoch.ranges[epoch.n++] = to_range(r.ranges[i], k);
   }
   TagState& s = engine_for(r.tag);
   if (r.t < s.last_t) {

@@ -59,7 +59,7 @@ set_tests_properties(integration.crash PROPERTIES TIMEOUT 120)
 # Issue 4's "each transport": serve --config with both devices on serial ports (pseudo-terminals
 # opened through the real libserialport; the server process gets the test-only pty shim
 # preloaded), unplugged and replugged; and the anchor's bytes on the server's stdin.
-add_executable(uwbfuse_serve_transport_tests serve_serial_test.cpp serve_stdin_test.cpp kit_streams.cpp live_probe.cpp fix_csv.cpp
+add_executable(uwbfuse_serve_transport_tests serve_serial_test.cpp serve_stdin_test.cpp serve_rx_power_test.cpp kit_streams.cpp live_probe.cpp fix_csv.cpp
   server_process.cpp loopback_client.cpp ../transport/pty_pair.cpp ../transport/test_support.cpp)
 target_include_directories(uwbfuse_serve_transport_tests PRIVATE ../transport)
 target_link_libraries(uwbfuse_serve_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline
@@ -69,7 +69,9 @@ target_compile_definitions(uwbfuse_serve_transport_tests PRIVATE UWBFUSE_BIN="$<
 add_dependencies(uwbfuse_serve_transport_tests uwbfuse uwbfuse_pty_shim)
 add_test(NAME integration.serve_serial COMMAND uwbfuse_serve_transport_tests "[serial]")
 add_test(NAME integration.serve_stdin COMMAND uwbfuse_serve_transport_tests "[stdin]")
-set_tests_properties(integration.serve_serial integration.serve_stdin PROPERTIES TIMEOUT 60)
+# The DW1000 receive powers (raw-twr rxdiag) from a file source through storage, export and replay.
+add_test(NAME integration.serve_rx_power COMMAND uwbfuse_serve_transport_tests "[rxpower]")
+set_tests_properties(integration.serve_serial integration.serve_stdin integration.serve_rx_power PROPERTIES TIMEOUT 60)
 # TLS (issue 5): serve --tls-cert/--tls-key with a certificate the openssl tool makes at test time.
 add_executable(uwbfuse_serve_tls_tests serve_tls_test.cpp server_process.cpp loopback_client.cpp)
 find_package(OpenSSL REQUIRED)

@@ -23,7 +23,10 @@ python3 "$scorer" --truth "$tmp/h.jsonl" --dims 2 "$tmp/LS.csv" > "$tmp/ls.json"
 python3 - "$tmp/s.json" "$tmp/ls.json" "$tmp/h.jsonl" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1])); ls = json.load(open(sys.argv[2]))["ls"]
-ranges = sum(1 for line in open(sys.argv[3]) if '"type":"range"' in line)
+range_lines = [json.loads(line) for line in open(sys.argv[3]) if '"type":"range"' in line]
+ranges = len(range_lines)
+# The converter's receive powers (field.rssi, field.rssi_fp), dBm, on every range line.
+powered = sum(1 for r in range_lines if all(isinstance(r.get(k), float) and -130 < r[k] < -30 for k in ("rssi", "fp_rssi")))
 f, u = s["fused"], s["uwb"]
 print(f"fused: 2D RMSE {f['rmse']:.3f} m, mean {f['mean']:.3f} m, max {f['max']:.3f} m, n {f['n']} "
       f"(of {ranges} ranges); uwb (per-cycle LS): RMSE {u['rmse']:.3f} m, max {u['max']:.3f} m, n {u['n']}; "
@@ -35,6 +38,7 @@ checks = [
     ("a fused fix for nearly every range (none withheld)", f["n"] >= 0.99 * ranges),
     ("fused max bounded (no divergence): < 3 m", f["max"] < 3.0),
     ("per-cycle LS: at least 1500 fixes, RMSE below the authors' LS", u["n"] >= 1500 and u["rmse"] < ls["rmse"]),
+    ("every range line carries rssi and fp_rssi in dBm", powered == ranges),
 ]
 bad = [name for name, ok in checks if not ok]
 for name in bad:
