@@ -17,6 +17,7 @@ commands:
                [--config FILE] [--uwb PARSER@TRANSPORT]... [--imu PARSER@TRANSPORT]...
                [--listen 127.0.0.1:8080] [--db data/uwbfuse.db] [--sim paper] [--speed N]
                [--seed N] [--web DIR] [--migrations DIR]
+               mirror policy (docs/configuration.md): [--anchor-plane-side floor|below|above] [--floor-z M]
                storage (docs/storage.md): [--retain-fixes-days D] [--retain-fixes-rows N]
                [--retain-measurements-days D] [--retain-measurements-rows N] [--db-max-mb MB]
                network limits, access and logs (docs/http.md): [--max-header-bytes N]
@@ -30,7 +31,8 @@ commands:
   replay     run the engine offline on a recording, as fast as possible
                --in RECORDING.jsonl --out FIXES.csv [--coupling loose|tight] [--zupt on|off]
                [--range-offset on|off] [--anchor-bias on|off [--anchor-bias-sigma 0.01]] [--imu on|off]
-               [--tag-height M] [--smooth [--smooth-window-mb 256]]
+               [--tag-height M] [--anchor-plane-side floor|below|above] [--floor-z M]
+               [--smooth [--smooth-window-mb 256]]
                [--calib-dir DIR] [--noise FILE[,FILE]] [--lever-arm X,Y,Z (m, antenna in IMU frame)]
   calibrate-imu  multi-position IMU calibration (Tedaldi et al.): misalignment, scale, bias
                --acc FILE --gyro FILE --out-dir DIR [--g 9.81] [--init-static SECONDS]

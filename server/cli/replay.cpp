@@ -12,10 +12,12 @@
 #include "drivers/recording/jsonl_reader.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
+#include "server/cli/mirror_flags.h"
 #include "server/pipeline/smoothed_fix_writer.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/imu_files.h"
+#include "server/pipeline/tag_config_json.h"
 #include "server/store/fixes_csv.h"
 
 namespace uwbfuse::cli {
@@ -45,7 +47,11 @@ fusion::TagConfig engine_options(Args& args) {
   c.estimate_anchor_biases = on_off(args, "anchor-bias", c.estimate_anchor_biases);
   c.ekf.init_sigma_anchor_bias = args.take_double("anchor-bias-sigma", c.ekf.init_sigma_anchor_bias, 1e-4, 1.0);
   c.use_imu = on_off(args, "imu", c.use_imu);
-  c.tag_height = args.take_double("tag-height", c.tag_height, -1e3, 1e3);
+  c.tag_height = args.take_double("tag-height", c.tag_height, -pipeline::kMaxHeight, pipeline::kMaxHeight);
+  // The mirror policy for coplanar anchors: where a track starts (docs/configuration.md).
+  const MirrorFlags mirror = take_mirror_flags(args);
+  if (mirror.anchor_plane_side) c.anchor_plane_side = *mirror.anchor_plane_side;
+  if (mirror.floor_z) c.floor_z = *mirror.floor_z;
   // m: the UWB antenna in the IMU's body frame, for every tag (docs/fusion.md, "Lever arm").
   if (const auto l = args.take_triple("lever-arm", 10.0)) c.ekf.lever_arm = fusion::Vec3((*l)[0], (*l)[1], (*l)[2]);
   return c;
@@ -97,6 +103,9 @@ int run_replay(std::vector<std::string> argv) {
                    static_cast<unsigned long long>(e.line), e.message.c_str());
   });
 
+  // The settings every tag is replayed with, in full (units in the key names): on stderr, so the
+  // summary on stdout stays what scripts read.
+  std::fprintf(stderr, "replay: estimator %s\n", pipeline::tag_config_json(engine_config).dump().c_str());
   pipeline::FusionStage stage(engine_config);
   if (calibration) stage.set_imu_calibration(*calibration);
   std::string buf;

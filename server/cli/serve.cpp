@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
+#include "server/cli/mirror_flags.h"
 #include "server/cli/serve_storage.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
@@ -24,6 +26,7 @@
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
 #include "server/pipeline/sim_run.h"
+#include "server/pipeline/tag_config_json.h"
 #include "server/store/fix_json.h"
 #include "server/store/store.h"
 
@@ -101,6 +104,26 @@ std::optional<pipeline::LiveConfig> live_config_from(const std::optional<std::st
   } catch (const pipeline::ConfigError& e) {
     throw UsageError(e.what());
   }
+}
+
+// ---- the effective estimator configuration, logged at start and stored with the run ----
+struct EstimatorConfigs {
+  fusion::TagConfig fallback;                              // every tag not listed
+  std::map<std::string, fusion::TagConfig> tags;           // the configured tags, by id
+};
+
+// runs.config's "estimator": {"default": {...}, "tags": {"T0": {...}}} (docs/api.md).
+nlohmann::json estimator_json(const EstimatorConfigs& e) {
+  nlohmann::json tags = nlohmann::json::object();
+  for (const auto& [tag, c] : e.tags) tags[tag] = pipeline::tag_config_json(c);
+  return {{"default", pipeline::tag_config_json(e.fallback)}, {"tags", tags}};
+}
+
+// One line per tag, so an operator's log says what each tag's estimator ran with.
+void log_estimator(const EstimatorConfigs& e) {
+  log::info("estimator_config", {{"tag", "default"}, {"config", pipeline::tag_config_json(e.fallback).dump()}});
+  for (const auto& [tag, c] : e.tags)
+    log::info("estimator_config", {{"tag", tag}, {"config", pipeline::tag_config_json(c).dump()}});
 }
 
 std::string describe_sources(const pipeline::LiveConfig& c) {
@@ -242,6 +265,9 @@ int run_serve(std::vector<std::string> argv) {
       throw UsageError(e.what());
     }
   }
+  // The site's mirror policy (docs/configuration.md): the flags win over the file's site-level
+  // fields; a tag's own "anchor_plane_side" still wins for that tag.
+  const MirrorFlags mirror = take_mirror_flags(args);
   const std::optional<std::string> listen_option = args.take("listen");
   const std::optional<std::string> db_option = args.take("db");
   const ListenAddress listen = parse_listen(
@@ -252,6 +278,14 @@ int run_serve(std::vector<std::string> argv) {
   pipeline::SimRunOptions sim_options;
   sim_options.scenario.seed = args.take_uint("seed", 1);
   sim_options.speed = args.take_double("speed", 1.0, 0.01, 1e6);
+  if (mirror.anchor_plane_side) {
+    sim_options.engine.anchor_plane_side = *mirror.anchor_plane_side;
+    if (live_config) live_config->anchor_plane_side = *mirror.anchor_plane_side;
+  }
+  if (mirror.floor_z) {
+    sim_options.engine.floor_z = *mirror.floor_z;
+    if (live_config) live_config->floor_z = *mirror.floor_z;
+  }
   if (live_config && sim_options_given)
     throw UsageError("--sim, --seed and --speed are for the simulator; drop them when sources are given");
   const std::string web_root = args.take_or("web", default_web_root());
@@ -279,6 +313,7 @@ int run_serve(std::vector<std::string> argv) {
   std::unique_ptr<pipeline::LiveRun> live_run;
   std::vector<server::store::ReferencePoint> points;
   nlohmann::json config;
+  EstimatorConfigs estimator;
   std::string run_name;
   if (live_config) {
     try {
@@ -289,14 +324,17 @@ int run_serve(std::vector<std::string> argv) {
     store.put_anchors(live_config->anchors);
     for (const auto& p : live_config->reference_points) points.push_back({p.name, p.p});
     config = pipeline::to_json(*live_config);
+    estimator = {live_run->engine_config(), live_run->tag_configs()};
     run_name = "live " + describe_sources(*live_config);
   } else {
     sim_run = std::make_unique<pipeline::SimRun>(sim_options);
     store.put_anchors(sim_run->anchors());
     for (const auto& p : sim_run->reference_points()) points.push_back({"P" + std::to_string(points.size() + 1), p});
     config = {{"sim", sim}, {"seed", sim_options.scenario.seed}, {"speed", sim_options.speed}};
+    estimator = {sim_options.engine, {}};
     run_name = "sim " + sim + " seed " + std::to_string(sim_options.scenario.seed);
   }
+  config["estimator"] = estimator_json(estimator);
   const std::vector<std::int64_t> point_ids = store.put_reference_points(points);
   const std::int64_t run_started_ts = now_ms();
   const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
@@ -358,6 +396,7 @@ int run_serve(std::vector<std::string> argv) {
                 UWBFUSE_VERSION, scheme, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
                 run_name.c_str(), sim_options.speed);
   std::fflush(stdout);
+  log_estimator(estimator);
 
   pipeline::FixSinks sinks;
   sinks.store = [&store](server::FixRecord&& r) { store.submit(std::move(r)); };

@@ -7,6 +7,8 @@ add_library(uwbfuse_pipeline STATIC
   measurement_queue.cpp
   reorder_buffer.cpp
   live_config.cpp
+  tag_settings.cpp
+  tag_config_json.cpp
   storage_config.cpp
   http_config.cpp
   source_device.cpp

@@ -66,6 +66,12 @@ class Fields {
     if (!v.is_string()) fail(field(key), "expected a string, got " + type_name(v));
     return v.get<std::string>();
   }
+  bool boolean(const std::string& key, bool fallback) const {
+    if (!has(key)) return fallback;
+    const json& v = at(key);
+    if (!v.is_boolean()) fail(field(key), "expected true or false, got " + v.dump());
+    return v.get<bool>();
+  }
   const json& array(const std::string& key) const {
     const json& v = at(key);
     if (!v.is_array()) fail(field(key), "expected an array, got " + type_name(v));

@@ -1,10 +1,21 @@
 #include "server/pipeline/fusion_stage.h"
 
 #include <limits>
+#include <utility>
 
 namespace uwbfuse::pipeline {
 
-FusionStage::FusionStage(fusion::TagConfig config) : config_(config) {}
+FusionStage::FusionStage(fusion::TagConfig default_config) : default_config_(std::move(default_config)) {}
+
+void FusionStage::set_tag_config(const std::string& tag, const fusion::TagConfig& config) {
+  setups_[tag].config = config;
+  tags_.erase(tag);  // its state was estimated under the old settings
+}
+
+const fusion::TagConfig& FusionStage::config_for(const std::string& tag) const {
+  const auto it = setups_.find(tag);
+  return it != setups_.end() && it->second.config ? *it->second.config : default_config_;
+}
 
 void FusionStage::set_anchors(const std::vector<drivers::AnchorPosition>& anchors) {
   anchors_ = anchors;
@@ -36,14 +47,8 @@ FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
   auto it = tags_.find(tag);
   if (it == tags_.end()) {
     std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
-    if (const auto c = calibrations_.find(tag); c != calibrations_.end()) calibration = c->second;
-    fusion::TagConfig config = config_;
-    if (const auto l = lever_arms_.find(tag); l != lever_arms_.end()) config.ekf.lever_arm = l->second;
-    if (const auto b = anchor_bias_sigmas_.find(tag); b != anchor_bias_sigmas_.end()) {
-      config.estimate_anchor_biases = true;
-      config.ekf.init_sigma_anchor_bias = b->second;
-    }
-    it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config),
+    if (const auto c = setups_.find(tag); c != setups_.end() && c->second.calibration) calibration = c->second.calibration;
+    it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config_for(tag)),
                                      -std::numeric_limits<double>::infinity(), calibration})
              .first;
     if (node_sink_for_) it->second.engine.set_node_sink(node_sink_for_(tag));

@@ -27,22 +27,24 @@ struct FusionCounters {
 
 class FusionStage {
  public:
-  explicit FusionStage(fusion::TagConfig config = {});
+  // `default_config`: the estimator settings of every tag not given its own (set_tag_config).
+  explicit FusionStage(fusion::TagConfig default_config = {});
+
+  // `tag`'s estimator settings (its lever arm, mirror policy, height, ... in full: the caller
+  // starts from the default and changes what differs). A tag whose engine exists restarts with
+  // them at its next measurement.
+  void set_tag_config(const std::string& tag, const fusion::TagConfig& config);
+  // The settings `tag`'s engine is (or will be) made with: its own, else the default.
+  const fusion::TagConfig& config_for(const std::string& tag) const;
+  const fusion::TagConfig& default_config() const { return default_config_; }
 
   // The IMU calibration X' = T*K*(X - B) applied to every sample of `tag` before its engine sees
   // it (docs/imu-calibration.md); the one without a tag applies to every tag that has none.
   // Before the first measurement (engines pick theirs up when they are made).
   void set_imu_calibration(const fusion::calibration::ImuCalibration& c) { default_calibration_ = c; }
   void set_imu_calibration(const std::string& tag, const fusion::calibration::ImuCalibration& c) {
-    calibrations_[tag] = c;
+    setups_[tag].calibration = c;
   }
-  // Where `tag`'s UWB antenna sits in its IMU's body frame (m, fusion/ekf/lever_arm.h); tags
-  // without one use the engine configuration's. Before the tag's first measurement.
-  void set_lever_arm(const std::string& tag, const fusion::Vec3& lever) { lever_arms_[tag] = lever; }
-  // Per-anchor range biases for `tag` with this prior sigma (m; TagConfig::
-  // estimate_anchor_biases). Before the tag's first measurement.
-  void set_anchor_bias(const std::string& tag, double sigma) { anchor_bias_sigmas_[tag] = sigma; }
-  const fusion::TagConfig& engine_config() const { return config_; }
 
   // Replaces the anchor set (engines restart: their state refers to the old geometry).
   void set_anchors(const std::vector<drivers::AnchorPosition>& anchors);
@@ -90,14 +92,18 @@ class FusionStage {
   TagState& engine_for(const std::string& tag);
   int anchor_index(const std::string& id) const;
 
-  fusion::TagConfig config_;
+  // What one tag's engine is made with; a part left unset is the stage's default.
+  struct TagSetup {
+    std::optional<fusion::TagConfig> config;
+    std::optional<fusion::calibration::ImuCalibration> calibration;
+  };
+
+  fusion::TagConfig default_config_;
   std::vector<drivers::AnchorPosition> anchors_;
   std::vector<fusion::Vec3> anchor_positions_;
   std::map<std::string, TagState, std::less<>> tags_;
   std::optional<fusion::calibration::ImuCalibration> default_calibration_;
-  std::map<std::string, fusion::calibration::ImuCalibration, std::less<>> calibrations_;
-  std::map<std::string, fusion::Vec3, std::less<>> lever_arms_;
-  std::map<std::string, double, std::less<>> anchor_bias_sigmas_;
+  std::map<std::string, TagSetup, std::less<>> setups_;  // by tag
   FusionCounters counters_;
   NodeSinkFor node_sink_for_;
 };

@@ -49,6 +49,14 @@ std::string known_parsers() {
   return list;
 }
 
+// "anchor_plane_side": "floor" | "below" | "above"; nullopt when not given.
+std::optional<fusion::PlaneSide> plane_side(const Fields& f, const std::string& key) {
+  if (!f.has(key)) return std::nullopt;
+  const std::string v = f.text(key, "");
+  if (const auto side = parse_plane_side(v)) return side;
+  fail(f.field(key), std::string("one of ") + kPlaneSideNames + "; got \"" + v + "\"");
+}
+
 // "P1", "P2", ... (appended, not `"P" + to_string`, which trips GCC 12's -Wrestrict false positive)
 std::string point_name(std::size_t index) {
   std::string name = "P";
@@ -74,6 +82,21 @@ LiveConfig default_live_config() {
   for (const auto& p : paper.reference_points()) c.reference_points.push_back({point_name(c.reference_points.size()), p});
   c.tags = {"T0"};
   return c;
+}
+
+fusion::TagConfig site_tag_config(const LiveConfig& c, fusion::TagConfig base) {
+  base.anchor_plane_side = c.anchor_plane_side;
+  base.floor_z = c.floor_z;
+  return base;
+}
+
+std::map<std::string, fusion::TagConfig> listed_tag_configs(const LiveConfig& c, const fusion::TagConfig& site) {
+  std::map<std::string, fusion::TagConfig> out;
+  for (const auto& tag : c.tags) {
+    const auto s = c.tag_settings.find(tag);
+    out.emplace(tag, s == c.tag_settings.end() ? site : apply(s->second, site));
+  }
+  return out;
 }
 
 void check_source(const SourceConfig& s, const std::string& field) {
@@ -150,9 +173,11 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
                                                              "reconnect", "queue", "reorder", "listen", "db", "noise",
-                                                             "storage", "http"});
+                                                             "storage", "http", "anchor_plane_side", "floor_z"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
+  if (const auto side = plane_side(top, "anchor_plane_side")) c.anchor_plane_side = *side;
+  c.floor_z = top.number("floor_z", c.floor_z, -kMaxHeight, kMaxHeight);
   if (top.has("anchors")) {
     c.anchors.clear();
     const json& list = top.array("anchors");
@@ -168,23 +193,28 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   }
   if (top.has("tags")) {
     c.tags.clear();
+    c.tag_settings.clear();
     const json& list = top.array("tags");
     for (std::size_t i = 0; i < list.size(); ++i) {
-      const Fields f(list[i], at_top("tags[" + std::to_string(i) + "]"), {"id", "lever_arm", "anchor_bias"});
+      const Fields f(list[i], at_top("tags[" + std::to_string(i) + "]"),
+                     {"id", "lever_arm", "anchor_bias", "anchor_plane_side", "tag_height", "imu"});
       const std::string id = f.text("id", "", true);
       check_id(id, f.field("id"));
       c.tags.push_back(id);
+      TagSettings& t = c.tag_settings[id];  // a tag given twice is check_live_config's error
       if (f.has("lever_arm")) {
-        constexpr double kMaxLever = 10.0;  // m: an antenna further from its IMU is a typo
         const Fields l(f.at("lever_arm"), f.field("lever_arm"), {"x", "y", "z"});
-        c.lever_arms[id] = {l.number("x", 0, -kMaxLever, kMaxLever), l.number("y", 0, -kMaxLever, kMaxLever),
-                            l.number("z", 0, -kMaxLever, kMaxLever)};
+        t.lever_arm = fusion::Vec3{l.number("x", 0, -kMaxLeverArm, kMaxLeverArm), l.number("y", 0, -kMaxLeverArm, kMaxLeverArm),
+                                   l.number("z", 0, -kMaxLeverArm, kMaxLeverArm)};  // braces: read (and named) x, y, z in order
       }
       if (f.has("anchor_bias")) {
-        // m: an anchor residual beyond 1 m is no bias but a wrong anchor position.
         const Fields b(f.at("anchor_bias"), f.field("anchor_bias"), {"sigma"});
-        c.anchor_bias_sigmas[id] = b.number("sigma", fusion::ekf::ImuEkfConfig{}.init_sigma_anchor_bias, 1e-4, 1.0);
+        t.anchor_bias_sigma = b.number("sigma", fusion::ekf::ImuEkfConfig{}.init_sigma_anchor_bias, kMinAnchorBiasSigma,
+                                       kMaxAnchorBiasSigma);
       }
+      t.anchor_plane_side = plane_side(f, "anchor_plane_side");
+      if (f.has("tag_height")) t.tag_height = f.number("tag_height", 0, -kMaxHeight, kMaxHeight);
+      if (f.has("imu")) t.use_imu = f.boolean("imu", true);
     }
     if (c.tags.empty()) fail(at_top("tags"), "at least one tag is needed");
   }
@@ -301,13 +331,19 @@ nlohmann::json to_json(const LiveConfig& c) {
   doc["version"] = 1;
   doc["anchors"] = json::array();
   for (const auto& a : c.anchors) doc["anchors"].push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
+  doc["anchor_plane_side"] = fusion::to_string(c.anchor_plane_side);
+  doc["floor_z"] = c.floor_z;
   doc["tags"] = json::array();
   for (const auto& t : c.tags) {
     json tag = {{"id", t}};
-    if (const auto l = c.lever_arms.find(t); l != c.lever_arms.end())
-      tag["lever_arm"] = {{"x", l->second.x()}, {"y", l->second.y()}, {"z", l->second.z()}};
-    if (const auto b = c.anchor_bias_sigmas.find(t); b != c.anchor_bias_sigmas.end())
-      tag["anchor_bias"] = {{"sigma", b->second}};
+    if (const auto it = c.tag_settings.find(t); it != c.tag_settings.end()) {
+      const TagSettings& s = it->second;
+      if (s.lever_arm) tag["lever_arm"] = {{"x", s.lever_arm->x()}, {"y", s.lever_arm->y()}, {"z", s.lever_arm->z()}};
+      if (s.anchor_bias_sigma) tag["anchor_bias"] = {{"sigma", *s.anchor_bias_sigma}};
+      if (s.anchor_plane_side) tag["anchor_plane_side"] = fusion::to_string(*s.anchor_plane_side);
+      if (s.tag_height) tag["tag_height"] = *s.tag_height;
+      if (s.use_imu) tag["imu"] = *s.use_imu;
+    }
     doc["tags"].push_back(tag);
   }
   doc["reference_points"] = json::array();

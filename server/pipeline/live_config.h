@@ -15,6 +15,7 @@
 #include "drivers/transport/backoff.h"
 #include "server/pipeline/http_config.h"
 #include "server/pipeline/storage_config.h"
+#include "server/pipeline/tag_settings.h"
 
 namespace uwbfuse::pipeline {
 
@@ -48,12 +49,13 @@ struct NamedPoint {
 struct LiveConfig {
   std::vector<drivers::AnchorPosition> anchors;  // default: the reference experiment's
   std::vector<std::string> tags;                 // default: {"T0"}
-  // Per tag: where its UWB antenna sits in its IMU's body frame, m ("tags[i].lever_arm"; the
-  // fused fix is the antenna's). Tags not listed: zero.
-  std::map<std::string, fusion::Vec3> lever_arms;
-  // Per tag: estimate a range bias per anchor, with this prior sigma, m ("tags[i].anchor_bias":
-  // {"sigma": 0.01}; docs/fusion.md, "Per-anchor range biases"). Tags not listed: off.
-  std::map<std::string, double> anchor_bias_sigmas;
+  // The site's mirror policy, the default of every tag (fusion::TagConfig): the side of the
+  // anchors' plane a track starts on, and the floor's height in the anchors' frame, m.
+  fusion::PlaneSide anchor_plane_side = fusion::PlaneSide::Floor;
+  double floor_z = 0.0;
+  // Per tag, what its "tags[i]" entry sets on top of the site's default: lever_arm, anchor_bias,
+  // anchor_plane_side, tag_height, imu (server/pipeline/tag_settings.h). One entry per listed tag.
+  std::map<std::string, TagSettings> tag_settings;
   std::vector<NamedPoint> reference_points;      // default: the reference experiment's nine
   std::vector<SourceConfig> sources;
   drivers::transport::BackoffPolicy reconnect;
@@ -92,6 +94,12 @@ void check_source(const SourceConfig& s, const std::string& field);
 void check_live_config(const LiveConfig& c, const std::string& origin);
 
 const char* to_string(SourceRole r);
+
+// The estimator's settings of a tag the file does not list: `base` (the built-in TagConfig, with
+// the noise files applied) with the site's anchor_plane_side and floor_z.
+fusion::TagConfig site_tag_config(const LiveConfig& c, fusion::TagConfig base);
+// Each listed tag's settings: `site` (site_tag_config) with its "tags[i]" entry applied.
+std::map<std::string, fusion::TagConfig> listed_tag_configs(const LiveConfig& c, const fusion::TagConfig& site);
 
 // The effective configuration as a document parse_live_config reads back (stored with the run).
 nlohmann::json to_json(const LiveConfig& c);

@@ -18,7 +18,8 @@ nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 
 LiveRun::LiveRun(LiveConfig config)
     : config_(std::move(config)),
-      engine_config_(engine_config_with_noise(config_.noise)),
+      engine_config_(site_tag_config(config_, engine_config_with_noise(config_.noise))),
+      tag_configs_(listed_tag_configs(config_, engine_config_)),
       queue_(config_.queue_capacity, static_cast<int>(config_.sources.size())) {
   for (const auto& s : config_.sources)
     if (!s.acc_calib.empty() && !calibrations_.count(s.tag))
@@ -53,9 +54,8 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
     refs.push_back({point_ids[i], config_.reference_points[i].p});
   ReferenceTracker tracker(std::move(refs));
   FusionStage stage(engine_config_);
+  for (const auto& [tag, c] : tag_configs_) stage.set_tag_config(tag, c);
   for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
-  for (const auto& [tag, l] : config_.lever_arms) stage.set_lever_arm(tag, l);
-  for (const auto& [tag, sigma] : config_.anchor_bias_sigmas) stage.set_anchor_bias(tag, sigma);
   FixFanout fanout(run_id, tracker, std::move(sinks));
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 

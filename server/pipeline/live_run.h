@@ -47,8 +47,10 @@ class LiveRun {
   void post_anchors(std::vector<drivers::AnchorPosition> anchors) { geometry_.post_anchors(std::move(anchors)); }
   void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
 
-  // The engine's configuration (with the noise files applied).
+  // The estimator settings of a tag the configuration does not list (the noise files and the
+  // site's mirror policy applied), and those of each listed tag (its "tags[i]" entry on top).
   const fusion::TagConfig& engine_config() const { return engine_config_; }
+  const std::map<std::string, fusion::TagConfig>& tag_configs() const { return tag_configs_; }
 
   // Per source: state, counters, rates (see docs/configuration.md). Thread-safe.
   nlohmann::json sources_health() const;
@@ -60,6 +62,7 @@ class LiveRun {
 
   LiveConfig config_;
   fusion::TagConfig engine_config_;
+  std::map<std::string, fusion::TagConfig> tag_configs_;  // by tag
   std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
   GeometryMailbox geometry_;
   RunClock clock_;

@@ -52,7 +52,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
   for (std::size_t i = 0; i < point_ids.size() && i < devices.reference_points().size(); ++i)
     refs.push_back({point_ids[i], devices.reference_points()[i]});
   ReferenceTracker tracker(std::move(refs));
-  FusionStage stage;
+  FusionStage stage(options_.engine);
   FixFanout fanout(run_id, tracker, std::move(sinks));
   KitDecoder decoder(devices);
 

@@ -12,6 +12,7 @@
 
 #include "drivers/measurement.h"
 #include "drivers/sim/paper_devices.h"
+#include "fusion/engine/tag_config.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/geometry_mailbox.h"
 
@@ -20,6 +21,7 @@ namespace uwbfuse::pipeline {
 struct SimRunOptions {
   fusion::sim::PaperScenarioConfig scenario;
   double speed = 1.0;  // simulated seconds per real second
+  fusion::TagConfig engine;  // the estimator settings of the simulated tag
 };
 
 // Called for every measurement, to store it as its recording line(s).

@@ -24,7 +24,7 @@ SRCS=(drivers/parsers/trek1000_parser.cpp drivers/parsers/sc_ahrs_parser.cpp dri
       drivers/recording/jsonl_reader.cpp fusion/twr/time_of_flight.cpp)
 # The configuration target also needs what a configuration refers to (transports, the reference
 # experiment's defaults) and the calibration / noise readers.
-CONFIG_SRCS=(server/pipeline/live_config.cpp server/pipeline/storage_config.cpp server/pipeline/http_config.cpp server/pipeline/imu_files.cpp drivers/parsers/sc_ahrs_commands.cpp
+CONFIG_SRCS=(server/pipeline/live_config.cpp server/pipeline/tag_settings.cpp server/pipeline/storage_config.cpp server/pipeline/http_config.cpp server/pipeline/imu_files.cpp drivers/parsers/sc_ahrs_commands.cpp
       drivers/parsers/dwm1001_commands.cpp drivers/sim/paper_devices.cpp drivers/sim/trek1000_encoder.cpp
       drivers/sim/sc_ahrs_encoder.cpp fusion/sim/paper_scenario.cpp fusion/sim/trajectory.cpp
       drivers/transport/transport_spec.cpp drivers/transport/serial_transport.cpp drivers/transport/serial_ports.cpp

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The replay engine flags (docs/configuration.md, "replay"): a bad value is a usage error (exit 2)
 # naming the flag and what it takes, and writes nothing; each good value reaches the engine, so
-# the fused fixes change (and --imu off drops the IMU filter for the range-only one).
+# the fused fixes change (and --imu off drops the IMU filter for the range-only one), and the
+# effective configuration printed on stderr shows it.
 set -euo pipefail
 bin=$1
 tmp=$(mktemp -d)
@@ -35,6 +36,42 @@ expect_usage '--smooth does not support --anchor-bias on' --anchor-bias on --smo
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,abc
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,30
+expect_usage '--anchor-plane-side takes floor (the floor'"'"'s side, see --floor-z), below or above (the anchors'"'"' plane), not "up"' \
+  --anchor-plane-side up
+expect_usage '--anchor-plane-side takes floor' --anchor-plane-side Floor
+expect_usage '--anchor-plane-side needs a value' --anchor-plane-side
+expect_usage '--floor-z: expected a number from -1000' --floor-z abc
+expect_usage '--floor-z: expected a number from -1000' --floor-z 2000
+expect_usage '--floor-z needs a value' --floor-z
+
+# the effective configuration: one line on stderr, valid JSON, with each flag's value; stdout is
+# only the summary, as before
+estimator() {  # replay options... -> the estimator JSON printed on stderr
+  "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/cfg.csv" "$@" 2>"$tmp/cfg.err" >"$tmp/cfg.out"
+  grep '^replay: estimator ' "$tmp/cfg.err" | sed 's/^replay: estimator //'
+}
+estimator > "$tmp/cfg_default.json"
+estimator --anchor-plane-side above --floor-z 0.25 --tag-height 0.5 --imu off --lever-arm 0.1,0,0 > "$tmp/cfg_set.json"
+if [ "$(grep -c '^replay: ' "$tmp/cfg.out")" -ne 1 ]; then
+  echo "FAIL: replay stdout is not just the summary line: $(cat "$tmp/cfg.out")"; fail=1
+fi
+python3 - "$tmp/cfg_default.json" "$tmp/cfg_set.json" <<'PY' || fail=1
+import json, sys
+lines = [open(p).read().splitlines() for p in sys.argv[1:3]]
+if any(len(l) != 1 for l in lines):
+    sys.exit(f"FAIL: replay printed {[len(l) for l in lines]} estimator lines, wanted one each")
+default, changed = (json.loads(l[0]) for l in lines)
+want_default = {"anchor_plane_side": "floor", "floor_z_m": 0, "tag_height_m": None, "use_imu": True}
+want_changed = {"anchor_plane_side": "above", "floor_z_m": 0.25, "tag_height_m": 0.5, "use_imu": False}
+for name, got, want in (("default", default, want_default), ("flags", changed, want_changed)):
+    for k, v in want.items():
+        if got.get(k) != v:
+            sys.exit(f"FAIL: replay estimator line ({name}): {k} = {got.get(k)!r}, wanted {v!r}")
+if changed["ekf"]["lever_arm_m"] != [0.1, 0, 0]:
+    sys.exit(f"FAIL: --lever-arm 0.1,0,0 printed as {changed['ekf']['lever_arm_m']}")
+PY
+# the defaults spelled out change nothing
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/mirror_default.csv" --anchor-plane-side floor --floor-z 0 2>/dev/null >/dev/null
 
 # good values: each changes the fused fixes; the uwb rows stay the same
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null
@@ -58,6 +95,7 @@ done
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --coupling tight --zupt on --imu on --range-offset on \
   --anchor-bias off >/dev/null
 cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --coupling tight --zupt on --imu on --range-offset on --anchor-bias off differs from the default"; fail=1; }
+cmp -s "$tmp/mirror_default.csv" "$tmp/default.csv" || { echo "FAIL: --anchor-plane-side floor --floor-z 0 differs from the default"; fail=1; }
 # the prior sigma matters only with the biases on
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/sigma_only.csv" --anchor-bias-sigma 0.05 >/dev/null
 cmp -s "$tmp/sigma_only.csv" "$tmp/default.csv" || { echo "FAIL: --anchor-bias-sigma without --anchor-bias on changed the fixes"; fail=1; }

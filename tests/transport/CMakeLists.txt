@@ -21,6 +21,7 @@ add_executable(uwbfuse_transport_tests
   measurement_queue_test.cpp
   reorder_buffer_test.cpp
   live_config_test.cpp
+  tag_config_json_test.cpp
   imu_files_test.cpp)
 target_link_libraries(uwbfuse_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline)
 target_compile_definitions(uwbfuse_transport_tests PRIVATE

@@ -1,5 +1,7 @@
 // The configuration file: defaults, every field read back, unknown fields and bad values named.
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "drivers/sim/paper_devices.h"
@@ -10,8 +12,10 @@
 using nlohmann::json;
 using uwbfuse::pipeline::check_live_config;
 using uwbfuse::pipeline::ConfigError;
+using uwbfuse::pipeline::listed_tag_configs;
 using uwbfuse::pipeline::parse_live_config;
 using uwbfuse::pipeline::parse_source_option;
+using uwbfuse::pipeline::site_tag_config;
 using uwbfuse::pipeline::SourceRole;
 
 namespace {
@@ -53,7 +57,10 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   const json doc = json::parse(R"({
     "version": 1,
     "anchors": [{"id":"A0","x":0,"y":0,"z":2.5},{"id":"A1","x":8,"y":0,"z":2.5},{"id":"A2","x":0,"y":6,"z":2.4}],
-    "tags": [{"id":"T0","anchor_bias":{"sigma":0.02}},{"id":"T1","lever_arm":{"x":0.12,"y":-0.03,"z":0.05}}],
+    "anchor_plane_side": "above",
+    "floor_z": -1.25,
+    "tags": [{"id":"T0","anchor_bias":{"sigma":0.02},"anchor_plane_side":"below","tag_height":1.0,"imu":false},
+             {"id":"T1","lever_arm":{"x":0.12,"y":-0.03,"z":0.05}}],
     "reference_points": [{"name":"door","x":1,"y":2}],
     "sources": [
       {"name":"anchor","parser":"trek1000","transport":"tcp://10.0.0.5:4001"},
@@ -73,10 +80,21 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.anchors[2].p.z() == 2.4);
   CHECK(c.tags == std::vector<std::string>{"T0", "T1"});
   CHECK(c.reference_points[0].name == "door");
-  CHECK(c.lever_arms.at("T1") == uwbfuse::fusion::Vec3(0.12, -0.03, 0.05));
-  CHECK(c.lever_arms.count("T0") == 0);
-  CHECK(c.anchor_bias_sigmas.at("T0") == 0.02);
-  CHECK(c.anchor_bias_sigmas.count("T1") == 0);
+  using uwbfuse::fusion::PlaneSide;
+  CHECK(c.anchor_plane_side == PlaneSide::Above);
+  CHECK(c.floor_z == -1.25);
+  const auto& t0 = c.tag_settings.at("T0");
+  const auto& t1 = c.tag_settings.at("T1");
+  CHECK(*t1.lever_arm == uwbfuse::fusion::Vec3(0.12, -0.03, 0.05));
+  CHECK(!t0.lever_arm);
+  CHECK(*t0.anchor_bias_sigma == 0.02);
+  CHECK(!t1.anchor_bias_sigma);
+  CHECK(*t0.anchor_plane_side == PlaneSide::Below);
+  CHECK(*t0.tag_height == 1.0);
+  CHECK(*t0.use_imu == false);
+  CHECK(!t1.anchor_plane_side);  // not given: the site's
+  CHECK(!t1.tag_height);
+  CHECK(!t1.use_imu);
   CHECK(c.reference_points[0].p.z() == 2.5);  // no z: the first anchor's height
   CHECK(c.sources[1].tag == "T1");
   CHECK(c.sources[1].rate_hz == 100);
@@ -98,8 +116,54 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.http.allow_origin == std::vector<std::string>{"https://a.example"});
   CHECK(c.http.require_read_token == true);
   CHECK(c.http.log_level == "warn");
-  const auto again = parse_live_config(uwbfuse::pipeline::to_json(c), "again");
-  CHECK(uwbfuse::pipeline::to_json(again) == uwbfuse::pipeline::to_json(c));
+  const json written = uwbfuse::pipeline::to_json(c);
+  CHECK(written["anchor_plane_side"] == "above");
+  CHECK(written["floor_z"] == -1.25);
+  CHECK(written["tags"][0] == json::parse(R"({"id":"T0","anchor_bias":{"sigma":0.02},"anchor_plane_side":"below",
+                                              "tag_height":1.0,"imu":false})"));
+  CHECK(written["tags"][1] == json::parse(R"({"id":"T1","lever_arm":{"x":0.12,"y":-0.03,"z":0.05}})"));
+  const auto again = parse_live_config(written, "again");
+  CHECK(again.anchor_plane_side == c.anchor_plane_side);
+  CHECK(again.floor_z == c.floor_z);
+  CHECK(again.tag_settings == c.tag_settings);
+  CHECK(uwbfuse::pipeline::to_json(again) == written);
+}
+
+TEST_CASE("the site's mirror policy and a tag's settings make that tag's estimator configuration") {
+  using uwbfuse::fusion::PlaneSide;
+  json doc = minimal();
+  doc["anchor_plane_side"] = "below";
+  doc["floor_z"] = 0.5;
+  doc["tags"] = json::parse(R"([{"id":"T0"},{"id":"T1","anchor_plane_side":"above","tag_height":1.0,"imu":false,
+                                 "lever_arm":{"x":0.1},"anchor_bias":{}}])");
+  const auto c = parse_live_config(doc, "c.json");
+  uwbfuse::fusion::TagConfig base;
+  base.range_sigma = 0.2;  // what the caller gives (the noise files') is kept
+  const auto site = uwbfuse::pipeline::site_tag_config(c, base);
+  CHECK(site.anchor_plane_side == PlaneSide::Below);
+  CHECK(site.floor_z == 0.5);
+  CHECK(site.range_sigma == 0.2);
+  const auto listed = uwbfuse::pipeline::listed_tag_configs(c, site);
+  REQUIRE(listed.size() == 2);
+  const auto& t0 = listed.at("T0");  // listed without settings: the site's
+  CHECK(t0.anchor_plane_side == PlaneSide::Below);
+  CHECK(std::isnan(t0.tag_height));
+  CHECK(t0.use_imu);
+  const auto& t1 = listed.at("T1");
+  CHECK(t1.anchor_plane_side == PlaneSide::Above);
+  CHECK(t1.floor_z == 0.5);
+  CHECK(t1.tag_height == 1.0);
+  CHECK(!t1.use_imu);
+  CHECK(t1.ekf.lever_arm == uwbfuse::fusion::Vec3(0.1, 0, 0));
+  CHECK(t1.estimate_anchor_biases);
+  CHECK(t1.ekf.init_sigma_anchor_bias == uwbfuse::fusion::ekf::ImuEkfConfig{}.init_sigma_anchor_bias);
+  CHECK(t1.range_sigma == 0.2);
+
+  // Nothing given: the estimator's own defaults.
+  const auto plain = parse_live_config(minimal(), "c.json");
+  CHECK(plain.anchor_plane_side == PlaneSide::Floor);
+  CHECK(plain.floor_z == 0.0);
+  CHECK(uwbfuse::pipeline::site_tag_config(plain, {}).anchor_plane_side == uwbfuse::fusion::TagConfig{}.anchor_plane_side);
 }
 
 TEST_CASE("unknown fields and bad values are errors that name the field") {
@@ -152,6 +216,34 @@ TEST_CASE("unknown fields and bad values are errors that name the field") {
   d["tags"] = json::parse(R"([{"id":"T0","anchor_bias":true}])");
   CHECK(error_of(d).find("tags[0].anchor_bias: expected an object, got boolean") != std::string::npos);
   d = minimal();
+  d["anchor_plane_side"] = "ceiling";
+  CHECK(error_of(d).find("c.json:.anchor_plane_side: one of floor, below, above; got \"ceiling\"") != std::string::npos);
+  d = minimal();
+  d["anchor_plane_side"] = 1;
+  CHECK(error_of(d).find("anchor_plane_side: expected a string, got number") != std::string::npos);
+  d = minimal();
+  d["floor_z"] = "0";
+  CHECK(error_of(d).find("c.json:.floor_z: expected a number, got string") != std::string::npos);
+  d = minimal();
+  d["floor_z"] = 2000;
+  CHECK(error_of(d).find("c.json:.floor_z: must be from -1000 to 1000, got 2000") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","anchor_plane_side":"Floor"}])");
+  CHECK(error_of(d).find("tags[0].anchor_plane_side: one of floor, below, above; got \"Floor\"") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","tag_height":"1.2"}])");
+  CHECK(error_of(d).find("tags[0].tag_height: expected a number, got string") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","tag_height":1200}])");  // mm given as m
+  CHECK(error_of(d).find("tags[0].tag_height: must be from -1000 to 1000, got 1200") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","imu":"off"}])");
+  CHECK(error_of(d).find("tags[0].imu: expected true or false, got \"off\"") != std::string::npos);
+  d = minimal();
+  d["tags"] = json::parse(R"([{"id":"T0","use_imu":false}])");  // the TagConfig name, not the file's
+  CHECK(error_of(d).find("tags[0].use_imu: unknown field (accepted here: anchor_bias, anchor_plane_side, id, imu, "
+                         "lever_arm, tag_height)") != std::string::npos);
+  d = minimal();
   d["storage"] = json::parse(R"({"max_db_mb":"big"})");
   CHECK(error_of(d).find("storage.max_db_mb: expected a number, got string") != std::string::npos);
 }
@@ -203,12 +295,12 @@ TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") 
   doc["tags"] = json::parse(R"([{"id":"T0","lever_arm":{"x":0.15,"y":0.05,"z":0}}])");
   const auto config = parse_live_config(doc, "c.json");
   uwbfuse::drivers::sim::PaperDevicesConfig kit;
-  kit.scenario.lever_arm = config.lever_arms.at("T0");
+  kit.scenario.lever_arm = *config.tag_settings.at("T0").lever_arm;
   uwbfuse::drivers::sim::PaperDevices devices(kit);
   uwbfuse::fusion::TagConfig with_lever;
   with_lever.ekf.lever_arm = kit.scenario.lever_arm;
   uwbfuse::pipeline::FusionStage per_tag, global(with_lever), none;
-  for (const auto& [tag, l] : config.lever_arms) per_tag.set_lever_arm(tag, l);
+  for (const auto& [tag, c] : listed_tag_configs(config, site_tag_config(config, {}))) per_tag.set_tag_config(tag, c);
   const auto measurements = kit_measurements(devices, 40.0);  // the first stop and turn
   const StageGaps g = stage_gaps(per_tag, global, none, measurements);
   REQUIRE(g.fixes > 300);
@@ -230,12 +322,66 @@ TEST_CASE("a tag's per-anchor range biases from the configuration reach that tag
   with_bias.estimate_anchor_biases = true;
   with_bias.ekf.init_sigma_anchor_bias = 0.03;
   uwbfuse::pipeline::FusionStage per_tag, global(with_bias), none;
-  for (const auto& [tag, sigma] : config.anchor_bias_sigmas) per_tag.set_anchor_bias(tag, sigma);
+  for (const auto& [tag, c] : listed_tag_configs(config, site_tag_config(config, {}))) per_tag.set_tag_config(tag, c);
   const StageGaps g = stage_gaps(per_tag, global, none, measurements);
   REQUIRE(g.fixes > 300);
   REQUIRE(g.same_count);
   CHECK(g.to_second == 0.0);
   CHECK(g.to_third > 1e-4);  // m
+}
+
+TEST_CASE("each tag's engine is made with that tag's configuration") {
+  // One stage, two tags on the same simulated measurements (T1 is a copy of T0 under another
+  // id): T0 is configured at a known height of 1.0 m, T1 not, so T0's UWB-only fixes are solved
+  // at 1.0 m and T1's are not (the kit's tag rides at the anchors' 0.3 m), from the same ranges.
+  json doc = minimal();
+  doc["anchor_plane_side"] = "below";
+  doc["tags"] = json::parse(R"([{"id":"T0","tag_height":1.0},{"id":"T1"}])");
+  const auto config = parse_live_config(doc, "c.json");
+  const auto site = site_tag_config(config, {});
+  uwbfuse::pipeline::FusionStage stage(site);
+  for (const auto& [tag, c] : listed_tag_configs(config, site)) stage.set_tag_config(tag, c);
+  CHECK(stage.config_for("T0").tag_height == 1.0);
+  CHECK(std::isnan(stage.config_for("T1").tag_height));
+  CHECK(stage.config_for("T1").anchor_plane_side == uwbfuse::fusion::PlaneSide::Below);
+  CHECK(&stage.config_for("T9") == &stage.default_config());  // a tag nobody configured
+  CHECK(stage.default_config().anchor_plane_side == uwbfuse::fusion::PlaneSide::Below);
+
+  uwbfuse::drivers::sim::PaperDevices devices{uwbfuse::drivers::sim::PaperDevicesConfig{}};
+  const auto measurements = kit_measurements(devices, 20.0);
+  std::map<std::string, std::vector<double>> uwb_z;  // by tag, m
+  const auto feed = [&](const uwbfuse::drivers::Measurement& m) {
+    stage.feed(m, [&](const std::string& tag, const uwbfuse::fusion::Fix& f) {
+      if (f.source == uwbfuse::fusion::FixSource::Uwb) uwb_z[tag].push_back(f.p.z());
+    });
+  };
+  const auto as_t1 = [](uwbfuse::drivers::Measurement m) {
+    if (auto* r = std::get_if<uwbfuse::drivers::RangeReport>(&m)) r->tag = "T1";
+    if (auto* i = std::get_if<uwbfuse::drivers::ImuReport>(&m)) i->tag = "T1";
+    return m;
+  };
+  const std::size_t half = measurements.size() / 2;
+  for (std::size_t i = 0; i < half; ++i) {
+    feed(measurements[i]);
+    feed(as_t1(measurements[i]));
+  }
+  REQUIRE(uwb_z["T0"].size() > 20);
+  REQUIRE(uwb_z["T1"].size() == uwb_z["T0"].size());
+  for (const double z : uwb_z["T0"]) CHECK(z == Approx(1.0).margin(1e-9));
+  for (const double z : uwb_z["T1"]) CHECK(std::abs(z - 1.0) > 0.3);  // m
+
+  // A new configuration for a running tag: its engine restarts with it.
+  auto t1 = stage.config_for("T1");
+  t1.tag_height = 0.8;
+  stage.set_tag_config("T1", t1);
+  uwb_z.clear();
+  for (std::size_t i = half; i < measurements.size(); ++i) {
+    feed(measurements[i]);
+    feed(as_t1(measurements[i]));
+  }
+  REQUIRE(uwb_z["T1"].size() > 20);
+  for (const double z : uwb_z["T0"]) CHECK(z == Approx(1.0).margin(1e-9));
+  for (const double z : uwb_z["T1"]) CHECK(z == Approx(0.8).margin(1e-9));
 }
 
 TEST_CASE("--uwb / --imu take PARSER@TRANSPORT and check the role") {
