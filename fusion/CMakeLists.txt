@@ -19,6 +19,6 @@ target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)
 set_target_properties(uwbfuse_fusion PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Modules written as separate pieces of work list their own sources (fusion/<module>/sources.cmake).
-foreach(module calibration allan twr rangeonly)
+foreach(module calibration allan twr rangeonly sim)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${module}/sources.cmake OPTIONAL)
 endforeach()
