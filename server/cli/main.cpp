@@ -25,8 +25,11 @@ commands:
                [--io-threads N] [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
                [--require-read-token] [--log-level info] [--log-format text|json]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
-  simulate   write a recording of the simulated experiment
+  simulate   write a recording of a simulated run (docs/simulator.md)
                --scenario paper --seed N --out RECORDING.jsonl [--lever-arm X,Y,Z]
+               --scenario ceiling-cart|drone|hall|corridor|handheld [--seed N] --out RECORDING.jsonl
+               [--duration S] [--imu on|off] [--imu-time-offset S] [--vibration M/S2]
+               [--lever-arm X,Y,Z] [--nlos on|off] [--anchor-ranges on|off] [--noise on|off]
   replay     run the engine offline on a recording, as fast as possible
                --in RECORDING.jsonl --out FIXES.csv [--coupling loose|tight] [--zupt on|off]
                [--range-offset on|off] [--anchor-bias on|off [--anchor-bias-sigma 0.01]] [--imu on|off]

@@ -79,3 +79,9 @@ target_compile_definitions(uwbfuse_serve_tls_tests PRIVATE UWBFUSE_BIN="$<TARGET
 add_dependencies(uwbfuse_serve_tls_tests uwbfuse)
 add_test(NAME integration.serve_tls COMMAND uwbfuse_serve_tls_tests)
 set_tests_properties(integration.serve_tls PROPERTIES TIMEOUT 120)
+
+# The site scenarios (docs/simulator.md): each written by `simulate`, well formed, replayable,
+# deterministic for a seed; the simulate flags and usage errors.
+add_test(NAME integration.simulate_sites
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/simulate_sites.sh $<TARGET_FILE:uwbfuse>)
+set_tests_properties(integration.simulate_sites PROPERTIES TIMEOUT 300)
