@@ -34,13 +34,13 @@ std::unique_ptr<Motion> ceiling_cart_motion(const CeilingCartConfig& c, double d
     corners.push_back(q);
     const double pause_a = uniform(c.pause_min_s, c.pause_max_s), pause_b = uniform(c.pause_min_s, c.pause_max_s);
     const SplinePath path(corners, c.spline_spacing_m, c.corner_spacing_m, c.corner_zone_m);
-    GroundPlan next = plan;
-    next.turn_to(path.start_heading());
-    next.stop(pause_b);
-    next.drive(path);
-    next.stop(pause_a);
-    if (next.end_time() > duration_s) break;
-    plan = std::move(next);
+    GroundPlan leg = plan.continuation();
+    leg.turn_to(path.start_heading());
+    leg.stop(pause_b);
+    leg.drive(path);
+    leg.stop(pause_a);
+    if (plan.end_time() + leg.end_time() > duration_s) break;
+    plan.append(leg);
     p = q;
   }
   plan.stop(duration_s - plan.end_time());

@@ -38,14 +38,14 @@ GroundPlan corridor_plan(const CorridorConfig& c, double duration_s, std::uint64
     bool stopped = false;
     for (const double x : xs) {
       const Vec2 q(x, uniform(c.y_min_m, c.y_max_m));
-      GroundPlan next = plan;
-      if ((q - p).norm() > 0.5) next.drive(SplinePath({p, q}, c.spline_spacing_m));
-      next.stop(uniform(c.pause_min_s, c.pause_max_s));
-      if (next.end_time() > duration_s) {
+      GroundPlan leg = plan.continuation();
+      if ((q - p).norm() > 0.5) leg.drive(SplinePath({p, q}, c.spline_spacing_m));
+      leg.stop(uniform(c.pause_min_s, c.pause_max_s));
+      if (plan.end_time() + leg.end_time() > duration_s) {
         stopped = true;
         break;
       }
-      plan = std::move(next);
+      plan.append(leg);
       p = plan.xy();
     }
     if (stopped) break;

@@ -43,6 +43,20 @@ void GroundPlan::lift_to(double z) {
   z_ = z;
 }
 
+void GroundPlan::append(const GroundPlan& next) {
+  const int path_base = static_cast<int>(paths_.size());
+  paths_.insert(paths_.end(), next.paths_.begin(), next.paths_.end());
+  for (Segment s : next.segs_) {
+    s.t0 += t_end_;
+    if (s.path >= 0) s.path += path_base;
+    segs_.push_back(s);
+  }
+  t_end_ += next.t_end_;
+  xy_ = next.xy_;
+  z_ = next.z_;
+  yaw_ = next.yaw_;
+}
+
 CruiseProfile GroundPlan::drive_profile(const SplinePath& path) const {
   const double N = path.spans();
   double c1_max = 0.0;

@@ -36,6 +36,11 @@ class GroundPlan {
   // heading differs from the path's start direction (its opposite when reversing).
   void drive(const SplinePath& path, bool reverse = false);
   void lift_to(double z);
+  // Appends another plan that starts where this one ends (its moves shifted in time). Plans are
+  // built leg by leg this way: a leg is tried on its own and appended if it fits the duration.
+  void append(const GroundPlan& next);
+  // An empty plan starting from this one's end state, with the same limits.
+  GroundPlan continuation() const { return GroundPlan(xy_, z_, yaw_, lim_); }
 
   double end_time() const { return t_end_; }
   const Vec2& xy() const { return xy_; }

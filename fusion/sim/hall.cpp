@@ -60,15 +60,15 @@ std::unique_ptr<Motion> hall_motion(const HallConfig& c, double duration_s, std:
     corners.push_back(q);
     const double pause_a = uniform(c.pause_min_s, c.pause_max_s), pause_b = uniform(c.pause_min_s, c.pause_max_s);
     const double lift = uniform(c.lift_min_m, c.lift_max_m), hold = uniform(c.hold_min_s, c.hold_max_s);
-    GroundPlan next = plan;
-    next.drive(SplinePath(corners, c.spline_spacing_m, c.corner_spacing_m, c.corner_zone_m), reverse);
-    next.stop(pause_a);
-    next.lift_to(lift);
-    next.stop(hold);
-    next.lift_to(c.carriage_low_m);
-    next.stop(pause_b);
-    if (next.end_time() > duration_s) break;
-    plan = std::move(next);
+    GroundPlan leg = plan.continuation();
+    leg.drive(SplinePath(corners, c.spline_spacing_m, c.corner_spacing_m, c.corner_zone_m), reverse);
+    leg.stop(pause_a);
+    leg.lift_to(lift);
+    leg.stop(hold);
+    leg.lift_to(c.carriage_low_m);
+    leg.stop(pause_b);
+    if (plan.end_time() + leg.end_time() > duration_s) break;
+    plan.append(leg);
     p = q;
     aisle = to_aisle;
   }

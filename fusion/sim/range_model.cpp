@@ -53,8 +53,12 @@ double RangeModel::slot_time(std::uint64_t j) const {
 }
 
 const NlosBurst* RangeModel::burst_at(int anchor, double t) const {
-  for (const auto& b : bursts_)
-    if (b.anchor == anchor && t >= b.t0 && t < b.t1) return &b;
+  // Bursts are in order of their starts and last at most burst_max_s: only those starting in
+  // (t - burst_max_s, t] can cover t.
+  auto it = std::lower_bound(bursts_.begin(), bursts_.end(), t - cfg_.burst_max_s,
+                             [](const NlosBurst& b, double t0) { return b.t0 < t0; });
+  for (; it != bursts_.end() && it->t0 <= t; ++it)
+    if (it->anchor == anchor && t < it->t1) return &*it;
   return nullptr;
 }
 
