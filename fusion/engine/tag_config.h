@@ -80,6 +80,9 @@ struct TagConfig {
   double quality_max_sigma = 0.3;  // m: sqrt(sxx + syy) above this -> degraded
   double quality_max_hdop = 10.0;  // horizontal DOP of the ranged anchors above this -> degraded
   double reinit_hold = 1.0;        // s: fixes are `reinit` this long after a (re-)initialisation
+  // rad: how far about a line of anchors a fix may be, one sigma (the ranges cannot tell; the
+  // floor side leaves about +-90 degrees).
+  double collinear_angle_sigma = 0.7;
 };
 
 }  // namespace uwbfuse::fusion

@@ -1,5 +1,6 @@
 #include "fusion/engine/tag_engine.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -197,9 +198,10 @@ struct TagEngine::Impl {
     f.p = s.p;
     f.cov = s.cov;
     if (known_height()) f.cov(2, 2) = cfg.track.height_sigma * cfg.track.height_sigma;
+    widen_for_geometry(f);
     const double hdop = s.dop.ok ? s.dop.hdop : horizontal_dop(group, s.p);
     const bool degraded = !(std::sqrt(f.cov(0, 0) + f.cov(1, 1)) <= cfg.quality_max_sigma) ||
-                          !(hdop <= cfg.quality_max_hdop) || s.mirror_tie;
+                          !(hdop <= cfg.quality_max_hdop) || s.mirror_tie || geometry.collinear;
     f.quality = degraded ? FixQuality::Degraded : FixQuality::Ok;
     out.push(f);
   }
@@ -321,8 +323,30 @@ struct TagEngine::Impl {
   }
 
   // ---- output -------------------------------------------------------------------------------
+  // Anchors on a line say nothing about the angle about it: the tag may be anywhere on a circle
+  // about the line (the floor side keeps about half of it), and an EKF linearised at one point
+  // of that circle believes the rest is excluded. A fix's covariance must say so however the
+  // filter got there: across the line (in the plane perpendicular to it) its variance is
+  // raised to at least (radius x collinear_angle_sigma)^2 in every direction.
+  void widen_for_geometry(Fix& f) const {
+    double radius = 0.0;
+    geometry.lateral(f.p, radius);
+    if (radius <= 0.0) return;
+    const double floor = radius * cfg.collinear_angle_sigma;
+    const Vec3& a = geometry.axis;
+    const Mat3 across = Mat3::Identity() - a * a.transpose();
+    // The smallest variance across the line, raised to the floor along both directions.
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(across * f.cov * across + a * a.transpose() * 1e6);
+    for (int k = 0; k < 2; ++k) {
+      const Vec3 u = es.eigenvectors().col(k);
+      const double now = u.dot(f.cov * u);
+      if (now < floor * floor) f.cov += (floor * floor - now) * u * u.transpose();
+    }
+  }
+
   FixQuality quality(double t, const Fix& f) const {
     if (t - reinit_t < cfg.reinit_hold) return FixQuality::Reinit;
+    if (geometry.collinear) return FixQuality::Degraded;
     const double s = std::sqrt(f.cov(0, 0) + f.cov(1, 1));
     if (!(s <= cfg.quality_max_sigma)) return FixQuality::Degraded;
     if (last_cycle.n > 0 && !(horizontal_dop(last_cycle, f.p) <= cfg.quality_max_hdop)) return FixQuality::Degraded;
@@ -600,6 +624,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   } else {
     return out;
   }
+  m.widen_for_geometry(f);
   f.quality = m.quality(e.t, f);
   out.push(f);
   return out;

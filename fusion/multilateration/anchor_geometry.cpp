@@ -25,9 +25,28 @@ AnchorGeometry AnchorGeometry::fit(std::span<const Vec3> anchors) {
   if (g.n < 3) g.normal = Vec3::UnitZ();
   const int up = std::abs(g.normal.z()) > 1e-6 ? 2 : 0;
   if (g.normal(up) < 0.0) g.normal = -g.normal;
-  g.coplanar = g.n >= 3 && g.thickness < kCoplanarThickness;
   g.collinear = g.n < 3 || g.width < kCollinearRatio * g.extent;
+  g.coplanar = g.n >= 3 && g.thickness < kCoplanarThickness;
+  if (g.collinear && g.n >= 2) {
+    const Vec3 vertical = Vec3::UnitZ() - g.axis.z() * g.axis;
+    if (vertical.norm() > 0.3) {  // the line is not (nearly) vertical
+      g.normal = vertical.normalized();
+      g.coplanar = true;
+    } else {
+      g.coplanar = false;
+    }
+  }
   return g;
+}
+
+Vec3 AnchorGeometry::lateral(const Vec3& p, double& radius) const {
+  radius = 0.0;
+  if (!collinear || n < 2) return Vec3::Zero();
+  const Vec3 d = p - centroid;
+  const Vec3 r = d - axis.dot(d) * axis;
+  radius = r.norm();
+  if (radius < 1e-6) return Vec3::Zero();
+  return axis.cross(r / radius);
 }
 
 }  // namespace uwbfuse::fusion::multilateration

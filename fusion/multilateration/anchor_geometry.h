@@ -18,7 +18,12 @@ struct AnchorGeometry {
   double width = 0.0;           // m, RMS spread across the main direction, within the plane
   double extent = 0.0;          // m, RMS spread along the main direction
   // Coplanar: thickness below kCoplanarThickness, so a tag and its mirror through the plane
-  // give ranges that differ by less than a DW1000 range's noise at room scale.
+  // give ranges that differ by less than a DW1000 range's noise at room scale. Anchors on a line
+  // have no plane of their own: the ranges fix only the distance along the line and from it,
+  // never the angle about it. For a line that is not vertical the plane is taken as the one
+  // through the line that is closest to horizontal (normal = the vertical made orthogonal to
+  // the line), so "the floor side" keeps its meaning; the angle about the line stays unknown
+  // (see lateral_variance).
   bool coplanar = false;
   bool collinear = false;       // width below kCollinearRatio of the extent (or < 3 anchors)
 
@@ -27,6 +32,9 @@ struct AnchorGeometry {
 
   static AnchorGeometry fit(std::span<const Vec3> anchors);
   double signed_distance(const Vec3& p) const { return normal.dot(p - centroid); }
+  // For collinear anchors: the direction about the line at p (unit; zero when p is on the line
+  // or the anchors are not collinear) and p's distance from the line (m).
+  Vec3 lateral(const Vec3& p, double& radius) const;
   Vec3 mirror(const Vec3& p) const { return p - 2.0 * signed_distance(p) * normal; }
 };
 
