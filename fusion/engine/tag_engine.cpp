@@ -108,7 +108,8 @@ struct TagEngine::Impl {
   filter::RangeTrack track;
   engine::MirrorGuard track_mirror;
   engine::IntegrityMonitor track_integrity;
-  engine::RangeNoiseScale noise_scale;
+  engine::RangeNoiseScale noise_scale;      // the track's
+  engine::RangeNoiseScale imu_noise_scale;  // the IMU filter's (its innovations are its own)
   RangeLoss track_loss;
   ConvergenceLatch track_latch;
 
@@ -260,7 +261,7 @@ struct TagEngine::Impl {
     o.d = pr.d[i];
     o.t = e.t;
     const double k = cfg.range_sigma_per_m * o.d;
-    o.sigma = std::sqrt(cfg.range_sigma * cfg.range_sigma + k * k) * noise_scale.scale() *
+    o.sigma = std::sqrt(cfg.range_sigma * cfg.range_sigma + k * k) *
               update::first_path_inflation(e.ranges[i].rssi, e.ranges[i].fp_rssi, cfg.robust);
     return o;
   }
@@ -290,6 +291,7 @@ struct TagEngine::Impl {
     bank.add_imu(last_imu);
     bank.propagate_to(t);
     imu_integrity.clear();
+    imu_noise_scale = engine::RangeNoiseScale{};
     imu_loss = track_loss;
     imu_latch.reset();
     imu_start_t = t;
@@ -503,7 +505,9 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   } else {
     m.track.predict(e.t);
     for (int i = 0; i < pr.n; ++i) {
-      const update::RangeUpdateResult r = m.track.update_range(obs[i], m.cfg.robust, m.cfg.iterated);
+      update::RangeObservation o = obs[i];
+      o.sigma *= m.noise_scale.scale();
+      const update::RangeUpdateResult r = m.track.update_range(o, m.cfg.robust, m.cfg.iterated);
       m.track_integrity.add(r.nu, r.gated);
       m.noise_scale.add(r.nu, r.gated);
       m.track_loss.add(r);
@@ -541,8 +545,11 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   if (m.bank.active()) {
     m.bank.propagate_to(e.t);
     for (int i = 0; i < pr.n; ++i) {
-      const update::RangeUpdateResult r = m.bank.update_range(obs[i], m.cfg.robust, m.cfg.iterated);
+      update::RangeObservation o = obs[i];
+      o.sigma *= m.imu_noise_scale.scale();
+      const update::RangeUpdateResult r = m.bank.update_range(o, m.cfg.robust, m.cfg.iterated);
       m.imu_integrity.add(r.nu, r.gated);
+      m.imu_noise_scale.add(r.nu, r.gated);
       m.imu_loss.add(r);
       if (m.output_imu) {
         m.counters.ranges_gated += r.gated;
@@ -601,7 +608,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       itd = st.x.td;
       isz = std::sqrt(st.P(2, 2));
     }
-    TRACE("NS %.3f\n", m.noise_scale.scale());
+    TRACE("NS %.3f %.3f\n", m.noise_scale.scale(), m.imu_noise_scale.scale());
     TRACE("E %.3f track %.3f %.3f %.3f s %.3f c %.3f imu %.3f %.3f %.3f sz %.3f c %.3f baz %.3f td %.3f out %d shortmed %.2f/%.2f\n", e.t, tp.x(), tp.y(), tp.z(),
           std::sqrt(m.track.position_cov().trace()), m.track.state_vector()(filter::RangeTrack::kC), ip.x(), ip.y(), ip.z(), isz, ic, ibaz, itd, m.output_imu,
           m.track_integrity.short_median(), m.imu_integrity.short_median());
