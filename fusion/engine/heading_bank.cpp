@@ -20,6 +20,7 @@ void HeadingBank::initialise(double t, const filter::RangeTrack& track, int slot
     const double yaw = n == 1 ? yaw0 : 2.0 * std::numbers::pi * k / n;
     a.q = (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * tilt).normalized();
     bank_[k].initialise(t, track, slots, a, fc);
+    bank_[k].set_id(static_cast<long>(generation_ + 1) * kMaxHypotheses + k);
     guard_[k].start(geometry, track.position());
     score_[k] = 0.0;
   }
@@ -48,12 +49,12 @@ update::RangeUpdateResult HeadingBank::update_range(const update::RangeObservati
   return out;
 }
 
-void HeadingBank::end_epoch(bool& moved_best) {
-  moved_best = false;
+void HeadingBank::end_epoch(int& selected) {
+  selected = best_;
   if (n_active_ == 0) return;
   const int prev = best_;
   best_ = static_cast<int>(std::min_element(score_.begin(), score_.begin() + n_active_) - score_.begin());
-  moved_best = best_ != prev;
+  selected = best_;
   if (n_active_ == 1 || !cfg_.prune) return;
   constexpr double kDeg = std::numbers::pi / 180.0;
   const state::ImuState& b = bank_[best_].state();
@@ -67,7 +68,6 @@ void HeadingBank::end_epoch(bool& moved_best) {
     bank_[0] = bank_[best_];
     score_[0] = score_[best_];
     guard_[0] = guard_[best_];
-    moved_best = true;
   }
   best_ = 0;
   n_active_ = 1;

@@ -49,9 +49,9 @@ class HeadingBank {
   // Updates every filter; returns the best filter's result (the output's).
   update::RangeUpdateResult update_range(const update::RangeObservation& o, const update::RobustConfig& rc,
                                          const update::RangeUpdateOptions& opt);
-  // After an epoch's ranges: picks the best, prunes once resolved. `moved_best` (out): the
-  // output filter changed identity (another hypothesis, or pruning moved it to slot 0).
-  void end_epoch(bool& moved_best);
+  // After an epoch's ranges: picks the best, prunes once resolved. `selected` (out): the
+  // best filter's index before pruning moved it to slot 0 (its index during this epoch).
+  void end_epoch(int& selected);
   // The mirror policy (mirror_guard.h) for every filter; returns how many were reflected.
   int keep_sides(double t);
   MirrorGuard& guard(int k) { return guard_[k]; }

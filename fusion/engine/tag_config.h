@@ -57,7 +57,7 @@ struct TagConfig {
   bool estimate_range_offset = true;
   double init_sigma_range_offset = 0.1;  // m
   bool estimate_anchor_biases = true;
-  double init_sigma_anchor_bias = 0.03;  // m, for an anchor whose own calibration is not known (AnchorPosition::bias_sigma)
+  double init_sigma_anchor_bias = 0.02;  // m, each anchor's own delay beyond the tag's c
 
   // The range-only track and the UWB/IMU filter.
   filter::TrackConfig track;

@@ -134,7 +134,67 @@ struct TagEngine::Impl {
   double last_epoch_t = 0.0;
   double reinit_t = -kInf;  // the output's last (re-)initialisation
 
+  // Offline smoothing (fusion/smoother/node_sink.h); null in the live server. Before each
+  // epoch's updates the engine keeps each filter's predicted state; after them it reports the
+  // output candidates' nodes. A chain continues while the same filter runs without a jump.
   smoother::NodeSink* node_sink = nullptr;
+  std::array<state::ImuState, engine::HeadingBank::kMaxHypotheses> imu_predicted{};
+  filter::RangeTrack::VecN track_predicted = filter::RangeTrack::VecN::Zero();
+  filter::RangeTrack::MatN track_P_predicted = filter::RangeTrack::MatN::Identity();
+  filter::RangeTrack::MatN track_transition = filter::RangeTrack::MatN::Identity();
+  long imu_chain_id = -1;
+  int imu_chain_jumps = -1;
+  int track_chain = -1;
+
+  // The epoch's nodes: the IMU filter's (the best one, now at slot bank.best_index()) and the
+  // track's; `emits`: a fused fix comes from the output's node.
+  void record_epoch_nodes(double t, bool imu_node, int selected,
+                          const std::array<int, engine::HeadingBank::kMaxHypotheses>& jumps, bool track_node,
+                          int track_generation, bool emits) {
+    if (!node_sink) return;
+    if (imu_node) record_imu_node(t, bank.best(), imu_predicted[selected], jumps[selected], emits && output_imu);
+    if (track_node) record_track_node(t, track_generation, emits && !output_imu);
+    for (int k = 0; k < bank.size(); ++k) bank.filter(k).mark_transition();
+  }
+
+  void keep_track_prediction() {
+    if (!node_sink) return;
+    track_predicted = track.state_vector();
+    track_P_predicted = track.covariance();
+    track_transition = track.last_transition();
+  }
+  // The track's node at t (after its updates); `generation_before`: its generation when the
+  // prediction was kept (a jump since breaks the chain).
+  void record_track_node(double t, int generation_before, bool emits_fix) {
+    smoother::TrackNode n;
+    n.t = t;
+    n.continues = track_chain == generation_before && track.generation() == generation_before;
+    n.predicted = track_predicted;
+    n.P_predicted = track_P_predicted;
+    n.transition = track_transition;
+    n.filtered = track.state_vector();
+    n.P_filtered = track.covariance();
+    track_chain = track.generation();
+    node_sink->track_node(n, emits_fix);
+  }
+  // The IMU filter's node at t: `k` its index, `predicted` its state before the updates, and
+  // its jumps then.
+  void record_imu_node(double t, filter::ImuFilter& f, const state::ImuState& predicted, int jumps_before,
+                       bool emits_fix) {
+    smoother::ImuNode n;
+    n.t = t;
+    n.continues = imu_chain_id == f.id() && imu_chain_jumps == jumps_before && f.jumps() == jumps_before;
+    n.predicted = predicted.x;
+    n.P_predicted = predicted.P;
+    n.transition = f.transition_since_mark();
+    const state::ImuState& now = f.state();
+    n.filtered = now.x;
+    n.P_filtered = now.P;
+    imu_chain_id = f.id();
+    imu_chain_jumps = f.jumps();
+    f.mark_transition();
+    node_sink->imu_node(n, emits_fix);
+  }
 
   Impl(std::span<const Vec3> a, const TagConfig& c)
       : cfg(c),
@@ -288,6 +348,7 @@ struct TagEngine::Impl {
     filter::AttitudePrior a;
     if (!attitude_prior(a)) return;
     bank.initialise(last_imu.t, track, slots.size(), a, cfg.imu, cfg.heading, geometry);
+    for (int k = 0; k < bank.size(); ++k) bank.filter(k).track_transition(node_sink != nullptr);
     bank.add_imu(last_imu);
     bank.propagate_to(t);
     imu_integrity.clear();
@@ -394,7 +455,10 @@ TagEngine& TagEngine::operator=(TagEngine&&) noexcept = default;
 const EngineCounters& TagEngine::counters() const { return impl_->counters; }
 bool TagEngine::imu_output() const { return impl_->output_imu; }
 
-void TagEngine::set_node_sink(smoother::NodeSink* sink) { impl_->node_sink = sink; }
+void TagEngine::set_node_sink(smoother::NodeSink* sink) {
+  impl_->node_sink = sink;
+  if (sink) sink->set_lever_arm(impl_->cfg.imu.lever_arm);
+}
 
 RangeOffsetEstimate TagEngine::range_offset() const {
   Impl& m = *impl_;
@@ -454,7 +518,12 @@ FixBatch TagEngine::add_imu(const ImuSample& s) {
     m.bank.add_imu(s);
     if (due)
       for (int k = 0; k < m.bank.size(); ++k) {
-        const bool applied = m.bank.filter(k).update_zero_velocity(m.zupt, m.detector);
+        filter::ImuFilter& f = m.bank.filter(k);
+        const bool record = m.node_sink && k == m.bank.best_index();  // a static update is a node too
+        const int jumps = f.jumps();
+        if (record) m.imu_predicted[k] = f.state();
+        const bool applied = f.update_zero_velocity(m.zupt, m.detector);
+        if (applied && record) m.record_imu_node(s.t, f, m.imu_predicted[k], jumps, false);
 #ifdef UWBFUSE_TRACE
         if (k == m.bank.best_index() && std::getenv("UWBFUSE_TRACE_ZUPT")) {
           const state::ImuState& st = m.bank.filter(k).state();
@@ -474,7 +543,11 @@ FixBatch TagEngine::add_imu(const ImuSample& s) {
   if (due && m.detector.is_static() && m.track.initialised() &&
       (stop_confirmed || (!m.bank.active() && m.track.velocity().norm() < m.cfg.zupt.max_speed))) {
     m.track.predict(std::max(s.t, m.track.time()));
-    if (m.track.update_zero_velocity().accepted && !m.output_imu) ++m.counters.zupts;
+    m.keep_track_prediction();
+    const int generation = m.track.generation();
+    const bool applied = m.track.update_zero_velocity().accepted;
+    if (applied && !m.output_imu) ++m.counters.zupts;
+    if (applied && m.node_sink) m.record_track_node(m.track.time(), generation, false);
   }
   return out;
 }
@@ -500,10 +573,12 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
 
   // The range-only track.
   bool track_updated = false;
+  const int track_generation = m.track.generation();
   if (!m.track.initialised()) {
     m.try_start_track(e.t);
   } else {
     m.track.predict(e.t);
+    m.keep_track_prediction();
     for (int i = 0; i < pr.n; ++i) {
       update::RangeObservation o = obs[i];
       o.sigma *= m.noise_scale.scale();
@@ -541,9 +616,16 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   }
 
   // The UWB/IMU bank.
+  int imu_selected = -1;  // the best filter's index during this epoch (the smoother's)
+  std::array<int, engine::HeadingBank::kMaxHypotheses> imu_jumps{};
   if (m.bank.active() && !m.imu_usable(e.t)) m.drop_bank(e.t);
   if (m.bank.active()) {
     m.bank.propagate_to(e.t);
+    if (m.node_sink)
+      for (int k = 0; k < m.bank.size(); ++k) {
+        m.imu_predicted[k] = m.bank.filter(k).state();
+        imu_jumps[k] = m.bank.filter(k).jumps();
+      }
     for (int i = 0; i < pr.n; ++i) {
       update::RangeObservation o = obs[i];
       o.sigma *= m.imu_noise_scale.scale();
@@ -570,8 +652,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
         m.track_mirror.set_side(m.bank.guard(m.bank.best_index()).side());
       }
     }
-    bool moved = false;
-    m.bank.end_epoch(moved);
+    m.bank.end_epoch(imu_selected);
     // Only a disagreement in which the IMU filter predicts the ranges worse counts against it.
     const bool imu_worse = !(m.imu_loss.value < m.track_loss.value);
     m.disagreement = !m.track_settled(e.t) || !imu_worse || !m.disagrees() ? 0 : m.disagreement + 1;
@@ -595,6 +676,8 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
 
   // The fused fix.
   m.choose_output(e.t);
+  const bool imu_node = m.node_sink && imu_selected >= 0 && m.bank.active();
+  const bool track_node = m.node_sink && track_updated && m.track.initialised();
 #ifdef UWBFUSE_TRACE
   if (std::getenv("UWBFUSE_TRACE_EPOCHS") && m.track.initialised()) {
     const Vec3 tp = m.track.position();
@@ -622,15 +705,23 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     f.p = b.antenna_position();
     f.cov = b.antenna_covariance();
     f.v = b.state_unsettled().x.v;
-    if (!m.imu_latch.check(f.cov, m.cfg.output_sigma)) return out;
+    if (!m.imu_latch.check(f.cov, m.cfg.output_sigma)) {
+      m.record_epoch_nodes(e.t, imu_node, imu_selected, imu_jumps, track_node, track_generation, false);
+      return out;
+    }
   } else if (m.track.initialised()) {
     f.p = m.track.position();
     f.cov = m.track.position_cov();
     f.v = m.track.velocity();
-    if (!m.track_latch.check(f.cov, m.cfg.output_sigma)) return out;
+    if (!m.track_latch.check(f.cov, m.cfg.output_sigma)) {
+      m.record_epoch_nodes(e.t, imu_node, imu_selected, imu_jumps, track_node, track_generation, false);
+      return out;
+    }
   } else {
+    m.record_epoch_nodes(e.t, imu_node, imu_selected, imu_jumps, track_node, track_generation, false);
     return out;
   }
+  m.record_epoch_nodes(e.t, imu_node, imu_selected, imu_jumps, track_node, track_generation, true);
   m.widen_for_geometry(f);
   f.quality = m.quality(e.t, f);
   out.push(f);

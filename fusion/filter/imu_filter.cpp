@@ -42,6 +42,7 @@ void ImuFilter::initialise(double t, const RangeTrack& track, int slots, const A
     P = T * P * T.transpose();
   }
   StateHelper::initialise(s_, P);
+  jumps_ = 0;
   pending_dt_ = 0.0;
   have_last_ = false;
   initialised_ = true;
@@ -123,22 +124,26 @@ void ImuFilter::reopen(double sigma_position, double sigma_velocity) {
   const double sv[3] = {sigma_velocity, sigma_velocity, sigma_velocity};
   StateHelper::reopen(s_, kP, 3, sp);
   StateHelper::reopen(s_, kV, 3, sv);
+  ++jumps_;
 }
 
 void ImuFilter::inflate(double factor) {
   settle();
   StateHelper::inflate(s_, kP, 6, factor);
+  ++jumps_;
 }
 
 void ImuFilter::reflect(const Vec3& n, const Vec3& c) {
   settle();
   StateHelper::reflect(s_, n, c);
+  ++jumps_;
 }
 
 void ImuFilter::activate_slot(int slot, double value, double sigma) {
   settle();
   slots_ = std::max(slots_, slot + 1);
   StateHelper::activate_slot(s_, slot, value, sigma);
+  ++jumps_;
 }
 
 }  // namespace uwbfuse::fusion::filter

@@ -68,6 +68,12 @@ class ImuFilter {
   Mat3 antenna_covariance();
   const Vec3& lever_arm() const { return cfg_.lever_arm; }
   const ImuFilterConfig& config() const { return cfg_; }
+  // Which filter this is (its owner numbers them at initialise; a copy is the same filter) and
+  // how often its state jumped since (reopened, inflated, reflected, a slot activated): the
+  // smoother links nodes only within one (id, jumps).
+  void set_id(long id) { id_ = id; }
+  long id() const { return id_; }
+  int jumps() const { return jumps_; }
 
   // For the RTS smoother: with tracking on, every covariance step also composes its transition
   // into transition_since_mark() (= F_n ... F_1 since the last mark_transition()).
@@ -98,6 +104,8 @@ class ImuFilter {
   Vec3 pending_f_ = Vec3::Zero(), pending_w_ = Vec3::Zero();
   bool track_transition_ = false;
   TransitionMatrix transition_ = TransitionMatrix::Identity();
+  long id_ = 0;
+  int jumps_ = 0;
 };
 
 }  // namespace uwbfuse::fusion::filter

@@ -115,6 +115,7 @@ void RangeTrack::reflect(const Vec3& n, const Vec3& c) {
     P_.middleCols<3>(first) = cols;
   }
   state::symmetrize(P_);
+  ++generation_;
 }
 
 void RangeTrack::activate_slot(int slot, double value, double sigma) {
@@ -123,6 +124,7 @@ void RangeTrack::activate_slot(int slot, double value, double sigma) {
   P_.row(i).setZero();
   P_.col(i).setZero();
   P_(i, i) = sigma * sigma;
+  ++generation_;
 }
 
 }  // namespace uwbfuse::fusion::filter

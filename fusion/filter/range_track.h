@@ -68,7 +68,9 @@ class RangeTrack {
   const MatN& covariance() const { return P_; }
   // The last predict's transition (identity if time did not advance): F = [I dt*I 0; 0 I 0; 0 0 I].
   MatN last_transition() const;
-  int generation() const { return generation_; }  // initialisations and reopenings so far
+  // Initialisations and jumps of the state so far (reopened, inflated, reflected, a slot
+  // activated): the smoother links nodes only within one generation.
+  int generation() const { return generation_; }
 
  private:
   TrackConfig cfg_;

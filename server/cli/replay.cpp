@@ -44,15 +44,6 @@ fusion::TagConfig engine_options(Args& args) {
   c.estimate_anchor_biases = on_off(args, "anchor-bias", c.estimate_anchor_biases);
   c.init_sigma_anchor_bias = args.take_double("anchor-bias-sigma", c.init_sigma_anchor_bias, 1e-4, 1.0);
   c.use_imu = on_off(args, "imu", c.use_imu);
-  // DEVTUNE (temporary)
-  c.range_sigma = args.take_double("dev-range-sigma", c.range_sigma, 0.001, 10.0);
-  c.track.model_sigma = args.take_double("dev-track-model-sigma", c.track.model_sigma, 0.0, 10.0);
-  c.range_sigma_per_m = args.take_double("dev-range-sigma-per-m", c.range_sigma_per_m, 0.0, 1.0);
-  c.track.accel_psd_vertical = args.take_double("dev-vpsd", c.track.accel_psd_vertical, 0.0, 100.0);
-  c.track.accel_psd_horizontal = args.take_double("dev-hpsd", c.track.accel_psd_horizontal, 0.0, 100.0);
-  c.init_sigma_range_offset = args.take_double("dev-sigma-c", c.init_sigma_range_offset, 0.0, 10.0);
-  c.robust.huber_k = args.take_double("dev-huber", c.robust.huber_k, 0.1, 100.0);
-  c.robust.reject_nu = args.take_double("dev-reject", c.robust.reject_nu, 0.1, 1000.0);
   // The IMU-to-UWB time offset as a state (docs/fusion.md, "Time offset").
   c.imu.estimate_time_offset = on_off(args, "imu-time-offset", c.imu.estimate_time_offset);
   c.tag_height = args.take_double("tag-height", c.tag_height, -pipeline::kMaxHeight, pipeline::kMaxHeight);

@@ -18,10 +18,16 @@
 
 namespace uwbfuse::pipeline {
 
+// The reference experiment's known setup, as a user of that table would configure it: the tag
+// rides at the anchors' height (0.3 m: with three coplanar anchors the height and the tag's
+// common range offset cannot both be estimated), and the kit's anchors are calibrated to within
+// about a centimetre (their residual offsets are 7 mm, docs/simulator.md).
+fusion::TagConfig paper_tag_config();
+
 struct SimRunOptions {
   fusion::sim::PaperScenarioConfig scenario;
   double speed = 1.0;  // simulated seconds per real second
-  fusion::TagConfig engine;  // the estimator settings of the simulated tag
+  fusion::TagConfig engine = paper_tag_config();  // the estimator settings of the simulated tag
 };
 
 // Called for every measurement, to store it as its recording line(s).

@@ -40,7 +40,10 @@ void SmoothedFixWriter::apply_ready(TagRows& t) {
       throw std::logic_error("replay --smooth: smoothed fix at t = " + std::to_string(ready.front().t) +
                              " s does not match the fused fix at t = " + std::to_string(row.fix.t) +
                              " s (smoother out of step with the engine; please report this recording)");
+    // The smoothed position, covariance and velocity; the forward filter's verdict on the fix.
+    const fusion::FixQuality quality = row.fix.quality;
     row.fix = ready.front();
+    row.fix.quality = quality;
     row.final = true;
     ready.pop_front();
     t.fused_rows.pop_front();
