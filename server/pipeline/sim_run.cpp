@@ -11,13 +11,6 @@
 
 namespace uwbfuse::pipeline {
 
-fusion::TagConfig paper_tag_config() {
-  fusion::TagConfig c;
-  c.tag_height = 0.3;              // m
-  c.init_sigma_anchor_bias = 0.01;  // m
-  return c;
-}
-
 
 SimRun::SimRun(SimRunOptions options) : options_(std::move(options)) {
   devices_config_.scenario = options_.scenario;

@@ -13,21 +13,16 @@
 #include "drivers/measurement.h"
 #include "drivers/sim/paper_devices.h"
 #include "fusion/engine/tag_config.h"
+#include "fusion/sim/paper_setup.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/geometry_mailbox.h"
 
 namespace uwbfuse::pipeline {
 
-// The reference experiment's known setup, as a user of that table would configure it: the tag
-// rides at the anchors' height (0.3 m: with three coplanar anchors the height and the tag's
-// common range offset cannot both be estimated), and the kit's anchors are calibrated to within
-// about a centimetre (their residual offsets are 7 mm, docs/simulator.md).
-fusion::TagConfig paper_tag_config();
-
 struct SimRunOptions {
   fusion::sim::PaperScenarioConfig scenario;
   double speed = 1.0;  // simulated seconds per real second
-  fusion::TagConfig engine = paper_tag_config();  // the estimator settings of the simulated tag
+  fusion::TagConfig engine = fusion::sim::paper_tag_config();  // the known setup of the simulated table
 };
 
 // Called for every measurement, to store it as its recording line(s).

@@ -1,4 +1,4 @@
-# Unit tests of the pure fusion library, plus the paper harness (writes CSVs for score-fixes.py).
+# Unit tests of the pure fusion library.
 set(fusion_tests multilateration ekf_jacobians ekf_static ekf_consistency ekf_anchor_bias stats paper_scenario rts_linear rts_paper
     constant_velocity_range_only)
 foreach(name ${fusion_tests})
@@ -6,6 +6,3 @@ foreach(name ${fusion_tests})
   target_link_libraries(test_fusion_${name} PRIVATE uwbfuse_fusion Catch2::Catch2)
   add_test(NAME fusion.${name} COMMAND test_fusion_${name})
 endforeach()
-
-add_executable(fusion_paper_harness paper_harness.cpp)
-target_link_libraries(fusion_paper_harness PRIVATE uwbfuse_fusion)

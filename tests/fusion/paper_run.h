@@ -9,6 +9,7 @@
 
 #include "fusion/engine/tag_engine.h"
 #include "fusion/sim/paper_scenario.h"
+#include "fusion/sim/paper_setup.h"
 #include "fusion/stats/error_stats.h"
 
 namespace uwbfuse::fusion::testing {

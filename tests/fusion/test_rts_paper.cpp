@@ -20,11 +20,9 @@ struct SmoothedRun {
   long skipped = 0;
 };
 
-SmoothedRun run_smoothed(std::uint64_t seed, const TagConfig& ec, std::size_t window_bytes,
-                         bool calibrated_tag = false) {
+SmoothedRun run_smoothed(std::uint64_t seed, const TagConfig& ec, std::size_t window_bytes) {
   sim::PaperScenarioConfig sc;
   sc.seed = seed;
-  if (calibrated_tag) sc.tag_antenna_delay_error_ticks = sc.tag_antenna_delay_spread_ticks = 0.0;
   sim::PaperScenario scenario(sc);
   TagEngine engine(scenario.anchors(), ec);
   smoother::TagSmoother ts(window_bytes);
@@ -93,7 +91,7 @@ void check_better(const SmoothedRun& run, const char* what) {
 }  // namespace
 
 TEST_CASE("RTS on the paper scenario: smoothed fused fixes beat the forward EKF over the stops", "[rts][paper]") {
-  const SmoothedRun run = run_smoothed(1, TagConfig{}, std::size_t{256} << 20);
+  const SmoothedRun run = run_smoothed(1, sim::paper_tag_config(), std::size_t{256} << 20);
   CHECK(run.windows == 1);
   check_better(run, "seed 1, IMU");
   // The UWB-only rows are untouched.
@@ -101,32 +99,21 @@ TEST_CASE("RTS on the paper scenario: smoothed fused fixes beat the forward EKF 
     if (run.forward.fixes[i].source == FixSource::Uwb) REQUIRE(run.smoothed.fixes[i].p == run.forward.fixes[i].p);
 }
 
-TEST_CASE("RTS on the paper scenario, range-only mode: smoothed beats the forward CV filter", "[rts][paper]") {
-  TagConfig ec;
-  ec.use_imu = false;
-  ec.tight_coupling = false;  // the fused fix is the constant-velocity filter's on UWB fixes
-  // The constant-velocity filter on UWB fixes has no offset state: with the simulator's default
-  // uncalibrated tag its error is the common range offset (~13 cm, constant over a stop), which
-  // no smoother can see. With the tag's antenna delay calibrated the error is noise, and
-  // smoothing must reduce it.
-  check_better(run_smoothed(2, ec, std::size_t{256} << 20, true), "seed 2, range-only, calibrated tag");
-}
-
-TEST_CASE("RTS on the paper scenario, tight range-only mode: smoothed beats the forward range filter",
+TEST_CASE("RTS on the paper scenario, range-only mode: smoothed beats the forward range-only track",
           "[rts][paper]") {
-  // Without an IMU, tight coupling (the default) outputs the range-only filter [p v b_k] on raw
-  // ranges; the smoother must model it, not fall back to the constant-velocity filter.
-  TagConfig ec;
+  // Without an IMU the output is the range-only track [p v c b_k] on raw ranges; the smoother
+  // must model it.
+  TagConfig ec = sim::paper_tag_config();
   ec.use_imu = false;
   for (std::uint64_t seed : {1u, 2u}) {
     const SmoothedRun run = run_smoothed(seed, ec, std::size_t{256} << 20);
-    check_better(run, seed == 1 ? "seed 1, tight range-only" : "seed 2, tight range-only");
+    check_better(run, seed == 1 ? "seed 1, range-only" : "seed 2, range-only");
   }
 }
 
 TEST_CASE("RTS in bounded windows: many windows, still better, same count of fixes", "[rts][paper]") {
   // 3 MB holds about 500 IMU nodes: the ~150 s run is smoothed in several windows.
-  const SmoothedRun run = run_smoothed(3, TagConfig{}, std::size_t{3} << 20);
+  const SmoothedRun run = run_smoothed(3, sim::paper_tag_config(), std::size_t{3} << 20);
   CHECK(run.windows > 5);
   check_better(run, "seed 3, IMU, 3 MB windows");
 }
