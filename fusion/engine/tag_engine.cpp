@@ -241,7 +241,11 @@ struct TagEngine::Impl {
     }
     in.tag_height = cfg.tag_height;
     in.preferred_side = side;
-    if (have_uwb && t - last_uwb_t < 2.0) {
+    // The hint settles ties between distant candidates: the track, else the last UWB-only fix.
+    if (track.initialised()) {
+      in.has_hint = true;
+      in.hint = track.position();
+    } else if (have_uwb && t - last_uwb_t < 2.0) {
       in.has_hint = true;
       in.hint = last_uwb;
     }

@@ -17,23 +17,41 @@ struct Candidate {
   double cost = std::numeric_limits<double>::infinity();
 };
 
-double cauchy_cost(double nu) { return kCauchy * kCauchy * std::log1p(nu * nu / (kCauchy * kCauchy)); }
-double cauchy_weight(double nu) { return 1.0 / (1.0 + nu * nu / (kCauchy * kCauchy)); }
+// A robust fit can tell which range is wrong only when at least two anchors are redundant:
+// with one, dropping any single range fits the rest exactly, and the Cauchy cost then prefers
+// some wrong point that fits three ranges over the right one that fits four with noise
+// (far tags, e.g. 50 m from four clustered anchors). There the fit is least squares and an
+// inconsistency shows as a larger scale (covariance) instead.
+struct Loss {
+  bool robust = true;
+  double cost(double nu) const { return robust ? kCauchy * kCauchy * std::log1p(nu * nu / (kCauchy * kCauchy)) : nu * nu; }
+  double weight(double nu) const { return robust ? 1.0 / (1.0 + nu * nu / (kCauchy * kCauchy)) : 1.0; }
+};
 
-double cost_at(const RobustSolveInput& in, const Vec3& p) {
+int distinct_anchors(const RobustSolveInput& in) {
+  int m = 0;
+  for (int i = 0; i < in.n; ++i) {
+    bool seen = false;
+    for (int j = 0; j < i && !seen; ++j) seen = in.ranges[j].anchor_index == in.ranges[i].anchor_index;
+    m += seen ? 0 : 1;
+  }
+  return m;
+}
+
+double cost_at(const RobustSolveInput& in, const Loss& loss, const Vec3& p) {
   double c = 0.0;
   for (int i = 0; i < in.n; ++i) {
     const WindowRange& r = in.ranges[i];
-    c += cauchy_cost((r.d - (p - r.anchor).norm()) / r.sigma);
+    c += loss.cost((r.d - (p - r.anchor).norm()) / r.sigma);
   }
   return c;
 }
 
 // Damped IRLS Gauss-Newton from `start`; z held when the tag's height is known.
-Candidate refine(const RobustSolveInput& in, Vec3 p) {
+Candidate refine(const RobustSolveInput& in, const Loss& loss, Vec3 p) {
   const bool fixed_z = std::isfinite(in.tag_height);
   if (fixed_z) p.z() = in.tag_height;
-  double c = cost_at(in, p);
+  double c = cost_at(in, loss, p);
   double lambda = 1e-3;
   for (int it = 0; it < kIterations; ++it) {
     Mat3 N = Mat3::Zero();
@@ -45,7 +63,7 @@ Candidate refine(const RobustSolveInput& in, Vec3 p) {
       if (rho < 1e-9) continue;
       const Vec3 u = diff / rho;
       const double nu = (r.d - rho) / r.sigma;
-      const double w = cauchy_weight(nu) / (r.sigma * r.sigma);
+      const double w = loss.weight(nu) / (r.sigma * r.sigma);
       N += w * u * u.transpose();
       g += w * u * (r.d - rho);
     }
@@ -62,7 +80,7 @@ Candidate refine(const RobustSolveInput& in, Vec3 p) {
       const Vec3 step = A.ldlt().solve(g);
       if (!step.allFinite()) break;
       const Vec3 trial = p + step;
-      const double ct = cost_at(in, trial);
+      const double ct = cost_at(in, loss, trial);
       if (ct <= c) {
         improved = true;
         const double gain = c - ct;
@@ -149,16 +167,31 @@ RobustSolution robust_solve(const RobustSolveInput& in, const AnchorGeometry& ge
   const int nb = blind_starts(in, geo, blind);
   for (int i = 0; i < nb && ns < 8; ++i) starts[ns++] = blind[i];
 
+  const bool fixed_z = std::isfinite(in.tag_height);
+  const Loss loss{distinct_anchors(in) - (fixed_z ? 2 : 3) >= 2};
   std::array<Candidate, 8> cand;
   int best = -1;
   for (int i = 0; i < ns; ++i) {
-    cand[i] = refine(in, starts[i]);
+    cand[i] = refine(in, loss, starts[i]);
     if (cand[i].p.allFinite() && (best < 0 || cand[i].cost < cand[best].cost)) best = i;
   }
   if (best < 0) return s;
+  // Far tags and clustered anchors leave distant positions fitting about as well (a point and its
+  // reflection through the cluster): continuity decides, the candidate nearest the hint.
+  if (in.has_hint) {
+    int near = best;
+    for (int i = 0; i < ns; ++i)
+      if (cand[i].p.allFinite() && cand[i].cost - cand[best].cost < kAmbiguousCost &&
+          (cand[i].p - in.hint).norm() < (cand[near].p - in.hint).norm())
+        near = i;
+    if ((cand[near].p - cand[best].p).norm() > 1.0) {
+      s.mirror_tie = true;
+      best = near;
+    }
+  }
   Vec3 p = cand[best].p;
   // A mirror tie: some candidate on the other side of the plane fits as well.
-  if (geo.coplanar && !std::isfinite(in.tag_height)) {
+  if (geo.coplanar && !std::isfinite(in.tag_height) && !s.mirror_tie) {
     const double side = geo.signed_distance(p);
     for (int i = 0; i < ns; ++i) {
       const double si = geo.signed_distance(cand[i].p);
@@ -173,7 +206,6 @@ RobustSolution robust_solve(const RobustSolveInput& in, const AnchorGeometry& ge
   }
 
   // Covariance and sensitivity at the chosen solution, with the final IRLS weights.
-  const bool fixed_z = std::isfinite(in.tag_height);
   Mat3 N = Mat3::Zero();
   Eigen::Matrix<double, 3, kMaxWindow> Jw = Eigen::Matrix<double, 3, kMaxWindow>::Zero();
   double ss = 0.0, wsum = 0.0;
@@ -186,7 +218,7 @@ RobustSolution robust_solve(const RobustSolveInput& in, const AnchorGeometry& ge
     Vec3 u = diff / rho;
     if (fixed_z) u.z() = 0.0;
     const double nu = (r.d - rho) / r.sigma;
-    const double wc = cauchy_weight(nu);
+    const double wc = loss.weight(nu);
     const double w = wc / (r.sigma * r.sigma);
     N += w * u * u.transpose();
     Jw.col(i) = w * u;

@@ -8,8 +8,9 @@
 // - From each start, Gauss-Newton with Cauchy IRLS weights (scale 2.5 sigma: an NLOS range of
 //   several sigma loses its pull) and a Levenberg damping term, so singular directions (a tag in
 //   the plane of coplanar anchors, a corridor) stay where they are instead of running away.
-// - The candidate with the least robust cost wins; a tie (within kAmbiguousCost) between a
-//   position and its mirror is settled by the caller's preferred side of the plane.
+// - The candidate with the least robust cost wins; a tie (within kAmbiguousCost) with a distant
+//   candidate goes to the one nearest the hint, else (a position and its mirror through the
+//   plane of coplanar anchors) to the caller's preferred side of the plane.
 // - Covariance (J^T W J + prior)^-1 scaled up by the weighted residual when that is above 1,
 //   and the fix's sensitivity G to each range's additive error (so a track started from it can
 //   carry the range offsets' uncertainty into its position).
@@ -50,7 +51,7 @@ struct RobustSolution {
   double scale = 1.0;         // weighted RMS of the normalised residuals (>= 1 inflates cov)
   int inliers = 0;            // ranges within 3 sigma
   int anchors = 0;            // distinct anchors among them
-  bool mirror_tie = false;    // the mirror fitted as well: the side came from preferred_side
+  bool mirror_tie = false;    // a distant position (the mirror, a reflection) fitted as well: the hint or preferred_side chose
   Dop dop;
   // dp / d(error of range i) for the ranges in input order (m/m): fix = truth + G e.
   Eigen::Matrix<double, 3, kMaxWindow> G = Eigen::Matrix<double, 3, kMaxWindow>::Zero();

@@ -31,9 +31,9 @@ f, u = s["fused"], s["uwb"]
 print(f"fused: 2D RMSE {f['rmse']:.3f} m, mean {f['mean']:.3f} m, max {f['max']:.3f} m, n {f['n']} "
       f"(of {ranges} ranges); uwb (per-cycle LS): RMSE {u['rmse']:.3f} m, max {u['max']:.3f} m, n {u['n']}; "
       f"authors' LS rescored: RMSE {ls['rmse']:.3f} m, n {ls['n']} (published 1.038 m)")
-# Measured 0.470 m (docs/benchmarks.md); 0.50 m is that plus 3 cm and issue 3's target.
+# Measured 0.452 m (docs/benchmarks.md); 0.50 m is issue 3's target.
 checks = [
-    ("fused 2D RMSE <= 0.50 m (measured 0.470 m; issue 3's target)", f["rmse"] <= 0.50),
+    ("fused 2D RMSE <= 0.50 m (measured 0.452 m; issue 3's target)", f["rmse"] <= 0.50),
     ("fused beats the authors' LS (1.038 m published, rescored here)", f["rmse"] < min(ls["rmse"], 1.038)),
     ("a fused fix for nearly every range (none withheld)", f["n"] >= 0.99 * ranges),
     ("fused max bounded (no divergence): < 3 m", f["max"] < 3.0),
@@ -47,7 +47,7 @@ sys.exit(1 if bad else 0)
 PY
 
 # Offline, without any help from the truth: the UWB stamps as recorded (--range-delay 0, no
-# latency fitted to the RTK track) and `replay --smooth` (RTS over the tight range-only filter).
+# latency fitted to the RTK track) and `replay --smooth` (RTS over the range-only track).
 python3 "$src/tools/hanyang-to-jsonl.py" "$case_dir" "$tmp/h0.jsonl" --range-delay 0
 "$bin" replay --in "$tmp/h0.jsonl" --out "$tmp/f0.csv"
 "$bin" replay --in "$tmp/h0.jsonl" --out "$tmp/f0s.csv" --smooth
@@ -58,9 +58,9 @@ import json, sys
 f, s = (json.load(open(p))["fused"] for p in sys.argv[1:3])
 print(f"stamps as recorded: filtered 2D RMSE {f['rmse']:.3f} m (n {f['n']}); smoothed {s['rmse']:.3f} m "
       f"(max {s['max']:.3f} m, n {s['n']})")
-# Measured 0.545 m filtered and 0.422 m smoothed (docs/benchmarks.md).
+# Measured 0.527 m filtered and 0.390 m smoothed (docs/benchmarks.md).
 checks = [
-    ("smoothed 2D RMSE <= 0.50 m without the truth-fitted delay (measured 0.422 m)", s["rmse"] <= 0.50),
+    ("smoothed 2D RMSE <= 0.50 m without the truth-fitted delay (measured 0.390 m)", s["rmse"] <= 0.50),
     ("smoothing beats the forward filter", s["rmse"] < f["rmse"]),
     ("the smoother keeps every fused fix", s["n"] == f["n"]),
 ]

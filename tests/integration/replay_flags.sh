@@ -22,17 +22,17 @@ expect_usage() {  # expected-message args...
     fail=1
   fi
 }
-expect_usage '--coupling takes loose (the UWB-only fix) or tight (each range), not "medium"' --coupling medium
+expect_usage '--coupling is gone: every filter now takes each raw range' --coupling tight
 expect_usage '--zupt takes on or off, not "yes"' --zupt yes
 expect_usage '--imu takes on or off, not "1"' --imu 1
 expect_usage '--imu needs a value' --imu
+expect_usage '--imu-time-offset takes on or off, not "auto"' --imu-time-offset auto
 expect_usage '--tag-height' --tag-height 5e3
 expect_usage '--tag-height' --tag-height abc
 expect_usage '--range-offset takes on or off, not "maybe"' --range-offset maybe
 expect_usage 'unknown option --bias' --bias on
 expect_usage '--anchor-bias takes on or off, not "yes"' --anchor-bias yes
 expect_usage '--anchor-bias-sigma' --anchor-bias on --anchor-bias-sigma 0
-expect_usage '--smooth does not support --anchor-bias on' --anchor-bias on --smooth
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,abc
 expect_usage '--lever-arm: expected three numbers X,Y,Z' --lever-arm 0.1,0.2,30
@@ -67,21 +67,21 @@ for name, got, want in (("default", default, want_default), ("flags", changed, w
     for k, v in want.items():
         if got.get(k) != v:
             sys.exit(f"FAIL: replay estimator line ({name}): {k} = {got.get(k)!r}, wanted {v!r}")
-if changed["ekf"]["lever_arm_m"] != [0.1, 0, 0]:
-    sys.exit(f"FAIL: --lever-arm 0.1,0,0 printed as {changed['ekf']['lever_arm_m']}")
+if changed["imu"]["lever_arm_m"] != [0.1, 0, 0]:
+    sys.exit(f"FAIL: --lever-arm 0.1,0,0 printed as {changed['imu']['lever_arm_m']}")
 PY
 # the defaults spelled out change nothing
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/mirror_default.csv" --anchor-plane-side floor --floor-z 0 2>/dev/null >/dev/null
 
 # good values: each changes the fused fixes; the uwb rows stay the same
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null 2>&1
 fused() { grep ',fused,' "$1" | md5sum | cut -d' ' -f1; }
 uwb() { grep ',uwb,' "$1" | md5sum | cut -d' ' -f1; }
-for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0" "--anchor-bias on" \
-    "--anchor-bias on --anchor-bias-sigma 0.05"; do
+for opts in "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0" "--anchor-bias off" \
+    "--anchor-bias-sigma 0.05" "--imu-time-offset off"; do
   name=$(echo "$opts" | tr -d ' ,.-')
   # shellcheck disable=SC2086
-  "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/$name.csv" $opts >/dev/null
+  "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/$name.csv" $opts >/dev/null 2>&1
   if [ "$(fused "$tmp/$name.csv")" = "$(fused "$tmp/default.csv")" ]; then
     echo "FAIL: replay $opts gives the same fused fixes as the default"
     fail=1
@@ -92,21 +92,18 @@ for opts in "--coupling loose" "--zupt off" "--imu off" "--range-offset off" "--
   fi
 done
 # the defaults spelled out are the defaults
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --coupling tight --zupt on --imu on --range-offset on \
-  --anchor-bias off >/dev/null
-cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --coupling tight --zupt on --imu on --range-offset on --anchor-bias off differs from the default"; fail=1; }
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --zupt on --imu on --range-offset on \
+  --anchor-bias on --imu-time-offset on >/dev/null 2>&1
+cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --zupt on --imu on --range-offset on --anchor-bias on --imu-time-offset on differs from the default"; fail=1; }
 cmp -s "$tmp/mirror_default.csv" "$tmp/default.csv" || { echo "FAIL: --anchor-plane-side floor --floor-z 0 differs from the default"; fail=1; }
 # the prior sigma matters only with the biases on
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/sigma_only.csv" --anchor-bias-sigma 0.05 >/dev/null
-cmp -s "$tmp/sigma_only.csv" "$tmp/default.csv" || { echo "FAIL: --anchor-bias-sigma without --anchor-bias on changed the fixes"; fail=1; }
-if cmp -s "$tmp/anchorbiason.csv" "$tmp/anchorbiasonanchorbiassigma005.csv"; then
-  echo "FAIL: --anchor-bias-sigma 0.05 did not reach the engine"; fail=1
-fi
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/sigma_off.csv" --anchor-bias off --anchor-bias-sigma 0.05 >/dev/null 2>&1
+cmp -s "$tmp/sigma_off.csv" "$tmp/anchorbiasoff.csv" || { echo "FAIL: --anchor-bias-sigma with --anchor-bias off changed the fixes"; fail=1; }
 # --imu off: no IMU filter, so its fixes carry no ZUPT difference: --zupt off changes nothing
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/imuoff_zuptoff.csv" --imu off --zupt off >/dev/null
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/imuoff_zuptoff.csv" --imu off --zupt off >/dev/null 2>&1
 cmp -s "$tmp/imuoff_zuptoff.csv" "$tmp/imuoff.csv" || { echo "FAIL: --zupt off changed a replay without IMU"; fail=1; }
 # --tag-height moves the 2D solutions to that height
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/h.csv" --tag-height 0.5 >/dev/null
+"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/h.csv" --tag-height 0.5 >/dev/null 2>&1
 python3 - "$tmp/h.csv" <<'PY' || fail=1
 import csv, sys
 zs = [float(r["z"]) for r in csv.DictReader(open(sys.argv[1])) if r["source"] == "uwb"]

@@ -16,21 +16,23 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$bin" simulate --scenario paper --seed 4 --out "$tmp/r.jsonl" >/dev/null
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/forward.csv" >/dev/null
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/smooth.csv" --smooth | tee "$tmp/smooth.log"
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/smooth2.csv" --smooth >/dev/null
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/win.csv" --smooth --smooth-window-mb 2 | tee "$tmp/win.log"
-"$bin" replay --in "$tmp/r.jsonl" --out "$tmp/win2.csv" --smooth --smooth-window-mb 2 >/dev/null
+# the table's known setup (docs/fusion.md, "The reference experiment")
+replay() { "$bin" replay --tag-height 0.3 --anchor-bias-sigma 0.01 "$@"; }
+replay --in "$tmp/r.jsonl" --out "$tmp/forward.csv" >/dev/null 2>&1
+replay --in "$tmp/r.jsonl" --out "$tmp/smooth.csv" --smooth | tee "$tmp/smooth.log"
+replay --in "$tmp/r.jsonl" --out "$tmp/smooth2.csv" --smooth >/dev/null
+replay --in "$tmp/r.jsonl" --out "$tmp/win.csv" --smooth --smooth-window-mb 2 | tee "$tmp/win.log"
+replay --in "$tmp/r.jsonl" --out "$tmp/win2.csv" --smooth --smooth-window-mb 2 >/dev/null
 cmp "$tmp/smooth.csv" "$tmp/smooth2.csv"
 cmp "$tmp/win.csv" "$tmp/win2.csv"
 grep -q "in 1 window(s)" "$tmp/smooth.log"
 if grep -q "in 1 window(s)" "$tmp/win.log"; then echo "FAIL: 2 MB windows should split the run"; exit 1; fi
 # A bad window size is refused with a message that names the option.
-if "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/bad.csv" --smooth --smooth-window-mb 0 2>"$tmp/bad.err"; then
+if replay --in "$tmp/r.jsonl" --out "$tmp/bad.csv" --smooth --smooth-window-mb 0 2>"$tmp/bad.err"; then
   echo "FAIL: --smooth-window-mb 0 was accepted"; exit 1
 fi
 grep -q "smooth-window-mb" "$tmp/bad.err"
-if "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/bad.csv" --smooth-window-mb 8 2>"$tmp/bad.err"; then
+if replay --in "$tmp/r.jsonl" --out "$tmp/bad.csv" --smooth-window-mb 8 2>"$tmp/bad.err"; then
   echo "FAIL: --smooth-window-mb without --smooth was accepted"; exit 1
 fi
 grep -q "only applies with --smooth" "$tmp/bad.err"
