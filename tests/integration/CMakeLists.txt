@@ -36,7 +36,13 @@ add_test(NAME integration.hanyang_accuracy
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hanyang_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.hanyang_accuracy PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
 
-# The replay engine flags (--coupling, --zupt, --imu, --tag-height): usage errors and effects.
+# Issue 13: accuracy and uncertainty coverage on 3D sites (synthetic-3d and the site scenarios),
+# replayed with the defaults and scored by the project's judge. Skips (77) without ../shared.
+add_test(NAME integration.site_accuracy
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/site_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.site_accuracy PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# The replay engine flags (--zupt, --imu, --tag-height, ...): usage errors and effects.
 add_test(NAME integration.replay_flags
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_flags.sh $<TARGET_FILE:uwbfuse>)
 set_tests_properties(integration.replay_flags PROPERTIES TIMEOUT 120)
