@@ -16,14 +16,6 @@
 #include "fusion/smoother/node_sink.h"
 #include "fusion/state/gravity_alignment.h"
 
-#ifdef UWBFUSE_TRACE
-#include <cstdio>
-#include <cstdlib>
-#define TRACE(...) std::fprintf(stderr, __VA_ARGS__)
-#else
-#define TRACE(...) ((void)0)
-#endif
-
 namespace uwbfuse::fusion {
 namespace {
 
@@ -293,7 +285,6 @@ struct TagEngine::Impl {
     if (!s.ok || s.fix.anchors < 3 || s.fix.scale > 3.0) return false;
     track.initialise(t, s.x, s.P, cfg.track);
     track_mirror.start(geometry, track.position());
-    TRACE("%.3f track start p %.2f %.2f %.2f scale %.2f anchors %d tie %d\n", t, s.x(0), s.x(1), s.x(2), s.fix.scale, s.fix.anchors, s.fix.mirror_tie);
     track_integrity.clear();
     track_latch.reset();
     ++counters.track_starts;
@@ -304,7 +295,6 @@ struct TagEngine::Impl {
 
   void restart_track(double t) {
     const engine::TrackStart s = engine::start_track(start_input(t, true), recent, anchors, geometry);
-    TRACE("%.3f track restart ok %d p %.2f %.2f %.2f (was %.2f %.2f %.2f) scale %.2f\n", t, s.ok, s.x(0), s.x(1), s.x(2), track.position().x(), track.position().y(), track.position().z(), s.fix.scale);
     if (s.ok && s.fix.anchors >= 3) {
       track.initialise(t, s.x, s.P, cfg.track);
       track_mirror.start(geometry, track.position());
@@ -362,12 +352,10 @@ struct TagEngine::Impl {
     imu_start_t = t;
     disagreement = 0;
     ++counters.imu_starts;
-    TRACE("%.3f imu start tilt_sigma %.1f deg static %d\n", t, a.sigma_tilt / state::kDeg, detector.is_static());
   }
 
   void drop_bank(double t) {
     if (!bank.active()) return;
-    TRACE("%.3f imu drop lost %d disagreement %d loss imu %.2f track %.2f\n", t, imu_integrity.lost(), disagreement, imu_loss.value, track_loss.value);
     bank.clear();
     imu_drop_t = t;
     ++counters.imu_drops;
@@ -442,7 +430,6 @@ struct TagEngine::Impl {
       }
     }
     if (want != was) worse_epochs = 0;
-    if (want != was) TRACE("%.3f output -> %s (loss imu %.2f track %.2f)\n", t, want ? "imu" : "track", imu_loss.value, track_loss.value);
     output_imu = want;
     if (was != output_imu) {
       (output_imu ? imu_latch : track_latch).done = true;  // both filters have been running
@@ -528,13 +515,6 @@ FixBatch TagEngine::add_imu(const ImuSample& s) {
         if (record) m.imu_predicted[k] = f.state();
         const bool applied = f.update_zero_velocity(m.zupt, m.detector);
         if (applied && record) m.record_imu_node(s.t, f, m.imu_predicted[k], jumps, false);
-#ifdef UWBFUSE_TRACE
-        if (k == m.bank.best_index() && std::getenv("UWBFUSE_TRACE_ZUPT")) {
-          const state::ImuState& st = m.bank.filter(k).state();
-          const Vec3 aw = st.x.q * (m.detector.mean_acc() - st.x.ba) - Vec3(0, 0, 9.80665);
-          TRACE("Z %.3f applied %d v %.3f a %.3f %.3f %.3f static %d\n", s.t, applied, st.x.v.norm(), aw.x(), aw.y(), aw.z(), m.detector.is_static());
-        }
-#endif
         if (applied && k == m.bank.best_index()) {
           stop_confirmed = true;
           if (m.output_imu) ++m.counters.zupts;
@@ -601,7 +581,6 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       const double var_s = n.dot(m.track.position_cov() * n);
       const double var_vn = n.dot(m.track.covariance().block<3, 3>(filter::RangeTrack::kV, filter::RangeTrack::kV) * n);
       if (m.track_mirror.check(e.t, m.track.position(), m.track.velocity(), var_s, var_vn).reflect) {
-        TRACE("%.3f track mirror -> side %d\n", e.t, m.track_mirror.side());
         m.track.reflect(n, m.geometry.centroid);
       }
     }
@@ -610,7 +589,6 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       m.restart_track(e.t);
     } else if (m.track_integrity.inconsistent()) {
       const double k = std::clamp(m.track_integrity.short_median() / 0.674, 1.5, 4.0);
-      TRACE("%.3f track reopen short median %.2f\n", e.t, m.track_integrity.short_median());
       m.track.reopen(k * std::sqrt(m.track.position_cov().topLeftCorner<2, 2>().trace() / 2.0),
                      k * std::sqrt(m.track.covariance().block<2, 2>(filter::RangeTrack::kV, filter::RangeTrack::kV).trace() / 2.0));
       m.track_integrity.clear();
@@ -651,7 +629,6 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
         !m.imu_integrity.inconsistent()) {
       const double s_imu = m.geometry.signed_distance(m.bank.best().antenna_position());
       if (std::abs(s_imu) > engine::MirrorGuard::kBand) {
-        TRACE("%.3f track to the imu's side %d\n", e.t, m.bank.guard(m.bank.best_index()).side());
         m.track.reflect(m.geometry.normal, m.geometry.centroid);
         m.track_mirror.set_side(m.bank.guard(m.bank.best_index()).side());
       }
@@ -664,7 +641,6 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       m.drop_bank(e.t);
     } else if (m.imu_integrity.inconsistent()) {
       const double k = std::clamp(m.imu_integrity.short_median() / 0.674, 1.5, 4.0);
-      TRACE("%.3f imu reopen short median %.2f\n", e.t, m.imu_integrity.short_median());
       for (int j = 0; j < m.bank.size(); ++j) {
         filter::ImuFilter& f = m.bank.filter(j);
         const state::ErrMat& P = f.state().P;
@@ -682,25 +658,6 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   m.choose_output(e.t);
   const bool imu_node = m.node_sink && imu_selected >= 0 && m.bank.active();
   const bool track_node = m.node_sink && track_updated && m.track.initialised();
-#ifdef UWBFUSE_TRACE
-  if (std::getenv("UWBFUSE_TRACE_EPOCHS") && m.track.initialised()) {
-    const Vec3 tp = m.track.position();
-    Vec3 ip = Vec3::Constant(NAN);
-    double ic = NAN, ibaz = NAN, itd = NAN, isz = NAN;
-    if (m.bank.active()) {
-      ip = m.bank.best().antenna_position();
-      const state::ImuState& st = m.bank.best().state();
-      ic = st.x.c;
-      ibaz = st.x.ba.z();
-      itd = st.x.td;
-      isz = std::sqrt(st.P(2, 2));
-    }
-    TRACE("NS %.3f %.3f\n", m.noise_scale.scale(), m.imu_noise_scale.scale());
-    TRACE("E %.3f track %.3f %.3f %.3f s %.3f c %.3f imu %.3f %.3f %.3f sz %.3f c %.3f baz %.3f td %.3f out %d shortmed %.2f/%.2f\n", e.t, tp.x(), tp.y(), tp.z(),
-          std::sqrt(m.track.position_cov().trace()), m.track.state_vector()(filter::RangeTrack::kC), ip.x(), ip.y(), ip.z(), isz, ic, ibaz, itd, m.output_imu,
-          m.track_integrity.short_median(), m.imu_integrity.short_median());
-  }
-#endif
   Fix f;
   f.t = e.t;
   f.source = FixSource::Fused;
