@@ -2,15 +2,18 @@
 """The accuracy benchmark in one command: the paper scenario over seeds, and the Hanyang recording.
 
 Usage: accuracy.py [--bin build/server/cli/uwbfuse] [--seeds 1-5] [--no-paper] [--no-hanyang]
-                   [--work DIR] [--markdown]
+                   [--no-sites] [--work DIR] [--markdown]
 
 (1) The reference experiment (uwbfuse simulate --scenario paper) for each seed, replayed with each
     estimator variant, scored over the stops (../shared/tools/score-fixes.py --stops, 2D): mean,
     max, RMSE and CEP95 (the 95th percentile) in cm, as the mean over the seeds and the worst seed,
-    beside the paper's 14.82 / 26.40 cm (UWB only) and 10.33 / 13.68 cm (EKF).
+    beside the paper's 14.82 / 26.40 cm (UWB only) and 10.33 / 13.68 cm (EKF). "Known setup" is
+    what the table's operator knows (docs/fusion.md, "The reference experiment").
 (2) The Hanyang dynamic recording (tools/hanyang-to-jsonl.py), replayed without IMU, scored over
     every fix in the truth span (--dims 2): 2D RMSE in m beside the dataset authors' LS 1.038 m and
     ESKF 1.116 m, and how many fixes each of them is scored on.
+(3) The 3D site recordings (../shared/datasets/synthetic-3d), replayed with the defaults, with and
+    without the IMU: 2D and 3D RMSE in m over every fix.
 Progress goes to stderr; the tables to stdout. Standard library only."""
 import argparse, csv, json, os, subprocess, sys, tempfile, time
 
@@ -19,18 +22,20 @@ SHARED = os.path.normpath(os.path.join(HERE, "..", "..", "shared"))
 SCORER = os.path.join(SHARED, "tools", "score-fixes.py")
 HANYANG = os.path.join(SHARED, "datasets", "hanyang-outdoor", "Dynamic_measurements", "LOS", "Trajectory_A", "Case_1")
 
-# (row name, source column of the fixes CSV, replay options). None: the option is not supported.
+# The reference table's known setup: the tag at the anchors' height, the kit's anchors calibrated.
+KNOWN = ["--tag-height", "0.3", "--anchor-bias-sigma", "0.01"]
+# (row name, source column of the fixes CSV, replay options).
 VARIANTS = [
-    ("UWB-only LS", "uwb", []),
-    ("EKF loose (paper's)", "fused", ["--coupling", "loose", "--zupt", "off", "--range-offset", "off"]),
-    ("EKF tight", "fused", ["--coupling", "tight", "--zupt", "off", "--range-offset", "off"]),
-    ("tight + ZUPT", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "off"]),
-    ("tight + bias calibration", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "on"]),
-    ("tight + per-anchor bias", "fused", ["--coupling", "tight", "--zupt", "on", "--range-offset", "on",
-                                          "--anchor-bias", "on"]),
-    ("range-only (no IMU)", "fused", ["--imu", "off"]),
+    ("UWB-only (per-cycle fix)", "uwb", KNOWN),
+    ("fused, known setup", "fused", KNOWN),
+    ("known setup, no ZUPT", "fused", KNOWN + ["--zupt", "off"]),
+    ("known setup, no offset state", "fused", KNOWN + ["--range-offset", "off"]),
+    ("known setup, no per-anchor biases", "fused", KNOWN + ["--anchor-bias", "off"]),
+    ("known setup, range-only (no IMU)", "fused", KNOWN + ["--imu", "off"]),
+    ("fused, defaults (height unknown)", "fused", []),
 ]
-PAPER = {"UWB-only LS": "14.82 / 26.40", "EKF loose (paper's)": "10.33 / 13.68"}
+PAPER = {"UWB-only (per-cycle fix)": "14.82 / 26.40 (LS)", "fused, known setup": "10.33 / 13.68 (EKF)"}
+SITES = os.path.join(SHARED, "datasets", "synthetic-3d")
 AUTHORS = [("authors' LS (LS.csv)", "LS.csv", 1.038), ("authors' ESKF (ESKF.csv, with IMU)", "ESKF.csv", 1.116)]
 
 
@@ -61,7 +66,7 @@ def parse_seeds(text):
 def paper_table(binary, seeds, work, markdown):
     results = {name: [] for name, _, _ in VARIANTS}  # name -> per-seed score dicts (or a reason)
     replays = {}  # options tuple -> fixes path, per seed (the uwb row shares the default replay)
-    steps = len(seeds) * (len(VARIANTS) - 1)
+    steps = len(seeds) * len({tuple(o) for _, _, o in VARIANTS})
     done = 0
     t0 = time.time()
     for seed in seeds:
@@ -70,7 +75,7 @@ def paper_table(binary, seeds, work, markdown):
         if rc != 0:
             sys.exit(f"accuracy: simulate --seed {seed} failed:\n{out}")
         for name, src, opts in VARIANTS:
-            key = (seed, tuple(opts) if opts else ("--coupling", "tight", "--zupt", "on", "--range-offset", "on"))
+            key = (seed, tuple(opts))
             if key not in replays:
                 fixes = os.path.join(work, f"paper{seed}-{len(replays)}.csv")
                 rc, out = run([binary, "replay", "--in", rec, "--out", fixes] + list(key[1]))
@@ -123,7 +128,7 @@ def hanyang_table(binary, work, markdown):
         sys.exit(f"accuracy: replay of the Hanyang recording failed:\n{out}")
     s = score(rec, fixes, stops=False)
     header = ["estimator", "2D RMSE m", "mean m", "max m", "p95 m", "fixes scored", "target / published"]
-    rows = [["uwbfuse range-only filter (fused)", f"{s['fused']['rmse']:.3f}", f"{s['fused']['mean']:.3f}",
+    rows = [["uwbfuse range-only track (fused)", f"{s['fused']['rmse']:.3f}", f"{s['fused']['mean']:.3f}",
              f"{s['fused']['max']:.3f}", f"{s['fused']['p95']:.3f}", str(s["fused"]["n"]), "<= 0.5"],
             ["uwbfuse per-cycle LS (uwb)", f"{s['uwb']['rmse']:.3f}", f"{s['uwb']['mean']:.3f}",
              f"{s['uwb']['max']:.3f}", f"{s['uwb']['p95']:.3f}", str(s["uwb"]["n"]), ""]]
@@ -132,6 +137,24 @@ def hanyang_table(binary, work, markdown):
         rows.append([label, f"{a['rmse']:.3f}", f"{a['mean']:.3f}", f"{a['max']:.3f}", f"{a['p95']:.3f}",
                      str(a["n"]), f"{published:.3f} (RMSD_results.txt)"])
     print("Hanyang Trajectory_A Case_1 (LOS, 4 anchors, RTK-GNSS truth), every fix in the truth span, 2D")
+    emit(header, rows, markdown)
+
+
+def sites_table(binary, work, markdown):
+    header = ["recording", "IMU", "fused 2D RMSE m", "fused 3D RMSE m", "UWB-only 2D RMSE m", "fixes"]
+    rows = []
+    for name in sorted(f[:-6] for f in os.listdir(SITES) if f.endswith(".jsonl")):
+        rec = os.path.join(SITES, name + ".jsonl")
+        for imu in ("on", "off"):
+            fixes = os.path.join(work, f"{name}-imu-{imu}.csv")
+            progress(f"sites: {name}, IMU {imu}")
+            rc, out = run([binary, "replay", "--in", rec, "--out", fixes, "--imu", imu])
+            if rc != 0:
+                sys.exit(f"accuracy: replay of {rec} failed:\n{out}")
+            s2, s3 = (json.loads(run([sys.executable, SCORER, "--truth", rec, "--dims", d, fixes])[1]) for d in ("2", "3"))
+            rows.append([name, imu, f"{s2['fused']['rmse']:.3f}", f"{s3['fused']['rmse']:.3f}",
+                         f"{s2['uwb']['rmse']:.3f}", str(s2["fused"]["n"])])
+    print("3D sites (synthetic-3d, an independent model), the defaults, every fix")
     emit(header, rows, markdown)
 
 
@@ -155,6 +178,7 @@ def main():
     ap.add_argument("--seeds", default="1-5", help="paper scenario seeds, e.g. 1-5 or 1,3")
     ap.add_argument("--no-paper", action="store_true")
     ap.add_argument("--no-hanyang", action="store_true")
+    ap.add_argument("--no-sites", action="store_true")
     ap.add_argument("--work", help="keep the recordings and fixes in DIR (default: a temporary folder)")
     ap.add_argument("--markdown", action="store_true", help="print Markdown tables")
     a = ap.parse_args()
@@ -172,6 +196,11 @@ def main():
                 print(f"Hanyang: skipped, {HANYANG} is absent")
             else:
                 hanyang_table(a.bin, work, a.markdown)
+        if not a.no_sites:
+            if not os.path.isdir(SITES):
+                print(f"sites: skipped, {SITES} is absent")
+            else:
+                sites_table(a.bin, work, a.markdown)
 
 
 if __name__ == "__main__":
