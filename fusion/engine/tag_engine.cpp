@@ -365,10 +365,10 @@ struct TagEngine::Impl {
 
   // The IMU filter and the track must agree within their uncertainties (in 3D: a filter on the
   // wrong side of coplanar anchors agrees horizontally).
-  bool disagrees() {
+  bool disagrees(double t) {
     filter::ImuFilter& f = bank.best();
-    const Vec3 d = f.antenna_position() - track.position();
-    const Mat3 S = f.antenna_covariance() + track.position_cov();
+    const Vec3 d = f.antenna_position_at(t) - track.position();
+    const Mat3 S = f.antenna_covariance_at(t) + track.position_cov();
     const Eigen::LDLT<Mat3> l(S);
     return l.info() == Eigen::Success && d.dot(l.solve(d)) > core::kChi2_999[3];
   }
@@ -636,7 +636,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     m.bank.end_epoch(imu_selected);
     // Only a disagreement in which the IMU filter predicts the ranges worse counts against it.
     const bool imu_worse = !(m.imu_loss.value < m.track_loss.value);
-    m.disagreement = !m.track_settled(e.t) || !imu_worse || !m.disagrees() ? 0 : m.disagreement + 1;
+    m.disagreement = !m.track_settled(e.t) || !imu_worse || !m.disagrees(e.t) ? 0 : m.disagreement + 1;
     if (m.imu_integrity.lost() || m.disagreement > m.cfg.imu_disagreement_epochs) {
       m.drop_bank(e.t);
     } else if (m.imu_integrity.inconsistent()) {
@@ -663,8 +663,8 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   f.source = FixSource::Fused;
   if (m.output_imu) {
     filter::ImuFilter& b = m.bank.best();
-    f.p = b.antenna_position();
-    f.cov = b.antenna_covariance();
+    f.p = b.antenna_position_at(e.t);
+    f.cov = b.antenna_covariance_at(e.t);
     f.v = b.state_unsettled().x.v;
     if (!m.imu_latch.check(f.cov, m.cfg.output_sigma)) {
       m.record_epoch_nodes(e.t, imu_node, imu_selected, imu_jumps, track_node, track_generation, false);

@@ -98,6 +98,11 @@ Mat3 ImuFilter::antenna_covariance() {
   return state::antenna_covariance(s_, cfg_.lever_arm);
 }
 
+Mat3 ImuFilter::antenna_covariance_at(double t) {
+  settle();
+  return state::antenna_covariance_at(s_, cfg_.lever_arm, t);
+}
+
 update::RangeUpdateResult ImuFilter::update_range(const update::RangeObservation& o, const update::RobustConfig& rc,
                                                   const update::RangeUpdateOptions& opt) {
   settle();

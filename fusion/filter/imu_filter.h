@@ -66,6 +66,9 @@ class ImuFilter {
   const state::ImuState& state_unsettled() const { return s_; }  // P may lag the nominal state
   Vec3 antenna_position() const { return state::antenna_position(s_.x, cfg_.lever_arm); }
   Mat3 antenna_covariance();
+  // The antenna at time t on the UWB clock (state/lever_arm.h): what a fix stamped t reports.
+  Vec3 antenna_position_at(double t) const { return state::antenna_position_at(s_.x, cfg_.lever_arm, t); }
+  Mat3 antenna_covariance_at(double t);
   const Vec3& lever_arm() const { return cfg_.lever_arm; }
   const ImuFilterConfig& config() const { return cfg_; }
   // Which filter this is (its owner numbers them at initialise; a copy is the same filter) and

@@ -4,6 +4,8 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "fusion/core/kalman.h"
+
 namespace uwbfuse::fusion::multilateration {
 namespace {
 
@@ -163,17 +165,27 @@ RobustSolution robust_solve(const RobustSolveInput& in, const AnchorGeometry& ge
     starts[ns++] = in.hint;
     if (geo.coplanar) starts[ns++] = geo.mirror(in.hint);
   }
-  std::array<Vec3, 6> blind;
-  const int nb = blind_starts(in, geo, blind);
-  for (int i = 0; i < nb && ns < 8; ++i) starts[ns++] = blind[i];
-
   const bool fixed_z = std::isfinite(in.tag_height);
   const Loss loss{distinct_anchors(in) - (fixed_z ? 2 : 3) >= 2};
   std::array<Candidate, 8> cand;
   int best = -1;
-  for (int i = 0; i < ns; ++i) {
-    cand[i] = refine(in, loss, starts[i]);
-    if (cand[i].p.allFinite() && (best < 0 || cand[i].cost < cand[best].cost)) best = i;
+  auto try_starts = [&](int from) {
+    for (int i = from; i < ns; ++i) {
+      cand[i] = refine(in, loss, starts[i]);
+      if (cand[i].p.allFinite() && (best < 0 || cand[i].cost < cand[best].cost)) best = i;
+    }
+  };
+  try_starts(0);
+  // The blind starts look for a solution the hint cannot reach; when the hint's fits the ranges
+  // (cost within the chi-square 99.9 % of its residuals) a distant one could at best tie, and a
+  // tie goes to the hint anyway.
+  const bool hint_fits = best >= 0 && cand[best].cost <= core::chi2_999(in.n);
+  if (!hint_fits) {
+    std::array<Vec3, 6> blind;
+    const int nb = blind_starts(in, geo, blind);
+    const int from = ns;
+    for (int i = 0; i < nb && ns < 8; ++i) starts[ns++] = blind[i];
+    try_starts(from);
   }
   if (best < 0) return s;
   // Far tags and clustered anchors leave distant positions fitting about as well (a point and its

@@ -12,8 +12,8 @@ Fix fused_fix(const ImuNode& n, const Vec3& lever) {
   Fix f;
   f.t = n.t;
   f.source = FixSource::Fused;
-  f.p = state::antenna_position(n.filtered, lever);
-  f.cov = state::antenna_covariance(state::ImuState{n.filtered, n.P_filtered}, lever);
+  f.p = state::antenna_position_at(n.filtered, lever, n.t);
+  f.cov = state::antenna_covariance_at(state::ImuState{n.filtered, n.P_filtered}, lever, n.t);
   f.v = n.filtered.v;
   return f;
 }

@@ -30,4 +30,20 @@ inline Mat3 antenna_covariance(const ImuState& s, const Vec3& lever) {
   return H * s.P * H.transpose();
 }
 
+// The antenna at time t on the UWB clock, as the range model sees it (updater_range.h): D = t -
+// x.t + x.td seconds after the state, to first order in D. A fix stamped t must report this, not
+// the state's own instant: with the IMU's stamps tens of ms late, that would lag by v D.
+inline double seconds_after_state(const Nominal& x, double t) { return t - x.t + x.td; }
+
+inline Vec3 antenna_position_at(const Nominal& x, const Vec3& lever, double t) {
+  return antenna_position(x, lever) + x.v * seconds_after_state(x, t);
+}
+
+inline Mat3 antenna_covariance_at(const ImuState& s, const Vec3& lever, double t) {
+  Eigen::Matrix<double, 3, kDim> H = antenna_jacobian(s.x, lever);
+  H.block<3, 3>(0, kV) = seconds_after_state(s.x, t) * Mat3::Identity();
+  H.col(kTd) = s.x.v;
+  return H * s.P * H.transpose();
+}
+
 }  // namespace uwbfuse::fusion::state
