@@ -39,11 +39,20 @@ inline Vec3 antenna_position_at(const Nominal& x, const Vec3& lever, double t) {
   return antenna_position(x, lever) + x.v * seconds_after_state(x, t);
 }
 
+// Only p, v, th (contiguous) and td enter: the product is taken over those ten states.
 inline Mat3 antenna_covariance_at(const ImuState& s, const Vec3& lever, double t) {
-  Eigen::Matrix<double, 3, kDim> H = antenna_jacobian(s.x, lever);
-  H.block<3, 3>(0, kV) = seconds_after_state(s.x, t) * Mat3::Identity();
-  H.col(kTd) = s.x.v;
-  return H * s.P * H.transpose();
+  static_assert(kV == kP + 3 && kTh == kP + 6, "p, v, th are contiguous");
+  Eigen::Matrix<double, 3, 10> H;
+  H.block<3, 3>(0, 0).setIdentity();
+  H.block<3, 3>(0, 3) = seconds_after_state(s.x, t) * Mat3::Identity();
+  H.block<3, 3>(0, 6) = antenna_attitude_jacobian(s.x, lever);
+  H.col(9) = s.x.v;
+  Eigen::Matrix<double, 10, 10> Ps;
+  Ps.topLeftCorner<9, 9>() = s.P.block<9, 9>(kP, kP);
+  Ps.block<9, 1>(0, 9) = s.P.block<9, 1>(kP, kTd);
+  Ps.block<1, 9>(9, 0) = s.P.block<1, 9>(kTd, kP);
+  Ps(9, 9) = s.P(kTd, kTd);
+  return H * Ps * H.transpose();
 }
 
 }  // namespace uwbfuse::fusion::state
