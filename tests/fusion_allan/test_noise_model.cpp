@@ -1,4 +1,4 @@
-// Unit conversions of the IEEE 952 terms, the paper's Allan table in SI, and the EKF noise model.
+// Unit conversions of the IEEE 952 terms, the paper's Allan table in SI, and the filter noise model (fusion/state/imu_noise.h).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -29,9 +29,9 @@ TEST_CASE("paper units to SI, checked by hand-written arithmetic", "[allan][unit
   CHECK_THAT(kPaperGyroAllan[1].angle_random_walk, WithinRel(0.908 * kPi / 180 / 60, 1e-14));
   CHECK_THAT(kPaperGyroAllan[2].rate_random_walk, WithinRel(0.438 * kPi / 180 / 216000, 1e-14));
   CHECK(kPaperGyroAllan[1].rate_ramp == 0.0);
-  // The EKF module's own conversion (another implementation) agrees.
-  CHECK_THAT(kPaperGyroAllan[2].angle_random_walk, WithinRel(uwbfuse::fusion::ekf::arw_to_density(0.989), 1e-12));
-  CHECK_THAT(kPaperGyroAllan[1].rate_random_walk, WithinRel(uwbfuse::fusion::ekf::rrw_to_density(0.681), 1e-12));
+  // The filter's own conversion (fusion/state/imu_noise.h) (another implementation) agrees.
+  CHECK_THAT(kPaperGyroAllan[2].angle_random_walk, WithinRel(uwbfuse::fusion::state::arw_to_density(0.989), 1e-12));
+  CHECK_THAT(kPaperGyroAllan[1].rate_random_walk, WithinRel(uwbfuse::fusion::state::rrw_to_density(0.681), 1e-12));
 }
 
 TEST_CASE("SI to paper units and back", "[allan][units]") {
@@ -61,7 +61,7 @@ TEST_CASE("noise model from fitted terms and its discrete forms", "[allan][noise
 
   ImuNoise partial;
   partial.gyro_white = Vec3(1e-4, kNaN, 3e-4);
-  uwbfuse::fusion::ekf::ImuNoiseDensities base;
+  uwbfuse::fusion::state::ImuNoiseDensities base;
   base.gyro_white = Vec3::Constant(9.0);
   base.accel_white = base.gyro_bias_rw = base.accel_bias_rw = Vec3::Constant(8.0);
   const auto merged = merged_into(partial, base);
