@@ -203,7 +203,7 @@ TEST_CASE("the iterated update converges to the MAP point of a strongly nonlinea
     const double res = z - (p - anchor).norm();
     return e.dot(P0.inverse() * e) + res * res / R;
   };
-  double bx = x0.x(), by = x0.y(), step = 0.5;
+  double bx = x0.x(), by = x0.y(), step = 4.0;  // first level: +-4 m around the prior mean
   for (int level = 0; level < 40; ++level) {
     double best = J(bx, by), nx = bx, ny = by;
     for (int i = -10; i <= 10; ++i)
