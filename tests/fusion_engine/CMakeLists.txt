@@ -2,9 +2,6 @@
 # independent answers: closed forms and the simulators' known truth.
 set(fusion_engine_tests anchor_geometry robust_solver mirror_guard integrity_monitor range_noise_scale tag_engine)
 foreach(name ${fusion_engine_tests})
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.cpp) # TEMP
-    continue() # TEMP
-  endif() # TEMP
   add_executable(test_fusion_engine_${name} test_${name}.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
   target_link_libraries(test_fusion_engine_${name} PRIVATE uwbfuse_fusion Catch2::Catch2)
   add_test(NAME fusion_engine.${name} COMMAND test_fusion_engine_${name})
