@@ -167,7 +167,9 @@ TEST_CASE("ceiling cart with the IMU: accurate, and the 3-sigma ellipse covers t
     // KNOWN FAILURE (found by this test, not fixed): seed 2 gives 0.875 over the run, with 10 s
     // stretches at 0.65-0.71: the IMU filter's horizontal covariance is about 2x (in sigma) too
     // small there (RMSE ~5 cm against a reported sigma ~2.5 cm; the error is not a constant
-    // offset, so not an unobservable anchor bias). Seeds 1, 3-6 give 0.93-0.99.
+    // offset, so not an unobservable anchor bias). Split by the truth's motion, seed 2 covers
+    // 0.95 standing but 0.82 turning or driving (RMSE 4.5 cm vs sigma 2.6 cm): the error is
+    // motion-related (lever arm 0.08/0/0.20 m, IMU mounting, heading?). Seeds 1, 3-6: 0.93-0.99.
     CHECK(coverage >= 0.9);
     CHECK(r.counters.imu_starts >= 1);
     // The IMU filter is what is being tested here: it must be the output most of the time once
