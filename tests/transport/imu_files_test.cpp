@@ -1,5 +1,5 @@
 // The calibration and noise files as the server reads them (server/pipeline/imu_files.h): a known
-// T, K, B undone exactly on the way into the engine, the noise densities reaching the EKF's
+// T, K, B undone exactly on the way into the engine, the noise densities reaching the IMU filter's
 // process noise as the random-walk closed form says, and bad files refused with the file, the
 // field and what to do.
 #include <unistd.h>
@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "drivers/sim/paper_devices.h"
-#include "fusion/ekf/imu_ekf.h"
-#include "fusion/ekf/state.h"
+#include "fusion/filter/imu_filter.h"
+#include "fusion/filter/range_track.h"
 #include "server/cli/calibrate_imu_text.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/imu_files.h"
@@ -150,7 +150,7 @@ nlohmann::json allan_document(const nlohmann::json& gyro_white, const nlohmann::
 
 }  // namespace
 
-TEST_CASE("noise files set the EKF's densities; its process noise grows the bias variance by (s K)^2 dt") {
+TEST_CASE("noise files set the IMU filter's densities; its process noise grows the bias variance by K^2 dt") {
   TempDir dir;
   const nlohmann::json null;
   const auto gyro = dir.write("gyro.json", allan_document({1e-4, 2e-4, 3e-4}, {1e-5, 2e-5, null}, {null, null, null},
@@ -159,31 +159,34 @@ TEST_CASE("noise files set the EKF's densities; its process noise grows the bias
                                                             {4e-4, 5e-4, 6e-4}).dump());
   const uwbfuse::fusion::TagConfig base;
   const auto config = uwbfuse::pipeline::engine_config_with_noise({gyro.string(), accel.string()});
-  const auto& n = config.ekf.noise;
+  const auto& n = config.imu.noise;
   CHECK(n.gyro_white == Vec3(1e-4, 2e-4, 3e-4));
   CHECK(n.gyro_bias_rw.head<2>() == Vec3(1e-5, 2e-5, 0).head<2>());
-  CHECK(n.gyro_bias_rw.z() == base.ekf.noise.gyro_bias_rw.z());  // not in the file: the base's
+  CHECK(n.gyro_bias_rw.z() == base.imu.noise.gyro_bias_rw.z());  // not in the file: the base's
   CHECK(n.accel_white == Vec3(2e-3, 2e-3, 3e-3));
   CHECK(n.accel_bias_rw == Vec3(4e-4, 5e-4, 6e-4));
 
   // One 10 ms step of a still IMU: bias rows of the transition are identity rows, so the bias
-  // covariance grows by exactly the random walk's variance, (inflation * K)^2 * dt.
-  uwbfuse::fusion::ekf::ImuEkf ekf;
-  const double g = config.ekf.gravity, dt = 0.01, s = config.ekf.noise_inflation;
-  auto ekf_config = config.ekf;
-  ekf_config.init_sigma_gyro_bias = 1e-6;  // rad/s: small, so a 1e-15 increment is far above its ulp
-  ekf_config.init_sigma_accel_bias = 1e-5;  // m/s^2
-  ekf.initialise(0.0, Vec3::Zero(), Mat3::Identity() * 0.01, uwbfuse::fusion::ekf::Quat::Identity(), Vec3::Zero(), ekf_config);
-  ekf.add_imu({0.0, Vec3(0, 0, g), Vec3::Zero()});
-  const auto before = ekf.state().P;
-  ekf.add_imu({dt, Vec3(0, 0, g), Vec3::Zero()});
-  const auto grown = ekf.state().P - before;
-  using uwbfuse::fusion::ekf::kBa;
-  using uwbfuse::fusion::ekf::kBg;
+  // covariance grows by exactly the random walk's variance, K^2 * dt.
+  using uwbfuse::fusion::filter::RangeTrack;
+  const double g = config.imu.gravity, dt = 0.01;
+  auto imu_config = config.imu;
+  imu_config.init_sigma_gyro_bias = 1e-6;  // rad/s: small, so a 1e-15 increment is far above its ulp
+  imu_config.init_sigma_accel_bias = 1e-5;  // m/s^2
+  RangeTrack track;
+  track.initialise(0.0, RangeTrack::VecN::Zero(), RangeTrack::MatN::Identity() * 0.01, config.track);
+  uwbfuse::fusion::filter::ImuFilter filter;
+  filter.initialise(0.0, track, 0, uwbfuse::fusion::filter::AttitudePrior{}, imu_config);
+  filter.add_imu({0.0, Vec3(0, 0, g), Vec3::Zero()});
+  const auto before = filter.state().P;
+  filter.add_imu({dt, Vec3(0, 0, g), Vec3::Zero()});
+  const auto grown = filter.state().P - before;
+  using uwbfuse::fusion::state::kBa;
+  using uwbfuse::fusion::state::kBg;
   for (int i = 0; i < 3; ++i) {
     INFO("axis " << i << " gyro bias variance grew by " << grown(kBg + i, kBg + i) << ", accel bias by " << grown(kBa + i, kBa + i));
-    CHECK(grown(kBg + i, kBg + i) == Approx(s * s * n.gyro_bias_rw[i] * n.gyro_bias_rw[i] * dt).epsilon(1e-9));
-    CHECK(grown(kBa + i, kBa + i) == Approx(s * s * n.accel_bias_rw[i] * n.accel_bias_rw[i] * dt).epsilon(1e-9));
+    CHECK(grown(kBg + i, kBg + i) == Approx(n.gyro_bias_rw[i] * n.gyro_bias_rw[i] * dt).epsilon(1e-9));
+    CHECK(grown(kBa + i, kBa + i) == Approx(n.accel_bias_rw[i] * n.accel_bias_rw[i] * dt).epsilon(1e-9));
   }
 }
 

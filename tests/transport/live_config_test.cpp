@@ -154,9 +154,9 @@ TEST_CASE("the site's mirror policy and a tag's settings make that tag's estimat
   CHECK(t1.floor_z == 0.5);
   CHECK(t1.tag_height == 1.0);
   CHECK(!t1.use_imu);
-  CHECK(t1.ekf.lever_arm == uwbfuse::fusion::Vec3(0.1, 0, 0));
+  CHECK(t1.imu.lever_arm == uwbfuse::fusion::Vec3(0.1, 0, 0));
   CHECK(t1.estimate_anchor_biases);
-  CHECK(t1.ekf.init_sigma_anchor_bias == uwbfuse::fusion::ekf::ImuEkfConfig{}.init_sigma_anchor_bias);
+  CHECK(t1.init_sigma_anchor_bias == uwbfuse::fusion::TagConfig{}.init_sigma_anchor_bias);
   CHECK(t1.range_sigma == 0.2);
 
   // Nothing given: the estimator's own defaults.
@@ -298,7 +298,7 @@ TEST_CASE("a tag's lever arm from the configuration reaches that tag's engine") 
   kit.scenario.lever_arm = *config.tag_settings.at("T0").lever_arm;
   uwbfuse::drivers::sim::PaperDevices devices(kit);
   uwbfuse::fusion::TagConfig with_lever;
-  with_lever.ekf.lever_arm = kit.scenario.lever_arm;
+  with_lever.imu.lever_arm = kit.scenario.lever_arm;
   uwbfuse::pipeline::FusionStage per_tag, global(with_lever), none;
   for (const auto& [tag, c] : listed_tag_configs(config, site_tag_config(config, {}))) per_tag.set_tag_config(tag, c);
   const auto measurements = kit_measurements(devices, 40.0);  // the first stop and turn
@@ -320,7 +320,7 @@ TEST_CASE("a tag's per-anchor range biases from the configuration reach that tag
   const auto measurements = kit_measurements(devices, 40.0);
   uwbfuse::fusion::TagConfig with_bias;
   with_bias.estimate_anchor_biases = true;
-  with_bias.ekf.init_sigma_anchor_bias = 0.03;
+  with_bias.init_sigma_anchor_bias = 0.03;
   uwbfuse::pipeline::FusionStage per_tag, global(with_bias), none;
   for (const auto& [tag, c] : listed_tag_configs(config, site_tag_config(config, {}))) per_tag.set_tag_config(tag, c);
   const StageGaps g = stage_gaps(per_tag, global, none, measurements);
