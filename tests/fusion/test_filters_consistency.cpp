@@ -328,27 +328,29 @@ TEST_CASE("ImuFilter without a time offset: Monte-Carlo NEES inside the 99 % ban
   CHECK(mc.nis < bn.hi);
 }
 
-// KNOWN BUG (reported, not fixed here; tagged [!mayfail] so it reports without failing the
-// suite): with the time offset as a state, the default iterated range update (up to 3
-// linearisations) drives td to a biased value (mean truth - estimate -0.057 s, ~3 prior sigmas,
-// in every run alike, also when the truth's td is exactly 0) and position NEES rises to 7.5
-// over 200 runs against the band [2.57, 3.46]. Cause: the model's v D term is bilinear in the errors (dv dtd);
-// re-linearising it inside one update (Gauss-Newton: the joint MAP of that range) adds a
-// correction proportional to the squared residual with a fixed sign (H_td = u.v moves with dv,
-// which is proportional to the residual), and td, barely observable, collects it range after
-// range. The exact posterior mean has no such even term. Shown by: one linearisation (above)
-// is consistent and unbiased; with td absent the iterated update is consistent (above); with
-// v D linearised at the prior inside imu_range_model (v0 D0 + dv D0 + v0 dD, tried and
-// reverted) the iterated update became unbiased (mean td error 0.002 s) with the position NEES
-// of one linearisation. When fixed, drop [!mayfail].
-TEST_CASE("ImuFilter with a time offset state: default iterated update is consistent and td unbiased",
-          "[consistency][imu][!mayfail]") {
+// The model's v D term is kept linear in the errors about the prior (updater_range.h): were it
+// re-linearised inside the iterated update, the bilinear dv dtd term would add a correction of one
+// sign, proportional to the squared residual, and td would collect it range after range (it did:
+// a mean error of -0.057 s, ~3 prior sigmas, and position NEES 7.5). This checks td is unbiased.
+TEST_CASE("ImuFilter with a time offset state: the default iterated update leaves td unbiased",
+          "[consistency][imu]") {
   const ImuMonteCarlo mc = imu_monte_carlo(kImuRuns, update::RangeUpdateOptions{}, true);
   const Band b3 = average_band(mc.runs, 3);
   const Band bn = average_band(static_cast<int>(mc.ranges), 1);
-  report("ImuFilter, td state, iterated (known bug)", mc, b3, bn);
+  report("ImuFilter, td state, iterated", mc, b3, bn);
+  CHECK(std::abs(mc.mean_td_error) < 3.0 * 0.02 / std::sqrt(static_cast<double>(mc.runs)));
   CHECK(mc.nees_p > b3.lo);
+  CHECK(mc.nees_p < 1.25 * b3.hi);  // see the next case
+}
+
+// KNOWN LIMIT (tagged [!mayfail]: reported, not failing the suite): with td a state the position
+// NEES is 3.71 over 200 runs against the band [2.57, 3.46], with one linearisation as with the
+// iterated update: about 7 % overconfident in sigma. Without td it is inside the band (above), so
+// the weakly observable td coupling is the likely cause. When fixed, drop [!mayfail].
+TEST_CASE("ImuFilter with a time offset state: position NEES inside the 99 % band",
+          "[consistency][imu][!mayfail]") {
+  const ImuMonteCarlo mc = imu_monte_carlo(kImuRuns, update::RangeUpdateOptions{}, true);
+  const Band b3 = average_band(mc.runs, 3);
   CHECK(mc.nees_p < b3.hi);
   CHECK(mc.nees_v < b3.hi);
-  CHECK(std::abs(mc.mean_td_error) < 3.0 * 0.02 / std::sqrt(static_cast<double>(mc.runs)));
 }

@@ -87,8 +87,9 @@ TEST_CASE("range Jacobian equals central finite differences (p v th td c b, leve
     o.slot = trial % 5 == 0 ? -1 : static_cast<int>(trial % kMaxAnchors);
     o.t = x.t + 0.01 * r.uniform();  // up to one IMU period after the state
     // At the prior (dx = 0) and at a corrected state (dx != 0, as inside the iteration). H is the
-    // derivative with respect to an error at the corrected state x (+) dx, so the differences are
-    // taken there: h((x (+) dx) (+) e_i eps).
+    // derivative of h(x, dx) with respect to dx, the attitude's taken as an error at the corrected
+    // state: h((x (+) dx) (+) e_i eps) for th, h(x, dx +- e_i eps) for the rest (the motion term
+    // v D is linear in dv and dtd about the prior, updater_range.h).
     for (bool corrected : {false, true}) {
       ErrVec dx = ErrVec::Zero();
       if (corrected)
@@ -98,13 +99,23 @@ TEST_CASE("range Jacobian equals central finite differences (p v th td c b, leve
       update::imu_range_model(x, lever, o, dx, h, H);
       Nominal xc = x;
       inject(xc, dx);
-      CHECK(model_h(xc, lever, o, ErrVec::Zero()) == Approx(h).epsilon(1e-12));
+      // The documented model, written out: |p + R l + v D + v0 dtd - a| + c + b, D = t - t0 + td0.
+      const double D0 = o.t - x.t + x.td;
+      const double written = (xc.p + xc.q * lever + xc.v * D0 + x.v * dx(kTd) - o.anchor).norm() + xc.c +
+                             (o.slot >= 0 ? xc.b(o.slot) : 0.0);
+      CHECK(written == Approx(h).epsilon(1e-12));
+      // The attitude's error composes on the right of the corrected attitude: the prior with that
+      // attitude and the same additive errors.
+      Nominal xq = x;
+      xq.q = xc.q;
+      ErrVec dxq = dx;
+      dxq.segment<3>(kTh).setZero();
       Row Hfd;
       const double eps = 1e-6;
       for (int i = 0; i < kDim; ++i) {
         ErrVec e = ErrVec::Zero();
         e(i) = eps;
-        Hfd(i) = (model_h(xc, lever, o, e) - model_h(xc, lever, o, -e)) / (2.0 * eps);
+        Hfd(i) = (model_h(xq, lever, o, dxq + e) - model_h(xq, lever, o, dxq - e)) / (2.0 * eps);
       }
       INFO("trial " << trial << " corrected " << corrected << "\nH   " << H << "\nHfd " << Hfd);
       CHECK((H - Hfd).cwiseAbs().maxCoeff() < 1e-7);

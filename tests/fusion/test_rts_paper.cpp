@@ -81,7 +81,9 @@ void check_better(const SmoothedRun& run, const char* what) {
     worst = std::min(worst, Eigen::SelfAdjointEigenSolver<Mat3>(d).eigenvalues().minCoeff());
   }
   INFO("most negative eigenvalue of filtered - smoothed position covariance: " << worst << " m^2");
-  CHECK(worst > -1e-12);
+  // Exact for one linear map; the antenna at the fix time is mapped with each estimate's own v and
+  // td (state/lever_arm.h), which the smoothing moves: (0.1 mm)^2 of slack.
+  CHECK(worst > -1e-8);
   // The last fix of the interval is the filter's own.
   const Fix a = last_fused(run.forward), b = last_fused(run.smoothed);
   CHECK(a.p == b.p);
