@@ -233,7 +233,9 @@ struct TagEngine::Impl {
     }
     in.tag_height = cfg.tag_height;
     in.preferred_side = side;
-    // The hint settles ties between distant candidates: the track, else the last UWB-only fix.
+    // The position is this cycle's ranges' alone; the hint only picks among positions that fit
+    // them equally (marked degraded): the track, else the last UWB-only fix, which could carry a
+    // wrong pick on (seen on Hanyang: 4 clustered anchors, the tag behind them).
     if (track.initialised()) {
       in.has_hint = true;
       in.hint = track.position();

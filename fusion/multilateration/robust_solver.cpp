@@ -79,7 +79,9 @@ Candidate refine(const RobustSolveInput& in, const Loss& loss, Vec3 p) {
     for (int tries = 0; tries < 8 && !improved; ++tries) {
       Mat3 A = N;
       A.diagonal() += lambda * (N.diagonal().cwiseMax(1e-6));
-      const Vec3 step = A.ldlt().solve(g);
+      const Eigen::LLT<Mat3> llt(A);  // damped normal matrix: positive definite
+      if (llt.info() != Eigen::Success) break;
+      const Vec3 step = llt.solve(g);
       if (!step.allFinite()) break;
       const Vec3 trial = p + step;
       const double ct = cost_at(in, loss, trial);
@@ -89,7 +91,8 @@ Candidate refine(const RobustSolveInput& in, const Loss& loss, Vec3 p) {
         p = trial;
         c = ct;
         lambda = std::max(lambda * 0.3, 1e-6);
-        if (step.norm() < 1e-5 || gain < 1e-9 * (1.0 + c)) return {p, c};
+        // 0.1 mm: three orders below the ranges' noise.
+        if (step.norm() < 1e-4 || gain < 1e-9 * (1.0 + c)) return {p, c};
       } else {
         lambda *= 10.0;
       }

@@ -39,20 +39,19 @@ inline Vec3 antenna_position_at(const Nominal& x, const Vec3& lever, double t) {
   return antenna_position(x, lever) + x.v * seconds_after_state(x, t);
 }
 
-// Only p, v, th (contiguous) and td enter: the product is taken over those ten states.
+// H P H^T with H = [I, D I, A, v] on p, v, th and td (A = d antenna / d th), in blocks: only
+// those ten states enter.
 inline Mat3 antenna_covariance_at(const ImuState& s, const Vec3& lever, double t) {
-  static_assert(kV == kP + 3 && kTh == kP + 6, "p, v, th are contiguous");
-  Eigen::Matrix<double, 3, 10> H;
-  H.block<3, 3>(0, 0).setIdentity();
-  H.block<3, 3>(0, 3) = seconds_after_state(s.x, t) * Mat3::Identity();
-  H.block<3, 3>(0, 6) = antenna_attitude_jacobian(s.x, lever);
-  H.col(9) = s.x.v;
-  Eigen::Matrix<double, 10, 10> Ps;
-  Ps.topLeftCorner<9, 9>() = s.P.block<9, 9>(kP, kP);
-  Ps.block<9, 1>(0, 9) = s.P.block<9, 1>(kP, kTd);
-  Ps.block<1, 9>(9, 0) = s.P.block<1, 9>(kTd, kP);
-  Ps(9, 9) = s.P(kTd, kTd);
-  return H * Ps * H.transpose();
+  const double D = seconds_after_state(s.x, t);
+  const Mat3 A = antenna_attitude_jacobian(s.x, lever);
+  const Vec3& v = s.x.v;
+  const auto& P = s.P;
+  // M = H P restricted to the columns p, v, th (9) and td (1).
+  const Eigen::Matrix<double, 3, 9> M = P.block<3, 9>(kP, kP) + D * P.block<3, 9>(kV, kP) +
+                                        A * P.block<3, 9>(kTh, kP) + v * P.block<1, 9>(kTd, kP);
+  const Vec3 Mtd = P.block<3, 1>(kP, kTd) + D * P.block<3, 1>(kV, kTd) + A * P.block<3, 1>(kTh, kTd) + v * P(kTd, kTd);
+  const Mat3 C = M.leftCols<3>() + D * M.middleCols<3>(3) + M.rightCols<3>() * A.transpose() + Mtd * v.transpose();
+  return 0.5 * (C + C.transpose());
 }
 
 }  // namespace uwbfuse::fusion::state

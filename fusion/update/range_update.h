@@ -31,6 +31,16 @@ struct RangeUpdateOptions {
 // P is updated in place (Joseph form); dx receives the correction to apply to the nominal state
 // (zero when not accepted). `sigma`: the range's standard deviation (m), diagnostics included.
 // `first_position`: where the position sits in the state (to measure the correction's size).
+// P H^T for a range's row H, which touches about half the states (the position, velocity,
+// attitude, time offset, the common offset and one bias slot of the UWB/IMU filter).
+template <int N>
+Eigen::Matrix<double, N, 1> times_range_row(const Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, 1, N>& H) {
+  Eigen::Matrix<double, N, 1> r = Eigen::Matrix<double, N, 1>::Zero();
+  for (int j = 0; j < N; ++j)
+    if (H(j) != 0.0) r.noalias() += P.col(j) * H(j);
+  return r;
+}
+
 template <int N, class Model>
 RangeUpdateResult robust_range_update(Eigen::Matrix<double, N, N>& P, double z, double sigma, const RobustConfig& rc,
                                       const RangeUpdateOptions& opt, int first_position, Model&& model,
@@ -42,7 +52,7 @@ RangeUpdateResult robust_range_update(Eigen::Matrix<double, N, N>& P, double z, 
   double h = 0.0;
   Row H;
   model(dx, h, H);
-  Col PHt = P.lazyProduct(H.transpose());
+  Col PHt = times_range_row<N>(P, H);
   double S = H.dot(PHt) + sigma * sigma;
   if (!(S > 0.0) || !std::isfinite(z - h)) return res;
   res.residual = z - h;
@@ -65,7 +75,7 @@ RangeUpdateResult robust_range_update(Eigen::Matrix<double, N, N>& P, double z, 
     dx = next;
     if (it + 1 == opt.max_iterations || moved < opt.iterate_above_m) break;
     model(dx, h, H);
-    PHt = P.lazyProduct(H.transpose());
+    PHt = times_range_row<N>(P, H);
   }
   const Eigen::Matrix<double, 1, 1> S1(S);
   core::detail::add_joseph_correction<N, 1>(P, K, S1, PHt);

@@ -73,10 +73,10 @@ PY
 # the defaults spelled out change nothing
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/mirror_default.csv" --anchor-plane-side floor --floor-z 0 2>/dev/null >/dev/null
 
-# good values: each changes the fused fixes; the uwb rows stay the same
+# good values: each changes the fused fixes (the uwb rows may move too: where a cycle's ranges fit
+# two positions, the one nearest the track is picked)
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/default.csv" >/dev/null 2>&1
 fused() { grep ',fused,' "$1" | md5sum | cut -d' ' -f1; }
-uwb() { grep ',uwb,' "$1" | md5sum | cut -d' ' -f1; }
 for opts in "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0" "--anchor-bias off" \
     "--anchor-bias-sigma 0.05" "--imu-time-offset off"; do
   name=$(echo "$opts" | tr -d ' ,.-')
@@ -84,10 +84,6 @@ for opts in "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0" 
   "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/$name.csv" $opts >/dev/null 2>&1
   if [ "$(fused "$tmp/$name.csv")" = "$(fused "$tmp/default.csv")" ]; then
     echo "FAIL: replay $opts gives the same fused fixes as the default"
-    fail=1
-  fi
-  if [ "$(uwb "$tmp/$name.csv")" != "$(uwb "$tmp/default.csv")" ]; then
-    echo "FAIL: replay $opts changed the UWB-only fixes"
     fail=1
   fi
 done

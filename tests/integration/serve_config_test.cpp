@@ -74,13 +74,13 @@ TEST_CASE("serve --config: the estimator configuration of every tag is stored wi
   CHECK(fallback.at("floor_z_m") == 0.2);
   CHECK(fallback.at("tag_height_m").is_null());
   CHECK(fallback.at("use_imu") == true);
-  CHECK(fallback.at("ekf").at("lever_arm_m") == json::array({0.0, 0.0, 0.0}));
+  CHECK(fallback.at("imu").at("lever_arm_m") == json::array({0.0, 0.0, 0.0}));
   const json& t0 = est.at("tags").at("T0");
   CHECK(t0.at("anchor_plane_side") == "above");
   CHECK(t0.at("floor_z_m") == 0.2);
   CHECK(t0.at("tag_height_m") == 1.0);
   CHECK(t0.at("use_imu") == false);
-  CHECK(t0.at("ekf").at("lever_arm_m") == json::array({0.1, 0.0, 0.0}));
+  CHECK(t0.at("imu").at("lever_arm_m") == json::array({0.1, 0.0, 0.0}));
   CHECK(est.at("tags").at("T1") == fallback);
   CHECK(est.at("tags").size() == 2);
 

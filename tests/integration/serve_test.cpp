@@ -78,7 +78,9 @@ TEST_CASE("serve: a simulated run is streamed, stored and queryable, and equals 
   TempDir tmp;
   const auto rec = tmp.path / "r.jsonl", replayed = tmp.path / "f.csv", db = tmp.path / "t.db";
   REQUIRE(run_tool({"simulate", "--scenario", "paper", "--seed", "3", "--out", rec.string()}) == 0);
-  REQUIRE(run_tool({"replay", "--in", rec.string(), "--out", replayed.string()}) == 0);
+  // `serve --sim paper` runs the table's known setup (fusion/sim/paper_setup.h); replay is told it.
+  REQUIRE(run_tool({"replay", "--in", rec.string(), "--out", replayed.string(), "--tag-height", "0.3",
+                    "--anchor-bias-sigma", "0.01"}) == 0);
   const auto replay_rows = parse_csv(slurp(replayed));
   REQUIRE(replay_rows.size() > 1000);
   const auto replay_fixes = fixes_by_key(replay_rows);
@@ -212,7 +214,8 @@ TEST_CASE("serve: a simulated run is streamed, stored and queryable, and equals 
     // The stored raw measurements, exported and replayed, give the live run's fixes again.
     const auto exported = tmp.path / "exported.jsonl", exported_fixes = tmp.path / "exported.csv";
     REQUIRE(run_tool({"export-recording", "--db", db.string(), "--run", "1", "--out", exported.string()}) == 0);
-    REQUIRE(run_tool({"replay", "--in", exported.string(), "--out", exported_fixes.string()}) == 0);
+    REQUIRE(run_tool({"replay", "--in", exported.string(), "--out", exported_fixes.string(), "--tag-height", "0.3",
+                      "--anchor-bias-sigma", "0.01"}) == 0);
     const auto again = fixes_by_key(parse_csv(slurp(exported_fixes)));
     REQUIRE(again.size() == served.size());
     for (const auto& [key, xy] : served) {
