@@ -149,9 +149,11 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
         const n = await cellNumber(page, `#stats-table td[data-source="${s}"][data-stat="n"]`);
         assert.ok(numeric(mean) && numeric(max), `${s}: mean "${mean}" and max "${max}" are numbers`);
         assert.ok(Number(n.replace(/,/g, '')) > 0, `${s}: N = ${n} > 0`);
-        // Values are shown in cm, so a plausible error is between 0 and 100 (metres would be < 1).
+        // Values are shown in cm, so the UWB-only error (about 14 cm on the simulated table) reads
+        // between 0.5 and 100 (metres would be < 1); the fused one can be below a centimetre.
         assert.ok(Number(max) >= Number(mean), `${s}: max ${max} cm >= mean ${mean} cm`);
-        assert.ok(Number(mean) > 0.5 && Number(mean) < 100, `${s}: mean ${mean} cm is a centimetre value`);
+        const low = s === 'uwb' ? 0.5 : 0;
+        assert.ok(Number(mean) > low && Number(mean) < 100, `${s}: mean ${mean} cm is a centimetre value`);
       }
       // The same overall mean as the REST API, converted to cm (polled ~1 s apart, so loosely).
       const rest = await page.evaluate(() => fetch('/api/v1/stats').then((r) => r.json()));

@@ -17,17 +17,18 @@
 #include "fusion/filter/imu_filter.h"
 #include "fusion/filter/range_track.h"
 #include "fusion/sim/random.h"
+#include "random_state.h"
 
 using namespace uwbfuse::fusion;
 using namespace uwbfuse::fusion::state;
 using filter::ImuFilter;
+using testing::normal3;
 using filter::RangeTrack;
 
 namespace {
 
 constexpr double kG = 9.80665;
 
-Vec3 normal3(sim::Rng& r) { return Vec3(r.normal(), r.normal(), r.normal()); }
 
 // Chi-square quantile by Wilson-Hilferty: k (1 - 2/(9k) + z sqrt(2/(9k)))^3; relative error
 // below 1e-3 for k >= 90, the sizes used here (k = runs x dof, or the number of ranges).

@@ -9,45 +9,22 @@
 
 #include "fusion/sim/random.h"
 #include "fusion/state/propagator.h"
+#include "random_state.h"
 
 using namespace uwbfuse::fusion;
 using namespace uwbfuse::fusion::state;
+using uwbfuse::fusion::testing::normal3;
+using uwbfuse::fusion::testing::random_state;
+using uwbfuse::fusion::testing::random_spd;
 
 namespace {
 
 constexpr double kG = 9.80665;
 
-Vec3 normal3(sim::Rng& r) { return Vec3(r.normal(), r.normal(), r.normal()); }
-
-// A random state anywhere (any attitude, biases of a poor MEMS part, a time offset, offsets).
-Nominal random_state(sim::Rng& r) {
-  Nominal x;
-  x.t = 10.0 * r.uniform();
-  x.p = 5.0 * normal3(r);
-  x.v = 1.0 * normal3(r);
-  x.q = quat_exp(2.0 * normal3(r));
-  x.ba = 0.2 * normal3(r);
-  x.bg = 0.02 * normal3(r);
-  x.td = 0.02 * r.normal();
-  x.c = 0.1 * r.normal();
-  for (int k = 0; k < kMaxAnchors; ++k) x.b(k) = 0.05 * r.normal();
-  return x;
-}
 
 // A specific force near gravity (a moving, tilted IMU) and a rate of a turning platform.
 Vec3 random_acc(const Nominal& x, sim::Rng& r) { return x.q.conjugate() * Vec3(0, 0, kG) + 2.0 * normal3(r); }
 Vec3 random_gyro(sim::Rng& r) { return 1.0 * normal3(r); }
-
-// Random symmetric positive definite matrix with entries of order `scale`.
-template <int N>
-Eigen::Matrix<double, N, N> random_spd(sim::Rng& r, double scale) {
-  Eigen::Matrix<double, N, N> A;
-  for (int i = 0; i < N; ++i)
-    for (int j = 0; j < N; ++j) A(i, j) = r.normal();
-  Eigen::Matrix<double, N, N> P = scale * (A * A.transpose() / N + 0.1 * Eigen::Matrix<double, N, N>::Identity());
-  symmetrize(P);
-  return P;
-}
 
 ImuNoiseDensities random_noise(sim::Rng& r) {
   ImuNoiseDensities n;

@@ -11,29 +11,19 @@
 #include "fusion/sim/random.h"
 #include "fusion/update/range_update.h"
 #include "fusion/update/updater_range.h"
+#include "random_state.h"
 
 using namespace uwbfuse::fusion;
 using namespace uwbfuse::fusion::state;
+using uwbfuse::fusion::testing::normal3;
+using uwbfuse::fusion::testing::random_state;
 using uwbfuse::fusion::update::RangeObservation;
 using uwbfuse::fusion::update::RangeUpdateOptions;
 using uwbfuse::fusion::update::RobustConfig;
 
 namespace {
 
-Vec3 normal3(sim::Rng& r) { return Vec3(r.normal(), r.normal(), r.normal()); }
 using Row = Eigen::Matrix<double, 1, kDim>;
-
-Nominal random_state(sim::Rng& r) {
-  Nominal x;
-  x.t = 7.0;
-  x.p = 3.0 * normal3(r);
-  x.v = normal3(r);
-  x.q = quat_exp(2.0 * normal3(r));
-  x.td = 0.03 * r.normal();
-  x.c = 0.1 * r.normal();
-  for (int k = 0; k < kMaxAnchors; ++k) x.b(k) = 0.05 * r.normal();
-  return x;
-}
 
 double model_h(const Nominal& x, const Vec3& lever, const RangeObservation& o, const ErrVec& dx) {
   double h;

@@ -9,41 +9,21 @@
 
 #include "fusion/sim/random.h"
 #include "fusion/state/state_helper.h"
+#include "random_state.h"
 
 using namespace uwbfuse::fusion;
 using namespace uwbfuse::fusion::state;
+using uwbfuse::fusion::testing::normal3;
+using uwbfuse::fusion::testing::random_state;
+using uwbfuse::fusion::testing::random_spd;
 
 namespace {
 
-Vec3 normal3(sim::Rng& r) { return Vec3(r.normal(), r.normal(), r.normal()); }
-
-Nominal random_state(sim::Rng& r) {
-  Nominal x;
-  x.t = 3.0;
-  x.p = 5.0 * normal3(r);
-  x.v = normal3(r);
-  x.q = quat_exp(2.0 * normal3(r));
-  x.ba = 0.2 * normal3(r);
-  x.bg = 0.02 * normal3(r);
-  x.td = 0.02 * r.normal();
-  x.c = 0.1 * r.normal();
-  for (int k = 0; k < kMaxAnchors; ++k) x.b(k) = 0.05 * r.normal();
-  return x;
-}
-
-ErrMat random_spd(sim::Rng& r, double scale) {
-  ErrMat A;
-  for (int i = 0; i < kDim; ++i)
-    for (int j = 0; j < kDim; ++j) A(i, j) = r.normal();
-  ErrMat P = scale * (A * A.transpose() / kDim + 0.1 * ErrMat::Identity());
-  symmetrize(P);
-  return P;
-}
 
 ImuState random_imu_state(sim::Rng& r, double scale = 0.01) {
   ImuState s;
   s.x = random_state(r);
-  s.P = random_spd(r, scale);
+  s.P = random_spd<kDim>(r, scale);
   return s;
 }
 
@@ -253,7 +233,7 @@ TEST_CASE("activate_slot sets the value and an uncorrelated variance", "[state_h
 
 TEST_CASE("initialise takes the caller's covariance, made exactly symmetric", "[state_helper][surgery]") {
   sim::Rng r(88);
-  ErrMat P = random_spd(r, 1.0);
+  ErrMat P = random_spd<kDim>(r, 1.0);
   P(2, 7) += 1e-9;  // slightly asymmetric, as a product of rounding would be
   ImuState s;
   StateHelper::initialise(s, P);

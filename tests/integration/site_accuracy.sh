@@ -50,7 +50,8 @@ check "$tmp/hall.jsonl" hall -- rmse2=0.05 rmse3=0.09 cov=0.95 nees=2.5 below_uw
 # Anchors almost on a line: position across the line is barely observable; every fix says so.
 check "$tmp/corridor.jsonl" corridor -- cov=0.90 degraded=0.90 below_uwb=1
 # The waving handheld rig: the IMU must beat the range-only track. Its covariance is
-# overconfident (3-sigma coverage ~56 %), a known limit: not gated.
+# overconfident (3-sigma coverage ~76 %: its 0.177 m lever arm is not configured), a known limit:
+# not gated.
 check "$tmp/handheld.jsonl" handheld-noimu --imu off -- rmse2=0.12 cov=0.95 below_uwb=1
 check "$tmp/handheld.jsonl" handheld -- rmse2=0.10 below_uwb=1 better_than="$tmp/handheld-noimu.csv"
 [ "$fail" -eq 0 ] && echo "site accuracy: every recording within its gates"
