@@ -21,26 +21,33 @@ namespace {
 using namespace uwbfuse;
 namespace fs = std::filesystem;
 
-// run_replay prints its summary on stdout, which carries the benchmark's JSON: silence it.
+// run_replay prints its summary on stdout, which carries the benchmark's JSON, and the effective
+// estimator settings on stderr once per run: silence both (its exit code says whether it worked).
 int replay_quietly(const std::string& in, const std::string& out) {
   std::fflush(stdout);
-  const int saved = dup(1);
+  std::fflush(stderr);
+  const int saved_out = dup(1), saved_err = dup(2);
   const int null_fd = open("/dev/null", O_WRONLY);
-  if (saved < 0 || null_fd < 0) throw std::runtime_error("cannot redirect stdout");
+  if (saved_out < 0 || saved_err < 0 || null_fd < 0) throw std::runtime_error("cannot redirect stdout and stderr");
   dup2(null_fd, 1);
+  dup2(null_fd, 2);
   close(null_fd);
+  auto restore = [&] {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    dup2(saved_out, 1);
+    dup2(saved_err, 2);
+    close(saved_out);
+    close(saved_err);
+  };
   int rc = -1;
   try {
     rc = cli::run_replay({"--in", in, "--out", out});
   } catch (...) {
-    std::fflush(stdout);
-    dup2(saved, 1);
-    close(saved);
+    restore();
     throw;
   }
-  std::fflush(stdout);
-  dup2(saved, 1);
-  close(saved);
+  restore();
   return rc;
 }
 
