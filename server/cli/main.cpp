@@ -33,6 +33,7 @@ commands:
                [--lever-arm X,Y,Z] [--nlos on|off] [--anchor-ranges on|off] [--noise on|off]
   replay     run the engine offline on a recording, as fast as possible
                --in RECORDING.jsonl --out FIXES.csv [--zupt on|off] [--imu-time-offset on|off]
+               [--robust on|off] [--first-path on|off]
                [--range-offset on|off] [--anchor-bias on|off [--anchor-bias-sigma 0.01]] [--imu on|off]
                [--tag-height M] [--anchor-plane-side floor|below|above] [--floor-z M]
                [--smooth [--smooth-window-mb 256]]

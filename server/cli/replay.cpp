@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -39,6 +40,13 @@ fusion::TagConfig engine_options(Args& args) {
   if (args.take("coupling"))
     throw UsageError("--coupling is gone: every filter now takes each raw range (the old \"tight\"); drop the option");
   c.zupt.enabled = on_off(args, "zupt", c.zupt.enabled);
+  // The robust range weights (docs/fusion.md, "Robust ranges"): off, every range is taken at its
+  // sigma and none is gated; the first-path power's inflation separately.
+  if (!on_off(args, "robust", true)) {
+    c.robust.huber_k = std::numeric_limits<double>::infinity();
+    c.robust.reject_nu = std::numeric_limits<double>::infinity();
+  }
+  c.robust.use_first_path = on_off(args, "first-path", c.robust.use_first_path);
   c.estimate_range_offset = on_off(args, "range-offset", c.estimate_range_offset);
   // Per-anchor range biases (docs/fusion.md, "Per-anchor range biases"); prior sigma in m.
   c.estimate_anchor_biases = on_off(args, "anchor-bias", c.estimate_anchor_biases);

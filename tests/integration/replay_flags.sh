@@ -27,6 +27,8 @@ expect_usage '--zupt takes on or off, not "yes"' --zupt yes
 expect_usage '--imu takes on or off, not "1"' --imu 1
 expect_usage '--imu needs a value' --imu
 expect_usage '--imu-time-offset takes on or off, not "auto"' --imu-time-offset auto
+expect_usage '--robust takes on or off, not "huber"' --robust huber
+expect_usage '--first-path takes on or off, not "1"' --first-path 1
 expect_usage '--tag-height' --tag-height 5e3
 expect_usage '--tag-height' --tag-height abc
 expect_usage '--range-offset takes on or off, not "maybe"' --range-offset maybe
@@ -52,10 +54,11 @@ estimator() {  # replay options... -> the estimator JSON printed on stderr
 }
 estimator > "$tmp/cfg_default.json"
 estimator --anchor-plane-side above --floor-z 0.25 --tag-height 0.5 --imu off --lever-arm 0.1,0,0 > "$tmp/cfg_set.json"
+estimator --robust off --first-path off > "$tmp/cfg_robust.json"
 if [ "$(grep -c '^replay: ' "$tmp/cfg.out")" -ne 1 ]; then
   echo "FAIL: replay stdout is not just the summary line: $(cat "$tmp/cfg.out")"; fail=1
 fi
-python3 - "$tmp/cfg_default.json" "$tmp/cfg_set.json" <<'PY' || fail=1
+python3 - "$tmp/cfg_default.json" "$tmp/cfg_set.json" "$tmp/cfg_robust.json" <<'PY' || fail=1
 import json, sys
 lines = [open(p).read().splitlines() for p in sys.argv[1:3]]
 if any(len(l) != 1 for l in lines):
@@ -67,6 +70,11 @@ for name, got, want in (("default", default, want_default), ("flags", changed, w
     for k, v in want.items():
         if got.get(k) != v:
             sys.exit(f"FAIL: replay estimator line ({name}): {k} = {got.get(k)!r}, wanted {v!r}")
+robust = json.loads(open(sys.argv[3]).read().splitlines()[0])["robust"]
+if robust["use_first_path"] is not False or robust["huber_k_sigmas"] is not None or robust["reject_nu_sigmas"] is not None:
+    sys.exit(f"FAIL: --robust off --first-path off printed robust = {robust}")
+if default["robust"]["use_first_path"] is not True or default["robust"]["huber_k_sigmas"] != 2.0:
+    sys.exit(f"FAIL: default robust settings printed as {default['robust']}")
 if changed["imu"]["lever_arm_m"] != [0.1, 0, 0]:
     sys.exit(f"FAIL: --lever-arm 0.1,0,0 printed as {changed['imu']['lever_arm_m']}")
 PY
@@ -87,10 +95,22 @@ for opts in "--zupt off" "--imu off" "--range-offset off" "--lever-arm 0.1,0,0" 
     fail=1
   fi
 done
+# --robust off and --first-path off reach the filters: the handheld scenario has NLOS outliers and
+# first-path powers (the paper's ranges have neither)
+"$bin" simulate --scenario handheld --seed 2 --duration 20 --out "$tmp/hh.jsonl" >/dev/null
+for opts in "" "--robust off" "--first-path off"; do
+  # shellcheck disable=SC2086
+  "$bin" replay --in "$tmp/hh.jsonl" --out "$tmp/hh$(echo "$opts" | tr -d ' -').csv" $opts >/dev/null 2>&1
+done
+for flag in robust first-path; do
+  if [ "$(fused "$tmp/hh$(echo "$flag" | tr -d -)off.csv")" = "$(fused "$tmp/hh.csv")" ]; then
+    echo "FAIL: replay --$flag off gives the same fused fixes as the default on the handheld scenario"; fail=1
+  fi
+done
 # the defaults spelled out are the defaults
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/explicit.csv" --zupt on --imu on --range-offset on \
-  --anchor-bias on --imu-time-offset on >/dev/null 2>&1
-cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: --zupt on --imu on --range-offset on --anchor-bias on --imu-time-offset on differs from the default"; fail=1; }
+  --anchor-bias on --imu-time-offset on --robust on --first-path on >/dev/null 2>&1
+cmp -s "$tmp/explicit.csv" "$tmp/default.csv" || { echo "FAIL: the defaults spelled out (--zupt on ... --first-path on) differ from the default"; fail=1; }
 cmp -s "$tmp/mirror_default.csv" "$tmp/default.csv" || { echo "FAIL: --anchor-plane-side floor --floor-z 0 differs from the default"; fail=1; }
 # the prior sigma matters only with the biases on
 "$bin" replay --in "$tmp/r.jsonl" --out "$tmp/sigma_off.csv" --anchor-bias off --anchor-bias-sigma 0.05 >/dev/null 2>&1
