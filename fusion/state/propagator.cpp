@@ -1,5 +1,7 @@
 #include "fusion/state/propagator.h"
 
+#include <algorithm>
+
 namespace uwbfuse::fusion::state {
 namespace {
 
@@ -71,41 +73,70 @@ void advance_nominal(Nominal& x, const StepAttitude& att, const Vec3& acc, doubl
 
 // The rows of F that are not unit rows: p, v, th (the first kMoved error states).
 constexpr int kMoved = kBa;
-constexpr int kKept = kDim - kMoved;
 static_assert(kP == 0 && kV == 3 && kTh == 6 && kBa == 9, "the propagator assumes p, v, th first");
 
-using MovedCols = Eigen::Matrix<double, kDim, kMoved>;
+// The covariance step works on the first N = kB + active slots rows and columns: the inactive
+// bias slots' are zero and stay zero (F is the identity there, Q adds nothing), and a fixed N
+// per slot count keeps the products fixed-size.
+template <int N>
+using MovedCols = Eigen::Matrix<double, N, kMoved>;
 
 // At = P F[moved rows]^T = (F[moved rows] P)^T (P is symmetric): each of its 9 columns is a sum of
 // P's columns with F's entries as weights. p_th and p_ba are dt / 2 times v_th and v_ba, so the p
 // columns reuse the v columns' sums.
-void left_multiply(const TransitionBlocks& b, const ErrMat& P, MovedCols& At) {
-  using Col = Eigen::Matrix<double, kDim, 1>;
+template <int N>
+void left_multiply(const TransitionBlocks& b, const ErrMat& P, MovedCols<N>& At) {
+  using Col = Eigen::Matrix<double, N, 1>;
+  auto c = [&P](int j) { return P.col(j).template head<N>(); };
   for (int r = 0; r < 3; ++r) {
-    const Col x = b.v_th(r, 0) * P.col(kTh) + b.v_th(r, 1) * P.col(kTh + 1) + b.v_th(r, 2) * P.col(kTh + 2) +
-                  b.v_ba(r, 0) * P.col(kBa) + b.v_ba(r, 1) * P.col(kBa + 1) + b.v_ba(r, 2) * P.col(kBa + 2);
-    At.col(kV + r) = P.col(kV + r) + x;
-    At.col(kP + r) = P.col(kP + r) + b.dt * (P.col(kV + r) + 0.5 * x);
-    At.col(kTh + r) = b.th_th(r, 0) * P.col(kTh) + b.th_th(r, 1) * P.col(kTh + 1) + b.th_th(r, 2) * P.col(kTh + 2) +
-                      b.th_bg(r, 0) * P.col(kBg) + b.th_bg(r, 1) * P.col(kBg + 1) + b.th_bg(r, 2) * P.col(kBg + 2);
+    const Col x = b.v_th(r, 0) * c(kTh) + b.v_th(r, 1) * c(kTh + 1) + b.v_th(r, 2) * c(kTh + 2) +
+                  b.v_ba(r, 0) * c(kBa) + b.v_ba(r, 1) * c(kBa + 1) + b.v_ba(r, 2) * c(kBa + 2);
+    At.col(kV + r) = c(kV + r) + x;
+    At.col(kP + r) = c(kP + r) + b.dt * (c(kV + r) + 0.5 * x);
+    At.col(kTh + r) = b.th_th(r, 0) * c(kTh) + b.th_th(r, 1) * c(kTh + 1) + b.th_th(r, 2) * c(kTh + 2) +
+                      b.th_bg(r, 0) * c(kBg) + b.th_bg(r, 1) * c(kBg + 1) + b.th_bg(r, 2) * c(kBg + 2);
   }
 }
 
 // P' = F P F^T. Its moved x moved corner is F[moved] At, formed on its upper triangle and
 // mirrored; its moved x kept block is At[kept, :]^T (F's kept rows are unit rows, which also leave
 // the kept x kept block as it is).
-void multiply_into(const TransitionBlocks& b, const MovedCols& At, ErrMat& P) {
+template <int N>
+void multiply_into(const TransitionBlocks& b, const MovedCols<N>& At, ErrMat& P) {
+  constexpr int kKeptN = N - kMoved;
   using Rows3x6 = Eigen::Matrix<double, 3, 6>;
-  const Rows3x6 Y = b.v_th.lazyProduct(At.block<3, 6>(kTh, kV)) + b.v_ba.lazyProduct(At.block<3, 6>(kBa, kV));
-  P.block<3, 6>(kV, kV) = At.block<3, 6>(kV, kV) + Y;
-  P.block<3, 6>(kP, kV) = At.block<3, 6>(kP, kV) + b.dt * (At.block<3, 6>(kV, kV) + 0.5 * Y);
-  P.block<3, 3>(kP, kP) = At.block<3, 3>(kP, kP) + b.dt * At.block<3, 3>(kV, kP) +
-                          b.p_th.lazyProduct(At.block<3, 3>(kTh, kP)) + b.p_ba.lazyProduct(At.block<3, 3>(kBa, kP));
-  P.block<3, 3>(kTh, kTh) = b.th_th.lazyProduct(At.block<3, 3>(kTh, kTh)) + b.th_bg.lazyProduct(At.block<3, 3>(kBg, kTh));
-  P.block<kMoved, kKept>(0, kMoved) = At.bottomRows<kKept>().transpose();
-  P.block<kKept, kMoved>(kMoved, 0) = At.bottomRows<kKept>();
+  const Rows3x6 Y = b.v_th.lazyProduct(At.template block<3, 6>(kTh, kV)) + b.v_ba.lazyProduct(At.template block<3, 6>(kBa, kV));
+  P.block<3, 6>(kV, kV) = At.template block<3, 6>(kV, kV) + Y;
+  P.block<3, 6>(kP, kV) = At.template block<3, 6>(kP, kV) + b.dt * (At.template block<3, 6>(kV, kV) + 0.5 * Y);
+  P.block<3, 3>(kP, kP) = At.template block<3, 3>(kP, kP) + b.dt * At.template block<3, 3>(kV, kP) +
+                          b.p_th.lazyProduct(At.template block<3, 3>(kTh, kP)) + b.p_ba.lazyProduct(At.template block<3, 3>(kBa, kP));
+  P.block<3, 3>(kTh, kTh) = b.th_th.lazyProduct(At.template block<3, 3>(kTh, kTh)) + b.th_bg.lazyProduct(At.template block<3, 3>(kBg, kTh));
+  P.template block<kMoved, kKeptN>(0, kMoved) = At.template bottomRows<kKeptN>().transpose();
+  P.template block<kKeptN, kMoved>(kMoved, 0) = At.template bottomRows<kKeptN>();
   for (int j = 0; j < kMoved; ++j)
     for (int i = j + 1; i < kMoved; ++i) P(i, j) = P(j, i);
+}
+
+template <int N>
+void transform(const TransitionBlocks& b, ErrMat& P) {
+  MovedCols<N> At;
+  left_multiply<N>(b, P, At);
+  multiply_into<N>(b, At, P);
+}
+
+void transform_active(const TransitionBlocks& b, int slots, ErrMat& P) {
+  static_assert(kMaxAnchors == 8, "one case per slot count");
+  switch (std::clamp(slots, 0, kMaxAnchors)) {
+    case 0: return transform<kB + 0>(b, P);
+    case 1: return transform<kB + 1>(b, P);
+    case 2: return transform<kB + 2>(b, P);
+    case 3: return transform<kB + 3>(b, P);
+    case 4: return transform<kB + 4>(b, P);
+    case 5: return transform<kB + 5>(b, P);
+    case 6: return transform<kB + 6>(b, P);
+    case 7: return transform<kB + 7>(b, P);
+    default: return transform<kB + 8>(b, P);
+  }
 }
 
 }  // namespace
@@ -136,9 +167,7 @@ ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n, co
 void propagate_covariance(ErrMat& P, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
                           const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
   const TransitionBlocks b = transition_blocks(x, step_attitude(x, gyro, dt), acc, dt);
-  MovedCols At;
-  left_multiply(b, P, At);
-  multiply_into(b, At, P);
+  transform_active(b, slots, P);
   add_process_noise(P, x, dt, n, w, slots);
   // Q's p-v blocks (R diag R^T) round differently above and below the diagonal; everything else
   // is symmetric already.
