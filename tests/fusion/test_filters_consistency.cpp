@@ -346,7 +346,7 @@ TEST_CASE("ImuFilter with a time offset state: the default iterated update leave
 
 // KNOWN LIMIT (tagged [!mayfail]: reported, not failing the suite): with td a state the position
 // NEES is 3.71 over 200 runs against the band [2.57, 3.46], with one linearisation as with the
-// iterated update: about 7 % overconfident in sigma. Without td it is inside the band (above), so
+// iterated update: about 11 % overconfident in sigma (sqrt(3.71 / 3)). Without td it is inside the band (above), so
 // the weakly observable td coupling is the likely cause. When fixed, drop [!mayfail].
 TEST_CASE("ImuFilter with a time offset state: position NEES inside the 99 % band",
           "[consistency][imu][!mayfail]") {
