@@ -49,6 +49,12 @@ struct RangeLoss {
   }
 };
 
+// How far to reopen a filter whose short residuals are too large: their median over the median
+// of |N(0, 1)| estimates the sigma they should have had, as a multiple of the claimed one.
+double reopen_factor(const engine::IntegrityMonitor& m) {
+  return std::clamp(m.short_median() / engine::RangeNoiseScale::kHalfNormalMedian, 1.5, 4.0);
+}
+
 // The side of the anchors' plane a track starts on (+1: the side the normal points to).
 int preferred_side(const ml::AnchorGeometry& g, const TagConfig& c) {
   if (!g.coplanar) return 0;
@@ -200,6 +206,18 @@ struct TagEngine::Impl {
   }
 
   bool known_height() const { return std::isfinite(cfg.tag_height); }
+
+  // One range's result into a filter's supervision; the counters follow the output filter only.
+  void note_range(const update::RangeUpdateResult& r, engine::IntegrityMonitor& integrity,
+                  engine::RangeNoiseScale& scale, RangeLoss& loss, bool is_output) {
+    integrity.add(r.nu, r.gated);
+    scale.add(r.nu, r.gated);
+    loss.add(r);
+    if (is_output) {
+      counters.ranges_gated += r.gated;
+      counters.ranges_downweighted += r.accepted && r.inflation > 1.0;
+    }
+  }
 
   int slot_of(int anchor) {
     if (!cfg.estimate_anchor_biases) return engine::BiasSlots::kNone;
@@ -568,14 +586,8 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     for (int i = 0; i < pr.n; ++i) {
       update::RangeObservation o = obs[i];
       o.sigma *= m.noise_scale.scale();
-      const update::RangeUpdateResult r = m.track.update_range(o, m.cfg.robust, m.cfg.iterated);
-      m.track_integrity.add(r.nu, r.gated);
-      m.noise_scale.add(r.nu, r.gated);
-      m.track_loss.add(r);
-      if (!m.output_imu) {
-        m.counters.ranges_gated += r.gated;
-        m.counters.ranges_downweighted += r.accepted && r.inflation > 1.0;
-      }
+      m.note_range(m.track.update_range(o, m.cfg.robust, m.cfg.iterated), m.track_integrity, m.noise_scale,
+                   m.track_loss, !m.output_imu);
     }
     if (m.known_height()) m.track.update_height(m.cfg.tag_height);
     if (m.track_mirror.active()) {
@@ -590,7 +602,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     if (m.track_integrity.lost()) {
       m.restart_track(e.t);
     } else if (m.track_integrity.inconsistent()) {
-      const double k = std::clamp(m.track_integrity.short_median() / 0.674, 1.5, 4.0);
+      const double k = reopen_factor(m.track_integrity);
       m.track.reopen(k * std::sqrt(m.track.position_cov().topLeftCorner<2, 2>().trace() / 2.0),
                      k * std::sqrt(m.track.covariance().block<2, 2>(filter::RangeTrack::kV, filter::RangeTrack::kV).trace() / 2.0));
       m.track_integrity.clear();
@@ -613,14 +625,8 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     for (int i = 0; i < pr.n; ++i) {
       update::RangeObservation o = obs[i];
       o.sigma *= m.imu_noise_scale.scale();
-      const update::RangeUpdateResult r = m.bank.update_range(o, m.cfg.robust, m.cfg.iterated);
-      m.imu_integrity.add(r.nu, r.gated);
-      m.imu_noise_scale.add(r.nu, r.gated);
-      m.imu_loss.add(r);
-      if (m.output_imu) {
-        m.counters.ranges_gated += r.gated;
-        m.counters.ranges_downweighted += r.accepted && r.inflation > 1.0;
-      }
+      m.note_range(m.bank.update_range(o, m.cfg.robust, m.cfg.iterated), m.imu_integrity, m.imu_noise_scale,
+                   m.imu_loss, m.output_imu);
     }
     if (m.known_height())
       for (int k = 0; k < m.bank.size(); ++k) m.bank.filter(k).update_height(m.cfg.tag_height, m.cfg.track.height_sigma);
@@ -642,7 +648,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
     if (m.imu_integrity.lost() || m.disagreement > m.cfg.imu_disagreement_epochs) {
       m.drop_bank(e.t);
     } else if (m.imu_integrity.inconsistent()) {
-      const double k = std::clamp(m.imu_integrity.short_median() / 0.674, 1.5, 4.0);
+      const double k = reopen_factor(m.imu_integrity);
       for (int j = 0; j < m.bank.size(); ++j) {
         filter::ImuFilter& f = m.bank.filter(j);
         const state::ErrMat& P = f.state().P;

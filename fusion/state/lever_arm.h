@@ -23,11 +23,14 @@ inline Eigen::Matrix<double, 3, kDim> antenna_jacobian(const Nominal& x, const V
   return H;
 }
 
-// Covariance of the antenna position (m^2): H P H^T with H the rows above.
+// Covariance of the antenna position (m^2): H P H^T with H the rows above, in blocks (only p and
+// th enter).
 inline Mat3 antenna_covariance(const ImuState& s, const Vec3& lever) {
   if (lever.isZero()) return s.P.block<3, 3>(kP, kP);
-  const Eigen::Matrix<double, 3, kDim> H = antenna_jacobian(s.x, lever);
-  return H * s.P * H.transpose();
+  const Mat3 A = antenna_attitude_jacobian(s.x, lever);
+  const Mat3 C = s.P.block<3, 3>(kP, kP) + A * s.P.block<3, 3>(kTh, kP) + s.P.block<3, 3>(kP, kTh) * A.transpose() +
+                 A * s.P.block<3, 3>(kTh, kTh) * A.transpose();
+  return 0.5 * (C + C.transpose());
 }
 
 // The antenna at time t on the UWB clock, as the range model sees it (updater_range.h): D = t -

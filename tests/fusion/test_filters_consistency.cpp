@@ -333,9 +333,15 @@ TEST_CASE("ImuFilter without a time offset: Monte-Carlo NEES inside the 99 % ban
 // re-linearised inside the iterated update, the bilinear dv dtd term would add a correction of one
 // sign, proportional to the squared residual, and td would collect it range after range (it did:
 // a mean error of -0.057 s, ~3 prior sigmas, and position NEES 7.5). This checks td is unbiased.
+// The default iterated update with td a state, run once for the two cases that read it.
+const ImuMonteCarlo& td_iterated_monte_carlo() {
+  static const ImuMonteCarlo mc = imu_monte_carlo(kImuRuns, update::RangeUpdateOptions{}, true);
+  return mc;
+}
+
 TEST_CASE("ImuFilter with a time offset state: the default iterated update leaves td unbiased",
           "[consistency][imu]") {
-  const ImuMonteCarlo mc = imu_monte_carlo(kImuRuns, update::RangeUpdateOptions{}, true);
+  const ImuMonteCarlo& mc = td_iterated_monte_carlo();
   const Band b3 = average_band(mc.runs, 3);
   const Band bn = average_band(static_cast<int>(mc.ranges), 1);
   report("ImuFilter, td state, iterated", mc, b3, bn);
@@ -350,7 +356,7 @@ TEST_CASE("ImuFilter with a time offset state: the default iterated update leave
 // the weakly observable td coupling is the likely cause. When fixed, drop [!mayfail].
 TEST_CASE("ImuFilter with a time offset state: position NEES inside the 99 % band",
           "[consistency][imu][!mayfail]") {
-  const ImuMonteCarlo mc = imu_monte_carlo(kImuRuns, update::RangeUpdateOptions{}, true);
+  const ImuMonteCarlo& mc = td_iterated_monte_carlo();
   const Band b3 = average_band(mc.runs, 3);
   CHECK(mc.nees_p < b3.hi);
   CHECK(mc.nees_v < b3.hi);

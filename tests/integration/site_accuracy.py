@@ -65,19 +65,19 @@ def main():
     print(f"{name}: fused 2D RMSE {f2:.3f} m, 3D RMSE {f3:.3f} m (n {n}); UWB-only 2D RMSE {u2:.3f} m; "
           f"3-sigma coverage {100 * cov:.1f} %, mean e^2/(sxx+syy) {nees:.2f}; degraded or reinit {100 * degraded:.1f} %")
     bad = []
-    v_raw = gates
     for k, v in gates.items():
-        v = float(v) if k != "better_than" else 0.0
+        if k == "better_than":
+            other = judge(scorer, truth, v, 2)["fused"]["rmse"]
+            print(f"{name}: against {v}: fused 2D RMSE {f2:.3f} m vs {other:.3f} m")
+            if not f2 < other: bad.append(f"fused 2D RMSE {f2:.3f} m not below {other:.3f} m of {v}")
+            continue
+        v = float(v)
         if k == "rmse2" and not f2 <= v: bad.append(f"fused 2D RMSE {f2:.3f} m > {v} m")
         elif k == "rmse3" and not f3 <= v: bad.append(f"fused 3D RMSE {f3:.3f} m > {v} m")
         elif k == "cov" and not cov >= v: bad.append(f"coverage {100 * cov:.1f} % < {100 * v:.0f} %")
         elif k == "below_uwb" and not f2 < u2: bad.append(f"fused 2D RMSE {f2:.3f} m not below UWB-only {u2:.3f} m")
         elif k == "degraded" and not degraded >= v: bad.append(f"only {100 * degraded:.1f} % marked degraded (want >= {100 * v:.0f} %)")
         elif k == "nees" and not nees <= v: bad.append(f"mean e^2/(sxx+syy) {nees:.2f} > {v}: overconfident")
-        elif k == "better_than":
-            other = judge(scorer, truth, v_raw[k], 2)["fused"]["rmse"]
-            print(f"{name}: against {v_raw[k]}: fused 2D RMSE {f2:.3f} m vs {other:.3f} m")
-            if not f2 < other: bad.append(f"fused 2D RMSE {f2:.3f} m not below {other:.3f} m of {v_raw[k]}")
         elif k not in ("rmse2", "rmse3", "cov", "below_uwb", "degraded", "nees"): bad.append(f"unknown gate {k}")
     for b in bad:
         print(f"FAIL {name}: {b}")
