@@ -73,9 +73,11 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
     });
     page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
     let failed = null;
-    const step = (name, fn) => t.test(name, { skip: failed ? `after failed step "${failed}"` : false }, async (st) => {
-      try { await fn(st); } catch (e) { failed = name; throw e; }
-    });
+    // `missing`: why the step cannot run here (a dataset absent): it is skipped, not failed.
+    const step = (name, fn, missing = null) =>
+      t.test(name, { skip: failed ? `after failed step "${failed}"` : missing || false }, async (st) => {
+        try { await fn(st); } catch (e) { failed = name; throw e; }
+      });
 
     server = await startServer({ bin, db, speed: 20 });
     const base = `http://127.0.0.1:${server.port}/`;
@@ -298,7 +300,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.waitForFunction(() => /junk\.json: not a calibration report/.test(document.getElementById('imu-status').textContent));
       await page.locator('#imu-title').scrollIntoViewIfNeeded();
       await page.screenshot({ path: path.join(ARTIFACTS, 'imu.png') });
-    });
+    }, fs.existsSync(XSENS) ? null : `${XSENS} is missing (the shared/ folder beside the checkout)`);
 
     const statusOf = () => page.evaluate(() => { const s = document.getElementById('admin-status'); return { text: s.textContent, status: s.dataset.status, ok: s.dataset.ok }; });
     const createToken = (role) => execFileSync(bin, ['token', 'create', '--role', role, '--db', db], { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] })
