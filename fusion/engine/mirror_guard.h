@@ -10,9 +10,14 @@
 // - a filter that enters the plane's blind band moving towards the plane and leaves it on the
 //   side it came from, moving away at speed, without having stopped, has bounced where the tag
 //   went through (a tag does not reverse exactly at the anchors' height at full speed): it is
-//   put on the other side.
+//   put on the other side;
+// - a filter more than kFloorSigmas sigma (and kFloorMargin) below the floor is put on the other
+//   side, above it: no tag flies under the floor, and far from the plane a bounce
+//   the two rules above missed (a crossing too slow or too uncertain to judge) shows there. Only
+//   for a level plane, and a floor the owner trusts (well below every anchor).
 // Where a track starts is TagConfig::anchor_plane_side's business; from there this carries it.
 #include <cmath>
+#include <optional>
 
 #include "fusion/multilateration/anchor_geometry.h"
 
@@ -31,12 +36,19 @@ class MirrorGuard {
   static constexpr double kBounceSpeed = 0.15;  // m/s: entry and exit speeds of a bounce
   static constexpr double kMaxBandTime = 3.0;   // s: longer in the band is a hover, not a bounce
   static constexpr double kMaxSlowTime = 1.0;   // s slower than kBounceSpeed in the band: a stop
+  static constexpr double kFloorSigmas = 3.0;
+  static constexpr double kFloorMargin = 0.1;         // m below the floor before the rule acts
+  static constexpr double kMinFloorClearance = 0.3;   // m from the floor up to the lowest anchor
+  static constexpr double kMinLevel = 0.9;            // |normal.z| of a plane the floor rule trusts
 
-  void start(const multilateration::AnchorGeometry& g, const Vec3& p) {
+  // floor_z: m, the floor's height, when the site has one kMinFloorClearance under every anchor.
+  void start(const multilateration::AnchorGeometry& g, const Vec3& p, std::optional<double> floor_z = std::nullopt) {
     active_ = g.coplanar;
     geometry_ = g;
     side_ = g.signed_distance(p) >= 0.0 ? 1 : -1;
     in_band_ = false;
+    floor_.reset();
+    if (floor_z && std::abs(g.normal.z()) >= kMinLevel) floor_ = floor_z;
   }
   void clear() { active_ = false; }
   bool active() const { return active_; }
@@ -55,6 +67,18 @@ class MirrorGuard {
     const double s = geometry_.signed_distance(p);
     const double vn = geometry_.normal.dot(v);
     const double band = kBand + std::min(2.0 * std::sqrt(std::max(var_s, 0.0)), 1.0);
+    if (floor_) {
+      // var_s is the height's variance too: floor_ is only kept for a level plane.
+      const double below = *floor_ - p.z();
+      // Its mirror image is above the floor: the plane is (the owner's clearance).
+      if (below > kFloorMargin + kFloorSigmas * std::sqrt(std::max(var_s, 0.0))) {
+        side_ = -side_;
+        in_band_ = false;
+        out.reflect = true;
+        out.crossed = true;
+        return out;
+      }
+    }
     if (s * side_ < 0.0) {
       const bool carried = vn * side_ < 0.0 && std::abs(vn) > kMinSpeed && vn * vn > kSigmas * kSigmas * var_vn;
       if (carried) {
@@ -98,6 +122,7 @@ class MirrorGuard {
   bool active_ = false;
   multilateration::AnchorGeometry geometry_;
   int side_ = 1;
+  std::optional<double> floor_;  // m, the floor the rule acts on (none: no rule)
   bool in_band_ = false;
   double band_t_ = 0.0;    // s, when it entered the band
   double band_vn_ = 0.0;   // m/s, its normal velocity then

@@ -93,6 +93,9 @@ struct TagEngine::Impl {
   std::vector<Vec3> anchors;
   ml::AnchorGeometry geometry;
   int side = 0;
+  // m, the floor no tag goes below, when it lies well below every anchor (a frame whose z = 0 is
+  // not the floor, such as anchors at z = 0 on a ceiling, then has none).
+  std::optional<double> floor_z;
   EngineCounters counters;
 
   engine::BiasSlots slots;
@@ -203,6 +206,11 @@ struct TagEngine::Impl {
         zupt(c.zupt) {
     geometry = ml::AnchorGeometry::fit(anchors);
     side = preferred_side(geometry, cfg);
+    if (!known_height() && !anchors.empty()) {
+      double lowest = kInf;
+      for (const Vec3& p : anchors) lowest = std::min(lowest, p.z());
+      if (lowest - cfg.floor_z >= engine::MirrorGuard::kMinFloorClearance) floor_z = cfg.floor_z;
+    }
   }
 
   bool known_height() const { return std::isfinite(cfg.tag_height); }
@@ -304,7 +312,7 @@ struct TagEngine::Impl {
     const engine::TrackStart s = engine::start_track(start_input(t, false), recent, anchors, geometry);
     if (!s.ok || s.fix.anchors < 3 || s.fix.scale > 3.0) return false;
     track.initialise(t, s.x, s.P, cfg.track);
-    track_mirror.start(geometry, track.position());
+    track_mirror.start(geometry, track.position(), floor_z);
     track_integrity.clear();
     track_latch.reset();
     ++counters.track_starts;
@@ -317,7 +325,7 @@ struct TagEngine::Impl {
     const engine::TrackStart s = engine::start_track(start_input(t, true), recent, anchors, geometry);
     if (s.ok && s.fix.anchors >= 3) {
       track.initialise(t, s.x, s.P, cfg.track);
-      track_mirror.start(geometry, track.position());
+      track_mirror.start(geometry, track.position(), floor_z);
       ++counters.track_starts;
     } else {
       track.reopen(cfg.track.init_sigma_velocity, cfg.track.init_sigma_velocity);

@@ -178,3 +178,69 @@ TEST_CASE("a slow V (both speeds below kBounceSpeed) is not a bounce", "[mirror_
   CHECK(r.crossings == 0);
   CHECK(g.side() == -1);
 }
+
+namespace {
+
+// A drone pad: four anchors at z = 0.6 m, the floor at z = 0.
+const double kPlane = 0.6;
+AnchorGeometry pad(double tilt = 0.0) {
+  const std::vector<Vec3> a{{0, 0, kPlane}, {3, 0, kPlane + 3 * tilt}, {3, 3, kPlane + 3 * tilt}, {0, 3, kPlane}};
+  return AnchorGeometry::fit(a);
+}
+
+// The estimate the track gives a drone that climbed through the plane with too little vertical
+// speed to be judged: its mirror image, z_est = 2 * 0.6 - z_tag, hovering with sigma 0.15 m,
+// uncertain vertical speed (0.3 m/s). Returns the tally over a climb from 1.0 m to 2.2 m.
+Tally mirrored_climb(MirrorGuard& g, double sigma_s = 0.15) {
+  Tally out;
+  bool mirrored = true;
+  for (int k = 0; k <= 60; ++k) {
+    const double t = k * 0.1, z_tag = 1.0 + 0.02 * k, vz = 0.2;
+    const double zk = mirrored ? 2.0 * kPlane - z_tag : z_tag;
+    const engine::MirrorVerdict v = g.check(t, Vec3(1.5, 1.5, zk), Vec3(0, 0, mirrored ? -vz : vz),
+                                            sigma_s * sigma_s, 0.3 * 0.3);
+    if (v.reflect) mirrored = !mirrored;
+    out.reflects += v.reflect;
+    out.crossings += v.crossed;
+    out.sides.push_back(g.side());
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("an estimate that went under the floor is put back above it, once", "[mirror_guard]") {
+  MirrorGuard g;
+  g.start(pad(), Vec3(1.5, 1.5, -0.1), 0.0);  // on the floor's side (-1), as the track was left
+  const Tally r = mirrored_climb(g);
+  // The mirror estimate 0.2 - 0.02 k passes below -(kFloorMargin + 3 x 0.15) = -0.55 at k = 38.
+  REQUIRE(r.reflects == 1);
+  CHECK(r.crossings == 1);
+  CHECK(r.sides[37] == -1);
+  CHECK(r.sides[38] == +1);
+  CHECK(g.side() == +1);  // above the plane, where the tag is; it stays there
+}
+
+TEST_CASE("the floor rule needs a floor, a level plane and an estimate clearly below the floor",
+          "[mirror_guard]") {
+  {  // No floor given (the owner found none below every anchor): the mirror stays.
+    MirrorGuard g;
+    g.start(pad(), Vec3(1.5, 1.5, -0.1));
+    const Tally r = mirrored_climb(g);
+    CHECK(r.reflects == 0);
+    CHECK(g.side() == -1);
+  }
+  {  // An uncertain estimate (sigma 0.5 m: the bound is -1.6 m, never reached): no verdict.
+    MirrorGuard g;
+    g.start(pad(), Vec3(1.5, 1.5, -0.1), 0.0);
+    const Tally r = mirrored_climb(g, 0.5);
+    CHECK(r.reflects == 0);
+  }
+  {  // A tilted plane (|n_z| = 0.86 < kMinLevel): the mirror's height is not the rule's.
+    MirrorGuard g;
+    g.start(pad(0.6), Vec3(1.5, 1.5, -0.1), 0.0);
+    REQUIRE(std::abs(g.geometry().normal.z()) < MirrorGuard::kMinLevel);
+    const Tally r = mirrored_climb(g);
+    CHECK(r.reflects == 0);
+  }
+}
