@@ -50,12 +50,17 @@ void ImuFilter::initialise(double t, const RangeTrack& track, int slots, const A
 }
 
 void ImuFilter::step(const Vec3& acc, const Vec3& gyro, double dt) {
+  const state::StepAttitude att = state::step_attitude(s_.x, gyro, dt);
   if (pending_dt_ == 0.0) {
     pending_x0_ = s_.x;
     pending_f_.setZero();
     pending_w_.setZero();
+    pending_samples_ = 0;
+    pending_acc_ = acc;
+    pending_att_ = att;
   }
-  propagate_nominal(s_.x, acc, gyro, dt, cfg_.gravity);
+  ++pending_samples_;
+  propagate_nominal(s_.x, att, acc, dt, cfg_.gravity);
   pending_dt_ += dt;
   pending_f_ += acc * dt;
   pending_w_ += gyro * dt;
@@ -66,7 +71,10 @@ void ImuFilter::settle() {
   if (pending_dt_ <= 0.0) return;
   const Vec3 f = pending_f_ / pending_dt_, w = pending_w_ / pending_dt_;
   if (track_transition_) transition_ = transition_matrix(pending_x0_, f, w, pending_dt_) * transition_;
-  StateHelper::propagate(s_, pending_x0_, f, w, pending_dt_, cfg_.noise, cfg_.walks, slots_);
+  if (pending_samples_ == 1)
+    StateHelper::propagate(s_, pending_x0_, pending_att_, pending_acc_, pending_dt_, cfg_.noise, cfg_.walks, slots_);
+  else
+    StateHelper::propagate(s_, pending_x0_, f, w, pending_dt_, cfg_.noise, cfg_.walks, slots_);
   pending_dt_ = 0.0;
 }
 

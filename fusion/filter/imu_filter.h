@@ -105,6 +105,11 @@ class ImuFilter {
   state::Nominal pending_x0_;
   double pending_dt_ = 0.0;
   Vec3 pending_f_ = Vec3::Zero(), pending_w_ = Vec3::Zero();
+  // While it holds one sample: that sample's specific force and attitude terms, which the
+  // covariance step then reuses instead of forming them again from the means.
+  int pending_samples_ = 0;
+  Vec3 pending_acc_ = Vec3::Zero();
+  state::StepAttitude pending_att_;
   bool track_transition_ = false;
   TransitionMatrix transition_ = TransitionMatrix::Identity();
   long id_ = 0;

@@ -14,20 +14,15 @@ struct TransitionBlocks {
   Mat3 th_th, th_bg;  // dth' / dth, dth' / dbg
 };
 
-// The attitude terms of one step, computed once for F and the mechanisation: R(q) at the step's
-// start and the step's rotation Exp((w - bg) dt).
-struct StepAttitude {
-  Mat3 R;
-  Vec3 wdt;
-  Quat dq;
-};
-
-StepAttitude step_attitude(const Nominal& x, const Vec3& gyro, double dt) {
-  StepAttitude a;
-  a.R = x.q.toRotationMatrix();
-  a.wdt = (gyro - x.bg) * dt;
-  a.dq = quat_exp(a.wdt);
-  return a;
+// Jr(wdt) from the half-angle terms dq = Exp(wdt) already holds (cos(a/2) = dq.w,
+// sin(a/2) = |dq.vec|): 1 - cos a = 2 sin^2(a/2), sin a = 2 sin(a/2) cos(a/2), so the step needs
+// no second sine and cosine.
+Mat3 step_right_jacobian(const StepAttitude& att) {
+  const double a = att.wdt.norm();
+  if (a < 1e-6) return Mat3::Identity() - 0.5 * skew(att.wdt);
+  const double s = att.dq.vec().norm(), c = std::abs(att.dq.w());
+  const Mat3 K = skew(att.wdt);
+  return Mat3::Identity() - (2.0 * s * s) / (a * a) * K + (a - 2.0 * s * c) / (a * a * a) * K * K;
 }
 
 TransitionBlocks transition_blocks(const Nominal& x, const StepAttitude& a, const Vec3& acc, double dt) {
@@ -41,15 +36,22 @@ TransitionBlocks transition_blocks(const Nominal& x, const StepAttitude& a, cons
   b.p_th = -0.5 * Rf * dt * dt;
   b.p_ba = -0.5 * R * dt * dt;
   b.th_th = a.dq.toRotationMatrix().transpose();
-  b.th_bg = -right_jacobian(a.wdt) * dt;
+  b.th_bg = -step_right_jacobian(a) * dt;
   return b;
 }
 
-void add_process_noise(ErrMat& P, const Nominal& x, double dt, const ImuNoiseDensities& n, const ParameterWalks& w,
+void add_process_noise(ErrMat& P, const Mat3& R, double dt, const ImuNoiseDensities& n, const ParameterWalks& w,
                        int slots) {
-  const Mat3 R = x.q.toRotationMatrix();
-  // Accelerometer white noise is body-frame; it reaches p and v rotated into the world.
-  const Mat3 Sa = R * n.accel_white.cwiseAbs2().asDiagonal() * R.transpose();
+  // Accelerometer white noise is body-frame; it reaches p and v rotated into the world: R D R^T,
+  // which for the usual equal axes is D itself. Formed exactly symmetric, so P stays so.
+  const Vec3 d = n.accel_white.cwiseAbs2();
+  Mat3 Sa;
+  if (d.x() == d.y() && d.y() == d.z()) {
+    Sa = d.x() * Mat3::Identity();
+  } else {
+    Sa = R * d.asDiagonal() * R.transpose();
+    symmetrize<3>(Sa);
+  }
   P.block<3, 3>(kP, kP) += Sa * (dt * dt * dt / 3.0);
   P.block<3, 3>(kP, kV) += Sa * (dt * dt / 2.0);
   P.block<3, 3>(kV, kP) += Sa * (dt * dt / 2.0);
@@ -61,14 +63,6 @@ void add_process_noise(ErrMat& P, const Nominal& x, double dt, const ImuNoiseDen
   P(kC, kC) += w.c * w.c * dt;
   // Unused slots keep zero variance: nothing can then correlate with them.
   for (int k = 0; k < slots && k < kMaxAnchors; ++k) P(kB + k, kB + k) += w.b * w.b * dt;
-}
-
-void advance_nominal(Nominal& x, const StepAttitude& att, const Vec3& acc, double dt, double gravity) {
-  const Vec3 a = att.R * (acc - x.ba) - Vec3(0.0, 0.0, gravity);
-  x.p += x.v * dt + 0.5 * a * dt * dt;
-  x.v += a * dt;
-  x.q = (x.q * att.dq).normalized();
-  x.t += dt;
 }
 
 // The rows of F that are not unit rows: p, v, th (the first kMoved error states).
@@ -141,8 +135,24 @@ void transform_active(const TransitionBlocks& b, int slots, ErrMat& P) {
 
 }  // namespace
 
+StepAttitude step_attitude(const Nominal& x, const Vec3& gyro, double dt) {
+  StepAttitude a;
+  a.R = x.q.toRotationMatrix();
+  a.wdt = (gyro - x.bg) * dt;
+  a.dq = quat_exp(a.wdt);
+  return a;
+}
+
+void propagate_nominal(Nominal& x, const StepAttitude& att, const Vec3& acc, double dt, double gravity) {
+  const Vec3 a = att.R * (acc - x.ba) - Vec3(0.0, 0.0, gravity);
+  x.p += x.v * dt + 0.5 * a * dt * dt;
+  x.v += a * dt;
+  x.q = (x.q * att.dq).normalized();
+  x.t += dt;
+}
+
 void propagate_nominal(Nominal& x, const Vec3& acc, const Vec3& gyro, double dt, double gravity) {
-  advance_nominal(x, step_attitude(x, gyro, dt), acc, dt, gravity);
+  propagate_nominal(x, step_attitude(x, gyro, dt), acc, dt, gravity);
 }
 
 ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt) {
@@ -160,19 +170,19 @@ ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, do
 
 ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
   ErrMat Q = ErrMat::Zero();
-  add_process_noise(Q, x, dt, n, w, slots);
+  add_process_noise(Q, x.q.toRotationMatrix(), dt, n, w, slots);
   return Q;
+}
+
+void propagate_covariance(ErrMat& P, const Nominal& x, const StepAttitude& att, const Vec3& acc, double dt,
+                          const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
+  transform_active(transition_blocks(x, att, acc, dt), slots, P);
+  add_process_noise(P, att.R, dt, n, w, slots);
 }
 
 void propagate_covariance(ErrMat& P, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
                           const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
-  const TransitionBlocks b = transition_blocks(x, step_attitude(x, gyro, dt), acc, dt);
-  transform_active(b, slots, P);
-  add_process_noise(P, x, dt, n, w, slots);
-  // Q's p-v blocks (R diag R^T) round differently above and below the diagonal; everything else
-  // is symmetric already.
-  for (int j = 0; j < kTh; ++j)
-    for (int i = j + 1; i < kTh; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
+  propagate_covariance(P, x, step_attitude(x, gyro, dt), acc, dt, n, w, slots);
 }
 
 }  // namespace uwbfuse::fusion::state

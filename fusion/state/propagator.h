@@ -19,7 +19,18 @@ struct ParameterWalks {
   double b = 0.0;   // m/sqrt(s), each active bias slot
 };
 
+// The attitude terms of one step, shared by the mechanisation and the covariance step: R(q) at
+// the step's start and the step's rotation Exp((w - bg) dt).
+struct StepAttitude {
+  Mat3 R;
+  Vec3 wdt;
+  Quat dq;
+};
+StepAttitude step_attitude(const Nominal& x, const Vec3& gyro, double dt);
+
 void propagate_nominal(Nominal& x, const Vec3& acc, const Vec3& gyro, double dt, double gravity);
+// The same with the step's attitude terms already formed (step_attitude(x, gyro, dt)).
+void propagate_nominal(Nominal& x, const StepAttitude& att, const Vec3& acc, double dt, double gravity);
 
 // d(dx_{k+1}) / d(dx_k) for the map above, from state x with the sample held over dt.
 ErrMat transition_matrix(const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt);
@@ -32,6 +43,9 @@ ErrMat process_noise(const Nominal& x, double dt, const ImuNoiseDensities& n, co
 // P' = F P F^T + Q with F and Q as above (x: the state at the step's start), using F's block
 // structure: only the rows and columns of p, v and th change.
 void propagate_covariance(ErrMat& P, const Nominal& x, const Vec3& acc, const Vec3& gyro, double dt,
+                          const ImuNoiseDensities& n, const ParameterWalks& w, int slots);
+// The same with the step's attitude terms already formed (step_attitude(x, gyro, dt)).
+void propagate_covariance(ErrMat& P, const Nominal& x, const StepAttitude& att, const Vec3& acc, double dt,
                           const ImuNoiseDensities& n, const ParameterWalks& w, int slots);
 
 }  // namespace uwbfuse::fusion::state

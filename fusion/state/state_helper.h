@@ -16,6 +16,11 @@ class StateHelper {
                         const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
     propagate_covariance(s.P, x0, acc, gyro, dt, n, w, slots);
   }
+  // The same with the step's attitude terms already formed (one sample's step).
+  static void propagate(ImuState& s, const Nominal& x0, const StepAttitude& att, const Vec3& acc, double dt,
+                        const ImuNoiseDensities& n, const ParameterWalks& w, int slots) {
+    propagate_covariance(s.P, x0, att, acc, dt, n, w, slots);
+  }
 
   // An M-dimensional update: r = z - h(x), H = dh/d(dx), measurement covariance R; gate <= 0
   // disables the NIS gate.

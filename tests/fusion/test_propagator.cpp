@@ -124,6 +124,35 @@ TEST_CASE("process noise matches the closed forms of integrated white noise and 
   CHECK(es.eigenvalues().minCoeff() > -1e-20);
 }
 
+TEST_CASE("process noise with equal accelerometer axes is the rotated closed form, exactly symmetric",
+          "[propagator][noise]") {
+  // The usual configuration (one density for all three axes) takes its own path in the
+  // propagator: R diag(s^2) R^T = s^2 I. Same closed form as above, and a covariance step that
+  // leaves a symmetric P exactly symmetric.
+  sim::Rng r(203);
+  const Nominal x = random_state(r);
+  ImuNoiseDensities n = random_noise(r);
+  n.accel_white.setConstant(3.9e-3);
+  const double dt = 0.05;
+  const ErrMat Q = process_noise(x, dt, n, ParameterWalks{}, 2);
+  const Mat3 R = x.q.toRotationMatrix();
+  const Mat3 S = R * n.accel_white.cwiseAbs2().asDiagonal() * R.transpose();
+  CHECK((Q.block<3, 3>(kP, kP) - S * dt * dt * dt / 3.0).norm() < 1e-15);
+  CHECK((Q.block<3, 3>(kP, kV) - S * dt * dt / 2.0).norm() < 1e-15);
+  CHECK((Q.block<3, 3>(kV, kV) - S * dt).norm() < 1e-15);
+  for (const Vec3& d : {Vec3(3.9e-3, 3.9e-3, 3.9e-3), Vec3(3e-3, 4e-3, 5e-3)}) {
+    n.accel_white = d;
+    const Eigen::Matrix<double, kDim, kDim> A = Eigen::Matrix<double, kDim, kDim>::NullaryExpr(
+        [&r](Eigen::Index, Eigen::Index) { return r.uniform() - 0.5; });
+    ErrMat P = A * A.transpose() * 1e-2;
+    P.bottomRightCorner<kMaxAnchors - 2, kMaxAnchors - 2>().setZero();
+    P.block<kDim, kMaxAnchors - 2>(0, kB + 2).setZero();
+    P.block<kMaxAnchors - 2, kDim>(kB + 2, 0).setZero();
+    for (int k = 0; k < 20; ++k) propagate_covariance(P, x, random_acc(x, r), random_gyro(r), 0.01, n, ParameterWalks{}, 2);
+    CHECK((P - P.transpose()).cwiseAbs().maxCoeff() == 0.0);
+  }
+}
+
 TEST_CASE("process noise of p, v and th agrees with a Monte-Carlo of sub-stepped noisy mechanisation",
           "[propagator][noise][montecarlo]") {
   // The same interval dt mechanised in 50 sub-steps with white noise of the densities drawn
