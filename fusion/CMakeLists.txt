@@ -17,6 +17,7 @@ add_library(uwbfuse_fusion STATIC
   sim/trajectory.cpp
   sim/paper_scenario.cpp
   smoother/tag_smoother.cpp
+  survey/anchor_survey.cpp
 )
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)
