@@ -17,7 +17,9 @@ add_library(uwbfuse_fusion STATIC
   sim/trajectory.cpp
   sim/paper_scenario.cpp
   smoother/tag_smoother.cpp
+  survey/pair_statistics.cpp
   survey/anchor_survey.cpp
+  survey/antenna_delay.cpp
 )
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)

@@ -1,11 +1,11 @@
 #include "fusion/survey/anchor_survey.h"
 
+#include "fusion/survey/pair_statistics.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
-#include <numeric>
 #include <sstream>
 
 namespace uwbfuse::fusion::survey {
@@ -15,19 +15,7 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// The sigma of a sample median is sqrt(pi / 2) = 1.2533 times the mean's; 1.4826 MAD is a normal
-// sample's sigma.
-constexpr double kMedianEfficiency = 1.2533141373155;
-constexpr double kMadToSigma = 1.482602218505602;
 constexpr double kMaxSigmaM = 0.5;  // m: a coordinate less certain than this is not determined
-
-double median_of(std::vector<double> v) {
-  const std::size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + h, v.end());
-  const double hi = v[h];
-  if (v.size() % 2 == 1) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + h));
-}
 
 std::string pair_name(const SurveyInput& in, int i, int j) { return in.ids[i] + "-" + in.ids[j]; }
 
@@ -160,42 +148,25 @@ SurveyResult survey_anchors(const SurveyInput& in, const SurveyOptions& opt) {
                 "to estimate a range bias and to reject NLOS pairs)");
   if (in.height.size() != in.ids.size()) return fail("internal: one height entry per anchor is needed");
 
-  // Per pair: merge both orders, then robust statistics.
-  std::map<std::pair<int, int>, std::vector<double>> samples;
-  for (const PairSamples& p : in.pairs) {
-    if (p.i == p.j || p.i < 0 || p.j < 0 || p.i >= n || p.j >= n) continue;
-    std::vector<double>& v = samples[{std::min(p.i, p.j), std::max(p.i, p.j)}];
-    for (const double d : p.d)
-      if (std::isfinite(d) && d > 0.0) v.push_back(d);
-  }
+  // Per pair: both orders merged, then robust statistics.
+  out.pairs = pair_statistics(in, opt);
   std::vector<UsedPair> used;
   std::vector<int> degree(n, 0);
-  for (auto& [key, v] : samples) {
-    PairResult pr;
-    pr.i = key.first;
-    pr.j = key.second;
-    pr.count = static_cast<int>(v.size());
-    if (pr.count > 0) {
-      pr.median_m = median_of(v);
-      std::vector<double> dev(v.size());
-      for (std::size_t k = 0; k < v.size(); ++k) dev[k] = std::abs(v[k] - pr.median_m);
-      const double sd = kMadToSigma * median_of(dev);
-      pr.sigma_m = std::max(kMedianEfficiency * sd / std::sqrt(static_cast<double>(pr.count)), opt.sigma_floor_m);
-    }
-    pr.used = pr.count >= opt.min_samples;
+  std::vector<std::vector<bool>> measured(n, std::vector<bool>(n, false));
+  for (const PairResult& pr : out.pairs) {
+    measured[pr.i][pr.j] = true;
     if (pr.used) {
       used.push_back({pr.i, pr.j, pr.median_m, pr.sigma_m});
       ++degree[pr.i];
       ++degree[pr.j];
-    } else if (pr.count > 0) {
+    } else {
       out.warnings.push_back("pair " + pair_name(in, pr.i, pr.j) + ": only " + std::to_string(pr.count) +
                              " range(s), fewer than " + std::to_string(opt.min_samples) + ": not used");
     }
-    out.pairs.push_back(pr);
   }
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j)
-      if (!samples.count({i, j})) out.warnings.push_back("pair " + pair_name(in, i, j) + ": never measured");
+      if (!measured[i][j]) out.warnings.push_back("pair " + pair_name(in, i, j) + ": never measured");
 
   // Connected?
   {
@@ -354,7 +325,7 @@ SurveyResult survey_anchors(const SurveyInput& in, const SurveyOptions& opt) {
     pr.residual_m = pr.count > 0 ? pr.median_m - pr.fitted_m : 0.0;
     if (pr.used) {
       const double rr = pr.residual_m / pr.sigma_m;
-      pr.weight = 1.0 / (1.0 + rr * rr / c2);
+      pr.weight = cauchy_weight(rr, opt.cauchy_scale);
       ss += pr.residual_m * pr.residual_m;
       ++e;
       if (pr.weight < 0.3) {
