@@ -64,6 +64,26 @@ fusion::TagConfig engine_options(Args& args) {
   return c;
 }
 
+// The fixes CSV must not replace a recording: truncating --out before reading --in would erase
+// the input (the same file under two names, or a link), and a JSONL recording named by mistake
+// is lost the same way.
+void refuse_recording_as_output(const std::string& in_path, const std::string& out_path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(out_path, ec)) return;
+  if (std::filesystem::equivalent(in_path, out_path, ec))
+    throw UsageError("--out " + out_path + " is the recording itself (--in): replay would overwrite its input; "
+                     "name another file for the fixes CSV");
+  std::ifstream f(out_path, std::ios::binary);
+  std::string first;
+  while (f && first.empty() && std::getline(f, first)) {
+    const auto start = first.find_first_not_of(" \t\r");
+    first = start == std::string::npos ? "" : first.substr(start);
+  }
+  if (!first.empty() && first.front() == '{' && first.find("\"type\"") != std::string::npos)
+    throw UsageError("--out " + out_path + " exists and is a recording (its first line is a JSONL measurement): "
+                     "replay writes a fixes CSV there; name another file, or delete it first");
+}
+
 }  // namespace
 
 int run_replay(std::vector<std::string> argv) {
@@ -93,6 +113,7 @@ int run_replay(std::vector<std::string> argv) {
 
   std::ifstream in(in_path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open the recording " + in_path + ": check the path (--in)");
+  refuse_recording_as_output(in_path, out_path);
   std::error_code size_error;
   const auto total_bytes = std::filesystem::file_size(in_path, size_error);
   std::ofstream out(out_path, std::ios::binary | std::ios::trunc);

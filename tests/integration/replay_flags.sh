@@ -22,6 +22,20 @@ expect_usage() {  # expected-message args...
     fail=1
   fi
 }
+# An output that is a recording, the input itself or another one, is refused and left as it was.
+for target in "$tmp/r.jsonl" "$tmp/r2.jsonl"; do
+  cp "$tmp/r.jsonl" "$tmp/r2.jsonl"
+  before=$(sha256sum "$target" | cut -c1-64)
+  set +e
+  "$bin" replay --in "$tmp/r.jsonl" --out "$target" 2>"$tmp/err" >/dev/null
+  rc=$?
+  set -e
+  after=$(sha256sum "$target" | cut -c1-64)
+  if [ "$rc" -ne 2 ] || [ "$before" != "$after" ] || ! grep -qE 'is the recording itself|exists and is a recording' "$tmp/err"; then
+    echo "FAIL: replay --out $(basename "$target") -> exit $rc, changed: $([ "$before" = "$after" ] && echo no || echo yes), stderr: $(cat "$tmp/err")"
+    fail=1
+  fi
+done
 expect_usage '--coupling is gone: every filter now takes each raw range' --coupling tight
 expect_usage '--zupt takes on or off, not "yes"' --zupt yes
 expect_usage '--imu takes on or off, not "1"' --imu 1
