@@ -229,9 +229,9 @@ HttpResponse RestApi::get_anchors(const HttpRequest& req, std::int64_t) {
 
 HttpResponse RestApi::put_anchors(const HttpRequest& req, std::int64_t) {
   if (auto e = check_known_params(req, {})) return bad_parameter(*e);
-  const json body = json::parse(req.body, nullptr, false);
-  if (body.is_discarded() || !body.is_object())
-    return bad_body("the body must be a JSON object {\"anchors\":[{\"id\":\"A0\",\"x\":0,\"y\":0,\"z\":0.3}, ...]}");
+  json body;
+  if (auto e = parse_object(req, R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0.3}, ...]})", body)) return std::move(*e);
+  if (auto e = unknown_fields(body, {"anchors"})) return std::move(*e);
   if (!body.contains("anchors") || !body["anchors"].is_array())
     return bad_body("anchors: expected an array of {\"id\",\"x\",\"y\",\"z\"}");
   const json& arr = body["anchors"];
@@ -244,6 +244,7 @@ HttpResponse RestApi::put_anchors(const HttpRequest& req, std::int64_t) {
     const json& a = arr[i];
     const std::string where = "anchors[" + std::to_string(i) + "]";
     if (!a.is_object()) return bad_body(where + ": expected an object");
+    if (auto e = unknown_fields(a, {"id", "x", "y", "z"}, where + ".")) return std::move(*e);
     if (!a.contains("id") || !a["id"].is_string())
       return bad_body(where + ".id: expected a string like \"A0\"");
     const std::string id = a["id"].get<std::string>();

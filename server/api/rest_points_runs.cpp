@@ -40,22 +40,6 @@ json arrival_json(const store::ArrivalRecord& a) {
           {"t", a.t ? json(*a.t) : json(nullptr)}, {"ts", a.ts}};
 }
 
-// The body as a JSON object, or the error to answer.
-std::optional<HttpResponse> parse_object(const HttpRequest& req, const char* example, json& out) {
-  out = json::parse(req.body, nullptr, false);
-  if (out.is_discarded() || !out.is_object()) return bad_body(std::string("the body must be a JSON object like ") + example);
-  return std::nullopt;
-}
-
-std::optional<HttpResponse> unknown_fields(const json& body, std::initializer_list<const char*> known) {
-  for (const auto& [k, v] : body.items()) {
-    bool ok = false;
-    for (const char* n : known) ok = ok || k == n;
-    if (!ok) return bad_body(k + ": unknown field");
-  }
-  return std::nullopt;
-}
-
 // A required string field of 1..max printable characters (no control characters).
 std::optional<HttpResponse> text_field(const json& body, const char* field, std::size_t max, std::string& out) {
   if (!body.contains(field) || !body[field].is_string())
@@ -196,8 +180,8 @@ HttpResponse RestApi::start_run(const HttpRequest& req, std::int64_t) {
 HttpResponse RestApi::stop_run(const HttpRequest& req, std::int64_t id) {
   if (auto e = check_known_params(req, {})) return bad_parameter(*e);
   if (!req.body.empty()) {
-    const json body = json::parse(req.body, nullptr, false);
-    if (body.is_discarded() || !body.is_object() || !body.empty()) return bad_body("the body must be empty or {}");
+    json body;
+    if (parse_object(req, "{}", body) || !body.empty()) return bad_body("the body must be empty or {}");
   }
   if (!store_.run(id)) return no_run(id);
   if (!store_.stop_run(id, now_ms()))

@@ -1,5 +1,11 @@
 #pragma once
 // Small helpers shared by the REST handler files (internal to server/api).
+#include <initializer_list>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "server/api/fix_params.h"
@@ -19,5 +25,40 @@ inline HttpResponse bad_parameter(const ParamError& e) {
 }
 
 inline HttpResponse bad_body(const std::string& message) { return error_response(400, "bad_body", message); }
+
+// The body as a JSON object, or the error to answer. A key given twice in one object is an error
+// naming it (a JSON parser would keep one of the two silently).
+inline std::optional<HttpResponse> parse_object(const HttpRequest& req, const char* example, nlohmann::json& out) {
+  using json = nlohmann::json;
+  std::vector<std::set<std::string>> keys;  // per open object
+  std::string duplicate;
+  const json::parser_callback_t cb = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) keys.emplace_back();
+    if (event == json::parse_event_t::object_end && !keys.empty()) keys.pop_back();
+    if (event == json::parse_event_t::key && !keys.empty() && !keys.back().insert(parsed.get<std::string>()).second &&
+        duplicate.empty())
+      duplicate = parsed.get<std::string>();
+    return true;
+  };
+  out = json::parse(req.body, cb, false);
+  if (out.is_discarded() || !out.is_object())
+    return bad_body(std::string("the body must be a JSON object like ") + example);
+  if (!duplicate.empty()) return bad_body(duplicate + ": given twice; give each field once");
+  return std::nullopt;
+}
+
+// An error naming the first field of `body` (an object) not in `known`, and the accepted ones.
+inline std::optional<HttpResponse> unknown_fields(const nlohmann::json& body, std::initializer_list<const char*> known,
+                                                  const std::string& where = "") {
+  for (const auto& [k, v] : body.items()) {
+    bool ok = false;
+    for (const char* n : known) ok = ok || k == n;
+    if (ok) continue;
+    std::string list;
+    for (const char* n : known) list += (list.empty() ? "" : ", ") + std::string(n);
+    return bad_body(where + k + ": unknown field (accepted: " + list + ")");
+  }
+  return std::nullopt;
+}
 
 }  // namespace uwbfuse::server::api

@@ -283,3 +283,34 @@ TEST_CASE("PUT anchors validates and replaces the set", "[api.rest]") {
   REQUIRE(heard.size() == 2);
   CHECK(heard[1].p.x() == 1.2);
 }
+
+TEST_CASE("JSON bodies refuse unknown fields and keys given twice, naming them", "[api.rest]") {
+  Fixture fx;
+  const std::string admin = api::create_token(fx.store, api::Role::admin, "").token;
+  auto send = [&](const char* method, const std::string& path, const std::string& b) {
+    HttpRequest r = get(path);
+    r.method = method;
+    r.body = b;
+    r.authorization = "Bearer " + admin;
+    return fx.api.handle(r);
+  };
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0}],"replace":true})", "replace: unknown field (accepted: anchors)"},
+      {R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0,"sigma":0.01}]})",
+       "anchors[0].sigma: unknown field (accepted: id, x, y, z)"},
+      {R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0}],"anchors":[{"id":"A9","x":5,"y":5,"z":5}]})",
+       "anchors: given twice"},
+      {R"({"anchors":[{"id":"A0","x":0,"x":3,"y":0,"z":0}]})", "x: given twice"},
+  };
+  for (const auto& [b, want] : cases) {
+    const auto r = send("PUT", "/api/v1/anchors", b);
+    INFO(b << " -> " << r.body);
+    CHECK(r.status == 400);
+    CHECK_THAT(body(r)["error"]["message"].get<std::string>(), Catch::Contains(want));
+  }
+  CHECK(fx.store.anchors().size() == 3);  // untouched
+  // The same parser for every body: a reference point with a key twice.
+  const auto p = send("POST", "/api/v1/reference-points", R"({"name":"P1","x":0.9,"y":0.9,"z":0.3,"name":"P2"})");
+  CHECK(p.status == 400);
+  CHECK_THAT(body(p)["error"]["message"].get<std::string>(), Catch::Contains("name: given twice"));
+}
