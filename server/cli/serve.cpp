@@ -39,13 +39,15 @@ std::int64_t now_ms() {
       .count();
 }
 
-// Blocks SIGINT and SIGTERM in this thread and every thread it starts afterwards, so that main
-// alone receives them with sigwait and shuts down in order.
+// Blocks SIGINT, SIGTERM and SIGHUP in this thread and every thread it starts afterwards, so that
+// main alone receives them with sigwait: the first two shut down in order; SIGHUP (a closed
+// terminal, or an operator's "reload") must not kill a server that has nothing to reload.
 sigset_t block_stop_signals() {
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   return set;
 }
@@ -422,7 +424,13 @@ int run_serve(std::vector<std::string> argv) {
   }
 
   int sig = 0;
-  sigwait(&stop_signals, &sig);
+  for (;;) {
+    sigwait(&stop_signals, &sig);
+    if (sig != SIGHUP) break;
+    std::printf("SIGHUP: ignored; serve reads its configuration and options only at start (restart it to "
+                "apply changes) and logs to stdout/stderr, which it keeps; SIGINT or SIGTERM stop it\n");
+    std::fflush(stdout);
+  }
   std::printf("%s: stopping inputs, flushing fixes to %s, closing clients\n",
               sig == SIGINT ? "SIGINT" : "SIGTERM", db_path.c_str());
   std::fflush(stdout);

@@ -227,6 +227,31 @@ TEST_CASE("serve: a simulated run is streamed, stored and queryable, and equals 
   }
 }
 
+TEST_CASE("serve: SIGHUP does not stop it; SIGTERM afterwards still shuts down cleanly") {
+  TempDir tmp;
+  const auto db = tmp.path / "t.db";
+  ServerProcess server(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", db.string(), "--speed", "8"});
+  auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  INFO(server.output());
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  WsClient ws(port, "/api/v1/stream");
+  REQUIRE(ws.read(5s));
+  server.signal(SIGHUP);
+  REQUIRE(server.wait_for("SIGHUP: ignored", 5s));
+  // Still streaming after it.
+  for (int k = 0; k < 20; ++k) REQUIRE(ws.read(5s));
+  server.signal(SIGTERM);
+  while (ws.read(10s)) {
+  }
+  CHECK(ws.close_code() == 1001);
+  auto code = server.wait(20s);
+  REQUIRE(code.has_value());
+  CHECK(*code == 0);
+  CHECK(server.output().find("stopped: ") != std::string::npos);
+  CHECK(sqlite_count(db, "SELECT count(*) FROM runs WHERE stopped_ts IS NULL") == 0);
+}
+
 TEST_CASE("serve: SIGTERM in the middle of a run stores every fix that was streamed") {
   TempDir tmp;
   const auto db = tmp.path / "t.db";
