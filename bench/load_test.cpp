@@ -310,6 +310,8 @@ int main(int argc, char** argv) try {
   const auto run_zero = Clock::now();  // the server's run clock starts a little later: t runs slightly behind
   uwbfuse::test::ServerProcess server(o.bin, {"serve", "--config", (dir / "site.json").string(), "--db",
                                               (dir / "load.db").string(), "--listen", "127.0.0.1:0", "--rate-limit", "0",
+                                              // every client is on loopback: one address
+                                              "--max-connections-per-address", "100000",
                                               "--io-threads", std::to_string(o.io_threads), "--log-level", "warn"});
   const auto listening = server.wait_for("listening on http://127.0.0.1:", std::chrono::seconds(20));
   if (!listening) throw std::runtime_error("server did not start:\n" + server.output());

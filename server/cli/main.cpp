@@ -22,7 +22,7 @@ commands:
                [--retain-measurements-days D] [--retain-measurements-rows N] [--db-max-mb MB]
                network limits, access and logs (docs/http.md): [--max-header-bytes N]
                [--max-body-bytes N] [--ws-max-message-bytes N] [--read-timeout S]
-               [--ws-idle-timeout S] [--max-connections N] [--rate-limit N] [--rate-burst N]
+               [--ws-idle-timeout S] [--max-connections N] [--max-connections-per-address N] [--rate-limit N] [--rate-burst N]
                [--io-threads N] [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
                [--require-read-token] [--log-level info] [--log-format text|json]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001

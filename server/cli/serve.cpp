@@ -171,6 +171,7 @@ HttpFlags take_http_flags(Args& args, const pipeline::HttpConfig& file) {
   o.read_timeout = std::chrono::seconds(in_range(hs::kReadTimeout, o.read_timeout.count()));
   o.ws_idle_timeout = std::chrono::seconds(in_range(hs::kWsIdleTimeout, o.ws_idle_timeout.count()));
   o.max_connections = in_range(hs::kMaxConnections, o.max_connections);
+  o.max_connections_per_address = in_range(hs::kMaxConnectionsPerAddress, o.max_connections_per_address);
   o.rate_limit = args.take_double("rate-limit", file.rate_limit.value_or(o.rate_limit), 0, hs::kMaxRateLimit);
   o.rate_burst = args.take_double("rate-burst", file.rate_burst.value_or(std::max(o.rate_burst, 2 * o.rate_limit)),
                                   hs::kMinRateBurst, hs::kMaxRateBurst);
@@ -206,8 +207,12 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
     const auto hub = http.counters();
     const auto net = http.network_counters();
     m.gauge("uwbfuse_http_connections", "open HTTP and WebSocket connections", static_cast<double>(http.open_connections()));
-    m.counter("uwbfuse_http_connections_refused_total", "connections refused over --max-connections (503)",
+    m.counter("uwbfuse_http_connections_refused_total",
+              "connections refused over --max-connections or --max-connections-per-address (503)",
               static_cast<double>(net.rejected_connections));
+    m.counter("uwbfuse_http_connections_refused_per_address_total",
+              "of those, connections refused over --max-connections-per-address (503)",
+              static_cast<double>(net.rejected_connections_per_address));
     m.counter("uwbfuse_http_rate_limited_total", "requests answered 429 by the per-client rate limit",
               static_cast<double>(net.rate_limited));
     m.gauge("uwbfuse_http_rate_clients", "client addresses in the rate limiter's table", static_cast<double>(net.rate_clients));

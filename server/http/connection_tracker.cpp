@@ -4,21 +4,27 @@
 
 namespace uwbfuse::server::http {
 
-bool ConnectionTracker::try_add(const std::shared_ptr<Connection>& c) {
+bool ConnectionTracker::try_add(const std::shared_ptr<Connection>& c, const std::string& address) {
   std::lock_guard lock(mutex_);
   if (entries_.size() >= limit_) return false;
-  entries_.emplace_back(c.get(), c);
+  entries_.push_back({c.get(), c, address});
   return true;
 }
 
-void ConnectionTracker::add(const std::shared_ptr<Connection>& c) {
+void ConnectionTracker::add(const std::shared_ptr<Connection>& c, const std::string& address) {
   std::lock_guard lock(mutex_);
-  entries_.emplace_back(c.get(), c);
+  entries_.push_back({c.get(), c, address});
+}
+
+std::size_t ConnectionTracker::count_from(const std::string& address) const {
+  std::lock_guard lock(mutex_);
+  return static_cast<std::size_t>(
+      std::count_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.address == address; }));
 }
 
 void ConnectionTracker::remove(const Connection* c) {
   std::lock_guard lock(mutex_);
-  const auto it = std::find_if(entries_.begin(), entries_.end(), [c](const auto& e) { return e.first == c; });
+  const auto it = std::find_if(entries_.begin(), entries_.end(), [c](const Entry& e) { return e.key == c; });
   if (it == entries_.end()) return;
   *it = std::move(entries_.back());
   entries_.pop_back();
@@ -32,7 +38,7 @@ std::vector<std::shared_ptr<Connection>> ConnectionTracker::live() {
   std::lock_guard lock(mutex_);
   out.reserve(entries_.size());
   for (const auto& e : entries_)
-    if (auto sp = e.second.lock()) out.push_back(std::move(sp));
+    if (auto sp = e.connection.lock()) out.push_back(std::move(sp));
   return out;
 }
 

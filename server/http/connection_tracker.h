@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -23,10 +24,13 @@ class ConnectionTracker {
  public:
   explicit ConnectionTracker(std::size_t limit) : limit_(limit) {}
 
-  // False when `limit` connections are already open (the caller drops the new one).
-  bool try_add(const std::shared_ptr<Connection>& c);
+  // False when `limit` connections are already open (the caller drops the new one). `address`:
+  // the peer's, for count_from().
+  bool try_add(const std::shared_ptr<Connection>& c, const std::string& address = {});
   // Upgrades hand an already counted connection over to a new session; never refused.
-  void add(const std::shared_ptr<Connection>& c);
+  void add(const std::shared_ptr<Connection>& c, const std::string& address = {});
+  // Open connections from `address`.
+  std::size_t count_from(const std::string& address) const;
   // From a session's destructor.
   void remove(const Connection* c);
 
@@ -38,7 +42,12 @@ class ConnectionTracker {
   std::size_t limit_;
   mutable std::mutex mutex_;
   std::condition_variable empty_;
-  std::vector<std::pair<const Connection*, std::weak_ptr<Connection>>> entries_;
+  struct Entry {
+    const Connection* key;
+    std::weak_ptr<Connection> connection;
+    std::string address;
+  };
+  std::vector<Entry> entries_;
 };
 
 }  // namespace uwbfuse::server::http

@@ -113,6 +113,7 @@ NetworkCounters HttpServer::network_counters() const {
   const auto& s = *state_;
   NetworkCounters c;
   c.rejected_connections = s.rejected_connections.load();
+  c.rejected_connections_per_address = s.rejected_connections_per_address.load();
   c.rate_limited = s.limiter.refused();
   c.rate_clients = s.limiter.clients();
   c.rate_clients_evicted = s.limiter.evicted();

@@ -22,7 +22,8 @@ class Listener;
 
 // What the network layer counted besides the stream (HubCounters); for /metrics.
 struct NetworkCounters {
-  std::uint64_t rejected_connections = 0;  // over max_connections (503 and closed)
+  std::uint64_t rejected_connections = 0;  // over max_connections or the per-address cap (503 and closed)
+  std::uint64_t rejected_connections_per_address = 0;  // of those, over max_connections_per_address
   std::uint64_t rate_limited = 0;          // requests answered 429
   std::size_t rate_clients = 0;            // addresses in the rate limiter's table now
   std::uint64_t rate_clients_evicted = 0;  // addresses forgotten because the table was full

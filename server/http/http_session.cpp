@@ -235,7 +235,7 @@ void HttpSession::start_upgrade(Request&& req, RequestTarget&& target) {
     if (!filter)
       return self->send_error(&req, 400, "bad_parameter", filter_error.message + " (parameter: " + filter_error.parameter + ")");
     auto ws = std::make_shared<WebsocketSession>(std::move(self->stream_), self->state_, std::move(*filter));
-    self->state_->connections.add(ws);
+    self->state_->connections.add(ws, self->remote_);
     ws->run(std::move(req));
     // This session ends here; the socket belongs to the WebSocket session now.
   };

@@ -13,18 +13,20 @@ namespace net = boost::asio;
 
 namespace {
 
-// Over max_connections: a short 503 written straight into the fresh socket's empty kernel buffer
-// (non-blocking, so it never waits for the client), then the socket is closed. The client learns
-// why instead of seeing a bare reset, and no session or buffer is spent on it.
-void refuse_connection(net::ip::tcp::socket& socket) {
-  static const std::string kBody =
-      R"({"error":{"code":"too_many_connections","message":"the server has its maximum of open connections; retry later"}})";
-  static const std::string kAnswer = "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\n"
-                                     "Retry-After: 1\r\nConnection: close\r\nContent-Length: " +
-                                     std::to_string(kBody.size()) + "\r\n\r\n" + kBody;
+// Over a connection limit: a short 503 written straight into the fresh socket's empty kernel
+// buffer (non-blocking, so it never waits for the client), then the socket is closed. The client
+// learns why instead of seeing a bare reset, and no session or buffer is spent on it.
+std::string refusal(const std::string& message) {
+  const std::string body = R"({"error":{"code":"too_many_connections","message":")" + message + R"("}})";
+  return "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nRetry-After: 1\r\nConnection: "
+         "close\r\nContent-Length: " +
+         std::to_string(body.size()) + "\r\n\r\n" + body;
+}
+
+void refuse_connection(net::ip::tcp::socket& socket, const std::string& answer) {
   boost::system::error_code ec;
   socket.non_blocking(true, ec);
-  socket.write_some(net::buffer(kAnswer), ec);
+  socket.write_some(net::buffer(answer), ec);
   socket.shutdown(net::ip::tcp::socket::shutdown_send, ec);
   socket.close(ec);
 }
@@ -62,11 +64,18 @@ void Listener::on_accept(boost::system::error_code ec, net::ip::tcp::socket sock
     });
     return;
   }
+  boost::system::error_code ep_ec;
+  const auto ep = socket.remote_endpoint(ep_ec);
+  const std::string address = ep_ec ? std::string("unknown") : ep.address().to_string();
   if (state_->connections.size() >= state_->options.max_connections) {
-    refuse(socket);
+    refuse(socket, false);
+  } else if (state_->connections.count_from(address) >= state_->options.max_connections_per_address) {
+    refuse(socket, true);
   } else {
+    // Accepts run one at a time on the acceptor, so the count above still holds here (upgrades
+    // add connections without the check, never new addresses).
     auto session = std::make_shared<HttpSession>(std::move(socket), state_);
-    if (state_->connections.try_add(session))
+    if (state_->connections.try_add(session, address))
       session->run();
     else  // another thread filled the last place meanwhile (upgrades); its destructor closes the socket
       state_->rejected_connections.fetch_add(1);
@@ -74,17 +83,28 @@ void Listener::on_accept(boost::system::error_code ec, net::ip::tcp::socket sock
   do_accept();
 }
 
-void Listener::refuse(net::ip::tcp::socket& socket) {
+void Listener::refuse(net::ip::tcp::socket& socket, bool per_address) {
   const auto n = state_->rejected_connections.fetch_add(1) + 1;
+  if (per_address) state_->rejected_connections_per_address.fetch_add(1);
+  const std::size_t limit =
+      per_address ? state_->options.max_connections_per_address : state_->options.max_connections;
   // At most one line a second, however fast connections are refused.
   const auto now = std::chrono::steady_clock::now();
   if (now - last_refusal_log_ >= std::chrono::seconds(1)) {
     last_refusal_log_ = now;
-    log::warn("connection_refused", {{"reason", "max_connections"},
-                                     {"max_connections", std::to_string(state_->options.max_connections)},
+    boost::system::error_code ec;
+    const auto ep = socket.remote_endpoint(ec);
+    log::warn("connection_refused", {{"reason", per_address ? "max_connections_per_address" : "max_connections"},
+                                     {"limit", std::to_string(limit)},
+                                     {"remote", ec ? std::string("unknown") : ep.address().to_string()},
                                      {"refused_total", std::to_string(n)}});
   }
-  refuse_connection(socket);
+  static const std::string kFull = refusal("the server has its maximum of open connections; retry later");
+  const std::string answer =
+      per_address ? refusal("this address has its maximum of " + std::to_string(limit) +
+                            " open connections (--max-connections-per-address); close some, or retry later")
+                  : kFull;
+  refuse_connection(socket, answer);
 }
 
 }  // namespace uwbfuse::server::http

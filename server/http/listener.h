@@ -20,7 +20,8 @@ class Listener : public std::enable_shared_from_this<Listener> {
  private:
   void do_accept();
   void on_accept(boost::system::error_code ec, boost::asio::ip::tcp::socket socket);
-  void refuse(boost::asio::ip::tcp::socket& socket);  // over max_connections: 503, close, count, log
+  // Over max_connections (or, per_address, max_connections_per_address): 503, close, count, log.
+  void refuse(boost::asio::ip::tcp::socket& socket, bool per_address);
 
   boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;

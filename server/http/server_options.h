@@ -30,6 +30,9 @@ struct HttpServerOptions {
   std::size_t ws_read_message_limit = 4096;  // bytes per client->server WebSocket message
   std::size_t stream_key_limit = 4096;     // distinct (tag, source) keys kept for the snapshot
   std::size_t max_connections = 512;       // open HTTP + WebSocket connections; more get 503
+  // Open connections from one remote address; more get 503, so one client (or a flood from one
+  // host) cannot take every slot and lock the others out until its reads time out.
+  std::size_t max_connections_per_address = 128;
   std::chrono::milliseconds stop_grace{2000};  // stop(): how long in-flight work may finish
 
   // Per remote address token bucket over every HTTP request (WebSocket upgrades included).

@@ -41,7 +41,8 @@ struct ServerState {
   const OriginPolicy origins;
   RestWorkers workers;
   std::atomic<bool> stopping{false};
-  std::atomic<std::uint64_t> rejected_connections{0};  // over max_connections
+  std::atomic<std::uint64_t> rejected_connections{0};  // over max_connections or the per-address cap
+  std::atomic<std::uint64_t> rejected_connections_per_address{0};  // of those, over the per-address cap
   std::atomic<std::uint64_t> handler_errors{0};        // RestHandler or next_chunk threw
   std::atomic<std::uint64_t> bad_requests{0};          // malformed HTTP, 413, 431
   std::atomic<std::uint64_t> read_timeouts{0};         // a request not complete within read_timeout

@@ -28,11 +28,14 @@ inline constexpr UintSetting kWsMaxMessageBytes{"ws-max-message-bytes", "ws_max_
 inline constexpr UintSetting kReadTimeout{"read-timeout", "read_timeout_s", 1, 3600, "s"};
 inline constexpr UintSetting kWsIdleTimeout{"ws-idle-timeout", "ws_idle_timeout_s", 1, 3600, "s"};
 inline constexpr UintSetting kMaxConnections{"max-connections", "max_connections", 1, 100000, "connections"};
+inline constexpr UintSetting kMaxConnectionsPerAddress{"max-connections-per-address", "max_connections_per_address", 1,
+                                                       100000, "connections"};
 inline constexpr UintSetting kIoThreads{"io-threads", "io_threads", 1, 64, "threads"};
 inline constexpr UintSetting kRestWorkers{"rest-workers", "rest_workers", 1, 64, "threads"};
 inline constexpr UintSetting kRestQueue{"rest-queue", "rest_queue", 1, 100000, "requests"};
 inline constexpr UintSetting kUint[] = {kMaxHeaderBytes, kMaxBodyBytes, kWsMaxMessageBytes, kReadTimeout, kWsIdleTimeout,
-                                        kMaxConnections, kIoThreads,    kRestWorkers,       kRestQueue};
+                                        kMaxConnections, kMaxConnectionsPerAddress, kIoThreads, kRestWorkers,
+                                        kRestQueue};
 inline constexpr double kMaxRateLimit = 1e6;  // requests/s
 inline constexpr double kMinRateBurst = 1, kMaxRateBurst = 1e7;  // requests
 inline constexpr const char* kLogLevels[] = {"debug", "info", "warn", "error", "off"};

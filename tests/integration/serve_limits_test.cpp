@@ -149,6 +149,7 @@ TEST_CASE("serve: out-of-range limit and log flags are usage errors naming the f
       {{"--max-header-bytes", "10"}, "--max-header-bytes: must be 1024.."},
       {{"--read-timeout", "abc"}, "--read-timeout: expected a whole number"},
       {{"--rest-workers", "0"}, "--rest-workers: must be 1..64 threads"},
+      {{"--max-connections-per-address", "0"}, "--max-connections-per-address: must be 1..100000 connections"},
       {{"--io-threads", "65"}, "--io-threads: must be 1..64 threads"},
       {{"--rate-limit", "-1"}, "--rate-limit: expected a number"},
       {{"--log-level", "verbose"}, "--log-level: one of debug, info, warn, error, off"},

@@ -163,6 +163,54 @@ TEST_CASE("connections beyond max_connections get 503 and a close; a freed place
   CHECK(server.network_counters().rejected_connections == 1);
 }
 
+TEST_CASE("one address cannot take every connection: a per-address cap, other addresses still served",
+          "[limits]") {
+  auto o = base_options();
+  o.host = "0.0.0.0";  // reachable from 127.0.0.1 and from 127.0.0.2 (both loopback)
+  o.max_connections = 10;
+  o.max_connections_per_address = 3;
+  HttpServer server(o, ok_handler());
+  const auto port = server.start();
+
+  net::io_context ioc;
+  const auto from = [&](const char* address) {
+    tcp::socket s(ioc);
+    s.open(tcp::v4());
+    s.bind(tcp::endpoint(net::ip::make_address(address), 0));
+    s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    return s;
+  };
+  std::vector<tcp::socket> held;
+  for (int i = 0; i < 3; ++i) held.push_back(from("127.0.0.1"));
+  REQUIRE(eventually([&] { return server.open_connections() == 3; }));
+
+  // A fourth from the same address: 503 naming the cap, and closed.
+  tcp::socket extra = from("127.0.0.1");
+  beast::flat_buffer buffer;
+  const Response refused = read_response(extra, buffer);
+  CHECK(refused.result_int() == 503);
+  const auto j = nlohmann::json::parse(refused.body());
+  CHECK(j.at("error").at("code") == "too_many_connections");
+  CHECK(j.at("error").at("message").get<std::string>().find("this address has its maximum of 3") != std::string::npos);
+  CHECK(server.network_counters().rejected_connections_per_address == 1);
+  CHECK(server.network_counters().rejected_connections == 1);
+
+  // Another address is served meanwhile (the global cap of 10 is far).
+  tcp::socket other = from("127.0.0.2");
+  beast::flat_buffer bo;
+  CHECK(get_on(other, bo, "/api/v1/x").result_int() == 200);
+
+  // A place freed on the first address is usable again.
+  beast::error_code ec;
+  held[0].shutdown(tcp::socket::shutdown_both, ec);
+  held[0].close(ec);
+  REQUIRE(eventually([&] { return server.open_connections() == 3; }));
+  tcp::socket again = from("127.0.0.1");
+  beast::flat_buffer ba;
+  CHECK(get_on(again, ba, "/api/v1/x").result_int() == 200);
+  CHECK(server.network_counters().rejected_connections_per_address == 1);
+}
+
 TEST_CASE("a request not complete within read_timeout is cut off, however slowly it trickles", "[limits]") {
   auto o = base_options();
   o.read_timeout = std::chrono::seconds(1);
