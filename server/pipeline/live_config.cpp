@@ -31,6 +31,7 @@ void check_id(const std::string& id, const std::string& field) {
 }
 
 constexpr double kMaxCoord = 10000.0;  // m
+constexpr double kMaxAnchorSigma = 100.0;  // m: an anchor position's 1-sigma (anchors[].sigma)
 
 fusion::Vec3 read_point(const Fields& f, bool z_required) {
   return {f.number("x", 0, -kMaxCoord, kMaxCoord, true), f.number("y", 0, -kMaxCoord, kMaxCoord, true),
@@ -173,7 +174,8 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
                                                              "reconnect", "queue", "reorder", "listen", "db", "noise",
-                                                             "storage", "http", "anchor_plane_side", "floor_z"});
+                                                             "storage", "http", "anchor_plane_side", "floor_z",
+                                                             "survey"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
   if (const auto side = plane_side(top, "anchor_plane_side")) c.anchor_plane_side = *side;
@@ -183,14 +185,23 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     const json& list = top.array("anchors");
     for (std::size_t i = 0; i < list.size(); ++i) {
       const std::string path = at_top("anchors[" + std::to_string(i) + "]");
-      const Fields f(list[i], path, {"id", "x", "y", "z"});
+      const Fields f(list[i], path, {"id", "x", "y", "z", "sigma"});
       drivers::AnchorPosition a;
       a.id = f.text("id", "", true);
       check_id(a.id, f.field("id"));
       a.p = read_point(f, true);
+      if (f.has("sigma")) {  // the position's 1-sigma per axis, m (`uwbfuse survey` writes it)
+        const Fields s(f.at("sigma"), f.field("sigma"), {"x", "y", "z"});
+        c.anchor_sigma[a.id] = fusion::Vec3{s.number("x", 0, 0, kMaxAnchorSigma, true), s.number("y", 0, 0, kMaxAnchorSigma, true),
+                                            s.number("z", 0, 0, kMaxAnchorSigma, true)};  // braces: x, y, z read in order
+      }
       c.anchors.push_back(a);
     }
   }
+  // "survey": what `uwbfuse survey` records about how the anchors were surveyed (its pairs,
+  // residuals, bias, input file). For people and tools: accepted if it is an object, not read.
+  if (top.has("survey") && !top.at("survey").is_object())
+    fail(at_top("survey"), "expected an object (the record `uwbfuse survey` writes), got " + config_fields::type_name(top.at("survey")));
   if (top.has("tags")) {
     c.tags.clear();
     c.tag_settings.clear();
@@ -330,7 +341,12 @@ nlohmann::json to_json(const LiveConfig& c) {
   json doc;
   doc["version"] = 1;
   doc["anchors"] = json::array();
-  for (const auto& a : c.anchors) doc["anchors"].push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
+  for (const auto& a : c.anchors) {
+    json anchor = {{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}};
+    if (const auto it = c.anchor_sigma.find(a.id); it != c.anchor_sigma.end())
+      anchor["sigma"] = {{"x", it->second.x()}, {"y", it->second.y()}, {"z", it->second.z()}};
+    doc["anchors"].push_back(anchor);
+  }
   doc["anchor_plane_side"] = fusion::to_string(c.anchor_plane_side);
   doc["floor_z"] = c.floor_z;
   doc["tags"] = json::array();

@@ -48,6 +48,10 @@ struct NamedPoint {
 
 struct LiveConfig {
   std::vector<drivers::AnchorPosition> anchors;  // default: the reference experiment's
+  // m, the 1-sigma of each anchor's x, y, z where the file gives one ("anchors[].sigma", e.g. from
+  // `uwbfuse survey`), by anchor id. Stored with the run's configuration; the estimator does not
+  // use it (it takes the anchors as exact).
+  std::map<std::string, fusion::Vec3> anchor_sigma;
   std::vector<std::string> tags;                 // default: {"T0"}
   // The site's mirror policy, the default of every tag (fusion::TagConfig): the side of the
   // anchors' plane a track starts on, and the floor's height in the anchors' frame, m.

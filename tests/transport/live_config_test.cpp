@@ -129,6 +129,42 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(uwbfuse::pipeline::to_json(again) == written);
 }
 
+TEST_CASE("anchors[].sigma is read, checked and written back; a survey object is accepted and not kept") {
+  json doc = minimal();
+  doc["anchors"] = json::parse(R"([{"id":"A0","x":0,"y":0,"z":2.5,"sigma":{"x":0,"y":0,"z":0}},
+                                   {"id":"A1","x":8,"y":0,"z":2.5,"sigma":{"x":0.004,"y":0,"z":0.02}},
+                                   {"id":"A2","x":0,"y":6,"z":2.4}])");
+  doc["survey"] = json::parse(R"({"bias_m":0.031,"pairs":[{"from":"A0","to":"A1","count":12}],"anything":[1,2]})");
+  const auto c = parse_live_config(doc, "c.json");
+  check_live_config(c, "c.json");
+  REQUIRE(c.anchor_sigma.size() == 2);
+  CHECK(c.anchor_sigma.at("A1") == uwbfuse::fusion::Vec3(0.004, 0, 0.02));
+  CHECK(c.anchor_sigma.at("A0") == uwbfuse::fusion::Vec3::Zero());
+  CHECK(c.anchor_sigma.count("A2") == 0);  // no sigma given: none stored
+  const json written = uwbfuse::pipeline::to_json(c);
+  CHECK(written["anchors"][1]["sigma"] == json::parse(R"({"x":0.004,"y":0.0,"z":0.02})"));
+  CHECK(!written["anchors"][2].contains("sigma"));
+  CHECK(!written.contains("survey"));  // ignored: not part of the effective configuration
+  CHECK(parse_live_config(written, "again").anchor_sigma == c.anchor_sigma);
+
+  json d = doc;
+  d["anchors"][1]["sigma"]["y"] = -0.1;
+  CHECK(error_of(d).find("c.json: anchors[1].sigma.y: must be from 0 to 100, got -0.1") != std::string::npos);
+  d = doc;
+  d["anchors"][1]["sigma"].erase("z");
+  CHECK(error_of(d).find("anchors[1].sigma.z: required (a number from 0 to 100)") != std::string::npos);
+  d = doc;
+  d["anchors"][1]["sigma"]["w"] = 1;
+  CHECK(error_of(d).find("anchors[1].sigma.w: unknown field (accepted here: x, y, z)") != std::string::npos);
+  d = doc;
+  d["anchors"][1]["sigma"] = 0.01;
+  CHECK(error_of(d).find("anchors[1].sigma: expected an object, got number") != std::string::npos);
+  d = doc;
+  d["survey"] = "yesterday";
+  CHECK(error_of(d).find("c.json: survey: expected an object (the record `uwbfuse survey` writes), got string") !=
+        std::string::npos);
+}
+
 TEST_CASE("the site's mirror policy and a tag's settings make that tag's estimator configuration") {
   using uwbfuse::fusion::PlaneSide;
   json doc = minimal();
