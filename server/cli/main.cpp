@@ -47,6 +47,10 @@ commands:
                list [--db PATH], revoke ID [--db PATH]
   export-recording  a stored run's raw measurements as a JSONL recording
                [--run ID (default: the latest)] [--db data/uwbfuse.db] --out RECORDING.jsonl
+  survey     the anchors' layout from their anchor-to-anchor ranges, as a serve --config file
+               (docs/commissioning.md): --in RECORDING.jsonl|trek1000@file:CAPTURE --out SITE.json
+               [--height ID=Z]... (m, repeat per anchor) [--no-bias]
+               exit 3: the ranges do not determine the layout (verdict printed, nothing written)
   ports      list serial ports with USB VID/PID, manufacturer, product and serial number
   version    print the version
 
@@ -80,6 +84,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef UWBFUSE_HAVE_EXPORT_RECORDING
     if (command == "export-recording") return run_export_recording(std::move(args));
+#endif
+#ifdef UWBFUSE_HAVE_SURVEY
+    if (command == "survey") return run_survey(std::move(args));
 #endif
 #ifdef UWBFUSE_HAVE_PORTS
     if (command == "ports") return run_ports(std::move(args));

@@ -96,3 +96,21 @@ set_tests_properties(integration.serve_tls PROPERTIES TIMEOUT 120)
 add_test(NAME integration.simulate_sites
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/simulate_sites.sh $<TARGET_FILE:uwbfuse>)
 set_tests_properties(integration.simulate_sites PROPERTIES TIMEOUT 300)
+
+# Anchor self-survey (issue 14): `uwbfuse survey` on the simulator's sites and constructed inputs
+# (verdicts, bad lines, bad options, progress); on the shared recordings (synthetic-3d scored
+# against their anchors, the TREK1000 capture; skips (77) without ../shared); and its output
+# loaded by a real `serve --config` on loopback.
+add_test(NAME integration.survey_cli
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/survey_cli.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.survey_cli PROPERTIES TIMEOUT 180)
+add_test(NAME integration.survey_sites
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/survey_sites.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.survey_sites PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+add_executable(uwbfuse_survey_tests survey_serve_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_survey_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_survey_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_survey_tests uwbfuse)
+add_test(NAME integration.survey_serve COMMAND uwbfuse_survey_tests)
+set_tests_properties(integration.survey_serve PROPERTIES TIMEOUT 120)

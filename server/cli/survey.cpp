@@ -1,0 +1,454 @@
+// `uwbfuse survey`: the anchors' layout from their own anchor-to-anchor ranges (a recording's
+// `anchor_range` lines, or a TREK1000 capture's `ma` lines), written as a configuration file that
+// `serve --config` reads (docs/commissioning.md, "Surveying the anchors"). The solver is
+// fusion/survey/anchor_survey.h; this file reads the input, reports what it skipped, prints the
+// summary and writes the file.
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "drivers/parsers/trek1000_parser.h"
+#include "drivers/recording/jsonl_reader.h"
+#include "fusion/survey/anchor_survey.h"
+#include "server/cli/args.h"
+#include "server/cli/commands.h"
+#include "server/cli/version.h"
+
+namespace uwbfuse::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace survey = fusion::survey;
+using nlohmann::json;
+
+// Exit status when the ranges do not determine the layout (a verdict, nothing written).
+constexpr int kExitNotDetermined = 3;
+constexpr int kMaxReportedErrors = 20;
+constexpr double kMaxRange = 1000.0;   // m: an anchor-to-anchor range above this is not one
+constexpr double kMaxHeight = 1000.0;  // m: --height
+constexpr std::uintmax_t kProgressBytes = 16u << 20;  // inputs above this report progress
+
+// Every `--height ID=Z` (Args takes each option once; this one repeats), removed from argv.
+std::vector<std::string> take_heights(std::vector<std::string>& argv) {
+  std::vector<std::string> values, rest;
+  for (std::size_t i = 0; i < argv.size(); ++i) {
+    if (argv[i] == "--height") {
+      if (i + 1 >= argv.size() || argv[i + 1].rfind("--", 0) == 0)
+        throw UsageError("--height needs ID=Z, the anchor's height in m (e.g. --height A0=2.45)");
+      values.push_back(argv[++i]);
+    } else if (argv[i].rfind("--height=", 0) == 0) {
+      values.push_back(argv[i].substr(9));
+    } else {
+      rest.push_back(argv[i]);
+    }
+  }
+  argv = std::move(rest);
+  return values;
+}
+
+std::map<std::string, double> parse_heights(const std::vector<std::string>& texts) {
+  std::map<std::string, double> out;
+  for (const auto& text : texts) {
+    const auto eq = text.find('=');
+    double z = 0;
+    const char* const end = text.data() + text.size();
+    bool ok = eq != std::string::npos && eq > 0 && eq + 1 < text.size();
+    if (ok) {
+      const auto [p, ec] = std::from_chars(text.data() + eq + 1, end, z);
+      ok = ec == std::errc() && p == end && std::abs(z) <= kMaxHeight;
+    }
+    if (!ok)
+      throw UsageError("--height " + text + ": expected ID=Z, an anchor id and its height in m from -1000 to 1000 " +
+                       "(e.g. --height A0=2.45)");
+    const std::string id = text.substr(0, eq);
+    if (!out.emplace(id, z).second) throw UsageError("--height: anchor " + id + " given twice");
+  }
+  return out;
+}
+
+// What the input held, as the survey uses it.
+struct Collected {
+  std::vector<std::string> ids;               // in order of first appearance in the pair lines
+  std::map<std::string, int> index;
+  std::map<std::pair<int, int>, std::vector<double>> pairs;  // (i < j) -> m
+  std::map<std::string, double> anchor_line_z;               // `anchor` lines: id -> z, m
+  std::uint64_t lines = 0, ranges = 0, anchor_lines = 0, ignored = 0, skipped = 0;
+  std::string ignored_what;                   // what the ignored lines were
+  std::map<std::string, std::uint64_t> skipped_why;
+
+  void skip(std::uint64_t line, const std::string& input, const std::string& why) {
+    if (skipped++ < kMaxReportedErrors)
+      std::fprintf(stderr, "survey: %s line %llu: %s (line skipped)\n", input.c_str(), static_cast<unsigned long long>(line),
+                   why.c_str());
+    ++skipped_why[why.substr(0, why.find(':'))];
+  }
+  int id_of(const std::string& id) {
+    const auto [it, fresh] = index.emplace(id, static_cast<int>(ids.size()));
+    if (fresh) ids.push_back(id);
+    return it->second;
+  }
+  void add_range(std::uint64_t line, const std::string& input, const drivers::InterAnchorRange& r) {
+    if (r.from == r.to) return skip(line, input, "an anchor ranged to itself: from and to are both " + r.from);
+    if (!(r.d > 0.0 && r.d <= kMaxRange)) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "distance out of range: d must be from 0 to %.0f m, got %g m", kMaxRange, r.d);
+      return skip(line, input, buf);
+    }
+    const int a = id_of(r.from), b = id_of(r.to);
+    pairs[{std::min(a, b), std::max(a, b)}].push_back(r.d);
+    ++ranges;
+  }
+};
+
+// Progress on stderr every 10 % of a large input.
+struct Progress {
+  std::uintmax_t total = 0;
+  int next_decile = 1;
+  void update(std::uintmax_t done, const Collected& c) {
+    if (total < kProgressBytes) return;
+    while (next_decile <= 10 && done * 10 >= next_decile * total) {
+      std::fprintf(stderr, "survey: %d %% (%.1f of %.1f MB, %llu lines read, %llu anchor ranges)\n", next_decile * 10,
+                   done / 1e6, total / 1e6, static_cast<unsigned long long>(c.lines),
+                   static_cast<unsigned long long>(c.ranges));
+      ++next_decile;
+    }
+  }
+};
+
+std::ifstream open_input(const std::string& path, Progress& progress) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno) + "; check the path (--in)");
+  std::error_code ec;
+  progress.total = fs::file_size(path, ec);
+  if (ec) progress.total = 0;
+  return in;
+}
+
+void read_recording(const std::string& path, Collected& c) {
+  Progress progress;
+  std::ifstream in = open_input(path, progress);
+  drivers::JsonlReader reader([&](const drivers::JsonlError& e) { c.skip(e.line, path, e.message); });
+  const drivers::MeasurementSink sink = [&](const drivers::Measurement& m) {
+    if (const auto* r = std::get_if<drivers::InterAnchorRange>(&m)) {
+      c.add_range(reader.lines(), path, *r);
+    } else if (const auto* a = std::get_if<drivers::AnchorPosition>(&m)) {
+      c.anchor_line_z[a->id] = a->p.z();
+      ++c.anchor_lines;
+    } else {
+      ++c.ignored;  // range, imu, truth: not the survey's
+    }
+  };
+  std::vector<char> chunk(1 << 20);
+  std::uintmax_t done = 0;
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    const auto n = static_cast<std::size_t>(in.gcount());
+    if (n == 0) break;
+    reader.feed(reinterpret_cast<const std::uint8_t*>(chunk.data()), n, sink);
+    done += n;
+    c.lines = reader.lines();
+    progress.update(done, c);
+  }
+  if (in.bad()) throw std::runtime_error("reading " + path + " failed: " + std::strerror(errno));
+  reader.finish(sink);
+  c.lines = reader.lines();
+  c.ignored += reader.counters().ignored;  // line types the reader does not know
+  c.ignored_what = "tag ranges, IMU, truth and unknown line types";
+}
+
+// A TREK1000 anchor's USB output (`ma` lines: A0-A1, A0-A2, A1-A2), line by line so that every
+// skipped line is named.
+void read_trek1000(const std::string& path, Collected& c) {
+  Progress progress;
+  std::ifstream in = open_input(path, progress);
+  drivers::Trek1000Parser parser;
+  std::string line;
+  std::uintmax_t done = 0;
+  std::uint64_t tag_lines = 0, other = 0;
+  while (std::getline(in, line)) {
+    done += line.size() + 1;
+    ++c.lines;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    line.push_back('\n');
+    const drivers::ParserCounters before = parser.counters();
+    bool anchor_pairs = false, tag_ranges = false;
+    parser.feed(reinterpret_cast<const std::uint8_t*>(line.data()), line.size(), [&](const drivers::Measurement& m) {
+      if (const auto* r = std::get_if<drivers::InterAnchorRange>(&m)) {
+        anchor_pairs = true;
+        c.add_range(c.lines, path, *r);
+      } else {
+        tag_ranges = true;
+      }
+    });
+    const drivers::ParserCounters& after = parser.counters();
+    if (after.bad_frames > before.bad_frames) {
+      line.pop_back();
+      c.skip(c.lines, path, "not a complete TREK1000 report: \"" + line.substr(0, 80) + "\"");
+    } else if (tag_ranges || (!anchor_pairs && line.rfind("mr ", 0) == 0)) {
+      ++tag_lines;  // `mc` / `mr`: a tag's ranges (an untimed `mr` emits nothing)
+    } else if (!anchor_pairs) {
+      ++other;  // `me`, status text, an `ma` with no valid pair
+    }
+    progress.update(done, c);
+  }
+  if (in.bad()) throw std::runtime_error("reading " + path + " failed: " + std::strerror(errno));
+  c.ignored = tag_lines + other;
+  c.ignored_what = std::to_string(tag_lines) + " tag-range lines (mc, mr), " + std::to_string(other) + " other";
+}
+
+std::string pair_name(const std::vector<std::string>& ids, int i, int j) { return ids[i] + "-" + ids[j]; }
+
+// v to a multiple of step, never -0 (the file and the summary print 0, not -0).
+double round_to(double v, double step) { return std::round(v / step) * step + 0.0; }
+
+std::string utc_now() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+void print_pairs(const std::vector<std::string>& ids, std::vector<survey::PairResult> pairs, std::size_t max_rows) {
+  std::stable_sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) {
+    if (a.used != b.used) return a.used;
+    return std::abs(a.residual_m) > std::abs(b.residual_m);
+  });
+  std::printf("  %-17s %6s %11s %11s %13s %10s %7s\n", "pair", "count", "median (m)", "fitted (m)", "residual (m)",
+              "sigma (m)", "weight");
+  for (std::size_t k = 0; k < pairs.size() && k < max_rows; ++k) {
+    const auto& p = pairs[k];
+    if (p.used)
+      std::printf("  %-17s %6d %11.4f %11.4f %+13.4f %10.4f %7.2f%s\n", pair_name(ids, p.i, p.j).c_str(), p.count,
+                  p.median_m, p.fitted_m, p.residual_m, p.sigma_m, p.weight, p.weight < 0.5 ? "  down-weighted" : "");
+    else
+      std::printf("  %-17s %6d %11.4f %11s %13s %10s %7s  not used (too few samples)\n", pair_name(ids, p.i, p.j).c_str(),
+                  p.count, p.median_m, "-", "-", "-", "-");
+  }
+  if (pairs.size() > max_rows) std::printf("  ... %zu more in the output file's survey.pairs\n", pairs.size() - max_rows);
+}
+
+}  // namespace
+
+int run_survey(std::vector<std::string> argv) {
+  const std::map<std::string, double> heights = parse_heights(take_heights(argv));
+  Args args(std::move(argv));
+  const std::string in_spec = args.take_required("in");
+  const std::string out_path = args.take_required("out");
+  const bool no_bias = args.take_flag("no-bias");
+  args.finish();
+
+  // The output's folder, before a long input is read.
+  {
+    const fs::path folder = fs::path(out_path).parent_path().empty() ? fs::path(".") : fs::path(out_path).parent_path();
+    std::error_code ec;
+    if (!fs::is_directory(folder, ec))
+      throw std::runtime_error("cannot write " + out_path + ": the folder " + folder.string() + " does not exist (--out)");
+    if (::access(folder.c_str(), W_OK) != 0)
+      throw std::runtime_error("cannot write " + out_path + ": the folder " + folder.string() + " is not writable (--out)");
+  }
+
+  // --in: a recording (PATH or jsonl@file:PATH) or a TREK1000 capture (trek1000@file:PATH).
+  std::string parser = "jsonl", path = in_spec;
+  if (const auto at = in_spec.find('@'); at != std::string::npos && !fs::exists(in_spec)) {
+    parser = in_spec.substr(0, at);
+    const std::string transport = in_spec.substr(at + 1);
+    if (parser != "jsonl" && parser != "trek1000")
+      throw UsageError("--in " + in_spec + ": the survey reads a recording (PATH or jsonl@file:PATH) or a TREK1000 " +
+                       "capture (trek1000@file:PATH), not \"" + parser + "\"");
+    if (transport.rfind("file:", 0) != 0 || transport.size() == 5)
+      throw UsageError("--in " + in_spec + ": the survey reads files only: " + parser + "@file:PATH (record a live " +
+                       "device first, e.g. with serve, then export-recording)");
+    path = transport.substr(5);
+  }
+
+  Collected c;
+  if (parser == "trek1000")
+    read_trek1000(path, c);
+  else
+    read_recording(path, c);
+
+  std::printf("survey: %s: %llu lines read: %llu anchor-to-anchor ranges, %llu anchor lines, %llu lines ignored (%s)",
+              in_spec.c_str(), static_cast<unsigned long long>(c.lines), static_cast<unsigned long long>(c.ranges),
+              static_cast<unsigned long long>(c.anchor_lines), static_cast<unsigned long long>(c.ignored),
+              c.ignored_what.c_str());
+  if (c.skipped > 0) {
+    std::printf(", %llu line%s skipped (", static_cast<unsigned long long>(c.skipped), c.skipped == 1 ? "" : "s");
+    bool first = true;
+    for (const auto& [why, n] : c.skipped_why) {
+      std::printf("%s%llu %s", first ? "" : ", ", static_cast<unsigned long long>(n), why.c_str());
+      first = false;
+    }
+    std::printf("; the first %d are listed on stderr)", kMaxReportedErrors);
+  }
+  std::printf("\n");
+
+  for (const auto& [id, z] : heights)
+    if (!c.index.count(id)) {
+      std::string list;
+      for (const auto& a : c.ids) list += (list.empty() ? "" : ", ") + a;
+      throw UsageError("--height " + id + "=...: " + path + " has no anchor-to-anchor range of anchor " + id +
+                       (c.ids.empty() ? std::string(" (it has none at all)") : " (its anchors: " + list + ")") +
+                       "; check the id");
+    }
+
+  if (c.ranges == 0) {
+    std::printf("survey: no verdict possible: %s holds no anchor-to-anchor ranges (%s). Record them first: the anchors "
+                "of a TREK1000 kit range each other (`ma` lines; record the anchor's USB output, or run serve and "
+                "export-recording), see docs/commissioning.md. Nothing written.\n",
+                path.c_str(), parser == "trek1000" ? "no valid `ma` lines" : "no `anchor_range` lines");
+    return kExitNotDetermined;
+  }
+
+  survey::SurveyInput input;
+  input.ids = c.ids;
+  std::vector<std::string> z_from;
+  for (const auto& id : c.ids) {
+    if (const auto h = heights.find(id); h != heights.end()) {
+      input.height.emplace_back(h->second);
+      z_from.emplace_back("--height");
+    } else if (const auto a = c.anchor_line_z.find(id); a != c.anchor_line_z.end()) {
+      input.height.emplace_back(a->second);
+      z_from.emplace_back("anchor line");
+    } else {
+      input.height.emplace_back(std::nullopt);
+      z_from.emplace_back("estimated");
+    }
+  }
+  for (const auto& [id, z] : c.anchor_line_z)
+    if (!c.index.count(id))
+      std::printf("survey: the anchor line of %s is not used: %s has no anchor-to-anchor ranges\n", id.c_str(), id.c_str());
+  for (auto& [key, d] : c.pairs) input.pairs.push_back({key.first, key.second, std::move(d)});
+
+  survey::SurveyOptions options;
+  options.estimate_bias = !no_bias;
+  const survey::SurveyResult r = survey::survey_anchors(input, options);
+  const auto& ids = c.ids;
+
+  if (!r.ok) {
+    std::printf("survey: the ranges do not determine the layout: %s\n", r.verdict.c_str());
+    for (const auto& w : r.warnings) std::printf("survey: warning: %s\n", w.c_str());
+    if (!r.pairs.empty()) {
+      std::printf("survey: the pairs measured (%zu anchors):\n", ids.size());
+      print_pairs(ids, r.pairs, 30);
+    }
+    std::printf("survey: nothing written to %s (exit status %d)\n", out_path.c_str(), kExitNotDetermined);
+    return kExitNotDetermined;
+  }
+  if (r.position.size() != ids.size() || r.sigma.size() != ids.size())
+    throw std::runtime_error("the survey solver returned " + std::to_string(r.position.size()) + " positions for " +
+                             std::to_string(ids.size()) + " anchors (a bug: please report it)");
+
+  // ---- the summary ----
+  int used = 0;
+  for (const auto& p : r.pairs) used += p.used;
+  std::printf("survey: %zu anchors, %zu pairs measured (%d used), %d iterations\n", ids.size(), r.pairs.size(), used,
+              r.iterations);
+  std::printf("survey: frame: %s at x = y = 0, %s on the +x axis, %s at y > 0; z up, heights as given\n", ids[0].c_str(),
+              ids[1].c_str(), ids[2].c_str());
+  if (r.bias_estimated)
+    std::printf("survey: common range bias %+.4f m (%+.1f cm) +- %.4f m (estimated; subtracted from every pair)\n",
+                r.bias_m, r.bias_m * 100, r.bias_sigma_m);
+  else
+    std::printf("survey: common range bias not estimated (fixed at %+.4f m: %s)\n", r.bias_m,
+                no_bias ? "--no-bias" : "too few pairs to tell it from the layout");
+  std::printf("survey: rms residual %.4f m (%.1f cm) over the %d used pairs\n", r.rms_residual_m, r.rms_residual_m * 100,
+              used);
+  std::printf("  %-16s %10s %10s %10s   %-24s %s\n", "anchor", "x (m)", "y (m)", "z (m)", "1-sigma x, y, z (m)", "z from");
+  for (std::size_t a = 0; a < ids.size(); ++a) {
+    const fusion::Vec3 p = r.position[a] + fusion::Vec3::Zero();  // + 0: no -0 printed
+    const auto& s = r.sigma[a];
+    char sig[64];
+    std::snprintf(sig, sizeof sig, "%.4f %.4f %.4f", s.x(), s.y(), s.z());
+    std::printf("  %-16s %10.4f %10.4f %10.4f   %-24s %s\n", ids[a].c_str(), p.x(), p.y(), p.z(), sig,
+                a < r.z_estimated.size() && r.z_estimated[a] ? "estimated" : z_from[a].c_str());
+  }
+  std::printf("survey: worst pairs (largest |residual| first):\n");
+  print_pairs(ids, r.pairs, 5);
+  for (const auto& w : r.warnings) std::printf("survey: warning: %s\n", w.c_str());
+
+  // ---- SITE.json: the configuration-file format of `serve --config` ----
+  json anchors = json::array();
+  json z_source = json::object();
+  for (std::size_t a = 0; a < ids.size(); ++a) {
+    const auto& p = r.position[a];
+    const auto& s = r.sigma[a];
+    anchors.push_back({{"id", ids[a]},
+                       {"x", round_to(p.x(), 1e-4)},
+                       {"y", round_to(p.y(), 1e-4)},
+                       {"z", round_to(p.z(), 1e-4)},
+                       {"sigma", {{"x", round_to(s.x(), 1e-5)}, {"y", round_to(s.y(), 1e-5)}, {"z", round_to(s.z(), 1e-5)}}}});
+    z_source[ids[a]] = a < r.z_estimated.size() && r.z_estimated[a] ? "estimated" : z_from[a];
+  }
+  json pairs = json::array();
+  for (const auto& p : r.pairs)
+    pairs.push_back({{"from", ids[p.i]},
+                     {"to", ids[p.j]},
+                     {"count", p.count},
+                     {"median_m", round_to(p.median_m, 1e-5)},
+                     {"sigma_m", round_to(p.sigma_m, 1e-5)},
+                     {"fitted_m", round_to(p.fitted_m, 1e-5)},
+                     {"residual_m", round_to(p.residual_m, 1e-5)},
+                     {"weight", round_to(p.weight, 1e-4)},
+                     {"used", p.used}});
+  const json doc = {
+      {"version", 1},
+      {"anchors", anchors},
+      {"survey",
+       {{"made_by", std::string("uwbfuse survey ") + kVersion},
+        {"made_at", utc_now()},
+        {"input", in_spec},
+        {"input_lines", c.lines},
+        {"anchor_ranges", c.ranges},
+        {"skipped_lines", c.skipped},
+        {"frame", ids[0] + " at x = y = 0, " + ids[1] + " on the +x axis, " + ids[2] + " at y > 0; z up"},
+        {"z_from", z_source},
+        {"bias_m", round_to(r.bias_m, 1e-5)},
+        {"bias_sigma_m", round_to(r.bias_sigma_m, 1e-5)},
+        {"bias_estimated", r.bias_estimated},
+        {"rms_residual_m", round_to(r.rms_residual_m, 1e-5)},
+        {"iterations", r.iterations},
+        {"pairs", pairs},
+        {"warnings", r.warnings}}}};
+
+  // Written beside the target and renamed over it: a failed write leaves no half file.
+  const std::string tmp = out_path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + out_path + ": check the folder exists and is writable (--out)");
+    out << doc.dump(2) << '\n';
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw std::runtime_error("writing " + out_path + " failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, out_path, ec);
+  if (ec) throw std::runtime_error("cannot write " + out_path + ": " + ec.message() + " (--out)");
+  std::printf("survey: wrote %s: load it with `uwbfuse serve --config %s --uwb PARSER@TRANSPORT` (or add \"sources\" "
+              "to it)\n",
+              out_path.c_str(), out_path.c_str());
+  return 0;
+}
+
+}  // namespace uwbfuse::cli
