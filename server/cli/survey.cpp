@@ -35,7 +35,7 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace survey = fusion::survey;
-using nlohmann::json;
+using json = nlohmann::ordered_json;  // keys in the order written: id, x, y, z, sigma
 
 // Exit status when the ranges do not determine the layout (a verdict, nothing written).
 constexpr int kExitNotDetermined = 3;
@@ -215,8 +215,11 @@ void read_trek1000(const std::string& path, Collected& c) {
 
 std::string pair_name(const std::vector<std::string>& ids, int i, int j) { return ids[i] + "-" + ids[j]; }
 
-// v to a multiple of step, never -0 (the file and the summary print 0, not -0).
-double round_to(double v, double step) { return std::round(v / step) * step + 0.0; }
+// v with `decimals` decimals (so the file reads 0.01338, not 0.013380000000000001), never -0.
+double round_to(double v, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  return std::round(v * scale) / scale + 0.0;
+}
 
 std::string utc_now() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -227,16 +230,22 @@ std::string utc_now() {
   return buf;
 }
 
-void print_pairs(const std::vector<std::string>& ids, std::vector<survey::PairResult> pairs, std::size_t max_rows) {
-  std::stable_sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) {
-    if (a.used != b.used) return a.used;
-    return std::abs(a.residual_m) > std::abs(b.residual_m);
-  });
+// The pairs, largest |residual| first; without a solution (fitted = false) only their statistics.
+void print_pairs(const std::vector<std::string>& ids, std::vector<survey::PairResult> pairs, std::size_t max_rows,
+                 bool fitted = true) {
+  if (fitted)
+    std::stable_sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) {
+      if (a.used != b.used) return a.used;
+      return std::abs(a.residual_m) > std::abs(b.residual_m);
+    });
   std::printf("  %-17s %6s %11s %11s %13s %10s %7s\n", "pair", "count", "median (m)", "fitted (m)", "residual (m)",
               "sigma (m)", "weight");
   for (std::size_t k = 0; k < pairs.size() && k < max_rows; ++k) {
     const auto& p = pairs[k];
-    if (p.used)
+    if (!fitted)
+      std::printf("  %-17s %6d %11.4f %11s %13s %10.4f %7s%s\n", pair_name(ids, p.i, p.j).c_str(), p.count, p.median_m, "-",
+                  "-", p.sigma_m, "-", p.used ? "" : "  not used (too few samples)");
+    else if (p.used)
       std::printf("  %-17s %6d %11.4f %11.4f %+13.4f %10.4f %7.2f%s\n", pair_name(ids, p.i, p.j).c_str(), p.count,
                   p.median_m, p.fitted_m, p.residual_m, p.sigma_m, p.weight, p.weight < 0.5 ? "  down-weighted" : "");
     else
@@ -279,6 +288,11 @@ int run_survey(std::vector<std::string> argv) {
                        "device first, e.g. with serve, then export-recording)");
     path = transport.substr(5);
   }
+  {
+    std::error_code ec;
+    if (fs::exists(out_path, ec) && fs::equivalent(out_path, path, ec))
+      throw UsageError("--out " + out_path + " is the input (--in): choose another file for the site configuration");
+  }
 
   Collected c;
   if (parser == "trek1000")
@@ -297,9 +311,20 @@ int run_survey(std::vector<std::string> argv) {
       std::printf("%s%llu %s", first ? "" : ", ", static_cast<unsigned long long>(n), why.c_str());
       first = false;
     }
-    std::printf("; the first %d are listed on stderr)", kMaxReportedErrors);
+    if (c.skipped > kMaxReportedErrors)
+      std::printf("; the first %d are listed on stderr)", kMaxReportedErrors);
+    else
+      std::printf("; listed on stderr)");
   }
   std::printf("\n");
+
+  if (c.ranges == 0) {
+    std::printf("survey: no verdict possible: %s holds no anchor-to-anchor ranges (%s). Record them first: the anchors "
+                "of a TREK1000 kit range each other (`ma` lines; record the anchor's USB output, or run serve and "
+                "export-recording), see docs/commissioning.md. Nothing written.\n",
+                path.c_str(), parser == "trek1000" ? "no valid `ma` lines" : "no `anchor_range` lines");
+    return kExitNotDetermined;
+  }
 
   for (const auto& [id, z] : heights)
     if (!c.index.count(id)) {
@@ -309,14 +334,6 @@ int run_survey(std::vector<std::string> argv) {
                        (c.ids.empty() ? std::string(" (it has none at all)") : " (its anchors: " + list + ")") +
                        "; check the id");
     }
-
-  if (c.ranges == 0) {
-    std::printf("survey: no verdict possible: %s holds no anchor-to-anchor ranges (%s). Record them first: the anchors "
-                "of a TREK1000 kit range each other (`ma` lines; record the anchor's USB output, or run serve and "
-                "export-recording), see docs/commissioning.md. Nothing written.\n",
-                path.c_str(), parser == "trek1000" ? "no valid `ma` lines" : "no `anchor_range` lines");
-    return kExitNotDetermined;
-  }
 
   survey::SurveyInput input;
   input.ids = c.ids;
@@ -348,7 +365,7 @@ int run_survey(std::vector<std::string> argv) {
     for (const auto& w : r.warnings) std::printf("survey: warning: %s\n", w.c_str());
     if (!r.pairs.empty()) {
       std::printf("survey: the pairs measured (%zu anchors):\n", ids.size());
-      print_pairs(ids, r.pairs, 30);
+      print_pairs(ids, r.pairs, 30, false);
     }
     std::printf("survey: nothing written to %s (exit status %d)\n", out_path.c_str(), kExitNotDetermined);
     return kExitNotDetermined;
@@ -360,8 +377,8 @@ int run_survey(std::vector<std::string> argv) {
   // ---- the summary ----
   int used = 0;
   for (const auto& p : r.pairs) used += p.used;
-  std::printf("survey: %zu anchors, %zu pairs measured (%d used), %d iterations\n", ids.size(), r.pairs.size(), used,
-              r.iterations);
+  std::printf("survey: %zu anchors, %zu pairs measured (%d used), %d iteration%s\n", ids.size(), r.pairs.size(), used,
+              r.iterations, r.iterations == 1 ? "" : "s");
   std::printf("survey: frame: %s at x = y = 0, %s on the +x axis, %s at y > 0; z up, heights as given\n", ids[0].c_str(),
               ids[1].c_str(), ids[2].c_str());
   if (r.bias_estimated)
@@ -392,10 +409,10 @@ int run_survey(std::vector<std::string> argv) {
     const auto& p = r.position[a];
     const auto& s = r.sigma[a];
     anchors.push_back({{"id", ids[a]},
-                       {"x", round_to(p.x(), 1e-4)},
-                       {"y", round_to(p.y(), 1e-4)},
-                       {"z", round_to(p.z(), 1e-4)},
-                       {"sigma", {{"x", round_to(s.x(), 1e-5)}, {"y", round_to(s.y(), 1e-5)}, {"z", round_to(s.z(), 1e-5)}}}});
+                       {"x", round_to(p.x(), 4)},
+                       {"y", round_to(p.y(), 4)},
+                       {"z", round_to(p.z(), 4)},
+                       {"sigma", {{"x", round_to(s.x(), 5)}, {"y", round_to(s.y(), 5)}, {"z", round_to(s.z(), 5)}}}});
     z_source[ids[a]] = a < r.z_estimated.size() && r.z_estimated[a] ? "estimated" : z_from[a];
   }
   json pairs = json::array();
@@ -403,11 +420,11 @@ int run_survey(std::vector<std::string> argv) {
     pairs.push_back({{"from", ids[p.i]},
                      {"to", ids[p.j]},
                      {"count", p.count},
-                     {"median_m", round_to(p.median_m, 1e-5)},
-                     {"sigma_m", round_to(p.sigma_m, 1e-5)},
-                     {"fitted_m", round_to(p.fitted_m, 1e-5)},
-                     {"residual_m", round_to(p.residual_m, 1e-5)},
-                     {"weight", round_to(p.weight, 1e-4)},
+                     {"median_m", round_to(p.median_m, 5)},
+                     {"sigma_m", round_to(p.sigma_m, 5)},
+                     {"fitted_m", round_to(p.fitted_m, 5)},
+                     {"residual_m", round_to(p.residual_m, 5)},
+                     {"weight", round_to(p.weight, 4)},
                      {"used", p.used}});
   const json doc = {
       {"version", 1},
@@ -421,10 +438,10 @@ int run_survey(std::vector<std::string> argv) {
         {"skipped_lines", c.skipped},
         {"frame", ids[0] + " at x = y = 0, " + ids[1] + " on the +x axis, " + ids[2] + " at y > 0; z up"},
         {"z_from", z_source},
-        {"bias_m", round_to(r.bias_m, 1e-5)},
-        {"bias_sigma_m", round_to(r.bias_sigma_m, 1e-5)},
+        {"bias_m", round_to(r.bias_m, 5)},
+        {"bias_sigma_m", round_to(r.bias_sigma_m, 5)},
         {"bias_estimated", r.bias_estimated},
-        {"rms_residual_m", round_to(r.rms_residual_m, 1e-5)},
+        {"rms_residual_m", round_to(r.rms_residual_m, 5)},
         {"iterations", r.iterations},
         {"pairs", pairs},
         {"warnings", r.warnings}}}};

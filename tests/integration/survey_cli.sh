@@ -149,7 +149,8 @@ if expect 0 dirty -- --in "$tmp/dirty.jsonl" --out "$tmp/dirty-site.json" --heig
   has dirty "line 12: an anchor ranged to itself: from and to are both A2 (line skipped)"
   has dirty "line 13: "
   has dirty "line 14: \"anchor_range\" line is missing field \"to\" (line skipped)"
-  has dirty "4 lines skipped"
+  has dirty "4 lines skipped ("
+  has dirty "; listed on stderr)"
   [ -s "$tmp/dirty-site.json" ] || bad "dirty: no site file"
 fi
 
@@ -169,6 +170,11 @@ expect 1 missing -- --in "$tmp/nothing-here.jsonl" --out "$tmp/x.json" && has mi
 # Checked before the input is read: a long survey does not fail at its end.
 expect 1 bad-out -- --in "$tmp/nothing-here.jsonl" --out "$tmp/no/such/dir/x.json" &&
   has bad-out "cannot write $tmp/no/such/dir/x.json: the folder $tmp/no/such/dir does not exist (--out)"
+cp "$tmp/triangle.jsonl" "$tmp/keep.jsonl"
+expect 2 out-is-in -- --in "$tmp/keep.jsonl" --out "$tmp/keep.jsonl" --height A0=2.5 --height A1=2.4 --height A2=2.6 --height A3=2.5 &&
+  has out-is-in "is the input (--in): choose another file"
+cmp -s "$tmp/triangle.jsonl" "$tmp/keep.jsonl" || bad "out-is-in: the recording was changed"
+expect 3 none-height -- --in "$tmp/none.jsonl" --out "$tmp/x.json" --height A0=1 && has none-height "no verdict possible"
 [ ! -e "$tmp/x.json" ] || bad "a failed run left $tmp/x.json"
 
 # ---- --no-bias; jsonl@file: spelling ----
