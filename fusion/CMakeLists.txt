@@ -14,6 +14,7 @@ add_library(uwbfuse_fusion STATIC
   engine/track_starter.cpp
   engine/tag_engine.cpp
   stats/error_stats.cpp
+  survey/moved_anchor_monitor.cpp
   sim/trajectory.cpp
   sim/paper_scenario.cpp
   smoother/tag_smoother.cpp
