@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/api/rest_api.h"
+#include "server/cli/anchor_monitor_metrics.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
@@ -353,6 +354,10 @@ int run_serve(std::vector<std::string> argv) {
     } else {
       h["sources"] = sim_run->health();
     }
+    // The moved-anchor alarm (docs/commissioning.md) degrades the status like a full disk does.
+    const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
+    h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
+    if (monitor.status.alarm.active) h["status"] = "degraded";
     if (http) {
       const auto c = http->counters();
       h["websocket"] = {{"clients", c.clients}, {"sent", c.messages_sent}, {"dropped", c.dropped},
@@ -382,6 +387,7 @@ int run_serve(std::vector<std::string> argv) {
                                               [&api](const server::HttpRequest& r) { return api.handle(r); });
   http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_read(r); });
   add_http_metrics(api, *http);
+  add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   const std::uint16_t port = http->start();
   const char* scheme = http_options.tls ? "https" : "http";
   // The first line is the one scripts (and the tests) read the port from.

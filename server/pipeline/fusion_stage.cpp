@@ -24,6 +24,36 @@ void FusionStage::set_anchors(const std::vector<drivers::AnchorPosition>& anchor
   anchor_positions_.clear();
   for (const auto& a : anchors_) anchor_positions_.push_back(a.p);
   tags_.clear();
+  rebuild_monitor();  // its residuals were against the old geometry
+}
+
+void FusionStage::set_anchor_monitor(const fusion::survey::MovedAnchorConfig& config,
+                                     fusion::survey::MovedAnchorPriors priors) {
+  monitor_config_ = config;
+  monitor_priors_ = std::move(priors);
+  rebuild_monitor();
+}
+
+void FusionStage::rebuild_monitor() {
+  alarms_before_ += monitor_.status().counters.alarms_raised;
+  std::vector<fusion::survey::MonitoredAnchor> anchors;
+  for (const auto& a : anchors_) anchors.push_back({a.id, a.p});
+  monitor_ = fusion::survey::MovedAnchorMonitor(std::move(anchors), monitor_config_, monitor_priors_);
+  ++monitor_builds_;
+  anchor_ranges_.alarms_raised = alarms_before_;
+}
+
+void FusionStage::on_anchor_range(const drivers::InterAnchorRange& r) {
+  using fusion::survey::AnchorRangeResult;
+  ++anchor_ranges_.received;
+  switch (monitor_.add(r.t, r.from, r.to, r.d)) {
+    case AnchorRangeResult::Used: ++anchor_ranges_.used; break;
+    case AnchorRangeResult::UnknownAnchor: ++anchor_ranges_.unknown_anchor; break;
+    case AnchorRangeResult::SameAnchor: ++anchor_ranges_.same_anchor; break;
+    case AnchorRangeResult::BadValue: ++anchor_ranges_.bad_value; break;
+    case AnchorRangeResult::OutOfOrder: ++anchor_ranges_.out_of_order; break;
+  }
+  anchor_ranges_.alarms_raised = alarms_before_ + monitor_.status().counters.alarms_raised;
 }
 
 void FusionStage::upsert_anchor(const drivers::AnchorPosition& a) {

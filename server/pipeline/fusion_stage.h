@@ -12,6 +12,7 @@
 #include "drivers/measurement.h"
 #include "fusion/calibration/imu_calibration.h"
 #include "fusion/engine/tag_engine.h"
+#include "fusion/survey/moved_anchor_monitor.h"
 
 namespace uwbfuse::pipeline {
 
@@ -23,6 +24,18 @@ struct FusionCounters {
   std::uint64_t before_anchors = 0;    // measurements before any anchor position was known (dropped)
   std::uint64_t raw_ranges_skipped = 0;  // TREK1000 `mr` reports: the bias-corrected `mc` is used
   std::uint64_t out_of_order = 0;      // measurements older than the tag's last one (dropped)
+};
+
+// Anchor-to-anchor ranges given to the moved-anchor monitor, over the whole run (the monitor
+// itself starts again with every new anchor set).
+struct AnchorRangeCounters {
+  std::uint64_t received = 0;
+  std::uint64_t used = 0;
+  std::uint64_t unknown_anchor = 0;   // an anchor id with no known position
+  std::uint64_t same_anchor = 0;      // from and to the same anchor
+  std::uint64_t bad_value = 0;        // non-finite time or range, range <= 0 or over 10 km
+  std::uint64_t out_of_order = 0;     // more than 1 s older than the newest anchor range
+  std::uint64_t alarms_raised = 0;
 };
 
 class FusionStage {
@@ -51,7 +64,8 @@ class FusionStage {
   const std::vector<drivers::AnchorPosition>& anchors() const { return anchors_; }
 
   // Feeds one measurement in time order; calls emit(tag, fix) for each fix it yields.
-  // AnchorPosition messages update the anchor set; truth and inter-anchor ranges are ignored.
+  // AnchorPosition messages update the anchor set; inter-anchor ranges go to the moved-anchor
+  // monitor; truth is ignored.
   template <class Emit>
   void feed(const drivers::Measurement& m, Emit&& emit) {
     fusion::FixBatch batch;
@@ -65,6 +79,9 @@ class FusionStage {
     } else if (const auto* a = std::get_if<drivers::AnchorPosition>(&m)) {
       upsert_anchor(*a);
       return;
+    } else if (const auto* ar = std::get_if<drivers::InterAnchorRange>(&m)) {
+      on_anchor_range(*ar);
+      return;
     } else {
       return;
     }
@@ -73,6 +90,14 @@ class FusionStage {
   }
 
   const FusionCounters& counters() const { return counters_; }
+
+  // The moved-anchor monitor (docs/commissioning.md): one per anchor set, made again with these
+  // settings whenever the anchors change (a survey's per-pair sigmas and common bias in `priors`).
+  void set_anchor_monitor(const fusion::survey::MovedAnchorConfig& config, fusion::survey::MovedAnchorPriors priors = {});
+  const fusion::survey::MovedAnchorMonitor& anchor_monitor() const { return monitor_; }
+  // Changes whenever the monitor's status does (a new evaluation or a new monitor).
+  std::uint64_t anchor_monitor_revision() const { return (monitor_builds_ << 32) + monitor_.status().evaluations; }
+  const AnchorRangeCounters& anchor_range_counters() const { return anchor_ranges_; }
 
   // Offline smoothing (`replay --smooth`): every engine this stage creates (a new tag, or a new
   // anchor set) reports its filter nodes to node_sink_for(tag). The sink must outlive the stage.
@@ -89,6 +114,8 @@ class FusionStage {
   fusion::FixBatch on_ranges(const drivers::RangeReport& r);
   fusion::FixBatch on_imu(const drivers::ImuReport& s);
   void upsert_anchor(const drivers::AnchorPosition& a);
+  void on_anchor_range(const drivers::InterAnchorRange& r);
+  void rebuild_monitor();
   TagState& engine_for(const std::string& tag);
   int anchor_index(const std::string& id) const;
 
@@ -106,6 +133,12 @@ class FusionStage {
   std::map<std::string, TagSetup, std::less<>> setups_;  // by tag
   FusionCounters counters_;
   NodeSinkFor node_sink_for_;
+  fusion::survey::MovedAnchorConfig monitor_config_;
+  fusion::survey::MovedAnchorPriors monitor_priors_;
+  fusion::survey::MovedAnchorMonitor monitor_{{}};
+  std::uint64_t monitor_builds_ = 0;
+  std::uint64_t alarms_before_ = 0;   // raised by the monitors of earlier anchor sets
+  AnchorRangeCounters anchor_ranges_;
 };
 
 }  // namespace uwbfuse::pipeline

@@ -13,6 +13,7 @@
 #include "drivers/sim/paper_devices.h"
 #include "fusion/engine/tag_config.h"
 #include "drivers/transport/transport_spec.h"
+#include "server/pipeline/anchor_monitor_config.h"
 #include "server/pipeline/config_fields.h"
 
 namespace uwbfuse::pipeline {
@@ -173,7 +174,8 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
                                                              "reconnect", "queue", "reorder", "listen", "db", "noise",
-                                                             "storage", "http", "anchor_plane_side", "floor_z"});
+                                                             "storage", "http", "anchor_plane_side", "floor_z",
+                                                             "anchor_monitor"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
   if (const auto side = plane_side(top, "anchor_plane_side")) c.anchor_plane_side = *side;
@@ -299,6 +301,8 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   if (top.has("db")) c.db = top.text("db", "");
   if (top.has("storage")) c.storage = parse_storage_config(top.at("storage"), at_top("storage"));  // storage_config.cpp
   if (top.has("http")) c.http = parse_http_config(top.at("http"), at_top("http"));  // http_config.cpp
+  if (top.has("anchor_monitor"))
+    c.anchor_monitor = parse_anchor_monitor_config(top.at("anchor_monitor"), at_top("anchor_monitor"));
   return c;
 }
 
@@ -366,6 +370,7 @@ nlohmann::json to_json(const LiveConfig& c) {
   if (!c.noise.empty()) doc["noise"] = c.noise;
   doc["storage"] = to_json(c.storage);
   doc["http"] = to_json(c.http);
+  doc["anchor_monitor"] = to_json(c.anchor_monitor);
   return doc;
 }
 

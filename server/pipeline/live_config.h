@@ -13,6 +13,7 @@
 
 #include "drivers/measurement.h"
 #include "drivers/transport/backoff.h"
+#include "fusion/survey/moved_anchor_monitor.h"
 #include "server/pipeline/http_config.h"
 #include "server/pipeline/storage_config.h"
 #include "server/pipeline/tag_settings.h"
@@ -69,6 +70,7 @@ struct LiveConfig {
   std::vector<std::string> noise;
   StorageConfig storage;                 // retention and size quota; --retain-* / --db-max-mb win
   HttpConfig http;                       // network limits, access, logs; the same `serve` flags win
+  fusion::survey::MovedAnchorConfig anchor_monitor;  // the moved-anchor alarm (anchor_monitor_config.h)
 };
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each

@@ -54,6 +54,7 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
     refs.push_back({point_ids[i], config_.reference_points[i].p});
   ReferenceTracker tracker(std::move(refs));
   FusionStage stage(engine_config_);
+  stage.set_anchor_monitor(config_.anchor_monitor);
   for (const auto& [tag, c] : tag_configs_) stage.set_tag_config(tag, c);
   for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
   FixFanout fanout(run_id, tracker, std::move(sinks));
@@ -72,10 +73,16 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
   };
   for (const auto& a : config_.anchors) process({-1, drivers::Measurement{a}});
 
+  std::uint64_t monitor_revision = ~std::uint64_t{0};
   auto publish_stats = [&] {
     std::lock_guard lock(stats_mu_);
     fusion_counters_ = stage.counters();
     reorder_counters_ = reorder.counters();
+    if (stage.anchor_monitor_revision() != monitor_revision) {  // copied only when it changed
+      anchor_monitor_ = snapshot_anchor_monitor(stage);
+      monitor_revision = stage.anchor_monitor_revision();
+    }
+    anchor_monitor_.counters = stage.anchor_range_counters();
   };
   // An admin's new geometry: the anchors are recorded as announcements (so the recording shows
   // when they changed) and replace the engine's set as a whole.
@@ -145,6 +152,11 @@ nlohmann::json LiveRun::sources_health() const {
                    {"last_byte_age_s", number_or_null(s.last_byte_age_s)}});
   }
   return out;
+}
+
+AnchorMonitorSnapshot LiveRun::anchor_monitor() const {
+  std::lock_guard lock(stats_mu_);
+  return anchor_monitor_;
 }
 
 nlohmann::json LiveRun::pipeline_health() const {

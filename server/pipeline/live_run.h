@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/geometry_mailbox.h"
@@ -56,6 +57,8 @@ class LiveRun {
   nlohmann::json sources_health() const;
   // The queue, the reorder buffer and the engine's drop counters. Thread-safe.
   nlohmann::json pipeline_health() const;
+  // The moved-anchor monitor, as of the fusion thread's last publication (every 100 ms). Thread-safe.
+  AnchorMonitorSnapshot anchor_monitor() const;
 
  private:
   void fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
@@ -74,6 +77,7 @@ class LiveRun {
   mutable std::mutex stats_mu_;  // snapshots published by the fusion thread
   FusionCounters fusion_counters_;
   ReorderCounters reorder_counters_;
+  AnchorMonitorSnapshot anchor_monitor_;
 };
 
 }  // namespace uwbfuse::pipeline

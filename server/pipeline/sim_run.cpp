@@ -53,6 +53,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
     refs.push_back({point_ids[i], devices.reference_points()[i]});
   ReferenceTracker tracker(std::move(refs));
   FusionStage stage(options_.engine);
+  stage.set_anchor_monitor(options_.anchor_monitor);
   FixFanout fanout(run_id, tracker, std::move(sinks));
   KitDecoder decoder(devices);
 
@@ -73,6 +74,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
     stage.feed(m, fanout);
   };
 
+  std::uint64_t monitor_revision = ~std::uint64_t{0};
   const auto start = std::chrono::steady_clock::now();
   drivers::sim::DeviceEvent event;
   for (;;) {
@@ -103,8 +105,18 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
     uwb_status_.counters = decoder.uwb_parser().counters();
     imu_status_.counters = decoder.imu_parser().counters();
     (event.kind == drivers::sim::DeviceEvent::Kind::ImuBytes ? imu_status_ : uwb_status_).last_t = event.t;
+    if (stage.anchor_monitor_revision() != monitor_revision) {  // copied only when it changed
+      anchor_monitor_ = snapshot_anchor_monitor(stage);
+      monitor_revision = stage.anchor_monitor_revision();
+    }
+    anchor_monitor_.counters = stage.anchor_range_counters();
   }
   if (finished_ && on_finished) on_finished();
+}
+
+AnchorMonitorSnapshot SimRun::anchor_monitor() const {
+  std::lock_guard lock(status_mu_);
+  return anchor_monitor_;
 }
 
 nlohmann::json SimRun::health() const {

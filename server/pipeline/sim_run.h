@@ -14,6 +14,7 @@
 #include "drivers/sim/paper_devices.h"
 #include "fusion/engine/tag_config.h"
 #include "fusion/sim/paper_setup.h"
+#include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/geometry_mailbox.h"
 
@@ -23,6 +24,7 @@ struct SimRunOptions {
   fusion::sim::PaperScenarioConfig scenario;
   double speed = 1.0;  // simulated seconds per real second
   fusion::TagConfig engine = fusion::sim::paper_tag_config();  // the known setup of the simulated table
+  fusion::survey::MovedAnchorConfig anchor_monitor;
 };
 
 // Called for every measurement, to store it as its recording line(s).
@@ -53,6 +55,8 @@ class SimRun {
 
   // The sources' state and counters, for /api/v1/health. Thread-safe.
   nlohmann::json health() const;
+  // The moved-anchor monitor as of the last simulated event. Thread-safe.
+  AnchorMonitorSnapshot anchor_monitor() const;
 
  private:
   struct SourceStatus {
@@ -73,6 +77,7 @@ class SimRun {
   std::atomic<bool> running_{false};
   mutable std::mutex status_mu_;
   SourceStatus uwb_status_, imu_status_;
+  AnchorMonitorSnapshot anchor_monitor_;
 };
 
 }  // namespace uwbfuse::pipeline

@@ -96,3 +96,13 @@ set_tests_properties(integration.serve_tls PROPERTIES TIMEOUT 120)
 add_test(NAME integration.simulate_sites
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/simulate_sites.sh $<TARGET_FILE:uwbfuse>)
 set_tests_properties(integration.simulate_sites PROPERTIES TIMEOUT 300)
+
+# The moved-anchor alarm (issue 14): serve --config on a ceiling-cart recording whose anchor A1 is
+# moved at t = 60 s, and on the clean one; health and /metrics over loopback.
+add_executable(uwbfuse_moved_anchor_tests serve_moved_anchor_test.cpp live_probe.cpp fix_csv.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_moved_anchor_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_moved_anchor_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_moved_anchor_tests uwbfuse)
+add_test(NAME integration.moved_anchor COMMAND uwbfuse_moved_anchor_tests)
+set_tests_properties(integration.moved_anchor PROPERTIES TIMEOUT 180)
