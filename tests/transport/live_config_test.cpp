@@ -395,3 +395,54 @@ TEST_CASE("--uwb / --imu take PARSER@TRANSPORT and check the role") {
                     Catch::Contains("is an IMU parser; give it with --imu"));
   CHECK_THROWS_WITH(parse_source_option("trek1000", SourceRole::Uwb, 0), Catch::Contains("expected PARSER@TRANSPORT"));
 }
+
+TEST_CASE("anchor_monitor: read, written back, unknown fields and bad values named") {
+  json d = minimal();
+  d["anchor_monitor"] = json::parse(R"({"sigma_m": 0.03, "hold_s": 90, "window_s": 30, "clear_s": 5, "sigma_floor_m": 0.01})");
+  const auto c = parse_live_config(d, "c.json");
+  CHECK(c.anchor_monitor.sigma_m == 0.03);
+  CHECK(c.anchor_monitor.hold_s == 90);
+  CHECK(c.anchor_monitor.window_s == 30);
+  CHECK(c.anchor_monitor.clear_s == 5);
+  CHECK(c.anchor_monitor.sigma_floor_m == 0.01);
+  const auto again = parse_live_config(uwbfuse::pipeline::to_json(c), "again.json");
+  CHECK(again.anchor_monitor.hold_s == 90);
+  CHECK(again.anchor_monitor.sigma_m == 0.03);
+  CHECK(parse_live_config(minimal(), "c.json").anchor_monitor.hold_s == 60);  // the default
+
+  d["anchor_monitor"] = json::parse(R"({"sigma": 0.03})");
+  CHECK(error_of(d).find("c.json: anchor_monitor.sigma: unknown field (accepted here: clear_s, hold_s, sigma_floor_m, "
+                         "sigma_m, window_s)") != std::string::npos);
+  d["anchor_monitor"] = json::parse(R"({"hold_s": 0})");
+  CHECK(error_of(d).find("anchor_monitor.hold_s: must be from 1 to 86400, got 0") != std::string::npos);
+  d["anchor_monitor"] = json::parse(R"({"sigma_m": "5 cm"})");
+  CHECK(error_of(d).find("anchor_monitor.sigma_m: expected a number, got string") != std::string::npos);
+}
+
+TEST_CASE("the fusion stage feeds anchor ranges to a monitor made again for every anchor set") {
+  uwbfuse::pipeline::FusionStage stage;
+  uwbfuse::fusion::survey::MovedAnchorConfig cfg;
+  cfg.hold_s = 30;
+  stage.set_anchor_monitor(cfg);
+  stage.set_anchors({{"A0", {0, 0, 2}}, {"A1", {5, 0, 2}}, {"A2", {0, 4, 2}}, {"A3", {5, 4, 2}}});
+  auto ignore = [](const std::string&, const uwbfuse::fusion::Fix&) {};
+  for (int k = 0; k < 40; ++k) {
+    stage.feed(uwbfuse::drivers::InterAnchorRange{k * 1.0, "A0", "A1", 5.03}, ignore);
+    stage.feed(uwbfuse::drivers::InterAnchorRange{k * 1.0 + 0.5, "A0", "A9", 5.0}, ignore);
+  }
+  CHECK(stage.anchor_monitor().config().hold_s == 30);
+  CHECK(stage.anchor_monitor().status().state == uwbfuse::fusion::survey::MonitorState::Ok);
+  CHECK(stage.anchor_range_counters().received == 80);
+  CHECK(stage.anchor_range_counters().used == 40);
+  CHECK(stage.anchor_range_counters().unknown_anchor == 40);
+  const auto before = stage.anchor_monitor_revision();
+  // An anchor announced again where it was changes nothing; one that moved is a new geometry.
+  stage.feed(uwbfuse::drivers::AnchorPosition{"A1", {5, 0, 2}}, ignore);
+  CHECK(stage.anchor_monitor_revision() == before);
+  stage.feed(uwbfuse::drivers::AnchorPosition{"A1", {5.3, 0, 2}}, ignore);
+  CHECK(stage.anchor_monitor_revision() != before);
+  CHECK(stage.anchor_monitor().anchors()[1].p.x() == 5.3);
+  CHECK(stage.anchor_monitor().config().hold_s == 30);
+  CHECK(stage.anchor_monitor().status().state == uwbfuse::fusion::survey::MonitorState::NoData);
+  CHECK(stage.anchor_range_counters().received == 80);  // the run's counters go on
+}
