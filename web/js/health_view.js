@@ -1,7 +1,7 @@
 // The "System" panel: the server's own account of its sources, storage and stream
 // (/api/v1/health), shown as a definition list.
 
-import { count, seconds, DASH } from './format.js';
+import { count, seconds, metres, DASH } from './format.js';
 
 function item(dl, label, value, attrs = {}) {
   const dt = document.createElement('dt');
@@ -28,5 +28,22 @@ export function renderHealth(dl, h) {
     item(dl, 'storage', `${st.state ?? DASH} \u00b7 queue ${count(st.queue_depth)} of ${count(st.queue_capacity)} \u00b7 ${count(st.written_fixes)} fixes stored`,
       { 'data-state': String(st.state ?? '') });
   }
+  const am = h.anchor_monitor;
+  if (am) {
+    const text = am.state === 'alarm' && am.moved_anchor
+      ? `alarm · ${am.moved_anchor.id} moved ${metres(am.moved_anchor.distance_m, 2)}`
+      : am.state === 'no_data'
+        ? 'no anchor-to-anchor ranges'
+        : `${am.state ?? DASH} · ${count(am.judged_pairs)} pairs · common bias ${metres(am.common_bias_m, 3)}`;
+    item(dl, 'anchors', text, { 'data-state': am.state === 'alarm' ? 'error' : String(am.state ?? '') });
+  }
   if (h.websocket) item(dl, 'stream', `${count(h.websocket.clients)} clients \u00b7 ${count(h.websocket.dropped)} dropped msgs`);
+}
+
+// The banner over the page while the moved-anchor monitor is alarmed (/api/v1/health
+// anchor_monitor.alarm: which anchor, by how much, which pairs, and to re-survey); '' otherwise.
+export function anchorAlarmText(h) {
+  const am = h && h.anchor_monitor;
+  if (!am || am.state !== 'alarm' || typeof am.alarm !== 'string') return '';
+  return `Moved anchor: ${am.alarm}`;
 }

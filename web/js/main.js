@@ -8,7 +8,7 @@ import { PlanView, STALE_AFTER_S } from './plan_view.js';
 import { StatsTables } from './stats_table.js';
 import { FixTable } from './fix_table.js';
 import { RateMeter } from './rate_meter.js';
-import { renderHealth } from './health_view.js';
+import { renderHealth, anchorAlarmText } from './health_view.js';
 import { rate, count, metres, seconds, cmWithUnit, fixed } from './format.js';
 import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
@@ -212,6 +212,7 @@ async function pollHealth() {
   try {
     const h = await api.health();
     renderHealth($('health'), h);
+    notice('anchor-alarm', anchorAlarmText(h));
     const run = h.run ? h.run.id : null;
     if (run !== currentRun) { currentRun = run; loadRunSamples(run); }
     $('run-name').textContent = h.run && h.run.name ? `${h.run.name} (run ${h.run.id})` : '';
