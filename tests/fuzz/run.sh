@@ -29,6 +29,7 @@ CONFIG_SRCS=(server/pipeline/live_config.cpp server/pipeline/tag_settings.cpp se
       drivers/sim/sc_ahrs_encoder.cpp fusion/sim/paper_scenario.cpp fusion/sim/trajectory.cpp
       drivers/transport/transport_spec.cpp drivers/transport/serial_transport.cpp drivers/transport/serial_ports.cpp
       drivers/transport/tcp_transport.cpp drivers/transport/file_transport.cpp drivers/transport/stdin_transport.cpp)
+CONFIG_SRCS+=(server/pipeline/anchor_monitor_config.cpp)  # the "anchor_monitor" object
 mkdir -p "$DIR/obj" "$DIR/crashes"
 
 # Sources are compiled once with coverage instrumentation, then linked into the targets.
