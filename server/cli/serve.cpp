@@ -40,6 +40,10 @@ std::int64_t now_ms() {
       .count();
 }
 
+constexpr const char* kNoSources =
+    "no sources configured: nothing is tracked; add \"sources\" to the configuration file or give --uwb / --imu "
+    "PARSER@TRANSPORT (docs/configuration.md)";
+
 // Blocks SIGINT, SIGTERM and SIGHUP in this thread and every thread it starts afterwards, so that
 // main alone receives them with sigwait: the first two shut down in order; SIGHUP (a closed
 // terminal, or an operator's "reload") must not kill a server that has nothing to reload.
@@ -358,6 +362,12 @@ int run_serve(std::vector<std::string> argv) {
     if (live_run) {
       h["sources"] = live_run->sources_health();
       h["pipeline"] = live_run->pipeline_health();
+      // A site file without devices (a survey's output, say) serves its anchors and history, but
+      // tracks nothing: not "ok".
+      if (live_run->config().sources.empty()) {
+        h["status"] = "degraded";
+        h["reason"] = kNoSources;
+      }
     } else {
       h["sources"] = sim_run->health();
     }
@@ -408,6 +418,7 @@ int run_serve(std::vector<std::string> argv) {
     std::printf("uwbfuse %s: dashboard at %s://%s:%u/, database %s, run %lld (%s, %gx real time)\n",
                 UWBFUSE_VERSION, scheme, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
                 run_name.c_str(), sim_options.speed);
+  if (live_run && live_run->config().sources.empty()) std::printf("note: %s\n", kNoSources);
   std::fflush(stdout);
   log_estimator(estimator);
 

@@ -147,8 +147,6 @@ void check_live_config(const LiveConfig& c, const std::string& origin) {
     if (!ids.insert(c.anchors[i].id).second) fail(pre + "anchors[" + std::to_string(i) + "].id", "\"" + c.anchors[i].id + "\" given twice");
   std::set<std::string> tags(c.tags.begin(), c.tags.end());
   if (tags.size() != c.tags.size()) fail(pre + "tags", "a tag id is given twice");
-  if (c.sources.empty()) fail(pre + "sources", "at least one source is needed: add \"sources\" to the file or give --uwb / --imu "
-                                              "PARSER@TRANSPORT (or run without a configuration for the simulator)");
   std::set<std::string> names;
   std::map<std::string, std::pair<std::string, std::string>> calibration_of_tag;  // one IMU calibration per tag
   for (std::size_t i = 0; i < c.sources.size(); ++i) {

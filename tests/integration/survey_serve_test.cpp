@@ -87,11 +87,21 @@ TEST_CASE("serve --config loads a survey's output and serves the surveyed anchor
     CHECK(uwbfuse::test::http_get(port, "/api/v1/health").status == 200);
   }
 
-  SECTION("alone it has no source, and serve says how to add one") {
-    std::string out;
-    CHECK(run_tool({"serve", "--config", site.string(), "--listen", "127.0.0.1:0", "--db", (dir.path / "x.db").string()},
-                   &out) == 2);
-    CHECK(out.find("sources: at least one source is needed: add \"sources\" to the file or give --uwb") != std::string::npos);
+  SECTION("alone it runs, serves the surveyed anchors, and says in health that nothing is tracked") {
+    ServerProcess server("/bin/sh", with_stderr(UWBFUSE_BIN, {"serve", "--config", site.string(), "--listen",
+                                                              "127.0.0.1:0", "--db", (dir.path / "x.db").string()}));
+    const auto listening = server.wait_for("listening on", 20s);
+    INFO(server.output());
+    REQUIRE(listening);
+    const int port = uwbfuse::test::port_from_listening_line(*listening);
+    REQUIRE(server.wait_for("note: no sources configured", 10s));
+    const json served = json::parse(uwbfuse::test::http_get(port, "/api/v1/anchors").body).at("anchors");
+    CHECK(served.size() == surveyed.at("anchors").size());
+    const auto health = uwbfuse::test::http_get(port, "/api/v1/health");
+    REQUIRE(health.status == 200);
+    const json h = json::parse(health.body);
+    CHECK(h.at("status") == "degraded");
+    CHECK(h.at("reason").get<std::string>().find("add \"sources\"") != std::string::npos);
   }
 
   SECTION("a survey field serve does not know is still an error, named") {

@@ -226,7 +226,7 @@ TEST_CASE("unknown fields and bad values are errors that name the field") {
   CHECK(error_of(d).find("sources[1].tag: \"T9\" is not one of the tags (T0)") != std::string::npos);
   d = minimal();
   d["sources"] = json::array();
-  CHECK(error_of(d).find("sources: at least one source") != std::string::npos);
+  CHECK(error_of(d).empty());  // a site without devices yet (a survey's output) is valid; serve says so
   d = minimal();
   d["sources"][0]["rate_hz"] = 50;
   CHECK(error_of(d).find("rate_hz: only the sc-ahrs-100d2 parser") != std::string::npos);
