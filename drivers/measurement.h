@@ -35,7 +35,8 @@ struct RangeReport {
   std::array<AnchorRange, fusion::kMaxAnchors> ranges{};
 };
 
-// Anchor-to-anchor ranges (TREK1000 `ma`), kept for anchor self-survey.
+// Anchor-to-anchor ranges (TREK1000 `ma`, recording `anchor_range` lines): the input of the
+// anchor self-survey and of the moved-anchor monitor (docs/commissioning.md).
 struct InterAnchorRange {
   double t = 0.0;
   std::string from, to;
