@@ -315,14 +315,28 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   return c;
 }
 
+// The parser's own text without its "[json.exception.parse_error.101] " tag.
+std::string without_tag(const std::string& what) {
+  const auto close = what.find("] ");
+  return what.rfind("[json.exception.", 0) == 0 && close != std::string::npos ? what.substr(close + 2) : what;
+}
+
 LiveConfig load_live_config(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a folder, not a configuration file: give the JSON file itself (--config)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("cannot read the configuration " + path + ": check the path (--config)");
   json doc;
   try {
     doc = json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw ConfigError(path + ": not valid JSON: " + e.what());
+  } catch (const json::out_of_range& e) {  // a number beyond a double's range, e.g. 1e400
+    throw ConfigError(path + ": a number is out of range (" + without_tag(e.what()) +
+                      "): numbers must fit a double, about 1.8e308 at most");
+  } catch (const json::exception& e) {
+    throw ConfigError(path + ": not valid JSON: " + without_tag(e.what()));
+  } catch (const std::exception& e) {
+    throw ConfigError("cannot read the configuration " + path + ": " + e.what() + " (--config)");
   }
   LiveConfig c = parse_live_config(doc, path);
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();

@@ -220,6 +220,29 @@ TEST_CASE("bad noise files are errors naming the file and the field") {
   CHECK(uwbfuse::pipeline::split_file_list("a.json,b.json", "--noise") == std::vector<std::string>{"a.json", "b.json"});
 }
 
+TEST_CASE("a configuration that cannot be read says which file and why, in words") {
+  TempDir dir;
+  auto error_of = [](const std::string& path) {
+    try {
+      uwbfuse::pipeline::load_live_config(path);
+    } catch (const uwbfuse::pipeline::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string folder = error_of(dir.path.string());
+  CHECK(folder.find(dir.path.string() + ": is a folder, not a configuration file") != std::string::npos);
+  const auto big = dir.write("big.json", R"({"floor_z": 1e400})");
+  const std::string overflow = error_of(big.string());
+  INFO(overflow);
+  CHECK(overflow.find(big.string() + ": a number is out of range") != std::string::npos);
+  CHECK(overflow.find("[json.exception") == std::string::npos);
+  const auto broken = dir.write("broken.json", R"({"anchors": [)");
+  const std::string syntax = error_of(broken.string());
+  CHECK(syntax.find(broken.string() + ": not valid JSON: ") != std::string::npos);
+  CHECK(syntax.find("[json.exception") == std::string::npos);
+}
+
 TEST_CASE("the configuration names calibration and noise files, relative to its folder") {
   TempDir dir;
   const auto path = dir.write("uwbfuse.json", R"({
