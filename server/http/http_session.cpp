@@ -68,6 +68,8 @@ std::string number(double v) {
 void log_rest_answer(const std::string& remote, const std::string& method, const std::string& path, unsigned status) {
   if (status == 401 || status == 403)
     log::warn("auth_refused", {{"remote", remote}, {"method", method}, {"path", path}, {"status", status_text(status)}});
+  else if (status == 503)  // load shed on purpose (busy: too many exports, a full queue), not a fault
+    log::warn("request_busy", {{"remote", remote}, {"method", method}, {"path", path}, {"status", status_text(status)}});
   else if (status >= 500)
     log::error("request_failed", {{"remote", remote}, {"method", method}, {"path", path}, {"status", status_text(status)}});
   else

@@ -3,7 +3,12 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <mutex>
+#include <string>
+#include <vector>
+
 #include "server/http/http_server.h"
+#include "server/log/logger.h"
 #include "server/http/rate_limiter.h"
 #include "tests/server/http_test_support.h"
 
@@ -258,3 +263,42 @@ TEST_CASE("a request not complete within read_timeout is cut off, however slowly
   CHECK(server.network_counters().read_timeouts == 1);
   CHECK(get(port, "/api/v1/x").result_int() == 200);
 }
+
+TEST_CASE("a 503 busy answer is logged as load shed (warn), another 5xx as a failure (error)", "[limits]") {
+  std::mutex mu;
+  std::vector<std::string> lines;
+  uwbfuse::log::logger().configure(uwbfuse::log::Level::info, uwbfuse::log::Format::text);
+  uwbfuse::log::logger().set_sink([&](std::string_view line) {
+    std::lock_guard lock(mu);
+    lines.emplace_back(line);
+  });
+  {
+    HttpServer server(base_options(), [](const HttpRequest& req) {
+      HttpResponse r;
+      r.status = req.path.find("busy") != std::string::npos ? 503 : 500;
+      r.body = R"({"error":{"code":"busy","message":"retry shortly"}})";
+      return r;
+    });
+    const auto port = server.start();
+    CHECK(get(port, "/api/v1/busy").result_int() == 503);
+    CHECK(get(port, "/api/v1/broken").result_int() == 500);
+  }
+  uwbfuse::log::logger().set_sink(nullptr);
+  std::lock_guard lock(mu);
+  int busy = 0, failed = 0;
+  for (const auto& l : lines) {
+    INFO(l);
+    if (l.find("request_busy") != std::string::npos) {
+      ++busy;
+      CHECK(l.find(" warn ") != std::string::npos);
+    }
+    if (l.find("request_failed") != std::string::npos) {
+      ++failed;
+      CHECK(l.find(" error ") != std::string::npos);
+      CHECK(l.find("broken") != std::string::npos);
+    }
+  }
+  CHECK(busy == 1);
+  CHECK(failed == 1);
+}
+
