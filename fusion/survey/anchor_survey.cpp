@@ -17,7 +17,6 @@ using Eigen::VectorXd;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMaxSigmaM = 0.5;  // m: a coordinate less certain than this is not determined
 
-std::string pair_name(const SurveyInput& in, int i, int j) { return in.ids[i] + "-" + in.ids[j]; }
 
 // The free parameters: anchor 1's x; x, y of anchors 2..n-1; z of anchors without a given
 // height (all but anchor 0 when none is given: heights then relative to it); the common bias.
@@ -160,13 +159,13 @@ SurveyResult survey_anchors(const SurveyInput& in, const SurveyOptions& opt) {
       ++degree[pr.i];
       ++degree[pr.j];
     } else {
-      out.warnings.push_back("pair " + pair_name(in, pr.i, pr.j) + ": only " + std::to_string(pr.count) +
+      out.warnings.push_back("pair " + pair_name(in.ids, pr.i, pr.j) + ": only " + std::to_string(pr.count) +
                              " range(s), fewer than " + std::to_string(opt.min_samples) + ": not used");
     }
   }
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j)
-      if (!measured[i][j]) out.warnings.push_back("pair " + pair_name(in, i, j) + ": never measured");
+      if (!measured[i][j]) out.warnings.push_back("pair " + pair_name(in.ids, i, j) + ": never measured");
 
   // Connected?
   {
@@ -243,12 +242,13 @@ SurveyResult survey_anchors(const SurveyInput& in, const SurveyOptions& opt) {
   VectorXd r, w(used.size());
   MatrixXd J;
   const double c2 = opt.cauchy_scale * opt.cauchy_scale;
+  // The Cauchy loss of a trial step: residuals only (a rejected step needs no Jacobian).
   auto cost = [&](const std::vector<Vec3>& pos, double b) {
-    VectorXd rr;
-    MatrixXd JJ;
-    residuals(used, pos, b, L, rr, JJ);
     double s = 0.0;
-    for (int e = 0; e < rr.size(); ++e) s += 0.5 * c2 * std::log1p(rr(e) * rr(e) / c2);
+    for (const UsedPair& p : used) {
+      const double re = (p.m - (pos[p.i] - pos[p.j]).norm() - b) / p.sigma;
+      s += 0.5 * c2 * std::log1p(re * re / c2);
+    }
     return s;
   };
   double lambda = 1e-6;
@@ -331,7 +331,7 @@ SurveyResult survey_anchors(const SurveyInput& in, const SurveyOptions& opt) {
       if (pr.weight < 0.3) {
         std::ostringstream msg;
         msg.precision(3);
-        msg << "pair " << pair_name(in, pr.i, pr.j) << ": residual " << std::showpos << pr.residual_m << std::noshowpos
+        msg << "pair " << pair_name(in.ids, pr.i, pr.j) << ": residual " << std::showpos << pr.residual_m << std::noshowpos
             << " m (" << std::fixed << std::abs(rr) << " sigma), down-weighted as NLOS or a moved anchor";
         out.warnings.push_back(msg.str());
       }

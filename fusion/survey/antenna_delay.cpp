@@ -70,7 +70,7 @@ AnchorDelayResult calibrate_anchor_delays(const SurveyInput& in, const std::vect
     p.weight = cauchy_weight(p.residual_m / p.sigma_m, opt.cauchy_scale);
     ss += p.residual_m * p.residual_m;
     if (p.weight < 0.3)
-      out.warnings.push_back("pair " + in.ids[p.i] + "-" + in.ids[p.j] + ": residual " +
+      out.warnings.push_back("pair " + pair_name(in.ids, p.i, p.j) + ": residual " +
                              std::to_string(std::round(p.residual_m * 1000.0) / 10.0) +
                              " cm, down-weighted (NLOS, or the layout is off there)");
   }
@@ -105,19 +105,13 @@ TagDelayResult calibrate_tag_delay(const Vec3& point, const std::vector<Vec3>& p
     return out;
   }
   // The tag's delay is common to every anchor: the median of the excesses, robust to one
-  // anchor in NLOS; its sigma from their spread (at least the medians' own).
-  const double tag = sample_median(excess);
-  std::vector<double> dev(excess.size());
+  // anchor in NLOS; its sigma from their spread, at least what the anchors' own medians allow
+  // (the sigma of their mean).
   double var_floor = 0.0;
-  for (std::size_t e = 0; e < excess.size(); ++e) {
-    dev[e] = std::abs(excess[e] - tag);
-    var_floor += sigma[e] * sigma[e];
-  }
-  var_floor /= static_cast<double>(excess.size() * excess.size());
-  const double spread = 1.4826 * sample_median(dev);
-  const double s = std::sqrt(std::max(1.5707963267948966 * spread * spread / excess.size(), var_floor));
-  out.tag = {tag, s};
-  for (std::size_t e = 0; e < excess.size(); ++e) out.residual_bias_m[which[e]] = excess[e] - tag;
+  for (const double s : sigma) var_floor += s * s;
+  const RobustLocation tag = robust_location(excess, std::sqrt(var_floor) / static_cast<double>(excess.size()));
+  out.tag = {tag.median, tag.sigma};
+  for (std::size_t e = 0; e < excess.size(); ++e) out.residual_bias_m[which[e]] = excess[e] - tag.median;
   out.ok = true;
   return out;
 }

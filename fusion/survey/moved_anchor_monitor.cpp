@@ -1,5 +1,7 @@
 #include "fusion/survey/moved_anchor_monitor.h"
 
+#include "fusion/survey/pair_statistics.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -12,22 +14,12 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// The median of n Gaussian samples has sigma sqrt(pi/2) sigma / sqrt(n) (asymptotically).
-constexpr double kMedianEfficiency = 1.2533141373155003;
 constexpr double kMaxRange = 1e4;        // m: anything longer is not an indoor range
 constexpr double kDisorderS = 1.0;       // s: older than the newest range by more is out of order
 // Another anchor explaining the residuals within this much chi-square (5 sigma of one pair) of
 // the best cannot be ruled out.
 constexpr double kAmbiguousChi2 = 25.0;
 constexpr int kFitIterations = 6;
-
-// Median of b[0..n), reordering it. n > 0.
-double median_of(double* b, int n) {
-  std::nth_element(b, b + n / 2, b + n);
-  const double hi = b[n / 2];
-  if (n % 2) return hi;
-  return 0.5 * (*std::max_element(b, b + n / 2) + hi);
-}
 
 }  // namespace
 
@@ -144,13 +136,13 @@ double MovedAnchorMonitor::bias_without(int k) {
     ++all;
     if (s.i != k && s.j != k) b[m++] = v;
   }
-  if (m > 0) return median_of(b, m);
+  if (m > 0) return median_in_place(b, m);
   if (all == 0) return kNaN;
   for (const PairStatus& s : status_.pairs) {  // only pairs touching k: no better estimate than all of them
     const double v = medians[static_cast<std::size_t>(&s - status_.pairs.data())];
     if (std::isfinite(v)) b[m++] = v;
   }
-  return median_of(b, m);
+  return median_in_place(b, m);
 }
 
 MovedAnchorMonitor::Hypothesis MovedAnchorMonitor::fit(int k) {
@@ -229,7 +221,7 @@ void MovedAnchorMonitor::evaluate(double t) {
     }
     status_.pairs[p].samples = m;
     if (m >= cfg_.min_samples) {
-      medians_[p] = median_of(scratch_.data(), m);
+      medians_[p] = median_in_place(scratch_.data(), m);
       sigmas_[p] = std::max(kMedianEfficiency * pair_sigma_m_[p] / std::sqrt(static_cast<double>(m)), cfg_.sigma_floor_m);
       ++judged;
     } else {
@@ -246,7 +238,7 @@ void MovedAnchorMonitor::evaluate(double t) {
     int m = 0;
     for (std::size_t p = 0; p < pairs; ++p)
       if (std::isfinite(medians_[p])) scratch_[static_cast<std::size_t>(m++)] = medians_[p];
-    bias = median_of(scratch_.data(), m);
+    bias = median_in_place(scratch_.data(), m);
   }
 
   // The no-move hypothesis first; the per-anchor fits only when it leaves a pair beyond the

@@ -5,20 +5,14 @@
 #include <map>
 
 namespace uwbfuse::fusion::survey {
-namespace {
-// The sigma of a sample median is sqrt(pi / 2) = 1.2533 times the mean's; 1.4826 MAD is a normal
-// sample's sigma.
-constexpr double kMedianEfficiency = 1.2533141373155;
-constexpr double kMadToSigma = 1.482602218505602;
-}  // namespace
-
-double sample_median(std::vector<double> v) {
-  const std::size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + h, v.end());
-  const double hi = v[h];
-  if (v.size() % 2 == 1) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + h));
+double median_in_place(double* b, int n) {
+  std::nth_element(b, b + n / 2, b + n);
+  const double hi = b[n / 2];
+  if (n % 2) return hi;
+  return 0.5 * (*std::max_element(b, b + n / 2) + hi);
 }
+
+double sample_median(std::vector<double> v) { return median_in_place(v.data(), static_cast<int>(v.size())); }
 
 RobustLocation robust_location(const std::vector<double>& v, double sigma_floor) {
   RobustLocation out;

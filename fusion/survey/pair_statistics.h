@@ -1,13 +1,24 @@
 #pragma once
 // The robust statistics the survey and the delay calibration share: a pair's samples reduced to
 // their median and the median's sigma (from the MAD), and the Cauchy weight of a residual.
+#include <string>
 #include <vector>
 
 #include "fusion/survey/anchor_survey.h"
 
 namespace uwbfuse::fusion::survey {
 
+// The sigma of a sample median is sqrt(pi / 2) = 1.2533 times the mean's (asymptotically, for
+// Gaussian samples); 1.4826 MAD is a normal sample's sigma.
+inline constexpr double kMedianEfficiency = 1.2533141373155003;
+inline constexpr double kMadToSigma = 1.482602218505602;
+
+// The median of b[0..n), reordering it in place (no allocation: the live monitor's windows). n > 0.
+double median_in_place(double* b, int n);
 double sample_median(std::vector<double> v);  // v not empty
+
+// "A0-A1": a pair as the survey's messages and tables name it.
+inline std::string pair_name(const std::vector<std::string>& ids, int i, int j) { return ids[i] + "-" + ids[j]; }
 
 struct RobustLocation {
   int count = 0;

@@ -25,6 +25,7 @@
 #include "drivers/parsers/trek1000_parser.h"
 #include "drivers/recording/jsonl_reader.h"
 #include "fusion/survey/anchor_survey.h"
+#include "fusion/survey/pair_statistics.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/cli/version.h"
@@ -213,7 +214,6 @@ void read_trek1000(const std::string& path, Collected& c) {
   c.ignored_what = std::to_string(tag_lines) + " tag-range lines (mc, mr), " + std::to_string(other) + " other";
 }
 
-std::string pair_name(const std::vector<std::string>& ids, int i, int j) { return ids[i] + "-" + ids[j]; }
 
 // v with `decimals` decimals (so the file reads 0.01338, not 0.013380000000000001), never -0.
 double round_to(double v, int decimals) {
@@ -243,13 +243,13 @@ void print_pairs(const std::vector<std::string>& ids, std::vector<survey::PairRe
   for (std::size_t k = 0; k < pairs.size() && k < max_rows; ++k) {
     const auto& p = pairs[k];
     if (!fitted)
-      std::printf("  %-17s %6d %11.4f %11s %13s %10.4f %7s%s\n", pair_name(ids, p.i, p.j).c_str(), p.count, p.median_m, "-",
+      std::printf("  %-17s %6d %11.4f %11s %13s %10.4f %7s%s\n", survey::pair_name(ids, p.i, p.j).c_str(), p.count, p.median_m, "-",
                   "-", p.sigma_m, "-", p.used ? "" : "  not used (too few samples)");
     else if (p.used)
-      std::printf("  %-17s %6d %11.4f %11.4f %+13.4f %10.4f %7.2f%s\n", pair_name(ids, p.i, p.j).c_str(), p.count,
+      std::printf("  %-17s %6d %11.4f %11.4f %+13.4f %10.4f %7.2f%s\n", survey::pair_name(ids, p.i, p.j).c_str(), p.count,
                   p.median_m, p.fitted_m, p.residual_m, p.sigma_m, p.weight, p.weight < 0.5 ? "  down-weighted" : "");
     else
-      std::printf("  %-17s %6d %11.4f %11s %13s %10s %7s  not used (too few samples)\n", pair_name(ids, p.i, p.j).c_str(),
+      std::printf("  %-17s %6d %11.4f %11s %13s %10s %7s  not used (too few samples)\n", survey::pair_name(ids, p.i, p.j).c_str(),
                   p.count, p.median_m, "-", "-", "-", "-");
   }
   if (pairs.size() > max_rows) std::printf("  ... %zu more in the output file's survey.pairs\n", pairs.size() - max_rows);

@@ -43,12 +43,6 @@ bool is_api_path(std::string_view path) {
   return path == "/api" || path.rfind("/api/", 0) == 0 || path == "/metrics";
 }
 
-std::string remote_address(const net::ip::tcp::socket& socket) {
-  beast::error_code ec;
-  const auto ep = socket.remote_endpoint(ec);
-  return ec ? std::string("unknown") : ep.address().to_string();
-}
-
 std::string status_text(unsigned status) { return std::to_string(status); }
 
 // The request path for a log line: without the query, which may hold a `?token=` (the stream's,
@@ -78,12 +72,12 @@ void log_rest_answer(const std::string& remote, const std::string& method, const
 
 }  // namespace
 
-HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state)
+HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, std::string remote)
     // Whole headers must fit, plus one read's worth of body; the body itself goes to the parser.
     : stream_(std::move(socket), state->options.tls.get()),
       ex_(stream_.get_executor()),
       state_(std::move(state)),
-      remote_(remote_address(tcp().socket())),
+      remote_(std::move(remote)),
       buffer_(state_->options.header_limit + 64 * 1024) {}
 
 HttpSession::~HttpSession() { state_->connections.remove(this); }

@@ -30,7 +30,8 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
  public:
   using Request = boost::beast::http::request<boost::beast::http::string_body>;
 
-  HttpSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state);
+  // remote: the peer's address as the listener read it ("unknown" if it could not).
+  HttpSession(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<ServerState> state, std::string remote);
   ~HttpSession() override;
 
   void run();

@@ -64,17 +64,18 @@ void Listener::on_accept(boost::system::error_code ec, net::ip::tcp::socket sock
     });
     return;
   }
+  // Read once: the per-address cap, the refusal's log line and the session's own logs use it.
   boost::system::error_code ep_ec;
   const auto ep = socket.remote_endpoint(ep_ec);
-  const std::string address = ep_ec ? std::string("unknown") : ep.address().to_string();
+  std::string address = ep_ec ? std::string("unknown") : ep.address().to_string();
   if (state_->connections.size() >= state_->options.max_connections) {
-    refuse(socket, false);
+    refuse(socket, false, address);
   } else if (state_->connections.count_from(address) >= state_->options.max_connections_per_address) {
-    refuse(socket, true);
+    refuse(socket, true, address);
   } else {
     // Accepts run one at a time on the acceptor, so the count above still holds here (upgrades
     // add connections without the check, never new addresses).
-    auto session = std::make_shared<HttpSession>(std::move(socket), state_);
+    auto session = std::make_shared<HttpSession>(std::move(socket), state_, address);
     if (state_->connections.try_add(session, address))
       session->run();
     else  // another thread filled the last place meanwhile (upgrades); its destructor closes the socket
@@ -83,7 +84,7 @@ void Listener::on_accept(boost::system::error_code ec, net::ip::tcp::socket sock
   do_accept();
 }
 
-void Listener::refuse(net::ip::tcp::socket& socket, bool per_address) {
+void Listener::refuse(net::ip::tcp::socket& socket, bool per_address, const std::string& address) {
   const auto n = state_->rejected_connections.fetch_add(1) + 1;
   if (per_address) state_->rejected_connections_per_address.fetch_add(1);
   const std::size_t limit =
@@ -92,11 +93,9 @@ void Listener::refuse(net::ip::tcp::socket& socket, bool per_address) {
   const auto now = std::chrono::steady_clock::now();
   if (now - last_refusal_log_ >= std::chrono::seconds(1)) {
     last_refusal_log_ = now;
-    boost::system::error_code ec;
-    const auto ep = socket.remote_endpoint(ec);
     log::warn("connection_refused", {{"reason", per_address ? "max_connections_per_address" : "max_connections"},
                                      {"limit", std::to_string(limit)},
-                                     {"remote", ec ? std::string("unknown") : ep.address().to_string()},
+                                     {"remote", address},
                                      {"refused_total", std::to_string(n)}});
   }
   static const std::string kFull = refusal("the server has its maximum of open connections; retry later");

@@ -4,6 +4,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <memory>
+#include <string>
 
 namespace uwbfuse::server::http {
 
@@ -21,7 +22,7 @@ class Listener : public std::enable_shared_from_this<Listener> {
   void do_accept();
   void on_accept(boost::system::error_code ec, boost::asio::ip::tcp::socket socket);
   // Over max_connections (or, per_address, max_connections_per_address): 503, close, count, log.
-  void refuse(boost::asio::ip::tcp::socket& socket, bool per_address);
+  void refuse(boost::asio::ip::tcp::socket& socket, bool per_address, const std::string& address);
 
   boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;

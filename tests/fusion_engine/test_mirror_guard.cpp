@@ -32,19 +32,28 @@ struct Tally {
   std::vector<int> sides;  // side() after each check
 };
 
+// Where the estimate is fed: the plane's height it is mirrored through, whether it starts as the
+// mirror image of the tag, and its horizontal place and speed.
+struct Scene {
+  double plane = kCeiling;
+  bool mirrored = false;
+  double x = 4.0, y = 3.0, vx = 0.3;
+};
+
 // Feeds the estimate z(t), vz(t) at 10 Hz over [0, t_end] with the given uncertainties. As the
 // owner does, a reflect verdict puts the filter on the other side: from then on the estimate
 // fed is the mirror image of z(t), vz(t) (and back on a second reflect).
 Tally run(MirrorGuard& g, double t_end, const std::function<double(double)>& z,
-          const std::function<double(double)>& vz, double sigma_s = 0.05, double sigma_vn = 0.02) {
+          const std::function<double(double)>& vz, double sigma_s = 0.05, double sigma_vn = 0.02,
+          const Scene& scene = {}) {
   Tally out;
-  bool mirrored = false;
+  bool mirrored = scene.mirrored;
   for (int k = 0; k * 0.1 <= t_end + 1e-9; ++k) {
     const double t = k * 0.1;
-    const double zk = mirrored ? 2.0 * kCeiling - z(t) : z(t);
+    const double zk = mirrored ? 2.0 * scene.plane - z(t) : z(t);
     const double vk = mirrored ? -vz(t) : vz(t);
-    const engine::MirrorVerdict v =
-        g.check(t, Vec3(4, 3, zk), Vec3(0.3, 0.0, vk), sigma_s * sigma_s, sigma_vn * sigma_vn);
+    const engine::MirrorVerdict v = g.check(t, Vec3(scene.x, scene.y, zk), Vec3(scene.vx, 0.0, vk),
+                                            sigma_s * sigma_s, sigma_vn * sigma_vn);
     if (v.reflect) mirrored = !mirrored;
     out.reflects += v.reflect;
     out.crossings += v.crossed;
@@ -192,19 +201,9 @@ AnchorGeometry pad(double tilt = 0.0) {
 // speed to be judged: its mirror image, z_est = 2 * 0.6 - z_tag, hovering with sigma 0.15 m,
 // uncertain vertical speed (0.3 m/s). Returns the tally over a climb from 1.0 m to 2.2 m.
 Tally mirrored_climb(MirrorGuard& g, double sigma_s = 0.15) {
-  Tally out;
-  bool mirrored = true;
-  for (int k = 0; k <= 60; ++k) {
-    const double t = k * 0.1, z_tag = 1.0 + 0.02 * k, vz = 0.2;
-    const double zk = mirrored ? 2.0 * kPlane - z_tag : z_tag;
-    const engine::MirrorVerdict v = g.check(t, Vec3(1.5, 1.5, zk), Vec3(0, 0, mirrored ? -vz : vz),
-                                            sigma_s * sigma_s, 0.3 * 0.3);
-    if (v.reflect) mirrored = !mirrored;
-    out.reflects += v.reflect;
-    out.crossings += v.crossed;
-    out.sides.push_back(g.side());
-  }
-  return out;
+  return run(
+      g, 6.0, [](double t) { return 1.0 + 0.2 * t; }, [](double) { return 0.2; }, sigma_s, 0.3,
+      Scene{kPlane, true, 1.5, 1.5, 0.0});
 }
 
 }  // namespace

@@ -72,6 +72,14 @@ std::string sqlite_text(const fs::path& db, const std::string& sql) {
   return s;
 }
 
+// The port of a `serve` that printed its listening line within 20 s (the test fails otherwise).
+int listening_port(ServerProcess& server) {
+  const auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  INFO(server.output());
+  REQUIRE(listening);
+  return uwbfuse::test::port_from_listening_line(*listening);
+}
+
 }  // namespace
 
 TEST_CASE("serve: a simulated run is streamed, stored and queryable, and equals the offline replay") {
@@ -88,10 +96,8 @@ TEST_CASE("serve: a simulated run is streamed, stored and queryable, and equals 
 
   ServerProcess server(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", db.string(), "--sim", "paper",
                                      "--seed", "3", "--speed", "40"});
-  auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  const int port = listening_port(server);
   INFO(server.output());
-  REQUIRE(listening);
-  const int port = uwbfuse::test::port_from_listening_line(*listening);
   REQUIRE(port > 0);
 
   // The stream: collect fixes until the run has finished and the stream went quiet.
@@ -231,10 +237,8 @@ TEST_CASE("serve: SIGHUP does not stop it; SIGTERM afterwards still shuts down c
   TempDir tmp;
   const auto db = tmp.path / "t.db";
   ServerProcess server(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", db.string(), "--speed", "8"});
-  auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  const int port = listening_port(server);
   INFO(server.output());
-  REQUIRE(listening);
-  const int port = uwbfuse::test::port_from_listening_line(*listening);
   WsClient ws(port, "/api/v1/stream");
   REQUIRE(ws.read(5s));
   server.signal(SIGHUP);
@@ -256,10 +260,8 @@ TEST_CASE("serve: SIGTERM in the middle of a run stores every fix that was strea
   TempDir tmp;
   const auto db = tmp.path / "t.db";
   ServerProcess server(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", db.string(), "--speed", "8"});
-  auto listening = server.wait_for("listening on http://127.0.0.1:", 20s);
+  const int port = listening_port(server);
   INFO(server.output());
-  REQUIRE(listening);
-  const int port = uwbfuse::test::port_from_listening_line(*listening);
 
   WsClient ws(port, "/api/v1/stream");
   std::vector<std::pair<std::string, double>> received;
