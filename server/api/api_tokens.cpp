@@ -93,7 +93,7 @@ CreatedToken create_token(store::Store& store, Role role, const std::string& nam
   return t;
 }
 
-std::optional<Role> Auth::authenticate(std::string_view token) {
+std::optional<Auth::Grant> Auth::authenticate_token(std::string_view token) {
   if (token.empty() || token.size() > kMaxTokenLength || token.substr(0, kTokenPrefix.size()) != kTokenPrefix)
     return std::nullopt;
   const std::string hash = token_hash_hex(token);
@@ -115,7 +115,16 @@ std::optional<Role> Auth::authenticate(std::string_view token) {
     }
   }
   if (touch) store_.touch_token(match->id, now);
-  return role;
+  return Grant{match->id, *role};
+}
+
+std::vector<std::int64_t> Auth::active_token_ids(Role need) {
+  std::vector<std::int64_t> ids;
+  for (const auto& t : store_.tokens(true, kMaxActiveTokens)) {
+    const auto role = parse_role(t.role);
+    if (role && satisfies(*role, need)) ids.push_back(t.id);
+  }
+  return ids;  // store_.tokens() gives them by id
 }
 
 }  // namespace uwbfuse::server::api

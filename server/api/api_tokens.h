@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_map>
+#include <vector>
 
 #include "server/store/store.h"
 
@@ -46,7 +47,18 @@ class Auth {
   explicit Auth(store::Store& store) : store_(store) {}
   // The role of a valid, unrevoked token; nullopt for anything else. Records last use (at most
   // once a minute per token, so reads do not turn into a write each).
-  std::optional<Role> authenticate(std::string_view token);
+  std::optional<Role> authenticate(std::string_view token) {
+    const auto t = authenticate_token(token);
+    return t ? std::optional<Role>(t->role) : std::nullopt;
+  }
+  struct Grant {
+    std::int64_t id = 0;
+    Role role = Role::read;
+  };
+  // The same check, also naming the token: a stream remembers it, to end when it is revoked.
+  std::optional<Grant> authenticate_token(std::string_view token);
+  // The active tokens whose role satisfies `need`, by id: what open streams may still run on.
+  std::vector<std::int64_t> active_token_ids(Role need);
 
  private:
   store::Store& store_;

@@ -167,11 +167,14 @@ HttpResponse RestApi::dispatch(const HttpRequest& req) {
   return (this->*route->handler)(stripped, id);
 }
 
-std::optional<HttpResponse> RestApi::authorize_read(const HttpRequest& req) {
-  return authorize(req, opt_.require_read_token ? std::optional<Role>(Role::read) : std::nullopt);
+StreamGrant RestApi::authorize_stream(const HttpRequest& req) {
+  StreamGrant grant;
+  grant.refused = authorize(req, opt_.require_read_token ? std::optional<Role>(Role::read) : std::nullopt, &grant.token_id);
+  return grant;
 }
 
-std::optional<HttpResponse> RestApi::authorize(const HttpRequest& req, std::optional<Role> needed) {
+std::optional<HttpResponse> RestApi::authorize(const HttpRequest& req, std::optional<Role> needed,
+                                               std::int64_t* token_id) {
   static const std::string kChallenge = "Bearer realm=\"uwbfuse\"";
   std::optional<std::string_view> token;
   int query_tokens = 0;
@@ -197,7 +200,8 @@ std::optional<HttpResponse> RestApi::authorize(const HttpRequest& req, std::opti
   }
   // A token that is sent is always checked, even where none is needed: a client with a stale
   // token should learn so before it tries to write.
-  const auto role = auth_.authenticate(*token);
+  const auto grant = auth_.authenticate_token(*token);
+  const std::optional<Role> role = grant ? std::optional<Role>(grant->role) : std::nullopt;
   if (!role)
     return auth_error(401, "unauthorized", "the token is unknown or revoked (see `uwbfuse token list`)",
                       kChallenge + ", error=\"invalid_token\"");
@@ -206,6 +210,7 @@ std::optional<HttpResponse> RestApi::authorize(const HttpRequest& req, std::opti
                       std::string(req.method) + " " + req.path + " needs a token with role " + to_string(*needed) +
                           "; this token has role " + to_string(*role),
                       kChallenge + ", error=\"insufficient_scope\"");
+  if (token_id) *token_id = grant->id;
   return std::nullopt;
 }
 

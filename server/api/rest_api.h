@@ -43,9 +43,12 @@ class RestApi {
   // ---- for the network layer (WebSocket upgrade) ----
   // The role of a token (from a bearer header or ?token=), nullopt if unknown or revoked.
   std::optional<Role> authenticate(std::string_view token) { return auth_.authenticate(token); }
-  // The answer to give a read-only request such as the WebSocket upgrade: nullopt = allowed, else
-  // the 401/403 error response. Reads `authorization` and the `token` query parameter of `req`.
-  std::optional<HttpResponse> authorize_read(const HttpRequest& req);
+  // The verdict on a WebSocket upgrade (a read): allowed, with the token it used, or the 401/403
+  // error response. Reads `authorization` and the `token` query parameter of `req`.
+  StreamGrant authorize_stream(const HttpRequest& req);
+  // The ids of the tokens an open stream may still run on (active, role allows reading); a stream
+  // opened on any other token is to be closed (docs/security.md, "Revoking a token").
+  std::vector<std::int64_t> stream_token_ids() { return auth_.active_token_ids(Role::read); }
   bool require_read_token() const { return opt_.require_read_token; }
 
   // ---- for the pipeline (all called on the request's thread, after the store was written) ----
@@ -77,7 +80,9 @@ class RestApi {
   static const std::vector<Route>& route_table();
 
   HttpResponse dispatch(const HttpRequest& req);
-  std::optional<HttpResponse> authorize(const HttpRequest& req, std::optional<Role> needed);
+  // `token_id`, when given, receives the id of the accepted token (0 when none was sent).
+  std::optional<HttpResponse> authorize(const HttpRequest& req, std::optional<Role> needed,
+                                        std::int64_t* token_id = nullptr);
 
   HttpResponse health(const HttpRequest& req, std::int64_t);
   HttpResponse get_anchors(const HttpRequest& req, std::int64_t);

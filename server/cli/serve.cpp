@@ -246,6 +246,8 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
               static_cast<double>(hub.dropped));
     m.counter("uwbfuse_ws_closed_slow_total", "WebSocket clients closed 1008 for being too slow",
               static_cast<double>(hub.closed_slow));
+    m.counter("uwbfuse_ws_closed_revoked_total", "WebSocket clients closed 1008 because their token was revoked",
+              static_cast<double>(hub.closed_revoked));
     m.counter("uwbfuse_ws_frames_sent_total", "WebSocket frames written (a batch frame counts once)",
               static_cast<double>(hub.frames_sent));
     m.counter("uwbfuse_ws_published_total", "fixes published to the WebSocket hub", static_cast<double>(hub.published));
@@ -378,7 +380,7 @@ int run_serve(std::vector<std::string> argv) {
     if (http) {
       const auto c = http->counters();
       h["websocket"] = {{"clients", c.clients}, {"sent", c.messages_sent}, {"dropped", c.dropped},
-                        {"closed_slow", c.closed_slow}};
+                        {"closed_slow", c.closed_slow}, {"closed_revoked", c.closed_revoked}};
     }
     return h;
   };
@@ -402,7 +404,8 @@ int run_serve(std::vector<std::string> argv) {
   http_options.web_root = web_root;
   http = std::make_unique<server::http::HttpServer>(http_options,
                                               [&api](const server::HttpRequest& r) { return api.handle(r); });
-  http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_read(r); });
+  http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_stream(r); });
+  http->set_stream_token_check([&api] { return api.stream_token_ids(); });
   add_http_metrics(api, *http);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   const std::uint16_t port = http->start();

@@ -14,6 +14,7 @@ add_library(uwbfuse_http STATIC
   static_files.cpp
   tls_context.cpp
   stream_filter.cpp
+  stream_token_recheck.cpp
   websocket_hub.cpp
   websocket_session.cpp
 )

@@ -6,6 +6,7 @@
 
 #include "server/http/listener.h"
 #include "server/http/server_state.h"
+#include "server/http/stream_token_recheck.h"
 #include "server/os/thread_role.h"
 
 namespace uwbfuse::server::http {
@@ -36,6 +37,7 @@ void validate(const HttpServerOptions& o) {
   if (o.ws_idle_timeout.count() < 1) throw std::invalid_argument("ws_idle_timeout must be at least 1 s");
   if (o.ws_read_message_limit < 64) throw std::invalid_argument("ws_read_message_limit must be at least 64 bytes");
   if (o.body_limit < 1) throw std::invalid_argument("body_limit must be at least 1 byte");
+  if (o.stream_token_recheck.count() < 10) throw std::invalid_argument("stream_token_recheck must be at least 10 ms");
 }
 
 }  // namespace
@@ -47,9 +49,14 @@ HttpServer::HttpServer(HttpServerOptions options, RestHandler rest) {
 
 HttpServer::~HttpServer() { stop(); }
 
-void HttpServer::set_stream_authorizer(std::function<std::optional<HttpResponse>(const HttpRequest&)> authorizer) {
+void HttpServer::set_stream_authorizer(std::function<StreamGrant(const HttpRequest&)> authorizer) {
   if (started_) throw std::logic_error("HttpServer::set_stream_authorizer() after start()");
   state_->authorize_stream = std::move(authorizer);
+}
+
+void HttpServer::set_stream_token_check(std::function<std::vector<std::int64_t>()> check) {
+  if (started_) throw std::logic_error("HttpServer::set_stream_token_check() after start()");
+  state_->stream_tokens = std::move(check);
 }
 
 std::uint16_t HttpServer::start() {
@@ -71,6 +78,10 @@ std::uint16_t HttpServer::start() {
 
   listener_ = std::make_shared<Listener>(*ioc_, std::move(acceptor), state_);
   listener_->run();
+  if (state_->stream_tokens) {
+    token_recheck_ = std::make_shared<StreamTokenRecheck>(*ioc_, state_);
+    token_recheck_->run();
+  }
   started_ = true;
   threads_.reserve(static_cast<std::size_t>(o.threads));
   for (int i = 0; i < o.threads; ++i)
@@ -91,6 +102,7 @@ void HttpServer::stop() {
   stopped_ = true;
   state_->stopping.store(true, std::memory_order_release);
   listener_->stop();
+  if (token_recheck_) token_recheck_->stop();
   for (const auto& connection : state_->connections.live()) connection->shutdown();
   state_->connections.wait_until_empty(state_->options.stop_grace);
 
@@ -104,6 +116,7 @@ void HttpServer::stop() {
   // io_context destroys the handlers that hold the rest (and with them the sockets).
   state_->hub->clear();
   listener_.reset();
+  token_recheck_.reset();
   ioc_.reset();
 }
 

@@ -19,6 +19,7 @@ namespace uwbfuse::server::http {
 
 struct ServerState;
 class Listener;
+class StreamTokenRecheck;
 
 // What the network layer counted besides the stream (HubCounters); for /metrics.
 struct NetworkCounters {
@@ -50,9 +51,13 @@ class HttpServer {
   // "127.0.0.1:8080 is in use — pass --listen 127.0.0.1:PORT". Call once.
   std::uint16_t start();
 
-  // Before start(): who may open the WebSocket stream (serve passes RestApi::authorize_read).
+  // Before start(): who may open the WebSocket stream (serve passes RestApi::authorize_stream).
   // Without one, every upgrade that passes the Origin check is accepted.
-  void set_stream_authorizer(std::function<std::optional<HttpResponse>(const HttpRequest&)> authorizer);
+  void set_stream_authorizer(std::function<StreamGrant(const HttpRequest&)> authorizer);
+  // Before start(): the ids of the tokens open streams may still run on, sorted (serve passes
+  // RestApi::stream_token_ids); a stream on any other token is closed 1008 within
+  // options.stream_token_recheck. Without one, streams are never checked again.
+  void set_stream_token_check(std::function<std::vector<std::int64_t>()> check);
 
   // Thread-safe and non-blocking (called by the pipeline for every fix): stores `message` as the
   // latest for (tag, source) and fans it out to every WebSocket client. No-op after stop().
@@ -71,6 +76,7 @@ class HttpServer {
   std::shared_ptr<ServerState> state_;
   std::unique_ptr<boost::asio::io_context> ioc_;
   std::shared_ptr<Listener> listener_;
+  std::shared_ptr<StreamTokenRecheck> token_recheck_;
   std::vector<std::thread> threads_;
   std::uint16_t port_ = 0;
   bool started_ = false;

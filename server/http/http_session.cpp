@@ -221,8 +221,8 @@ void HttpSession::start_upgrade(Request&& req, RequestTarget&& target) {
   HttpRequest auth_req = to_rest_request(req, std::move(target));
   auth_req.body.clear();
   auto upgrade = [self = shared_from_this(), req = std::move(req), filter = std::move(filter),
-                  filter_error = std::move(filter_error)](std::optional<HttpResponse> refused) mutable {
-    if (refused) {
+                  filter_error = std::move(filter_error)](StreamGrant grant) mutable {
+    if (auto& refused = grant.refused) {
       self->state_->stream_auth_refused.fetch_add(1);
       log::warn("auth_refused", {{"remote", self->remote_}, {"method", "GET"}, {"path", kStreamPath},
                                  {"status", status_text(refused->status)}});
@@ -230,19 +230,19 @@ void HttpSession::start_upgrade(Request&& req, RequestTarget&& target) {
     }
     if (!filter)
       return self->send_error(&req, 400, "bad_parameter", filter_error.message + " (parameter: " + filter_error.parameter + ")");
-    auto ws = std::make_shared<WebsocketSession>(std::move(self->stream_), self->state_, std::move(*filter));
+    auto ws = std::make_shared<WebsocketSession>(std::move(self->stream_), self->state_, std::move(*filter), grant.token_id);
     self->state_->connections.add(ws, self->remote_);
     ws->run(std::move(req));
     // This session ends here; the socket belongs to the WebSocket session now.
   };
-  if (!state_->authorize_stream) return upgrade(std::nullopt);
+  if (!state_->authorize_stream) return upgrade(StreamGrant{});
   // The token check reads the database: a REST worker does it, the strand gets the verdict.
   auto work = [self = shared_from_this(), auth_req = std::move(auth_req), upgrade = std::move(upgrade)]() mutable {
-    std::optional<HttpResponse> verdict;
+    StreamGrant verdict;
     try {
       verdict = self->state_->authorize_stream(auth_req);
     } catch (const std::exception& e) {
-      verdict = HttpResponse{500, "application/json", {}, error_json("internal", std::string("token check failed: ") + e.what()), {}};
+      verdict.refused = HttpResponse{500, "application/json", {}, error_json("internal", std::string("token check failed: ") + e.what()), {}};
     }
     net::post(self->ex_, [upgrade = std::move(upgrade), verdict = std::move(verdict)]() mutable {
       upgrade(std::move(verdict));

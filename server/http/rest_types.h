@@ -1,7 +1,9 @@
 #pragma once
 // The seam between the network layer (http/) and the REST handlers (api/): a parsed request in,
 // a response out. The network layer owns sockets, limits and timeouts; handlers own meaning.
+#include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -37,5 +39,13 @@ struct HttpResponse {
 };
 
 using RestHandler = std::function<HttpResponse(const HttpRequest&)>;
+
+// The verdict on a WebSocket upgrade: `refused` holds the answer to send instead (401/403);
+// otherwise the stream may open, and `token_id` names the token it opened on (0: none was sent),
+// so that the stream can be ended when that token is revoked.
+struct StreamGrant {
+  std::optional<HttpResponse> refused;
+  std::int64_t token_id = 0;
+};
 
 }  // namespace uwbfuse::server

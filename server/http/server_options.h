@@ -34,6 +34,9 @@ struct HttpServerOptions {
   // host) cannot take every slot and lock the others out until its reads time out.
   std::size_t max_connections_per_address = 128;
   std::chrono::milliseconds stop_grace{2000};  // stop(): how long in-flight work may finish
+  // How often the tokens of open streams are checked again (a revoked token's streams end
+  // within about this long); see StreamTokenRecheck.
+  std::chrono::milliseconds stream_token_recheck{500};
 
   // Per remote address token bucket over every HTTP request (WebSocket upgrades included).
   double rate_limit = 200;          // requests/s refilled; 0 = no limit

@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "server/http/connection_tracker.h"
 #include "server/http/origin_policy.h"
@@ -16,9 +17,12 @@
 
 namespace uwbfuse::server::http {
 
-// Decides whether a WebSocket upgrade may proceed: nullopt = yes, else the answer to send
-// instead (401/403 from RestApi::authorize_read). Called on a REST worker thread.
-using StreamAuthorizer = std::function<std::optional<HttpResponse>(const HttpRequest&)>;
+// Decides whether a WebSocket upgrade may proceed (RestApi::authorize_stream). Called on a REST
+// worker thread.
+using StreamAuthorizer = std::function<StreamGrant(const HttpRequest&)>;
+// The ids of the tokens open streams may still run on, sorted (RestApi::stream_token_ids). Called
+// on a REST worker thread.
+using StreamTokenCheck = std::function<std::vector<std::int64_t>()>;
 
 struct ServerState {
   ServerState(HttpServerOptions opts, RestHandler handler)
@@ -34,6 +38,7 @@ struct ServerState {
   const HttpServerOptions options;
   const RestHandler rest;
   StreamAuthorizer authorize_stream;  // set before start(); empty = no token check
+  StreamTokenCheck stream_tokens;     // set before start(); empty = streams never re-checked
   const StaticFiles files;
   const std::shared_ptr<WebsocketHub> hub;
   ConnectionTracker connections;

@@ -58,6 +58,25 @@ void WebsocketHub::clear() {
   released.swap(sessions_);
 }
 
+bool WebsocketHub::any_token_streams() const {
+  std::lock_guard lock(mutex_);
+  return std::any_of(sessions_.begin(), sessions_.end(), [](const auto& s) { return s->token_id() != 0; });
+}
+
+std::size_t WebsocketHub::close_revoked(const std::vector<std::int64_t>& allowed) {
+  std::size_t closed = 0;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& s : sessions_)
+      if (s->token_id() != 0 && !std::binary_search(allowed.begin(), allowed.end(), s->token_id())) {
+        s->close_revoked();
+        ++closed;
+      }
+  }
+  closed_revoked_.fetch_add(closed, std::memory_order_relaxed);
+  return closed;
+}
+
 HubCounters WebsocketHub::counters() const {
   HubCounters c;
   {
@@ -68,6 +87,7 @@ HubCounters WebsocketHub::counters() const {
   c.frames_sent = frames_.load(std::memory_order_relaxed);
   c.published = published_.load(std::memory_order_relaxed);
   c.write_wakeups = write_wakeups_.load(std::memory_order_relaxed);
+  c.closed_revoked = closed_revoked_.load(std::memory_order_relaxed);
   c.dropped = dropped_.load(std::memory_order_relaxed);
   c.closed_slow = closed_slow_.load(std::memory_order_relaxed);
   c.rejected_keys = rejected_keys_.load(std::memory_order_relaxed);

@@ -27,6 +27,7 @@ struct HubCounters {
   std::uint64_t rejected_keys = 0;    // messages refused because stream_key_limit keys exist
   std::uint64_t published = 0;        // messages published (fixes)
   std::uint64_t write_wakeups = 0;    // client writes scheduled (posts to a client's strand)
+  std::uint64_t closed_revoked = 0;   // clients closed (1008) because their token was revoked
 };
 
 class WebsocketHub {
@@ -48,6 +49,11 @@ class WebsocketHub {
   void leave(const WebsocketSession* session);
   // After the io threads stopped: release every session still held.
   void clear();
+  // Whether any joined session runs on an API token (only then is revocation worth checking).
+  bool any_token_streams() const;
+  // Closes (1008 "token revoked") every joined session whose token is not in `allowed` (sorted
+  // ids); returns how many.
+  std::size_t close_revoked(const std::vector<std::int64_t>& allowed);
 
   void count_sent(std::size_t messages) {
     sent_.fetch_add(messages, std::memory_order_relaxed);
@@ -72,7 +78,7 @@ class WebsocketHub {
   std::string scratch_key_;                             // reused to avoid an allocation per publish
   std::vector<std::shared_ptr<WebsocketSession>> sessions_;
   std::atomic<std::uint64_t> sent_{0}, frames_{0}, dropped_{0}, closed_slow_{0}, rejected_keys_{0}, published_{0},
-      write_wakeups_{0};
+      write_wakeups_{0}, closed_revoked_{0};
 };
 
 }  // namespace uwbfuse::server::http

@@ -23,10 +23,19 @@ namespace {
 // A corked socket sends only full segments (64 KiB on loopback); flushing after this many frames
 // bounds how long a frame of a client that is always a little behind can wait in the kernel.
 constexpr unsigned kCorkFlushFrames = 64;
+// Close reasons (static storage: they outlive the posted close).
+constexpr const char* kStopping = "server stopping";
+constexpr const char* kTooSlow = "send queue full: client too slow";
+constexpr const char* kRevoked = "token revoked";
 }  // namespace
 
-WebsocketSession::WebsocketSession(SessionStream&& stream, std::shared_ptr<ServerState> state, StreamFilter filter)
-    : ws_(std::move(stream)), state_(std::move(state)), queue_(state_->options.ws_queue_limit), filter_(std::move(filter)) {}
+WebsocketSession::WebsocketSession(SessionStream&& stream, std::shared_ptr<ServerState> state, StreamFilter filter,
+                                   std::int64_t token_id)
+    : ws_(std::move(stream)),
+      state_(std::move(state)),
+      token_id_(token_id),
+      queue_(state_->options.ws_queue_limit),
+      filter_(std::move(filter)) {}
 
 WebsocketSession::~WebsocketSession() { state_->connections.remove(this); }
 
@@ -60,7 +69,7 @@ void WebsocketSession::on_accept(beast::error_code ec) {
   if (ec) return;
   accepted_ = true;
   if (state_->stopping.load()) {
-    do_close(websocket::close_code::going_away);
+    do_close(websocket::close_code::going_away, kStopping);
     do_read();
     return;
   }
@@ -143,7 +152,7 @@ void WebsocketSession::offer(StreamKey key, std::string_view tag, std::string_vi
   if (overflow) {
     state_->hub->count_closed_slow();
     log::warn("websocket_closed_slow", {{"reason", "send queue full: client too slow"}, {"code", "1008"}});
-    close_with(websocket::close_code::policy_error);
+    close_with(websocket::close_code::policy_error, kTooSlow);
   }
 }
 
@@ -218,13 +227,15 @@ void WebsocketSession::set_cork(bool on) {
 #endif
 }
 
-void WebsocketSession::shutdown() { close_with(websocket::close_code::going_away); }
+void WebsocketSession::shutdown() { close_with(websocket::close_code::going_away, kStopping); }
 
-void WebsocketSession::close_with(websocket::close_code code) {
-  net::post(ws_.get_executor(), [self = shared_from_this(), code] { self->do_close(code); });
+void WebsocketSession::close_revoked() { close_with(websocket::close_code::policy_error, kRevoked); }
+
+void WebsocketSession::close_with(websocket::close_code code, const char* why) {
+  net::post(ws_.get_executor(), [self = shared_from_this(), code, why] { self->do_close(code, why); });
 }
 
-void WebsocketSession::do_close(websocket::close_code code) {
+void WebsocketSession::do_close(websocket::close_code code, const char* why) {
   {
     std::lock_guard lock(mutex_);
     closing_ = true;
@@ -234,7 +245,6 @@ void WebsocketSession::do_close(websocket::close_code code) {
   if (!accepted_ || close_started_) return;
   close_started_ = true;
   // Beast sends the close frame after a write in flight; the pending read then sees the reply.
-  const char* why = code == websocket::close_code::policy_error ? "send queue full: client too slow" : "server stopping";
   ws_.async_close(websocket::close_reason(code, why), [self = shared_from_this()](beast::error_code) {});
 }
 

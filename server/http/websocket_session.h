@@ -8,6 +8,7 @@
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/string_body.hpp>
 #include <boost/beast/websocket/stream.hpp>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -25,7 +26,9 @@ struct ServerState;
 class WebsocketSession : public Connection, public std::enable_shared_from_this<WebsocketSession> {
  public:
   // `stream`: the HTTP session's, plain or TLS (already handshaken), handed over with the upgrade.
-  WebsocketSession(SessionStream&& stream, std::shared_ptr<ServerState> state, StreamFilter filter);
+  // `token_id`: the API token the upgrade was allowed on (0: none).
+  WebsocketSession(SessionStream&& stream, std::shared_ptr<ServerState> state, StreamFilter filter,
+                   std::int64_t token_id = 0);
   ~WebsocketSession() override;
 
   // Completes the upgrade `request` asked for, then joins the hub.
@@ -41,6 +44,9 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void set_filter(StreamFilter filter);
 
   void shutdown() override;  // close frame 1001 going away
+  // Any thread: the token this stream runs on was revoked: close frame 1008 "token revoked".
+  void close_revoked();
+  std::int64_t token_id() const { return token_id_; }
 
  private:
   void on_accept(boost::beast::error_code ec);
@@ -51,11 +57,12 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void do_write();
   void on_write(boost::beast::error_code ec, std::size_t bytes);
   void set_cork(bool on);  // strand-only
-  void close_with(boost::beast::websocket::close_code code);  // any thread
-  void do_close(boost::beast::websocket::close_code code);    // on the strand
+  void close_with(boost::beast::websocket::close_code code, const char* why);  // any thread
+  void do_close(boost::beast::websocket::close_code code, const char* why);    // on the strand
 
   boost::beast::websocket::stream<SessionStream> ws_;
   std::shared_ptr<ServerState> state_;
+  const std::int64_t token_id_;
   boost::beast::flat_buffer read_buffer_;
   Message writing_;  // the one frame being written; keeps its bytes alive
 

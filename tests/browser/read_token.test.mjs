@@ -1,7 +1,9 @@
 // Browser test of the dashboard against the real server started with --require-read-token:
 // without a token the page says that a read token is needed and how to give it; a wrong one is
 // called wrong; with a token from `?token=` in the address, or typed into the Administration
-// panel, REST (Authorization: Bearer) and the stream (?token=) work and live fixes arrive.
+// panel, REST (Authorization: Bearer) and the stream (?token=) work and live fixes arrive; a
+// token revoked while the page streams (`uwbfuse token revoke`) ends the stream, and the page says
+// the token was refused.
 //
 // Run from the repo root: npm ci --prefix tests/browser && node --test tests/browser/
 import { test } from 'node:test';
@@ -90,6 +92,20 @@ test('dashboard with --require-read-token', { timeout: 90000 }, async (t) => {
       const before = await page.evaluate(() => window.uwbfuse.fixesReceived);
       await page.waitForFunction((n) => window.uwbfuse.fixesReceived > n, before);
       assert.equal(await tokenNotice(page), '');
+      await page.context().close();
+    });
+
+    await t.test('the token revoked while streaming: the stream ends and the page says why', async () => {
+      const doomed = createToken('read');
+      const id = execFileSync(bin, ['token', 'list', '--db', db], { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] })
+        .toString().split('\n').map((l) => l.trim().split(/\s+/)).filter((f) => /^\d+$/.test(f[0])).map((f) => Number(f[0]))
+        .reduce((a, b) => Math.max(a, b), 0);  // the newest token is this one
+      const page = await open(`${base}?token=${doomed}`);
+      await page.waitForFunction(() => window.uwbfuse.connection === 'live');
+      execFileSync(bin, ['token', 'revoke', String(id), '--db', db], { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] });
+      await page.waitForFunction(() => window.uwbfuse.connection !== 'live', null, { timeout: 5000 });
+      await page.waitForFunction(() => window.uwbfuse.tokenNotice !== '');
+      assert.match(await tokenNotice(page), /refused this tab's token/);
       await page.context().close();
     });
 

@@ -1,7 +1,8 @@
 // The real `uwbfuse` binary tuned and edited while it runs: a known IMU calibration undone by
 // `replay --calib-dir`, a noise file reaching the engine (`--noise`), bad files refused with the
 // file and the field, and an admin's PUT of moved anchors reaching a running `serve` (its fixes
-// move with the anchors, no restart).
+// move with the anchors, no restart), and a read token revoked by `uwbfuse token revoke` in
+// another process ending the live stream it opened.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -287,4 +288,57 @@ TEST_CASE("serve: an admin's PUT of moved anchors reaches the running engines; t
   const auto code = server.wait(15s);
   REQUIRE(code);
   CHECK(*code == 0);
+}
+
+TEST_CASE("serve: `uwbfuse token revoke` in another process ends the streams of that token (1008)") {
+  TempDir dir;
+  const std::string db = (dir.path / "tokens.db").string();
+  const auto [code, out] = run("token create --role read --name wall --db " + db);
+  REQUIRE(code == 0);
+  std::string token, id;
+  {
+    std::stringstream s(out);
+    for (std::string line; std::getline(s, line);) {
+      if (!line.empty() && line.find(' ') == std::string::npos) token = line;
+      if (const auto at = line.find("created token "); at != std::string::npos)
+        id = line.substr(at + 14, line.find(' ', at + 14) - at - 14);
+    }
+  }
+  INFO(out);
+  REQUIRE(token.size() >= 16);
+  REQUIRE(!id.empty());
+  std::string ops;  // a second read token, for the health check after the first is revoked
+  {
+    const auto [ops_code, ops_out] = run("token create --role read --name ops --db " + db);
+    REQUIRE(ops_code == 0);
+    std::stringstream s(ops_out);
+    for (std::string line; std::getline(s, line);)
+      if (!line.empty() && line.find(' ') == std::string::npos) ops = line;
+  }
+  REQUIRE(ops.size() >= 16);
+
+  ServerProcess server(UWBFUSE_BIN, {"serve", "--speed", "3", "--listen", "127.0.0.1:0", "--db", db,
+                                     "--require-read-token"});
+  const auto listening = server.wait_for("listening on", 20s);
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  uwbfuse::test::WsClient stream(port, "/api/v1/stream?token=" + token);
+  int before = 0;
+  for (; before < 3 && stream.read(5s); ++before) {
+  }
+  REQUIRE(before == 3);  // fixes stream on the read token
+
+  const auto [revoke_code, revoke_out] = run("token revoke " + id + " --db " + db);
+  INFO(revoke_out);
+  REQUIRE(revoke_code == 0);
+  const auto revoked_at = std::chrono::steady_clock::now();
+  int after = 0;
+  while (stream.read(5s) && std::chrono::steady_clock::now() - revoked_at < 5s) ++after;
+  CHECK(std::chrono::steady_clock::now() - revoked_at < 5s);  // closed, not timed out
+  CHECK(stream.close_code() == 1008);
+  // The fixes of the last half second or so may still arrive, not the stream's remaining life.
+  CHECK(after < 200);
+  const auto health = json::parse(http_get(port, "/api/v1/health?token=" + ops).body);
+  INFO(health.dump());
+  CHECK(health.at("websocket").at("closed_revoked") == 1);
 }

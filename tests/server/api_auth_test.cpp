@@ -1,6 +1,7 @@
 // API tokens and their enforcement by RestApi: only the hash is stored, every mutating route needs
 // admin, read access optionally needs read, 401 with WWW-Authenticate, 403 for a low role,
 // revocation takes effect at once, ?token= works like the header.
+#include <algorithm>
 #include <set>
 
 #include "api_test_util.h"
@@ -137,7 +138,7 @@ TEST_CASE("reads are open by default; a presented token is still checked", "[api
   CHECK_THAT(header(stale, "WWW-Authenticate"), Catch::Contains("invalid_token"));
   const auto basic = fx.api.handle(request("GET", "/api/v1/runs", {}, "", "Basic dXNlcjpwdw=="));
   CHECK(basic.status == 401);
-  CHECK_FALSE(fx.api.authorize_read(request("GET", "/api/v1/stream")));
+  CHECK_FALSE(fx.api.authorize_stream(request("GET", "/api/v1/stream")).refused);
 }
 
 TEST_CASE("require_read_token: reads need read or admin, by header or ?token=", "[api.auth]") {
@@ -154,11 +155,25 @@ TEST_CASE("require_read_token: reads need read or admin, by header or ?token=", 
   CHECK(fx.get("/api/v1/fixes", {{"token", fx.reader}, {"token", fx.reader}}).status == 400);
   CHECK(fx.get("/metrics", {{"token", "uwbf_wrong"}}).status == 401);
   // The WebSocket upgrade check.
-  const auto ws = fx.api.authorize_read(request("GET", "/api/v1/stream"));
-  REQUIRE(ws);
-  CHECK(ws->status == 401);
-  CHECK_FALSE(fx.api.authorize_read(request("GET", "/api/v1/stream", {{"token", fx.reader}})));
-  CHECK_FALSE(fx.api.authorize_read(request("GET", "/api/v1/stream", {}, "", bearer(fx.admin))));
+  const auto ws = fx.api.authorize_stream(request("GET", "/api/v1/stream"));
+  REQUIRE(ws.refused);
+  CHECK(ws.refused->status == 401);
+  CHECK(ws.token_id == 0);
+  // An allowed stream names its token, so that it can be closed when that token is revoked.
+  const auto by_reader = fx.api.authorize_stream(request("GET", "/api/v1/stream", {{"token", fx.reader}}));
+  CHECK_FALSE(by_reader.refused);
+  const auto by_admin = fx.api.authorize_stream(request("GET", "/api/v1/stream", {}, "", bearer(fx.admin)));
+  CHECK_FALSE(by_admin.refused);
+  CHECK(by_reader.token_id > 0);
+  CHECK(by_admin.token_id > 0);
+  CHECK(by_reader.token_id != by_admin.token_id);
+  auto allowed = fx.api.stream_token_ids();
+  CHECK(std::is_sorted(allowed.begin(), allowed.end()));
+  CHECK(std::count(allowed.begin(), allowed.end(), by_reader.token_id) == 1);
+  REQUIRE(fx.store.revoke_token(by_reader.token_id));
+  allowed = fx.api.stream_token_ids();
+  CHECK(std::count(allowed.begin(), allowed.end(), by_reader.token_id) == 0);
+  CHECK(std::count(allowed.begin(), allowed.end(), by_admin.token_id) == 1);
   // 401/403 are counted for /metrics.
   const std::string m = fx.api.handle(request("GET", "/metrics", {}, "", bearer(fx.admin))).body;
   CHECK_THAT(m, Catch::Contains("uwbfuse_api_auth_refused_total{status=\"401\"} 2"));

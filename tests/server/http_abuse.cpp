@@ -37,7 +37,7 @@ TEST_CASE("malformed HTTP, huge headers, bad parameters, SQL-looking strings and
   o.read_timeout = std::chrono::seconds(5);
   o.rate_limit = 0;  // this test is one client making many requests on purpose
   HttpServer server(o, [&fx](const uwbfuse::server::HttpRequest& r) { return fx.api.handle(r); });
-  server.set_stream_authorizer([&fx](const uwbfuse::server::HttpRequest& r) { return fx.api.authorize_read(r); });
+  server.set_stream_authorizer([&fx](const uwbfuse::server::HttpRequest& r) { return fx.api.authorize_stream(r); });
   const auto port = server.start();
   const auto baseline = ht::get(port, "/api/v1/fixes?limit=1000");
   REQUIRE(baseline.result_int() == 200);

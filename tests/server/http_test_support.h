@@ -156,6 +156,7 @@ class WsClient {
   }
   bool closed() const { return closed_; }
   std::uint16_t close_code() const { return ws_.reason().code; }
+  std::string close_reason() const { return std::string(ws_.reason().reason.c_str()); }
   void close() {
     beast::error_code ec;
     ws_.close(websocket::close_code::normal, ec);

@@ -1,6 +1,11 @@
 // Who may open the live stream, through a real server and a real RestApi over a real SQLite store
 // with real tokens: Origin (same host, loopback names, the allow-list; foreign -> 403) and, with
-// require_read_token, the token as a bearer header or ?token= (401/403 with the error JSON).
+// require_read_token, the token as a bearer header or ?token= (401/403 with the error JSON); a
+// stream whose token is revoked while it runs is closed.
+#include <atomic>
+#include <chrono>
+#include <thread>
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -23,7 +28,8 @@ struct StreamServer {
   StreamServer(bool require_read_token, HttpServerOptions o = {})
       : fixture(uwbfuse::server::api::RestApiOptions{require_read_token}),
         server(with_port0(std::move(o)), [this](const uwbfuse::server::HttpRequest& r) { return fixture.api.handle(r); }) {
-    server.set_stream_authorizer([this](const uwbfuse::server::HttpRequest& r) { return fixture.api.authorize_read(r); });
+    server.set_stream_authorizer([this](const uwbfuse::server::HttpRequest& r) { return fixture.api.authorize_stream(r); });
+    server.set_stream_token_check([this] { return fixture.api.stream_token_ids(); });
     port = server.start();
     server.publish("T0", "fused", std::make_shared<const std::string>(R"({"type":"fix","tag":"T0","source":"fused"})"));
   }
@@ -124,4 +130,38 @@ TEST_CASE("the Origin allow-list admits exactly the listed origins", "[ws_access
   StreamServer open(false, any);
   ht::WsClient c(open.port, "/api/v1/stream", {{"Origin", "http://anything.example"}});
   CHECK(c.read().has_value());
+}
+
+TEST_CASE("revoking a token closes the streams it opened (1008), and only those", "[ws_access]") {
+  StreamServer s(true);
+  ht::WsClient reader(s.port, "/api/v1/stream?token=" + s.fixture.reader, {});
+  ht::WsClient admin(s.port, "/api/v1/stream", {{"Authorization", "Bearer " + s.fixture.admin}});
+  REQUIRE(reader.read().has_value());  // the snapshot
+  REQUIRE(admin.read().has_value());
+  // Fixes keep coming, so a stream that is not closed keeps returning messages.
+  std::atomic<bool> publishing{true};
+  std::thread publisher([&] {
+    while (publishing) {
+      s.server.publish("T0", "fused", std::make_shared<const std::string>(R"({"type":"fix","tag":"T0","source":"fused"})"));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  REQUIRE(s.fixture.store.revoke_token(2));  // the reader (the admin was created first)
+  const auto revoked_at = std::chrono::steady_clock::now();
+  const auto limit = std::chrono::seconds(5);  // a guard against hanging, not a speed requirement
+  while (reader.read() && std::chrono::steady_clock::now() - revoked_at < limit) {
+  }
+  const bool closed_in_time = std::chrono::steady_clock::now() - revoked_at < limit;
+  int admin_messages = 0;
+  for (; admin_messages < 5 && admin.read(); ++admin_messages) {
+  }
+  publishing = false;
+  publisher.join();
+  CHECK(closed_in_time);
+  CHECK(reader.closed());
+  CHECK(reader.close_code() == 1008);
+  CHECK(reader.close_reason() == "token revoked");
+  CHECK(admin_messages == 5);  // the admin's token is still good: its stream goes on
+  CHECK_FALSE(admin.closed());
+  CHECK(s.server.counters().closed_revoked == 1);
 }
