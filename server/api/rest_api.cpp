@@ -223,7 +223,15 @@ HttpResponse RestApi::health(const HttpRequest& req, std::int64_t) {
   json storage = h.contains("storage") && h["storage"].is_object() ? h["storage"] : json::object();
   storage.update(storage_health(store_, c));  // storage_health.cpp
   h["storage"] = storage;
-  if (storage_degrades_health(c) && h["status"] == "ok") h["status"] = "degraded";
+  if (storage_degrades_health(c)) {
+    // The storage's alarm joins the process's reasons (or is the only one).
+    const std::string why = "storage " + c.state + ": " + (c.alarm.empty() ? c.last_error : c.alarm);
+    json reasons = h.contains("reasons") && h["reasons"].is_array() ? h["reasons"] : json::array();
+    reasons.push_back(why);
+    h["status"] = "degraded";
+    h["reasons"] = reasons;
+    if (!h.contains("reason")) h["reason"] = why;
+  }
   return json_response(h);
 }
 

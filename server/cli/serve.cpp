@@ -361,22 +361,27 @@ int run_serve(std::vector<std::string> argv) {
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     h["run"] = {{"id", run_id}, {"name", run_name}, {"started_ts", run_started_ts}};
+    std::vector<std::string> reasons;  // why the status is degraded, each with what to do
     if (live_run) {
       h["sources"] = live_run->sources_health();
       h["pipeline"] = live_run->pipeline_health();
       // A site file without devices (a survey's output, say) serves its anchors and history, but
       // tracks nothing: not "ok".
-      if (live_run->config().sources.empty()) {
-        h["status"] = "degraded";
-        h["reason"] = kNoSources;
-      }
+      if (live_run->config().sources.empty()) reasons.push_back(kNoSources);
+      for (auto& r : live_run->degraded_reasons()) reasons.push_back(std::move(r));
     } else {
       h["sources"] = sim_run->health();
+      for (auto& r : sim_run->degraded_reasons()) reasons.push_back(std::move(r));
     }
     // The moved-anchor alarm (docs/commissioning.md) degrades the status like a full disk does.
     const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
-    if (monitor.status.alarm.active) h["status"] = "degraded";
+    if (monitor.status.alarm.active) reasons.push_back(pipeline::moved_anchor_alarm_text(monitor));
+    if (!reasons.empty()) {
+      h["status"] = "degraded";
+      h["reason"] = reasons.front();
+      h["reasons"] = reasons;
+    }
     if (http) {
       const auto c = http->counters();
       h["websocket"] = {{"clients", c.clients}, {"sent", c.messages_sent}, {"dropped", c.dropped},

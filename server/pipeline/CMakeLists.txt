@@ -1,4 +1,5 @@
 add_library(uwbfuse_pipeline STATIC
+  fusion_liveness.cpp
   fusion_stage.cpp
   reference_tracker.cpp
   fix_fanout.cpp

@@ -20,6 +20,7 @@ struct FusionCounters {
   std::uint64_t range_epochs = 0;
   std::uint64_t imu_samples = 0;
   std::uint64_t fixes = 0;
+  std::uint64_t fixes_ok = 0;          // of those, quality ok (not degraded, not a re-initialisation)
   std::uint64_t unknown_anchor = 0;    // ranges to an anchor id with no known position (dropped)
   std::uint64_t before_anchors = 0;    // measurements before any anchor position was known (dropped)
   std::uint64_t raw_ranges_skipped = 0;  // TREK1000 `mr` reports: the bias-corrected `mc` is used
@@ -85,7 +86,10 @@ class FusionStage {
     } else {
       return;
     }
-    for (int i = 0; i < batch.n; ++i) emit(*tag, batch.fixes[i]);
+    for (int i = 0; i < batch.n; ++i) {
+      emit(*tag, batch.fixes[i]);
+      if (batch.fixes[i].quality == fusion::FixQuality::Ok) ++counters_.fixes_ok;
+    }
     counters_.fixes += static_cast<std::uint64_t>(batch.n);
   }
 

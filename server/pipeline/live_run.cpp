@@ -77,6 +77,7 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
   auto publish_stats = [&] {
     std::lock_guard lock(stats_mu_);
     fusion_counters_ = stage.counters();
+    liveness_.update(fusion_counters_, std::chrono::steady_clock::now());
     reorder_counters_ = reorder.counters();
     if (stage.anchor_monitor_revision() != monitor_revision) {  // copied only when it changed
       anchor_monitor_ = snapshot_anchor_monitor(stage);
@@ -157,6 +158,27 @@ nlohmann::json LiveRun::sources_health() const {
 AnchorMonitorSnapshot LiveRun::anchor_monitor() const {
   std::lock_guard lock(stats_mu_);
   return anchor_monitor_;
+}
+
+std::vector<std::string> LiveRun::degraded_reasons() const {
+  std::vector<std::string> reasons;
+  std::string failing;
+  bool all_failing = !sources_.empty();
+  for (const auto& source : sources_) {
+    const SourceStatus s = source->status();
+    const bool failed = s.state == SourceState::Disconnected || s.state == SourceState::BackingOff ||
+                        s.state == SourceState::Silent;
+    all_failing = all_failing && failed;
+    if (!failed) continue;
+    if (!failing.empty()) failing += "; ";
+    failing += s.name + " " + to_string(s.state) + (s.last_error.empty() ? "" : " (" + s.last_error + ")");
+  }
+  if (all_failing)
+    reasons.push_back("every source is failing: " + failing +
+                      ": check the devices, their cables or gateways, and the transports (docs/configuration.md)");
+  std::lock_guard lock(stats_mu_);
+  if (auto stall = liveness_.stall_reason(std::chrono::steady_clock::now())) reasons.push_back(std::move(*stall));
+  return reasons;
 }
 
 nlohmann::json LiveRun::pipeline_health() const {

@@ -8,12 +8,14 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
 
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
+#include "server/pipeline/fusion_liveness.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/geometry_mailbox.h"
 #include "server/pipeline/live_config.h"
@@ -59,6 +61,9 @@ class LiveRun {
   nlohmann::json pipeline_health() const;
   // The moved-anchor monitor, as of the fusion thread's last publication (every 100 ms). Thread-safe.
   AnchorMonitorSnapshot anchor_monitor() const;
+  // Why the run is not working, in words, each with what to do: every source failing, ranges
+  // arriving without fixes (FusionLiveness). Empty when neither. Thread-safe.
+  std::vector<std::string> degraded_reasons() const;
 
  private:
   void fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
@@ -78,6 +83,7 @@ class LiveRun {
   FusionCounters fusion_counters_;
   ReorderCounters reorder_counters_;
   AnchorMonitorSnapshot anchor_monitor_;
+  FusionLiveness liveness_;
 };
 
 }  // namespace uwbfuse::pipeline

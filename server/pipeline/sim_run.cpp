@@ -110,6 +110,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
       monitor_revision = stage.anchor_monitor_revision();
     }
     anchor_monitor_.counters = stage.anchor_range_counters();
+    liveness_.update(stage.counters(), std::chrono::steady_clock::now());
   }
   if (finished_ && on_finished) on_finished();
 }
@@ -117,6 +118,12 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
 AnchorMonitorSnapshot SimRun::anchor_monitor() const {
   std::lock_guard lock(status_mu_);
   return anchor_monitor_;
+}
+
+std::vector<std::string> SimRun::degraded_reasons() const {
+  std::lock_guard lock(status_mu_);
+  if (auto stall = liveness_.stall_reason(std::chrono::steady_clock::now())) return {std::move(*stall)};
+  return {};
 }
 
 nlohmann::json SimRun::health() const {

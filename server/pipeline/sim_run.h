@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "fusion/sim/paper_setup.h"
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
+#include "server/pipeline/fusion_liveness.h"
 #include "server/pipeline/geometry_mailbox.h"
 
 namespace uwbfuse::pipeline {
@@ -57,6 +59,9 @@ class SimRun {
   nlohmann::json health() const;
   // The moved-anchor monitor as of the last simulated event. Thread-safe.
   AnchorMonitorSnapshot anchor_monitor() const;
+  // Ranges arriving without fixes (an admin's anchors that fix no position): the reason, or
+  // empty. Thread-safe.
+  std::vector<std::string> degraded_reasons() const;
 
  private:
   struct SourceStatus {
@@ -78,6 +83,7 @@ class SimRun {
   mutable std::mutex status_mu_;
   SourceStatus uwb_status_, imu_status_;
   AnchorMonitorSnapshot anchor_monitor_;
+  FusionLiveness liveness_;
 };
 
 }  // namespace uwbfuse::pipeline

@@ -86,10 +86,11 @@ test('the moved-anchor alarm on the dashboard', { timeout: 120000 }, async (t) =
     await page.waitForFunction(() => [...document.querySelectorAll('#health dt')].some((dt) => dt.textContent === 'anchors'));
     return { server, page, health };
   };
-  const systemAnchors = (page) => page.evaluate(() => {
-    const dt = [...document.querySelectorAll('#health dt')].find((d) => d.textContent === 'anchors');
+  const systemItem = (page, label) => page.evaluate((l) => {
+    const dt = [...document.querySelectorAll('#health dt')].find((d) => d.textContent === l);
     return dt.nextElementSibling.textContent;
-  });
+  }, label);
+  const systemAnchors = (page) => systemItem(page, 'anchors');
   try {
     await t.test('moved: the banner names A1, its displacement and the re-survey', async () => {
       const { server, page, health } = await open('moved', configs.moved);
@@ -102,6 +103,8 @@ test('the moved-anchor alarm on the dashboard', { timeout: 120000 }, async (t) =
         assert.match(text, /re-survey the site \(docs\/commissioning\.md\)/);
         assert.equal(await page.getAttribute('#anchor-alarm', 'role'), 'alert');
         assert.match(await systemAnchors(page), /^alarm · A1 moved 0\.2\d m$/);
+        // The server's verdict heads the System panel, with its reason.
+        assert.match(await systemItem(page, 'status'), /^degraded · anchor A1 appears to have moved by 0\.2\d m/);
       } finally {
         await page.context().close();
         await stopServer(server);
@@ -114,6 +117,7 @@ test('the moved-anchor alarm on the dashboard', { timeout: 120000 }, async (t) =
         assert.equal(health.status, 'ok');
         assert.equal(health.anchor_monitor.state, 'ok');
         assert.match(await systemAnchors(page), /^ok · 10 pairs · common bias 0\.0\d\d m$/);
+        assert.equal(await systemItem(page, 'status'), 'ok');
         assert.equal(await page.isVisible('#anchor-alarm'), false);
         assert.equal(await page.textContent('#anchor-alarm'), '');
       } finally {

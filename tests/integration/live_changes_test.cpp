@@ -2,7 +2,8 @@
 // `replay --calib-dir`, a noise file reaching the engine (`--noise`), bad files refused with the
 // file and the field, and an admin's PUT of moved anchors reaching a running `serve` (its fixes
 // move with the anchors, no restart), and a read token revoked by `uwbfuse token revoke` in
-// another process ending the live stream it opened.
+// another process ending the live stream it opened, and health saying `degraded`, with the reason,
+// while ranges arrive without fixes (anchors on one line) or every source fails.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -341,4 +343,98 @@ TEST_CASE("serve: `uwbfuse token revoke` in another process ends the streams of 
   const auto health = json::parse(http_get(port, "/api/v1/health?token=" + ops).body);
   INFO(health.dump());
   CHECK(health.at("websocket").at("closed_revoked") == 1);
+}
+
+namespace {
+
+json health_of(int port) {
+  const auto r = http_get(port, "/api/v1/health");
+  REQUIRE(r.status == 200);
+  return json::parse(r.body);
+}
+
+// Polls health until `pred` holds (or 40 s pass: a guard against hanging).
+json health_until(int port, const std::function<bool(const json&)>& pred) {
+  json h;
+  for (int i = 0; i < 400; ++i) {
+    h = health_of(port);
+    if (pred(h)) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  return h;
+}
+
+}  // namespace
+
+TEST_CASE("serve: health is degraded, with the reason, while ranges arrive but no fix is made") {
+  TempDir dir;
+  const std::string db = (dir.path / "stall.db").string();
+  const auto [token_code, token_out] = run("token create --role admin --name test --db " + db);
+  REQUIRE(token_code == 0);
+  std::string token;
+  {
+    std::stringstream s(token_out);
+    for (std::string line; std::getline(s, line);)
+      if (!line.empty() && line.find(' ') == std::string::npos) token = line;
+  }
+  ServerProcess server(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
+  const auto listening = server.wait_for("listening on", 20s);
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  const json anchors = json::parse(http_get(port, "/api/v1/anchors").body).at("anchors");
+  // Fixes are being made on the right anchors.
+  json h = health_until(port, [](const json& x) { return x.at("storage").at("written_fixes").get<int>() > 0; });
+  CHECK(h.at("status") == "ok");
+  CHECK_FALSE(h.contains("reasons"));
+
+  // The three anchors on one line: the same ranges fix no position any more.
+  json line = anchors;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    line[i]["x"] = 1.2 * static_cast<double>(i);
+    line[i]["y"] = 0.0;
+  }
+  REQUIRE(http_put(port, "/api/v1/anchors", token, json{{"anchors", line}}.dump()).first == 200);
+  h = health_until(port, [](const json& x) { return x.at("status") == "degraded"; });
+  INFO(h.dump());
+  REQUIRE(h.at("status") == "degraded");
+  const std::string reason = h.at("reason");
+  CHECK_THAT(reason, Catch::StartsWith("no trustworthy fix for 1"));  // 10 s or more
+  CHECK_THAT(reason, Catch::Contains("while ranges arrive"));
+  CHECK_THAT(reason, Catch::Contains("not on one line"));
+  CHECK(h.at("reasons").size() == 1);
+
+  // The anchors put back: fixes again, and the status with them.
+  REQUIRE(http_put(port, "/api/v1/anchors", token, json{{"anchors", anchors}}.dump()).first == 200);
+  h = health_until(port, [](const json& x) { return x.at("status") == "ok"; });
+  INFO(h.dump());
+  CHECK(h.at("status") == "ok");
+}
+
+TEST_CASE("serve: health is degraded, naming the source and its error, while every source fails") {
+  TempDir dir;
+  // A port nothing listens on: the TCP source keeps failing to connect and backs off.
+  int closed_port = 0;
+  {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
+    socklen_t len = sizeof a;
+    ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    closed_port = ntohs(a.sin_port);
+    ::close(fd);
+  }
+  ServerProcess server(UWBFUSE_BIN, {"serve", "--listen", "127.0.0.1:0", "--db", (dir.path / "f.db").string(),
+                                     "--uwb", "trek1000@tcp://127.0.0.1:" + std::to_string(closed_port)});
+  const auto listening = server.wait_for("listening on", 20s);
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  const json h = health_until(port, [](const json& x) { return x.at("status") == "degraded"; });
+  INFO(h.dump());
+  REQUIRE(h.at("status") == "degraded");
+  const std::string reason = h.at("reason");
+  CHECK_THAT(reason, Catch::StartsWith("every source is failing: uwb0 "));
+  CHECK_THAT(reason, Catch::Contains("127.0.0.1:" + std::to_string(closed_port)));
+  CHECK_THAT(reason, Catch::Contains("check the devices"));
 }

@@ -72,6 +72,10 @@ TEST_CASE("a full database stops writing, raises the alarm, keeps serving, and r
   CHECK(health["storage"]["state"] == "full");
   CHECK(health["storage"]["alarm"].get<std::string>().find("writing stopped") != std::string::npos);
   CHECK(health["storage"]["dropped_while_full"].get<std::uint64_t>() == c.dropped_while_full);
+  // The reason, in words, as the status's own (nothing else is wrong here).
+  CHECK(health["reason"].get<std::string>().rfind("storage full: ", 0) == 0);
+  CHECK(health["reason"].get<std::string>().find("Free disk space") != std::string::npos);
+  CHECK(health["reasons"].size() == 1);
   const auto metrics = api.handle(uwbfuse::test::request("GET", "/metrics")).body;
   CHECK(metrics.find("uwbfuse_store_alarm 1") != std::string::npos);
   CHECK(metrics.find("uwbfuse_store_full_events_total 1") != std::string::npos);
@@ -96,6 +100,7 @@ TEST_CASE("a full database stops writing, raises the alarm, keeps serving, and r
         RawDb(dir.file("test.db")).scalar("SELECT COUNT(*) FROM fixes"));
   const auto healthy = uwbfuse::test::json_body(api.handle(uwbfuse::test::request("GET", "/api/v1/health")));
   CHECK(healthy["status"] == "ok");
+  CHECK_FALSE(healthy.contains("reasons"));
   CHECK(healthy["storage"]["alarm"].is_null());
 }
 

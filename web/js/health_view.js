@@ -15,6 +15,10 @@ function item(dl, label, value, attrs = {}) {
 export function renderHealth(dl, h) {
   dl.replaceChildren();
   if (!h) { item(dl, 'server', DASH); return; }
+  // The server's own verdict first: `degraded` says why and what to do (docs/api.md).
+  const reasons = Array.isArray(h.reasons) ? h.reasons : [];
+  item(dl, 'status', reasons.length ? `${h.status} \u00b7 ${reasons.join(' \u00b7 ')}` : (h.status ?? DASH),
+    { 'data-state': h.status === 'ok' ? 'ok' : 'error' });
   item(dl, 'version', h.version ?? DASH);
   item(dl, 'uptime', seconds(h.uptime_s));
   for (const s of Array.isArray(h.sources) ? h.sources.slice(0, 16) : []) {
