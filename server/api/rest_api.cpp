@@ -225,7 +225,7 @@ HttpResponse RestApi::health(const HttpRequest& req, std::int64_t) {
   h["storage"] = storage;
   if (storage_degrades_health(c)) {
     // The storage's alarm joins the process's reasons (or is the only one).
-    const std::string why = "storage " + c.state + ": " + (c.alarm.empty() ? c.last_error : c.alarm);
+    const std::string why = storage_degraded_reason(c);
     json reasons = h.contains("reasons") && h["reasons"].is_array() ? h["reasons"] : json::array();
     reasons.push_back(why);
     h["status"] = "degraded";

@@ -24,7 +24,7 @@ void store_metrics(MetricsText& m, const store::StoreCounters& c) {
             static_cast<double>(c.full_events));
   m.counter("uwbfuse_store_dropped_while_full_rows_total", "Rows dropped while writing was stopped (disk full, I/O error).",
             static_cast<double>(c.dropped_while_full));
-  m.gauge("uwbfuse_store_alarm", "1 while writing is stopped for a full disk or an I/O error (see /api/v1/health).",
+  m.gauge("uwbfuse_store_alarm", "1 while writing is stopped: a full disk, an I/O error, the file deleted (see /api/v1/health).",
           c.alarm.empty() ? 0 : 1);
   m.gauge("uwbfuse_store_db_bytes", "Size of the SQLite database file, bytes.", static_cast<double>(c.db_bytes));
   m.gauge("uwbfuse_store_wal_bytes", "Size of the SQLite write-ahead log, bytes.", static_cast<double>(c.wal_bytes));
@@ -32,7 +32,7 @@ void store_metrics(MetricsText& m, const store::StoreCounters& c) {
             static_cast<double>(c.retention_counters.pruned_fixes), {{"table", "fixes"}});
   m.counter("uwbfuse_store_pruned_rows_total", "", static_cast<double>(c.retention_counters.pruned_measurements),
             {{"table", "measurements"}});
-  for (const char* state : {"ok", "error", "full", "closed"})
+  for (const char* state : {"ok", "error", "full", "gone", "closed"})
     m.gauge("uwbfuse_store_state", "1 for the store's current state, 0 for the others.", c.state == state ? 1 : 0,
             {{"state", state}});
   m.histogram("uwbfuse_store_batch_seconds", "Time to write and commit one batch, seconds.", c.batch_seconds);

@@ -16,7 +16,17 @@ json epoch_or_null(std::int64_t ts) { return ts > 0 ? json(ts) : json(nullptr); 
 
 }  // namespace
 
-bool storage_degrades_health(const store::StoreCounters& c) { return c.state == "error" || c.state == "full"; }
+bool storage_degrades_health(const store::StoreCounters& c) {
+  return c.state == "error" || c.state == "full" || c.state == "gone" || c.pending_run_writes > 0;
+}
+
+std::string storage_degraded_reason(const store::StoreCounters& c) {
+  if (c.state == "full") return "storage full: " + c.alarm;
+  if (c.state == "gone") return "storage gone: " + c.alarm;
+  if (c.state == "error") return "storage error: " + c.last_error + " (rows of a failed batch are dropped and counted)";
+  return "storage: the run's start or end could not be written (" + c.last_error +
+         "); it is kept in memory and written as soon as a write succeeds: free disk space";
+}
 
 json storage_health(const store::Store& store, const store::StoreCounters& c) {
   const std::int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -51,6 +61,8 @@ json storage_health(const store::Store& store, const store::StoreCounters& c) {
           {"errors", c.errors},
           {"dropped_rows", c.dropped_rows},
           {"dropped_while_full", c.dropped_while_full},
+          {"pending_run_writes", c.pending_run_writes},
+          {"dropped_while_gone", c.dropped_while_gone},
           {"full_events", c.full_events},
           {"rejected_rows", c.rejected_rows},
           {"state", c.state},

@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -29,6 +30,7 @@
 #include "server/pipeline/sim_run.h"
 #include "server/pipeline/tag_config_json.h"
 #include "server/store/fix_json.h"
+#include "server/store/sqlite_db.h"
 #include "server/store/store.h"
 
 namespace uwbfuse::cli {
@@ -321,6 +323,21 @@ int run_serve(std::vector<std::string> argv) {
   store_options.retention = storage.retention;
   store_options.max_db_bytes = storage.max_db_bytes();
   server::store::Store store(store_options);
+  // A full disk at start-up: the site's anchors and points cannot be stored, but the server still
+  // starts, serves what is stored and tracks (issue 18); health says what was not stored.
+  std::vector<std::string> setup_not_stored;
+  auto store_setup = [&](const char* what, const std::function<void()>& write) {
+    try {
+      write();
+    } catch (const std::exception& e) {
+      if (!server::store::is_full_or_io(e)) throw;
+      setup_not_stored.push_back(std::string(what) + " could not be stored (" + e.what() +
+                                 "): the engine uses them, GET /api/v1/" + (what[0] == 'a' ? "anchors" : "reference-points") +
+                                 " shows the stored ones; free disk space and restart to store them");
+      std::printf("warning: %s\n", setup_not_stored.back().c_str());
+      std::fflush(stdout);
+    }
+  };
 
   // Exactly one of these runs: the simulator, or the live sources.
   std::unique_ptr<pipeline::SimRun> sim_run;
@@ -335,21 +352,23 @@ int run_serve(std::vector<std::string> argv) {
     } catch (const pipeline::ConfigError& e) {
       throw UsageError(e.what());
     }
-    store.put_anchors(live_config->anchors);
+    store_setup("anchors", [&] { store.put_anchors(live_config->anchors); });
     for (const auto& p : live_config->reference_points) points.push_back({p.name, p.p});
     config = pipeline::to_json(*live_config);
     estimator = {live_run->engine_config(), live_run->tag_configs()};
     run_name = "live " + describe_sources(*live_config);
   } else {
     sim_run = std::make_unique<pipeline::SimRun>(sim_options);
-    store.put_anchors(sim_run->anchors());
+    store_setup("anchors", [&] { store.put_anchors(sim_run->anchors()); });
     for (const auto& p : sim_run->reference_points()) points.push_back({"P" + std::to_string(points.size() + 1), p});
     config = {{"sim", sim}, {"seed", sim_options.scenario.seed}, {"speed", sim_options.speed}};
     estimator = {sim_options.engine, {}};
     run_name = "sim " + sim + " seed " + std::to_string(sim_options.scenario.seed);
   }
   config["estimator"] = estimator_json(estimator);
-  const std::vector<std::int64_t> point_ids = store.put_reference_points(points);
+  std::vector<std::int64_t> point_ids;
+  for (std::size_t i = 0; i < points.size(); ++i) point_ids.push_back(static_cast<std::int64_t>(i + 1));  // as stored
+  store_setup("reference points", [&] { point_ids = store.put_reference_points(points); });
   const std::int64_t run_started_ts = now_ms();
   const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
 
@@ -361,7 +380,7 @@ int run_serve(std::vector<std::string> argv) {
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     h["run"] = {{"id", run_id}, {"name", run_name}, {"started_ts", run_started_ts}};
-    std::vector<std::string> reasons;  // why the status is degraded, each with what to do
+    std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
     if (live_run) {
       h["sources"] = live_run->sources_health();
       h["pipeline"] = live_run->pipeline_health();
@@ -471,9 +490,20 @@ int run_serve(std::vector<std::string> argv) {
   http->stop();
   store.close();
   const auto c = store.counters();
-  std::printf("stopped: %llu fixes and %llu measurements stored\n",
+  if (c.state == "gone") {
+    // The rows went into a file that no longer has a name: none of them is stored.
+    std::printf("stopped: nothing stored: %s\n", c.alarm.c_str());
+    return 0;
+  }
+  // Only what was committed counts as stored; what a full disk cost is said beside it.
+  std::printf("stopped: %llu fixes and %llu measurements stored",
               static_cast<unsigned long long>(c.written_fixes),
               static_cast<unsigned long long>(c.written_measurements));
+  if (c.dropped_rows > 0)
+    std::printf("; %llu rows not stored (%llu while the disk was full)", static_cast<unsigned long long>(c.dropped_rows),
+                static_cast<unsigned long long>(c.dropped_while_full));
+  if (c.pending_run_writes > 0) std::printf("; the run's start or end could not be stored (%s)", c.last_error.c_str());
+  std::printf("\n");
   return 0;
 }
 

@@ -19,6 +19,18 @@ class SqliteError : public std::runtime_error {
   int code_;
 };
 
+// Errors that mean "this file cannot grow / cannot be written now" (a full disk or quota, an I/O
+// error), as opposed to a bad statement: retrying at once is pointless, and writing can resume
+// when space (or the device) comes back.
+inline bool is_full_or_io(int code) {
+  const int primary = code & 0xff;
+  return primary == SQLITE_FULL || primary == SQLITE_IOERR;
+}
+inline bool is_full_or_io(const std::exception& e) {
+  const auto* se = dynamic_cast<const SqliteError*>(&e);
+  return se && is_full_or_io(se->code());
+}
+
 class Stmt;
 
 class Db {

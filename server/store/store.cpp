@@ -1,5 +1,7 @@
 #include "server/store/store.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,13 +29,6 @@ std::int64_t now_ms() {
 
 void configure(Db& db, int busy_timeout_ms) {
   sqlite3_busy_timeout(db.raw(), busy_timeout_ms);
-}
-
-// Errors that mean "this file cannot grow / cannot be written now", as opposed to a bad statement:
-// retrying at once is pointless, and writing resumes when space (or the device) comes back.
-bool is_full_or_io(int code) {
-  const int primary = code & 0xff;
-  return primary == SQLITE_FULL || primary == SQLITE_IOERR;
 }
 
 std::uint64_t file_bytes(const std::string& path) {
@@ -87,6 +82,11 @@ Store::Store(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.
   }
   max_db_bytes_ = opt_.max_db_bytes;
   apply_max_db_bytes();
+  struct stat st {};
+  if (::stat(opt_.path.c_str(), &st) == 0) {
+    file_dev_ = static_cast<std::uint64_t>(st.st_dev);
+    file_ino_ = static_cast<std::uint64_t>(st.st_ino);
+  }
   writer_ = std::thread(&Store::writer_loop, this);
 }
 
@@ -96,15 +96,64 @@ Store::~Store() { close(); }
 
 std::int64_t Store::begin_run(const std::string& name, std::int64_t started_ts_ms, const std::string& config_json) {
   std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare("INSERT INTO runs (name, started_ts, config) VALUES (?1, ?2, ?3)");
-  s.bind(1, std::string_view(name)).bind(2, started_ts_ms).bind(3, std::string_view(config_json)).run();
-  return read_db_->last_insert_id();
+  try {
+    auto s = read_db_->prepare("INSERT INTO runs (name, started_ts, config) VALUES (?1, ?2, ?3)");
+    s.bind(1, std::string_view(name)).bind(2, started_ts_ms).bind(3, std::string_view(config_json)).run();
+    return read_db_->last_insert_id();
+  } catch (const SqliteError& e) {
+    if (!is_full_or_io(e.code())) throw;
+    // Reads still work on a full disk: the id the insert would have given (runs are never deleted).
+    auto next = read_db_->prepare("SELECT COALESCE(MAX(id), 0) + 1 FROM runs");
+    next.step();
+    const std::int64_t id = next.i64(0);
+    std::lock_guard q(mu_);
+    pending_runs_.begin = PendingRunWrites::Begin{id, name, started_ts_ms, config_json};
+    counters_.last_error = e.what();
+    return id;
+  }
 }
 
 void Store::end_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
+  {
+    std::lock_guard q(mu_);
+    if (pending_runs_.begin && pending_runs_.begin->id == run_id) {  // not stored yet: ends with its start
+      pending_runs_.end = {run_id, stopped_ts_ms};
+      return;
+    }
+  }
   std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare("UPDATE runs SET stopped_ts = ?1 WHERE id = ?2");
-  s.bind(1, stopped_ts_ms).bind(2, run_id).run();
+  try {
+    auto s = read_db_->prepare("UPDATE runs SET stopped_ts = ?1 WHERE id = ?2");
+    s.bind(1, stopped_ts_ms).bind(2, run_id).run();
+  } catch (const SqliteError& e) {
+    if (!is_full_or_io(e.code())) throw;
+    std::lock_guard q(mu_);
+    pending_runs_.end = {run_id, stopped_ts_ms};
+    counters_.last_error = e.what();
+  }
+}
+
+Store::PendingRunWrites Store::take_pending_runs_for_write() {
+  std::lock_guard lk(mu_);
+  return pending_runs_;
+}
+
+void Store::write_pending_runs(Db& db, const PendingRunWrites& w) {
+  if (w.begin) {
+    auto s = db.prepare("INSERT INTO runs (id, name, started_ts, config) VALUES (?1, ?2, ?3, ?4)");
+    s.bind(1, w.begin->id).bind(2, std::string_view(w.begin->name)).bind(3, w.begin->started_ts)
+        .bind(4, std::string_view(w.begin->config)).run();
+  }
+  if (w.end) {
+    auto s = db.prepare("UPDATE runs SET stopped_ts = ?1 WHERE id = ?2");
+    s.bind(1, w.end->second).bind(2, w.end->first).run();
+  }
+}
+
+void Store::clear_pending_runs(const PendingRunWrites& written) {
+  std::lock_guard lk(mu_);
+  if (written.begin && pending_runs_.begin && pending_runs_.begin->id == written.begin->id) pending_runs_.begin.reset();
+  if (written.end && pending_runs_.end == written.end) pending_runs_.end.reset();
 }
 
 void Store::put_anchors(const std::vector<drivers::AnchorPosition>& anchors) {
@@ -211,8 +260,20 @@ void Store::close() {
   not_empty_.notify_all();
   not_full_.notify_all();
   if (writer_.joinable()) writer_.join();
+  // A run start or end still held (the disk was full at the last batch): one more try.
+  if (const PendingRunWrites w = take_pending_runs_for_write(); !w.empty()) {
+    try {
+      Transaction tx(*writer_db_);
+      write_pending_runs(*writer_db_, w);
+      tx.commit();
+      clear_pending_runs(w);
+    } catch (const std::exception& e) {
+      std::lock_guard lk(mu_);
+      counters_.last_error = std::string("the run's start or end could not be stored: ") + e.what();
+    }
+  }
   std::lock_guard lk(mu_);
-  if (counters_.state == "ok") counters_.state = "closed";
+  if (counters_.state == "ok") counters_.state = "closed";  // "gone" and "full" stay: they say what happened
 }
 
 void Store::writer_loop() {
@@ -327,7 +388,36 @@ void Store::enter_full(const std::string& error, std::size_t rows) {
       ". Writing is retried every " + std::to_string(opt_.full_retry_ms) + " ms.";
 }
 
+void Store::check_file() {
+  const auto now = Clock::now();
+  if (gone_ || now < next_file_check_) return;
+  next_file_check_ = now + std::chrono::seconds(1);
+  struct stat st {};
+  const bool exists = ::stat(opt_.path.c_str(), &st) == 0;
+  if (exists && static_cast<std::uint64_t>(st.st_dev) == file_dev_ && static_cast<std::uint64_t>(st.st_ino) == file_ino_)
+    return;
+  // SQLite would go on writing into the deleted (or moved-away) file, which vanishes at exit:
+  // stop, and say so, rather than report those rows as stored.
+  gone_ = true;
+  std::lock_guard lk(mu_);
+  counters_.state = "gone";
+  counters_.alarm = "the database file " + fs::absolute(opt_.path).string() + " was " +
+                    (exists ? "replaced by another file" : "deleted") +
+                    " while serving: writing stopped, new fixes and measurements are dropped (counted in "
+                    "dropped_while_gone); the " + std::to_string(counters_.written_fixes) + " fixes and " +
+                    std::to_string(counters_.written_measurements) +
+                    " measurements written before are in the old file and lost when serve stops. Restore "
+                    "it from a backup (docs/operations.md) or restart serve to begin a new database.";
+}
+
 void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
+  check_file();
+  if (gone_) {
+    std::lock_guard lk(mu_);
+    counters_.dropped_rows += batch.size();
+    counters_.dropped_while_gone += batch.size();
+    return;
+  }
   // Writing stopped (disk full / I/O error): drop without touching SQLite until the next probe.
   if (full_ && Clock::now() < next_full_probe_) {
     std::lock_guard lk(mu_);
@@ -357,9 +447,12 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   const std::int64_t updated = now_ms();
 
   std::string error;
+  const PendingRunWrites runs = take_pending_runs_for_write();
   for (int attempt = 0; attempt < 2; ++attempt) {
     try {
       Transaction tx(*writer_db_);
+      // Before the rows: they may belong to a run whose start a full disk held back.
+      write_pending_runs(*writer_db_, runs);
       auto fix_ins = writer_db_->prepare(
           "INSERT INTO fixes (run, tag, source, t, ts, x, y, z, sxx, syy, szz, sxy, vx, vy, vz, ref_point, err, quality) "
           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
@@ -401,6 +494,7 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
         }
       }
       tx.commit();
+      if (!runs.empty()) clear_pending_runs(runs);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       std::lock_guard lk(mu_);
       counters_.written_fixes += n_fix;
@@ -441,6 +535,7 @@ StoreCounters Store::counters() const {
   std::lock_guard lk(mu_);
   StoreCounters c = counters_;
   c.queue_depth = queue_.size();
+  c.pending_run_writes = (pending_runs_.begin ? 1 : 0) + (pending_runs_.end ? 1 : 0);
   c.batch_seconds = batch_seconds_.snapshot();
   c.db_bytes = file_bytes(opt_.path);
   c.wal_bytes = file_bytes(opt_.path + "-wal");

@@ -78,11 +78,18 @@ struct StoreCounters {
   std::uint64_t dropped_rows = 0;        // rows lost because SQLite failed their batch twice
   std::uint64_t rejected_rows = 0;       // refused at submit: non-finite t, line > 64 KiB, after close()
   FixCountsByQuality accepted_fixes{};   // [source][quality], counted at submit (above)
-  std::string state = "ok";              // "ok" | "error" | "full" | "closed"
+  std::string state = "ok";              // "ok" | "error" | "full" | "gone" | "closed"
   std::string last_error;
   std::string alarm;                     // set while state is "full": what happened, what to do
   std::uint64_t full_events = 0;         // times writing stopped for a full disk or an I/O error
   std::uint64_t dropped_while_full = 0;  // rows dropped (also in dropped_rows) while writing was stopped
+  // A run's start or end that a full disk (or I/O error) kept from the database: held in memory
+  // and written with the first batch that commits, or at close(). 0..2 now (one run per process).
+  std::uint64_t pending_run_writes = 0;
+  // The database file deleted or replaced under the server (its inode checked every second):
+  // state "gone", writing stops (rows dropped and counted here and in dropped_rows), and the rows
+  // written before, still counted in written_*, are in the deleted file.
+  std::uint64_t dropped_while_gone = 0;
   std::int64_t last_commit_ts = 0;       // epoch ms of the last committed batch, 0 = none yet
   std::uint64_t db_bytes = 0;            // size of the database file, bytes
   std::uint64_t wal_bytes = 0;           // size of the -wal file, bytes
@@ -155,7 +162,11 @@ class Store {
   int schema_version() const { return schema_version_; }
 
   // Synchronous writes.
+  // On a full disk (or an I/O error) the run is not refused: it gets the next free id, is held in
+  // memory (pending_run_writes) and stored with the first batch that commits, or at close().
+  // Until then GET /api/v1/runs does not list it.
   std::int64_t begin_run(const std::string& name, std::int64_t started_ts_ms, const std::string& config_json);
+  // Never throws for a full disk or an I/O error: the end is held and written later, as above.
   void end_run(std::int64_t run_id, std::int64_t stopped_ts_ms);
   void put_anchors(const std::vector<drivers::AnchorPosition>& anchors);            // replaces the set
   std::vector<std::int64_t> put_reference_points(const std::vector<ReferencePoint>& points);  // ids 1..N
@@ -222,6 +233,24 @@ class Store {
   void apply_max_db_bytes();
   // Batch failed with a full disk / I/O error: stop writing and raise the alarm.
   void enter_full(const std::string& error, std::size_t rows);
+  // Writer thread, at most once a second: is opt_.path still the file this store opened?
+  void check_file();
+  // Writes the pending run start/end on `db` (inside the caller's transaction); returns what it
+  // wrote, so that only those are cleared after the commit.
+  struct PendingRunWrites {
+    struct Begin {
+      std::int64_t id;
+      std::string name;
+      std::int64_t started_ts;
+      std::string config;
+    };
+    std::optional<Begin> begin;
+    std::optional<std::pair<std::int64_t, std::int64_t>> end;  // run id, stopped_ts
+    bool empty() const { return !begin && !end; }
+  };
+  PendingRunWrites take_pending_runs_for_write();   // a copy, under mu_
+  static void write_pending_runs(Db& db, const PendingRunWrites& w);
+  void clear_pending_runs(const PendingRunWrites& written);
 
   StoreOptions opt_;
   int schema_version_ = 0;
@@ -246,6 +275,10 @@ class Store {
   std::uint64_t applied_max_db_bytes_ = 0;  // writer thread only
   bool full_ = false;               // writer thread only; counters_.state mirrors it under mu_
   Clock::time_point next_full_probe_{};
+  PendingRunWrites pending_runs_;   // under mu_
+  std::uint64_t file_dev_ = 0, file_ino_ = 0;  // the database file as opened
+  Clock::time_point next_file_check_{};        // writer thread only
+  bool gone_ = false;                          // writer thread only; counters_.state mirrors it
   std::thread writer_;
 };
 

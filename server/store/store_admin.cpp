@@ -104,8 +104,13 @@ bool Store::revoke_token(std::int64_t id) {
 
 void Store::touch_token(std::int64_t id, std::int64_t used_ts_ms) {
   std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare("UPDATE api_tokens SET last_used_ts = ?2 WHERE id = ?1");
-  s.bind(1, id).bind(2, used_ts_ms).run();
+  try {
+    auto s = read_db_->prepare("UPDATE api_tokens SET last_used_ts = ?2 WHERE id = ?1");
+    s.bind(1, id).bind(2, used_ts_ms).run();
+  } catch (const SqliteError&) {
+    // Best effort: `last used` is informational, and a full disk must not turn every
+    // authenticated request into a 500.
+  }
 }
 
 std::vector<TokenRecord> Store::tokens(bool active_only, int max_rows) {

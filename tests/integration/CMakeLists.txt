@@ -123,3 +123,13 @@ target_compile_definitions(uwbfuse_moved_anchor_tests PRIVATE UWBFUSE_BIN="$<TAR
 add_dependencies(uwbfuse_moved_anchor_tests uwbfuse)
 add_test(NAME integration.moved_anchor COMMAND uwbfuse_moved_anchor_tests)
 set_tests_properties(integration.moved_anchor PROPERTIES TIMEOUT 180)
+
+# Storage faults against a real serve: a real full file system (a small tmpfs: the run's end,
+# SIGTERM and a restart on it, writing resuming when space returns; skipped where a tmpfs cannot be
+# mounted), and the database file deleted while serving.
+add_test(NAME integration.full_disk
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/storage_faults.py full-disk $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.full_disk PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
+add_test(NAME integration.db_deleted
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/storage_faults.py deleted $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.db_deleted PROPERTIES TIMEOUT 120)
