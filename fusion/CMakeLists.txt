@@ -21,6 +21,8 @@ add_library(uwbfuse_fusion STATIC
   survey/pair_statistics.cpp
   survey/anchor_survey.cpp
   survey/antenna_delay.cpp
+  survey/survey_collector.cpp
+  survey/frame_fit.cpp
 )
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)

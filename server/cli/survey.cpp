@@ -26,6 +26,7 @@
 #include "drivers/recording/jsonl_reader.h"
 #include "fusion/survey/anchor_survey.h"
 #include "fusion/survey/pair_statistics.h"
+#include "fusion/survey/survey_collector.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/cli/version.h"
@@ -41,7 +42,6 @@ using json = nlohmann::ordered_json;  // keys in the order written: id, x, y, z,
 // Exit status when the ranges do not determine the layout (a verdict, nothing written).
 constexpr int kExitNotDetermined = 3;
 constexpr int kMaxReportedErrors = 20;
-constexpr double kMaxRange = 1000.0;   // m: an anchor-to-anchor range above this is not one
 constexpr double kMaxHeight = 1000.0;  // m: --height
 constexpr std::uintmax_t kProgressBytes = 16u << 20;  // inputs above this report progress
 
@@ -83,11 +83,10 @@ std::map<std::string, double> parse_heights(const std::vector<std::string>& text
   return out;
 }
 
-// What the input held, as the survey uses it.
+// What the input held, as the survey uses it: the samples in the collector shared with the live
+// survey (fusion/survey/survey_collector.h), the rest counted here with the lines they came from.
 struct Collected {
-  std::vector<std::string> ids;               // in order of first appearance in the pair lines
-  std::map<std::string, int> index;
-  std::map<std::pair<int, int>, std::vector<double>> pairs;  // (i < j) -> m
+  survey::SurveyCollector samples;
   std::map<std::string, double> anchor_line_z;               // `anchor` lines: id -> z, m
   std::uint64_t lines = 0, ranges = 0, anchor_lines = 0, ignored = 0, skipped = 0;
   std::string ignored_what;                   // what the ignored lines were
@@ -99,21 +98,19 @@ struct Collected {
                    why.c_str());
     ++skipped_why[why.substr(0, why.find(':'))];
   }
-  int id_of(const std::string& id) {
-    const auto [it, fresh] = index.emplace(id, static_cast<int>(ids.size()));
-    if (fresh) ids.push_back(id);
-    return it->second;
-  }
   void add_range(std::uint64_t line, const std::string& input, const drivers::InterAnchorRange& r) {
-    if (r.from == r.to) return skip(line, input, "an anchor ranged to itself: from and to are both " + r.from);
-    if (!(r.d > 0.0 && r.d <= kMaxRange)) {
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "distance out of range: d must be from 0 to %.0f m, got %g m", kMaxRange, r.d);
-      return skip(line, input, buf);
+    switch (samples.add(r.from, r.to, r.d)) {
+      case survey::CollectResult::Added: ++ranges; return;
+      case survey::CollectResult::SameAnchor:
+        return skip(line, input, "an anchor ranged to itself: from and to are both " + r.from);
+      case survey::CollectResult::BadDistance: {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "distance out of range: d must be from 0 to %.0f m, got %g m", samples.max_range_m(),
+                      r.d);
+        return skip(line, input, buf);
+      }
+      case survey::CollectResult::OverCap: return;  // counted by the collector, reported in the summary
     }
-    const int a = id_of(r.from), b = id_of(r.to);
-    pairs[{std::min(a, b), std::max(a, b)}].push_back(r.d);
-    ++ranges;
   }
 };
 
@@ -326,39 +323,41 @@ int run_survey(std::vector<std::string> argv) {
     return kExitNotDetermined;
   }
 
+  const std::vector<std::string> ids = c.samples.ids();
   for (const auto& [id, z] : heights)
-    if (!c.index.count(id)) {
+    if (!c.samples.has(id)) {
       std::string list;
-      for (const auto& a : c.ids) list += (list.empty() ? "" : ", ") + a;
+      for (const auto& a : ids) list += (list.empty() ? "" : ", ") + a;
       throw UsageError("--height " + id + "=...: " + path + " has no anchor-to-anchor range of anchor " + id +
-                       (c.ids.empty() ? std::string(" (it has none at all)") : " (its anchors: " + list + ")") +
+                       (ids.empty() ? std::string(" (it has none at all)") : " (its anchors: " + list + ")") +
                        "; check the id");
     }
 
-  survey::SurveyInput input;
-  input.ids = c.ids;
+  // Heights: --height, else the recording's anchor line, else estimated.
+  std::map<std::string, double> z_given = heights;
   std::vector<std::string> z_from;
-  for (const auto& id : c.ids) {
-    if (const auto h = heights.find(id); h != heights.end()) {
-      input.height.emplace_back(h->second);
+  for (const auto& id : ids) {
+    if (heights.count(id)) {
       z_from.emplace_back("--height");
     } else if (const auto a = c.anchor_line_z.find(id); a != c.anchor_line_z.end()) {
-      input.height.emplace_back(a->second);
+      z_given[id] = a->second;
       z_from.emplace_back("anchor line");
     } else {
-      input.height.emplace_back(std::nullopt);
       z_from.emplace_back("estimated");
     }
   }
   for (const auto& [id, z] : c.anchor_line_z)
-    if (!c.index.count(id))
+    if (!c.samples.has(id))
       std::printf("survey: the anchor line of %s is not used: %s has no anchor-to-anchor ranges\n", id.c_str(), id.c_str());
-  for (auto& [key, d] : c.pairs) input.pairs.push_back({key.first, key.second, std::move(d)});
+  if (c.samples.counters().over_cap > 0)
+    std::printf("survey: %llu anchor-to-anchor ranges past the first %zu not used (the collector's cap; the earliest "
+                "are kept)\n",
+                static_cast<unsigned long long>(c.samples.counters().over_cap), c.samples.max_samples());
+  const survey::SurveyInput input = c.samples.take_input(z_given);
 
   survey::SurveyOptions options;
   options.estimate_bias = !no_bias;
   const survey::SurveyResult r = survey::survey_anchors(input, options);
-  const auto& ids = c.ids;
 
   if (!r.ok) {
     std::printf("survey: the ranges do not determine the layout: %s\n", r.verdict.c_str());
