@@ -13,6 +13,7 @@ add_library(uwbfuse_data STATIC
   store.cpp
   retention.cpp
   store_admin.cpp
+  store_anchors.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp

@@ -107,24 +107,6 @@ void Store::end_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
   s.bind(1, stopped_ts_ms).bind(2, run_id).run();
 }
 
-void Store::put_anchors(const std::vector<drivers::AnchorPosition>& anchors) {
-  std::set<std::string> ids;
-  for (const auto& a : anchors) {
-    if (a.id.empty()) throw std::invalid_argument("anchor id must not be empty");
-    if (!ids.insert(a.id).second) throw std::invalid_argument("duplicate anchor id " + a.id);
-    if (!a.p.allFinite()) throw std::invalid_argument("anchor " + a.id + " has a non-finite position");
-  }
-  std::lock_guard lk(read_mu_);
-  Transaction tx(*read_db_);
-  read_db_->exec("DELETE FROM anchors");
-  auto s = read_db_->prepare("INSERT INTO anchors (id, x, y, z) VALUES (?1, ?2, ?3, ?4)");
-  for (const auto& a : anchors) {
-    s.bind(1, std::string_view(a.id)).bind(2, a.p.x()).bind(3, a.p.y()).bind(4, a.p.z()).run();
-    s.reset();
-  }
-  tx.commit();
-}
-
 std::vector<std::int64_t> Store::put_reference_points(const std::vector<ReferencePoint>& points) {
   for (const auto& p : points)
     if (!p.p.allFinite()) throw std::invalid_argument("reference point " + p.name + " has a non-finite position");
@@ -489,14 +471,6 @@ std::vector<StoredFix> Store::last_fixes() {
       last.reset();
     }
   }
-  return out;
-}
-
-std::vector<drivers::AnchorPosition> Store::anchors() {
-  std::vector<drivers::AnchorPosition> out;
-  std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare("SELECT id, x, y, z FROM anchors ORDER BY rowid");
-  while (s.step()) out.push_back({s.text(0), {s.f64(1), s.f64(2), s.f64(3)}});
   return out;
 }
 

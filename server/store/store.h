@@ -130,6 +130,15 @@ struct TokenRecord {
   bool revoked = false;
 };
 
+// A replaced anchor layout (migration 005), kept so that it can be restored.
+struct AnchorVersion {
+  std::int64_t id = 0;                        // the version number, increasing
+  std::int64_t ts = 0;                        // epoch ms, when it was replaced
+  std::string reason;                         // what replaced it: "PUT /api/v1/anchors", "survey apply", ...
+  std::vector<drivers::AnchorPosition> anchors;  // metres, in their insertion order
+};
+inline constexpr int kMaxAnchorVersions = 100;
+
 struct StatRow {
   std::int64_t ref_point = 0;                 // 0 = overall
   fusion::FixSource source = fusion::FixSource::Uwb;
@@ -157,7 +166,11 @@ class Store {
   // Synchronous writes.
   std::int64_t begin_run(const std::string& name, std::int64_t started_ts_ms, const std::string& config_json);
   void end_run(std::int64_t run_id, std::int64_t stopped_ts_ms);
-  void put_anchors(const std::vector<drivers::AnchorPosition>& anchors);            // replaces the set
+  // Replaces the anchor set (store_anchors.cpp). When the stored set differs and is not empty, it
+  // is first kept as a version (`reason`: what replaced it; `ts_ms`: when, epoch ms); the newest
+  // kMaxAnchorVersions versions are kept. Returns the kept version's id, if one was kept.
+  std::optional<std::int64_t> put_anchors(const std::vector<drivers::AnchorPosition>& anchors,
+                                          const std::string& reason = "replaced", std::int64_t ts_ms = 0);
   std::vector<std::int64_t> put_reference_points(const std::vector<ReferencePoint>& points);  // ids 1..N
   // One reference point at a time (store_admin.cpp). A new point gets id max+1 and goes last in
   // path order; update keeps id and order. update/delete return false when the id does not exist.
@@ -192,6 +205,8 @@ class Store {
                                               int rows_per_chunk = 1000);
   std::vector<StoredFix> last_fixes();                        // newest per (tag, source), by tag
   std::vector<drivers::AnchorPosition> anchors();             // insertion order
+  std::vector<AnchorVersion> anchor_versions();               // newest first, at most kMaxAnchorVersions
+  std::optional<AnchorVersion> anchor_version(std::int64_t id);
   std::vector<StoredReferencePoint> reference_points();       // path order
   std::vector<RunInfo> runs(int max_runs = 1000);             // the newest max_runs, oldest first
   std::optional<RunInfo> run(std::int64_t id);

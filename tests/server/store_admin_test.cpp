@@ -68,3 +68,36 @@ TEST_CASE("stop_run, arrivals, tokens", "[store.admin]") {
   REQUIRE(active.size() == 1);
   CHECK(active[0].id == t2);
 }
+
+TEST_CASE("anchor versions: every replaced layout is kept, bounded, and survives a reopen", "[store.admin]") {
+  TempDir dir;
+  const std::vector<drivers::AnchorPosition> a = {{"A0", {0, 0, 2}}, {"A1", {5, 0, 2}}};
+  const std::vector<drivers::AnchorPosition> b = {{"A0", {0.1, 0, 2}}, {"A1", {5, 0.2, 2}}};
+  {
+    Store store(test::options_for(dir));
+    CHECK_FALSE(store.put_anchors(a, "serve start", 1000));  // nothing stored before: nothing kept
+    CHECK_FALSE(store.put_anchors(a, "PUT /api/v1/anchors", 2000));  // the same layout: nothing kept
+    const auto kept = store.put_anchors(b, "survey apply", 3000);
+    REQUIRE(kept);
+    const auto v = store.anchor_version(*kept);
+    REQUIRE(v);
+    CHECK(v->ts == 3000);
+    CHECK(v->reason == "survey apply");
+    REQUIRE(v->anchors.size() == 2);
+    CHECK(v->anchors[1].id == "A1");
+    CHECK(v->anchors[1].p == a[1].p);
+    CHECK(store.anchors()[1].p == b[1].p);
+    CHECK_FALSE(store.anchor_version(*kept + 1));
+  }
+  Store store(test::options_for(dir));
+  REQUIRE(store.anchor_versions().size() == 1);
+  CHECK(store.anchor_versions()[0].reason == "survey apply");
+  // Past the bound, the oldest go; the newest come first.
+  for (int k = 0; k < kMaxAnchorVersions + 5; ++k)
+    store.put_anchors({{"A0", {static_cast<double>(k), 0, 2}}}, "PUT /api/v1/anchors", 4000 + k);
+  const auto all = store.anchor_versions();
+  REQUIRE(all.size() == static_cast<std::size_t>(kMaxAnchorVersions));
+  CHECK(all.front().id > all.back().id);
+  CHECK(all.front().ts == 4000 + kMaxAnchorVersions + 4);
+  CHECK_FALSE(store.anchor_version(1));  // the first version was pruned
+}
