@@ -22,12 +22,6 @@ json stat_json(const fusion::stats::ErrorSummary& s) {
           {"std", s.std}, {"cep50", s.cep50}, {"cep95", s.cep95}};
 }
 
-json anchors_json(const std::vector<drivers::AnchorPosition>& anchors) {
-  json arr = json::array();
-  for (const auto& a : anchors) arr.push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
-  return {{"anchors", arr}};
-}
-
 // Splits "runs/7/stop" against "runs/{id}/stop"; on a match `id` gets the {id} segment.
 bool match_pattern(std::string_view pattern, std::string_view path, std::string_view& id) {
   for (;;) {
@@ -69,6 +63,12 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"health", "GET", &RestApi::health},
       {"anchors", "GET", &RestApi::get_anchors},
       {"anchors", "PUT", &RestApi::put_anchors},
+      {"anchors/versions", "GET", &RestApi::list_anchor_versions},
+      {"anchors/versions/{id}/restore", "POST", &RestApi::restore_anchor_version},
+      {"survey", "GET", &RestApi::get_survey},
+      {"survey", "POST", &RestApi::start_survey},
+      {"survey", "DELETE", &RestApi::cancel_survey},
+      {"survey/apply", "POST", &RestApi::apply_survey},
       {"reference-points", "GET", &RestApi::list_reference_points},
       {"reference-points", "POST", &RestApi::create_reference_point},
       {"reference-points/{id}", "GET", &RestApi::get_reference_point},
@@ -265,9 +265,7 @@ HttpResponse RestApi::put_anchors(const HttpRequest& req, std::int64_t) {
     }
     anchors.push_back(pos);
   }
-  store_.put_anchors(anchors);
-  if (anchors_listener_) anchors_listener_(anchors);
-  return json_response(anchors_json(store_.anchors()));
+  return replace_anchors(anchors, "PUT /api/v1/anchors");
 }
 
 HttpResponse RestApi::tags(const HttpRequest& req, std::int64_t) {

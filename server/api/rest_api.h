@@ -14,6 +14,7 @@
 #include "drivers/measurement.h"
 #include "server/api/api_tokens.h"
 #include "server/api/metrics_text.h"
+#include "server/api/survey_control.h"
 #include "server/http/rest_types.h"
 #include "server/store/store.h"
 
@@ -63,6 +64,9 @@ class RestApi {
   // After a run was started (POST /api/v1/runs; the run that was going is stopped first and
   // reported too) or stopped (POST /api/v1/runs/{id}/stop). `stopped_ts` tells which.
   void set_run_listener(std::function<void(const store::RunInfo&)> l) { run_listener_ = std::move(l); }
+  // The live survey behind /api/v1/survey (not owned; must outlive the API). Without one those
+  // routes answer 503.
+  void set_survey(SurveyControl* survey) { survey_ = survey; }
   // Extra /metrics families (pipeline, http). Called on each scrape; must not block.
   void add_metrics_provider(std::function<void(MetricsText&)> provider) {
     metrics_providers_.push_back(std::move(provider));
@@ -82,6 +86,15 @@ class RestApi {
   HttpResponse health(const HttpRequest& req, std::int64_t);
   HttpResponse get_anchors(const HttpRequest& req, std::int64_t);
   HttpResponse put_anchors(const HttpRequest& req, std::int64_t);
+  HttpResponse list_anchor_versions(const HttpRequest& req, std::int64_t);
+  HttpResponse restore_anchor_version(const HttpRequest& req, std::int64_t id);
+  HttpResponse get_survey(const HttpRequest& req, std::int64_t);
+  HttpResponse start_survey(const HttpRequest& req, std::int64_t);
+  HttpResponse cancel_survey(const HttpRequest& req, std::int64_t);
+  HttpResponse apply_survey(const HttpRequest& req, std::int64_t);
+  // Stores `anchors` (keeping the layout they replace as a version, `reason`), hands them to the
+  // pipeline, and answers the stored set with the kept version's id.
+  HttpResponse replace_anchors(const std::vector<drivers::AnchorPosition>& anchors, const std::string& reason);
   HttpResponse list_reference_points(const HttpRequest& req, std::int64_t);
   HttpResponse create_reference_point(const HttpRequest& req, std::int64_t);
   HttpResponse get_reference_point(const HttpRequest& req, std::int64_t id);
@@ -110,6 +123,7 @@ class RestApi {
   std::function<void(const store::ArrivalRecord&)> arrival_listener_;
   std::function<void(const store::RunInfo&)> run_listener_;
   std::vector<std::function<void(MetricsText&)>> metrics_providers_;
+  SurveyControl* survey_ = nullptr;
   // Answers by status class (index status / 100, 1..5) and auth refusals, for /metrics.
   std::atomic<std::uint64_t> responses_[6] = {};
   std::atomic<std::uint64_t> unauthorized_{0}, forbidden_{0};

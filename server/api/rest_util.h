@@ -20,6 +20,13 @@ inline HttpResponse json_response(const nlohmann::json& body, unsigned status = 
   return r;
 }
 
+// {"anchors": [{"id","x","y","z"}, ...]} (metres), the body of GET /api/v1/anchors.
+inline nlohmann::json anchors_json(const std::vector<drivers::AnchorPosition>& anchors) {
+  nlohmann::json arr = nlohmann::json::array();
+  for (const auto& a : anchors) arr.push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
+  return {{"anchors", arr}};
+}
+
 inline HttpResponse bad_parameter(const ParamError& e) {
   return error_response(400, "bad_parameter", e.message + " (parameter: " + e.parameter + ")");
 }

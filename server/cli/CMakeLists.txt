@@ -4,6 +4,7 @@ add_executable(uwbfuse
   serve.cpp
   serve_storage.cpp
   anchor_monitor_metrics.cpp
+  survey_metrics.cpp
   simulate.cpp
   replay.cpp)
 target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http)

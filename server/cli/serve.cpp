@@ -20,6 +20,7 @@
 #include "server/cli/defaults.h"
 #include "server/cli/mirror_flags.h"
 #include "server/cli/serve_storage.h"
+#include "server/cli/survey_metrics.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
 #include "server/log/logger.h"
@@ -320,6 +321,9 @@ int run_serve(std::vector<std::string> argv) {
   store_options.max_db_bytes = storage.max_db_bytes();
   server::store::Store store(store_options);
 
+  // The live survey (POST /api/v1/survey), fed anchor ranges by the run's fusion thread: made
+  // before the runs so that it outlives their threads.
+  pipeline::SurveyJob survey;
   // Exactly one of these runs: the simulator, or the live sources.
   std::unique_ptr<pipeline::SimRun> sim_run;
   std::unique_ptr<pipeline::LiveRun> live_run;
@@ -333,14 +337,14 @@ int run_serve(std::vector<std::string> argv) {
     } catch (const pipeline::ConfigError& e) {
       throw UsageError(e.what());
     }
-    store.put_anchors(live_config->anchors);
+    store.put_anchors(live_config->anchors, "serve start (configuration)");
     for (const auto& p : live_config->reference_points) points.push_back({p.name, p.p});
     config = pipeline::to_json(*live_config);
     estimator = {live_run->engine_config(), live_run->tag_configs()};
     run_name = "live " + describe_sources(*live_config);
   } else {
     sim_run = std::make_unique<pipeline::SimRun>(sim_options);
-    store.put_anchors(sim_run->anchors());
+    store.put_anchors(sim_run->anchors(), "serve start (simulator)");
     for (const auto& p : sim_run->reference_points()) points.push_back({"P" + std::to_string(points.size() + 1), p});
     config = {{"sim", sim}, {"seed", sim_options.scenario.seed}, {"speed", sim_options.speed}};
     estimator = {sim_options.engine, {}};
@@ -350,6 +354,9 @@ int run_serve(std::vector<std::string> argv) {
   const std::vector<std::int64_t> point_ids = store.put_reference_points(points);
   const std::int64_t run_started_ts = now_ms();
   const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
+
+  if (live_run) live_run->set_survey_job(&survey);
+  else sim_run->set_survey_job(&survey);
 
   std::unique_ptr<server::http::HttpServer> http;
 
@@ -375,6 +382,7 @@ int run_serve(std::vector<std::string> argv) {
     const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
     if (monitor.status.alarm.active) h["status"] = "degraded";
+    h["survey"] = survey.health();
     if (http) {
       const auto c = http->counters();
       h["websocket"] = {{"clients", c.clients}, {"sent", c.messages_sent}, {"dropped", c.dropped},
@@ -383,6 +391,7 @@ int run_serve(std::vector<std::string> argv) {
     return h;
   };
   server::api::RestApi api(store, health, {.require_read_token = http_flags.require_read_token});
+  api.set_survey(&survey);
   // An admin's anchor or reference-point edit reaches the running engines (the store is written
   // first; the run's thread switches at its next loop, see server/pipeline/geometry_mailbox.h).
   api.set_anchors_listener([&](const std::vector<drivers::AnchorPosition>& anchors) {
@@ -405,6 +414,7 @@ int run_serve(std::vector<std::string> argv) {
   http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_read(r); });
   add_http_metrics(api, *http);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
+  add_survey_metrics(api, survey);
   const std::uint16_t port = http->start();
   const char* scheme = http_options.tls ? "https" : "http";
   // The first line is the one scripts (and the tests) read the port from.

@@ -44,6 +44,7 @@ void FusionStage::rebuild_monitor() {
 }
 
 void FusionStage::on_anchor_range(const drivers::InterAnchorRange& r) {
+  if (survey_ && survey_->collecting()) survey_->on_anchor_range(r);
   using fusion::survey::AnchorRangeResult;
   ++anchor_ranges_.received;
   switch (monitor_.add(r.t, r.from, r.to, r.d)) {

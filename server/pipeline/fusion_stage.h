@@ -13,6 +13,7 @@
 #include "fusion/calibration/imu_calibration.h"
 #include "fusion/engine/tag_engine.h"
 #include "fusion/survey/moved_anchor_monitor.h"
+#include "server/pipeline/survey_job.h"
 
 namespace uwbfuse::pipeline {
 
@@ -99,6 +100,10 @@ class FusionStage {
   std::uint64_t anchor_monitor_revision() const { return (monitor_builds_ << 32) + monitor_.status().evaluations; }
   const AnchorRangeCounters& anchor_range_counters() const { return anchor_ranges_; }
 
+  // The live survey (survey_job.h): while it collects, every anchor-to-anchor range goes to it
+  // first, as received. Not owned; must outlive the stage.
+  void set_survey_job(SurveyJob* job) { survey_ = job; }
+
   // Offline smoothing (`replay --smooth`): every engine this stage creates (a new tag, or a new
   // anchor set) reports its filter nodes to node_sink_for(tag). The sink must outlive the stage.
   using NodeSinkFor = std::function<fusion::smoother::NodeSink*(const std::string& tag)>;
@@ -139,6 +144,7 @@ class FusionStage {
   std::uint64_t monitor_builds_ = 0;
   std::uint64_t alarms_before_ = 0;   // raised by the monitors of earlier anchor sets
   AnchorRangeCounters anchor_ranges_;
+  SurveyJob* survey_ = nullptr;
 };
 
 }  // namespace uwbfuse::pipeline

@@ -55,6 +55,7 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
   ReferenceTracker tracker(std::move(refs));
   FusionStage stage(engine_config_);
   stage.set_anchor_monitor(config_.anchor_monitor);
+  stage.set_survey_job(survey_);
   for (const auto& [tag, c] : tag_configs_) stage.set_tag_config(tag, c);
   for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
   FixFanout fanout(run_id, tracker, std::move(sinks));

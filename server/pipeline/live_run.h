@@ -37,6 +37,8 @@ class LiveRun {
 
   // Where the sources' state changes go (see LiveSource); before start().
   void set_event_sink(SourceEventSink sink);
+  // The live survey the fusion thread hands anchor-to-anchor ranges to (not owned); before start().
+  void set_survey_job(SurveyJob* job) { survey_ = job; }
   // point_ids[i] is the stored id of config().reference_points[i].
   void start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
   // Stops the readers, then lets the fusion thread process everything already queued; every fix
@@ -68,6 +70,7 @@ class LiveRun {
   std::map<std::string, fusion::TagConfig> tag_configs_;  // by tag
   std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
   GeometryMailbox geometry_;
+  SurveyJob* survey_ = nullptr;
   RunClock clock_;
   MeasurementQueue queue_;
   std::vector<std::unique_ptr<LiveSource>> sources_;

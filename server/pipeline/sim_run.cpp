@@ -54,6 +54,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
   ReferenceTracker tracker(std::move(refs));
   FusionStage stage(options_.engine);
   stage.set_anchor_monitor(options_.anchor_monitor);
+  stage.set_survey_job(survey_);
   FixFanout fanout(run_id, tracker, std::move(sinks));
   KitDecoder decoder(devices);
 

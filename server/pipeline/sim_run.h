@@ -17,6 +17,7 @@
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/geometry_mailbox.h"
+#include "server/pipeline/survey_job.h"
 
 namespace uwbfuse::pipeline {
 
@@ -39,6 +40,8 @@ class SimRun {
 
   std::vector<drivers::AnchorPosition> anchors() const;
   std::vector<fusion::Vec3> reference_points() const;  // path order
+  // The live survey the fusion thread hands anchor-to-anchor ranges to (not owned); before start().
+  void set_survey_job(SurveyJob* job) { survey_ = job; }
 
   // point_ids[i] is the stored id of reference_points()[i].
   void start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
@@ -68,6 +71,7 @@ class SimRun {
 
   SimRunOptions options_;
   GeometryMailbox geometry_;
+  SurveyJob* survey_ = nullptr;
   drivers::sim::PaperDevicesConfig devices_config_;
   std::thread thread_;
   std::mutex mu_;

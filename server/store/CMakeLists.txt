@@ -21,6 +21,7 @@ add_library(uwbfuse_data STATIC
   ../api/fix_params.cpp
   ../api/rest_api.cpp
   ../api/rest_points_runs.cpp
+  ../api/rest_survey.cpp
   ../api/rest_metrics.cpp
   ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp
