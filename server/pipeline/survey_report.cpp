@@ -94,6 +94,7 @@ SurveyReport make_survey_report(const std::vector<std::string>& ids, const surve
     anchors.push_back(std::move(a));
     surveyed.push_back({ids[k], p});
   }
+  res["anchors"] = anchors;
   // The applied layout keeps the configured order; anchors new to the site go last. Configured
   // anchors the survey did not hear keep their place where the frames agree (and must be
   // dropped where they do not: their coordinates mean nothing in the survey's frame).

@@ -123,3 +123,12 @@ target_compile_definitions(uwbfuse_moved_anchor_tests PRIVATE UWBFUSE_BIN="$<TAR
 add_dependencies(uwbfuse_moved_anchor_tests uwbfuse)
 add_test(NAME integration.moved_anchor COMMAND uwbfuse_moved_anchor_tests)
 set_tests_properties(integration.moved_anchor PROPERTIES TIMEOUT 180)
+# The live anchor survey (issue 14): POST /api/v1/survey on a serve fed a ceiling-cart recording
+# with its anchors configured displaced; apply, versions, restore; the simulator's verdict.
+add_executable(uwbfuse_live_survey_tests serve_live_survey_test.cpp live_probe.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_live_survey_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_live_survey_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_live_survey_tests uwbfuse)
+add_test(NAME integration.live_survey COMMAND uwbfuse_live_survey_tests)
+set_tests_properties(integration.live_survey PROPERTIES TIMEOUT 180)

@@ -14,6 +14,10 @@ struct HttpResult {
   std::string body;
 };
 
+// `method` http://127.0.0.1:port/target, with a bearer token and a JSON body when given. Throws on
+// connection failure or timeout.
+HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token = {},
+                        const std::string& body = {}, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 // GET http://127.0.0.1:port/target. Throws on connection failure or timeout.
 HttpResult http_get(int port, const std::string& target, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 

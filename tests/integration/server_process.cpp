@@ -169,4 +169,15 @@ int port_from_listening_line(const std::string& line) {
   return std::stoi(line.substr(colon + 1));
 }
 
+std::string create_token(const std::string& binary, const std::string& db, const std::string& role) {
+  ServerProcess p(binary, {"token", "create", "--role", role, "--name", "test-" + role, "--db", db});
+  std::string token;
+  // The token is the one line without a space (the others are sentences).
+  while (auto line = p.read_line(std::chrono::seconds(30)))
+    if (!line->empty() && line->find(' ') == std::string::npos) token = *line;
+  const auto code = p.wait(std::chrono::seconds(30));
+  if (!code || *code != 0 || token.size() < 16) throw std::runtime_error("token create failed for " + db);
+  return token;
+}
+
 }  // namespace uwbfuse::test

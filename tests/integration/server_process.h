@@ -68,4 +68,7 @@ struct TempDir {
 // The port in "listening on http://127.0.0.1:PORT" (or https://).
 int port_from_listening_line(const std::string& line);
 
+// `binary token create --role ROLE` on the database `db`: the token it prints (throws if none).
+std::string create_token(const std::string& binary, const std::string& db, const std::string& role);
+
 }  // namespace uwbfuse::test
