@@ -20,7 +20,7 @@ function numberInput(value, label) {
 export function adviceFor(status) {
   if (status === 401) return 'enter an admin token above (create one with: uwbfuse token create --role admin --db DB)';
   if (status === 403) return 'this token may only read: use a token with the admin role';
-  if (status === 409) return 'the run state does not allow this (see the message)';
+  if (status === 409) return "the server's state does not allow this now (see the message)";
   if (status === 400) return 'correct the value named in the message';
   return 'check that the server is running';
 }

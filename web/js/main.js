@@ -14,6 +14,7 @@ import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
 import { ImuView } from './imu_view.js';
 import { AdminView } from './admin_view.js';
+import { SurveyView } from './survey_view.js';
 
 const STATS_PERIOD_MS = 1000;
 const HEALTH_PERIOD_MS = 5000;
@@ -73,6 +74,11 @@ const admin = new AdminView({
   runName: $('run-new-name'), startRun: $('run-start'), stopRun: $('run-stop'), arrivalTag: $('arrival-tag'),
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
 }, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow(streamUrl()) });
+const survey = new SurveyView({
+  duration: $('survey-duration'), bias: $('survey-bias'), start: $('survey-start'), cancel: $('survey-cancel'),
+  progress: $('survey-progress'), progressText: $('survey-progress-text'), status: $('survey-status'),
+  result: $('survey-result'), apply: $('survey-apply'), versions: $('survey-versions'),
+}, { onApplied: () => resync() });
 const fixTable = new FixTable($('fix-table'), state);
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
@@ -268,6 +274,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get history() { return history.snapshot(); },
     get imu() { return imu.snapshot(); },
     get admin() { return admin.log.slice(); },
+    get survey() { return survey.log.slice(); },
     worldToPlanPx(x, y) { return plan.tf ? plan.tf.toPx(x, y) : null; },
     historyWorldToPx(x, y) { return history.plan.tf ? history.plan.tf.toPx(x, y) : null; },
   }),
