@@ -1,6 +1,6 @@
 # Server tests. Store and REST handler tests (store_*.cpp, api_*.cpp) build into one binary and are
 # registered per area by Catch2 tag; the network layer's tests live in http_tests.cmake (its owner's).
-if(TARGET uwbfuse_data)
+if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
   add_executable(test_server_data
     store_migrations_test.cpp
     store_writer_test.cpp
@@ -21,7 +21,8 @@ if(TARGET uwbfuse_data)
     store_full_disk_test.cpp
     store_upgrade_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
-  target_link_libraries(test_server_data PRIVATE uwbfuse_data Catch2::Catch2)
+  # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
+  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin

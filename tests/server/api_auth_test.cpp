@@ -123,9 +123,15 @@ TEST_CASE("every mutating route needs admin: 401 without a token, 403 with read"
     CHECK_THAT(test::json_body(low)["error"]["message"].get<std::string>(), Catch::Contains("admin"));
     r.authorization = bearer(fx.admin);
     const auto ok = fx.api.handle(r);
-    CHECK(ok.status < 300);
+    // Past the role check: a fresh server has no survey to cancel or apply (409).
+    if (r.path == "/api/v1/survey/apply" || (r.path == "/api/v1/survey" && route.method == "DELETE"))
+      CHECK(ok.status == 409);
+    else
+      CHECK(ok.status < 300);
   }
-  CHECK(mutating == 7);  // PUT anchors; POST, PUT, DELETE reference points; POST runs, stop, arrivals
+  // PUT anchors, restore a version; POST, PUT, DELETE reference points; POST runs, stop, arrivals;
+  // POST, DELETE survey, apply it.
+  CHECK(mutating == 11);
 }
 
 TEST_CASE("reads are open by default; a presented token is still checked", "[api.auth]") {

@@ -7,6 +7,7 @@
 
 #include "server/api/api_tokens.h"
 #include "server/api/rest_api.h"
+#include "server/pipeline/survey_job.h"
 #include "store_test_util.h"
 
 namespace uwbfuse::test {
@@ -35,6 +36,7 @@ inline nlohmann::json json_body(const server::HttpResponse& r) {
 struct ApiFixture {
   TempDir dir;
   server::store::Store store{options_for(dir)};
+  pipeline::SurveyJob survey;  // a real one, fed no ranges: a started survey ends in its verdict
   server::api::RestApi api;
   std::int64_t run = 0;
   std::string admin, reader;
@@ -42,7 +44,9 @@ struct ApiFixture {
   explicit ApiFixture(server::api::RestApiOptions options = {})
       : api(store, [] { return nlohmann::json{{"status", "ok"}, {"version", "0.1.0"}, {"uptime_s", 1.5}}; },
             options) {
-    store.put_anchors({{"A0", {0, 0, 0.3}}, {"A1", {1.2, 0, 0.3}}, {"A2", {0, 1.2, 0.3}}});
+    api.set_survey(&survey);
+    store.put_anchors({{"A0", {0, 0, 0.2}}, {"A1", {1.2, 0, 0.2}}, {"A2", {0, 1.2, 0.2}}});
+    store.put_anchors({{"A0", {0, 0, 0.3}}, {"A1", {1.2, 0, 0.3}}, {"A2", {0, 1.2, 0.3}}});  // the first is version 1
     store.put_reference_points({{"P1", {0.9, 0.9, 0.3}}, {"P2", {0.6, 0.9, 0.3}}});
     run = store.begin_run("sim paper seed 1", 1'765'584'000'000, R"({"sim":"paper"})");
     for (int i = 0; i < 250; ++i) {
