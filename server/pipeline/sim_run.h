@@ -19,6 +19,7 @@
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_liveness.h"
 #include "server/pipeline/geometry_mailbox.h"
+#include "server/pipeline/survey_job.h"
 
 namespace uwbfuse::pipeline {
 
@@ -41,6 +42,8 @@ class SimRun {
 
   std::vector<drivers::AnchorPosition> anchors() const;
   std::vector<fusion::Vec3> reference_points() const;  // path order
+  // The live survey the fusion thread hands anchor-to-anchor ranges to (not owned); before start().
+  void set_survey_job(SurveyJob* job) { survey_ = job; }
 
   // point_ids[i] is the stored id of reference_points()[i].
   void start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
@@ -73,6 +76,7 @@ class SimRun {
 
   SimRunOptions options_;
   GeometryMailbox geometry_;
+  SurveyJob* survey_ = nullptr;
   drivers::sim::PaperDevicesConfig devices_config_;
   std::thread thread_;
   std::mutex mu_;

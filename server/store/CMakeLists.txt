@@ -13,6 +13,7 @@ add_library(uwbfuse_data STATIC
   store.cpp
   retention.cpp
   store_admin.cpp
+  store_anchors.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp
@@ -20,6 +21,7 @@ add_library(uwbfuse_data STATIC
   ../api/fix_params.cpp
   ../api/rest_api.cpp
   ../api/rest_points_runs.cpp
+  ../api/rest_survey.cpp
   ../api/rest_metrics.cpp
   ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp
