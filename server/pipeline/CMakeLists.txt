@@ -17,6 +17,7 @@ add_library(uwbfuse_pipeline STATIC
   smoothed_fix_writer.cpp
   imu_files.cpp
   anchor_monitor_config.cpp
+  antenna_delays.cpp
   anchor_monitor_report.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os)

@@ -1,5 +1,7 @@
 #include "server/pipeline/fusion_stage.h"
 
+#include <algorithm>
+#include <iterator>
 #include <limits>
 #include <utility>
 
@@ -23,8 +25,43 @@ void FusionStage::set_anchors(const std::vector<drivers::AnchorPosition>& anchor
   anchors_ = anchors;
   anchor_positions_.clear();
   for (const auto& a : anchors_) anchor_positions_.push_back(a.p);
+  resolve_anchor_delays();
   tags_.clear();
   rebuild_monitor();  // its residuals were against the old geometry
+}
+
+void FusionStage::resolve_anchor_delays() {
+  anchor_delay_m_.assign(anchors_.size(), 0.0);
+  for (std::size_t i = 0; i < anchors_.size(); ++i)
+    if (const auto it = delays_.anchors.find(anchors_[i].id); it != delays_.anchors.end())
+      anchor_delay_m_[i] = it->second.delta_m;
+}
+
+double FusionStage::tag_delay(const std::string& tag) const {
+  const auto it = delays_.tags.find(tag);
+  return it == delays_.tags.end() ? 0.0 : it->second.delta_m;
+}
+
+namespace {
+// Only a changed delta changes a range; a new sigma or source alone restarts nothing.
+bool same_deltas(const std::map<std::string, DeviceDelay, std::less<>>& a,
+                 const std::map<std::string, DeviceDelay, std::less<>>& b) {
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(),
+                    [](const auto& x, const auto& y) { return x.first == y.first && x.second.delta_m == y.second.delta_m; });
+}
+}  // namespace
+
+void FusionStage::set_antenna_delays(const AntennaDelays& delays) {
+  const bool anchors_changed = !same_deltas(delays.anchors, delays_.anchors);
+  delays_ = delays;
+  if (anchors_changed) {
+    resolve_anchor_delays();
+    tags_.clear();
+    rebuild_monitor();
+    return;
+  }
+  for (auto it = tags_.begin(); it != tags_.end();)
+    it = it->second.delay_m != tag_delay(it->first) ? tags_.erase(it) : std::next(it);
 }
 
 void FusionStage::set_anchor_monitor(const fusion::survey::MovedAnchorConfig& config,
@@ -46,7 +83,10 @@ void FusionStage::rebuild_monitor() {
 void FusionStage::on_anchor_range(const drivers::InterAnchorRange& r) {
   using fusion::survey::AnchorRangeResult;
   ++anchor_ranges_.received;
-  switch (monitor_.add(r.t, r.from, r.to, r.d)) {
+  // Unknown ids pass through uncorrected: the monitor counts them as such.
+  const int i = anchor_index(r.from), j = anchor_index(r.to);
+  const double d = r.d - (i >= 0 ? anchor_delay_m_[i] : 0.0) - (j >= 0 ? anchor_delay_m_[j] : 0.0);
+  switch (monitor_.add(r.t, r.from, r.to, d)) {
     case AnchorRangeResult::Used: ++anchor_ranges_.used; break;
     case AnchorRangeResult::UnknownAnchor: ++anchor_ranges_.unknown_anchor; break;
     case AnchorRangeResult::SameAnchor: ++anchor_ranges_.same_anchor; break;
@@ -81,7 +121,7 @@ FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
     std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
     if (const auto c = setups_.find(tag); c != setups_.end() && c->second.calibration) calibration = c->second.calibration;
     it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config_for(tag)),
-                                     -std::numeric_limits<double>::infinity(), calibration})
+                                     -std::numeric_limits<double>::infinity(), calibration, tag_delay(tag)})
              .first;
     if (node_sink_for_) it->second.engine.set_node_sink(node_sink_for_(tag));
   }
@@ -97,6 +137,7 @@ fusion::FixBatch FusionStage::on_ranges(const drivers::RangeReport& r) {
     ++counters_.before_anchors;
     return {};
   }
+  TagState& s = engine_for(r.tag);
   fusion::RangeEpoch epoch;
   epoch.t = r.t;
   for (int i = 0; i < r.n && epoch.n < fusion::kMaxAnchors; ++i) {
@@ -105,9 +146,9 @@ fusion::FixBatch FusionStage::on_ranges(const drivers::RangeReport& r) {
       ++counters_.unknown_anchor;
       continue;
     }
-    epoch.ranges[epoch.n++] = to_range(r.ranges[i], k);
+    fusion::Range& range = epoch.ranges[epoch.n++] = to_range(r.ranges[i], k);
+    range.d -= anchor_delay_m_[static_cast<std::size_t>(k)] + s.delay_m;
   }
-  TagState& s = engine_for(r.tag);
   if (r.t < s.last_t) {
     ++counters_.out_of_order;
     return {};

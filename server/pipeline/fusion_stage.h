@@ -13,6 +13,7 @@
 #include "fusion/calibration/imu_calibration.h"
 #include "fusion/engine/tag_engine.h"
 #include "fusion/survey/moved_anchor_monitor.h"
+#include "server/pipeline/antenna_delays.h"
 
 namespace uwbfuse::pipeline {
 
@@ -63,6 +64,16 @@ class FusionStage {
   void set_anchors(const std::vector<drivers::AnchorPosition>& anchors);
   const std::vector<drivers::AnchorPosition>& anchors() const { return anchors_; }
 
+  // The devices' antenna delays, subtracted from every range before the engines and the
+  // moved-anchor monitor see it (a range between i and j reads long by delta_i + delta_j). A
+  // device whose delay changes restarts what depends on it: the engines of a changed tag (all of
+  // them for a changed anchor) and the monitor for a changed anchor, because their range offset
+  // and bias states, and the monitor's medians, were estimated on the old ranges; an estimate
+  // stepping by a whole delay would read as outliers. No measurement is dropped: the next one
+  // starts the new engine. The estimator's own offset c and anchor biases absorb what remains.
+  void set_antenna_delays(const AntennaDelays& delays);
+  const AntennaDelays& antenna_delays() const { return delays_; }
+
   // Feeds one measurement in time order; calls emit(tag, fix) for each fix it yields.
   // AnchorPosition messages update the anchor set; inter-anchor ranges go to the moved-anchor
   // monitor; truth is ignored.
@@ -109,6 +120,7 @@ class FusionStage {
     fusion::TagEngine engine;
     double last_t;
     std::optional<fusion::calibration::ImuCalibration> calibration;  // looked up once, not per sample
+    double delay_m = 0.0;  // the tag's antenna delay, m (looked up once, not per range)
   };
 
   fusion::FixBatch on_ranges(const drivers::RangeReport& r);
@@ -116,6 +128,8 @@ class FusionStage {
   void upsert_anchor(const drivers::AnchorPosition& a);
   void on_anchor_range(const drivers::InterAnchorRange& r);
   void rebuild_monitor();
+  void resolve_anchor_delays();
+  double tag_delay(const std::string& tag) const;
   TagState& engine_for(const std::string& tag);
   int anchor_index(const std::string& id) const;
 
@@ -128,6 +142,8 @@ class FusionStage {
   fusion::TagConfig default_config_;
   std::vector<drivers::AnchorPosition> anchors_;
   std::vector<fusion::Vec3> anchor_positions_;
+  AntennaDelays delays_;
+  std::vector<double> anchor_delay_m_;  // per anchor index, m (resolved when anchors or delays change)
   std::map<std::string, TagState, std::less<>> tags_;
   std::optional<fusion::calibration::ImuCalibration> default_calibration_;
   std::map<std::string, TagSetup, std::less<>> setups_;  // by tag

@@ -175,7 +175,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
                                                              "reconnect", "queue", "reorder", "listen", "db", "noise",
                                                              "storage", "http", "anchor_plane_side", "floor_z",
-                                                             "survey", "anchor_monitor"});
+                                                             "survey", "anchor_monitor", "antenna_delays"});
   auto at_top = [&](const std::string& key) { return pre + key; };
   if (top.has("version") && top.integer("version", 1, 1, 1) != 1) fail(at_top("version"), "must be 1");
   if (const auto side = plane_side(top, "anchor_plane_side")) c.anchor_plane_side = *side;
@@ -312,6 +312,8 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   if (top.has("http")) c.http = parse_http_config(top.at("http"), at_top("http"));  // http_config.cpp
   if (top.has("anchor_monitor"))
     c.anchor_monitor = parse_anchor_monitor_config(top.at("anchor_monitor"), at_top("anchor_monitor"));
+  if (top.has("antenna_delays"))
+    c.antenna_delays = parse_antenna_delays(top.at("antenna_delays"), at_top("antenna_delays"), "config");
   return c;
 }
 
@@ -399,6 +401,7 @@ nlohmann::json to_json(const LiveConfig& c) {
   doc["storage"] = to_json(c.storage);
   doc["http"] = to_json(c.http);
   doc["anchor_monitor"] = to_json(c.anchor_monitor);
+  if (!c.antenna_delays.empty()) doc["antenna_delays"] = to_json(c.antenna_delays);
   return doc;
 }
 

@@ -14,6 +14,7 @@
 #include "drivers/measurement.h"
 #include "drivers/transport/backoff.h"
 #include "fusion/survey/moved_anchor_monitor.h"
+#include "server/pipeline/antenna_delays.h"
 #include "server/pipeline/http_config.h"
 #include "server/pipeline/storage_config.h"
 #include "server/pipeline/tag_settings.h"
@@ -75,6 +76,8 @@ struct LiveConfig {
   StorageConfig storage;                 // retention and size quota; --retain-* / --db-max-mb win
   HttpConfig http;                       // network limits, access, logs; the same `serve` flags win
   fusion::survey::MovedAnchorConfig anchor_monitor;  // the moved-anchor alarm (anchor_monitor_config.h)
+  // The devices' antenna delays (antenna_delays.h); those stored in the database win at start.
+  AntennaDelays antenna_delays;
 };
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each
