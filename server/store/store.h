@@ -130,6 +130,16 @@ struct TokenRecord {
   bool revoked = false;
 };
 
+// One device's antenna delay as stored (migration 005).
+struct AntennaDelayRecord {
+  std::string kind;             // "anchor" | "tag"
+  std::string id;
+  double delta_m = 0.0;         // m
+  double sigma_m = 0.0;         // m, 1-sigma
+  std::string source;           // how it was obtained
+  std::int64_t updated_ts = 0;  // epoch ms
+};
+
 struct StatRow {
   std::int64_t ref_point = 0;                 // 0 = overall
   fusion::FixSource source = fusion::FixSource::Uwb;
@@ -173,6 +183,9 @@ class Store {
                          std::int64_t created_ts_ms);
   bool revoke_token(std::int64_t id);          // false if no such token or already revoked
   void touch_token(std::int64_t id, std::int64_t used_ts_ms);
+  // Antenna delays (store_admin.cpp): each record replaces its device's row, in one transaction;
+  // the other devices keep theirs.
+  void put_antenna_delays(const std::vector<AntennaDelayRecord>& delays);
 
   // Asynchronous writes (see the header comment for the backpressure policy). Thread-safe.
   void submit(FixRecord fix);
@@ -204,6 +217,7 @@ class Store {
   std::optional<StoredReferencePoint> reference_point(std::int64_t id);
   std::vector<ArrivalRecord> arrivals(std::int64_t run, int max_rows = 1000);  // the newest max_rows, oldest first
   std::vector<TokenRecord> tokens(bool active_only = false, int max_rows = 10000);  // by id
+  std::vector<AntennaDelayRecord> antenna_delays();           // by kind, id
 
  private:
   struct MeasurementRow {

@@ -2,6 +2,7 @@
 // points, run stop, arrivals, API tokens. All synchronous, on the read connection under its mutex,
 // every value bound as a parameter (no SQL is ever built from request text).
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "server/store/store.h"
@@ -116,6 +117,33 @@ std::vector<TokenRecord> Store::tokens(bool active_only, int max_rows) {
       "WHERE (?1 = 0 OR revoked = 0) ORDER BY id LIMIT ?2");
   s.bind(1, active_only ? 1 : 0).bind(2, std::max(max_rows, 0));
   while (s.step()) out.push_back({s.i64(0), s.text(1), s.text(2), s.text(3), s.i64(4), s.opt_i64(5), s.i64(6) != 0});
+  return out;
+}
+
+void Store::put_antenna_delays(const std::vector<AntennaDelayRecord>& delays) {
+  for (const auto& d : delays) {
+    if (d.kind != "anchor" && d.kind != "tag") throw std::invalid_argument("antenna delay kind must be anchor or tag, got " + d.kind);
+    if (d.id.empty()) throw std::invalid_argument("antenna delay device id must not be empty");
+    if (!std::isfinite(d.delta_m) || !std::isfinite(d.sigma_m) || d.sigma_m < 0)
+      throw std::invalid_argument("antenna delay of " + d.id + " is not a finite delta with a sigma >= 0");
+  }
+  std::lock_guard lk(read_mu_);
+  Transaction tx(*read_db_);
+  auto s = read_db_->prepare(
+      "INSERT OR REPLACE INTO antenna_delays (kind, id, delta_m, sigma_m, source, updated_ts) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+  for (const auto& d : delays) {
+    s.bind(1, std::string_view(d.kind)).bind(2, std::string_view(d.id)).bind(3, d.delta_m).bind(4, d.sigma_m)
+        .bind(5, std::string_view(d.source)).bind(6, d.updated_ts).run();
+    s.reset();
+  }
+  tx.commit();
+}
+
+std::vector<AntennaDelayRecord> Store::antenna_delays() {
+  std::vector<AntennaDelayRecord> out;
+  std::lock_guard lk(read_mu_);
+  auto s = read_db_->prepare("SELECT kind, id, delta_m, sigma_m, source, updated_ts FROM antenna_delays ORDER BY kind, id");
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.f64(2), s.f64(3), s.text(4), s.i64(5)});
   return out;
 }
 

@@ -68,3 +68,25 @@ TEST_CASE("stop_run, arrivals, tokens", "[store.admin]") {
   REQUIRE(active.size() == 1);
   CHECK(active[0].id == t2);
 }
+
+TEST_CASE("antenna delays: one row per device, replaced per device, kept across a reopen", "[store.admin]") {
+  TempDir dir;
+  {
+    Store store(test::options_for(dir));
+    CHECK(store.antenna_delays().empty());
+    store.put_antenna_delays({{"anchor", "A0", 0.031, 0.004, "calibrate-delays", 1000},
+                              {"tag", "T0", 0.25, 0.003, "tag-delay job", 2000}});
+    store.put_antenna_delays({{"tag", "T0", 0.21, 0.002, "PUT /api/v1/antenna-delays", 3000}});
+    CHECK_THROWS_AS(store.put_antenna_delays({{"gateway", "G0", 0.1, 0, "x", 1}}), std::invalid_argument);
+    CHECK_THROWS_AS(store.put_antenna_delays({{"tag", "T1", std::nan(""), 0, "x", 1}}), std::invalid_argument);
+  }
+  Store store(test::options_for(dir));
+  const auto all = store.antenna_delays();
+  REQUIRE(all.size() == 2);
+  CHECK(all[0].kind == "anchor");
+  CHECK(all[0].delta_m == 0.031);
+  CHECK(all[0].updated_ts == 1000);
+  CHECK(all[1].id == "T0");
+  CHECK(all[1].delta_m == 0.21);  // the second write replaced the first
+  CHECK(all[1].source == "PUT /api/v1/antenna-delays");
+}
