@@ -84,6 +84,11 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"runs/{id}/stop", "POST", &RestApi::stop_run},
       {"runs/{id}/arrivals", "GET", &RestApi::list_arrivals},
       {"runs/{id}/arrivals", "POST", &RestApi::add_arrival},
+      {"antenna-delays", "GET", &RestApi::get_antenna_delays},
+      {"antenna-delays", "PUT", &RestApi::put_antenna_delays},
+      {"calibration/tag-delay", "GET", &RestApi::get_tag_delay},
+      {"calibration/tag-delay", "POST", &RestApi::start_tag_delay},
+      {"calibration/tag-delay/apply", "POST", &RestApi::apply_tag_delay},
       {"openapi.json", "GET", &RestApi::openapi},
       {"metrics", "GET", &RestApi::metrics},
   };

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "drivers/measurement.h"
+#include "server/api/antenna_delay_control.h"
 #include "server/api/api_tokens.h"
 #include "server/api/metrics_text.h"
 #include "server/http/rest_types.h"
@@ -63,6 +64,9 @@ class RestApi {
   // After a run was started (POST /api/v1/runs; the run that was going is stopped first and
   // reported too) or stopped (POST /api/v1/runs/{id}/stop). `stopped_ts` tells which.
   void set_run_listener(std::function<void(const store::RunInfo&)> l) { run_listener_ = std::move(l); }
+  // The antenna delays and their live calibration (antenna_delay_control.h); without one those
+  // routes answer 503. Must outlive the API.
+  void set_antenna_delay_control(AntennaDelayControl* control) { delays_ = control; }
   // Extra /metrics families (pipeline, http). Called on each scrape; must not block.
   void add_metrics_provider(std::function<void(MetricsText&)> provider) {
     metrics_providers_.push_back(std::move(provider));
@@ -97,6 +101,11 @@ class RestApi {
   HttpResponse stop_run(const HttpRequest& req, std::int64_t id);
   HttpResponse list_arrivals(const HttpRequest& req, std::int64_t id);
   HttpResponse add_arrival(const HttpRequest& req, std::int64_t id);
+  HttpResponse get_antenna_delays(const HttpRequest& req, std::int64_t);
+  HttpResponse put_antenna_delays(const HttpRequest& req, std::int64_t);
+  HttpResponse get_tag_delay(const HttpRequest& req, std::int64_t);
+  HttpResponse start_tag_delay(const HttpRequest& req, std::int64_t);
+  HttpResponse apply_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void notify_points();
@@ -110,6 +119,7 @@ class RestApi {
   std::function<void(const store::ArrivalRecord&)> arrival_listener_;
   std::function<void(const store::RunInfo&)> run_listener_;
   std::vector<std::function<void(MetricsText&)>> metrics_providers_;
+  AntennaDelayControl* delays_ = nullptr;
   // Answers by status class (index status / 100, 1..5) and auth refusals, for /metrics.
   std::atomic<std::uint64_t> responses_[6] = {};
   std::atomic<std::uint64_t> unauthorized_{0}, forbidden_{0};

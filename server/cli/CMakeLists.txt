@@ -3,6 +3,7 @@ add_executable(uwbfuse
   args.cpp
   serve.cpp
   serve_storage.cpp
+  serve_delays.cpp
   anchor_monitor_metrics.cpp
   simulate.cpp
   replay.cpp)

@@ -19,6 +19,7 @@
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
 #include "server/cli/mirror_flags.h"
+#include "server/cli/serve_delays.h"
 #include "server/cli/serve_storage.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
@@ -347,6 +348,16 @@ int run_serve(std::vector<std::string> argv) {
     run_name = "sim " + sim + " seed " + std::to_string(sim_options.scenario.seed);
   }
   config["estimator"] = estimator_json(estimator);
+  // The antenna delays: the file's, overlaid by the database's (serve_delays.h).
+  ServeDelays delays(store, live_config ? live_config->antenna_delays : pipeline::AntennaDelays{});
+  if (live_run) {
+    live_run->post_antenna_delays(delays.initial());
+    delays.attach({[&](pipeline::AntennaDelays d) { live_run->post_antenna_delays(std::move(d)); }, &live_run->tag_delay_job()});
+  } else {
+    sim_run->post_antenna_delays(delays.initial());
+    delays.attach({[&](pipeline::AntennaDelays d) { sim_run->post_antenna_delays(std::move(d)); }, &sim_run->tag_delay_job()});
+  }
+  if (!delays.initial().empty()) config["antenna_delays"] = pipeline::to_json(delays.initial());
   const std::vector<std::int64_t> point_ids = store.put_reference_points(points);
   const std::int64_t run_started_ts = now_ms();
   const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
@@ -371,6 +382,8 @@ int run_serve(std::vector<std::string> argv) {
     } else {
       h["sources"] = sim_run->health();
     }
+    // What the fusion thread applies now (GET /api/v1/antenna-delays: what was last set).
+    h["antenna_delays"] = pipeline::to_json(live_run ? live_run->antenna_delays() : sim_run->antenna_delays());
     // The moved-anchor alarm (docs/commissioning.md) degrades the status like a full disk does.
     const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
@@ -404,6 +417,8 @@ int run_serve(std::vector<std::string> argv) {
                                               [&api](const server::HttpRequest& r) { return api.handle(r); });
   http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_read(r); });
   add_http_metrics(api, *http);
+  api.set_antenna_delay_control(&delays);
+  delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   const std::uint16_t port = http->start();
   const char* scheme = http_options.tls ? "https" : "http";

@@ -18,6 +18,8 @@ add_library(uwbfuse_pipeline STATIC
   imu_files.cpp
   anchor_monitor_config.cpp
   antenna_delays.cpp
+  delay_report.cpp
+  tag_delay_job.cpp
   anchor_monitor_report.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os)

@@ -1,5 +1,5 @@
 #pragma once
-// Anchor and reference-point changes from the REST API (request threads) to the thread that owns
+// Anchor, reference-point and antenna-delay changes from the REST API (request threads) to the thread that owns
 // the engines, without a lock on its hot path: the fusion thread reads one atomic flag per loop
 // and takes the lock only when a change is waiting. One slot per kind, latest wins, so the
 // channel is bounded by construction (a burst of PUTs costs one geometry switch, not a queue).
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "drivers/measurement.h"
+#include "server/pipeline/antenna_delays.h"
 #include "server/pipeline/reference_tracker.h"
 
 namespace uwbfuse::pipeline {
@@ -17,11 +18,13 @@ namespace uwbfuse::pipeline {
 struct GeometryChange {
   std::optional<std::vector<drivers::AnchorPosition>> anchors;
   std::optional<std::vector<ReferencePointRef>> points;
+  std::optional<AntennaDelays> delays;
 };
 
 struct GeometryCounters {
   std::uint64_t anchor_sets = 0;  // anchor sets posted
   std::uint64_t point_sets = 0;   // reference-point sets posted
+  std::uint64_t delay_sets = 0;   // antenna-delay sets posted
   std::uint64_t superseded = 0;   // posted sets replaced by a newer one before the fusion thread took them
 };
 
@@ -39,6 +42,13 @@ class GeometryMailbox {
     if (slot_.points) ++counters_.superseded;
     slot_.points = std::move(points);
     ++counters_.point_sets;
+    pending_.store(true, std::memory_order_release);
+  }
+  void post_delays(AntennaDelays delays) {
+    std::lock_guard lock(mu_);
+    if (slot_.delays) ++counters_.superseded;
+    slot_.delays = std::move(delays);
+    ++counters_.delay_sets;
     pending_.store(true, std::memory_order_release);
   }
   // The fusion thread: cheap when nothing waits.

@@ -69,6 +69,7 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
       const double t = time_of(m);
       if (drivers::format_jsonl(m, line)) record(std::isfinite(t) ? t : 0.0, kind_of(m), tag_of(m), line);
     }
+    if (tag_delay_job_.active()) tag_delay_job_.observe(m, stage.anchors(), stage.antenna_delays());
     stage.feed(m, fanout);
   };
   for (const auto& a : config_.anchors) process({-1, drivers::Measurement{a}});
@@ -98,7 +99,13 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
       stage.set_anchors(*change.anchors);
     }
     if (change.points) tracker.set_points(std::move(*change.points));
+    if (change.delays) {
+      stage.set_antenna_delays(*change.delays);
+      std::lock_guard lock(delays_mu_);
+      delays_in_force_ = std::move(*change.delays);
+    }
   };
+  if (geometry_.pending()) apply_geometry();  // the initial delays, before the first range
   QueuedMeasurement q;
   auto last_publish = std::chrono::steady_clock::now();
   for (;;) {
@@ -173,7 +180,9 @@ nlohmann::json LiveRun::pipeline_health() const {
                      {"dropped_imu", q.dropped_imu}, {"dropped_other", q.dropped_other}}},
           {"reorder", {{"waiting", r.waiting}, {"capacity", r.capacity}, {"window_s", config_.reorder_window_s},
                        {"forced", r.forced}, {"late", r.late}}},
-          {"geometry", {{"anchor_sets", g.anchor_sets}, {"point_sets", g.point_sets}, {"superseded", g.superseded}}},
+          {"geometry", {{"anchor_sets", g.anchor_sets}, {"point_sets", g.point_sets}, {"delay_sets", g.delay_sets},
+                        {"superseded", g.superseded}}},
+          {"antenna_delays", to_json(antenna_delays())},
           {"fusion", {{"range_epochs", f.range_epochs}, {"imu_samples", f.imu_samples}, {"fixes", f.fixes},
                       {"unknown_anchor", f.unknown_anchor}, {"out_of_order", f.out_of_order},
                       {"raw_ranges_skipped", f.raw_ranges_skipped}}}};

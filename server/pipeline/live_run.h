@@ -16,6 +16,7 @@
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/geometry_mailbox.h"
+#include "server/pipeline/tag_delay_job.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_source.h"
 #include "server/pipeline/measurement_queue.h"
@@ -47,6 +48,16 @@ class LiveRun {
   // at its next loop (engines restart on the new geometry). Thread-safe, never blocks for long.
   void post_anchors(std::vector<drivers::AnchorPosition> anchors) { geometry_.post_anchors(std::move(anchors)); }
   void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
+  // The antenna delays in force from the next loop on (FusionStage::set_antenna_delays). Before
+  // start() they are the initial set.
+  void post_antenna_delays(AntennaDelays delays) { geometry_.post_delays(std::move(delays)); }
+  // The delays the fusion thread applies now. Thread-safe.
+  AntennaDelays antenna_delays() const {
+    std::lock_guard lock(delays_mu_);
+    return delays_in_force_;
+  }
+  // The live tag-delay calibration, fed by the fusion thread. Thread-safe.
+  TagDelayJob& tag_delay_job() { return tag_delay_job_; }
 
   // The estimator settings of a tag the configuration does not list (the noise files and the
   // site's mirror policy applied), and those of each listed tag (its "tags[i]" entry on top).
@@ -68,6 +79,9 @@ class LiveRun {
   std::map<std::string, fusion::TagConfig> tag_configs_;  // by tag
   std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
   GeometryMailbox geometry_;
+  TagDelayJob tag_delay_job_;
+  mutable std::mutex delays_mu_;
+  AntennaDelays delays_in_force_;  // published by the fusion thread when it applies a set
   RunClock clock_;
   MeasurementQueue queue_;
   std::vector<std::unique_ptr<LiveSource>> sources_;

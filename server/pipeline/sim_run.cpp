@@ -63,6 +63,24 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
     line.clear();
     if (drivers::format_jsonl(m, line)) record(time_of(m), kind_of(m), tag_of(m), line);
   };
+  auto apply_geometry = [&](double t) {
+    GeometryChange change = geometry_.take();
+    if (change.anchors) {
+      for (const auto& a : *change.anchors) {  // recorded at the time they took effect
+        const drivers::Measurement m{a};
+        line.clear();
+        if (record && drivers::format_jsonl(m, line)) record(t, kind_of(m), tag_of(m), line);
+      }
+      stage.set_anchors(*change.anchors);
+    }
+    if (change.points) tracker.set_points(std::move(*change.points));
+    if (change.delays) {
+      stage.set_antenna_delays(*change.delays);
+      std::lock_guard lock(delays_mu_);
+      delays_in_force_ = std::move(*change.delays);
+    }
+  };
+  if (geometry_.pending()) apply_geometry(0.0);  // the initial delays, before the first range
   for (const auto& a : devices.anchor_positions()) {
     const drivers::Measurement m{a};
     keep(m);
@@ -71,6 +89,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
   const drivers::MeasurementSink on_measurement = [&](const drivers::Measurement& m) {
     if (const auto* truth = std::get_if<drivers::TruthPosition>(&m)) tracker.on_truth(*truth);
     keep(m);
+    if (tag_delay_job_.active()) tag_delay_job_.observe(m, stage.anchors(), stage.antenna_delays());
     stage.feed(m, fanout);
   };
 
@@ -88,18 +107,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
       std::unique_lock lock(mu_);
       if (wake_.wait_until(lock, due, [this] { return stop_requested_; })) break;
     }
-    if (geometry_.pending()) {
-      GeometryChange change = geometry_.take();
-      if (change.anchors) {
-        for (const auto& a : *change.anchors) {  // recorded at the time they took effect
-          const drivers::Measurement m{a};
-          line.clear();
-          if (record && drivers::format_jsonl(m, line)) record(event.t, kind_of(m), tag_of(m), line);
-        }
-        stage.set_anchors(*change.anchors);
-      }
-      if (change.points) tracker.set_points(std::move(*change.points));
-    }
+    if (geometry_.pending()) apply_geometry(event.t);
     decoder.feed(event, on_measurement);
     std::lock_guard lock(status_mu_);
     uwb_status_.counters = decoder.uwb_parser().counters();

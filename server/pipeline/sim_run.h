@@ -17,6 +17,7 @@
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/geometry_mailbox.h"
+#include "server/pipeline/tag_delay_job.h"
 
 namespace uwbfuse::pipeline {
 
@@ -51,6 +52,16 @@ class SimRun {
   // them from its next event on (the simulated devices stay where they are). Thread-safe.
   void post_anchors(std::vector<drivers::AnchorPosition> anchors) { geometry_.post_anchors(std::move(anchors)); }
   void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
+  // The antenna delays in force from the next loop on (FusionStage::set_antenna_delays). Before
+  // start() they are the initial set.
+  void post_antenna_delays(AntennaDelays delays) { geometry_.post_delays(std::move(delays)); }
+  // The delays the fusion thread applies now. Thread-safe.
+  AntennaDelays antenna_delays() const {
+    std::lock_guard lock(delays_mu_);
+    return delays_in_force_;
+  }
+  // The live tag-delay calibration, fed by the fusion thread. Thread-safe.
+  TagDelayJob& tag_delay_job() { return tag_delay_job_; }
   GeometryCounters geometry_counters() const { return geometry_.counters(); }
 
   // The sources' state and counters, for /api/v1/health. Thread-safe.
@@ -68,6 +79,9 @@ class SimRun {
 
   SimRunOptions options_;
   GeometryMailbox geometry_;
+  TagDelayJob tag_delay_job_;
+  mutable std::mutex delays_mu_;
+  AntennaDelays delays_in_force_;  // published by the fusion thread when it applies a set
   drivers::sim::PaperDevicesConfig devices_config_;
   std::thread thread_;
   std::mutex mu_;
