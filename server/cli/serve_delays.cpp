@@ -78,7 +78,7 @@ std::optional<server::api::ControlError> ServeDelays::start_tag_delay(const std:
                                                                       const std::string& point_name, double duration_s) {
   if (!pipeline_.job) return server::api::ControlError{503, "unavailable", "no pipeline is running"};
   std::string why;
-  if (!pipeline_.job->start({tag, point, point_name, duration_s}, why)) return server::api::ControlError{409, "busy", why};
+  if (!pipeline_.job->start({tag, point, point_name, duration_s}, why)) return server::api::ControlError{409, "conflict", why};
   log::info("tag_delay_started", {{"tag", tag}, {"point", point_name}, {"duration_s", std::to_string(duration_s)}});
   return std::nullopt;
 }
@@ -91,7 +91,7 @@ json ServeDelays::tag_delay() {
 server::api::ControlAnswer ServeDelays::apply_tag_delay() {
   const auto r = pipeline_.job ? pipeline_.job->result() : std::nullopt;
   if (!r)
-    return server::api::ControlError{409, "no_result",
+    return server::api::ControlError{409, "conflict",
                                      "no finished tag-delay calibration to apply: POST /api/v1/calibration/tag-delay first "
                                      "and wait for state \"done\""};
   pipeline::AntennaDelays changes;

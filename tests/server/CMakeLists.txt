@@ -20,13 +20,15 @@ if(TARGET uwbfuse_data)
     store_retention_test.cpp
     store_full_disk_test.cpp
     store_upgrade_test.cpp
+    api_antenna_delays_test.cpp
+    ${UWBFUSE_SOURCE_DIR}/server/cli/serve_delays.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
-  target_link_libraries(test_server_data PRIVATE uwbfuse_data Catch2::Catch2)
+  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_log Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
                store.retention store.full store.upgrade
-               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi)
+               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi api.delays)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()
 endif()

@@ -7,6 +7,8 @@
 
 #include "server/api/api_tokens.h"
 #include "server/api/rest_api.h"
+#include "server/cli/serve_delays.h"
+#include "server/pipeline/tag_delay_job.h"
 #include "store_test_util.h"
 
 namespace uwbfuse::test {
@@ -38,6 +40,11 @@ struct ApiFixture {
   server::api::RestApi api;
   std::int64_t run = 0;
   std::string admin, reader;
+  // The antenna delays as serve runs them (serve_delays.h), over a real tag-delay job; what it
+  // posts to the pipeline is kept here.
+  pipeline::TagDelayJob tag_delay_job;
+  cli::ServeDelays delays{store, {}};
+  std::vector<pipeline::AntennaDelays> posted_delays;
 
   explicit ApiFixture(server::api::RestApiOptions options = {})
       : api(store, [] { return nlohmann::json{{"status", "ok"}, {"version", "0.1.0"}, {"uptime_s", 1.5}}; },
@@ -55,6 +62,8 @@ struct ApiFixture {
     store.flush();
     admin = server::api::create_token(store, server::api::Role::admin, "test admin").token;
     reader = server::api::create_token(store, server::api::Role::read, "test reader").token;
+    delays.attach({[this](pipeline::AntennaDelays d) { posted_delays.push_back(std::move(d)); }, &tag_delay_job});
+    api.set_antenna_delay_control(&delays);
   }
 
   server::HttpResponse as_admin(const std::string& method, const std::string& path, std::string body = "",
