@@ -4,6 +4,7 @@ add_executable(uwbfuse
   serve.cpp
   serve_storage.cpp
   serve_delays.cpp
+  anchor_range_input.cpp
   anchor_monitor_metrics.cpp
   simulate.cpp
   replay.cpp)

@@ -4,28 +4,20 @@
 // fusion/survey/anchor_survey.h; this file reads the input, reports what it skipped, prints the
 // summary and writes the file.
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <ctime>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
-#include "drivers/parsers/trek1000_parser.h"
-#include "drivers/recording/jsonl_reader.h"
 #include "fusion/survey/anchor_survey.h"
 #include "fusion/survey/pair_statistics.h"
+#include "server/cli/anchor_range_input.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
 #include "server/cli/version.h"
@@ -40,10 +32,7 @@ using json = nlohmann::ordered_json;  // keys in the order written: id, x, y, z,
 
 // Exit status when the ranges do not determine the layout (a verdict, nothing written).
 constexpr int kExitNotDetermined = 3;
-constexpr int kMaxReportedErrors = 20;
-constexpr double kMaxRange = 1000.0;   // m: an anchor-to-anchor range above this is not one
 constexpr double kMaxHeight = 1000.0;  // m: --height
-constexpr std::uintmax_t kProgressBytes = 16u << 20;  // inputs above this report progress
 
 // Every `--height ID=Z` (Args takes each option once; this one repeats), removed from argv.
 std::vector<std::string> take_heights(std::vector<std::string>& argv) {
@@ -83,153 +72,6 @@ std::map<std::string, double> parse_heights(const std::vector<std::string>& text
   return out;
 }
 
-// What the input held, as the survey uses it.
-struct Collected {
-  std::vector<std::string> ids;               // in order of first appearance in the pair lines
-  std::map<std::string, int> index;
-  std::map<std::pair<int, int>, std::vector<double>> pairs;  // (i < j) -> m
-  std::map<std::string, double> anchor_line_z;               // `anchor` lines: id -> z, m
-  std::uint64_t lines = 0, ranges = 0, anchor_lines = 0, ignored = 0, skipped = 0;
-  std::string ignored_what;                   // what the ignored lines were
-  std::map<std::string, std::uint64_t> skipped_why;
-
-  void skip(std::uint64_t line, const std::string& input, const std::string& why) {
-    if (skipped++ < kMaxReportedErrors)
-      std::fprintf(stderr, "survey: %s line %llu: %s (line skipped)\n", input.c_str(), static_cast<unsigned long long>(line),
-                   why.c_str());
-    ++skipped_why[why.substr(0, why.find(':'))];
-  }
-  int id_of(const std::string& id) {
-    const auto [it, fresh] = index.emplace(id, static_cast<int>(ids.size()));
-    if (fresh) ids.push_back(id);
-    return it->second;
-  }
-  void add_range(std::uint64_t line, const std::string& input, const drivers::InterAnchorRange& r) {
-    if (r.from == r.to) return skip(line, input, "an anchor ranged to itself: from and to are both " + r.from);
-    if (!(r.d > 0.0 && r.d <= kMaxRange)) {
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "distance out of range: d must be from 0 to %.0f m, got %g m", kMaxRange, r.d);
-      return skip(line, input, buf);
-    }
-    const int a = id_of(r.from), b = id_of(r.to);
-    pairs[{std::min(a, b), std::max(a, b)}].push_back(r.d);
-    ++ranges;
-  }
-};
-
-// Progress on stderr every 10 % of a large input.
-struct Progress {
-  std::uintmax_t total = 0;
-  int next_decile = 1;
-  void update(std::uintmax_t done, const Collected& c) {
-    if (total < kProgressBytes) return;
-    while (next_decile <= 10 && done * 10 >= next_decile * total) {
-      std::fprintf(stderr, "survey: %d %% (%.1f of %.1f MB, %llu lines read, %llu anchor ranges)\n", next_decile * 10,
-                   done / 1e6, total / 1e6, static_cast<unsigned long long>(c.lines),
-                   static_cast<unsigned long long>(c.ranges));
-      ++next_decile;
-    }
-  }
-};
-
-std::ifstream open_input(const std::string& path, Progress& progress) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno) + "; check the path (--in)");
-  std::error_code ec;
-  progress.total = fs::file_size(path, ec);
-  if (ec) progress.total = 0;
-  return in;
-}
-
-void read_recording(const std::string& path, Collected& c) {
-  Progress progress;
-  std::ifstream in = open_input(path, progress);
-  drivers::JsonlReader reader([&](const drivers::JsonlError& e) { c.skip(e.line, path, e.message); });
-  const drivers::MeasurementSink sink = [&](const drivers::Measurement& m) {
-    if (const auto* r = std::get_if<drivers::InterAnchorRange>(&m)) {
-      c.add_range(reader.lines(), path, *r);
-    } else if (const auto* a = std::get_if<drivers::AnchorPosition>(&m)) {
-      c.anchor_line_z[a->id] = a->p.z();
-      ++c.anchor_lines;
-    } else {
-      ++c.ignored;  // range, imu, truth: not the survey's
-    }
-  };
-  std::vector<char> chunk(1 << 20);
-  std::uintmax_t done = 0;
-  while (in) {
-    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-    const auto n = static_cast<std::size_t>(in.gcount());
-    if (n == 0) break;
-    reader.feed(reinterpret_cast<const std::uint8_t*>(chunk.data()), n, sink);
-    done += n;
-    c.lines = reader.lines();
-    progress.update(done, c);
-  }
-  if (in.bad()) throw std::runtime_error("reading " + path + " failed: " + std::strerror(errno));
-  reader.finish(sink);
-  c.lines = reader.lines();
-  c.ignored += reader.counters().ignored;  // line types the reader does not know
-  c.ignored_what = "tag ranges, IMU, truth and unknown line types";
-}
-
-// A TREK1000 anchor's USB output (`ma` lines: A0-A1, A0-A2, A1-A2), line by line so that every
-// skipped line is named.
-void read_trek1000(const std::string& path, Collected& c) {
-  Progress progress;
-  std::ifstream in = open_input(path, progress);
-  drivers::Trek1000Parser parser;
-  std::string line;
-  std::uintmax_t done = 0;
-  std::uint64_t tag_lines = 0, other = 0;
-  while (std::getline(in, line)) {
-    done += line.size() + 1;
-    ++c.lines;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos) continue;
-    line.push_back('\n');
-    const drivers::ParserCounters before = parser.counters();
-    bool anchor_pairs = false, tag_ranges = false;
-    parser.feed(reinterpret_cast<const std::uint8_t*>(line.data()), line.size(), [&](const drivers::Measurement& m) {
-      if (const auto* r = std::get_if<drivers::InterAnchorRange>(&m)) {
-        anchor_pairs = true;
-        c.add_range(c.lines, path, *r);
-      } else {
-        tag_ranges = true;
-      }
-    });
-    const drivers::ParserCounters& after = parser.counters();
-    if (after.bad_frames > before.bad_frames) {
-      line.pop_back();
-      c.skip(c.lines, path, "not a complete TREK1000 report: \"" + line.substr(0, 80) + "\"");
-    } else if (tag_ranges || (!anchor_pairs && line.rfind("mr ", 0) == 0)) {
-      ++tag_lines;  // `mc` / `mr`: a tag's ranges (an untimed `mr` emits nothing)
-    } else if (!anchor_pairs) {
-      ++other;  // `me`, status text, an `ma` with no valid pair
-    }
-    progress.update(done, c);
-  }
-  if (in.bad()) throw std::runtime_error("reading " + path + " failed: " + std::strerror(errno));
-  c.ignored = tag_lines + other;
-  c.ignored_what = std::to_string(tag_lines) + " tag-range lines (mc, mr), " + std::to_string(other) + " other";
-}
-
-
-// v with `decimals` decimals (so the file reads 0.01338, not 0.013380000000000001), never -0.
-double round_to(double v, int decimals) {
-  const double scale = std::pow(10.0, decimals);
-  return std::round(v * scale) / scale + 0.0;
-}
-
-std::string utc_now() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 // The pairs, largest |residual| first; without a solution (fitted = false) only their statistics.
 void print_pairs(const std::vector<std::string>& ids, std::vector<survey::PairResult> pairs, std::size_t max_rows,
                  bool fitted = true) {
@@ -265,36 +107,16 @@ int run_survey(std::vector<std::string> argv) {
   const bool no_bias = args.take_flag("no-bias");
   args.finish();
 
-  // The output's folder, before a long input is read.
-  {
-    const fs::path folder = fs::path(out_path).parent_path().empty() ? fs::path(".") : fs::path(out_path).parent_path();
-    std::error_code ec;
-    if (!fs::is_directory(folder, ec))
-      throw std::runtime_error("cannot write " + out_path + ": the folder " + folder.string() + " does not exist (--out)");
-    if (::access(folder.c_str(), W_OK) != 0)
-      throw std::runtime_error("cannot write " + out_path + ": the folder " + folder.string() + " is not writable (--out)");
-  }
+  check_output_folder(out_path);  // before a long input is read
 
-  // --in: a recording (PATH or jsonl@file:PATH) or a TREK1000 capture (trek1000@file:PATH).
-  std::string parser = "jsonl", path = in_spec;
-  if (const auto at = in_spec.find('@'); at != std::string::npos && !fs::exists(in_spec)) {
-    parser = in_spec.substr(0, at);
-    const std::string transport = in_spec.substr(at + 1);
-    if (parser != "jsonl" && parser != "trek1000")
-      throw UsageError("--in " + in_spec + ": the survey reads a recording (PATH or jsonl@file:PATH) or a TREK1000 " +
-                       "capture (trek1000@file:PATH), not \"" + parser + "\"");
-    if (transport.rfind("file:", 0) != 0 || transport.size() == 5)
-      throw UsageError("--in " + in_spec + ": the survey reads files only: " + parser + "@file:PATH (record a live " +
-                       "device first, e.g. with serve, then export-recording)");
-    path = transport.substr(5);
-  }
+  const auto [parser, path] = parse_anchor_range_input(in_spec, "the survey");
   {
     std::error_code ec;
     if (fs::exists(out_path, ec) && fs::equivalent(out_path, path, ec))
       throw UsageError("--out " + out_path + " is the input (--in): choose another file for the site configuration");
   }
 
-  Collected c;
+  Collected c("survey");
   if (parser == "trek1000")
     read_trek1000(path, c);
   else
@@ -446,22 +268,7 @@ int run_survey(std::vector<std::string> argv) {
         {"pairs", pairs},
         {"warnings", r.warnings}}}};
 
-  // Written beside the target and renamed over it: a failed write leaves no half file.
-  const std::string tmp = out_path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + out_path + ": check the folder exists and is writable (--out)");
-    out << doc.dump(2) << '\n';
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw std::runtime_error("writing " + out_path + " failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, out_path, ec);
-  if (ec) throw std::runtime_error("cannot write " + out_path + ": " + ec.message() + " (--out)");
+  write_file_atomically(out_path, doc.dump(2) + '\n');
   std::printf("survey: wrote %s: load it with `uwbfuse serve --config %s --uwb PARSER@TRANSPORT` (or add \"sources\" "
               "to it)\n",
               out_path.c_str(), out_path.c_str());
