@@ -15,7 +15,7 @@ target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_DEFAULT_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
 
 # Subcommands written as separate pieces of work: compiled in once their file exists.
-foreach(cmd calibrate_imu allan ports token export_recording survey)
+foreach(cmd calibrate_imu allan ports token export_recording survey calibrate_delays)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${cmd}.cpp)
     target_sources(uwbfuse PRIVATE ${cmd}.cpp)
     string(TOUPPER ${cmd} upper)

@@ -14,5 +14,6 @@ int run_token(std::vector<std::string> args);          // server/cli/token.cpp
 int run_ports(std::vector<std::string> args);          // server/cli/ports.cpp
 int run_export_recording(std::vector<std::string> args);  // server/cli/export_recording.cpp
 int run_survey(std::vector<std::string> args);          // server/cli/survey.cpp
+int run_calibrate_delays(std::vector<std::string> args);  // server/cli/calibrate_delays.cpp
 
 }  // namespace uwbfuse::cli

@@ -38,6 +38,7 @@ commands:
                [--tag-height M] [--anchor-plane-side floor|below|above] [--floor-z M]
                [--smooth [--smooth-window-mb 256]]
                [--calib-dir DIR] [--noise FILE[,FILE]] [--lever-arm X,Y,Z (m, antenna in IMU frame)]
+               [--delays SITE.json (its antenna_delays subtracted from the ranges)]
   calibrate-imu  multi-position IMU calibration (Tedaldi et al.): misalignment, scale, bias
                --acc FILE --gyro FILE --out-dir DIR [--g 9.81] [--init-static SECONDS]
   allan      Allan deviation of rate data and the IEEE 952 noise terms
@@ -51,6 +52,10 @@ commands:
                (docs/commissioning.md): --in RECORDING.jsonl|trek1000@file:CAPTURE --out SITE.json
                [--height ID=Z]... (m, repeat per anchor) [--no-bias]
                exit 3: the ranges do not determine the layout (verdict printed, nothing written)
+  calibrate-delays  antenna delays (APS014) from a recording over a known layout (docs/commissioning.md)
+               --in RECORDING.jsonl --config SITE.json --out SITE.json
+               [--tag T0 --at X,Y,Z (m) [--from S] [--to S]]: the tag on a known point
+               exit 3: nothing determined (verdict printed, nothing written)
   ports      list serial ports with USB VID/PID, manufacturer, product and serial number
   version    print the version
 
@@ -87,6 +92,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef UWBFUSE_HAVE_SURVEY
     if (command == "survey") return run_survey(std::move(args));
+#endif
+#ifdef UWBFUSE_HAVE_CALIBRATE_DELAYS
+    if (command == "calibrate-delays") return run_calibrate_delays(std::move(args));
 #endif
 #ifdef UWBFUSE_HAVE_PORTS
     if (command == "ports") return run_ports(std::move(args));

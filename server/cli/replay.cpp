@@ -18,6 +18,7 @@
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/imu_files.h"
+#include "server/pipeline/live_config.h"
 #include "server/pipeline/tag_config_json.h"
 #include "server/store/fixes_csv.h"
 
@@ -97,6 +98,8 @@ int run_replay(std::vector<std::string> argv) {
   // IMU calibration and noise files, as `serve` takes them (docs/configuration.md).
   const std::optional<std::string> calib_dir = args.take("calib-dir");
   const std::optional<std::string> noise = args.take("noise");
+  // --delays SITE.json: that configuration's "antenna_delays" subtracted from the ranges, as serve does.
+  const std::optional<std::string> delays_file = args.take("delays");
   const fusion::TagConfig engine = engine_options(args);
   args.finish();
   if (!std::isnan(window_mb_given) && !smooth)
@@ -104,7 +107,9 @@ int run_replay(std::vector<std::string> argv) {
   const double smooth_window_mb = std::isnan(window_mb_given) ? 256.0 : window_mb_given;
   fusion::TagConfig engine_config = engine;
   std::optional<fusion::calibration::ImuCalibration> calibration;
+  pipeline::AntennaDelays delays;
   try {
+    if (delays_file) delays = pipeline::load_live_config(*delays_file).antenna_delays;
     if (noise) engine_config = pipeline::engine_config_with_noise(pipeline::split_file_list(*noise, "--noise"), engine);
     if (calib_dir) calibration = pipeline::load_calibration_dir(*calib_dir);
   } catch (const pipeline::ConfigError& e) {
@@ -132,6 +137,8 @@ int run_replay(std::vector<std::string> argv) {
   std::fprintf(stderr, "replay: estimator %s\n", pipeline::tag_config_json(engine_config).dump().c_str());
   pipeline::FusionStage stage(engine_config);
   if (calibration) stage.set_imu_calibration(*calibration);
+  stage.set_antenna_delays(delays);
+  if (!delays.empty()) std::fprintf(stderr, "replay: antenna delays %s\n", pipeline::to_json(delays).dump().c_str());
   std::string buf;
   buf.reserve(1 << 21);
   server::store::append_csv_header(buf, server::store::kReplayColumns);

@@ -123,3 +123,7 @@ target_compile_definitions(uwbfuse_moved_anchor_tests PRIVATE UWBFUSE_BIN="$<TAR
 add_dependencies(uwbfuse_moved_anchor_tests uwbfuse)
 add_test(NAME integration.moved_anchor COMMAND uwbfuse_moved_anchor_tests)
 set_tests_properties(integration.moved_anchor PROPERTIES TIMEOUT 180)
+
+add_test(NAME integration.calibrate_delays_cli
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_delays_cli.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.calibrate_delays_cli PROPERTIES TIMEOUT 120)
