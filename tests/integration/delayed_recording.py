@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """A recording whose antenna delays are known (docs/commissioning.md, "Antenna-delay calibration").
 
-usage: delayed_recording.py OUT.jsonl SITE.json [--tag-delay M] [--seed N] [--duration S]
+usage: delayed_recording.py OUT.jsonl SITE.json [--tag-delay M] [--seed N] [--duration S] [--static]
+                             [--source TRANSPORT] [--anchor-delays]
 
 Five anchors range each other (every pair at 2 Hz); tag T0 stands on (3, 2, 1) m for the first
-10 s, then walks a 1.5 m circle around it. Every range is the true distance plus the two devices'
+10 s, then walks a 1.5 m circle around it (--static: it stays on the point). Every range is the true distance plus the two devices'
 delays (anchors 5, -3, 12, 2, 7 cm; the tag --tag-delay, default 25 cm) plus Gaussian noise of
-2 cm; truth lines every 0.1 s. SITE.json gets the anchors (no delays): what `serve --config` and
+2 cm; truth lines every 0.1 s. SITE.json gets the anchors (their delays too with --anchor-delays): what `serve --config` and
 `calibrate-delays --config` read. The delays are printed as JSON on stdout for the checks.
 """
 import argparse
@@ -26,6 +27,9 @@ def main():
     ap.add_argument("--tag-delay", type=float, default=0.25)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--duration", type=float, default=40.0)
+    ap.add_argument("--static", action="store_true")
+    ap.add_argument("--anchor-delays", action="store_true")
+    ap.add_argument("--source", help="a jsonl source for SITE.json, e.g. file:OUT.jsonl?pace=device")
     a = ap.parse_args()
     rng = random.Random(a.seed)
     ids = sorted(ANCHORS)
@@ -34,7 +38,7 @@ def main():
         return math.sqrt(sum((x - y) ** 2 for x, y in zip(p, q)))
 
     def tag_at(t):
-        if t < 10.0:
+        if t < 10.0 or a.static:
             return POINT
         w = 2 * math.pi / 20.0
         return (POINT[0] + 1.5 * math.sin(w * (t - 10)), POINT[1] + 1.5 * (1 - math.cos(w * (t - 10))), POINT[2])
@@ -59,6 +63,10 @@ def main():
     site = {"version": 1, "anchors": [{"id": i, "x": ANCHORS[i][0], "y": ANCHORS[i][1], "z": ANCHORS[i][2]} for i in ids],
             "tags": [{"id": "T0"}],
             "reference_points": [{"name": "P1", "x": POINT[0], "y": POINT[1], "z": POINT[2]}]}
+    if a.anchor_delays:
+        site["antenna_delays"] = {"anchors": {i: {"delta_m": ANCHOR_DELAY[i], "sigma_m": 0.003} for i in ids}}
+    if a.source:
+        site["sources"] = [{"name": "rec", "parser": "jsonl", "transport": a.source}]
     with open(a.site, "w") as f:
         json.dump(site, f, indent=2)
     print(json.dumps({"anchors": ANCHOR_DELAY, "tags": {"T0": a.tag_delay}, "point": POINT}))

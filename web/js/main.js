@@ -14,6 +14,7 @@ import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
 import { ImuView } from './imu_view.js';
 import { AdminView } from './admin_view.js';
+import { DelayWizard } from './delay_wizard.js';
 
 const STATS_PERIOD_MS = 1000;
 const HEALTH_PERIOD_MS = 5000;
@@ -73,6 +74,12 @@ const admin = new AdminView({
   runName: $('run-new-name'), startRun: $('run-start'), stopRun: $('run-stop'), arrivalTag: $('arrival-tag'),
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
 }, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow(streamUrl()) });
+const delayWizard = new DelayWizard({
+  tag: $('delay-tag'), point: $('delay-point'), duration: $('delay-duration'), prompt: $('delay-prompt'), start: $('delay-start'),
+  progress: $('delay-progress'), result: $('delay-result'), delay: $('delay-value'), resultBody: $('delay-residuals').tBodies[0],
+  verdict: $('delay-verdict'), apply: $('delay-apply'), status: $('delay-status'), inForceBody: $('delays-in-force').tBodies[0],
+});
+delayWizard.refreshInForce();
 const fixTable = new FixTable($('fix-table'), state);
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
@@ -152,6 +159,7 @@ async function resync() {
   plan.setGeometry(geometry);
   history.setGeometry(geometry);
   admin.setGeometry(geometry);
+  if (geometry.refPoints) delayWizard.setPoints(geometry.refPoints);
   if (geometry.refPoints) accuracy.setRefPoints(geometry.refPoints);
   if (tags.status === 'fulfilled') {
     $('known-tags').replaceChildren(...tags.value.filter((t) => t && typeof t.tag === 'string').map((t) => new Option(t.tag)));
