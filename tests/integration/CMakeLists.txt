@@ -14,11 +14,13 @@ set_tests_properties(integration.paper_accuracy PROPERTIES SKIP_RETURN_CODE 77)
 
 # Live sources (issue 4): serve --config with a UWB source over TCP and an IMU source from a file,
 # fed the simulated kit's device bytes; the gateway drops and returns.
-add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_config_test.cpp kit_streams.cpp live_probe.cpp
+add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_config_test.cpp serve_antenna_delays_test.cpp
+  kit_streams.cpp live_probe.cpp
   server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
-target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
+  UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
 add_dependencies(uwbfuse_sources_tests uwbfuse)
 add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]")
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)

@@ -2,10 +2,7 @@
 // `replay --calib-dir`, a noise file reaching the engine (`--noise`), bad files refused with the
 // file and the field, and an admin's PUT of moved anchors reaching a running `serve` (its fixes
 // move with the anchors, no restart).
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <Eigen/Dense>
@@ -194,29 +191,9 @@ TEST_CASE("replay --calib-dir undoes a known T, K, B; --noise reaches the engine
 
 namespace {
 
-// PUT with a bearer token over a plain socket (the test client has GET only); returns the status
-// line's code and the body.
 std::pair<int, std::string> http_put(int port, const std::string& target, const std::string& token, const std::string& body) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  REQUIRE(fd >= 0);
-  timeval tv{10, 0};
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0);
-  const std::string req = "PUT " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " + token +
-                          "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-                          "\r\nConnection: close\r\n\r\n" + body;
-  REQUIRE(::send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size()));
-  std::string resp;
-  char buf[4096];
-  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) resp.append(buf, static_cast<std::size_t>(n));
-  ::close(fd);
-  REQUIRE(resp.rfind("HTTP/1.1 ", 0) == 0);
-  const auto body_at = resp.find("\r\n\r\n");
-  return {std::stoi(resp.substr(9, 3)), body_at == std::string::npos ? "" : resp.substr(body_at + 4)};
+  const auto r = uwbfuse::test::http_request(port, "PUT", target, token, body);
+  return {static_cast<int>(r.status), r.body};
 }
 
 json latest_uwb_fix(int port) {

@@ -29,6 +29,11 @@ void run_until(net::io_context& io, bool& done, std::chrono::milliseconds timeou
 }  // namespace
 
 HttpResult http_get(int port, const std::string& target, std::chrono::milliseconds timeout) {
+  return http_request(port, "GET", target, "", "", timeout);
+}
+
+HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token,
+                        const std::string& body, std::chrono::milliseconds timeout) {
   net::io_context io;
   beast::tcp_stream stream(io);
   stream.expires_after(timeout);
@@ -39,8 +44,14 @@ HttpResult http_get(int port, const std::string& target, std::chrono::millisecon
   run_until(io, done, timeout, "connect");
   if (result) throw std::runtime_error("connect: " + result.message());
 
-  http::request<http::empty_body> req{http::verb::get, target, 11};
+  http::request<http::string_body> req{http::string_to_verb(method), target, 11};
   req.set(http::field::host, "127.0.0.1");
+  if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
+  if (!body.empty()) {
+    req.set(http::field::content_type, "application/json");
+    req.body() = body;
+  }
+  req.prepare_payload();
   done = false;
   http::async_write(stream, req, [&](beast::error_code ec, std::size_t) { result = ec; done = true; });
   run_until(io, done, timeout, "write request");
