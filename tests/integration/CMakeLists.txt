@@ -22,8 +22,11 @@ target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::C
 target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
   UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
 add_dependencies(uwbfuse_sources_tests uwbfuse)
-add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]")
+add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]~[delays]")
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+# The antenna delays through a real serve (REST, applied live, restart).
+add_test(NAME integration.antenna_delays COMMAND uwbfuse_sources_tests "[delays]")
+set_tests_properties(integration.antenna_delays PROPERTIES TIMEOUT 120)
 # The effective estimator configuration (site mirror policy, per-tag settings) stored with the run.
 add_test(NAME integration.serve_config COMMAND uwbfuse_sources_tests "[estimator]")
 set_tests_properties(integration.serve_config PROPERTIES TIMEOUT 120)
