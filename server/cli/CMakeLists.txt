@@ -1,14 +1,19 @@
+# serve's antenna delays (the REST API's AntennaDelayControl over the store and the pipeline): a
+# library of its own, so the REST tests run the real one.
+add_library(uwbfuse_serve_delays STATIC serve_delays.cpp)
+target_include_directories(uwbfuse_serve_delays PUBLIC ${UWBFUSE_SOURCE_DIR})
+target_link_libraries(uwbfuse_serve_delays PUBLIC uwbfuse_pipeline uwbfuse_data uwbfuse_log)
+
 add_executable(uwbfuse
   main.cpp
   args.cpp
   serve.cpp
   serve_storage.cpp
-  serve_delays.cpp
   anchor_range_input.cpp
   anchor_monitor_metrics.cpp
   simulate.cpp
   replay.cpp)
-target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http)
+target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http uwbfuse_serve_delays)
 target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_VERSION="${PROJECT_VERSION}"
   UWBFUSE_DEFAULT_WEB_ROOT="${UWBFUSE_SOURCE_DIR}/web"

@@ -15,6 +15,7 @@
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_stage.h"
+#include "server/pipeline/delays_in_force.h"
 #include "server/pipeline/geometry_mailbox.h"
 #include "server/pipeline/tag_delay_job.h"
 #include "server/pipeline/live_config.h"
@@ -52,10 +53,7 @@ class LiveRun {
   // start() they are the initial set.
   void post_antenna_delays(AntennaDelays delays) { geometry_.post_delays(std::move(delays)); }
   // The delays the fusion thread applies now. Thread-safe.
-  AntennaDelays antenna_delays() const {
-    std::lock_guard lock(delays_mu_);
-    return delays_in_force_;
-  }
+  AntennaDelays antenna_delays() const { return delays_in_force_.get(); }
   // The live tag-delay calibration, fed by the fusion thread. Thread-safe.
   TagDelayJob& tag_delay_job() { return tag_delay_job_; }
 
@@ -80,8 +78,7 @@ class LiveRun {
   std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
   GeometryMailbox geometry_;
   TagDelayJob tag_delay_job_;
-  mutable std::mutex delays_mu_;
-  AntennaDelays delays_in_force_;  // published by the fusion thread when it applies a set
+  DelaysInForce delays_in_force_;
   RunClock clock_;
   MeasurementQueue queue_;
   std::vector<std::unique_ptr<LiveSource>> sources_;

@@ -74,11 +74,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
       stage.set_anchors(*change.anchors);
     }
     if (change.points) tracker.set_points(std::move(*change.points));
-    if (change.delays) {
-      stage.set_antenna_delays(*change.delays);
-      std::lock_guard lock(delays_mu_);
-      delays_in_force_ = std::move(*change.delays);
-    }
+    delays_in_force_.apply(stage, change.delays);
   };
   if (geometry_.pending()) apply_geometry(0.0);  // the initial delays, before the first range
   for (const auto& a : devices.anchor_positions()) {

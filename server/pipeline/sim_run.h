@@ -16,6 +16,7 @@
 #include "fusion/sim/paper_setup.h"
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/fix_fanout.h"
+#include "server/pipeline/delays_in_force.h"
 #include "server/pipeline/geometry_mailbox.h"
 #include "server/pipeline/tag_delay_job.h"
 
@@ -56,10 +57,7 @@ class SimRun {
   // start() they are the initial set.
   void post_antenna_delays(AntennaDelays delays) { geometry_.post_delays(std::move(delays)); }
   // The delays the fusion thread applies now. Thread-safe.
-  AntennaDelays antenna_delays() const {
-    std::lock_guard lock(delays_mu_);
-    return delays_in_force_;
-  }
+  AntennaDelays antenna_delays() const { return delays_in_force_.get(); }
   // The live tag-delay calibration, fed by the fusion thread. Thread-safe.
   TagDelayJob& tag_delay_job() { return tag_delay_job_; }
   GeometryCounters geometry_counters() const { return geometry_.counters(); }
@@ -80,8 +78,7 @@ class SimRun {
   SimRunOptions options_;
   GeometryMailbox geometry_;
   TagDelayJob tag_delay_job_;
-  mutable std::mutex delays_mu_;
-  AntennaDelays delays_in_force_;  // published by the fusion thread when it applies a set
+  DelaysInForce delays_in_force_;
   drivers::sim::PaperDevicesConfig devices_config_;
   std::thread thread_;
   std::mutex mu_;

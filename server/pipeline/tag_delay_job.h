@@ -33,7 +33,6 @@ const char* to_string(TagDelayState s);
 class TagDelayJob {
  public:
   static constexpr std::size_t kMaxRangesPerAnchor = 4096;  // ~7 min at 10 Hz; more are counted, not kept
-  static constexpr double kMinDuration = 1.0, kMaxDuration = 600.0;  // s
 
   // A request thread: false (and `why`) when a job is already collecting.
   bool start(const TagDelayRequest& request, std::string& why);

@@ -21,9 +21,8 @@ if(TARGET uwbfuse_data)
     store_full_disk_test.cpp
     store_upgrade_test.cpp
     api_antenna_delays_test.cpp
-    ${UWBFUSE_SOURCE_DIR}/server/cli/serve_delays.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
-  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_log Catch2::Catch2)
+  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_serve_delays Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
@@ -37,7 +36,7 @@ endif()
 # through a real HttpServer, so this binary links the network layer and the pipeline too.
 if(TARGET uwbfuse_data AND TARGET uwbfuse_http AND TARGET uwbfuse_pipeline)
   add_executable(test_server_quality fix_quality_test.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
-  target_link_libraries(test_server_quality PRIVATE uwbfuse_data uwbfuse_http uwbfuse_pipeline Catch2::Catch2)
+  target_link_libraries(test_server_quality PRIVATE uwbfuse_data uwbfuse_serve_delays uwbfuse_http uwbfuse_pipeline Catch2::Catch2)
   target_compile_definitions(test_server_quality PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   add_test(NAME server.quality COMMAND test_server_quality "[quality]")
