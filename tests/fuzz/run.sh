@@ -30,6 +30,7 @@ CONFIG_SRCS=(server/pipeline/live_config.cpp server/pipeline/tag_settings.cpp se
       drivers/transport/transport_spec.cpp drivers/transport/serial_transport.cpp drivers/transport/serial_ports.cpp
       drivers/transport/tcp_transport.cpp drivers/transport/file_transport.cpp drivers/transport/stdin_transport.cpp)
 CONFIG_SRCS+=(server/pipeline/anchor_monitor_config.cpp)  # the "anchor_monitor" object
+CONFIG_SRCS+=(server/pipeline/antenna_delays.cpp)  # the "antenna_delays" object
 mkdir -p "$DIR/obj" "$DIR/crashes"
 
 # Sources are compiled once with coverage instrumentation, then linked into the targets.

@@ -34,6 +34,8 @@ HttpRequest concrete(const api::RouteInfo& route, std::int64_t run) {
     body = R"({"name":"P9","x":1,"y":2,"z":0.3})";
   else if (path.ends_with("/anchors")) body = R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0.3}]})";
   else if (path.ends_with("/runs")) body = R"({"name":"walk"})";
+  else if (path.ends_with("/antenna-delays")) body = R"({"tags":{"T0":{"delta_m":0.1}}})";
+  else if (path.ends_with("/calibration/tag-delay")) body = R"({"tag":"T0","point":1})";
   return request(route.method, path, {}, body);
 }
 
@@ -123,9 +125,12 @@ TEST_CASE("every mutating route needs admin: 401 without a token, 403 with read"
     CHECK_THAT(test::json_body(low)["error"]["message"].get<std::string>(), Catch::Contains("admin"));
     r.authorization = bearer(fx.admin);
     const auto ok = fx.api.handle(r);
-    CHECK(ok.status < 300);
+    // A fresh fixture has no finished calibration to apply: past authorization, refused by state.
+    CHECK((ok.status < 300 || (ok.status == 409 && r.path.ends_with("/tag-delay/apply"))));
   }
-  CHECK(mutating == 7);  // PUT anchors; POST, PUT, DELETE reference points; POST runs, stop, arrivals
+  // PUT anchors; POST, PUT, DELETE reference points; POST runs, stop, arrivals; PUT antenna
+  // delays; POST tag-delay calibration, apply
+  CHECK(mutating == 10);
 }
 
 TEST_CASE("reads are open by default; a presented token is still checked", "[api.auth]") {
