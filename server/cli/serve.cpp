@@ -20,6 +20,7 @@
 #include "server/cli/commands.h"
 #include "server/cli/defaults.h"
 #include "server/cli/mirror_flags.h"
+#include "server/cli/serve_delays.h"
 #include "server/cli/serve_storage.h"
 #include "server/cli/survey_metrics.h"
 #include "server/http/http_server.h"
@@ -373,6 +374,16 @@ int run_serve(std::vector<std::string> argv) {
   std::vector<std::int64_t> point_ids;
   for (std::size_t i = 0; i < points.size(); ++i) point_ids.push_back(static_cast<std::int64_t>(i + 1));  // as stored
   store_setup("reference points", [&] { point_ids = store.put_reference_points(points); });
+  // The antenna delays: the file's, overlaid by the database's (serve_delays.h).
+  ServeDelays delays(store, live_config ? live_config->antenna_delays : pipeline::AntennaDelays{});
+  if (live_run) {
+    live_run->post_antenna_delays(delays.initial());
+    delays.attach({[&](pipeline::AntennaDelays d) { live_run->post_antenna_delays(std::move(d)); }, &live_run->tag_delay_job()});
+  } else {
+    sim_run->post_antenna_delays(delays.initial());
+    delays.attach({[&](pipeline::AntennaDelays d) { sim_run->post_antenna_delays(std::move(d)); }, &sim_run->tag_delay_job()});
+  }
+  if (!delays.initial().empty()) config["antenna_delays"] = pipeline::to_json(delays.initial());
   const std::int64_t run_started_ts = now_ms();
   const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
 
@@ -399,6 +410,8 @@ int run_serve(std::vector<std::string> argv) {
       h["sources"] = sim_run->health();
       for (auto& r : sim_run->degraded_reasons()) reasons.push_back(std::move(r));
     }
+    // What the fusion thread applies now (GET /api/v1/antenna-delays: what was last set).
+    h["antenna_delays"] = pipeline::to_json(live_run ? live_run->antenna_delays() : sim_run->antenna_delays());
     // The moved-anchor alarm (docs/commissioning.md) degrades the status like a full disk does.
     const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
@@ -440,6 +453,8 @@ int run_serve(std::vector<std::string> argv) {
   http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_stream(r); });
   http->set_stream_token_check([&api] { return api.stream_token_ids(); });
   add_http_metrics(api, *http);
+  api.set_antenna_delay_control(&delays);
+  delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   add_survey_metrics(api, survey);
   const std::uint16_t port = http->start();

@@ -17,7 +17,9 @@
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_liveness.h"
 #include "server/pipeline/fusion_stage.h"
+#include "server/pipeline/delays_in_force.h"
 #include "server/pipeline/geometry_mailbox.h"
+#include "server/pipeline/tag_delay_job.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_source.h"
 #include "server/pipeline/measurement_queue.h"
@@ -51,6 +53,13 @@ class LiveRun {
   // at its next loop (engines restart on the new geometry). Thread-safe, never blocks for long.
   void post_anchors(std::vector<drivers::AnchorPosition> anchors) { geometry_.post_anchors(std::move(anchors)); }
   void post_reference_points(std::vector<ReferencePointRef> points) { geometry_.post_points(std::move(points)); }
+  // The antenna delays in force from the next loop on (FusionStage::set_antenna_delays). Before
+  // start() they are the initial set.
+  void post_antenna_delays(AntennaDelays delays) { geometry_.post_delays(std::move(delays)); }
+  // The delays the fusion thread applies now. Thread-safe.
+  AntennaDelays antenna_delays() const { return delays_in_force_.get(); }
+  // The live tag-delay calibration, fed by the fusion thread. Thread-safe.
+  TagDelayJob& tag_delay_job() { return tag_delay_job_; }
 
   // The estimator settings of a tag the configuration does not list (the noise files and the
   // site's mirror policy applied), and those of each listed tag (its "tags[i]" entry on top).
@@ -76,6 +85,8 @@ class LiveRun {
   std::map<std::string, fusion::calibration::ImuCalibration> calibrations_;  // by tag
   GeometryMailbox geometry_;
   SurveyJob* survey_ = nullptr;
+  TagDelayJob tag_delay_job_;
+  DelaysInForce delays_in_force_;
   RunClock clock_;
   MeasurementQueue queue_;
   std::vector<std::unique_ptr<LiveSource>> sources_;

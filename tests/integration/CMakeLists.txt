@@ -14,14 +14,19 @@ set_tests_properties(integration.paper_accuracy PROPERTIES SKIP_RETURN_CODE 77)
 
 # Live sources (issue 4): serve --config with a UWB source over TCP and an IMU source from a file,
 # fed the simulated kit's device bytes; the gateway drops and returns.
-add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_config_test.cpp kit_streams.cpp live_probe.cpp
+add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_config_test.cpp serve_antenna_delays_test.cpp
+  kit_streams.cpp live_probe.cpp
   server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
-target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
+  UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
 add_dependencies(uwbfuse_sources_tests uwbfuse)
-add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]")
+add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]~[delays]")
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+# The antenna delays through a real serve (REST, applied live, restart).
+add_test(NAME integration.antenna_delays COMMAND uwbfuse_sources_tests "[delays]")
+set_tests_properties(integration.antenna_delays PROPERTIES TIMEOUT 120)
 # The effective estimator configuration (site mirror policy, per-tag settings) stored with the run.
 add_test(NAME integration.serve_config COMMAND uwbfuse_sources_tests "[estimator]")
 set_tests_properties(integration.serve_config PROPERTIES TIMEOUT 120)
@@ -143,3 +148,7 @@ target_compile_definitions(uwbfuse_live_survey_tests PRIVATE UWBFUSE_BIN="$<TARG
 add_dependencies(uwbfuse_live_survey_tests uwbfuse)
 add_test(NAME integration.live_survey COMMAND uwbfuse_live_survey_tests)
 set_tests_properties(integration.live_survey PROPERTIES TIMEOUT 180)
+
+add_test(NAME integration.calibrate_delays_cli
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_delays_cli.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.calibrate_delays_cli PROPERTIES TIMEOUT 120)

@@ -197,8 +197,6 @@ TEST_CASE("replay --calib-dir undoes a known T, K, B; --noise reaches the engine
 
 namespace {
 
-// PUT with a bearer token over a plain socket (the test client has GET only); returns the status
-// line's code and the body.
 std::pair<int, std::string> http_put(int port, const std::string& target, const std::string& token, const std::string& body) {
   const auto r = uwbfuse::test::http_request(port, "PUT", target, token, body);
   return {static_cast<int>(r.status), r.body};
