@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "server/api/sha256.h"
+#include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -81,7 +82,7 @@ std::optional<std::string_view> bearer_token(std::string_view h) {
 }
 
 CreatedToken create_token(store::Store& store, Role role, const std::string& name) {
-  if (name.size() > kMaxNameLength)
+  if (text::utf8_characters(name) > kMaxNameLength)
     throw std::invalid_argument("token name must be at most " + std::to_string(kMaxNameLength) + " characters");
   for (unsigned char c : name)
     if (c < 0x20 || c == 0x7f) throw std::invalid_argument("token name must not contain control characters");

@@ -4,6 +4,7 @@
 
 #include "server/api/time_param.h"
 #include "server/store/fix_json.h"
+#include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -71,7 +72,7 @@ std::optional<ParamError> parse_fix_params(const HttpRequest& req, bool with_lim
   }
   out = FixParams{};
   if (const auto* tag = req.param("tag")) {
-    if (tag->empty() || tag->size() > 64) return ParamError{"tag", "tag must be 1..64 characters, e.g. tag=T0"};
+    if (tag->empty() || text::utf8_characters(*tag) > 64) return ParamError{"tag", "tag must be 1..64 characters, e.g. tag=T0"};
     for (unsigned char c : *tag)
       if (c < 0x20 || c == 0x7f) return ParamError{"tag", "tag must not contain control characters"};
     out.filter.tag = *tag;

@@ -6,6 +6,7 @@
 
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
+#include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -45,9 +46,10 @@ std::optional<HttpResponse> text_field(const json& body, const char* field, std:
   if (!body.contains(field) || !body[field].is_string())
     return bad_body(std::string(field) + ": expected a string of 1.." + std::to_string(max) + " characters");
   out = body[field].get<std::string>();
-  if (out.empty() || out.size() > max)
+  const std::size_t length = text::utf8_characters(out);
+  if (out.empty() || length > max)
     return bad_body(std::string(field) + ": expected 1.." + std::to_string(max) + " characters, got " +
-                    std::to_string(out.size()));
+                    std::to_string(length));
   for (unsigned char c : out)
     if (c < 0x20 || c == 0x7f) return bad_body(std::string(field) + ": must not contain control characters");
   return std::nullopt;

@@ -15,6 +15,7 @@
 #include "drivers/transport/transport_spec.h"
 #include "server/pipeline/anchor_monitor_config.h"
 #include "server/pipeline/config_fields.h"
+#include "server/text/utf8.h"
 
 namespace uwbfuse::pipeline {
 
@@ -236,7 +237,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
       const Fields f(list[i], at_top("reference_points[" + std::to_string(i) + "]"), {"name", "x", "y", "z"});
       NamedPoint p;
       p.name = f.text("name", point_name(i));
-      if (p.name.empty() || p.name.size() > 64) fail(f.field("name"), "must be 1 to 64 characters");
+      if (p.name.empty() || server::text::utf8_characters(p.name) > 64) fail(f.field("name"), "must be 1 to 64 characters");
       p.p = read_point(f, false);
       if (!f.has("z")) p.p.z() = c.anchors.empty() ? 0.0 : c.anchors.front().p.z();
       c.reference_points.push_back(p);

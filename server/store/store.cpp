@@ -67,6 +67,13 @@ Store::Store(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.
       throw SqliteError("cannot switch to WAL journal mode (got " + wal.text(0) + ")", SQLITE_ERROR);
     writer_db_->exec("PRAGMA synchronous=NORMAL");
   } catch (const SqliteError& e) {
+    const int primary = e.code() & 0xff;
+    // A damaged file is not fixed by another path: say what it is and what to do with it.
+    if (primary == SQLITE_NOTADB || primary == SQLITE_CORRUPT)
+      throw std::runtime_error("cannot open " + opt_.path + ": " + e.what() +
+                               " — the file is not a SQLite database or is damaged: restore it from a backup "
+                               "(docs/operations.md, \"Backup\"), or move it away and start again to create a new "
+                               "one there, or pass --db PATH to use another file");
     throw std::runtime_error("cannot open " + opt_.path + ": " + e.what() + hint);
   }
   schema_version_ = apply_migrations(*writer_db_, opt_.migrations_dir);  // its errors name file and line

@@ -38,6 +38,10 @@ export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', cen
     '/api/v1/stats': { run: 1, overall: {}, points: [] },
     '/api/v1/runs': { runs: [{ id: 1, name: 'benchmark feed', started_ts: Date.now(), stopped_ts: null, config: {} }] },
     '/api/v1/fixes': { fixes: [], next_cursor: null },
+    '/api/v1/antenna-delays': { anchors: {}, tags: {}, precedence: 'none configured' },
+    '/api/v1/survey': { state: 'idle', progress: 0, message: null, ranges: 0, pairs: [], anchors_seen: [], result: null, applied: false },
+    '/api/v1/anchors/versions': { versions: [], max_versions: 100 },
+    '/api/v1/calibration/tag-delay': { state: 'idle', result: null },
   };
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');

@@ -20,9 +20,6 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
                         const std::string& body = {}, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 // GET http://127.0.0.1:port/target. Throws on connection failure or timeout.
 HttpResult http_get(int port, const std::string& target, std::chrono::milliseconds timeout = std::chrono::seconds(10));
-// METHOD http://127.0.0.1:port/target with a bearer token (empty: none) and a JSON body (empty: none).
-HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token,
-                        const std::string& body, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 
 class WsClient {
  public:

@@ -96,6 +96,18 @@ TEST_CASE("reference point bodies: each mistake names its field and changes noth
   CHECK(not_allowed.headers.at(0).second == "GET, HEAD, PUT, DELETE");
 }
 
+TEST_CASE("name limits count characters, not UTF-8 bytes", "[api.crud]") {
+  ApiFixture fx;
+  std::string name;
+  for (int i = 0; i < 64; ++i) name += "\xea\xb0\x80";  // U+AC00, 3 bytes in UTF-8: 192 bytes
+  const auto ok = fx.as_admin("POST", "/api/v1/reference-points", json{{"name", name}, {"x", 0}, {"y", 0}, {"z", 0}}.dump());
+  CHECK(ok.status == 201);
+  const std::string message = error_message(
+      fx.as_admin("POST", "/api/v1/reference-points", json{{"name", name + "\xea\xb0\x80"}, {"x", 0}, {"y", 0}, {"z", 0}}.dump()),
+      400, "bad_body");
+  CHECK_THAT(message, Catch::Contains("expected 1..64 characters, got 65"));
+}
+
 TEST_CASE("runs: start stops the current one, stop once, listener sees both", "[api.crud]") {
   ApiFixture fx;
   std::vector<store::RunInfo> heard;

@@ -133,6 +133,9 @@ TEST_CASE("opening an unusable path says what to do", "[store.migrations]") {
   err = error_of([&] { Store s(o); });
   CHECK_THAT(err, Catch::Contains("not a database"));
   CHECK_THAT(err, Catch::Contains("--db PATH"));
+  // A damaged file is called so, with what to do about it, not "a writable file".
+  CHECK_THAT(err, Catch::Contains("is damaged: restore it from a backup"));
+  CHECK_THAT(err, !Catch::Contains("writable file"));
 
   o.path = dir.file("nested/deeper/uwbfuse.db");  // parents are created
   CHECK(error_of([&] { Store s(o); }).empty());

@@ -184,11 +184,15 @@ async function resync() {
 // A stream that will not open may be refused for want of a token (--require-read-token): the
 // browser does not tell why a WebSocket failed, so ask REST once per failed attempt.
 async function checkAccess() {
+  const asked = storedToken();
   try {
     await api.health();
     notice('token-notice', '');
   } catch (e) {
-    if (e.status === 401) notice('token-notice', tokenAdvice(Boolean(storedToken()), `${location.origin}${location.pathname}`));
+    // An answer about a token the tab no longer holds (one was typed meanwhile, and the stream may
+    // be live on it already) says nothing about the current one.
+    if (e.status === 401 && storedToken() === asked && conn.name !== 'live')
+      notice('token-notice', tokenAdvice(Boolean(asked), `${location.origin}${location.pathname}`));
   }
 }
 
