@@ -23,6 +23,7 @@ add_library(uwbfuse_fusion STATIC
   survey/antenna_delay.cpp
   survey/survey_collector.cpp
   survey/frame_fit.cpp
+  survey/reference_stops.cpp
 )
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)

@@ -1,8 +1,9 @@
 // `uwbfuse calibrate-delays`: the devices' antenna delays from a recording (docs/commissioning.md,
 // "Antenna-delay calibration"): (a) every anchor's, from the anchor-to-anchor ranges over the
 // configured layout (fusion::survey::calibrate_anchor_delays, APS014 style); (b) with --tag and
-// --at, that tag's, from its ranges while it stood on the point (--from/--to, s), with the
-// residual bias per anchor. Writes the configuration with its "antenna_delays" added or updated.
+// --at, that tag's, from its ranges while it stood on the point (--from/--to, s), or with
+// --stops on every reference stop of the recording's truth (fusion/survey/reference_stops.h), with
+// the residual bias per anchor. Writes the configuration with its "antenna_delays" added or updated.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fusion/survey/antenna_delay.h"
+#include "fusion/survey/reference_stops.h"
 #include "server/cli/anchor_range_input.h"
 #include "server/cli/args.h"
 #include "server/cli/commands.h"
@@ -34,6 +36,7 @@ using fusion::survey::delay_ticks;
 
 constexpr int kExitNotDetermined = 3;  // as `uwbfuse survey`: a verdict, nothing written
 constexpr double kMaxTime = 1e9;       // s, --from / --to
+constexpr std::size_t kMaxStopRanges = 4096;  // per anchor and stop, as the live calibration keeps
 
 void print_row(const std::string& kind, const std::string& id, const survey::DelayEstimate& d, const std::string& note) {
   std::printf("  %-6s %-16s %+9.2f %+9.2f %8.2f %8.2f  %s\n", kind.c_str(), id.c_str(), d.delta_m * 100, delay_ticks(d.delta_m),
@@ -58,9 +61,11 @@ int run_calibrate_delays(std::vector<std::string> argv) {
   const auto at = args.take_triple("at", 10000.0);
   const double from = args.take_double("from", -kMaxTime, -kMaxTime, kMaxTime);
   const double to = args.take_double("to", kMaxTime, -kMaxTime, kMaxTime);
+  const bool stops = args.take_flag("stops");
   args.finish();
-  if (tag.has_value() != at.has_value())
-    throw UsageError("--tag and --at go together: the tag's id and the point X,Y,Z (m) it stood on");
+  if (at && stops) throw UsageError("give --at (the point the tag stood on) or --stops (the recording's truth), not both");
+  if (tag.has_value() != (at.has_value() || stops))
+    throw UsageError("--tag goes with --at X,Y,Z (m, the point it stood on) or --stops (the stops of its truth lines)");
   if (to <= from) throw UsageError("--to must be after --from (seconds on the recording's clock)");
   check_output_folder(out_path);
 
@@ -87,12 +92,36 @@ int run_calibrate_delays(std::vector<std::string> argv) {
   Collected c("calibrate-delays");
   std::vector<std::vector<double>> tag_ranges(ids.size());
   std::uint64_t tag_epochs = 0, tag_unknown_anchor = 0;
+  // --stops: the tag's ranges since the stretch being watched began, (t, d) per anchor, bounded.
+  survey::ReferenceStopDetector detector;
+  std::vector<std::vector<std::pair<double, double>>> watched(ids.size());
+  std::uint64_t stop_ranges_dropped = 0;
+  std::vector<survey::ReferenceStop> found_stops;  // solved after the anchors' delays are known
+  std::vector<std::vector<std::vector<double>>> stop_ranges;
+  auto keep_stop = [&](const survey::ReferenceStop& s) {
+    std::vector<std::vector<double>> on_stop(ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k)
+      for (const auto& [t, d] : watched[k])
+        if (t >= s.t0 && t <= s.t1) on_stop[k].push_back(d);
+    found_stops.push_back(s);
+    stop_ranges.push_back(std::move(on_stop));
+  };
+  auto forget_before = [&](double t0) {
+    for (auto& w : watched) std::erase_if(w, [t0](const auto& td) { return td.first < t0; });
+  };
   c.other = [&](const drivers::Measurement& m) {
+    if (const auto* truth = std::get_if<drivers::TruthPosition>(&m); truth && stops && truth->tag == *tag &&
+                                                                      truth->t >= from && truth->t <= to) {
+      if (const auto left = detector.add(truth->t, truth->p)) keep_stop(*left);
+      forget_before(detector.watching_since());  // only the stretch that may still become a stop
+      return;
+    }
     const auto* r = std::get_if<drivers::RangeReport>(&m);
     if (!r || !tag || r->tag != *tag || r->raw || r->t < from || r->t > to) {
       ++c.ignored;
       return;
     }
+    if (stops && !detector.watching(r->t)) return;
     ++tag_epochs;
     for (int i = 0; i < r->n; ++i) {
       const auto it = anchor_index.find(r->ranges[i].anchor);
@@ -100,7 +129,14 @@ int run_calibrate_delays(std::vector<std::string> argv) {
         ++tag_unknown_anchor;
         continue;
       }
-      tag_ranges[static_cast<std::size_t>(it->second)].push_back(r->ranges[i].d);
+      const auto k = static_cast<std::size_t>(it->second);
+      if (!stops) {
+        tag_ranges[k].push_back(r->ranges[i].d);
+      } else if (watched[k].size() < kMaxStopRanges) {
+        watched[k].emplace_back(r->t, r->ranges[i].d);
+      } else {
+        ++stop_ranges_dropped;
+      }
     }
   };
   if (parser == "trek1000") {
@@ -109,9 +145,14 @@ int run_calibrate_delays(std::vector<std::string> argv) {
   } else {
     read_recording(path, c);
   }
+  if (stops)
+    if (const auto last = detector.finish()) keep_stop(*last);
   std::printf("calibrate-delays: %s: %llu lines read: %llu anchor-to-anchor ranges", in_spec.c_str(),
               static_cast<unsigned long long>(c.lines), static_cast<unsigned long long>(c.ranges));
-  if (tag) std::printf(", %llu range epochs of %s from %g to %g s", static_cast<unsigned long long>(tag_epochs), tag->c_str(), from, to);
+  if (tag) {
+    std::printf(", %llu range epochs of %s", static_cast<unsigned long long>(tag_epochs), tag->c_str());
+    if (from > -kMaxTime || to < kMaxTime) std::printf(" from %g to %g s", from, to);  // else: the whole recording
+  }
   std::printf(", %llu lines skipped\n", static_cast<unsigned long long>(c.skipped));
 
   // (a) The anchors, over the configured layout: only anchors the configuration places.
@@ -164,8 +205,51 @@ int run_calibrate_delays(std::vector<std::string> argv) {
                 path.c_str(), config_path.c_str());
   }
 
+  // (b') The tag on each reference stop of its truth; the stops' delays combined by their sigmas.
+  if (stops) {
+    const survey::ReferenceStopConfig sc;
+    std::printf("calibrate-delays: tag %s: %zu reference stops in its truth (still within %.0f cm for %.0f s or more)%s\n",
+                tag->c_str(), found_stops.size(), sc.radius_m * 100, sc.min_duration_s,
+                stop_ranges_dropped ? (", " + std::to_string(stop_ranges_dropped) + " ranges over the per-stop cap not used").c_str() : "");
+    double sw = 0, swx = 0, swxx = 0;
+    int used = 0;
+    for (std::size_t i = 0; i < found_stops.size(); ++i) {
+      const survey::ReferenceStop& s = found_stops[i];
+      const survey::TagDelayResult r = survey::calibrate_tag_delay(s.p, positions, anchor_delta, stop_ranges[i]);
+      char what[160];
+      std::snprintf(what, sizeof what, "stop %zu, %.1f-%.1f s at (%.3f, %.3f, %.3f) m", i + 1, s.t0, s.t1, s.p.x(), s.p.y(), s.p.z());
+      if (!r.ok) {
+        std::printf("  %-6s %-16s %s: %s\n", "", "", what, r.verdict.c_str());
+        continue;
+      }
+      print_row("stop", *tag, r.tag, what);
+      const double w = 1.0 / std::max(r.tag.sigma_m * r.tag.sigma_m, 1e-12);
+      sw += w;
+      swx += w * r.tag.delta_m;
+      swxx += w * r.tag.delta_m * r.tag.delta_m;
+      ++used;
+    }
+    if (used > 0) {
+      survey::DelayEstimate combined;
+      combined.delta_m = swx / sw;
+      // The stops' scatter widens the sigma when it exceeds what their own sigmas say.
+      const double chi2 = swxx - sw * combined.delta_m * combined.delta_m;
+      const double scale = used > 1 ? std::max(1.0, chi2 / (used - 1)) : 1.0;
+      combined.sigma_m = std::sqrt(scale / sw);
+      any = true;
+      print_row("tag", *tag, combined, "over " + std::to_string(used) + " stops");
+      tags_out[*tag] = device_entry(combined, made_by + " over " + std::to_string(used) + " reference stops");
+      std::printf("calibrate-delays: tag: %s's delay from %d reference stops\n", tag->c_str(), used);
+    } else {
+      good = false;
+      std::printf("calibrate-delays: tag: no reference stop of %s gave a delay: it needs the tag still (truth within %.0f cm) "
+                  "for %.0f s with ranges to three or more anchors; or give the point with --at and the time with --from/--to\n",
+                  tag->c_str(), sc.radius_m * 100, sc.min_duration_s);
+    }
+  }
+
   // (b) The tag on its point, with the anchors' delays just found (or the configuration's).
-  if (tag) {
+  if (tag && at) {
     const fusion::Vec3 point((*at)[0], (*at)[1], (*at)[2]);
     const survey::TagDelayResult r = survey::calibrate_tag_delay(point, positions, anchor_delta, tag_ranges);
     const pipeline::DelayVerdict v = pipeline::tag_delay_verdict(*tag, r, ids);

@@ -55,6 +55,7 @@ commands:
   calibrate-delays  antenna delays (APS014) from a recording over a known layout (docs/commissioning.md)
                --in RECORDING.jsonl --config SITE.json --out SITE.json
                [--tag T0 --at X,Y,Z (m) [--from S] [--to S]]: the tag on a known point
+               [--tag T0 --stops [--from S] [--to S]]: on every reference stop of its truth lines
                exit 3: nothing determined (verdict printed, nothing written)
   ports      list serial ports with USB VID/PID, manufacturer, product and serial number
   version    print the version

@@ -3,7 +3,8 @@
 # anchors with 5, -3, 12, 2, 7 cm, tag T0 with 25 cm, 2 cm range noise): every delay comes back
 # within 3 of its reported sigmas and within 1 cm; the written configuration keeps the input's
 # fields and loads; replaying with its delays (replay --delays) improves the UWB-only fixes'
-# error against truth. Bad options are named (status 2); nothing determined is status 3.
+# error against truth; --stops finds the tag's reference stop in the truth lines and gives the same
+# delay. Bad options are named (status 2); nothing determined is status 3.
 set -euo pipefail
 bin=$1
 src=$2
@@ -59,9 +60,26 @@ for source in ("uwb", "fused"):
     if source == "fused" and not cal <= raw + 0.01: sys.exit("FAIL the delays make the fused fixes worse")
 PY
 
+# The reference stops of the recording's truth instead of --at/--from/--to: T0 stood on (3, 2, 1)
+# for its first 10 s (one stop), then walked; the same 25 cm comes back, within 1 cm and 3 sigma.
+"$bin" calibrate-delays --in "$tmp/rec.jsonl" --config "$tmp/site.json" --out "$tmp/stops.json" --tag T0 --stops \
+  > "$tmp/stops.log" 2>&1 || { cat "$tmp/stops.log"; bad "calibrate-delays --stops failed"; }
+cat "$tmp/stops.log"
+grep -qF "tag T0: 1 reference stops in its truth" "$tmp/stops.log" || bad "--stops: not exactly the one stop"
+grep -qE "stop 1, 0\.0-(9\.9|10\.0) s at \(3\.000, 2\.000, 1\.000\) m" "$tmp/stops.log" || bad "--stops: the stop's time or point"
+python3 - "$tmp/stops.json" "$truth" <<'PY' || fail=1
+import json, sys
+e = json.load(open(sys.argv[1]))["antenna_delays"]["tags"]["T0"]; want = json.loads(sys.argv[2])["tags"]["T0"]
+err = abs(e["delta_m"] - want)
+print("--stops: T0 %.4f m, want %.4f m, sigma %.4f m, source %s" % (e["delta_m"], want, e["sigma_m"], e["source"]))
+sys.exit(0 if err < 0.01 and err <= 3 * e["sigma_m"] and "over 1 reference stops" in e["source"] else 1)
+PY
+status=0; "$bin" calibrate-delays --in "$tmp/rec.jsonl" --config "$tmp/site.json" --out "$tmp/x.json" --tag T0 --stops --at 3,2,1 > "$tmp/e0.log" 2>&1 || status=$?
+[ "$status" -eq 2 ] && grep -qF -- "not both" "$tmp/e0.log" || { cat "$tmp/e0.log"; bad "--stops with --at: status $status"; }
+
 # Bad options and inputs.
 status=0; "$bin" calibrate-delays --in "$tmp/rec.jsonl" --config "$tmp/site.json" --out "$tmp/x.json" --tag T0 > "$tmp/e1.log" 2>&1 || status=$?
-[ "$status" -eq 2 ] && grep -qF -- "--tag and --at go together" "$tmp/e1.log" || { cat "$tmp/e1.log"; bad "--tag without --at: status $status"; }
+[ "$status" -eq 2 ] && grep -qF -- "--tag goes with --at X,Y,Z (m, the point it stood on) or --stops" "$tmp/e1.log" || { cat "$tmp/e1.log"; bad "--tag without --at: status $status"; }
 grep -v anchor_range "$tmp/rec.jsonl" > "$tmp/noaa.jsonl"
 status=0; "$bin" calibrate-delays --in "$tmp/noaa.jsonl" --config "$tmp/site.json" --out "$tmp/x.json" > "$tmp/e2.log" 2>&1 || status=$?
 [ "$status" -eq 3 ] && grep -qF "nothing determined" "$tmp/e2.log" && [ ! -e "$tmp/x.json" ] || { cat "$tmp/e2.log"; bad "no anchor ranges: status $status"; }
