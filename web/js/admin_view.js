@@ -3,7 +3,8 @@
 // given as `?token=`, kept in sessionStorage); a read token typed here unlocks reading only.
 // Every action reports its outcome in the status line, with the HTTP status when refused.
 
-import { api, requestJson, storedToken, setToken } from './api.js';
+import { api, storedToken, setToken } from './api.js';
+import { ActionReport } from './action_report.js';
 
 function el(tag, attrs = {}, text) {
   const e = document.createElement(tag);
@@ -16,15 +17,6 @@ function numberInput(value, label) {
   return el('input', { type: 'number', step: 'any', value: String(value), 'aria-label': label, inputmode: 'decimal', required: '' });
 }
 
-// What the user should do about a refused request.
-export function adviceFor(status) {
-  if (status === 401) return 'enter an admin token above (create one with: uwbfuse token create --role admin --db DB)';
-  if (status === 403) return 'this token may only read: use a token with the admin role';
-  if (status === 409) return "the server's state does not allow this now (see the message)";
-  if (status === 400) return 'correct the value named in the message';
-  return 'check that the server is running';
-}
-
 export class AdminView {
   constructor(el, { onChanged = () => {}, currentRun = () => null, onToken = () => {} } = {}) {
     this.el = el; // {tokenForm, token, tokenState, forget, status, anchorsBody, addAnchor, saveAnchors, pointsBody, newPoint, runName, startRun, stopRun, runState, arrivalTag, arrivalPoint, arrivalT, markArrival}
@@ -32,7 +24,8 @@ export class AdminView {
     this.currentRun = currentRun;
     this.anchors = [];
     this.points = [];
-    this.log = []; // outcomes, newest last (tests read it)
+    this.actions = new ActionReport(el.status);
+    this.log = this.actions.log; // outcomes, newest last (tests read it)
 
     el.token.value = '';
     el.tokenForm.addEventListener('submit', (ev) => {
@@ -59,24 +52,8 @@ export class AdminView {
     this.el.forget.disabled = !this.token;
   }
 
-  #report(action, ok, text, status = 0) {
-    this.log.push({ action, ok, status, text });
-    if (this.log.length > 50) this.log.shift();
-    const s = this.el.status;
-    s.textContent = ok ? `${action}: ${text}` : `${action} refused${status ? ` (HTTP ${status})` : ''}: ${text} \u2014 ${adviceFor(status)}.`;
-    s.dataset.ok = ok ? 'true' : 'false';
-    s.dataset.status = String(status);
-  }
-
-  async #send(action, method, path, body) {
-    try {
-      const r = await requestJson(method, path, { token: this.token, body, timeoutMs: 8000 });
-      return { ok: true, r };
-    } catch (e) {
-      this.#report(action, false, e.message, e.status);
-      return { ok: false };
-    }
-  }
+  #report(action, ok, text, status = 0) { this.actions.report(action, ok, text, status); }
+  #send(action, method, path, body) { return this.actions.send(action, method, path, body); }
 
   // ---- geometry ------------------------------------------------------------------------------
   setGeometry({ anchors, refPoints }) {

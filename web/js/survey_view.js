@@ -5,7 +5,7 @@
 // says why and what to do, like the other administration actions (admin_view.js).
 
 import { requestJson, storedToken } from './api.js';
-import { adviceFor } from './admin_view.js';
+import { ActionReport } from './action_report.js';
 import { cmFromMetres, count, fixed, seconds, DASH } from './format.js';
 
 const POLL_MS = 1000;
@@ -45,7 +45,8 @@ export class SurveyView {
     this.el = el;
     this.onApplied = onApplied;
     this.state = null;    // the last GET /api/v1/survey
-    this.log = [];        // outcomes, newest last (tests read it)
+    this.actions = new ActionReport(el.status);
+    this.log = this.actions.log;  // outcomes, newest last (tests read it)
     this.timer = null;
     el.start.addEventListener('click', () => this.start());
     el.cancel.addEventListener('click', () => this.cancel());
@@ -54,23 +55,8 @@ export class SurveyView {
     this.refreshVersions();
   }
 
-  #report(action, ok, text, status = 0) {
-    this.log.push({ action, ok, status, text });
-    if (this.log.length > 50) this.log.shift();
-    const s = this.el.status;
-    s.textContent = ok ? `${action}: ${text}` : `${action} refused${status ? ` (HTTP ${status})` : ''}: ${text} \u2014 ${adviceFor(status)}.`;
-    s.dataset.ok = ok ? 'true' : 'false';
-    s.dataset.status = String(status);
-  }
-
-  async #send(action, method, path, body) {
-    try {
-      return { ok: true, r: await requestJson(method, path, { token: storedToken(), body, timeoutMs: 8000 }) };
-    } catch (e) {
-      this.#report(action, false, e.message, e.status);
-      return { ok: false };
-    }
-  }
+  #report(action, ok, text, status = 0) { this.actions.report(action, ok, text, status); }
+  #send(action, method, path, body) { return this.actions.send(action, method, path, body); }
 
   async start() {
     const duration = Number(this.el.duration.value);
