@@ -386,6 +386,14 @@ int run_serve(std::vector<std::string> argv) {
   if (!delays.initial().empty()) config["antenna_delays"] = pipeline::to_json(delays.initial());
   const std::int64_t run_started_ts = now_ms();
   const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
+  // Where fixes and measurements go: this run, until POST /api/v1/runs starts another.
+  pipeline::CurrentRun current_run(run_id);
+  // Ends the run fixes go to, unless it was stopped already (POST /api/v1/runs/{id}/stop).
+  auto end_current_run = [&store, &current_run] {
+    const std::int64_t id = current_run.id();
+    const auto stored = store.run(id);
+    if (!stored || !stored->stopped_ts) store.end_run(id, now_ms());  // not stored: held back by a full disk
+  };
 
   if (live_run) live_run->set_survey_job(&survey);
   else sim_run->set_survey_job(&survey);
@@ -398,6 +406,8 @@ int run_serve(std::vector<std::string> argv) {
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     h["run"] = {{"id", run_id}, {"name", run_name}, {"started_ts", run_started_ts}};
+    if (const std::int64_t id = current_run.id(); id != run_id)  // started over REST
+      if (const auto r = store.run(id)) h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts}};
     std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
     if (live_run) {
       h["sources"] = live_run->sources_health();
@@ -433,6 +443,10 @@ int run_serve(std::vector<std::string> argv) {
   api.set_survey(&survey);
   // An admin's anchor or reference-point edit reaches the running engines (the store is written
   // first; the run's thread switches at its next loop, see server/pipeline/geometry_mailbox.h).
+  // A run started over REST takes the fixes from then on (the one going was stopped first).
+  api.set_run_listener([&current_run](const server::store::RunInfo& r) {
+    if (!r.stopped_ts) current_run.set(r.id);
+  });
   api.set_anchors_listener([&](const std::vector<drivers::AnchorPosition>& anchors) {
     if (live_run) live_run->post_anchors(anchors);
     else if (sim_run) sim_run->post_anchors(anchors);
@@ -479,22 +493,22 @@ int run_serve(std::vector<std::string> argv) {
   sinks.publish = [&http](const server::FixRecord& r) {
     http->publish(r.tag, fusion::to_string(r.source), std::make_shared<const std::string>(server::store::fix_message(r)));
   };
-  auto record = [&store, run_id](double t, const char* kind, const std::string& tag, std::string line) {
-    store.submit_measurement(run_id, t, kind, tag, std::move(line));
+  auto record = [&store, &current_run](double t, const char* kind, const std::string& tag, std::string line) {
+    store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
   };
   if (live_run) {
     live_run->set_event_sink([](const std::string& line) {
       std::printf("source %s\n", line.c_str());
       std::fflush(stdout);
     });
-    live_run->start(run_id, point_ids, std::move(sinks), record);
+    live_run->start(current_run, point_ids, std::move(sinks), record);
   } else {
-    auto finished = [&store, run_id]() {
-      std::printf("simulated run %lld finished; still serving (Ctrl-C to stop)\n", static_cast<long long>(run_id));
+    auto finished = [&current_run, &end_current_run]() {
+      std::printf("simulated run %lld finished; still serving (Ctrl-C to stop)\n", static_cast<long long>(current_run.id()));
       std::fflush(stdout);
-      store.end_run(run_id, now_ms());
+      end_current_run();
     };
-    sim_run->start(run_id, point_ids, std::move(sinks), record, finished);
+    sim_run->start(current_run, point_ids, std::move(sinks), record, finished);
   }
 
   int sig = 0;
@@ -511,7 +525,7 @@ int run_serve(std::vector<std::string> argv) {
   if (live_run) live_run->stop();
   if (sim_run) sim_run->stop();
   store.flush();
-  if (!sim_run || !sim_run->finished()) store.end_run(run_id, now_ms());
+  end_current_run();  // once: a run already stopped (the simulator finished, a REST stop) keeps its time
   http->stop();
   store.close();
   const auto c = store.counters();

@@ -27,7 +27,7 @@ server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, c
 }
 
 void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
-  server::FixRecord r = make_fix_record(run_id_, tag, fix, wall_clock_ms());
+  server::FixRecord r = make_fix_record(run_.id(), tag, fix, wall_clock_ms());
   const PointAssignment at = tracker_.assign(tag, fix.p);
   r.ref_point = at.ref_point;
   r.err = at.err;

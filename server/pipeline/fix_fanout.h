@@ -8,6 +8,7 @@
 #include <string>
 
 #include "fusion/types/measurements.h"
+#include "server/pipeline/current_run.h"
 #include "server/pipeline/reference_tracker.h"
 #include "server/store/fix_record.h"
 
@@ -20,13 +21,14 @@ struct FixSinks {
 
 class FixFanout {
  public:
-  FixFanout(std::int64_t run_id, const ReferenceTracker& tracker, FixSinks sinks)
-      : run_id_(run_id), tracker_(tracker), sinks_(std::move(sinks)) {}
+  // `run`: where each fix goes, read per fix (a run started over REST takes the next one).
+  FixFanout(const CurrentRun& run, const ReferenceTracker& tracker, FixSinks sinks)
+      : run_(run), tracker_(tracker), sinks_(std::move(sinks)) {}
 
   void operator()(const std::string& tag, const fusion::Fix& fix);
 
  private:
-  std::int64_t run_id_;
+  const CurrentRun& run_;
   const ReferenceTracker& tracker_;
   FixSinks sinks_;
 };

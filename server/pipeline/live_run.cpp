@@ -34,9 +34,9 @@ void LiveRun::set_event_sink(SourceEventSink sink) {
   for (auto& s : sources_) s->set_event_sink(sink);
 }
 
-void LiveRun::start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
+void LiveRun::start(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
   if (started_.exchange(true)) return;
-  fusion_ = std::thread(&LiveRun::fusion_loop, this, run_id, std::move(point_ids), std::move(sinks), std::move(record));
+  fusion_ = std::thread(&LiveRun::fusion_loop, this, std::cref(run), std::move(point_ids), std::move(sinks), std::move(record));
   for (auto& s : sources_) s->start();
 }
 
@@ -47,7 +47,7 @@ void LiveRun::stop() {
   if (fusion_.joinable()) fusion_.join();
 }
 
-void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
+void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
   server::os::set_thread_role("uwbfuse-fusion", server::os::ThreadRole::Normal);
   std::vector<ReferencePointRef> refs;
   for (std::size_t i = 0; i < point_ids.size() && i < config_.reference_points.size(); ++i)
@@ -58,7 +58,7 @@ void LiveRun::fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_i
   stage.set_survey_job(survey_);
   for (const auto& [tag, c] : tag_configs_) stage.set_tag_config(tag, c);
   for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
-  FixFanout fanout(run_id, tracker, std::move(sinks));
+  FixFanout fanout(run, tracker, std::move(sinks));
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 
   std::string line;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "server/pipeline/anchor_monitor_report.h"
+#include "server/pipeline/current_run.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_liveness.h"
 #include "server/pipeline/fusion_stage.h"
@@ -44,7 +45,7 @@ class LiveRun {
   // The live survey the fusion thread hands anchor-to-anchor ranges to (not owned); before start().
   void set_survey_job(SurveyJob* job) { survey_ = job; }
   // point_ids[i] is the stored id of config().reference_points[i].
-  void start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
+  void start(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
   // Stops the readers, then lets the fusion thread process everything already queued; every fix
   // made before it returns has reached the sinks. Idempotent.
   void stop();
@@ -77,7 +78,7 @@ class LiveRun {
   std::vector<std::string> degraded_reasons() const;
 
  private:
-  void fusion_loop(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
+  void fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
 
   LiveConfig config_;
   fusion::TagConfig engine_config_;

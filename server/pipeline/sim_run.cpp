@@ -27,10 +27,10 @@ std::vector<fusion::Vec3> SimRun::reference_points() const {
   return {devices.reference_points().begin(), devices.reference_points().end()};
 }
 
-void SimRun::start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
+void SimRun::start(const CurrentRun& current, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
                    std::function<void()> on_finished) {
   running_ = true;
-  thread_ = std::thread(&SimRun::run, this, run_id, std::move(point_ids), std::move(sinks), std::move(record),
+  thread_ = std::thread(&SimRun::run, this, std::cref(current), std::move(point_ids), std::move(sinks), std::move(record),
                         std::move(on_finished));
 }
 
@@ -44,7 +44,7 @@ void SimRun::stop() {
   running_ = false;
 }
 
-void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
+void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
                  std::function<void()> on_finished) {
   server::os::set_thread_role("uwbfuse-sim", server::os::ThreadRole::Normal);
   drivers::sim::PaperDevices devices(devices_config_);
@@ -55,7 +55,7 @@ void SimRun::run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSi
   FusionStage stage(options_.engine);
   stage.set_anchor_monitor(options_.anchor_monitor);
   stage.set_survey_job(survey_);
-  FixFanout fanout(run_id, tracker, std::move(sinks));
+  FixFanout fanout(current, tracker, std::move(sinks));
   KitDecoder decoder(devices);
 
   std::string line;

@@ -16,6 +16,7 @@
 #include "fusion/engine/tag_config.h"
 #include "fusion/sim/paper_setup.h"
 #include "server/pipeline/anchor_monitor_report.h"
+#include "server/pipeline/current_run.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_liveness.h"
 #include "server/pipeline/geometry_mailbox.h"
@@ -49,7 +50,7 @@ class SimRun {
   void set_survey_job(SurveyJob* job) { survey_ = job; }
 
   // point_ids[i] is the stored id of reference_points()[i].
-  void start(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
+  void start(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
              std::function<void()> on_finished);
   // Stops the inputs and joins the thread; every fix made before it returns has reached the sinks.
   void stop();
@@ -81,7 +82,7 @@ class SimRun {
     drivers::ParserCounters counters;
     double last_t = 0;  // run clock of the last message, s
   };
-  void run(std::int64_t run_id, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
+  void run(const CurrentRun& current, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
            std::function<void()> on_finished);
 
   SimRunOptions options_;

@@ -404,3 +404,51 @@ TEST_CASE("serve: health is degraded, naming the source and its error, while eve
   CHECK_THAT(reason, Catch::Contains("127.0.0.1:" + std::to_string(closed_port)));
   CHECK_THAT(reason, Catch::Contains("check the devices"));
 }
+
+TEST_CASE("serve: a run started over REST takes the fixes from then on; each run keeps its own stop") {
+  TempDir dir;
+  const std::string db = (dir.path / "runs.db").string();
+  const std::string token = uwbfuse::test::create_token(UWBFUSE_BIN, db, "admin");
+  std::int64_t first_stop = 0;
+  {
+    ServerProcess server(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
+    const auto listening = server.wait_for("listening on", 20s);
+    REQUIRE(listening);
+    const int port = uwbfuse::test::port_from_listening_line(*listening);
+    health_until(port, [](const json& h) { return h.at("storage").at("written_fixes").get<int>() > 0; });
+
+    const auto started = uwbfuse::test::http_request(port, "POST", "/api/v1/runs", token, R"({"name":"walk 3"})");
+    INFO(started.body);
+    REQUIRE(started.status == 201);
+    const std::int64_t second = json::parse(started.body).at("id");
+    CHECK(second == 2);
+    // Fixes reach the new run (they all went to run 1 before), and health names it.
+    bool landed = false;
+    for (int i = 0; i < 100 && !landed; ++i) {
+      std::this_thread::sleep_for(100ms);
+      landed = !json::parse(http_get(port, "/api/v1/fixes?run=2&limit=5").body).at("fixes").empty();
+    }
+    CHECK(landed);
+    CHECK(health_of(port).at("run").at("id") == second);
+    const json runs = json::parse(http_get(port, "/api/v1/runs").body).at("runs");
+    REQUIRE(runs.size() == 2);
+    REQUIRE(runs[0].at("stopped_ts").is_number());  // run 1 stopped when run 2 started
+    first_stop = runs[0].at("stopped_ts");
+    CHECK(runs[1].at("stopped_ts").is_null());
+    const auto before = json::parse(http_get(port, "/api/v1/fixes?run=1&limit=10000").body).at("fixes").size();
+    std::this_thread::sleep_for(500ms);
+    CHECK(json::parse(http_get(port, "/api/v1/fixes?run=1&limit=10000").body).at("fixes").size() == before);
+    server.signal(SIGTERM);
+    REQUIRE(server.wait(20s) == 0);
+  }
+  // After the shutdown: run 2 is stopped, and run 1 kept the time it was stopped at.
+  ServerProcess again(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
+  const auto listening = again.wait_for("listening on", 20s);
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  const json runs = json::parse(http_get(port, "/api/v1/runs").body).at("runs");
+  REQUIRE(runs.size() == 3);
+  CHECK(runs[0].at("stopped_ts") == first_stop);
+  CHECK(runs[1].at("stopped_ts").is_number());
+  CHECK(runs[1].at("stopped_ts").get<std::int64_t>() >= first_stop);
+}

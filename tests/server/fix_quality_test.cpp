@@ -117,7 +117,8 @@ TEST_CASE("FixFanout and make_fix_record hand the engine's quality on", "[qualit
   pipeline::FixSinks sinks;
   sinks.store = [&](server::FixRecord&& r) { stored.push_back(r.quality); };
   sinks.publish = [&](const server::FixRecord& r) { published.push_back(r.quality); };
-  pipeline::FixFanout fanout(3, tracker, std::move(sinks));
+  const pipeline::CurrentRun run(3);
+  pipeline::FixFanout fanout(run, tracker, std::move(sinks));
   for (const auto q : store::kFixQualities) {
     fusion::Fix fix;
     fix.source = FixSource::Fused;
