@@ -384,10 +384,10 @@ int run_serve(std::vector<std::string> argv) {
     delays.attach({[&](pipeline::AntennaDelays d) { sim_run->post_antenna_delays(std::move(d)); }, &sim_run->tag_delay_job()});
   }
   if (!delays.initial().empty()) config["antenna_delays"] = pipeline::to_json(delays.initial());
-  const std::int64_t run_started_ts = now_ms();
-  const std::int64_t run_id = store.begin_run(run_name, run_started_ts, config.dump());
+  // The run begins once the port is bound (below): a serve that cannot start leaves no empty run.
+  std::int64_t run_id = 0;  // main thread only; others read current_run
   // Where fixes and measurements go: this run, until POST /api/v1/runs starts another.
-  pipeline::CurrentRun current_run(run_id);
+  pipeline::CurrentRun current_run(0);
   // Ends the run fixes go to, unless it was stopped already (POST /api/v1/runs/{id}/stop).
   auto end_current_run = [&store, &current_run] {
     const std::int64_t id = current_run.id();
@@ -405,9 +405,12 @@ int run_serve(std::vector<std::string> argv) {
     h["status"] = "ok";
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    h["run"] = {{"id", run_id}, {"name", run_name}, {"started_ts", run_started_ts}};
-    if (const std::int64_t id = current_run.id(); id != run_id)  // started over REST
+    // The run fixes go to now (POST /api/v1/runs changes it); null in the instant before the first.
+    h["run"] = nullptr;
+    if (const std::int64_t id = current_run.id(); id != 0) {
       if (const auto r = store.run(id)) h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts}};
+      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}};  // held back by a full disk
+    }
     std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
     if (live_run) {
       h["sources"] = live_run->sources_health();
@@ -472,6 +475,8 @@ int run_serve(std::vector<std::string> argv) {
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   add_survey_metrics(api, survey);
   const std::uint16_t port = http->start();
+  run_id = store.begin_run(run_name, now_ms(), config.dump());
+  current_run.set(run_id);
   const char* scheme = http_options.tls ? "https" : "http";
   // The first line is the one scripts (and the tests) read the port from.
   std::printf("listening on %s://%s:%u\n", scheme, listen.host.c_str(), port);

@@ -452,3 +452,19 @@ TEST_CASE("serve: a run started over REST takes the fixes from then on; each run
   CHECK(runs[1].at("stopped_ts").is_number());
   CHECK(runs[1].at("stopped_ts").get<std::int64_t>() >= first_stop);
 }
+
+TEST_CASE("serve: a second serve that cannot bind its port says so and leaves no empty run") {
+  TempDir dir;
+  const std::string db = (dir.path / "two.db").string();
+  ServerProcess first(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
+  const auto listening = first.wait_for("listening on", 20s);
+  REQUIRE(listening);
+  const int port = uwbfuse::test::port_from_listening_line(*listening);
+  const auto [code, out] = run("serve --listen 127.0.0.1:" + std::to_string(port) + " --db " + db);
+  INFO(out);
+  CHECK(code != 0);
+  CHECK_THAT(out, Catch::Contains("127.0.0.1:" + std::to_string(port) + " is in use"));
+  const json runs = json::parse(http_get(port, "/api/v1/runs").body).at("runs");
+  CHECK(runs.size() == 1);  // the failed start made none
+  CHECK(health_of(port).at("run").at("id") == 1);
+}
