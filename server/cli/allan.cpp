@@ -342,15 +342,24 @@ int run_allan(std::vector<std::string> argv) {
   std::printf("allan: %zu samples x %zu axes at %.6g Hz (%.1f s), %zu taus, %llu bad lines -> %s, %s\n", n, axes,
               rate_hz, static_cast<double>(n) / rate_hz, curves[0].points.size(),
               static_cast<unsigned long long>(table.bad_lines), csv_path.c_str(), json_path.c_str());
+  // A term the curve does not show (too short a record for its slope) is said so, not printed as nan.
+  auto term = [](const char* name, double v, const char* unit) {
+    char b[64];
+    if (std::isfinite(v)) std::snprintf(b, sizeof b, "%s %.3g %s", name, v, unit);
+    else std::snprintf(b, sizeof b, "%s not fitted", name);
+    return std::string(b);
+  };
   for (std::size_t a = 0; a < axes; ++a) {
     const auto& t = si_terms[a];
     if (gyro) {
       const auto p = allan::to_paper_units(t);
-      std::printf("allan: axis %zu: Q %.3g deg, N %.3g deg/sqrt(h), B %.3g deg/h, K %.3g deg/h/sqrt(h), R %.3g deg/h^2\n",
-                  a + 1, p.quantization, p.angle_random_walk, p.bias_instability, p.rate_random_walk, p.rate_ramp);
+      std::printf("allan: axis %zu: %s, %s, %s, %s, %s\n", a + 1, term("Q", p.quantization, "deg").c_str(),
+                  term("N", p.angle_random_walk, "deg/sqrt(h)").c_str(), term("B", p.bias_instability, "deg/h").c_str(),
+                  term("K", p.rate_random_walk, "deg/h/sqrt(h)").c_str(), term("R", p.rate_ramp, "deg/h^2").c_str());
     } else {
-      std::printf("allan: axis %zu: Q %.3g m/s, N %.3g m/s/sqrt(s), B %.3g m/s^2, K %.3g m/s^2/sqrt(s), R %.3g m/s^3\n",
-                  a + 1, t.quantization, t.angle_random_walk, t.bias_instability, t.rate_random_walk, t.rate_ramp);
+      std::printf("allan: axis %zu: %s, %s, %s, %s, %s\n", a + 1, term("Q", t.quantization, "m/s").c_str(),
+                  term("N", t.angle_random_walk, "m/s/sqrt(s)").c_str(), term("B", t.bias_instability, "m/s^2").c_str(),
+                  term("K", t.rate_random_walk, "m/s^2/sqrt(s)").c_str(), term("R", t.rate_ramp, "m/s^3").c_str());
     }
   }
   if (table.bad_lines > 0)

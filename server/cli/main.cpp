@@ -63,6 +63,26 @@ commands:
 Run `uwbfuse COMMAND --help` for a command's options. Documentation: docs/ in the source tree.
 )";
 
+// `uwbfuse COMMAND --help`: that command's part of kUsage (its line and the deeper-indented ones
+// under it), so each command's options are in one place; the whole text for an unknown command.
+std::string command_usage(const std::string& command) {
+  const std::string text = kUsage;
+  const std::string head = "\n  " + command + " ";
+  const auto at = text.find(head);
+  if (at == std::string::npos) return text;
+  std::string part = "usage: uwbfuse " + command + " [OPTIONS]\n\n";
+  std::size_t line = at + 1;
+  for (bool first = true; line < text.size(); first = false) {
+    const std::size_t end = text.find('\n', line);
+    const std::string l = text.substr(line, end == std::string::npos ? std::string::npos : end - line);
+    if (!first && l.rfind("     ", 0) != 0) break;  // the next command, or the footer
+    part += l + "\n";
+    if (end == std::string::npos) break;
+    line = end + 1;
+  }
+  return part + "\nRun `uwbfuse --help` for every command. Documentation: docs/ in the source tree.\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,7 +95,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 2, argv + argc);
   for (const auto& a : args)
     if (a == "--help" || a == "-h") {
-      std::fputs(kUsage, stdout);
+      std::fputs(command_usage(command).c_str(), stdout);
       return 0;
     }
   try {

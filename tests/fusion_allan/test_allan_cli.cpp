@@ -120,6 +120,10 @@ TEST_CASE("allan CLI: --rate, CSV, the NBS14 1000-point set on every tau", "[all
   }
   CHECK(references == 2);
   CHECK(rows == 499);  // m = 1 .. floor((N - 1) / 2)
+  // White noise alone: the terms its curve does not show are said to be not fitted, not "nan".
+  INFO(r.out);
+  CHECK(r.out.find("nan") == std::string::npos);
+  CHECK(r.out.find("not fitted") != std::string::npos);
 }
 
 TEST_CASE("allan CLI: deg/s input is converted to SI", "[allan][cli]") {
@@ -166,4 +170,15 @@ TEST_CASE("allan CLI: errors leave no output; non-uniform time warns", "[allan][
   const Run gap = s.allan("--in " + s.path("gap.txt") + outs);
   CHECK(gap.code == 0);
   CHECK(gap.err.find("warning: 1 of 999 time steps") != std::string::npos);
+}
+
+TEST_CASE("allan CLI: --help prints allan's own options", "[allan][cli]") {
+  Scratch s;
+  const Run r = s.allan("--help");
+  INFO(r.out);
+  CHECK(r.code == 0);
+  CHECK(r.out.rfind("usage: uwbfuse allan [OPTIONS]", 0) == 0);
+  CHECK(r.out.find("--taus octave|decade|all") != std::string::npos);
+  CHECK(r.out.find("--listen") == std::string::npos);  // not serve's
+  CHECK(r.out.find("uwbfuse --help") != std::string::npos);
 }
