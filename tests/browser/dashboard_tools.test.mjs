@@ -364,6 +364,14 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       assert.deepEqual(arrivals.map((a) => [a.tag, a.ref_point, a.t]), [['T0', 2, 12.5]]);
       assert.match(await ok('#run-stop', 'stop'), /stopped at/);
       assert.notEqual((await (await fetch(`${base}api/v1/runs/${run.id}`)).json()).stopped_ts, null);
+      // An emptied coordinate is refused in words and nothing is stored (it used to save 0).
+      const before = (await (await fetch(`${base}api/v1/anchors`)).json()).anchors;
+      await page.fill('#anchors-edit tbody tr:nth-child(2) td:nth-child(2) input', '');
+      await page.evaluate(() => { document.getElementById('admin-status').dataset.status = ''; });
+      await page.click('#anchors-save');
+      await page.waitForFunction(() => document.getElementById('admin-status').dataset.status !== '');
+      assert.match((await statusOf()).text, /Save anchors refused: anchor "A1" has no x \(m\): fill it in or remove the row; nothing was saved/);
+      assert.deepEqual((await (await fetch(`${base}api/v1/anchors`)).json()).anchors, before);
       // Anchors: move A1 by editing its x.
       await page.fill('#anchors-edit tbody tr:nth-child(2) td:nth-child(2) input', '1.25');
       assert.match(await ok('#anchors-save', 'anchors'), /anchors stored/);

@@ -19,10 +19,20 @@ export class ActionReport {
   }
 
   report(action, ok, text, status = 0) {
+    this.#show(action, ok, text, status,
+      ok ? `${action}: ${text}` : `${action} refused${status ? ` (HTTP ${status})` : ''}: ${text} \u2014 ${adviceFor(status)}.`);
+  }
+
+  // Refused here, before any request (a field left empty): the text says what to do.
+  refuse(action, text) {
+    this.#show(action, false, text, 0, `${action} refused: ${text}.`);
+  }
+
+  #show(action, ok, text, status, line) {
     this.log.push({ action, ok, status, text });
     if (this.log.length > 50) this.log.shift();
     const s = this.statusEl;
-    s.textContent = ok ? `${action}: ${text}` : `${action} refused${status ? ` (HTTP ${status})` : ''}: ${text} \u2014 ${adviceFor(status)}.`;
+    s.textContent = line;
     s.dataset.ok = ok ? 'true' : 'false';
     s.dataset.status = String(status);
   }

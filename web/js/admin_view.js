@@ -36,7 +36,8 @@ export class AdminView {
       onToken();
     });
     el.forget.addEventListener('click', () => { setToken(''); this.#renderTokenState(); onToken(); });
-    el.addAnchor.addEventListener('click', () => this.#anchorRow({ id: `A${this.el.anchorsBody.rows.length}`, x: 0, y: 0, z: 0 }, true));
+    // A new anchor's coordinates start empty: saving it before they are measured is refused, not (0, 0, 0).
+    el.addAnchor.addEventListener('click', () => this.#anchorRow({ id: `A${this.el.anchorsBody.rows.length}`, x: '', y: '', z: '' }, true));
     el.saveAnchors.addEventListener('click', () => this.saveAnchors());
     el.newPoint.addEventListener('submit', (ev) => { ev.preventDefault(); this.addPoint(); });
     el.startRun.addEventListener('click', () => this.startRun());
@@ -87,12 +88,19 @@ export class AdminView {
   }
 
   async saveAnchors() {
+    // An emptied field is no coordinate (Number('') would quietly make it 0, on top of the origin).
+    const coordinate = (text) => (text.trim() === '' ? NaN : Number(text));
     const anchors = [...this.el.anchorsBody.rows].map((tr) => {
       const [id, x, y, z] = [...tr.querySelectorAll('input')].map((i) => i.value);
-      return { id: id.trim(), x: Number(x), y: Number(y), z: Number(z) };
+      return { id: id.trim(), x: coordinate(x), y: coordinate(y), z: coordinate(z) };
     });
     const bad = anchors.find((a) => !a.id || ![a.x, a.y, a.z].every(Number.isFinite));
-    if (bad) { this.#report('Save anchors', false, `anchor "${bad.id}": id and x, y, z (m) are needed`, 0); return; }
+    if (bad) {
+      const missing = ['x', 'y', 'z'].filter((k) => !Number.isFinite(bad[k]));
+      const what = !bad.id ? 'an anchor has no id' : `anchor "${bad.id}" has no ${missing.join(', ')} (m)`;
+      this.actions.refuse('Save anchors', `${what}: fill it in or remove the row; nothing was saved`);
+      return;
+    }
     const { ok, r } = await this.#send('Save anchors', 'PUT', '/api/v1/anchors', { anchors });
     if (!ok) return;
     this.#report('Save anchors', true, `${r.anchors.length} anchors stored`);
@@ -147,7 +155,7 @@ export class AdminView {
   // ---- runs and arrivals -----------------------------------------------------------------------
   async startRun() {
     const name = this.el.runName.value.trim();
-    if (!name) { this.#report('Start run', false, 'give the run a name', 0); return; }
+    if (!name) { this.actions.refuse('Start run', 'give the run a name'); return; }
     const { ok, r } = await this.#send('Start run', 'POST', '/api/v1/runs', { name });
     if (!ok) return;
     this.#report('Start run', true, `run ${r.id} "${r.name}" started`);
@@ -162,7 +170,7 @@ export class AdminView {
 
   async stopRun() {
     const run = await this.#latestRunId();
-    if (!run) { this.#report('Stop run', false, 'there is no run', 0); return; }
+    if (!run) { this.actions.refuse('Stop run', 'there is no run'); return; }
     const { ok, r } = await this.#send(`Stop run ${run.id}`, 'POST', `/api/v1/runs/${run.id}/stop`, {});
     if (!ok) return;
     this.#report(`Stop run ${run.id}`, true, `stopped at ${new Date(r.stopped_ts).toISOString()}`);
@@ -171,10 +179,10 @@ export class AdminView {
 
   async markArrival() {
     const run = await this.#latestRunId();
-    if (!run) { this.#report('Mark arrival', false, 'there is no run: start one first', 0); return; }
+    if (!run) { this.actions.refuse('Mark arrival', 'there is no run: start one first'); return; }
     const tag = this.el.arrivalTag.value.trim();
     const refPoint = Number(this.el.arrivalPoint.value);
-    if (!tag || !Number.isInteger(refPoint)) { this.#report('Mark arrival', false, 'choose a tag and a reference point', 0); return; }
+    if (!tag || !Number.isInteger(refPoint)) { this.actions.refuse('Mark arrival', 'choose a tag and a reference point'); return; }
     const tText = this.el.arrivalT.value.trim();
     const body = { tag, ref_point: refPoint };
     if (tText) body.t = Number(tText);

@@ -61,7 +61,7 @@ export class SurveyView {
   async start() {
     const duration = Number(this.el.duration.value);
     if (!Number.isFinite(duration) || duration < 1 || duration > 3600) {
-      this.#report('Start survey', false, 'the duration must be from 1 to 3600 s', 0);
+      this.actions.refuse('Start survey', 'the duration must be from 1 to 3600 s');
       return;
     }
     const { ok, r } = await this.#send('Start survey', 'POST', '/api/v1/survey', { duration_s: duration, bias: this.el.bias.checked });
@@ -80,7 +80,7 @@ export class SurveyView {
   async apply() {
     const n = this.state?.result?.anchors?.length ?? 0;
     if (!window.confirm(`Replace the configured anchors with the ${n} surveyed ones? The current layout is kept as a version you can restore.`)) {
-      this.#report('Apply survey', false, 'not confirmed; nothing changed', 0);
+      this.actions.refuse('Apply survey', 'not confirmed; nothing changed');
       return;
     }
     const { ok, r } = await this.#send('Apply survey', 'POST', '/api/v1/survey/apply');
