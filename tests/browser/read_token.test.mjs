@@ -66,6 +66,15 @@ test('dashboard with --require-read-token', { timeout: 90000 }, async (t) => {
       await page.context().close();
     });
 
+    await t.test('a wrong token typed into the Administration panel is called wrong at once', async () => {
+      const page = await open(base);
+      await page.fill('#admin-token', `uwbf_${'y'.repeat(43)}`);
+      await page.click('#token-form button[type="submit"]');
+      await page.waitForFunction(() => document.getElementById('token-state').dataset.state === 'refused');
+      assert.match(await page.textContent('#token-state'), /the server refused this token \(unknown or revoked\)/);
+      await page.context().close();
+    });
+
     const token = createToken('read');
     await t.test('with ?token= in the address: live data, and the token leaves the address', async () => {
       const page = await open(`${base}?token=${token}`);
@@ -89,6 +98,8 @@ test('dashboard with --require-read-token', { timeout: 90000 }, async (t) => {
       await page.fill('#admin-token', token);
       await page.click('#token-form button[type="submit"]');
       await page.waitForFunction(() => window.uwbfuse.connection === 'live', null, { timeout: 5000 });
+      await page.waitForFunction(() => document.getElementById('token-state').dataset.state === 'accepted');
+      assert.match(await page.textContent('#token-state'), /the server accepts it/);
       const before = await page.evaluate(() => window.uwbfuse.fixesReceived);
       await page.waitForFunction((n) => window.uwbfuse.fixesReceived > n, before);
       assert.equal(await tokenNotice(page), '');

@@ -3,7 +3,7 @@
 // given as `?token=`, kept in sessionStorage); a read token typed here unlocks reading only.
 // Every action reports its outcome in the status line, with the HTTP status when refused.
 
-import { api, storedToken, setToken } from './api.js';
+import { api, requestJson, storedToken, setToken } from './api.js';
 import { ActionReport } from './action_report.js';
 
 function el(tag, attrs = {}, text) {
@@ -33,6 +33,7 @@ export class AdminView {
       setToken(el.token.value);
       el.token.value = '';
       this.#renderTokenState();
+      this.#checkToken();
       onToken();
     });
     el.forget.addEventListener('click', () => { setToken(''); this.#renderTokenState(); onToken(); });
@@ -44,12 +45,34 @@ export class AdminView {
     el.stopRun.addEventListener('click', () => this.stopRun());
     el.markArrival.addEventListener('click', () => this.markArrival());
     this.#renderTokenState();
+    this.#checkToken();
   }
 
   get token() { return storedToken(); }
 
+  // Asks the server about the tab's token at once (it checks any token sent, even where none is
+  // needed), so a mistyped or revoked one is called so here, not by each panel failing later.
+  async #checkToken() {
+    const token = this.token;
+    if (!token) return;
+    const s = this.el.tokenState;
+    try {
+      await requestJson('GET', '/api/v1/health', { token, timeoutMs: 5000 });
+      if (this.token !== token) return;
+      s.textContent = 'token set for this tab: the server accepts it';
+      s.dataset.state = 'accepted';
+    } catch (e) {
+      if (this.token !== token) return;
+      s.textContent = e.status === 401
+        ? 'the server refused this token (unknown or revoked): enter another one (`uwbfuse token list` shows them)'
+        : `token set for this tab; not checked (${e.message})`;
+      s.dataset.state = e.status === 401 ? 'refused' : 'unchecked';
+    }
+  }
+
   #renderTokenState() {
-    this.el.tokenState.textContent = this.token ? 'token set for this tab' : 'no token: changes will be refused';
+    this.el.tokenState.textContent = this.token ? 'token set for this tab: checking it' : 'no token: changes will be refused';
+    this.el.tokenState.dataset.state = this.token ? 'checking' : 'none';
     this.el.forget.disabled = !this.token;
   }
 
