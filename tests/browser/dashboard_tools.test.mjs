@@ -360,8 +360,11 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.selectOption('#arrival-point', '2');
       await page.fill('#arrival-t', '12.5');
       assert.match(await ok('#arrival-mark', 'arrival'), /T0 at point 2 in run \d+, t = 12.5 s/);
+      await page.fill('#arrival-t', '');  // no t: the arrival is now, and the report says so
+      assert.match(await ok('#arrival-mark', 'arrival'), /T0 at point 2 in run \d+, now$/);
       const arrivals = (await (await fetch(`${base}api/v1/runs/${run.id}/arrivals`)).json()).arrivals;
-      assert.deepEqual(arrivals.map((a) => [a.tag, a.ref_point, a.t]), [['T0', 2, 12.5]]);
+      assert.deepEqual(arrivals.map((a) => [a.tag, a.ref_point, a.t]).slice(0, 1), [['T0', 2, 12.5]]);
+      assert.equal(arrivals.length, 2);
       assert.match(await ok('#run-stop', 'stop'), /stopped at/);
       assert.notEqual((await (await fetch(`${base}api/v1/runs/${run.id}`)).json()).stopped_ts, null);
       // An emptied coordinate is refused in words and nothing is stored (it used to save 0).

@@ -211,6 +211,7 @@ export class AdminView {
     if (tText) body.t = Number(tText);
     const { ok, r } = await this.#send('Mark arrival', 'POST', `/api/v1/runs/${run.id}/arrivals`, body);
     if (!ok) return;
-    this.#report('Mark arrival', true, `${r.tag} at point ${r.ref_point} in run ${r.run}, t = ${r.t} s`);
+    // Without a t the server takes the arrival as now; say so rather than "t = null s".
+    this.#report('Mark arrival', true, `${r.tag} at point ${r.ref_point} in run ${r.run}, ${r.t === null || r.t === undefined ? 'now' : `t = ${r.t} s`}`);
   }
 }
