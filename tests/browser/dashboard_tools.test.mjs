@@ -231,6 +231,15 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.focus('#hist-slider');
       await page.keyboard.press('Home');
       await page.waitForFunction((n) => window.uwbfuse.history.index === n, atStart);
+      // Arrow keys step one fix (the slider counts ms: its own step would be 1 ms); the readout
+      // is local time, like the From / To fields.
+      const distinct = [...new Set(runFixes.map((f) => f.ts))].sort((a, b) => a - b);
+      const stepped = runFixes.filter((f) => f.ts <= distinct[1]).length;
+      await page.keyboard.press('ArrowRight');
+      await page.waitForFunction((n) => window.uwbfuse.history.index === n, stepped);
+      assert.match(await page.textContent('#hist-clock'), /\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3} local$/);
+      await page.keyboard.press('ArrowLeft');
+      await page.waitForFunction((n) => window.uwbfuse.history.index < n, stepped);
       await page.locator('#history-title').scrollIntoViewIfNeeded();
       await page.screenshot({ path: path.join(ARTIFACTS, 'history.png') });
     });

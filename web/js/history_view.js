@@ -22,6 +22,15 @@ function localInputToMs(v) {
   return Number.isFinite(ms) ? ms : null;
 }
 
+// Wall-clock time in the browser's zone, as the From / To fields show it (they are
+// datetime-local), to the millisecond: "2026-12-24 08:57:03.120 local".
+function localTime(ts) {
+  const d = new Date(ts);
+  const p = (n, w = 2) => String(n).padStart(w, '0');
+  return `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}:` +
+    `${p(d.getSeconds())}.${p(d.getMilliseconds(), 3)} local`;
+}
+
 export class HistoryView {
   constructor(el) {
     this.el = el; // {form, run, from, to, tag, source, load, status, csv, plan, play, stepBack, stepFwd, speed, slider, clock}
@@ -42,6 +51,17 @@ export class HistoryView {
     el.stepBack.addEventListener('click', () => this.step(-1));
     el.stepFwd.addEventListener('click', () => this.step(1));
     el.slider.addEventListener('input', () => { this.pause(); this.seek(this.t0 + Number(el.slider.value)); });
+    // The slider counts milliseconds, so its own arrow keys would move 1 ms: arrows step one fix,
+    // Page Up / Page Down 10 s, as a user of a player expects.
+    el.slider.addEventListener('keydown', (ev) => {
+      const by = { ArrowLeft: -1, ArrowDown: -1, ArrowRight: 1, ArrowUp: 1 }[ev.key];
+      const page = { PageDown: -10000, PageUp: 10000 }[ev.key];
+      if (by === undefined && page === undefined) return;
+      ev.preventDefault();
+      this.pause();
+      if (by !== undefined) this.step(by);
+      else this.seek(Math.min(this.t1, Math.max(this.t0, this.cursor + page)));
+    });
     this.#setControls(false);
     this.#updateCsvLink();
   }
@@ -183,7 +203,7 @@ export class HistoryView {
     const text = this.fixes.length
       ? `${seconds((this.cursor - this.t0) / 1000)} of ${seconds((this.t1 - this.t0) / 1000)} · ` +
         `fix ${count(this.index)} of ${count(this.fixes.length)}` +
-        (last ? ` · run ${last.run}, t = ${fixed(last.t, 2)} s · ${new Date(last.ts).toISOString()}` : '')
+        (last ? ` · run ${last.run}, t = ${fixed(last.t, 2)} s · ${localTime(last.ts)}` : '')
       : '\u2013';
     this.el.clock.textContent = text;
     this.el.slider.setAttribute('aria-valuetext', text);
