@@ -96,24 +96,26 @@ int run_calibrate_delays(std::vector<std::string> argv) {
   survey::ReferenceStopDetector detector;
   std::vector<std::vector<std::pair<double, double>>> watched(ids.size());
   std::uint64_t stop_ranges_dropped = 0;
-  std::vector<survey::ReferenceStop> found_stops;  // solved after the anchors' delays are known
-  std::vector<std::vector<std::vector<double>>> stop_ranges;
+  struct FoundStop {
+    survey::ReferenceStop stop;
+    std::vector<std::vector<double>> ranges;  // per anchor, m
+  };
+  std::vector<FoundStop> found_stops;  // solved after the anchors' delays are known
   auto keep_stop = [&](const survey::ReferenceStop& s) {
-    std::vector<std::vector<double>> on_stop(ids.size());
+    FoundStop found{s, std::vector<std::vector<double>>(ids.size())};
     for (std::size_t k = 0; k < ids.size(); ++k)
       for (const auto& [t, d] : watched[k])
-        if (t >= s.t0 && t <= s.t1) on_stop[k].push_back(d);
-    found_stops.push_back(s);
-    stop_ranges.push_back(std::move(on_stop));
-  };
-  auto forget_before = [&](double t0) {
-    for (auto& w : watched) std::erase_if(w, [t0](const auto& td) { return td.first < t0; });
+        if (t >= s.t0 && t <= s.t1) found.ranges[k].push_back(d);
+    found_stops.push_back(std::move(found));
   };
   c.other = [&](const drivers::Measurement& m) {
     if (const auto* truth = std::get_if<drivers::TruthPosition>(&m); truth && stops && truth->tag == *tag &&
                                                                       truth->t >= from && truth->t <= to) {
+      const double since = detector.watching_since();
       if (const auto left = detector.add(truth->t, truth->p)) keep_stop(*left);
-      forget_before(detector.watching_since());  // only the stretch that may still become a stop
+      // A new stretch began: only its ranges may still become a stop's.
+      if (const double t0 = detector.watching_since(); t0 != since)
+        for (auto& w : watched) std::erase_if(w, [t0](const auto& td) { return td.first < t0; });
       return;
     }
     const auto* r = std::get_if<drivers::RangeReport>(&m);
@@ -214,8 +216,8 @@ int run_calibrate_delays(std::vector<std::string> argv) {
     double sw = 0, swx = 0, swxx = 0;
     int used = 0;
     for (std::size_t i = 0; i < found_stops.size(); ++i) {
-      const survey::ReferenceStop& s = found_stops[i];
-      const survey::TagDelayResult r = survey::calibrate_tag_delay(s.p, positions, anchor_delta, stop_ranges[i]);
+      const survey::ReferenceStop& s = found_stops[i].stop;
+      const survey::TagDelayResult r = survey::calibrate_tag_delay(s.p, positions, anchor_delta, found_stops[i].ranges);
       char what[160];
       std::snprintf(what, sizeof what, "stop %zu, %.1f-%.1f s at (%.3f, %.3f, %.3f) m", i + 1, s.t0, s.t1, s.p.x(), s.p.y(), s.p.z());
       if (!r.ok) {

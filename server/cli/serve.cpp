@@ -328,13 +328,14 @@ int run_serve(std::vector<std::string> argv) {
   // A full disk at start-up: the site's anchors and points cannot be stored, but the server still
   // starts, serves what is stored and tracks (issue 18); health says what was not stored.
   std::vector<std::string> setup_not_stored;
-  auto store_setup = [&](const char* what, const std::function<void()>& write) {
+  // `route`: where the stored ones can be read (GET /api/v1/<route>).
+  auto store_setup = [&](const char* what, const char* route, const std::function<void()>& write) {
     try {
       write();
     } catch (const std::exception& e) {
       if (!server::store::is_full_or_io(e)) throw;
       setup_not_stored.push_back(std::string(what) + " could not be stored (" + e.what() +
-                                 "): the engine uses them, GET /api/v1/" + (what[0] == 'a' ? "anchors" : "reference-points") +
+                                 "): the engine uses them, GET /api/v1/" + route +
                                  " shows the stored ones; free disk space and restart to store them");
       std::printf("warning: %s\n", setup_not_stored.back().c_str());
       std::fflush(stdout);
@@ -357,14 +358,14 @@ int run_serve(std::vector<std::string> argv) {
     } catch (const pipeline::ConfigError& e) {
       throw UsageError(e.what());
     }
-    store_setup("anchors", [&] { store.put_anchors(live_config->anchors, "serve start (configuration)"); });
+    store_setup("anchors", "anchors", [&] { store.put_anchors(live_config->anchors, "serve start (configuration)"); });
     for (const auto& p : live_config->reference_points) points.push_back({p.name, p.p});
     config = pipeline::to_json(*live_config);
     estimator = {live_run->engine_config(), live_run->tag_configs()};
     run_name = "live " + describe_sources(*live_config);
   } else {
     sim_run = std::make_unique<pipeline::SimRun>(sim_options);
-    store_setup("anchors", [&] { store.put_anchors(sim_run->anchors(), "serve start (simulator)"); });
+    store_setup("anchors", "anchors", [&] { store.put_anchors(sim_run->anchors(), "serve start (simulator)"); });
     for (const auto& p : sim_run->reference_points()) points.push_back({"P" + std::to_string(points.size() + 1), p});
     config = {{"sim", sim}, {"seed", sim_options.scenario.seed}, {"speed", sim_options.speed}};
     estimator = {sim_options.engine, {}};
@@ -373,7 +374,7 @@ int run_serve(std::vector<std::string> argv) {
   config["estimator"] = estimator_json(estimator);
   std::vector<std::int64_t> point_ids;
   for (std::size_t i = 0; i < points.size(); ++i) point_ids.push_back(static_cast<std::int64_t>(i + 1));  // as stored
-  store_setup("reference points", [&] { point_ids = store.put_reference_points(points); });
+  store_setup("reference points", "reference-points", [&] { point_ids = store.put_reference_points(points); });
   // The antenna delays: the file's, overlaid by the database's (serve_delays.h).
   ServeDelays delays(store, live_config ? live_config->antenna_delays : pipeline::AntennaDelays{});
   if (live_run) {

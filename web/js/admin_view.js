@@ -76,8 +76,6 @@ export class AdminView {
     this.el.forget.disabled = !this.token;
   }
 
-  #report(action, ok, text, status = 0) { this.actions.report(action, ok, text, status); }
-  #send(action, method, path, body) { return this.actions.send(action, method, path, body); }
 
   // ---- geometry ------------------------------------------------------------------------------
   setGeometry({ anchors, refPoints }) {
@@ -124,9 +122,9 @@ export class AdminView {
       this.actions.refuse('Save anchors', `${what}: fill it in or remove the row; nothing was saved`);
       return;
     }
-    const { ok, r } = await this.#send('Save anchors', 'PUT', '/api/v1/anchors', { anchors });
+    const { ok, r } = await this.actions.send('Save anchors', 'PUT', '/api/v1/anchors', { anchors });
     if (!ok) return;
-    this.#report('Save anchors', true, `${r.anchors.length} anchors stored`);
+    this.actions.report('Save anchors', true, `${r.anchors.length} anchors stored`);
     document.activeElement.blur?.();
     this.onChanged();
   }
@@ -152,25 +150,25 @@ export class AdminView {
 
   async savePoint(id, tr) {
     const body = this.#pointBody([...tr.querySelectorAll('input')]);
-    const { ok, r } = await this.#send(`Save point ${id}`, 'PUT', `/api/v1/reference-points/${id}`, body);
+    const { ok, r } = await this.actions.send(`Save point ${id}`, 'PUT', `/api/v1/reference-points/${id}`, body);
     if (!ok) return;
-    this.#report(`Save point ${id}`, true, `${r.name} at (${r.x}, ${r.y}, ${r.z}) m`);
+    this.actions.report(`Save point ${id}`, true, `${r.name} at (${r.x}, ${r.y}, ${r.z}) m`);
     document.activeElement.blur?.();
     this.onChanged();
   }
 
   async deletePoint(id) {
-    const { ok } = await this.#send(`Delete point ${id}`, 'DELETE', `/api/v1/reference-points/${id}`);
+    const { ok } = await this.actions.send(`Delete point ${id}`, 'DELETE', `/api/v1/reference-points/${id}`);
     if (!ok) return;
-    this.#report(`Delete point ${id}`, true, 'deleted (its statistics stay)');
+    this.actions.report(`Delete point ${id}`, true, 'deleted (its statistics stay)');
     this.onChanged();
   }
 
   async addPoint() {
     const body = this.#pointBody([...this.el.newPoint.querySelectorAll('input')]);
-    const { ok, r } = await this.#send('Add point', 'POST', '/api/v1/reference-points', body);
+    const { ok, r } = await this.actions.send('Add point', 'POST', '/api/v1/reference-points', body);
     if (!ok) return;
-    this.#report('Add point', true, `point ${r.id} "${r.name}" added at (${r.x}, ${r.y}, ${r.z}) m`);
+    this.actions.report('Add point', true, `point ${r.id} "${r.name}" added at (${r.x}, ${r.y}, ${r.z}) m`);
     this.el.newPoint.reset();
     this.onChanged();
   }
@@ -179,9 +177,9 @@ export class AdminView {
   async startRun() {
     const name = this.el.runName.value.trim();
     if (!name) { this.actions.refuse('Start run', 'give the run a name'); return; }
-    const { ok, r } = await this.#send('Start run', 'POST', '/api/v1/runs', { name });
+    const { ok, r } = await this.actions.send('Start run', 'POST', '/api/v1/runs', { name });
     if (!ok) return;
-    this.#report('Start run', true, `run ${r.id} "${r.name}" started`);
+    this.actions.report('Start run', true, `run ${r.id} "${r.name}" started`);
     this.lastStarted = r.id;
     this.onChanged();
   }
@@ -194,9 +192,9 @@ export class AdminView {
   async stopRun() {
     const run = await this.#latestRunId();
     if (!run) { this.actions.refuse('Stop run', 'there is no run'); return; }
-    const { ok, r } = await this.#send(`Stop run ${run.id}`, 'POST', `/api/v1/runs/${run.id}/stop`, {});
+    const { ok, r } = await this.actions.send(`Stop run ${run.id}`, 'POST', `/api/v1/runs/${run.id}/stop`, {});
     if (!ok) return;
-    this.#report(`Stop run ${run.id}`, true, `stopped at ${new Date(r.stopped_ts).toISOString()}`);
+    this.actions.report(`Stop run ${run.id}`, true, `stopped at ${new Date(r.stopped_ts).toISOString()}`);
     this.onChanged();
   }
 
@@ -209,9 +207,9 @@ export class AdminView {
     const tText = this.el.arrivalT.value.trim();
     const body = { tag, ref_point: refPoint };
     if (tText) body.t = Number(tText);
-    const { ok, r } = await this.#send('Mark arrival', 'POST', `/api/v1/runs/${run.id}/arrivals`, body);
+    const { ok, r } = await this.actions.send('Mark arrival', 'POST', `/api/v1/runs/${run.id}/arrivals`, body);
     if (!ok) return;
     // Without a t the server takes the arrival as now; say so rather than "t = null s".
-    this.#report('Mark arrival', true, `${r.tag} at point ${r.ref_point} in run ${r.run}, ${r.t === null || r.t === undefined ? 'now' : `t = ${r.t} s`}`);
+    this.actions.report('Mark arrival', true, `${r.tag} at point ${r.ref_point} in run ${r.run}, ${r.t === null || r.t === undefined ? 'now' : `t = ${r.t} s`}`);
   }
 }

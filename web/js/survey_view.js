@@ -55,8 +55,6 @@ export class SurveyView {
     this.refreshVersions();
   }
 
-  #report(action, ok, text, status = 0) { this.actions.report(action, ok, text, status); }
-  #send(action, method, path, body) { return this.actions.send(action, method, path, body); }
 
   async start() {
     const duration = Number(this.el.duration.value);
@@ -64,16 +62,16 @@ export class SurveyView {
       this.actions.refuse('Start survey', 'the duration must be from 1 to 3600 s');
       return;
     }
-    const { ok, r } = await this.#send('Start survey', 'POST', '/api/v1/survey', { duration_s: duration, bias: this.el.bias.checked });
+    const { ok, r } = await this.actions.send('Start survey', 'POST', '/api/v1/survey', { duration_s: duration, bias: this.el.bias.checked });
     if (!ok) return;
-    this.#report('Start survey', true, `collecting anchor-to-anchor ranges for ${seconds(duration)}`);
+    this.actions.report('Start survey', true, `collecting anchor-to-anchor ranges for ${seconds(duration)}`);
     this.#show(r);
   }
 
   async cancel() {
-    const { ok, r } = await this.#send('Cancel survey', 'DELETE', '/api/v1/survey');
+    const { ok, r } = await this.actions.send('Cancel survey', 'DELETE', '/api/v1/survey');
     if (!ok) return;
-    this.#report('Cancel survey', true, 'cancelled');
+    this.actions.report('Cancel survey', true, 'cancelled');
     this.#show(r);
   }
 
@@ -83,9 +81,9 @@ export class SurveyView {
       this.actions.refuse('Apply survey', 'not confirmed; nothing changed');
       return;
     }
-    const { ok, r } = await this.#send('Apply survey', 'POST', '/api/v1/survey/apply');
+    const { ok, r } = await this.actions.send('Apply survey', 'POST', '/api/v1/survey/apply');
     if (!ok) return;
-    this.#report('Apply survey', true, `${r.anchors.length} anchors stored${r.kept_version ? `; the previous layout is version ${r.kept_version}` : ''}`);
+    this.actions.report('Apply survey', true, `${r.anchors.length} anchors stored${r.kept_version ? `; the previous layout is version ${r.kept_version}` : ''}`);
     this.onApplied();
     await this.refresh();
     await this.refreshVersions();
@@ -93,9 +91,9 @@ export class SurveyView {
 
   async restore(id) {
     if (!window.confirm(`Restore anchor layout version ${id}? The current layout is kept as a version.`)) return;
-    const { ok, r } = await this.#send(`Restore version ${id}`, 'POST', `/api/v1/anchors/versions/${id}/restore`);
+    const { ok, r } = await this.actions.send(`Restore version ${id}`, 'POST', `/api/v1/anchors/versions/${id}/restore`);
     if (!ok) return;
-    this.#report(`Restore version ${id}`, true, `${r.anchors.length} anchors stored${r.kept_version ? `; the replaced layout is version ${r.kept_version}` : ''}`);
+    this.actions.report(`Restore version ${id}`, true, `${r.anchors.length} anchors stored${r.kept_version ? `; the replaced layout is version ${r.kept_version}` : ''}`);
     this.onApplied();
     await this.refreshVersions();
   }
