@@ -239,7 +239,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.waitForFunction((n) => window.uwbfuse.history.index === n, stepped);
       assert.match(await page.textContent('#hist-clock'), /\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3} local$/);
       await page.keyboard.press('ArrowLeft');
-      await page.waitForFunction((n) => window.uwbfuse.history.index < n, stepped);
+      await page.waitForFunction((n) => window.uwbfuse.history.index === n, atStart);
       await page.locator('#history-title').scrollIntoViewIfNeeded();
       await page.screenshot({ path: path.join(ARTIFACTS, 'history.png') });
     });

@@ -8,7 +8,7 @@ import { markerLook } from '../../web/js/plan_view.js';
 import { FixBatcher } from '../../web/js/fix_batcher.js';
 import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis } from '../../web/js/chart_math.js';
 import { parseAllanCsv, parseAllanJson, parseCalibration, classifyImuFile } from '../../web/js/imu_files.js';
-import { upperBound } from '../../web/js/history_view_math.js';
+import { upperBound, lowerBound, stepTime } from '../../web/js/history_view_math.js';
 import { RateMeter } from '../../web/js/rate_meter.js';
 import * as fmt from '../../web/js/format.js';
 
@@ -259,6 +259,26 @@ test('web.imu_files: Allan CSV and JSON, calibration report, and clear errors', 
 test('web.history: upperBound finds the first fix after a time', () => {
   const f = [1, 2, 2, 3, 5].map((ts) => ({ ts }));
   assert.deepEqual([0, 1, 2, 2.5, 3, 4, 5, 6].map((t) => upperBound(f, t)), [0, 1, 3, 3, 4, 4, 5, 5]);
+  assert.deepEqual([0, 1, 2, 2.5, 3, 4, 5, 6].map((t) => lowerBound(f, t)), [0, 0, 1, 3, 3, 4, 4, 5]);
+});
+
+test('web.history: a step back skips the fixes that share the shown time', () => {
+  // Two fixes at ts 2 (a UWB and a fused fix of one range): with both shown, a step back shows
+  // ts 1, not ts 2 again (the player stood still there).
+  const f = [1, 2, 2, 3, 3, 3, 5].map((ts) => ({ ts }));
+  const shownAt = (t) => upperBound(f, t);
+  assert.equal(stepTime(f, shownAt(2), -1), 1);
+  assert.equal(stepTime(f, shownAt(3), -1), 2);
+  assert.equal(stepTime(f, shownAt(5), -1), 3);
+  assert.equal(stepTime(f, shownAt(1), -1), 1, 'at the start it stays');
+  assert.equal(stepTime(f, shownAt(1), 1), 2);
+  assert.equal(stepTime(f, shownAt(2), 1), 3);
+  assert.equal(stepTime(f, f.length, 1), 5, 'at the end it stays');
+  assert.equal(stepTime([], 0, 1), null);
+  // Walking back from the end visits every distinct time once.
+  const seen = [];
+  for (let t = 5; ;) { seen.push(t); const b = stepTime(f, shownAt(t), -1); if (b === t) break; t = b; }
+  assert.deepEqual(seen, [5, 3, 2, 1]);
 });
 
 test('web.fix_state: every trail append is logged with the point before it; other changes bump the epoch', () => {

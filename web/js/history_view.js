@@ -9,7 +9,7 @@ import { api, fetchAllFixes, fixesCsvUrl } from './api.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView } from './plan_view.js';
 import { count, seconds, fixed } from './format.js';
-import { upperBound } from './history_view_math.js';
+import { upperBound, stepTime } from './history_view_math.js';
 
 export const MAX_FIXES = 200000; // loaded at most; the user is told when a selection is larger
 const TICK_MS = 50;              // playback timer period
@@ -168,9 +168,7 @@ export class HistoryView {
   step(dir) {
     this.pause();
     if (!this.fixes.length) return;
-    // Forward: to the next fix's time; back: to the time of the fix before the last shown.
-    const i = dir > 0 ? Math.min(this.fixes.length - 1, this.index) : Math.max(0, this.index - 2);
-    this.seek(this.fixes[i].ts);
+    this.seek(stepTime(this.fixes, this.index, dir));
   }
 
   play() {
