@@ -12,9 +12,12 @@ target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_pipeline uwbfuse_data)
 target_include_directories(uwbfuse-bench PRIVATE ${UWBFUSE_SOURCE_DIR})
 
 # uwbfuse-load: the issue-5 load test against the real `uwbfuse serve` (not in ctest; docs/benchmarks.md).
-add_executable(uwbfuse-load load_test.cpp
-  ${UWBFUSE_SOURCE_DIR}/tests/integration/server_process.cpp ${UWBFUSE_SOURCE_DIR}/tests/integration/loopback_client.cpp)
-target_link_libraries(uwbfuse-load PRIVATE Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
-target_include_directories(uwbfuse-load PRIVATE ${UWBFUSE_SOURCE_DIR})
-target_compile_definitions(uwbfuse-load PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
-add_dependencies(uwbfuse-load uwbfuse)
+# It talks through the integration tests' client, which comes with the tests (UWBFUSE_TESTS).
+if(TARGET uwbfuse_openapi_contract)
+  add_executable(uwbfuse-load load_test.cpp
+    ${UWBFUSE_SOURCE_DIR}/tests/integration/server_process.cpp ${UWBFUSE_SOURCE_DIR}/tests/integration/loopback_client.cpp)
+  target_link_libraries(uwbfuse-load PRIVATE uwbfuse_openapi_contract Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+  target_include_directories(uwbfuse-load PRIVATE ${UWBFUSE_SOURCE_DIR})
+  target_compile_definitions(uwbfuse-load PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+  add_dependencies(uwbfuse-load uwbfuse)
+endif()

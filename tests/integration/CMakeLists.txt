@@ -1,5 +1,5 @@
 add_executable(uwbfuse_integration_tests serve_test.cpp fix_csv.cpp server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_integration_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+target_link_libraries(uwbfuse_integration_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
 target_compile_definitions(uwbfuse_integration_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_integration_tests uwbfuse)
@@ -17,7 +17,7 @@ set_tests_properties(integration.paper_accuracy PROPERTIES SKIP_RETURN_CODE 77)
 add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_config_test.cpp serve_antenna_delays_test.cpp
   kit_streams.cpp live_probe.cpp
   server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
+target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
   UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
@@ -63,7 +63,7 @@ set_tests_properties(integration.serve_limits PROPERTIES TIMEOUT 120)
 
 # Crash safety (issue 5): SIGKILL during heavy ingest, restart, integrity_check, loss <= one batch.
 add_executable(uwbfuse_crash_tests crash_test.cpp server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_crash_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+target_link_libraries(uwbfuse_crash_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
 target_compile_definitions(uwbfuse_crash_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_crash_tests uwbfuse)
@@ -76,7 +76,7 @@ set_tests_properties(integration.crash PROPERTIES TIMEOUT 120)
 add_executable(uwbfuse_serve_transport_tests serve_serial_test.cpp serve_stdin_test.cpp serve_rx_power_test.cpp kit_streams.cpp live_probe.cpp fix_csv.cpp
   server_process.cpp loopback_client.cpp ../transport/pty_pair.cpp ../transport/test_support.cpp)
 target_include_directories(uwbfuse_serve_transport_tests PRIVATE ../transport)
-target_link_libraries(uwbfuse_serve_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline
+target_link_libraries(uwbfuse_serve_transport_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline
   Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
 target_compile_definitions(uwbfuse_serve_transport_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
   UWBFUSE_PTY_SHIM="$<TARGET_FILE:uwbfuse_pty_shim>" UWBFUSE_DATASETS_DIR="${UWBFUSE_DATASETS_DIR}")
@@ -89,7 +89,7 @@ set_tests_properties(integration.serve_serial integration.serve_stdin integratio
 # TLS (issue 5): serve --tls-cert/--tls-key with a certificate the openssl tool makes at test time.
 add_executable(uwbfuse_serve_tls_tests serve_tls_test.cpp server_process.cpp loopback_client.cpp)
 find_package(OpenSSL REQUIRED)
-target_link_libraries(uwbfuse_serve_tls_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+target_link_libraries(uwbfuse_serve_tls_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json OpenSSL::SSL OpenSSL::Crypto Threads::Threads)
 target_compile_definitions(uwbfuse_serve_tls_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_serve_tls_tests uwbfuse)
@@ -113,7 +113,7 @@ add_test(NAME integration.survey_sites
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/survey_sites.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.survey_sites PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
 add_executable(uwbfuse_survey_tests survey_serve_test.cpp server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_survey_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+target_link_libraries(uwbfuse_survey_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(uwbfuse_survey_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_survey_tests uwbfuse)
@@ -122,7 +122,7 @@ set_tests_properties(integration.survey_serve PROPERTIES TIMEOUT 120)
 # The moved-anchor alarm (issue 14): serve --config on a ceiling-cart recording whose anchor A1 is
 # moved at t = 60 s, and on the clean one; health and /metrics over loopback.
 add_executable(uwbfuse_moved_anchor_tests serve_moved_anchor_test.cpp live_probe.cpp fix_csv.cpp server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_moved_anchor_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+target_link_libraries(uwbfuse_moved_anchor_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(uwbfuse_moved_anchor_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_moved_anchor_tests uwbfuse)
@@ -142,7 +142,7 @@ set_tests_properties(integration.db_deleted PROPERTIES TIMEOUT 120)
 # The live anchor survey (issue 14): POST /api/v1/survey on a serve fed a ceiling-cart recording
 # with its anchors configured displaced; apply, versions, restore; the simulator's verdict.
 add_executable(uwbfuse_live_survey_tests serve_live_survey_test.cpp live_probe.cpp server_process.cpp loopback_client.cpp)
-target_link_libraries(uwbfuse_live_survey_tests PRIVATE uwbfuse_catch_main Catch2::Catch2
+target_link_libraries(uwbfuse_live_survey_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
   Boost::system nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(uwbfuse_live_survey_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
 add_dependencies(uwbfuse_live_survey_tests uwbfuse)

@@ -8,6 +8,8 @@
 #include <boost/beast/websocket.hpp>
 #include <stdexcept>
 
+#include "openapi_contract.h"
+
 namespace uwbfuse::test {
 
 namespace beast = boost::beast;
@@ -65,7 +67,17 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
   run_until(io, done, timeout, ("read response to " + target).c_str());
   if (result) throw std::runtime_error("read: " + result.message());
   auto res = parser.release();
-  return {res.result_int(), std::string(res[http::field::content_type]), std::move(res.body())};
+  HttpResult out{res.result_int(), std::string(res[http::field::content_type]), std::move(res.body())};
+  // Every answer a test receives from the API is held to the OpenAPI document.
+  if (target.rfind("/api/", 0) == 0 || target.rfind("/metrics", 0) == 0) {
+    const auto broken = OpenApiContract::project().violations(method, target, out.status, out.content_type, out.body);
+    if (!broken.empty()) {
+      std::string list;
+      for (const auto& b : broken) list += "\n  " + b;
+      throw std::runtime_error("the answer breaks docs (server/api/openapi.json):" + list + "\n  body: " + out.body.substr(0, 400));
+    }
+  }
+  return out;
 }
 
 struct WsClient::Impl {

@@ -15,7 +15,8 @@ struct HttpResult {
 };
 
 // `method` http://127.0.0.1:port/target, with a bearer token and a JSON body when given. Throws on
-// connection failure or timeout.
+// connection failure or timeout, and when an answer from /api/ or /metrics is not what
+// server/api/openapi.json documents (tests/contracts/openapi_contract.h).
 HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token = {},
                         const std::string& body = {}, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 // GET http://127.0.0.1:port/target. Throws on connection failure or timeout.

@@ -1,90 +1,21 @@
 // The OpenAPI document against the real API: every documented GET answered by a real RestApi over a
-// real SQLite store validates against its response schema (a JSON-schema subset validator: type,
-// required, properties, items, enum, nullable, $ref, minimum/maximum, minLength/maxLength), every
-// route RestApi answers is documented and every documented operation is answered.
+// real SQLite store validates against its response schema (tests/contracts/openapi_contract.h:
+// valijson, objects read as closed), every route RestApi answers is documented and every
+// documented operation is answered.
 #include <algorithm>
 #include <cctype>
 #include <set>
 
 #include "api_test_util.h"
+#include "openapi_contract.h"
 
 using namespace uwbfuse;
 using namespace uwbfuse::server;
 using nlohmann::json;
 using test::ApiFixture;
+using test::OpenApiContract;
 
 namespace {
-
-class Validator {
- public:
-  explicit Validator(const json& doc) : doc_(doc) {}
-
-  // Returns the violations ("" entries never); an empty list means valid.
-  std::vector<std::string> validate(const json& value, const json& schema, const std::string& where = "$") const {
-    std::vector<std::string> errs;
-    check(value, schema, where, errs, 0);
-    return errs;
-  }
-
- private:
-  const json& resolve(const json& schema) const {
-    if (!schema.contains("$ref")) return schema;
-    const std::string ref = schema["$ref"];
-    REQUIRE(ref.rfind("#/", 0) == 0);
-    return doc_.at(json::json_pointer(ref.substr(1)));
-  }
-
-  void check(const json& v, const json& schema_in, const std::string& where, std::vector<std::string>& errs,
-             int depth) const {
-    REQUIRE(depth < 32);
-    const json& s = resolve(schema_in);
-    if (v.is_null()) {
-      if (!s.value("nullable", false) && s.contains("type")) errs.push_back(where + ": null but not nullable");
-      return;
-    }
-    if (s.contains("type")) {
-      const std::string t = s["type"];
-      bool ok = false;
-      if (t == "object") ok = v.is_object();
-      else if (t == "array") ok = v.is_array();
-      else if (t == "string") ok = v.is_string();
-      else if (t == "integer") ok = v.is_number_integer();
-      else if (t == "number") ok = v.is_number();
-      else if (t == "boolean") ok = v.is_boolean();
-      else FAIL("schema type " << t << " at " << where);
-      if (!ok) {
-        errs.push_back(where + ": expected " + t + ", got " + v.type_name());
-        return;
-      }
-    }
-    if (s.contains("enum")) {
-      bool found = false;
-      for (const auto& e : s["enum"]) found = found || e == v;
-      if (!found) errs.push_back(where + ": " + v.dump() + " not in enum");
-    }
-    if (v.is_number()) {
-      if (s.contains("minimum") && v.get<double>() < s["minimum"].get<double>()) errs.push_back(where + ": below minimum");
-      if (s.contains("maximum") && v.get<double>() > s["maximum"].get<double>()) errs.push_back(where + ": above maximum");
-    }
-    if (v.is_string()) {
-      const auto n = v.get<std::string>().size();
-      if (s.contains("minLength") && n < s["minLength"].get<std::size_t>()) errs.push_back(where + ": too short");
-      if (s.contains("maxLength") && n > s["maxLength"].get<std::size_t>()) errs.push_back(where + ": too long");
-    }
-    if (v.is_object()) {
-      for (const auto& r : s.value("required", json::array()))
-        if (!v.contains(r.get<std::string>())) errs.push_back(where + ": missing required " + r.get<std::string>());
-      if (s.contains("properties"))
-        for (const auto& [k, sub] : s["properties"].items())
-          if (v.contains(k)) check(v[k], sub, where + "." + k, errs, depth + 1);
-    }
-    if (v.is_array() && s.contains("items"))
-      for (std::size_t i = 0; i < v.size(); ++i)
-        check(v[i], s["items"], where + "[" + std::to_string(i) + "]", errs, depth + 1);
-  }
-
-  const json& doc_;
-};
 
 json load_document(api::RestApi& a) {
   const auto r = a.handle(test::request("GET", "/api/v1/openapi.json"));
@@ -98,45 +29,88 @@ std::string concrete_path(std::string path, std::int64_t run, std::int64_t point
   return path;
 }
 
-// Validates `r` against the document's response for (path, method, status).
-void check_response(const Validator& v, const json& doc, const std::string& path, const std::string& method,
-                    const HttpResponse& r) {
-  INFO(method << " " << path << " -> " << r.status << " " << r.body.substr(0, 300));
-  const json& responses = doc["paths"][path][method]["responses"];
-  const std::string status = std::to_string(r.status);
-  REQUIRE(responses.contains(status));
-  const json& resp = responses[status];
-  if (!resp.contains("content")) {
-    CHECK(r.body.empty());
-    return;
-  }
-  REQUIRE(resp["content"].size() == 1);
-  const std::string type = resp["content"].begin().key();
-  CHECK_THAT(r.content_type, Catch::StartsWith(type));
-  if (type != "application/json") return;
-  const json body = json::parse(r.body);
-  const auto errs = v.validate(body, resp["content"][type]["schema"]);
-  for (const auto& e : errs) FAIL_CHECK(e);
-  CHECK(errs.empty());
+// `r` (the answer to `method target`, documented under `path`) against the document: its status
+// documented for the operation itself (not only by the catch-all `default`), and the answer
+// conforming to what that says.
+void check_response(const OpenApiContract& c, const std::string& path, const std::string& method,
+                    const std::string& target, const HttpResponse& r) {
+  INFO(method << " " << target << " -> " << r.status << " " << r.body.substr(0, 300));
+  CHECK(c.path_template(target.substr(0, target.find('?'))) == path);
+  CHECK(c.document()["paths"][path][method]["responses"].contains(std::to_string(r.status)));
+  for (const auto& v : c.violations(method, target, r.status, r.content_type, r.body)) FAIL_CHECK(v);
 }
 
 }  // namespace
 
-TEST_CASE("the validator itself rejects what it should", "[api.openapi]") {
-  const json doc = {{"components", {{"schemas", {{"P", {{"type", "object"}, {"required", {"a"}},
-                                                         {"properties", {{"a", {{"type", "integer"}}},
-                                                                         {"b", {{"type", "string"}, {"enum", {"x", "y"}}}},
-                                                                         {"c", {{"type", "number"}, {"nullable", true}}},
-                                                                         {"d", {{"type", "array"}, {"items", {{"type", "number"}}}}}}}}}}}}}};
-  Validator v(doc);
+TEST_CASE("the contract rejects what the document does not allow", "[api.openapi]") {
+  const json doc = json::parse(R"({
+    "openapi": "3.0.3",
+    "paths": {
+      "/p/{id}": {"get": {"responses": {
+        "200": {"description": "", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/P"}}}},
+        "204": {"description": ""},
+        "default": {"$ref": "#/components/responses/Error"}}}},
+      "/p/list": {"get": {"responses": {
+        "200": {"description": "", "content": {"text/csv": {"schema": {"type": "string"}}}}}}}
+    },
+    "components": {
+      "responses": {"Error": {"description": "", "content": {"application/json": {"schema": {"$ref": "#/components/schemas/Error"}}}}},
+      "schemas": {
+        "Error": {"type": "object", "required": ["error"], "properties": {"error": {"type": "object", "required": ["code"],
+                  "properties": {"code": {"type": "string"}, "message": {"type": "string"}}}}},
+        "P": {"type": "object", "required": ["a"], "properties": {
+          "a": {"type": "integer", "minimum": 0},
+          "b": {"type": "string", "enum": ["x", "y"]},
+          "c": {"type": "number", "nullable": true},
+          "d": {"type": "array", "items": {"type": "number"}},
+          "e": {"type": "string", "enum": ["u"], "nullable": true},
+          "f": {"allOf": [{"$ref": "#/components/schemas/Q"}], "nullable": true},
+          "m": {"type": "object", "additionalProperties": {"type": "integer"}}}},
+        "Q": {"type": "object", "properties": {"q": {"type": "integer"}}}
+      }
+    }
+  })");
+  const OpenApiContract c(doc);
   const json ref = {{"$ref", "#/components/schemas/P"}};
-  CHECK(v.validate(json{{"a", 1}, {"b", "x"}, {"c", nullptr}, {"d", {1, 2.5}}}, ref).empty());
-  CHECK(v.validate(json{{"b", "x"}}, ref).size() == 1);          // required
-  CHECK(v.validate(json{{"a", 1.5}}, ref).size() == 1);          // integer
-  CHECK(v.validate(json{{"a", 1}, {"b", "z"}}, ref).size() == 1);  // enum
-  CHECK(v.validate(json{{"a", nullptr}}, ref).size() == 1);      // not nullable
-  CHECK(v.validate(json{{"a", 1}, {"d", {1, "2"}}}, ref).size() == 1);  // items
-  CHECK(v.validate(json::array(), ref).size() == 1);             // type
+  const auto n = [&](const json& v) { return c.violations_of(v, ref).size(); };
+  CHECK(n(json::parse(R"({"a":1,"b":"x","c":null,"d":[1,2.5],"e":null,"f":null,"m":{"k":3}})")) == 0);
+  CHECK(n(json::parse(R"({"a":1,"c":2.5,"e":"u","f":{"q":1}})")) == 0);
+  CHECK(n(json{{"b", "x"}}) > 0);                                  // required
+  CHECK(n(json{{"a", 1.5}}) > 0);                                  // integer
+  CHECK(n(json{{"a", -1}}) > 0);                                   // minimum
+  CHECK(n(json{{"a", 1}, {"b", "z"}}) > 0);                        // enum
+  CHECK(n(json{{"a", nullptr}}) > 0);                              // not nullable
+  CHECK(n(json{{"a", 1}, {"e", "v"}}) > 0);                        // a nullable enum keeps its values
+  CHECK(n(json{{"a", 1}, {"d", {1, "2"}}}) > 0);                   // items
+  CHECK(n(json{{"a", 1}, {"zz", 1}}) > 0);                         // closed: a field the document does not name
+  CHECK(n(json::parse(R"({"a":1,"f":{"q":"1"}})")) > 0);           // through allOf and nullable
+  CHECK(n(json::parse(R"({"a":1,"m":{"k":"3"}})")) > 0);           // a map's values
+  CHECK(n(json::array()) > 0);                                     // type
+  // Whole answers.
+  CHECK(c.path_template("/p/3") == "/p/{id}");
+  CHECK(c.path_template("/p/list") == "/p/list");                  // an exact path wins over a template
+  CHECK(c.path_template("/p/3/x").empty());
+  CHECK(c.violations("GET", "/p/3?z=1", 200, "application/json", R"({"a":1})").empty());
+  CHECK(c.violations("GET", "/p/3", 200, "application/json; charset=utf-8", R"({"a":1})").empty());
+  CHECK_FALSE(c.violations("GET", "/p/3", 200, "application/json", R"({"a":"1"})").empty());
+  CHECK(c.violations("GET", "/p/3", 200, "application/json", "not json").size() == 1);
+  CHECK(c.violations("GET", "/p/3", 200, "text/html", R"({"a":1})").size() == 1);   // media type
+  CHECK(c.violations("GET", "/p/3", 204, "", "").empty());
+  CHECK(c.violations("GET", "/p/3", 204, "", "x").size() == 1);                     // no body documented
+  CHECK(c.violations("GET", "/p/3", 429, "application/json", R"({"error":{"code":"rate_limited"}})").empty());
+  CHECK(c.violations("GET", "/p/3", 429, "application/json", R"({"oops":1})").size() >= 1);
+  CHECK(c.violations("GET", "/p/list", 400, "application/json", R"({"error":{"code":"x"}})").size() == 1);  // no default there
+  CHECK(c.violations("GET", "/p/list", 200, "text/csv", "a,b\r\n").empty());
+  CHECK(c.violations("PUT", "/p/3", 200, "application/json", R"({"a":1})").size() == 1);  // no such operation
+  CHECK(c.violations("PUT", "/p/3", 405, "application/json", R"({"error":{"code":"x"}})").empty());
+  CHECK(c.violations("GET", "/q", 200, "application/json", "{}").size() == 1);             // no such path
+  CHECK(c.violations("GET", "/q", 404, "application/json", R"({"error":{"code":"not_found"}})").empty());
+  CHECK(c.violations("GET", "/q", 404, "text/plain", "gone").size() == 1);
+}
+
+TEST_CASE("the served document is the project's file", "[api.openapi]") {
+  ApiFixture fx;
+  CHECK(load_document(fx.api) == OpenApiContract::project().document());
 }
 
 TEST_CASE("every documented GET answers with a response that matches its schema", "[api.openapi]") {
@@ -144,9 +118,9 @@ TEST_CASE("every documented GET answers with a response that matches its schema"
   // Give every table rows, so arrays are not vacuously valid.
   REQUIRE(fx.as_admin("POST", "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals", R"({"tag":"T0","ref_point":2,"t":3.5})").status == 201);
   REQUIRE(fx.as_admin("POST", "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals", R"({"tag":"T1","ref_point":1})").status == 201);
-  const json doc = load_document(fx.api);
+  const OpenApiContract c(load_document(fx.api));
+  const json& doc = c.document();
   CHECK(doc["openapi"].get<std::string>().rfind("3.", 0) == 0);
-  Validator v(doc);
   int gets = 0;
   for (const auto& [path, item] : doc["paths"].items()) {
     if (!item.contains("get")) continue;
@@ -154,48 +128,50 @@ TEST_CASE("every documented GET answers with a response that matches its schema"
     const std::string p = concrete_path(path, fx.run, 2);
     const auto r = fx.get(p);
     CHECK(r.status == 200);
-    check_response(v, doc, path, "get", r);
+    check_response(c, path, "get", p, r);
     // Each one's documented 400: an unknown parameter.
-    check_response(v, doc, path, "get", fx.get(p, {{"bogus", "1"}}));
+    check_response(c, path, "get", p + "?bogus=1", fx.get(p, {{"bogus", "1"}}));
   }
   CHECK(gets >= 14);
   // Non-empty shapes were really exercised.
   CHECK(test::json_body(fx.get("/api/v1/runs/" + std::to_string(fx.run) + "/arrivals"))["arrivals"].size() == 2);
   CHECK(test::json_body(fx.get("/api/v1/tags"))["tags"].size() == 2);
   // 404s are documented where they can happen.
-  check_response(v, doc, "/api/v1/runs/{id}", "get", fx.get("/api/v1/runs/999"));
-  check_response(v, doc, "/api/v1/reference-points/{id}", "get", fx.get("/api/v1/reference-points/999"));
-  check_response(v, doc, "/api/v1/stats", "get", fx.get("/api/v1/stats", {{"run", "999"}}));
+  check_response(c, "/api/v1/runs/{id}", "get", "/api/v1/runs/999", fx.get("/api/v1/runs/999"));
+  check_response(c, "/api/v1/reference-points/{id}", "get", "/api/v1/reference-points/999", fx.get("/api/v1/reference-points/999"));
+  check_response(c, "/api/v1/stats", "get", "/api/v1/stats?run=999", fx.get("/api/v1/stats", {{"run", "999"}}));
 }
 
 TEST_CASE("mutating operations answer with their documented schemas", "[api.openapi]") {
   ApiFixture fx;
-  const json doc = load_document(fx.api);
-  Validator v(doc);
+  const OpenApiContract c(load_document(fx.api));
   const std::string run = std::to_string(fx.run);
-  check_response(v, doc, "/api/v1/anchors", "put",
-                 fx.as_admin("PUT", "/api/v1/anchors", R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0.3}]})"));
-  check_response(v, doc, "/api/v1/reference-points", "post",
-                 fx.as_admin("POST", "/api/v1/reference-points", R"({"name":"P3","x":1,"y":1,"z":0.3})"));
-  check_response(v, doc, "/api/v1/reference-points/{id}", "put",
-                 fx.as_admin("PUT", "/api/v1/reference-points/3", R"({"name":"P3b","x":1,"y":1.5,"z":0.3})"));
-  check_response(v, doc, "/api/v1/reference-points/{id}", "delete", fx.as_admin("DELETE", "/api/v1/reference-points/3"));
-  check_response(v, doc, "/api/v1/reference-points/{id}", "delete", fx.as_admin("DELETE", "/api/v1/reference-points/3"));
-  check_response(v, doc, "/api/v1/runs/{id}/arrivals", "post",
-                 fx.as_admin("POST", "/api/v1/runs/" + run + "/arrivals", R"({"tag":"T0","ref_point":1,"t":2})"));
-  check_response(v, doc, "/api/v1/runs/{id}/arrivals", "post",
-                 fx.as_admin("POST", "/api/v1/runs/" + run + "/arrivals", R"({"tag":"T0","ref_point":"1"})"));
-  check_response(v, doc, "/api/v1/runs/{id}/stop", "post", fx.as_admin("POST", "/api/v1/runs/" + run + "/stop"));
-  check_response(v, doc, "/api/v1/runs/{id}/stop", "post", fx.as_admin("POST", "/api/v1/runs/" + run + "/stop"));
-  check_response(v, doc, "/api/v1/runs", "post", fx.as_admin("POST", "/api/v1/runs", R"({"name":"walk 2"})"));
-  check_response(v, doc, "/api/v1/runs", "post", fx.api.handle(test::request("POST", "/api/v1/runs", {}, R"({"name":"x"})")));
-  check_response(v, doc, "/api/v1/runs", "post",
+  const auto admin = [&](const std::string& method, const std::string& path, const std::string& target,
+                         const std::string& body = "") {
+    std::string m = method;
+    for (auto& ch : m) ch = static_cast<char>(std::tolower(ch));
+    check_response(c, path, m, target, fx.as_admin(method, target, body));
+  };
+  admin("PUT", "/api/v1/anchors", "/api/v1/anchors", R"({"anchors":[{"id":"A0","x":0,"y":0,"z":0.3}]})");
+  admin("POST", "/api/v1/reference-points", "/api/v1/reference-points", R"({"name":"P3","x":1,"y":1,"z":0.3})");
+  admin("PUT", "/api/v1/reference-points/{id}", "/api/v1/reference-points/3", R"({"name":"P3b","x":1,"y":1.5,"z":0.3})");
+  admin("DELETE", "/api/v1/reference-points/{id}", "/api/v1/reference-points/3");
+  admin("DELETE", "/api/v1/reference-points/{id}", "/api/v1/reference-points/3");
+  admin("POST", "/api/v1/runs/{id}/arrivals", "/api/v1/runs/" + run + "/arrivals", R"({"tag":"T0","ref_point":1,"t":2})");
+  admin("POST", "/api/v1/runs/{id}/arrivals", "/api/v1/runs/" + run + "/arrivals", R"({"tag":"T0","ref_point":"1"})");
+  admin("POST", "/api/v1/runs/{id}/stop", "/api/v1/runs/" + run + "/stop");
+  admin("POST", "/api/v1/runs/{id}/stop", "/api/v1/runs/" + run + "/stop");
+  admin("POST", "/api/v1/runs", "/api/v1/runs", R"({"name":"walk 2"})");
+  check_response(c, "/api/v1/runs", "post", "/api/v1/runs",
+                 fx.api.handle(test::request("POST", "/api/v1/runs", {}, R"({"name":"x"})")));
+  check_response(c, "/api/v1/runs", "post", "/api/v1/runs",
                  fx.api.handle(test::request("POST", "/api/v1/runs", {}, R"({"name":"x"})", test::bearer(fx.reader))));
 }
 
 TEST_CASE("documented operations and answered routes are the same set", "[api.openapi]") {
   ApiFixture fx;
-  const json doc = load_document(fx.api);
+  const OpenApiContract c(load_document(fx.api));
+  const json& doc = c.document();
   std::set<std::pair<std::string, std::string>> documented, answered;
   for (const auto& [path, item] : doc["paths"].items())
     for (const auto& [method, op] : item.items()) {
@@ -218,11 +194,14 @@ TEST_CASE("documented operations and answered routes are the same set", "[api.op
   std::vector<std::pair<std::string, std::string>> order(documented.begin(), documented.end());
   std::stable_partition(order.begin(), order.end(), [](const auto& op) { return op.first != "DELETE"; });
   for (const auto& [method, path] : order) {
-    const auto r = fx.as_admin(method, concrete_path(path, fx.run, 1), "{}");
+    const std::string target = concrete_path(path, fx.run, 1);
+    const auto r = fx.as_admin(method, target, "{}");
     INFO(method << " " << path << " -> " << r.status << " " << r.body);
     CHECK(r.status != 404);
     CHECK(r.status != 405);
-    check_response(Validator(doc), doc, path, [&] { std::string m = method; for (auto& c : m) c = static_cast<char>(std::tolower(c)); return m; }(), r);
+    std::string m = method;
+    for (auto& ch : m) ch = static_cast<char>(std::tolower(ch));
+    check_response(c, path, m, target, r);
   }
   // Something undocumented is a 404.
   CHECK(fx.get("/api/v1/tokens").status == 404);
