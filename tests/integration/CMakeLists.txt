@@ -152,3 +152,10 @@ set_tests_properties(integration.live_survey PROPERTIES TIMEOUT 180)
 add_test(NAME integration.calibrate_delays_cli
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_delays_cli.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.calibrate_delays_cli PROPERTIES TIMEOUT 120)
+
+# Issue 19, point 3: Prometheus' own linter (`promtool check metrics`, Debian's prometheus package,
+# installed by tools/setup.sh for the test command) on a live /metrics of a serve making fixes, and
+# a few families' values. A missing promtool fails the test, it does not skip.
+add_test(NAME integration.metrics_promtool
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/metrics_promtool.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.metrics_promtool PROPERTIES TIMEOUT 120)

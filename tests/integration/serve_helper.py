@@ -1,0 +1,102 @@
+"""A real `uwbfuse serve` with the built-in simulator on a free loopback port, for the python
+integration tests (metrics_promtool.py, fixes_csv_python.py). Standard library only.
+
+    with Serve(bin, root, speed=5) as s:      # a temp dir for the database, removed on exit
+        status, body = s.get_json("/api/v1/health")
+"""
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+import urllib.error
+import urllib.request
+
+
+class Serve:
+    def __init__(self, bin_path, root, speed=5, extra_args=()):
+        self.tmp = tempfile.mkdtemp(prefix="uwbfuse-py-")
+        self.db = os.path.join(self.tmp, "serve.db")
+        self.p = subprocess.Popen(
+            [bin_path, "serve", "--listen", "127.0.0.1:0", "--db", self.db, "--sim", "paper", "--speed", str(speed),
+             "--migrations", os.path.join(root, "migrations"), "--web", os.path.join(root, "web"), *extra_args],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines = []
+        self.cv = threading.Condition()
+        threading.Thread(target=self._read, daemon=True).start()
+        line = self.wait_for("listening on", 20)
+        if line is None:
+            self.close()
+            raise RuntimeError("serve did not print its listening line within 20 s:\n" + self.output())
+        self.port = int(re.search(r":(\d+)\s*$", line).group(1))
+        self.base = f"http://127.0.0.1:{self.port}"
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _read(self):
+        for line in self.p.stdout:
+            with self.cv:
+                self.lines.append(line.rstrip("\n"))
+                self.cv.notify_all()
+        with self.cv:
+            self.cv.notify_all()
+
+    def wait_for(self, text, seconds):
+        """The first output line containing text, waiting up to seconds; None if none came."""
+        deadline = time.time() + seconds
+        with self.cv:
+            while True:
+                for line in self.lines:
+                    if text in line:
+                        return line
+                left = deadline - time.time()
+                if left <= 0 or self.p.poll() is not None:
+                    return None
+                self.cv.wait(min(left, 0.2))
+
+    def output(self):
+        with self.cv:
+            return "\n".join(self.lines[-40:])
+
+    def get(self, path, timeout=30):
+        """(status, headers, body bytes) of GET path; HTTP errors are returned, not raised."""
+        try:
+            with urllib.request.urlopen(self.base + path, timeout=timeout) as r:
+                return r.status, r.headers, r.read()
+        except urllib.error.HTTPError as e:
+            return e.code, e.headers, e.read()
+
+    def get_json(self, path):
+        status, _, body = self.get(path)
+        return status, json.loads(body or b"{}")
+
+    def close(self):
+        """SIGTERM (SIGKILL after 20 s), then remove the temp dir. Returns the exit code."""
+        code = self.p.poll()
+        if code is None:
+            self.p.send_signal(signal.SIGTERM)
+            try:
+                code = self.p.wait(20)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                code = self.p.wait()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        return code
+
+
+def poll(fn, pred, seconds, interval=0.1):
+    """Calls fn() until pred(value) holds or seconds pass; returns the last value."""
+    deadline = time.time() + seconds
+    while True:
+        v = fn()
+        if pred(v) or time.time() >= deadline:
+            return v
+        time.sleep(interval)
