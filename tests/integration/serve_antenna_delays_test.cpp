@@ -6,7 +6,9 @@
 // database the stored delays are in force again (they win over the file's).
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <csignal>
 #include <cstdlib>
 #include <filesystem>
@@ -44,22 +46,30 @@ std::string token_for(const std::string& db, const std::string& role) {
   return token;
 }
 
-// The mean 3D error of the latest UWB-only fix against P1 over `samples` reads 200 ms apart.
-double uwb_error(int port, int samples = 10) {
+// The mean 3D error of the latest UWB-only fix against P1 over `samples` reads 200 ms apart,
+// counting only fixes stamped after `after_ts` (epoch ms): fixes of an engine that has taken a
+// change, however long a loaded machine takes to get there (at most 30 s of reads).
+double uwb_error(int port, int samples = 10, std::int64_t after_ts = 0) {
   double sum = 0;
   int n = 0;
-  for (int i = 0; i < samples; ++i) {
+  for (int i = 0; i < 150 && n < samples; ++i) {
     const auto r = http_get(port, "/api/v1/tags");
     const json tags = json::parse(r.body).at("tags");
     if (!tags.empty() && tags[0].at("last").contains("uwb")) {
       const json& f = tags[0].at("last").at("uwb");
-      sum += std::hypot(f.at("x").get<double>() - kPx, f.at("y").get<double>() - kPy, f.at("z").get<double>() - kPz);
-      ++n;
+      if (f.at("ts").get<std::int64_t>() > after_ts) {
+        sum += std::hypot(f.at("x").get<double>() - kPx, f.at("y").get<double>() - kPy, f.at("z").get<double>() - kPz);
+        ++n;
+      }
     }
     std::this_thread::sleep_for(200ms);
   }
-  REQUIRE(n > 0);
+  REQUIRE(n == samples);
   return sum / n;
+}
+
+std::int64_t now_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 struct Serve {
@@ -108,8 +118,8 @@ TEST_CASE("serve: antenna delays PUT by an admin apply live, are calibrated live
     INFO(put.body);
     REQUIRE(put.status == 200);
     CHECK(eventually([&] { return uwbfuse::test::health(s.port).at("antenna_delays").at("tags").contains("T0"); }, 5s));
-    std::this_thread::sleep_for(1500ms);  // the engine restarts on the new delay
-    const double after = uwb_error(s.port);
+    // The engine restarts on the new delay at its next measurement; give it 1.5 s to settle.
+    const double after = uwb_error(s.port, 10, now_ms() + 1500);
     INFO("UWB-only error at P1: " << before << " m without T0's delay, " << after << " m with it");
     std::printf("serve_antenna_delays: UWB-only error at P1 %.3f m without T0's delay, %.3f m with it\n", before, after);
     CHECK(before > 0.1);
