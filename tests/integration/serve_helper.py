@@ -1,8 +1,10 @@
 """A real `uwbfuse serve` with the built-in simulator on a free loopback port, for the python
-integration tests (metrics_promtool.py, fixes_csv_python.py). Standard library only.
+integration tests (metrics_promtool.py, fixes_csv_python.py, storage_faults.py). Standard
+library only.
 
     with Serve(bin, root, speed=5) as s:      # a temp dir for the database, removed on exit
         status, body = s.get_json("/api/v1/health")
+    s = Serve(bin, root, speed=20, db=path)   # a database of the caller's, left where it is
 """
 import json
 import os
@@ -18,16 +20,17 @@ import urllib.request
 
 
 class Serve:
-    def __init__(self, bin_path, root, speed=5, extra_args=()):
-        self.tmp = tempfile.mkdtemp(prefix="uwbfuse-py-")
-        self.db = os.path.join(self.tmp, "serve.db")
+    def __init__(self, bin_path, root, speed=5, extra_args=(), db=None):
+        self.tmp = tempfile.mkdtemp(prefix="uwbfuse-py-") if db is None else None
+        self.db = db if db is not None else os.path.join(self.tmp, "serve.db")
         self.p = subprocess.Popen(
             [bin_path, "serve", "--listen", "127.0.0.1:0", "--db", self.db, "--sim", "paper", "--speed", str(speed),
              "--migrations", os.path.join(root, "migrations"), "--web", os.path.join(root, "web"), *extra_args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = []
         self.cv = threading.Condition()
-        threading.Thread(target=self._read, daemon=True).start()
+        self.reader = threading.Thread(target=self._read, daemon=True)
+        self.reader.start()
         line = self.wait_for("listening on", 20)
         if line is None:
             self.close()
@@ -79,16 +82,19 @@ class Serve:
         return status, json.loads(body or b"{}")
 
     def close(self):
-        """SIGTERM (SIGKILL after 20 s), then remove the temp dir. Returns the exit code."""
+        """SIGTERM (SIGKILL after 30 s), the last output lines read, then the temp dir (if this
+        made one) removed. Returns the exit code."""
         code = self.p.poll()
         if code is None:
             self.p.send_signal(signal.SIGTERM)
             try:
-                code = self.p.wait(20)
+                code = self.p.wait(30)
             except subprocess.TimeoutExpired:
                 self.p.kill()
                 code = self.p.wait()
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        self.reader.join(5)
+        if self.tmp:
+            shutil.rmtree(self.tmp, ignore_errors=True)
         return code
 
 

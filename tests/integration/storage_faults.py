@@ -13,17 +13,13 @@ stored.
 
 Usage: storage_faults.py full-disk|deleted UWBFUSE_BIN REPO_ROOT
 """
-import json
 import os
-import re
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
-import urllib.error
-import urllib.request
+
+from serve_helper import Serve, poll
 
 MODE, BIN, ROOT = sys.argv[1], sys.argv[2], sys.argv[3]
 failures = []
@@ -35,70 +31,19 @@ def check(ok, what):
         failures.append(what)
 
 
-def get(port, path):
+def start(db, speed, what):
+    """A serve on `db`, or None (the failure checked and its output printed)."""
     try:
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=10) as r:
-            return r.status, json.loads(r.read())
-    except urllib.error.HTTPError as e:
-        return e.code, json.loads(e.read() or b"{}")
+        s = Serve(BIN, ROOT, speed=speed, db=db)
+    except RuntimeError as e:
+        check(False, f"{what}: {e}")
+        return None
+    check(True, what)
+    return s
 
 
-class Serve:
-    def __init__(self, db, speed):
-        self.p = subprocess.Popen([BIN, "serve", "--listen", "127.0.0.1:0", "--db", db, "--speed", str(speed),
-                                   "--migrations", os.path.join(ROOT, "migrations"), "--web", os.path.join(ROOT, "web")],
-                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.lines = []
-        self.cv = threading.Condition()
-        threading.Thread(target=self._read, daemon=True).start()
-        line = self.wait_for("listening on", 20)
-        self.port = int(re.search(r":(\d+)$", line.strip()).group(1)) if line else None
-
-    def _read(self):
-        for line in self.p.stdout:
-            with self.cv:
-                self.lines.append(line.rstrip("\n"))
-                self.cv.notify_all()
-        with self.cv:
-            self.cv.notify_all()
-
-    def wait_for(self, text, seconds):
-        deadline = time.time() + seconds
-        seen = 0
-        with self.cv:
-            while True:
-                for line in self.lines[seen:]:
-                    if text in line:
-                        return line
-                seen = len(self.lines)
-                left = deadline - time.time()
-                if left <= 0 or (self.p.poll() is not None and seen == len(self.lines)):
-                    return None
-                self.cv.wait(min(left, 0.2))
-
-    def stop(self):
-        self.p.send_signal(signal.SIGTERM)
-        try:
-            code = self.p.wait(30)
-        except subprocess.TimeoutExpired:
-            self.p.kill()
-            code = None
-        time.sleep(0.2)  # the reader thread takes the last lines
-        return code
-
-    def output(self):
-        return "\n".join(self.lines)
-
-
-def health_until(port, pred, seconds=20):
-    deadline = time.time() + seconds
-    h = None
-    while time.time() < deadline:
-        status, h = get(port, "/api/v1/health")
-        if pred(h):
-            return h
-        time.sleep(0.1)
-    return h
+def health_until(s, pred, seconds=20):
+    return poll(lambda: s.get_json("/api/v1/health")[1], pred, seconds)
 
 
 def main():
@@ -121,27 +66,28 @@ def run(mnt):
         f.write(b"\0" * (4608 * 1024))  # 4.5 MB of the 6
 
     # 1. The disk fills while the simulated run (172 s at 20x: 8.6 s) goes on; the run ends on it.
-    s = Serve(db, 20)
-    check(s.port is not None, "serve starts on the nearly full disk")
-    h = health_until(s.port, lambda h: h.get("storage", {}).get("state") == "full", 30)
+    s = start(db, 20, "serve starts on the nearly full disk")
+    if s is None:
+        return 1
+    h = health_until(s, lambda h: h.get("storage", {}).get("state") == "full", 30)
     check(h.get("storage", {}).get("state") == "full", "the disk fills while serving: storage state full")
     check(h.get("status") == "degraded" and h.get("reason", "").startswith("storage full: "),
           "health degraded, its reason the storage alarm")
     check(s.wait_for("simulated run 1 finished", 30) is not None, "the simulated run ends")
     time.sleep(1.0)
     check(s.p.poll() is None, "the server survives the run's end on the full disk (it aborted before)")
-    status, page = get(s.port, "/api/v1/fixes?limit=10")
+    status, page = s.get_json("/api/v1/fixes?limit=10")
     check(status == 200 and len(page.get("fixes", [])) == 10, "history still answers while full")
     # The run's end is stored, or (when SQLite found no room for it) held in memory: never lost
     # silently. Which one depends on where the write-ahead log stood when the disk filled.
-    status, h = get(s.port, "/api/v1/health")
+    status, h = s.get_json("/api/v1/health")
     pending = h["storage"]["pending_run_writes"]
-    status, runs = get(s.port, "/api/v1/runs")
+    status, runs = s.get_json("/api/v1/runs")
     run1 = [r for r in runs.get("runs", []) if r["id"] == 1]
     ended = bool(run1) and run1[0].get("stopped_ts") is not None
     check(pending == 1 or ended, f"the run's end is stored ({ended}) or held (pending_run_writes {pending})")
     stored_before = h["storage"]["written_fixes"]
-    code = s.stop()
+    code = s.close()
     check(code == 0, f"SIGTERM on the full disk exits 0 (got {code})")
     summary = [l for l in s.lines if l.startswith("stopped: ")]
     check(len(summary) == 1, "the summary is printed")
@@ -151,30 +97,28 @@ def run(mnt):
         check(("could not be stored" in summary[0]) == (pending == 1), "and whether the run's end is missing")
 
     # 2. Restart on the still-full disk: it starts, serves what is stored, degraded.
-    s = Serve(db, 20)
-    check(s.port is not None, "serve restarts on the still-full disk (it refused before: 'in: COMMIT')")
-    if s.port is None:
-        print(s.output())
+    s = start(db, 20, "serve restarts on the still-full disk (it refused before: 'in: COMMIT')")
+    if s is None:
         return 1
-    status, runs = get(s.port, "/api/v1/runs")
+    status, runs = s.get_json("/api/v1/runs")
     check(status == 200 and any(r["id"] == 1 for r in runs.get("runs", [])), "the stored run 1 is listed")
-    status, page = get(s.port, "/api/v1/fixes?run=1&limit=5")
+    status, page = s.get_json("/api/v1/fixes?run=1&limit=5")
     check(status == 200 and len(page.get("fixes", [])) == 5, "run 1's fixes are served")
-    h = health_until(s.port, lambda h: h.get("status") == "degraded", 10)
+    h = health_until(s, lambda h: h.get("status") == "degraded", 10)
     check(h.get("status") == "degraded", "health degraded on the full disk")
     reasons = " | ".join(h.get("reasons", []))
     check("could not be stored" in reasons or "storage" in reasons, f"with a reason: {reasons[:200]}")
 
     # 3. Space returns: writing resumes by itself, the run held in memory is stored with it.
     os.remove(filler)
-    h = health_until(s.port, lambda h: h.get("storage", {}).get("state") == "ok"
+    h = health_until(s, lambda h: h.get("storage", {}).get("state") == "ok"
                      and h["storage"].get("pending_run_writes") == 0, 30)
     check(h.get("storage", {}).get("state") == "ok", "writing resumes when space returns")
     check(h.get("storage", {}).get("pending_run_writes") == 0, "the held run start is written")
-    status, runs = get(s.port, "/api/v1/runs")
+    status, runs = s.get_json("/api/v1/runs")
     ids = [r["id"] for r in runs.get("runs", [])]
     check(2 in ids, f"run 2 is stored (runs {ids})")
-    code = s.stop()
+    code = s.close()
     check(code == 0, f"SIGTERM exits 0 (got {code})")
     print(f"{len(failures)} failures")
     return 1 if failures else 0
@@ -183,21 +127,22 @@ def run(mnt):
 def deleted():
     tmp = tempfile.mkdtemp(prefix="uwbfuse-gone-")
     db = os.path.join(tmp, "gone.db")
-    s = Serve(db, 2)
-    check(s.port is not None, "serve starts")
-    h = health_until(s.port, lambda h: h.get("storage", {}).get("written_fixes", 0) > 0, 20)
+    s = start(db, 2, "serve starts")
+    if s is None:
+        return 1
+    h = health_until(s, lambda h: h.get("storage", {}).get("written_fixes", 0) > 0, 20)
     check(h.get("status") == "ok", "healthy while the file is there")
     for suffix in ("", "-wal", "-shm"):
         os.remove(db + suffix)
     deleted_at = time.time()
-    h = health_until(s.port, lambda h: h.get("storage", {}).get("state") == "gone", 10)
+    h = health_until(s, lambda h: h.get("storage", {}).get("state") == "gone", 10)
     check(h.get("storage", {}).get("state") == "gone", "the deleted file is noticed: storage state gone")
     check(time.time() - deleted_at < 10, "within seconds (checked every second)")
     check(h.get("status") == "degraded" and "was deleted while serving" in h.get("reason", ""),
           f"health degraded, saying so: {h.get('reason', '')[:160]}")
-    h = health_until(s.port, lambda h: h.get("storage", {}).get("dropped_while_gone", 0) > 0, 10)
+    h = health_until(s, lambda h: h.get("storage", {}).get("dropped_while_gone", 0) > 0, 10)
     check(h["storage"]["dropped_while_gone"] > 0, "new rows are dropped and counted, not written into the deleted file")
-    code = s.stop()
+    code = s.close()
     check(code == 0, f"SIGTERM exits 0 (got {code})")
     summary = [l for l in s.lines if l.startswith("stopped: ")]
     check(len(summary) == 1 and summary[0].startswith("stopped: nothing stored: the database file"),
