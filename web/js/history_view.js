@@ -1,11 +1,13 @@
 // History: pick a stored run or a time range, load its fixes over REST (keyset cursor, page by
 // page, with progress), and play them back on a plan of their own: play, pause, step one fix,
-// speed, and a time slider. The CSV link always carries the same filter as the selection.
+// speed, and a time slider. The CSV link always carries the same filter as the selection, and
+// the file is named by it (download_name.js).
 //
 // The playback clock is the server's wall-clock stamp `ts` (ms), so a time range spanning runs
 // plays in the order things happened; the readout also gives the run clock t of the last fix.
 
-import { api, fetchAllFixes, fixesCsvUrl } from './api.js';
+import { api, fetchAllFixes, fixesCsvUrl, storedToken } from './api.js';
+import { fixesCsvName } from './download_name.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView } from './plan_view.js';
 import { count, seconds, fixed } from './format.js';
@@ -44,9 +46,11 @@ export class HistoryView {
     this.lastTick = 0;
     this.loadGen = 0;
     this.filter = {};
+    this.runStarts = new Map(); // run id (string) -> started_ts, for the download's name
 
     el.form.addEventListener('submit', (ev) => { ev.preventDefault(); this.load(); });
     el.form.addEventListener('input', () => this.#updateCsvLink());
+    el.csv.addEventListener('click', (ev) => { ev.preventDefault(); this.#downloadCsv(); });
     el.play.addEventListener('click', () => (this.playing ? this.pause() : this.play()));
     el.stepBack.addEventListener('click', () => this.step(-1));
     el.stepFwd.addEventListener('click', () => this.step(1));
@@ -77,6 +81,7 @@ export class HistoryView {
       const runs = await api.runs();
       const keep = sel.value;
       sel.replaceChildren(new Option('time range below', ''));
+      this.runStarts = new Map(runs.map((r) => [String(r.id), r.started_ts]));
       for (const r of runs.slice().reverse()) {
         const when = new Date(r.started_ts).toLocaleString();
         sel.append(new Option(`run ${r.id}: ${r.name} (${when}${r.stopped_ts ? '' : ', going'})`, String(r.id)));
@@ -104,7 +109,48 @@ export class HistoryView {
   #updateCsvLink() {
     const f = this.#filterFromForm();
     this.el.csv.href = fixesCsvUrl(f);
-    this.el.csv.download = `uwbfuse-fixes${f.run ? `-run${f.run}` : ''}.csv`;
+    this.el.csv.download = fixesCsvName(f, { runStart: f.run ? this.runStarts.get(f.run) : null });
+  }
+
+  // The server names every CSV "fixes.csv" (Content-Disposition), and a browser prefers that name
+  // to the link's `download` attribute: so the page fetches the file itself (which also sends the
+  // tab's token, that a plain link cannot) and saves it from a blob, under the link's name. The
+  // chunks go into the Blob as they come; Chromium spills large blobs to disk.
+  async #downloadCsv() {
+    this.#updateCsvLink();
+    const { href, download: name } = this.el.csv;
+    const token = storedToken();
+    this.#status(`Downloading ${name}…`);
+    try {
+      const res = await fetch(href, { headers: token ? { Authorization: `Bearer ${token}` } : {}, cache: 'no-store' });
+      if (!res.ok) {
+        let why = `HTTP ${res.status}`;
+        try { why = (await res.json()).error.message || why; } catch { /* not the API's JSON error */ }
+        throw new Error(why);
+      }
+      const chunks = [];
+      let bytes = 0;
+      const reader = res.body.getReader();
+      for (;;) {
+        const { done, value } = await reader.read();
+        if (done) break;
+        chunks.push(value);
+        bytes += value.length;
+        this.#status(`Downloading ${name}… ${fixed(bytes / 1e6, 1)} MB`);
+      }
+      const url = URL.createObjectURL(new Blob(chunks, { type: 'text/csv' }));
+      const a = document.createElement('a');
+      a.href = url;
+      a.download = name;
+      document.body.append(a);
+      a.click();
+      a.remove();
+      // Revoked later, not at once: the browser reads the blob after click() returns.
+      setTimeout(() => URL.revokeObjectURL(url), 60000);
+      this.#status(`Saved ${name} (${fixed(bytes / 1e6, 1)} MB).`);
+    } catch (e) {
+      this.#status(`Could not download ${name}: ${e.message}`, true);
+    }
   }
 
   #status(text, error = false) {
