@@ -6,7 +6,8 @@ import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse }
 import { FixState, parseFix, QUALITIES, TRAIL_WINDOW_S, MAX_TAGS, TRAIL_LOG_MAX } from '../../web/js/fix_state.js';
 import { markerLook } from '../../web/js/plan_view.js';
 import { FixBatcher } from '../../web/js/fix_batcher.js';
-import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis } from '../../web/js/chart_math.js';
+import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis, cdfAt, cdfMarks, errorBins, symmetricRange } from '../../web/js/chart_math.js';
+import { safePart, fileStamp, fixesCsvName } from '../../web/js/download_name.js';
 import { parseAllanCsv, parseAllanJson, parseCalibration, classifyImuFile } from '../../web/js/imu_files.js';
 import { upperBound, lowerBound, stepTime } from '../../web/js/history_view_math.js';
 import { RateMeter } from '../../web/js/rate_meter.js';
@@ -184,6 +185,73 @@ test('web.chart_math: empirical CDF, quantiles and histogram against hand counts
   assert.deepEqual(la.ticks, [0.01, 0.1, 1, 10, 100, 1000].map((v, i) => 10 ** (i - 2)));
   const ax = linearAxis(0.3, 13.7, 400);
   assert.ok(ax.min <= 0.3 && ax.max >= 13.7 && ax.ticks.length >= 3);
+});
+
+test('web.chart_math: bins of each source\'s own errors, over [0, p99]', () => {
+  // 0, 0.05, ..., 9.9 cm and two outliers (70, 80 cm) in place of the last two: p99 is the 198th
+  // of 200 (index 197) = 9.85 cm; 9.85 / 20 = 0.49 -> width 0.5; bins up to 10 cm; the two
+  // outliers are in the last bin, which then holds 9.5..9.85 (8 values) + 2.
+  const v = Array.from({ length: 200 }, (_, i) => i * 0.05);
+  v[198] = 70; v[199] = 80;
+  const b = errorBins(v, 20);
+  close(b.top, 9.85, 1e-12, 'p99');
+  assert.equal(b.width, 0.5);
+  assert.equal(b.bins.length, 20);
+  close(b.bins.at(-1).hi, 10, 1e-12, 'last edge');
+  assert.equal(b.overflow, 2);
+  assert.equal(b.bins.at(-1).count, 10);
+  assert.equal(b.bins.reduce((a, x) => a + x.count, 0), 200, 'every value in a bin');
+  // A source with errors a tenth as large gets bins a tenth as wide, not one bar.
+  const small = errorBins(v.map((x) => x / 10), 20);
+  close(small.width, 0.05, 1e-12, 'width of the small errors');
+  assert.equal(small.bins.length, 20);
+  // Few values: p99 is the largest; 3.3 / 20 = 0.165 -> 0.2; bins to 3.4.
+  const few = errorBins([0.4, 1.1, 3.3, NaN], 20);
+  assert.equal(few.width, 0.2);
+  assert.equal(few.bins.length, 17);
+  assert.equal(few.overflow, 0);
+  assert.deepEqual(errorBins([], 20).bins, []);
+  assert.equal(errorBins([0, 0], 20).bins.length, 1, 'all zero: one bin');
+});
+
+test('web.chart_math: symmetric scatter range, CDF at a point and its quantile marks', () => {
+  // 21.8 cm + 10 % = 23.98; a third of it is 7.99 -> step 10; up to the next 10: +-30.
+  assert.deepEqual(symmetricRange(21.8), { min: -30, max: 30, step: 10 });
+  assert.deepEqual(symmetricRange(2.7), { min: -3, max: 3, step: 1 });     // 2.97 -> step 1
+  assert.deepEqual(symmetricRange(0), { min: -0.6, max: 0.6, step: 0.2 }); // at least 0.5 -> 0.6
+  assert.deepEqual(symmetricRange(4.6), { min: -6, max: 6, step: 2 });     // 5.06 / 3 = 1.69 -> 2
+  assert.deepEqual(symmetricRange(-4.6), symmetricRange(4.6), 'by magnitude');
+  const s = [1, 2, 2, 3];
+  assert.equal(cdfAt(s, 2), 0.75, 'share at or below');
+  assert.equal(cdfAt(s, 0.5), 0);
+  assert.equal(cdfAt(s, 2.5), 0.75);
+  assert.equal(cdfAt(s, 3), 1);
+  assert.ok(Number.isNaN(cdfAt([], 1)));
+  // 0.1 .. 2.0 cm (20 values): the median is the 10th (1.0), the 95 % the 19th (1.9).
+  const twenty = Array.from({ length: 20 }, (_, i) => Number(((i + 1) / 10).toFixed(1)));
+  assert.deepEqual(cdfMarks(twenty), [{ q: 0.5, value: 1, text: 'median 1.0 cm' }, { q: 0.95, value: 1.9, text: '95 % 1.9 cm' }]);
+  for (const m of cdfMarks(twenty)) assert.ok(cdfAt(twenty, m.value) >= m.q, 'a mark is where F reaches q');
+  assert.deepEqual(cdfMarks([]), []);
+});
+
+test('web.download_name: named by run, tag, source and local time with its offset', () => {
+  const t = Date.UTC(2026, 11, 24, 9, 15, 42);
+  assert.equal(fileStamp(t, 60), '20261224T1015+0100');
+  assert.equal(fileStamp(t, 0), '20261224T0915Z');
+  assert.equal(fileStamp(Date.UTC(2026, 11, 24, 2, 5), -330), '20261223T2035-0530', 'west of UTC, the day before');
+  assert.equal(fileStamp(t, 345), '20261224T1500+0545');
+  const at = { offset: () => 60 };
+  assert.equal(fixesCsvName({ run: '3', tag: 'T0', source: 'fused' }, { runStart: t, ...at }), 'uwbfuse-run3-T0-fused-20261224T1015+0100.csv');
+  assert.equal(fixesCsvName({ run: '3' }, { runStart: t, ...at }), 'uwbfuse-run3-20261224T1015+0100.csv');
+  assert.equal(fixesCsvName({ run: '3' }, at), 'uwbfuse-run3.csv', 'the run\'s start not known yet');
+  assert.equal(fixesCsvName({ source: 'uwb', from: Date.UTC(2026, 11, 24, 9, 15), to: Date.UTC(2026, 11, 24, 10, 0) }, at),
+    'uwbfuse-uwb-20261224T1015+0100-to-20261224T1100+0100.csv');
+  assert.equal(fixesCsvName({ run: '3', from: Date.UTC(2026, 11, 24, 9, 20) }, { runStart: t, ...at }), 'uwbfuse-run3-20261224T1020+0100.csv', 'From wins over the run\'s start');
+  assert.equal(fixesCsvName({ to: t }, at), 'uwbfuse-to-20261224T1015+0100.csv');
+  assert.equal(fixesCsvName({}), 'uwbfuse.csv');
+  assert.equal(safePart('../x y:z'), 'x_y_z', 'no separators, no leading dot');
+  assert.equal(fixesCsvName({ tag: '///' }), 'uwbfuse-tag.csv');
+  assert.equal(safePart('a'.repeat(100)).length, 40);
 });
 
 // An independent Allan deviation (non-overlapping, from its definition) of simulated noise with

@@ -1,10 +1,11 @@
 // A small hand-written canvas chart: linear or log axes with ticks, a grid and axis titles in
-// their units, and series drawn as lines, steps, points or bars. One function, drawChart(), that
-// redraws the whole chart (charts here change at most a few times a second, so no retained scene).
+// their units, and series drawn as lines, steps, points, bars or labelled marks. One function,
+// drawChart(), that redraws the whole chart (charts here change at most a few times a second, so
+// no retained scene).
 // Colours come from the same CSS custom properties as the plan view.
 
 import { linearAxis, logAxis } from './chart_math.js';
-import { stepDigits } from './plan_geometry.js';
+import { stepDigits, ticks } from './plan_geometry.js';
 
 const PAD = { left: 62, right: 14, top: 12, bottom: 42 };
 
@@ -55,8 +56,15 @@ function rangeOf(series, i, positiveOnly) {
   return [lo, hi];
 }
 
-// spec: { x: {label, log, min, max}, y: {...}, series: [{kind, color, points, dash, width, radius, label}],
+// An axis exactly [min, max] with ticks every `step` (the caller chose the range: no padding).
+function fixedAxis(min, max, step) {
+  return { min, max, step, ticks: ticks(min, max, step), log: false };
+}
+
+// spec: { x: {label, log, min, max, step}, y: {...}, series: [{kind, color, points, dash, width, radius, label}],
 //         equal: bool (same scale on both axes), empty: text shown when there is no data }
+// An axis with min, max and step is drawn exactly so (with `equal`, only widened to keep the
+// scale); otherwise it is padded to nice ticks.
 // Returns the transform {toPx, rect} (useful for hover and tests) or null when nothing was drawn.
 export function drawChart(canvas, spec) {
   const { ctx, w, h } = fitCanvas(canvas);
@@ -80,6 +88,7 @@ export function drawChart(canvas, spec) {
     let [lo, hi] = rangeOf(spec.series, i, a.log);
     if (Number.isFinite(a.min)) lo = a.min;
     if (Number.isFinite(a.max)) hi = a.max;
+    if (!a.log && Number.isFinite(a.step) && Number.isFinite(a.min) && Number.isFinite(a.max)) return fixedAxis(lo, hi, a.step);
     return a.log ? logAxis(lo, hi) : linearAxis(lo, hi, pixels);
   };
   let ax = axisFor('x', 0, rect.w), ay = axisFor('y', 1, rect.h);
@@ -87,13 +96,20 @@ export function drawChart(canvas, spec) {
     // Same metres per pixel on both axes: widen the narrower range about its centre.
     const s = Math.max((ax.max - ax.min) / rect.w, (ay.max - ay.min) / rect.h);
     const cx = (ax.min + ax.max) / 2, cy = (ay.min + ay.max) / 2;
-    ax = linearAxis(cx - (s * rect.w) / 2, cx + (s * rect.w) / 2, rect.w);
-    ay = linearAxis(cy - (s * rect.h) / 2, cy + (s * rect.h) / 2, rect.h);
-    const s2 = Math.max((ax.max - ax.min) / rect.w, (ay.max - ay.min) / rect.h);
-    ax = { ...ax, min: cx - (s2 * rect.w) / 2, max: cx + (s2 * rect.w) / 2 };
-    ay = { ...ay, min: cy - (s2 * rect.h) / 2, max: cy + (s2 * rect.h) / 2 };
-    ax.ticks = ax.ticks.filter((t) => t >= ax.min - 1e-12 && t <= ax.max + 1e-12);
-    ay.ticks = ay.ticks.filter((t) => t >= ay.min - 1e-12 && t <= ay.max + 1e-12);
+    if (Number.isFinite(spec.x.step) && Number.isFinite(spec.y.step)) {
+      // Chosen ranges: widen the narrower about its centre, but do not round it out to other
+      // ticks (that is what made a scatter of 20 cm offsets span +-120 cm).
+      ax = fixedAxis(cx - (s * rect.w) / 2, cx + (s * rect.w) / 2, spec.x.step);
+      ay = fixedAxis(cy - (s * rect.h) / 2, cy + (s * rect.h) / 2, spec.y.step);
+    } else {
+      ax = linearAxis(cx - (s * rect.w) / 2, cx + (s * rect.w) / 2, rect.w);
+      ay = linearAxis(cy - (s * rect.h) / 2, cy + (s * rect.h) / 2, rect.h);
+      const s2 = Math.max((ax.max - ax.min) / rect.w, (ay.max - ay.min) / rect.h);
+      ax = { ...ax, min: cx - (s2 * rect.w) / 2, max: cx + (s2 * rect.w) / 2 };
+      ay = { ...ay, min: cy - (s2 * rect.h) / 2, max: cy + (s2 * rect.h) / 2 };
+      ax.ticks = ax.ticks.filter((t) => t >= ax.min - 1e-12 && t <= ax.max + 1e-12);
+      ay.ticks = ay.ticks.filter((t) => t >= ay.min - 1e-12 && t <= ay.max + 1e-12);
+    }
   }
   const map = (a, v, p0, len, flip) => {
     const f = a.log ? (Math.log10(v) - Math.log10(a.min)) / (Math.log10(a.max) - Math.log10(a.min)) : (v - a.min) / (a.max - a.min);
@@ -114,7 +130,18 @@ export function drawChart(canvas, spec) {
   ctx.font = font(11);
   ctx.textAlign = 'center';
   ctx.textBaseline = 'top';
-  for (const t of ax.ticks) ctx.fillText(tickText(t, ax), toPx(t, ay.log ? ay.min : 0)[0], rect.y + rect.h + 4 * u);
+  // In a narrow chart the x labels would run into each other: label every k-th tick (multiples of
+  // k steps, so 0 keeps its label); the grid keeps every line.
+  let every = 1;
+  if (!ax.log && ax.ticks.length > 1) {
+    const room = Math.abs(toPx(ax.ticks[1], 0)[0] - toPx(ax.ticks[0], 0)[0]);
+    const widest = Math.max(...ax.ticks.map((t) => ctx.measureText(tickText(t, ax)).width));
+    every = Math.max(1, Math.ceil((widest + 6 * u) / Math.max(1, room)));
+  }
+  for (const t of ax.ticks) {
+    if (every > 1 && Math.round(t / ax.step) % every !== 0) continue;
+    ctx.fillText(tickText(t, ax), toPx(t, ay.log ? ay.min : 0)[0], rect.y + rect.h + 4 * u);
+  }
   ctx.textAlign = 'right';
   ctx.textBaseline = 'middle';
   for (const t of ay.ticks) ctx.fillText(tickText(t, ay), rect.x - 5 * u, toPx(ax.log ? ax.min : 0, t)[1]);
@@ -135,7 +162,24 @@ export function drawChart(canvas, spec) {
   ctx.clip();
   for (const s of spec.series) drawSeries(ctx, s, toPx, ax, ay, rect, u);
   ctx.restore();
+  // Mark labels after the clip: a label near the top may reach into the padding.
+  ctx.font = font(11, 600);
+  for (const s of spec.series) if (s.kind === 'marks') drawMarkLabels(ctx, s, toPx, rect, u);
   return { toPx, rect, ax, ay };
+}
+
+// Each mark's text beside its dot, above it (or below with s.below, so two sources' marks at
+// the same height do not overlap), towards the inside of the plot.
+function drawMarkLabels(ctx, s, toPx, rect, u) {
+  ctx.fillStyle = s.color;
+  for (const [x, y, text] of s.points) {
+    if (!Number.isFinite(x) || !Number.isFinite(y) || !text) continue;
+    const [px, py] = toPx(x, y);
+    const right = px > rect.x + rect.w * 0.6;
+    ctx.textAlign = right ? 'right' : 'left';
+    ctx.textBaseline = s.below ? 'top' : 'bottom';
+    ctx.fillText(text, px + (right ? -6 : 6) * u, py + (s.below ? 4 : -4) * u);
+  }
 }
 
 function drawSeries(ctx, s, toPx, ax, ay, rect, u) {
@@ -156,6 +200,16 @@ function drawSeries(ctx, s, toPx, ax, ay, rect, u) {
     for (const [lo, cnt, hi] of s.points) {
       const [x0, y0] = toPx(lo, cnt), [x1] = toPx(hi, cnt), [, yb] = toPx(lo, 0);
       ctx.fillRect(x0 + 0.5, y0, Math.max(1, x1 - x0 - 1), yb - y0);
+    }
+  } else if (s.kind === 'marks') {
+    // points are [x, y, text]: a dashed drop line from (x, y) to the x axis and a dot at (x, y).
+    for (const [x, y] of pts) {
+      const [px, py] = toPx(x, y), [, yb] = toPx(x, ay.log ? ay.min : 0);
+      ctx.setLineDash([4 * u, 3 * u]);
+      ctx.lineWidth = 1.25 * u;
+      ctx.beginPath(); ctx.moveTo(px, py); ctx.lineTo(px, yb); ctx.stroke();
+      ctx.setLineDash([]);
+      ctx.beginPath(); ctx.arc(px, py, 3 * u, 0, 2 * Math.PI); ctx.fill();
     }
   } else if (s.kind === 'cross') {
     const r = (s.radius ?? 6) * u;

@@ -1,5 +1,6 @@
-// Pure numbers behind the charts (no DOM, tested under node): the empirical CDF, histogram bins,
-// axis ranges and ticks for linear and log axes, and the IEEE 952 Allan-deviation lines.
+// Pure numbers behind the charts (no DOM, tested under node): the empirical CDF, its quantile
+// marks and value at a point, histogram bins, axis ranges and ticks for linear, log and symmetric
+// axes, and the IEEE 952 Allan-deviation lines.
 
 import { niceStep, ticks } from './plan_geometry.js';
 
@@ -15,6 +16,26 @@ export function quantileSorted(sorted, q) {
   if (sorted.length === 0) return NaN;
   const i = Math.min(sorted.length - 1, Math.max(0, Math.ceil(q * sorted.length) - 1));
   return sorted[i];
+}
+
+// F(x) of the empirical CDF of sorted values: the share of values <= x (0 before the first).
+export function cdfAt(sorted, x) {
+  if (sorted.length === 0) return NaN;
+  let lo = 0, hi = sorted.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (sorted[mid] <= x) lo = mid + 1; else hi = mid;
+  }
+  return lo / sorted.length;
+}
+
+// The marks drawn on a CDF: [{q, value, text}] for the median and the 95 % point, in cm.
+export function cdfMarks(sorted, qs = [0.5, 0.95]) {
+  if (sorted.length === 0) return [];
+  return qs.map((q) => {
+    const value = quantileSorted(sorted, q);
+    return { q, value, text: `${q === 0.5 ? 'median' : `${Math.round(q * 100)} %`} ${value.toFixed(1)} cm` };
+  });
 }
 
 // Histogram with bins of width `width` starting at 0 (errors are >= 0): [{lo, hi, count}].
@@ -33,6 +54,31 @@ export function histogram(values, width, maxBins = 200) {
 export function binWidth(max, target = 20) {
   if (!(max > 0)) return 1;
   return niceStep(max, target, 1);
+}
+
+// Bins of one source's errors: a 1-2-5 width giving about `target` bins over [0, p99] of those
+// values, and as many bins as reach the p99. The 1 % above (one far outlier would otherwise
+// squeeze every other bar into the first) are counted in the last bin: `overflow` says how many.
+// {width, bins, top (p99), overflow}; no bins without values.
+export function errorBins(values, target = 20) {
+  const sorted = values.filter(Number.isFinite).sort((a, b) => a - b);
+  if (sorted.length === 0) return { width: 1, bins: [], top: NaN, overflow: 0 };
+  const top = quantileSorted(sorted, 0.99);
+  const width = binWidth(top > 0 ? top : sorted.at(-1), target);
+  const nb = Math.max(1, Math.floor(top / width + 1e-9) + 1);
+  const bins = histogram(sorted, width, nb);
+  const overflow = sorted.filter((v) => Math.floor(v / width) >= nb).length;
+  return { width, bins, top, overflow };
+}
+
+// An axis symmetric about 0 showing offsets up to maxAbs: a margin of `margin` (a fraction), then
+// up to the next multiple of a 1-2-5 step that gives about `perSide` ticks each side of 0.
+// {min, max, step}; at least +-minHalf (a scatter of one exact fix still has a scale).
+export function symmetricRange(maxAbs, { margin = 0.1, perSide = 3, minHalf = 0.5 } = {}) {
+  const want = Math.max(minHalf, Number.isFinite(maxAbs) ? Math.abs(maxAbs) * (1 + margin) : 0);
+  const step = niceStep(want, perSide, 1);
+  const half = Number((Math.ceil(want / step - 1e-9) * step).toPrecision(12)); // 0.6, not 0.6000000000000001
+  return { min: -half, max: half, step };
 }
 
 // Linear axis: a range padded to nice ticks.

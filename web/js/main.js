@@ -57,7 +57,7 @@ function hoverReadout(box) {
 
 const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')) });
 const samples = new ErrorSamples();
-const accuracy = new AccuracyView({ cdf: $('err-cdf'), histUwb: $('err-hist-uwb'), histFused: $('err-hist-fused'),
+const accuracy = new AccuracyView({ cdf: $('err-cdf'), cdfHover: $('err-cdf-hover'), histUwb: $('err-hist-uwb'), histFused: $('err-hist-fused'),
   scatterGrid: $('scatter-grid'), summary: $('accuracy-summary') }, samples);
 const history = new HistoryView({
   form: $('history-form'), run: $('hist-run'), from: $('hist-from'), to: $('hist-to'), tag: $('hist-tag'),
@@ -283,6 +283,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get planMarkers() { return plan.drawnMarkers(); },
     get zoom() { return plan.zoom; },
     get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
+    get accuracy() { return accuracy.info; },
     get history() { return history.snapshot(); },
     get imu() { return imu.snapshot(); },
     get admin() { return admin.log.slice(); },
