@@ -98,12 +98,15 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await sleep(100);
       const p1 = await at();
       assert.ok(p1[0] - p0[0] > 5, `ArrowLeft moves the view: (0.6, 0.6) m from x ${p0[0]} to ${p1[0]} px`);
-      // Wheel zoom keeps the world point under the pointer in place.
+      // Wheel zoom keeps the world point under the pointer in place. The wheel zooms only with
+      // Ctrl held or after a click on the plan (otherwise it scrolls the page): Ctrl here.
       const cx = box.x + box.w * 0.3, cy = box.y + box.h * 0.4;
       const w0 = await page.evaluate(([x, y]) => { const c = document.getElementById('plan').getBoundingClientRect(); return [x - c.left, y - c.top]; }, [cx, cy]);
       await page.mouse.move(cx, cy);
       const before = await page.evaluate(() => window.uwbfuse.zoom);
+      await page.keyboard.down('Control');
       await page.mouse.wheel(0, -300);
+      await page.keyboard.up('Control');
       await page.waitForFunction((z) => window.uwbfuse.zoom > z, before);
       // Drag pans by the mouse movement.
       const q0 = await at();
@@ -403,7 +406,10 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       pts = (await (await fetch(`${base}api/v1/reference-points`)).json()).reference_points;
       assert.equal(pts.at(-1).x, 0.35);
       await page.waitForSelector(`#points-edit tr[data-point="${added.id}"]`);
-      assert.match(await ok(`#points-edit tr[data-point="${added.id}"] button:has-text("Delete")`, 'delete point'), /deleted/);
+      // Delete asks first, in the page (dashboard_input.test.mjs checks Cancel).
+      await page.click(`#points-edit tr[data-point="${added.id}"] button:has-text("Delete")`);
+      await page.waitForSelector('#confirm-dialog[open]');
+      assert.match(await ok('#confirm-dialog button:has-text("Delete point")', 'delete point'), /deleted/);
       pts = (await (await fetch(`${base}api/v1/reference-points`)).json()).reference_points;
       assert.ok(!pts.some((p) => p.id === added.id), 'the point is gone');
       await page.locator('#admin-title').scrollIntoViewIfNeeded();
@@ -413,6 +419,9 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
 
     await step('keyboard: focus order follows the page and focus is visible', async () => {
       await page.evaluate(() => { window.scrollTo(0, 0); document.activeElement.blur(); });
+      // Tab starts after the last click or removed focus (here the deleted point's row): a click
+      // on the title makes it start at the top of the page.
+      await page.click('header.topbar h1');
       const order = [];
       for (let i = 0; i < 80; i++) {
         await page.keyboard.press('Tab');

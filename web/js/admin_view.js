@@ -5,6 +5,7 @@
 
 import { api, requestJson, storedToken, setToken } from './api.js';
 import { ActionReport } from './action_report.js';
+import { askToConfirm } from './confirm_dialog.js';
 
 function el(tag, attrs = {}, text) {
   const e = document.createElement(tag);
@@ -19,7 +20,7 @@ function numberInput(value, label) {
 
 export class AdminView {
   constructor(el, { onChanged = () => {}, currentRun = () => null, onToken = () => {} } = {}) {
-    this.el = el; // {tokenForm, token, tokenState, forget, status, anchorsBody, addAnchor, saveAnchors, pointsBody, newPoint, runName, startRun, stopRun, runState, arrivalTag, arrivalPoint, arrivalT, markArrival}
+    this.el = el; // {tokenForm, token, tokenState, forget, status, anchorsBody, addAnchor, saveAnchors, pointsBody, newPoint, runName, startRun, stopRun, runState, arrivalTag, arrivalPoint, arrivalT, markArrival, confirmDialog}
     this.onChanged = onChanged;
     this.currentRun = currentRun;
     this.anchors = [];
@@ -138,7 +139,7 @@ export class AdminView {
     const save = el('button', { type: 'button', class: 'small-btn' }, 'Save');
     const del = el('button', { type: 'button', class: 'small-btn danger' }, 'Delete');
     save.addEventListener('click', () => this.savePoint(p.id, tr));
-    del.addEventListener('click', () => this.deletePoint(p.id));
+    del.addEventListener('click', () => this.confirmDeletePoint(p));
     tr.cells[5].append(save, ' ', del);
     this.el.pointsBody.append(tr);
   }
@@ -157,10 +158,25 @@ export class AdminView {
     this.onChanged();
   }
 
+  // Deleting takes effect on the server at once (unlike removing an anchor row, which only
+  // changes the table until Save anchors), so the page asks first, naming the point as stored.
+  async confirmDeletePoint(p) {
+    const yes = await askToConfirm(this.el.confirmDialog, {
+      title: `Delete reference point ${p.id} "${p.name}"?`,
+      text: `Point ${p.id} "${p.name}" at (${p.x}, ${p.y}, ${p.z}) m is removed from the reference points ` +
+        'and from the plan. The statistics already gathered at it stay.',
+      confirmLabel: 'Delete point',
+    });
+    if (!yes) { this.actions.refuse(`Delete point ${p.id}`, 'not confirmed; nothing changed'); return; }
+    await this.deletePoint(p.id);
+  }
+
   async deletePoint(id) {
     const { ok } = await this.actions.send(`Delete point ${id}`, 'DELETE', `/api/v1/reference-points/${id}`);
     if (!ok) return;
     this.actions.report(`Delete point ${id}`, true, 'deleted (its statistics stay)');
+    // The focus is back on this row's Delete button; setGeometry keeps a table holding the focus.
+    document.activeElement.blur?.();
     this.onChanged();
   }
 

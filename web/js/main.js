@@ -16,6 +16,7 @@ import { ImuView } from './imu_view.js';
 import { AdminView } from './admin_view.js';
 import { SurveyView } from './survey_view.js';
 import { DelayWizard } from './delay_wizard.js';
+import { trackSections } from './section_nav.js';
 
 const STATS_PERIOD_MS = 1000;
 const HEALTH_PERIOD_MS = 5000;
@@ -74,6 +75,7 @@ const admin = new AdminView({
   saveAnchors: $('anchors-save'), pointsBody: $('points-edit').tBodies[0], newPoint: $('point-new'),
   runName: $('run-new-name'), startRun: $('run-start'), stopRun: $('run-stop'), arrivalTag: $('arrival-tag'),
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
+  confirmDialog: $('confirm-dialog'),
 }, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow(streamUrl()) });
 const survey = new SurveyView({
   duration: $('survey-duration'), bias: $('survey-bias'), start: $('survey-start'), cancel: $('survey-cancel'),
@@ -86,6 +88,7 @@ const delayWizard = new DelayWizard({
   verdict: $('delay-verdict'), apply: $('delay-apply'), status: $('delay-status'), inForceBody: $('delays-in-force').tBodies[0],
 });
 delayWizard.refreshInForce();
+trackSections($('sticky-bar'), document.querySelector('nav.sections'));
 const fixTable = new FixTable($('fix-table'), state);
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),

@@ -2,8 +2,12 @@
 // Axes in metres with a grid, equal aspect ratio, y up, auto-fitted to the anchors and reference
 // points. Sharp on high-DPI screens (the backing store is devicePixelRatio times the CSS size).
 // Redraws happen in requestAnimationFrame and only when something changed (invalidate()).
-// Zoom and pan: mouse wheel (about the pointer), drag, or the keyboard on the focused canvas
-// (+ / - zoom, arrow keys pan, 0 resets to the auto-fit). Hovering over a marker reports the
+// Zoom and pan: mouse wheel (about the pointer), drag, two fingers, or the keyboard on the focused
+// canvas (+ / - zoom, arrow keys pan, 0 resets to the auto-fit). The plans sit in a long page, so
+// the wheel only zooms with Ctrl/⌘ held or once the plan was clicked (until the pointer leaves it,
+// it loses focus or Escape); otherwise it scrolls the page and a hint on the plan says how to zoom.
+// On touch screens one finger scrolls the page (touch-action: pan-y, style.css) and two fingers
+// pan and pinch-zoom the plan. Hovering over a marker reports the
 // fix through onHover (the page shows it in a readout box). A tag whose last fix is older than
 // staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale"; a fix
 // the estimator marks degraded or reinit has a look of its own (markerLook, #markerSprite).
@@ -19,6 +23,7 @@ const ZOOM_MIN = 0.25, ZOOM_MAX = 200; // relative to the auto-fit
 const KEY_ZOOM = 1.25, KEY_PAN = 0.1;  // per key press: factor, fraction of the visible span
 const SPRITE_ELLIPSE_MAX_PX = 120;      // CSS px: larger ellipses are drawn as paths, not cached
 const HOVER_PX = 14;                   // CSS px: how close the pointer must be to a marker
+const HINT_MS = 1500;                  // how long the zoom hint stays after an ignored wheel
 export const STALE_AFTER_S = 3;
 // Live data redraws the plan at most this often: fixes come at 10 Hz per tag, so twice that shows
 // every fix (at most 50 ms late), and each redraw also costs the compositor a frame; a 60 Hz
@@ -76,8 +81,36 @@ export class PlanView {
       this.colors = null;
       this.invalidate(true);
     });
+    this.wheelZooms = false; // armed by a click on the plan: the wheel zooms instead of scrolling
+    this.hint = this.#makeHint();
     this.#bindInput();
     this.#resize();
+  }
+
+  // The "how to zoom" hint over the plan (CSS shows it on hover and after an ignored wheel). It
+  // repeats what the text under the plan says, so it is hidden from screen readers.
+  #makeHint() {
+    const hint = document.createElement('div');
+    hint.className = 'plan-hint';
+    if (this.canvas.id) hint.id = `${this.canvas.id}-hint`;
+    hint.setAttribute('aria-hidden', 'true');
+    const platform = navigator.userAgentData?.platform || navigator.platform || '';
+    this.hintIdle = `${/mac|iphone|ipad/i.test(platform) ? '⌘' : 'Ctrl'} + wheel or click to zoom`;
+    hint.textContent = this.hintIdle;
+    this.canvas.after(hint);
+    return hint;
+  }
+
+  #setWheelZooms(on) {
+    if (on === this.wheelZooms) return;
+    this.wheelZooms = on;
+    this.hint.textContent = on ? 'wheel zooms · Esc to scroll' : this.hintIdle;
+  }
+
+  #flashHint() {
+    this.hint.classList.add('flash');
+    clearTimeout(this.hintTimer);
+    this.hintTimer = setTimeout(() => this.hint.classList.remove('flash'), HINT_MS);
   }
 
   // ---- zoom and pan --------------------------------------------------------------------------
@@ -113,13 +146,18 @@ export class PlanView {
     const cv = this.canvas;
     const local = (ev) => { const r = cv.getBoundingClientRect(); return [ev.clientX - r.left, ev.clientY - r.top]; };
     cv.addEventListener('wheel', (ev) => {
+      // A wheel passing over the plan on its way down the page must scroll the page. (A trackpad
+      // pinch arrives as a wheel with ctrlKey, so it zooms.)
+      if (!this.wheelZooms && !ev.ctrlKey && !ev.metaKey) { this.#flashHint(); return; }
       ev.preventDefault();
       const [x, y] = local(ev);
       this.zoomAt(Math.exp(-ev.deltaY * 0.0015), x, y);
     }, { passive: false });
     let drag = null;
     cv.addEventListener('pointerdown', (ev) => {
-      if (ev.button !== 0) return;
+      // One finger belongs to the page (it scrolls); touch pans and zooms with two, below.
+      if (ev.button !== 0 || ev.pointerType === 'touch') return;
+      this.#setWheelZooms(true);
       drag = { x: ev.clientX, y: ev.clientY, id: ev.pointerId };
       cv.setPointerCapture(ev.pointerId);
       cv.classList.add('dragging');
@@ -138,8 +176,35 @@ export class PlanView {
     };
     cv.addEventListener('pointerup', end);
     cv.addEventListener('pointercancel', end);
-    cv.addEventListener('pointerleave', () => { this.hover = null; this.onHover(null); });
+    cv.addEventListener('pointerleave', () => {
+      this.hover = null; this.onHover(null);
+      if (!drag) this.#setWheelZooms(false);
+    });
+    cv.addEventListener('blur', () => this.#setWheelZooms(false));
+    // Two fingers: pan by the move of their midpoint, zoom by the change of their distance. Their
+    // touchmove is cancelled so the page neither scrolls nor zooms; once the browser scrolls (one
+    // finger went first) the events can no longer be cancelled and the plan leaves them alone.
+    let pinch = null;
+    const pair = (ev) => {
+      const r = cv.getBoundingClientRect();
+      const [a, b] = ev.touches;
+      return { d: Math.hypot(a.clientX - b.clientX, a.clientY - b.clientY),
+        x: (a.clientX + b.clientX) / 2 - r.left, y: (a.clientY + b.clientY) / 2 - r.top };
+    };
+    cv.addEventListener('touchstart', (ev) => { pinch = ev.touches.length === 2 ? pair(ev) : null; }, { passive: true });
+    cv.addEventListener('touchmove', (ev) => {
+      if (!pinch || ev.touches.length !== 2 || !ev.cancelable) return;
+      ev.preventDefault();
+      const p = pair(ev);
+      this.panBy(p.x - pinch.x, p.y - pinch.y);
+      if (pinch.d > 0 && p.d > 0) this.zoomAt(p.d / pinch.d, p.x, p.y);
+      pinch = p;
+    }, { passive: false });
+    const touchEnd = (ev) => { pinch = ev.touches.length === 2 ? pair(ev) : null; };
+    cv.addEventListener('touchend', touchEnd);
+    cv.addEventListener('touchcancel', touchEnd);
     cv.addEventListener('keydown', (ev) => {
+      if (ev.key === 'Escape') { this.#setWheelZooms(false); return; }
       const w = this.cssW / 2, h = this.cssH / 2;
       const panX = this.cssW * KEY_PAN, panY = this.cssH * KEY_PAN;
       const actions = {
