@@ -36,16 +36,6 @@ namespace {
 constexpr double kPx = 3.0, kPy = 2.0, kPz = 1.0;  // P1, where T0 stands (delayed_recording.py)
 constexpr double kTagDelay = 0.25;                  // m
 
-std::string token_for(const std::string& db, const std::string& role) {
-  ServerProcess p(UWBFUSE_BIN, {"token", "create", "--role", role, "--db", db});
-  std::string token;
-  for (std::optional<std::string> line; (line = p.read_line(10s));)
-    if (line->rfind("uwbf_", 0) == 0) token = *line;
-  REQUIRE(p.wait(10s) == 0);
-  REQUIRE(token.size() > 16);
-  return token;
-}
-
 // The mean 3D error of the latest UWB-only fix against P1 over `samples` reads 200 ms apart,
 // counting only fixes stamped after `after_ts` (epoch ms): fixes of an engine that has taken a
 // change, however long a loaded machine takes to get there (at most 30 s of reads).
@@ -101,7 +91,8 @@ TEST_CASE("serve: antenna delays PUT by an admin apply live, are calibrated live
                           rec.string() + "?pace=device' > /dev/null";
   REQUIRE(std::system(gen.c_str()) == 0);
   const std::string db = (dir.path / "u.db").string();
-  const std::string admin = token_for(db, "admin"), reader = token_for(db, "read");
+  const std::string admin = uwbfuse::test::create_token(UWBFUSE_BIN, db, "admin");
+  const std::string reader = uwbfuse::test::create_token(UWBFUSE_BIN, db, "read");
 
   {
     Serve s(site, db);
