@@ -11,23 +11,10 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS, sleep } from './browser_env.mjs';
+import { allFixesOverRest, waitForRunStopped } from './rest_reads.mjs';
 
 const ARTIFACTS = path.join(repoRoot, 'tests', 'browser', 'artifacts');
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-
-async function allFixesOverRest(base, filter) {
-  const out = [];
-  let cursor = null;
-  for (;;) {
-    const q = new URLSearchParams({ ...filter, limit: '10000', ...(cursor ? { cursor } : {}) });
-    const body = await (await fetch(`${base}api/v1/fixes?${q}`)).json();
-    out.push(...body.fixes);
-    cursor = body.next_cursor;
-    if (!cursor) return out;
-  }
-}
 
 const quantile = (sorted, q) => sorted[Math.min(sorted.length - 1, Math.max(0, Math.ceil(q * sorted.length) - 1))];
 
@@ -50,11 +37,7 @@ test('accuracy charts: scales of their own errors, CDF marks and hover', { timeo
 
     // The simulated run ends by itself: then the stored fixes are all there is.
     const runId = (await (await fetch(`${base}api/v1/health`)).json()).run.id;
-    for (let i = 0; ; i++) {
-      if ((await (await fetch(`${base}api/v1/runs/${runId}`)).json()).stopped_ts !== null) break;
-      assert.ok(i < 120, 'the simulated run stops within 60 s');
-      await sleep(500);
-    }
+    await waitForRunStopped(base, runId);
     // The run's last fixes may still be on their way to the database when it is marked stopped:
     // the stored fixes are read again until they match what the page holds (stream and REST).
     const cm = {};

@@ -14,12 +14,10 @@ import fs from 'node:fs';
 import { chromium } from 'playwright-core';
 import { startFeed } from './feed_server.mjs';
 import { chromiumThreads, cpuBetween } from './proc_cpu.mjs';
+import { CHROMIUM_ARGS } from './browser_env.mjs';
 
 export const FRAME_MS = 1000 / 60;
 export const JITTER_MS = 1; // rAF timestamps of a steady 60 Hz loop wander by well under 1 ms
-
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run'];
 
 // The main thread's self time per function (ms, top 15) from a CDP CPU profile: where a frame goes.
 function selfTimes(prof) {

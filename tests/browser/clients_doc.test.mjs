@@ -20,13 +20,12 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS } from './browser_env.mjs';
 
 const EXAMPLES = ['history.py', 'live.py', 'history.mjs', 'live.mjs', 'browser.js'];
 const HISTORY_LINE = /^id=(\d+) run=(\d+) (\S+) (uwb|fused) t=-?\d+\.\d{3} s x=-?\d+\.\d{3} m y=-?\d+\.\d{3} m z=-?\d+\.\d{3} m (ok|degraded|reinit)$/;
 const LIVE_LINE = /^(\S+) (uwb|fused) t=-?\d+\.\d{3} s x=-?\d+\.\d{3} m y=-?\d+\.\d{3} m z=-?\d+\.\d{3} m (ok|degraded|reinit)$/;
 const BROWSER_LINE = /^(\S+) (uwb|fused) x=-?\d+\.\d{3} m y=-?\d+\.\d{3} m$/;
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
 
 // Every marked block: {name: code}. A marker must be followed by a fenced block.
 function examples(markdown) {

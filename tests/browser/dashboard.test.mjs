@@ -12,18 +12,15 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS, sleep } from './browser_env.mjs';
 
 const ARTIFACTS = path.join(repoRoot, 'tests', 'browser', 'artifacts');
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
 const DPR = 2; // exercise the high-DPI path of the canvas
 
 // Console errors the browser itself logs while the server is down (failed socket attempts);
 // only tolerated between killing the server and the page being live again.
 const OUTAGE_NOISE = [/WebSocket connection to .* failed/i, /ERR_CONNECTION_REFUSED/, /ERR_CONNECTION_RESET/,
   /ERR_EMPTY_RESPONSE/, /Failed to load resource/];
-
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 // Pixels of the canvas whose colour is the CSS colour `cssVarName` (the colour is resolved by
 // the browser, so any CSS syntax works), and pixels that differ from the top-left background.

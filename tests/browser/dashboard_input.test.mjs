@@ -13,11 +13,9 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS, sleep } from './browser_env.mjs';
 
 const ARTIFACTS = path.join(repoRoot, 'tests', 'browser', 'artifacts');
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 const centreOf = (page, selector) => page.$eval(selector, (e) => {
   const r = e.getBoundingClientRect();

@@ -13,30 +13,17 @@ import path from 'node:path';
 import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS, sleep } from './browser_env.mjs';
+import { allFixesOverRest } from './rest_reads.mjs';
 
 const ARTIFACTS = path.join(repoRoot, 'tests', 'browser', 'artifacts');
 const XSENS = path.join(repoRoot, '..', 'shared', 'datasets', 'imu-tk-xsens');
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 // Deterministic Gaussian noise (the test must not depend on Math.random).
 function gaussian(seed) {
   let s = seed >>> 0;
   const u = () => { s = (s * 1664525 + 1013904223) >>> 0; return (s + 0.5) / 4294967296; };
   return () => Math.sqrt(-2 * Math.log(u())) * Math.cos(2 * Math.PI * u());
-}
-
-async function allFixesOverRest(base, filter) {
-  const out = [];
-  let cursor = null;
-  for (;;) {
-    const q = new URLSearchParams({ ...filter, limit: '10000', ...(cursor ? { cursor } : {}) });
-    const body = await (await fetch(`${base}api/v1/fixes?${q}`)).json();
-    out.push(...body.fixes);
-    cursor = body.next_cursor;
-    if (!cursor) return out;
-  }
 }
 
 // WCAG 2 contrast ratio of two CSS colours "rgb(r, g, b)".

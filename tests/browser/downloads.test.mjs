@@ -9,10 +9,8 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serverBinary, startServer, stopServer } from './server_process.mjs';
-
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+import { CHROMIUM_ARGS, sleep } from './browser_env.mjs';
+import { waitForRunStopped } from './rest_reads.mjs';
 
 // Epoch ms as the page should write it in Asia/Kolkata (UTC+05:30 all year): 20261224T1015+0530.
 function kolkataStamp(ms) {
@@ -38,11 +36,7 @@ test('downloads are named by the selection', { timeout: 60000 }, async () => {
     await page.goto(base, { waitUntil: 'load' });
     await page.waitForFunction(() => window.uwbfuse && window.uwbfuse.connection === 'live');
     const run = (await (await fetch(`${base}api/v1/runs`)).json()).runs.at(-1);
-    for (let i = 0; ; i++) {
-      if ((await (await fetch(`${base}api/v1/runs/${run.id}`)).json()).stopped_ts !== null) break;
-      assert.ok(i < 120, 'the simulated run stops within 60 s');
-      await sleep(500);
-    }
+    await waitForRunStopped(base, run.id);
     // The last fixes may reach the database after the run is marked stopped: wait until the count
     // holds still, so that the downloads and the reads here see the same rows.
     const rows = async () => (await (await fetch(`${base}api/v1/fixes.csv?run=${run.id}`)).text()).split('\r\n').length;

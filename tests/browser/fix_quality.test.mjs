@@ -9,9 +9,8 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { chromium } from 'playwright-core';
 import { startFeed } from './feed_server.mjs';
+import { CHROMIUM_ARGS } from './browser_env.mjs';
 
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run'];
 const QUALITY = ['ok', 'degraded', 'reinit']; // of tags T0, T1, T2
 // Far enough apart (0.45 m, about 180 px here) that no marker or label overlaps another, and
 // clear of the reference points, their path and the axes, so the pixels at a marker are its own.

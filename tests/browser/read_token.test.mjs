@@ -14,9 +14,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
-
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
+import { CHROMIUM_ARGS } from './browser_env.mjs';
 
 test('dashboard with --require-read-token', { timeout: 90000 }, async (t) => {
   const bin = serverBinary();

@@ -15,9 +15,8 @@ import os from 'node:os';
 import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS } from './browser_env.mjs';
 
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
 const DISPLACED = { A0: [0.03, -0.03], A1: [-0.04, 0.03], A2: [0.04, -0.04], A3: [-0.04, 0.04], A4: [0.04, -0.04] }; // m
 
 // The recording without its anchor lines, the true anchors, and a configuration with them displaced.

@@ -6,9 +6,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { chromium } from 'playwright-core';
 import { startFeed } from './feed_server.mjs';
-
-const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
-  '--disable-component-update', '--disable-sync', '--no-first-run'];
+import { CHROMIUM_ARGS } from './browser_env.mjs';
 
 test('incremental trails match a full redraw, fade with age and end at the window', { timeout: 60000 }, async () => {
   const feed = await startFeed({ tags: 0 });
