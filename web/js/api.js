@@ -63,8 +63,7 @@ export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS
   const ctrl = new AbortController();
   const timer = setTimeout(() => ctrl.abort(), timeoutMs);
   let res;
-  const headers = { Accept: 'application/json' };
-  if (token) headers.Authorization = `Bearer ${token}`;
+  const headers = authHeaders(token, { Accept: 'application/json' });
   if (body !== undefined) headers['Content-Type'] = 'application/json';
   try {
     res = await fetch(path, { method, signal: ctrl.signal, headers, cache: 'no-store',
@@ -83,12 +82,35 @@ export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS
   } catch {
     throw new ApiError(`${path}: HTTP ${res.status}, response is not JSON`, { status: res.status, code: 'bad_response' });
   }
-  if (!res.ok) {
-    const err = answer && answer.error;
-    throw new ApiError(`${path}: ${err && err.message ? err.message : `HTTP ${res.status}`}`,
-      { status: res.status, code: (err && err.code) || 'http_error' });
-  }
+  if (!res.ok) throw answerError(path, res.status, answer);
   return answer;
+}
+
+// The tab's token goes in the Authorization header, never in the URL (which ends up in logs).
+function authHeaders(token, headers = {}) {
+  return token ? { ...headers, Authorization: `Bearer ${token}` } : headers;
+}
+
+// An answer that is not 2xx, as an ApiError carrying the server's own message and code.
+function answerError(path, status, answer) {
+  const err = answer && answer.error;
+  return new ApiError(`${path}: ${err && err.message ? err.message : `HTTP ${status}`}`,
+    { status, code: (err && err.code) || 'http_error' });
+}
+
+// A GET whose body the caller reads itself (the CSV export, streamed): the Response when it is
+// 2xx, else an ApiError as requestJson throws.
+export async function fetchOk(path, { token = storedToken() } = {}) {
+  let res;
+  try {
+    res = await fetch(path, { headers: authHeaders(token), cache: 'no-store' });
+  } catch {
+    throw new ApiError(`${path}: server unreachable`, { code: 'network' });
+  }
+  if (res.ok) return res;
+  let answer = null;
+  try { answer = await res.json(); } catch { /* not the API's JSON error */ }
+  throw answerError(path, res.status, answer);
 }
 
 // Query string of the defined, non-empty parameters.

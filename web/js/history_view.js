@@ -6,7 +6,7 @@
 // The playback clock is the server's wall-clock stamp `ts` (ms), so a time range spanning runs
 // plays in the order things happened; the readout also gives the run clock t of the last fix.
 
-import { api, fetchAllFixes, fixesCsvUrl, storedToken } from './api.js';
+import { api, fetchAllFixes, fetchOk, fixesCsvUrl } from './api.js';
 import { fixesCsvName } from './download_name.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView } from './plan_view.js';
@@ -118,16 +118,10 @@ export class HistoryView {
   // chunks go into the Blob as they come; Chromium spills large blobs to disk.
   async #downloadCsv() {
     this.#updateCsvLink();
-    const { href, download: name } = this.el.csv;
-    const token = storedToken();
+    const name = this.el.csv.download;
     this.#status(`Downloading ${name}…`);
     try {
-      const res = await fetch(href, { headers: token ? { Authorization: `Bearer ${token}` } : {}, cache: 'no-store' });
-      if (!res.ok) {
-        let why = `HTTP ${res.status}`;
-        try { why = (await res.json()).error.message || why; } catch { /* not the API's JSON error */ }
-        throw new Error(why);
-      }
+      const res = await fetchOk(this.el.csv.getAttribute('href'));
       const chunks = [];
       let bytes = 0;
       const reader = res.body.getReader();
