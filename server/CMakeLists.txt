@@ -5,8 +5,9 @@
 #   pipeline/ sources -> parsers -> time alignment -> engines -> fan-out          -> uwbfuse_pipeline
 #   log/    structured log lines with levels                                      -> uwbfuse_log
 #   os/     thread names and scheduling roles                                      -> uwbfuse_os
+#   imu/    IMU calibration and Allan reports, the CLI's and serve's IMU jobs       -> uwbfuse_imu
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part log os store http pipeline cli)
+foreach(part log os store http imu pipeline cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

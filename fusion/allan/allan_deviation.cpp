@@ -101,7 +101,7 @@ double sum_second_differences(const std::vector<double>& x, std::size_t m, std::
 }  // namespace
 
 AllanCurve allan_deviation(std::span<const double> rate, double sample_rate_hz,
-                           std::span<const std::size_t> ms, Overlap overlap) {
+                           std::span<const std::size_t> ms, Overlap overlap, const AllanProgress& progress) {
   if (!(sample_rate_hz > 0.0) || !std::isfinite(sample_rate_hz))
     throw std::invalid_argument("allan: the sample rate must be a positive number of Hz");
   AllanCurve curve;
@@ -112,7 +112,10 @@ AllanCurve allan_deviation(std::span<const double> rate, double sample_rate_hz,
   if (m_max == 0) return curve;
   const std::vector<double> x = centred_running_sum(rate);
   curve.points.reserve(ms.size());
+  std::size_t done = 0;
   for (std::size_t m : ms) {
+    ++done;
+    if (progress) progress(static_cast<double>(done - 1) / static_cast<double>(ms.size()));
     if (m == 0 || m > m_max) continue;
     AllanPoint pt;
     pt.m = m;
@@ -123,6 +126,7 @@ AllanCurve allan_deviation(std::span<const double> rate, double sample_rate_hz,
     pt.clusters = rate.size() / m;
     curve.points.push_back(pt);
   }
+  if (progress) progress(1.0);
   std::sort(curve.points.begin(), curve.points.end(),
             [](const AllanPoint& a, const AllanPoint& b) { return a.m < b.m; });
   return curve;

@@ -3,6 +3,7 @@
 // Computed from the running sum of the rate (the angle, in units of rate x samples), so a cluster
 // average is a difference of two sums and the overlapping estimate costs O(N) per cluster size.
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -50,8 +51,13 @@ struct AllanCurve {
 // skipped). The mean is removed before summing (ADEV does not depend on it) and the sum is
 // compensated, so raw counts with a large offset lose no precision. Allocates N + 1 doubles.
 // Throws std::invalid_argument for a non-positive or non-finite rate or non-finite samples.
+// `progress`, when set, is called after each cluster size with the share of sizes done (0..1]:
+// each costs about N steps, so the share is the share of the work. It may throw to abandon the
+// computation (a server cancelling a job); the exception passes through unchanged.
+using AllanProgress = std::function<void(double fraction)>;
 AllanCurve allan_deviation(std::span<const double> rate, double sample_rate_hz,
-                           std::span<const std::size_t> ms, Overlap overlap);
+                           std::span<const std::size_t> ms, Overlap overlap,
+                           const AllanProgress& progress = {});
 
 // The same on a whole grid.
 AllanCurve allan_deviation(std::span<const double> rate, double sample_rate_hz, TauGrid grid,

@@ -43,9 +43,15 @@ std::vector<GyroMotion> gyro_motions(const TriadSeries& acc, const TriadSeries& 
 }
 
 MultiPositionResult calibrate_multi_position(const TriadSeries& acc, const TriadSeries& gyro,
-                                             const MultiPositionConfig& cfg, const ProgressFn& progress) {
+                                             const MultiPositionConfig& cfg, const ProgressFn& progress,
+                                             const StageFn& stage) {
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
+  };
+  // Steps: one per k, then the gyroscope (its LM fit costs about as much as one k's).
+  const double steps = static_cast<double>(cfg.k_max - cfg.k_min + 2);
+  auto enter = [&](const std::string& name, int step) {
+    if (stage) stage(name, static_cast<double>(step) / steps);
   };
   if (!(cfg.g > 0.0)) throw CalibrationError("gravity magnitude must be positive (m/s^2)");
   if (cfg.k_min < 1 || cfg.k_max < cfg.k_min) throw CalibrationError("threshold multipliers need 1 <= k_min <= k_max");
@@ -80,6 +86,9 @@ MultiPositionResult calibrate_multi_position(const TriadSeries& acc, const Triad
   // Accelerometer: one fit per threshold multiplier.
   double best_score = INFINITY;
   for (int k = cfg.k_min; k <= cfg.k_max; ++k) {
+    enter("accelerometer fit, k = " + std::to_string(k) + " of " + std::to_string(cfg.k_min) + ".." +
+              std::to_string(cfg.k_max),
+          k - cfg.k_min);
     KCandidate c;
     c.k = k;
     c.threshold = k * base;
@@ -141,6 +150,7 @@ MultiPositionResult calibrate_multi_position(const TriadSeries& acc, const Triad
              res.acc.rms));
 
   // Gyroscope.
+  enter("gyroscope fit", cfg.k_max - cfg.k_min + 1);
   const Vec3 bias = series_mean(gyro, 0, res.init_samples_gyro - 1);
   TriadSeries unbiased = gyro;
   for (auto& s : unbiased) s.v -= bias;
@@ -156,6 +166,7 @@ MultiPositionResult calibrate_multi_position(const TriadSeries& acc, const Triad
              res.init_samples_gyro, motions.size(), s0, 1.0 / s0));
   res.gyro = fit_gyroscope(unbiased, motions, bias, res.gyro_initial, cfg.lm);
   res.calib.gyro = res.gyro.calib;
+  enter("done", cfg.k_max - cfg.k_min + 2);
   say(format("gyroscope: cost %.6g -> %.6g (unit-vector chord^2), RMS angle %.4f deg, max %.4f deg, "
              "%d iterations (%s)",
              res.gyro.lm.initial_cost, res.gyro.lm.final_cost, res.gyro.rms_angle * 180.0 / M_PI,

@@ -72,12 +72,15 @@ struct MultiPositionResult {
 };
 
 using ProgressFn = std::function<void(const std::string&)>;
+// The stage running and the share of the whole calibration done before it (0..1): one step per
+// threshold multiplier k, then the gyroscope fit. It may throw to abandon the calibration.
+using StageFn = std::function<void(const std::string& stage, double fraction)>;
 
 // acc and gyro: raw series with increasing times (s). Throws CalibrationError with a message that
 // says what is missing (too short, no usable static intervals, ...).
 MultiPositionResult calibrate_multi_position(const TriadSeries& acc, const TriadSeries& gyro,
                                              const MultiPositionConfig& config = {},
-                                             const ProgressFn& progress = {});
+                                             const ProgressFn& progress = {}, const StageFn& stage = {});
 
 // The gyro motions between consecutive static intervals (acc times mapped to gyro indices) with
 // the calibrated gravity directions; intervals whose gap holds fewer than 2 gyro samples are

@@ -89,6 +89,9 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"calibration/tag-delay", "GET", &RestApi::get_tag_delay},
       {"calibration/tag-delay", "POST", &RestApi::start_tag_delay},
       {"calibration/tag-delay/apply", "POST", &RestApi::apply_tag_delay},
+      {"imu/calibration", "POST", &RestApi::start_imu_calibration},
+      {"imu/allan", "POST", &RestApi::start_imu_allan},
+      {"imu/jobs/{id}", "GET", &RestApi::get_imu_job},
       {"openapi.json", "GET", &RestApi::openapi},
       {"metrics", "GET", &RestApi::metrics},
   };

@@ -14,6 +14,7 @@
 #include "drivers/measurement.h"
 #include "server/api/antenna_delay_control.h"
 #include "server/api/api_tokens.h"
+#include "server/api/imu_job_control.h"
 #include "server/api/metrics_text.h"
 #include "server/api/survey_control.h"
 #include "server/http/rest_types.h"
@@ -74,6 +75,9 @@ class RestApi {
   // The antenna delays and their live calibration (antenna_delay_control.h); without one those
   // routes answer 503. Must outlive the API.
   void set_antenna_delay_control(AntennaDelayControl* control) { delays_ = control; }
+  // The IMU jobs behind /api/v1/imu (imu_job_control.h); without them those routes answer 503.
+  // Must outlive the API.
+  void set_imu_jobs(ImuJobControl* jobs) { imu_jobs_ = jobs; }
   // Extra /metrics families (pipeline, http). Called on each scrape; must not block.
   void add_metrics_provider(std::function<void(MetricsText&)> provider) {
     metrics_providers_.push_back(std::move(provider));
@@ -124,6 +128,9 @@ class RestApi {
   HttpResponse get_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse start_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse apply_tag_delay(const HttpRequest& req, std::int64_t);
+  HttpResponse start_imu_calibration(const HttpRequest& req, std::int64_t);
+  HttpResponse start_imu_allan(const HttpRequest& req, std::int64_t);
+  HttpResponse get_imu_job(const HttpRequest& req, std::int64_t id);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void notify_points();
@@ -139,6 +146,7 @@ class RestApi {
   std::vector<std::function<void(MetricsText&)>> metrics_providers_;
   SurveyControl* survey_ = nullptr;
   AntennaDelayControl* delays_ = nullptr;
+  ImuJobControl* imu_jobs_ = nullptr;
   // Answers by status class (index status / 100, 1..5) and auth refusals, for /metrics.
   std::atomic<std::uint64_t> responses_[6] = {};
   std::atomic<std::uint64_t> unauthorized_{0}, forbidden_{0};

@@ -14,7 +14,7 @@ add_executable(uwbfuse
   survey_metrics.cpp
   simulate.cpp
   replay.cpp)
-target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http uwbfuse_serve_delays)
+target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http uwbfuse_serve_delays uwbfuse_imu)
 target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_VERSION="${PROJECT_VERSION}"
   UWBFUSE_DEFAULT_WEB_ROOT="${UWBFUSE_SOURCE_DIR}/web"

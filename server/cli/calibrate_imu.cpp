@@ -14,12 +14,12 @@
 #include "server/cli/args.h"
 #include "server/cli/calibrate_imu_text.h"
 #include "server/cli/commands.h"
+#include "server/imu/calibration_report.h"
 
 namespace uwbfuse::cli {
 namespace {
 
 namespace cal = fusion::calibration;
-using nlohmann::ordered_json;
 
 constexpr int kMaxReportedErrors = 20;
 constexpr std::size_t kChunkBytes = 1 << 20;
@@ -63,23 +63,6 @@ cal::TriadSeries read_series(const std::string& path, const char* option) {
   return series;
 }
 
-ordered_json matrix_json(const fusion::Mat3& m) {
-  ordered_json rows = ordered_json::array();
-  for (int r = 0; r < 3; ++r) rows.push_back({m(r, 0) + 0.0, m(r, 1) + 0.0, m(r, 2) + 0.0});  // no -0
-  return rows;
-}
-
-ordered_json vector_json(const fusion::Vec3& v) { return {v(0), v(1), v(2)}; }
-
-ordered_json triad_json(const cal::TriadCalibration& c, const char* si_unit) {
-  return {{"T", matrix_json(c.T)},
-          {"K", matrix_json(c.K)},
-          {"B", vector_json(c.B)},
-          {"units", {{"T", "dimensionless"},
-                     {"K", std::string(si_unit) + " per input unit"},
-                     {"B", "input units"}}}};
-}
-
 void write_file(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write " + path.string() + ": check the folder is writable (--out-dir)");
@@ -96,8 +79,8 @@ int run_calibrate_imu(std::vector<std::string> argv) {
   const std::string gyro_path = args.take_required("gyro");
   const std::filesystem::path out_dir = args.take_required("out-dir");
   cal::MultiPositionConfig cfg;
-  cfg.g = args.take_double("g", 9.81, 1.0, 30.0);
-  cfg.init_static_s = args.take_double("init-static", 50.0, 0.5, 3600.0);
+  cfg.g = args.take_double("g", 9.81, imu::kMinG, imu::kMaxG);
+  cfg.init_static_s = args.take_double("init-static", 50.0, imu::kMinInitStatic, imu::kMaxInitStatic);
   cfg.min_interval_samples = static_cast<int>(args.take_uint("min-interval-samples", 100));
   cfg.acc_use_means = args.take_flag("acc-use-means");
   const std::string select = args.take_or("select", "rms");
@@ -105,8 +88,9 @@ int run_calibrate_imu(std::vector<std::string> argv) {
   if (select == "rms") cfg.selection = cal::KSelection::MinRms;
   else if (select == "cost") cfg.selection = cal::KSelection::MinTotalCost;
   else throw UsageError("--select: expected 'rms' or 'cost', got '" + select + "'");
-  if (cfg.min_interval_samples < 10 || cfg.min_interval_samples > 100000)
-    throw UsageError("--min-interval-samples: expected 10 to 100000");
+  if (cfg.min_interval_samples < imu::kMinIntervalSamples || cfg.min_interval_samples > imu::kMaxIntervalSamples)
+    throw UsageError("--min-interval-samples: expected " + std::to_string(imu::kMinIntervalSamples) + " to " +
+                     std::to_string(imu::kMaxIntervalSamples));
 
   const auto acc = read_series(acc_path, "acc");
   const auto gyro = read_series(gyro_path, "gyro");
@@ -120,57 +104,7 @@ int run_calibrate_imu(std::vector<std::string> argv) {
   write_file(out_dir / "acc.calib", calib_text::format_calib(res.calib.acc));
   write_file(out_dir / "gyro.calib", calib_text::format_calib(res.calib.gyro));
 
-  ordered_json intervals = ordered_json::array();
-  for (const auto& iv : res.intervals)
-    intervals.push_back({{"start_s", iv.t_start}, {"end_s", iv.t_end}, {"samples", iv.samples()}});
-  ordered_json candidates = ordered_json::array();
-  for (const auto& c : res.candidates)
-    candidates.push_back({{"k", c.k},
-                          {"threshold_raw2", c.threshold},
-                          {"intervals_detected", c.intervals_detected},
-                          {"intervals_used", c.intervals_used},
-                          {"fitted", c.fitted},
-                          {"start", c.fitted ? (c.ellipsoid_start ? "ellipsoid" : "bounding-box") : "none"},
-                          {"cost_m2_s4", c.cost},
-                          {"rms_m_s2", c.rms},
-                          {"iterations", c.iterations},
-                          {"converged", c.converged}});
-  ordered_json report = {
-      {"method", "multi-position calibration, Tedaldi, Pretto, Menegatti, ICRA 2014 (imu_tk model X' = T*K*(X - B))"},
-      {"inputs", {{"acc", acc_path}, {"gyro", gyro_path}, {"acc_samples", acc.size()}, {"gyro_samples", gyro.size()}}},
-      {"settings", {{"g_m_s2", cfg.g},
-                    {"init_static_s", cfg.init_static_s},
-                    {"window_samples", cfg.window},
-                    {"min_interval_samples", cfg.min_interval_samples},
-                    {"min_intervals", cfg.min_intervals},
-                    {"k_range", {cfg.k_min, cfg.k_max}},
-                    {"acc_use_means", cfg.acc_use_means},
-                    {"select", select}}},
-      {"acc", triad_json(res.calib.acc, "m/s^2")},
-      {"gyro", triad_json(res.calib.gyro, "rad/s")},
-      {"initial_guess", {{"acc", triad_json(res.acc_initial, "m/s^2")},
-                         {"acc_from", res.acc_initial_from_ellipsoid ? "ellipsoid fit" : "bounding box"},
-                         {"gyro", triad_json(res.gyro_initial, "rad/s")}}},
-      {"residuals", {{"acc_rms_m_s2", res.acc.rms},
-                     {"acc_cost_m2_s4", res.acc.lm.final_cost},
-                     {"acc_residual_count", res.acc.residuals},
-                     {"gyro_rms_unit_chord", res.gyro.rms},
-                     {"gyro_cost_unit_chord2", res.gyro.lm.final_cost},
-                     {"gyro_rms_angle_deg", res.gyro.rms_angle * 180.0 / M_PI},
-                     {"gyro_max_angle_deg", res.gyro.max_angle * 180.0 / M_PI},
-                     {"gyro_rotations", res.gyro.motions}}},
-      {"iterations", {{"acc", res.acc.lm.iterations},
-                      {"acc_stop", cal::to_string(res.acc.lm.stop)},
-                      {"gyro", res.gyro.lm.iterations},
-                      {"gyro_stop", cal::to_string(res.gyro.lm.stop)}}},
-      {"detector", {{"init_samples_acc", res.init_samples_acc},
-                    {"init_samples_gyro", res.init_samples_gyro},
-                    {"init_acc_variance_raw2", vector_json(res.init_acc_variance)},
-                    {"chosen_k", res.chosen_k},
-                    {"threshold_raw2", res.threshold},
-                    {"candidates", candidates}}},
-      {"static_intervals", intervals},
-  };
+  const auto report = imu::calibration_report(res, cfg, {acc_path, gyro_path, acc.size(), gyro.size(), select});
   write_file(out_dir / "calibration.json", report.dump(2) + "\n");
 
   std::printf("calibrate-imu: k = %d, %zu static intervals, %d rotations\n", res.chosen_k, res.intervals.size(),

@@ -21,7 +21,7 @@ commands:
                storage (docs/storage.md): [--retain-fixes-days D] [--retain-fixes-rows N]
                [--retain-measurements-days D] [--retain-measurements-rows N] [--db-max-mb MB]
                network limits, access and logs (docs/http.md): [--max-header-bytes N]
-               [--max-body-bytes N] [--ws-max-message-bytes N] [--read-timeout S]
+               [--max-body-bytes N] [--max-upload-bytes N] [--ws-max-message-bytes N] [--read-timeout S]
                [--ws-idle-timeout S] [--max-connections N] [--max-connections-per-address N] [--rate-limit N] [--rate-burst N]
                [--io-threads N] [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
                [--require-read-token] [--log-level info] [--log-format text|json]

@@ -29,6 +29,7 @@
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
+#include "server/imu/imu_jobs.h"
 #include "server/pipeline/sim_run.h"
 #include "server/pipeline/tag_config_json.h"
 #include "server/store/fix_json.h"
@@ -176,6 +177,7 @@ HttpFlags take_http_flags(Args& args, const pipeline::HttpConfig& file) {
   };
   o.header_limit = in_range(hs::kMaxHeaderBytes, o.header_limit);
   o.body_limit = in_range(hs::kMaxBodyBytes, o.body_limit);
+  o.upload_body_limit = in_range(hs::kMaxUploadBytes, o.upload_body_limit);
   o.ws_read_message_limit = in_range(hs::kWsMaxMessageBytes, o.ws_read_message_limit);
   o.read_timeout = std::chrono::seconds(in_range(hs::kReadTimeout, o.read_timeout.count()));
   o.ws_idle_timeout = std::chrono::seconds(in_range(hs::kWsIdleTimeout, o.ws_idle_timeout.count()));
@@ -227,6 +229,8 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
     m.gauge("uwbfuse_http_rate_clients", "client addresses in the rate limiter's table", static_cast<double>(net.rate_clients));
     m.counter("uwbfuse_http_rate_clients_evicted_total", "addresses forgotten because the rate table was full",
               static_cast<double>(net.rate_clients_evicted));
+    m.counter("uwbfuse_http_uploads_refused_total", "upload requests refused with 429: --max-uploads were held already",
+              static_cast<double>(net.uploads_refused));
     m.counter("uwbfuse_http_bad_requests_total", "malformed requests, bodies over the limit (413), headers over the limit (431)",
               static_cast<double>(net.bad_requests));
     m.counter("uwbfuse_http_read_timeouts_total", "connections closed because a request was not complete within --read-timeout",
@@ -345,6 +349,8 @@ int run_serve(std::vector<std::string> argv) {
   // The live survey (POST /api/v1/survey), fed anchor ranges by the run's fusion thread: made
   // before the runs so that it outlives their threads.
   pipeline::SurveyJob survey;
+  // The IMU tools' jobs (POST /api/v1/imu/...): one thread of their own, made before the API.
+  imu::ImuJobs imu_jobs;
   // Exactly one of these runs: the simulator, or the live sources.
   std::unique_ptr<pipeline::SimRun> sim_run;
   std::unique_ptr<pipeline::LiveRun> live_run;
@@ -445,6 +451,15 @@ int run_serve(std::vector<std::string> argv) {
   };
   server::api::RestApi api(store, health, {.require_read_token = http_flags.require_read_token});
   api.set_survey(&survey);
+  api.set_imu_jobs(&imu_jobs);
+  api.add_metrics_provider([&imu_jobs](server::api::MetricsText& m) {
+    const auto c = imu_jobs.counters();
+    const char* help = "IMU jobs (POST /api/v1/imu/...) by how they ended or were refused";
+    for (const auto& [outcome, n] : {std::pair{"started", c.started}, {"done", c.done}, {"failed", c.failed},
+                                     {"refused_busy", c.refused_busy}, {"refused_invalid", c.refused_invalid}})
+      m.counter("uwbfuse_imu_jobs_total", help, static_cast<double>(n), {{"outcome", outcome}});
+    m.gauge("uwbfuse_imu_job_running", "1 while an IMU job is queued or running", imu_jobs.running() ? 1.0 : 0.0);
+  });
   // An admin's anchor or reference-point edit reaches the running engines (the store is written
   // first; the run's thread switches at its next loop, see server/pipeline/geometry_mailbox.h).
   // A run started over REST takes the fixes from then on (the one going was stopped first).

@@ -37,6 +37,8 @@ void validate(const HttpServerOptions& o) {
   if (o.ws_idle_timeout.count() < 1) throw std::invalid_argument("ws_idle_timeout must be at least 1 s");
   if (o.ws_read_message_limit < 64) throw std::invalid_argument("ws_read_message_limit must be at least 64 bytes");
   if (o.body_limit < 1) throw std::invalid_argument("body_limit must be at least 1 byte");
+  if (o.upload_body_limit < 1) throw std::invalid_argument("upload_body_limit must be at least 1 byte");
+  if (o.max_uploads < 1) throw std::invalid_argument("max_uploads must be at least 1");
   if (o.stream_token_recheck.count() < 10) throw std::invalid_argument("stream_token_recheck must be at least 10 ms");
 }
 
@@ -131,6 +133,7 @@ NetworkCounters HttpServer::network_counters() const {
   c.rate_clients = s.limiter.clients();
   c.rate_clients_evicted = s.limiter.evicted();
   c.bad_requests = s.bad_requests.load();
+  c.uploads_refused = s.uploads_refused.load();
   c.read_timeouts = s.read_timeouts.load();
   c.origin_refused = s.origin_refused.load();
   c.stream_auth_refused = s.stream_auth_refused.load();

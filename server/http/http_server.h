@@ -29,6 +29,7 @@ struct NetworkCounters {
   std::size_t rate_clients = 0;            // addresses in the rate limiter's table now
   std::uint64_t rate_clients_evicted = 0;  // addresses forgotten because the table was full
   std::uint64_t bad_requests = 0;          // malformed HTTP, 413, 431
+  std::uint64_t uploads_refused = 0;       // 429: max_uploads upload bodies were held already
   std::uint64_t read_timeouts = 0;         // connections closed: a request begun but not complete within read_timeout
   std::uint64_t origin_refused = 0;        // WebSocket upgrades from a foreign Origin (403)
   std::uint64_t stream_auth_refused = 0;   // WebSocket upgrades refused for the token (401/403)

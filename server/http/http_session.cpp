@@ -1,6 +1,7 @@
 #include "server/http/http_session.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
@@ -41,6 +42,38 @@ constexpr std::chrono::seconds kDrainTimeout{1};
 // REST paths: the API, and /metrics where Prometheus looks by default.
 bool is_api_path(std::string_view path) {
   return path == "/api" || path.rfind("/api/", 0) == 0 || path == "/metrics";
+}
+
+// Upload routes (files in the body): the raw target, before decoding; a target that only decodes
+// to one of these gets the ordinary body limit, which errs on the safe side.
+bool is_upload_target(std::string_view target) { return target.rfind("/api/v1/imu/", 0) == 0; }
+
+// A weak validator from the file's size and modification time (ns): a file edited in place gets
+// a new one. Empty when the time cannot be read (the file is then sent without one).
+std::string static_etag(const std::filesystem::path& file, std::uint64_t size) {
+  std::error_code ec;
+  const auto mtime = std::filesystem::last_write_time(file, ec);
+  if (ec) return {};
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "W/\"%llx-%llx\"", static_cast<unsigned long long>(size),
+                static_cast<unsigned long long>(mtime.time_since_epoch().count()));
+  return buf;
+}
+
+// If-None-Match: "*" or a comma-separated list of validators; weak comparison (RFC 9110 13.1.2).
+bool etag_matches(std::string_view header, std::string_view etag) {
+  const auto opaque = [](std::string_view t) { return t.rfind("W/", 0) == 0 ? t.substr(2) : t; };
+  std::size_t pos = 0;
+  while (pos < header.size()) {
+    std::size_t comma = header.find(',', pos);
+    if (comma == std::string_view::npos) comma = header.size();
+    std::string_view item = header.substr(pos, comma - pos);
+    while (!item.empty() && (item.front() == ' ' || item.front() == '\t')) item.remove_prefix(1);
+    while (!item.empty() && (item.back() == ' ' || item.back() == '\t')) item.remove_suffix(1);
+    if (item == "*" || opaque(item) == opaque(etag)) return true;
+    pos = comma + 1;
+  }
+  return false;
 }
 
 std::string status_text(unsigned status) { return std::to_string(status); }
@@ -144,10 +177,35 @@ void HttpSession::shutdown() {
 void HttpSession::do_read() {
   if (state_->stopping.load()) return do_close(false);
   parser_.emplace();
-  parser_->body_limit(state_->options.body_limit);
   parser_->header_limit(static_cast<std::uint32_t>(state_->options.header_limit));
+  upload_slot_.reset();
   tcp().expires_after(state_->options.read_timeout);
   reading_ = true;
+  // The header first: the body limit depends on the route (uploads have their own).
+  bh::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+}
+
+void HttpSession::on_header(beast::error_code ec, std::size_t bytes) {
+  if (ec) return on_read(ec, bytes);
+  const auto& head = parser_->get();
+  const bool upload = head.method() == bh::verb::post && is_upload_target(to_std(head.target()));
+  body_limit_ = upload ? state_->options.upload_body_limit : state_->options.body_limit;
+  parser_->body_limit(body_limit_);
+  if (upload) {
+    // Bounds the memory of uploads: each may hold upload_body_limit bytes, twice over while parsed.
+    if (state_->uploads.fetch_add(1) >= state_->options.max_uploads) {
+      state_->uploads.fetch_sub(1);
+      state_->uploads_refused.fetch_add(1);
+      reading_ = false;
+      log::info("upload_refused", {{"remote", remote_}, {"path", loggable_path(head.target())}});
+      // The body was not read, so the connection cannot carry another request: close after it.
+      return send_error(nullptr, 429, "busy",
+                        "another upload is being received or processed (at most " +
+                            std::to_string(state_->options.max_uploads) + " at once); retry in a few seconds",
+                        {{"Retry-After", "2"}});
+    }
+    upload_slot_ = std::shared_ptr<void>(nullptr, [state = state_](void*) { state->uploads.fetch_sub(1); });
+  }
   bh::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }
 
@@ -161,7 +219,8 @@ void HttpSession::on_read(beast::error_code ec, std::size_t) {
   };
   if (ec == bh::error::body_limit)
     return refuse(413, "payload_too_large",
-                  "request body exceeds " + std::to_string(state_->options.body_limit) + " bytes (--max-body-bytes)");
+                  "request body exceeds " + std::to_string(body_limit_) + " bytes (" +
+                      (body_limit_ == state_->options.body_limit ? "--max-body-bytes" : "--max-upload-bytes") + ")");
   if (ec == bh::error::header_limit || ec == beast::error_code(bh::error::buffer_overflow))
     return refuse(431, "header_too_large",
                   "request headers exceed " + std::to_string(state_->options.header_limit) + " bytes (--max-header-bytes)");
@@ -259,7 +318,8 @@ void HttpSession::serve_rest(const Request& req, HttpRequest&& rest_req) {
   const bool head = req.method() == bh::verb::head;
   // The handler may query the database for a long time: it runs on a REST worker, never on an io
   // thread, and its answer comes back to this connection's strand.
-  auto work = [self = shared_from_this(), rest_req = std::move(rest_req), version, keep_alive, head]() mutable {
+  auto work = [self = shared_from_this(), rest_req = std::move(rest_req), version, keep_alive, head,
+               slot = std::move(upload_slot_)]() mutable {
     HttpResponse res;
     try {
       res = self->state_->rest(rest_req);
@@ -271,6 +331,8 @@ void HttpSession::serve_rest(const Request& req, HttpRequest&& rest_req) {
       res = HttpResponse{500, "application/json", {}, error_json("internal", "request handler failed"), {}};
     }
     log_rest_answer(self->remote_, rest_req.method, rest_req.path, res.status);
+    rest_req.body = std::string();  // the upload's memory goes back now, not with the lambda
+    slot.reset();
     net::post(self->ex_, [self, version, keep_alive, head, res = std::move(res)]() mutable {
       self->send_rest(version, keep_alive, head, std::move(res));
     });
@@ -309,23 +371,32 @@ void HttpSession::serve_static(const Request& req, const std::string& path) {
   body.open(found.file.c_str(), beast::file_mode::scan, ec);
   if (ec) return send_error(&req, 404, "not_found", "no such file");
   const auto size = body.size();
+  const std::string etag = static_etag(found.file, size);
 
   auto set_head = [&](auto& res) {
     res.set(bh::field::content_type, to_beast(content_type_for(found.file.filename().string())));
-    // No hashed asset names: revalidate everything so a new build is never mixed with old files.
+    // No hashed asset names: revalidate everything so a new build is never mixed with old files;
+    // the ETag makes the revalidation of an unchanged file a 304 without its body.
     res.set(bh::field::cache_control, "no-cache");
+    if (!etag.empty()) res.set(bh::field::etag, etag);
     add_security_headers(res.base());
-    res.content_length(size);
     res.keep_alive(req.keep_alive());
   };
+  if (!etag.empty() && etag_matches(to_std(req[bh::field::if_none_match]), etag)) {
+    bh::response<bh::empty_body> res{bh::status::not_modified, req.version()};
+    set_head(res);
+    return send(std::move(res));
+  }
   if (req.method() == bh::verb::head) {
     bh::response<bh::empty_body> res{bh::status::ok, req.version()};
     set_head(res);
+    res.content_length(size);
     return send(std::move(res));
   }
   bh::response<bh::file_body> res{std::piecewise_construct, std::make_tuple(std::move(body)),
                                    std::make_tuple(bh::status::ok, req.version())};
   set_head(res);
+  res.content_length(size);
   send(std::move(res));
 }
 

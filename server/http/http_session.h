@@ -43,6 +43,7 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void on_handshake(boost::beast::error_code ec, std::size_t used);
   void refuse_plain();  // plain HTTP on the TLS port
   void do_read();
+  void on_header(boost::beast::error_code ec, std::size_t bytes);
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void handle(Request&& req);
   // WebSocket upgrade of /api/v1/stream: Origin, subscription and token checks, then the handover.
@@ -81,6 +82,9 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   boost::beast::flat_buffer buffer_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   bool reading_ = false;
+  // Held while an upload body is received and handled (ServerState::uploads); released with it.
+  std::shared_ptr<void> upload_slot_;
+  std::size_t body_limit_ = 0;  // of the request being read, for the 413's message
   bool closed_ = false;
 
   struct Streaming {

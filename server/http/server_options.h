@@ -23,6 +23,10 @@ struct HttpServerOptions {
   std::shared_ptr<boost::asio::ssl::context> tls;
 
   std::size_t body_limit = 1 << 20;        // bytes per request body, larger -> 413
+  // POST to an upload route (/api/v1/imu/...: files as JSON text): its own body limit, and at most
+  // max_uploads such bodies held at once (being received or handled); one more gets 429.
+  std::size_t upload_body_limit = 64u << 20;
+  std::size_t max_uploads = 1;
   std::size_t header_limit = 16 * 1024;    // bytes of request line + headers, larger -> 431
   std::chrono::seconds read_timeout{30};   // each HTTP read/write and WebSocket handshake
   std::chrono::seconds ws_idle_timeout{30};  // WebSocket: ping after half of it, drop after all of it

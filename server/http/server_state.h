@@ -50,6 +50,8 @@ struct ServerState {
   std::atomic<std::uint64_t> rejected_connections_per_address{0};  // of those, over the per-address cap
   std::atomic<std::uint64_t> handler_errors{0};        // RestHandler or next_chunk threw
   std::atomic<std::uint64_t> bad_requests{0};          // malformed HTTP, 413, 431
+  std::atomic<std::size_t> uploads{0};                 // upload bodies held now (max_uploads)
+  std::atomic<std::uint64_t> uploads_refused{0};       // 429: max_uploads were held already
   std::atomic<std::uint64_t> read_timeouts{0};         // a request not complete within read_timeout
   std::atomic<std::uint64_t> origin_refused{0};        // WebSocket upgrades from a foreign Origin
   std::atomic<std::uint64_t> stream_auth_refused{0};   // WebSocket upgrades refused for the token

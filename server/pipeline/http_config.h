@@ -24,6 +24,7 @@ struct UintSetting {
 namespace http_settings {
 inline constexpr UintSetting kMaxHeaderBytes{"max-header-bytes", "max_header_bytes", 1024, 1 << 20, "bytes"};
 inline constexpr UintSetting kMaxBodyBytes{"max-body-bytes", "max_body_bytes", 1, 1u << 30, "bytes"};
+inline constexpr UintSetting kMaxUploadBytes{"max-upload-bytes", "max_upload_bytes", 1, 1u << 30, "bytes"};
 inline constexpr UintSetting kWsMaxMessageBytes{"ws-max-message-bytes", "ws_max_message_bytes", 64, 1 << 20, "bytes"};
 inline constexpr UintSetting kReadTimeout{"read-timeout", "read_timeout_s", 1, 3600, "s"};
 inline constexpr UintSetting kWsIdleTimeout{"ws-idle-timeout", "ws_idle_timeout_s", 1, 3600, "s"};
@@ -33,7 +34,7 @@ inline constexpr UintSetting kMaxConnectionsPerAddress{"max-connections-per-addr
 inline constexpr UintSetting kIoThreads{"io-threads", "io_threads", 1, 64, "threads"};
 inline constexpr UintSetting kRestWorkers{"rest-workers", "rest_workers", 1, 64, "threads"};
 inline constexpr UintSetting kRestQueue{"rest-queue", "rest_queue", 1, 100000, "requests"};
-inline constexpr UintSetting kUint[] = {kMaxHeaderBytes, kMaxBodyBytes, kWsMaxMessageBytes, kReadTimeout, kWsIdleTimeout,
+inline constexpr UintSetting kUint[] = {kMaxHeaderBytes, kMaxBodyBytes, kMaxUploadBytes, kWsMaxMessageBytes, kReadTimeout, kWsIdleTimeout,
                                         kMaxConnections, kMaxConnectionsPerAddress, kIoThreads, kRestWorkers,
                                         kRestQueue};
 inline constexpr double kMaxRateLimit = 1e6;  // requests/s

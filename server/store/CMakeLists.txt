@@ -23,6 +23,7 @@ add_library(uwbfuse_data STATIC
   ../api/rest_points_runs.cpp
   ../api/rest_survey.cpp
   ../api/rest_antenna_delays.cpp
+  ../api/rest_imu.cpp
   ../api/rest_metrics.cpp
   ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp

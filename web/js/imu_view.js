@@ -1,8 +1,8 @@
-// IMU tools: files from the user's disk (never uploaded) shown as the Allan deviation on log-log
+// IMU tools: files from the user's disk (read in the browser) or a server job's result shown as the Allan deviation on log-log
 // axes with the fitted IEEE 952 lines and the five terms in the paper's units, and the multi-position
 // calibration (T, K, B per sensor) with its residuals.
 
-import { classifyImuFile, SI_UNITS, PAPER_KEYS } from './imu_files.js';
+import { classifyImuFile, parseAllanCsv, parseAllanJson, parseCalibration, SI_UNITS, PAPER_KEYS } from './imu_files.js';
 import { allanLines, ALLAN_TERMS } from './chart_math.js';
 import { drawChart, chartColors } from './chart.js';
 
@@ -66,6 +66,19 @@ export class ImuView {
       this.el.status.classList.add('warn');
       throw e;
     }
+  }
+
+  // A finished server job (imu_jobs_view.js): the same documents the CLI writes, drawn the same way.
+  showServerResult(kind, result) {
+    if (kind === 'allan') {
+      this.curve = parseAllanCsv(result.csv, 'the job\u2019s curve');
+      this.report = parseAllanJson(result.report, 'the job\u2019s report');
+    } else {
+      this.calib = parseCalibration(result.report, 'the job\u2019s report');
+    }
+    this.#drawAllan();
+    this.#renderTerms();
+    this.#renderCalibration();
   }
 
   #drawAllan() {

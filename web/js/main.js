@@ -13,6 +13,7 @@ import { rate, count, metres, seconds, cmWithUnit, fixed } from './format.js';
 import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
 import { ImuView } from './imu_view.js';
+import { ImuJobsView } from './imu_jobs_view.js';
 import { AdminView } from './admin_view.js';
 import { SurveyView } from './survey_view.js';
 import { DelayWizard } from './delay_wizard.js';
@@ -68,6 +69,11 @@ const history = new HistoryView({
 });
 const imu = new ImuView({ input: $('imu-files'), status: $('imu-status'), allanCanvas: $('allan-chart'),
   allanTable: $('allan-terms-box'), allanInfo: $('allan-info'), calibBox: $('calib-box') });
+const imuJobs = new ImuJobsView({
+  calibForm: $('imu-run-calib-form'), acc: $('imu-run-acc'), gyro: $('imu-run-gyro'), initStatic: $('imu-run-init-static'),
+  allanForm: $('imu-run-allan-form'), rates: $('imu-run-rates'), rate: $('imu-run-rate'), sensor: $('imu-run-sensor'),
+  units: $('imu-run-units'), progress: $('imu-job-progress'), text: $('imu-job-text'), status: $('imu-job-status'),
+}, { onResult: (kind, result) => imu.showServerResult(kind, result) });
 let currentRun = null;
 const admin = new AdminView({
   tokenForm: $('token-form'), token: $('admin-token'), tokenState: $('token-state'), forget: $('token-forget'),
@@ -94,6 +100,7 @@ const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
 });
 let conn = { name: 'connecting', retryAt: null };
+let streamOpenMs = null; // performance.now() when the stream first opened, for the first-paint benchmark
 let ignoredMessages = 0;
 
 function notice(where, text) {
@@ -206,7 +213,7 @@ const streamOpts = {
     if (s.name === 'live') { notice('token-notice', ''); pollStats(); }
     if (s.name === 'reconnecting') checkAccess();
   },
-  onOpen: () => { state.newConnection(); resync(); },
+  onOpen: () => { if (streamOpenMs === null) streamOpenMs = performance.now(); state.newConnection(); resync(); },
 };
 
 // ---- polling (only while live: there is no point asking a server that is not there) --------
@@ -283,12 +290,15 @@ Object.defineProperty(window, 'uwbfuse', {
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },
     get planDraws() { return { ...plan.drawStats }; },
+    // ms since navigation: the stream's first open and the first plan drawn with a fix.
+    get timing() { return { streamOpenMs, firstFixDrawnMs: plan.drawStats.firstFixMs }; },
     get planMarkers() { return plan.drawnMarkers(); },
     get zoom() { return plan.zoom; },
     get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
     get accuracy() { return accuracy.info; },
     get history() { return history.snapshot(); },
     get imu() { return imu.snapshot(); },
+    get imuJobs() { return imuJobs.snapshot(); },
     get admin() { return admin.log.slice(); },
     get survey() { return survey.log.slice(); },
     worldToPlanPx(x, y) { return plan.tf ? plan.tf.toPx(x, y) : null; },

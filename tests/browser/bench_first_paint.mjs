@@ -1,0 +1,86 @@
+// First-paint benchmark: how long after navigation the dashboard shows live data, against the real
+// `uwbfuse serve --sim paper` (its static files, its stream) in headless Chromium. Per page load:
+//   fcp_ms          first contentful paint (Paint Timing API)
+//   stream_open_ms  the stream's WebSocket open (window.uwbfuse.timing)
+//   first_fix_ms    the first plan draw with a fix on it: "first paint of the plan with data"
+//   requests        the requests the load made, and the bytes transferred (Resource Timing)
+// all in ms since navigation start. `cold` loads use a fresh browser context (empty HTTP cache);
+// `warm` loads reload in the same context (cached files, revalidated by ETag).
+//
+// Run: node tests/browser/bench_first_paint.mjs [--loads 7]   (UWBFUSE_BIN as for the tests)
+// Prints one JSON line: the median and max of each figure, cold and warm, and the load average.
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+import { serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS } from './browser_env.mjs';
+
+async function oneLoad(page, url, reload) {
+  if (reload) await page.reload({ waitUntil: 'load' });
+  else await page.goto(url, { waitUntil: 'load' });
+  await page.waitForFunction(() => window.uwbfuse && window.uwbfuse.timing.firstFixDrawnMs !== null, null, { timeout: 20000 });
+  return page.evaluate(() => {
+    const fcp = performance.getEntriesByName('first-contentful-paint')[0];
+    const res = performance.getEntriesByType('resource');
+    return {
+      fcp_ms: fcp ? fcp.startTime : null,
+      stream_open_ms: window.uwbfuse.timing.streamOpenMs,
+      first_fix_ms: window.uwbfuse.timing.firstFixDrawnMs,
+      requests: res.length + 1,
+      scripts: res.filter((r) => r.name.endsWith('.js')).length,
+      transfer_kb: (res.reduce((a, r) => a + (r.transferSize || 0), 0) +
+        (performance.getEntriesByType('navigation')[0]?.transferSize || 0)) / 1024,
+    };
+  });
+}
+
+const stat = (loads, key) => {
+  const v = loads.map((l) => l[key]).filter((x) => x !== null).sort((a, b) => a - b);
+  return { median: v[Math.floor(v.length / 2)] ?? null, max: v[v.length - 1] ?? null };
+};
+
+export async function runFirstPaint({ loads = 7 } = {}) {
+  const bin = serverBinary();
+  const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-first-paint-'));
+  // --speed 1: the paper scenario in real time, one tag at 10 Hz per source: an idle server.
+  const server = await startServer({ bin, db: path.join(tmp, 'fp.db'), speed: 1 });
+  const browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium', args: CHROMIUM_ARGS, timeout: 20000 });
+  const url = `http://127.0.0.1:${server.port}/`;
+  const errors = [];
+  const load1 = os.loadavg()[0];
+  try {
+    // A first load that is not counted: Chromium's own start (its first renderer, V8's caches).
+    const warmup = await (await browser.newContext()).newPage();
+    await oneLoad(warmup, url, false);
+    await warmup.context().close();
+    const cold = [], warm = [];
+    for (let i = 0; i < loads; i++) {
+      const context = await browser.newContext({ viewport: { width: 1600, height: 1000 } });
+      const page = await context.newPage();
+      page.on('pageerror', (e) => errors.push(e.message));
+      cold.push(await oneLoad(page, url, false));
+      warm.push(await oneLoad(page, url, true));
+      await context.close();
+    }
+    const summary = (list) => Object.fromEntries(['fcp_ms', 'stream_open_ms', 'first_fix_ms', 'requests', 'scripts', 'transfer_kb']
+      .map((k) => [k, stat(list, k)]));
+    return { loads, cold: summary(cold), warm: summary(warm), load_average_1m: { before: load1, after: os.loadavg()[0] },
+      cpus: os.cpus().length, page_errors: errors };
+  } finally {
+    await browser.close().catch(() => {});
+    await stopServer(server);
+    fs.rmSync(tmp, { recursive: true, force: true });
+  }
+}
+
+if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new URL(import.meta.url).pathname)) {
+  const i = process.argv.indexOf('--loads');
+  const r = await runFirstPaint({ loads: i > 0 ? Number(process.argv[i + 1]) : 7 });
+  console.log(JSON.stringify(r));
+  const f = (s) => `${Math.round(s.median)} ms (max ${Math.round(s.max)})`;
+  console.error(`first fix drawn: cold ${f(r.cold.first_fix_ms)}, warm ${f(r.warm.first_fix_ms)}; stream open cold ` +
+    `${f(r.cold.stream_open_ms)}; FCP cold ${f(r.cold.fcp_ms)}; ${r.cold.requests.median} requests ` +
+    `(${r.cold.scripts.median} scripts); load average ${r.load_average_1m.before.toFixed(2)} on ${r.cpus} CPUs`);
+  process.exitCode = r.page_errors.length ? 1 : 0;
+}
