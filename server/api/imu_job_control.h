@@ -15,8 +15,9 @@ namespace uwbfuse::server::api {
 class ImuJobControl {
  public:
   virtual ~ImuJobControl() = default;
-  // The body of POST /api/v1/imu/calibration or /allan, a JSON object: the job's status (202) or
-  // why not (400 naming the field or the file's line, 409 while another job runs).
+  // The body of POST /api/v1/imu/calibration or /allan, a JSON object with known fields only (the
+  // handler checked): the job's status (202) or why not (400 naming the field or the file's line,
+  // 409 while another job runs).
   virtual ControlAnswer start_calibration(const nlohmann::json& body) = 0;
   virtual ControlAnswer start_allan(const nlohmann::json& body) = 0;
   // GET /api/v1/imu/jobs/{id}; nullopt when no such job is kept.

@@ -29,6 +29,9 @@ HttpResponse RestApi::start_imu_calibration(const HttpRequest& req, std::int64_t
   json body;
   if (auto e = parse_object(req, R"({"acc":"0.0 0.01 -0.02 9.81\n...","gyro":"0.0 0.001 0.002 -0.001\n..."})", body))
     return std::move(*e);
+  if (auto e = unknown_fields(body, {"acc", "gyro", "acc_name", "gyro_name", "g_m_s2", "init_static_s",
+                                     "min_interval_samples", "acc_use_means", "select"}))
+    return std::move(*e);
   return started(imu_jobs_->start_calibration(body));
 }
 
@@ -37,6 +40,7 @@ HttpResponse RestApi::start_imu_allan(const HttpRequest& req, std::int64_t) {
   if (!imu_jobs_) return no_jobs();
   json body;
   if (auto e = parse_object(req, R"({"rates":"0.001 -0.002 0.0005\n...","rate_hz":100})", body)) return std::move(*e);
+  if (auto e = unknown_fields(body, {"rates", "name", "rate_hz", "sensor", "units", "taus"})) return std::move(*e);
   return started(imu_jobs_->start_allan(body));
 }
 

@@ -46,7 +46,10 @@ bool is_api_path(std::string_view path) {
 
 // Upload routes (files in the body): the raw target, before decoding; a target that only decodes
 // to one of these gets the ordinary body limit, which errs on the safe side.
-bool is_upload_target(std::string_view target) { return target.rfind("/api/v1/imu/", 0) == 0; }
+template <class Head>
+bool is_upload(const Head& head) {
+  return head.method() == bh::verb::post && to_std(head.target()).rfind("/api/v1/imu/", 0) == 0;
+}
 
 // A weak validator from the file's size and modification time (ns): a file edited in place gets
 // a new one. Empty when the time cannot be read (the file is then sent without one).
@@ -178,6 +181,9 @@ void HttpSession::do_read() {
   if (state_->stopping.load()) return do_close(false);
   parser_.emplace();
   parser_->header_limit(static_cast<std::uint32_t>(state_->options.header_limit));
+  // Beast checks Content-Length against the limit as the header ends: the larger one here, the
+  // route's own in on_header.
+  parser_->body_limit(std::max(state_->options.body_limit, state_->options.upload_body_limit));
   upload_slot_.reset();
   tcp().expires_after(state_->options.read_timeout);
   reading_ = true;
@@ -188,9 +194,11 @@ void HttpSession::do_read() {
 void HttpSession::on_header(beast::error_code ec, std::size_t bytes) {
   if (ec) return on_read(ec, bytes);
   const auto& head = parser_->get();
-  const bool upload = head.method() == bh::verb::post && is_upload_target(to_std(head.target()));
-  body_limit_ = upload ? state_->options.upload_body_limit : state_->options.body_limit;
-  parser_->body_limit(body_limit_);
+  const bool upload = is_upload(head);
+  const std::size_t limit = upload ? state_->options.upload_body_limit : state_->options.body_limit;
+  if (const auto length = parser_->content_length(); length && *length > limit)
+    return on_read(bh::error::body_limit, bytes);
+  parser_->body_limit(limit);  // a chunked body is checked as it arrives
   if (upload) {
     // Bounds the memory of uploads: each may hold upload_body_limit bytes, twice over while parsed.
     if (state_->uploads.fetch_add(1) >= state_->options.max_uploads) {
@@ -217,10 +225,14 @@ void HttpSession::on_read(beast::error_code ec, std::size_t) {
     log::info("bad_request", {{"remote", remote_}, {"status", status_text(status)}, {"reason", message}});
     send_error(nullptr, status, code, message);
   };
-  if (ec == bh::error::body_limit)
+  if (ec == bh::error::body_limit) {
+    // The request line is parsed by now, also when Content-Length failed the check at the header's end.
+    const bool upload = is_upload(parser_->get());
     return refuse(413, "payload_too_large",
-                  "request body exceeds " + std::to_string(body_limit_) + " bytes (" +
-                      (body_limit_ == state_->options.body_limit ? "--max-body-bytes" : "--max-upload-bytes") + ")");
+                  "request body exceeds " +
+                      std::to_string(upload ? state_->options.upload_body_limit : state_->options.body_limit) +
+                      " bytes (" + (upload ? "--max-upload-bytes" : "--max-body-bytes") + ")");
+  }
   if (ec == bh::error::header_limit || ec == beast::error_code(bh::error::buffer_overflow))
     return refuse(431, "header_too_large",
                   "request headers exceed " + std::to_string(state_->options.header_limit) + " bytes (--max-header-bytes)");

@@ -84,7 +84,6 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   bool reading_ = false;
   // Held while an upload body is received and handled (ServerState::uploads); released with it.
   std::shared_ptr<void> upload_slot_;
-  std::size_t body_limit_ = 0;  // of the request being read, for the 413's message
   bool closed_ = false;
 
   struct Streaming {

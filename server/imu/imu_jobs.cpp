@@ -1,8 +1,11 @@
 #include "server/imu/imu_jobs.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 #include <stdexcept>
+#include <tuple>
 
 #include "fusion/calibration/multi_position.h"
 #include "server/cli/calibrate_imu_text.h"
@@ -32,19 +35,6 @@ ControlError invalid(const std::string& message) { return ControlError{400, "bad
 std::int64_t now_ms() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
-}
-
-// The first field of `body` not in `known`, as the error to answer.
-std::optional<ControlError> unknown_field(const json& body, std::initializer_list<const char*> known) {
-  for (const auto& [k, v] : body.items()) {
-    bool ok = false;
-    for (const char* n : known) ok = ok || k == n;
-    if (ok) continue;
-    std::string list;
-    for (const char* n : known) list += (list.empty() ? "" : ", ") + std::string(n);
-    return invalid(k + ": unknown field (accepted: " + list + ")");
-  }
-  return std::nullopt;
 }
 
 // A file's text: a required string field.
@@ -157,6 +147,19 @@ ControlError ImuJobs::busy_error() const {
   return ControlError{409, "conflict", "an IMU job is running; wait for it to finish and start again"};
 }
 
+std::optional<ControlError> ImuJobs::refuse_if_busy() {
+  std::lock_guard lock(mu_);
+  if (!busy_) return std::nullopt;
+  ++counters_.refused_busy;
+  return busy_error();
+}
+
+ControlError ImuJobs::refused_invalid(ControlError e) {
+  std::lock_guard lock(mu_);
+  ++counters_.refused_invalid;
+  return e;
+}
+
 ControlAnswer ImuJobs::submit(const char* kind, json inputs, Work work) {
   std::lock_guard lock(mu_);
   if (busy_) {
@@ -179,22 +182,9 @@ ControlAnswer ImuJobs::submit(const char* kind, json inputs, Work work) {
 }
 
 ControlAnswer ImuJobs::start_calibration(const json& body) {
-  auto refuse = [this](ControlError e) -> ControlAnswer {
-    std::lock_guard lock(mu_);
-    ++counters_.refused_invalid;
-    return e;
-  };
-  {
-    // Before the files are parsed: a busy server should not spend a second on them.
-    std::lock_guard lock(mu_);
-    if (busy_) {
-      ++counters_.refused_busy;
-      return busy_error();
-    }
-  }
-  if (auto e = unknown_field(body, {"acc", "gyro", "acc_name", "gyro_name", "g_m_s2", "init_static_s",
-                                    "min_interval_samples", "acc_use_means", "select"}))
-    return refuse(*e);
+  // Before the files are parsed: a busy server should not spend a second on them.
+  if (auto e = refuse_if_busy()) return *e;
+  auto refuse = [this](ControlError e) -> ControlAnswer { return refused_invalid(std::move(e)); };
   const std::string *acc_text = nullptr, *gyro_text = nullptr;
   std::string acc_name, gyro_name;
   if (auto e = file_field(body, "acc", "accelerometer", acc_text)) return refuse(*e);
@@ -248,19 +238,8 @@ ControlAnswer ImuJobs::start_calibration(const json& body) {
 }
 
 ControlAnswer ImuJobs::start_allan(const json& body) {
-  auto refuse = [this](ControlError e) -> ControlAnswer {
-    std::lock_guard lock(mu_);
-    ++counters_.refused_invalid;
-    return e;
-  };
-  {
-    std::lock_guard lock(mu_);
-    if (busy_) {
-      ++counters_.refused_busy;
-      return busy_error();
-    }
-  }
-  if (auto e = unknown_field(body, {"rates", "name", "rate_hz", "sensor", "units", "taus"})) return refuse(*e);
+  if (auto e = refuse_if_busy()) return *e;
+  auto refuse = [this](ControlError e) -> ControlAnswer { return refused_invalid(std::move(e)); };
   const std::string* text = nullptr;
   std::string name;
   if (auto e = file_field(body, "rates", "rate", text)) return refuse(*e);

@@ -56,6 +56,8 @@ class ImuJobs : public server::api::ImuJobControl {
   struct Job;
   server::api::ControlAnswer submit(const char* kind, nlohmann::json inputs, Work work);
   server::api::ControlError busy_error() const;  // with mu_ held
+  std::optional<server::api::ControlError> refuse_if_busy();  // counted
+  server::api::ControlError refused_invalid(server::api::ControlError e);  // counted
   void run();
   nlohmann::json status_json(const Job& j) const;  // with mu_ held
 

@@ -7,6 +7,7 @@ import assert from 'node:assert/strict';
 import path from 'node:path';
 import fs from 'node:fs';
 import { runBenchmark } from './bench_dashboard.mjs';
+import { runFirstPaint } from './bench_first_paint.mjs';
 import { repoRoot } from './server_process.mjs';
 
 test('browser benchmark smoke: 100 tags at 10 Hz reach the plan', { timeout: 60000 }, async () => {
@@ -19,4 +20,17 @@ test('browser benchmark smoke: 100 tags at 10 Hz reach the plan', { timeout: 600
   assert.ok(r.fixes_per_s > 200, `fixes arrive over the WebSocket (${r.fixes_per_s.toFixed(0)}/s of 2000/s sent)`);
   assert.match(r.rate_text, /^\d+(\.\d)? msg\/s$/);
   assert.deepEqual(r.console_errors, []);
+});
+
+test('first-paint benchmark smoke: one load of the real server draws a fix and times it', { timeout: 90000 }, async () => {
+  const r = await runFirstPaint({ loads: 1 });
+  for (const k of ['cold', 'warm']) {
+    const { fcp_ms: fcp, stream_open_ms: open, first_fix_ms: fix } = r[k];
+    assert.ok(fcp.median > 0 && open.median > 0, `${k}: FCP ${fcp.median} ms and stream open ${open.median} ms measured`);
+    assert.ok(fix.median >= open.median, `${k}: the first fix (${fix.median} ms) is drawn after the stream opened (${open.median} ms)`);
+  }
+  // A warm reload revalidates the files (ETag -> 304 without the body): far fewer bytes.
+  assert.ok(r.warm.transfer_kb.median < r.cold.transfer_kb.median / 2,
+    `warm ${r.warm.transfer_kb.median.toFixed(1)} kB vs cold ${r.cold.transfer_kb.median.toFixed(1)} kB`);
+  assert.deepEqual(r.page_errors, []);
 });

@@ -122,9 +122,12 @@ test('the served OpenAPI document is valid and lists the real routes', { timeout
 
           // GET answers where it is documented, with a documented status (200 on a real id).
           const r = await fetch(base + url);
-          await r.arrayBuffer();
+          const text = await r.text();
           if (documented.includes('get')) {
-            assert.notEqual(r.status, 404, `GET ${url} is documented but the server says 404`);
+            // The router's 404 says "no API endpoint"; a handler's 404 for an id that exists
+            // nowhere (no IMU job yet, say) is a route answering, when the document lists it.
+            assert.ok(!(r.status === 404 && /no API endpoint/.test(text)), `GET ${url} is documented but the server has no such route`);
+            if (r.status === 404) assert.ok(!real, `GET ${url} (a real id) is 404`);
             const codes = Object.keys(doc.paths[p].get.responses || {});
             assert.ok(codes.includes(String(r.status)), `GET ${url} answered ${r.status}, documented: ${codes.join(', ')}`);
             if (real) assert.equal(r.status, 200, `GET ${url} (a real id)`);

@@ -165,3 +165,13 @@ set_tests_properties(integration.metrics_promtool PROPERTIES TIMEOUT 120)
 add_test(NAME integration.fixes_csv_python
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/fixes_csv_python.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.fixes_csv_python PROPERTIES TIMEOUT 120)
+
+# Issue 17, point 6: the IMU tools as server jobs (POST /api/v1/imu/calibration and /allan, GET
+# /api/v1/imu/jobs/{id}) on recordings generated with known truth (no ../shared needed).
+add_executable(uwbfuse_imu_jobs_tests serve_imu_jobs_test.cpp live_probe.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_imu_jobs_tests PRIVATE uwbfuse_openapi_contract uwbfuse_calibration_sim uwbfuse_catch_main
+  Catch2::Catch2 Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_imu_jobs_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_imu_jobs_tests uwbfuse)
+add_test(NAME integration.serve_imu_jobs COMMAND uwbfuse_imu_jobs_tests)
+set_tests_properties(integration.serve_imu_jobs PROPERTIES TIMEOUT 240)

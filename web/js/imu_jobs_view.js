@@ -21,6 +21,7 @@ export class ImuJobsView {
     this.report = new ActionReport(el.status);
     this.job = null; // the last status polled, for tests
     this.polls = 0;
+    this.progressSeen = []; // every progress value shown for the current job (tests: the bar moved)
     el.calibForm.addEventListener('submit', (ev) => { ev.preventDefault(); this.#runCalibration(); });
     el.allanForm.addEventListener('submit', (ev) => { ev.preventDefault(); this.#runAllan(); });
   }
@@ -39,7 +40,7 @@ export class ImuJobsView {
   async #runAllan() {
     const rates = this.el.rates.files[0];
     if (!rates) return this.report.refuse('Run Allan analysis', 'choose the file of rates');
-    const body = { rates: await rates.text(), name: rates.name, sensor: this.el.sensor.value };
+    const body = { rates: await rates.text(), name: rates.name, sensor: this.el.sensor.value, taus: this.el.taus.value };
     if (body.sensor === 'gyro') body.units = this.el.units.value;
     const rate = this.el.rate.value.trim();
     if (rate !== '') body.rate_hz = Number(rate);
@@ -51,6 +52,7 @@ export class ImuJobsView {
       return this.report.refuse(action, `the files are ${Math.round(bytes / 1048576)} MiB, more than the server takes ` +
         `(${UPLOAD_LIMIT_BYTES / 1048576} MiB together); cut the recording or raise --max-upload-bytes`);
     }
+    this.progressSeen = [];
     this.#show({ state: 'uploading', stage: `uploading ${(bytes / 1048576).toFixed(1)} MiB`, progress: 0 });
     let r;
     try {
@@ -90,9 +92,10 @@ export class ImuJobsView {
     this.job = status;
     const p = this.el.progress;
     p.value = status ? status.progress : 0;
+    if (status) this.progressSeen.push(status.progress);
     p.dataset.state = status ? status.state : 'idle';
     this.el.text.textContent = status ? `${status.state}: ${status.stage} (${pct(status.progress)})` : '';
   }
 
-  snapshot() { return { job: this.job, polls: this.polls, log: this.log.slice() }; }
+  snapshot() { return { job: this.job, polls: this.polls, progressSeen: this.progressSeen.slice(), log: this.log.slice() }; }
 }

@@ -72,7 +72,7 @@ const imu = new ImuView({ input: $('imu-files'), status: $('imu-status'), allanC
 const imuJobs = new ImuJobsView({
   calibForm: $('imu-run-calib-form'), acc: $('imu-run-acc'), gyro: $('imu-run-gyro'), initStatic: $('imu-run-init-static'),
   allanForm: $('imu-run-allan-form'), rates: $('imu-run-rates'), rate: $('imu-run-rate'), sensor: $('imu-run-sensor'),
-  units: $('imu-run-units'), progress: $('imu-job-progress'), text: $('imu-job-text'), status: $('imu-job-status'),
+  units: $('imu-run-units'), taus: $('imu-run-taus'), progress: $('imu-job-progress'), text: $('imu-job-text'), status: $('imu-job-status'),
 }, { onResult: (kind, result) => imu.showServerResult(kind, result) });
 let currentRun = null;
 const admin = new AdminView({
