@@ -30,6 +30,29 @@ void run_until(net::io_context& io, bool& done, std::chrono::milliseconds timeou
 
 }  // namespace
 
+HttpResult raw_request(int port, const std::string& bytes, std::chrono::milliseconds timeout) {
+  net::io_context io;
+  beast::tcp_stream stream(io);
+  stream.expires_after(timeout);
+  beast::error_code result;
+  bool done = false;
+  stream.async_connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)),
+                       [&](beast::error_code ec) { result = ec; done = true; });
+  run_until(io, done, timeout, "connect");
+  if (result) throw std::runtime_error("connect: " + result.message());
+  done = false;
+  net::async_write(stream, net::buffer(bytes), [&](beast::error_code ec, std::size_t) { result = ec; done = true; });
+  run_until(io, done, timeout, "write request");
+  if (result) throw std::runtime_error("write: " + result.message());
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  done = false;
+  http::async_read(stream, buffer, res, [&](beast::error_code ec, std::size_t) { result = ec; done = true; });
+  run_until(io, done, timeout, "read response");
+  if (result) throw std::runtime_error("read: " + result.message());
+  return HttpResult{res.result_int(), std::string(res[http::field::content_type]), std::move(res.body())};
+}
+
 HttpResult http_get(int port, const std::string& target, std::chrono::milliseconds timeout) {
   return http_request(port, "GET", target, {}, {}, timeout);
 }

@@ -19,6 +19,10 @@ struct HttpResult {
 // server/api/openapi.json documents (tests/contracts/openapi_contract.h).
 HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token = {},
                         const std::string& body = {}, std::chrono::milliseconds timeout = std::chrono::seconds(10));
+// Writes `bytes` as they are (a request line, headers, maybe no body) and reads one answer: for
+// refusals made on the header alone (413 by Content-Length), where sending the body would only
+// meet a closed connection. Throws on connection failure or timeout.
+HttpResult raw_request(int port, const std::string& bytes, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 // GET http://127.0.0.1:port/target. Throws on connection failure or timeout.
 HttpResult http_get(int port, const std::string& target, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 

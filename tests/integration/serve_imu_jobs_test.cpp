@@ -9,6 +9,7 @@
 // against server/api/openapi.json by the client.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -171,17 +172,26 @@ TEST_CASE("serve: IMU calibration and Allan analysis run as server jobs", "[imu_
     CHECK(r.status == 400);
     CHECK(r.body.find("2 samples; the Allan deviation needs at least 3") != std::string::npos);
     r = post("/api/v1/imu/allan", admin, json{{"rates", "1\n2\n3\n"}, {"rate_hz", 100}, {"units", "grad"}}.dump());
-    CHECK(r.body.find("units: expected one of \"rad\", \"deg\"") != std::string::npos);
+    CHECK(json::parse(r.body).at("error").at("message").get<std::string>().find(R"(units: expected one of "rad", "deg", got "grad")") !=
+          std::string::npos);
   }
 
   SECTION("limits: uploads have their own body limit; unknown jobs are 404") {
-    const auto big = post("/api/v1/imu/allan", admin, json{{"rates", std::string(6'100'000, '1')}}.dump());
+    // Refused on the header's Content-Length, before any body is read: the header alone is sent.
+    const auto head = [&](const std::string& target, std::size_t length) {
+      return uwbfuse::test::raw_request(port, "POST " + target + " HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + admin +
+                                                  "\r\nContent-Type: application/json\r\nContent-Length: " +
+                                                  std::to_string(length) + "\r\n\r\n");
+    };
+    const auto big = head("/api/v1/imu/allan", 6'000'001);
     CHECK(big.status == 413);
-    CHECK(big.body.find("--max-upload-bytes") != std::string::npos);
-    // Other routes keep --max-body-bytes (1 MiB).
-    const auto run = post("/api/v1/runs", admin, json{{"name", std::string(1'100'000, 'r')}}.dump());
+    CHECK(big.body.find("6000000 bytes (--max-upload-bytes)") != std::string::npos);
+    // Other routes keep --max-body-bytes (1 MiB); an upload under its limit is read and parsed.
+    const auto run = head("/api/v1/runs", 1'100'000);
     CHECK(run.status == 413);
-    CHECK(run.body.find("--max-body-bytes") != std::string::npos);
+    CHECK(run.body.find("1048576 bytes (--max-body-bytes)") != std::string::npos);
+    const auto sized = post("/api/v1/imu/allan", admin, json{{"rates", std::string(3'000'000, '1')}, {"rate_hz", 100}}.dump());
+    CHECK(sized.status == 400);  // one 3 MB line: too few samples, but past the 1 MiB limit of other routes
     const auto missing = http_request(port, "GET", "/api/v1/imu/jobs/999");
     CHECK(missing.status == 404);
     CHECK(missing.body.find("no IMU job 999") != std::string::npos);
