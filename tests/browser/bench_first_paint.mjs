@@ -1,13 +1,15 @@
 // First-paint benchmark: how long after navigation the dashboard shows live data, against the real
 // `uwbfuse serve --sim paper` (its static files, its stream) in headless Chromium. Per page load:
 //   fcp_ms          first contentful paint (Paint Timing API)
+//   stream_start_ms main.js (its whole module graph) ran to the stream's start (a performance mark)
 //   stream_open_ms  the stream's WebSocket open (window.uwbfuse.timing)
 //   first_fix_ms    the first plan draw with a fix on it: "first paint of the plan with data"
 //   requests        the requests the load made, and the bytes transferred (Resource Timing)
 // all in ms since navigation start. `cold` loads use a fresh browser context (empty HTTP cache);
 // `warm` loads reload in the same context (cached files, revalidated by ETag).
 //
-// Run: node tests/browser/bench_first_paint.mjs [--loads 7]   (UWBFUSE_BIN as for the tests)
+// Run: node tests/browser/bench_first_paint.mjs [--loads 7] [--web DIR]   (UWBFUSE_BIN as for the tests;
+// --web: another dashboard to serve, e.g. an older checkout's web/ for a before/after comparison)
 // Prints one JSON line: the median and max of each figure, cold and warm, and the load average.
 import fs from 'node:fs';
 import os from 'node:os';
@@ -25,6 +27,7 @@ async function oneLoad(page, url, reload) {
     const res = performance.getEntriesByType('resource');
     return {
       fcp_ms: fcp ? fcp.startTime : null,
+      stream_start_ms: performance.getEntriesByName('uwbfuse:stream-start')[0]?.startTime ?? null,
       stream_open_ms: window.uwbfuse.timing.streamOpenMs,
       first_fix_ms: window.uwbfuse.timing.firstFixDrawnMs,
       requests: res.length + 1,
@@ -40,11 +43,11 @@ const stat = (loads, key) => {
   return { median: v[Math.floor(v.length / 2)] ?? null, max: v[v.length - 1] ?? null };
 };
 
-export async function runFirstPaint({ loads = 7 } = {}) {
+export async function runFirstPaint({ loads = 7, web = undefined } = {}) {
   const bin = serverBinary();
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-first-paint-'));
   // --speed 1: the paper scenario in real time, one tag at 10 Hz per source: an idle server.
-  const server = await startServer({ bin, db: path.join(tmp, 'fp.db'), speed: 1 });
+  const server = await startServer({ bin, db: path.join(tmp, 'fp.db'), speed: 1, ...(web ? { web } : {}) });
   const browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium', args: CHROMIUM_ARGS, timeout: 20000 });
   const url = `http://127.0.0.1:${server.port}/`;
   const errors = [];
@@ -63,7 +66,7 @@ export async function runFirstPaint({ loads = 7 } = {}) {
       warm.push(await oneLoad(page, url, true));
       await context.close();
     }
-    const summary = (list) => Object.fromEntries(['fcp_ms', 'stream_open_ms', 'first_fix_ms', 'requests', 'scripts', 'transfer_kb']
+    const summary = (list) => Object.fromEntries(['fcp_ms', 'stream_start_ms', 'stream_open_ms', 'first_fix_ms', 'requests', 'scripts', 'transfer_kb']
       .map((k) => [k, stat(list, k)]));
     return { loads, cold: summary(cold), warm: summary(warm), load_average_1m: { before: load1, after: os.loadavg()[0] },
       cpus: os.cpus().length, page_errors: errors };
@@ -75,8 +78,8 @@ export async function runFirstPaint({ loads = 7 } = {}) {
 }
 
 if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new URL(import.meta.url).pathname)) {
-  const i = process.argv.indexOf('--loads');
-  const r = await runFirstPaint({ loads: i > 0 ? Number(process.argv[i + 1]) : 7 });
+  const i = process.argv.indexOf('--loads'), w = process.argv.indexOf('--web');
+  const r = await runFirstPaint({ loads: i > 0 ? Number(process.argv[i + 1]) : 7, web: w > 0 ? path.resolve(process.argv[w + 1]) : undefined });
   console.log(JSON.stringify(r));
   const f = (s) => `${Math.round(s.median)} ms (max ${Math.round(s.max)})`;
   console.error(`first fix drawn: cold ${f(r.cold.first_fix_ms)}, warm ${f(r.warm.first_fix_ms)}; stream open cold ` +

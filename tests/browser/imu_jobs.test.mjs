@@ -100,7 +100,10 @@ test('IMU tools run on the server from the dashboard', { timeout: 240000 }, asyn
       await page.waitForFunction(() => window.uwbfuse.imuJobs.job && window.uwbfuse.imuJobs.job.kind === 'calibration' &&
         window.uwbfuse.imuJobs.job.state === 'done', null, { timeout: 120000 });
       const snap = await page.evaluate(() => window.uwbfuse.imuJobs);
-      assert.ok(snap.progressSeen.some((p) => p > 0 && p < 1), `the bar moved (${JSON.stringify(snap.progressSeen)})`);
+      // The Xsens calibration takes well under the 250 ms poll on this machine, so only its end
+      // is certain to be seen (the Allan job above shows the bar moving).
+      assert.equal(snap.progressSeen.at(-1), 1, `the bar ends full (${JSON.stringify(snap.progressSeen)})`);
+      assert.match(await page.textContent('#imu-job-text'), /^done: done \(100 %\)$/);
       const kCells = await page.$$eval('#calib-acc-K td', (tds) => tds.map((td) => Number(td.textContent)));
       cli.acc.K.flat().forEach((v, i) => assert.ok(Math.abs(kCells[i] - v) <= 1e-5 * Math.max(1, Math.abs(v)), `acc K[${i}] ${kCells[i]} vs the CLI's ${v}`));
       const bCells = await page.$$eval('#calib-gyro-B td', (tds) => tds.map((td) => Number(td.textContent)));

@@ -119,6 +119,29 @@ TEST_CASE("HEAD gives the length without the body", "[http][static]") {
   CHECK(str(parser.get()[bh::field::content_length]) == std::to_string(std::string("body{margin:0}\n").size()));
 }
 
+TEST_CASE("an unchanged file revalidates to 304 by its ETag; an edited one does not", "[http][static]") {
+  Site site;
+  const auto first = get(site.port, "/js/app.mjs");
+  REQUIRE(first.result_int() == 200);
+  const std::string etag = str(first["ETag"]);
+  CHECK(etag.rfind("W/\"", 0) == 0);
+  CHECK(str(first["Cache-Control"]) == "no-cache");
+  const auto again = request(site.port, "GET", "/js/app.mjs", "", {{"If-None-Match", etag}});
+  CHECK(again.result_int() == 304);
+  CHECK(again.body().empty());
+  CHECK(str(again["ETag"]) == etag);
+  // Strong or in a list: the same (weak comparison), "*" too; another file's tag is no match.
+  CHECK(request(site.port, "GET", "/js/app.mjs", "", {{"If-None-Match", "\"x\", " + etag.substr(2)}}).result_int() == 304);
+  CHECK(request(site.port, "GET", "/js/app.mjs", "", {{"If-None-Match", "*"}}).result_int() == 304);
+  CHECK(request(site.port, "GET", "/style.css", "", {{"If-None-Match", etag}}).result_int() == 200);
+  // The file edited in place (other size, later mtime): a new tag and the new body.
+  site.base.write("root/js/app.mjs", "export const x = 22;\n");
+  const auto edited = request(site.port, "GET", "/js/app.mjs", "", {{"If-None-Match", etag}});
+  CHECK(edited.result_int() == 200);
+  CHECK(edited.body() == "export const x = 22;\n");
+  CHECK(str(edited["ETag"]) != etag);
+}
+
 TEST_CASE("missing files and other methods get JSON errors", "[http][static]") {
   Site site;
   const Response missing = get(site.port, "/nope.html");

@@ -7,9 +7,12 @@ import { FixStream } from './stream.js';
 import { FixBatcher } from './fix_batcher.js';
 
 export function startFixStream(url, { onBatch, onState, onOpen }) {
-  let worker = null;
+  performance.mark('uwbfuse:stream-start'); // for the first-paint benchmark: main.js ran up to here
+  // The worker stream_boot.js started early, once; otherwise one made now.
+  let worker = globalThis.uwbfuseEarlyWorker || null;
+  globalThis.uwbfuseEarlyWorker = null;
   try {
-    worker = new Worker(new URL('./stream_worker.js', import.meta.url), { type: 'module' });
+    worker ??= new Worker(new URL('./stream_worker.js', import.meta.url), { type: 'module' });
   } catch {
     worker = null;
   }
