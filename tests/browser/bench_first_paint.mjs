@@ -5,6 +5,9 @@
 //   stream_open_ms  the stream's WebSocket open (window.uwbfuse.timing)
 //   first_fix_ms    the first plan draw with a fix on it: "first paint of the plan with data"
 //   requests        the requests the load made, and the bytes transferred (Resource Timing)
+//   cpu_ms          CPU time of every Chromium thread (new ones from 0) and of the server from
+//                   navigation to the first fix (/proc, 10 ms ticks): what the load costs, which
+//                   does not grow when other processes take the cores as its wall time does
 // all in ms since navigation start. `cold` loads use a fresh browser context (empty HTTP cache);
 // `warm` loads reload in the same context (cached files, revalidated by ETag).
 //
@@ -17,12 +20,27 @@ import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serverBinary, startServer, stopServer } from './server_process.mjs';
 import { CHROMIUM_ARGS } from './browser_env.mjs';
+import { chromiumThreads } from './proc_cpu.mjs';
 
-async function oneLoad(page, url, reload) {
+const TICK_MS = 10; // USER_HZ 100
+const ticksOf = (pid) => {
+  try { const f = fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' '); return Number(f[11]) + Number(f[12]); } catch { return 0; }
+};
+// Chromium's threads by pid/tid and the server's process, in ticks.
+const cpuNow = (serverPid) => ({ threads: chromiumThreads(process.pid), server: ticksOf(serverPid) });
+const cpuSince = (a, b) => {
+  let t = 0;
+  for (const [k, v] of b.threads) t += v.ticks - (a.threads.get(k)?.ticks ?? 0);
+  return TICK_MS * (t + b.server - a.server);
+};
+
+async function oneLoad(page, url, reload, serverPid) {
+  const cpu0 = cpuNow(serverPid);
   if (reload) await page.reload({ waitUntil: 'load' });
   else await page.goto(url, { waitUntil: 'load' });
   await page.waitForFunction(() => window.uwbfuse && window.uwbfuse.timing.firstFixDrawnMs !== null, null, { timeout: 20000 });
-  return page.evaluate(() => {
+  const cpuMs = cpuSince(cpu0, cpuNow(serverPid));
+  const t = await page.evaluate(() => {
     const fcp = performance.getEntriesByName('first-contentful-paint')[0];
     const res = performance.getEntriesByType('resource');
     return {
@@ -36,6 +54,7 @@ async function oneLoad(page, url, reload) {
         (performance.getEntriesByType('navigation')[0]?.transferSize || 0)) / 1024,
     };
   });
+  return { ...t, cpu_ms: cpuMs };
 }
 
 const stat = (loads, key) => {
@@ -55,18 +74,18 @@ export async function runFirstPaint({ loads = 7, web = undefined } = {}) {
   try {
     // A first load that is not counted: Chromium's own start (its first renderer, V8's caches).
     const warmup = await (await browser.newContext()).newPage();
-    await oneLoad(warmup, url, false);
+    await oneLoad(warmup, url, false, server.proc.pid);
     await warmup.context().close();
     const cold = [], warm = [];
     for (let i = 0; i < loads; i++) {
       const context = await browser.newContext({ viewport: { width: 1600, height: 1000 } });
       const page = await context.newPage();
       page.on('pageerror', (e) => errors.push(e.message));
-      cold.push(await oneLoad(page, url, false));
-      warm.push(await oneLoad(page, url, true));
+      cold.push(await oneLoad(page, url, false, server.proc.pid));
+      warm.push(await oneLoad(page, url, true, server.proc.pid));
       await context.close();
     }
-    const summary = (list) => Object.fromEntries(['fcp_ms', 'stream_start_ms', 'stream_open_ms', 'first_fix_ms', 'requests', 'scripts', 'transfer_kb']
+    const summary = (list) => Object.fromEntries(['fcp_ms', 'stream_start_ms', 'stream_open_ms', 'first_fix_ms', 'requests', 'scripts', 'transfer_kb', 'cpu_ms']
       .map((k) => [k, stat(list, k)]));
     return { loads, cold: summary(cold), warm: summary(warm), load_average_1m: { before: load1, after: os.loadavg()[0] },
       cpus: os.cpus().length, page_errors: errors };
@@ -84,6 +103,6 @@ if (process.argv[1] && fs.realpathSync(process.argv[1]) === fs.realpathSync(new 
   const f = (s) => `${Math.round(s.median)} ms (max ${Math.round(s.max)})`;
   console.error(`first fix drawn: cold ${f(r.cold.first_fix_ms)}, warm ${f(r.warm.first_fix_ms)}; stream open cold ` +
     `${f(r.cold.stream_open_ms)}; FCP cold ${f(r.cold.fcp_ms)}; ${r.cold.requests.median} requests ` +
-    `(${r.cold.scripts.median} scripts); load average ${r.load_average_1m.before.toFixed(2)} on ${r.cpus} CPUs`);
+    `(${r.cold.scripts.median} scripts); CPU to the first fix cold ${f(r.cold.cpu_ms)}; load average ${r.load_average_1m.before.toFixed(2)} on ${r.cpus} CPUs`);
   process.exitCode = r.page_errors.length ? 1 : 0;
 }

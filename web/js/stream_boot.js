@@ -1,10 +1,27 @@
-// A classic script run as soon as it arrives (index.html, `async`), before the page's module graph
-// has loaded: it creates the stream's module worker, whose start-up (a thread, its own module
-// loads) took about a second on the busy 2-core test machine and used to begin only after every
-// module of main.js had run. stream_client.js adopts this worker and sends it the stream's
-// address; where it could not be made, stream_client.js makes its own or falls back.
+// The stream started before the rest of the page: index.html runs this module on its own (async),
+// so the stream's worker starts up (its slowest step: a thread and its own module loads, about a
+// second on the busy 2-core test machine) and connects while the page's other modules still load
+// and run. Messages it sends meanwhile are kept, in order, for stream_client.js, which adopts the
+// worker once main.js starts the stream. Where a module worker cannot start, nothing happens here
+// and stream_client.js falls back as before.
+import { adoptTokenFromUrl, streamUrl } from './api.js';
+
+let early = null;
+adoptTokenFromUrl(); // `?token=` becomes the tab's token before the stream's address is made
 try {
-  self.uwbfuseEarlyWorker = new Worker('js/stream_worker.js', { type: 'module' });
+  const worker = new Worker(new URL('./stream_worker.js', import.meta.url), { type: 'module' });
+  const pending = [];
+  worker.onmessage = ({ data }) => pending.push(data);
+  const url = streamUrl();
+  worker.postMessage({ cmd: 'start', url });
+  early = { worker, pending, url };
 } catch {
-  self.uwbfuseEarlyWorker = null;
+  early = null;
+}
+
+// The early stream, once: {worker, pending (messages so far, oldest first), url}, or null.
+export function takeEarlyStream() {
+  const e = early;
+  early = null;
+  return e;
 }

@@ -5,25 +5,33 @@
 
 import { FixStream } from './stream.js';
 import { FixBatcher } from './fix_batcher.js';
+import { takeEarlyStream } from './stream_boot.js';
 
 export function startFixStream(url, { onBatch, onState, onOpen }) {
   performance.mark('uwbfuse:stream-start'); // for the first-paint benchmark: main.js ran up to here
-  // The worker stream_boot.js started early, once; otherwise one made now.
-  let worker = globalThis.uwbfuseEarlyWorker || null;
-  globalThis.uwbfuseEarlyWorker = null;
+  // The stream stream_boot.js started early (once), or a worker made now.
+  const early = takeEarlyStream();
+  let worker = early ? early.worker : null;
   try {
     worker ??= new Worker(new URL('./stream_worker.js', import.meta.url), { type: 'module' });
   } catch {
     worker = null;
   }
   if (worker) {
-    worker.onmessage = ({ data }) => {
+    const deliver = (data) => {
       if (data.kind === 'batch') onBatch(data.batch);
       else if (data.kind === 'state') onState(data.state);
       else if (data.kind === 'open') onOpen();
     };
+    worker.onmessage = ({ data }) => deliver(data);
     worker.onerror = (ev) => { console.error(`stream worker: ${ev.message}`); };
-    worker.postMessage({ cmd: 'start', url });
+    if (!early) worker.postMessage({ cmd: 'start', url });
+    else {
+      // What came before the page was ready, first: a microtask runs before any newer message
+      // (a task), and after the caller has finished setting up.
+      queueMicrotask(() => { for (const data of early.pending.splice(0)) deliver(data); });
+      if (early.url !== url) worker.postMessage({ cmd: 'retry', url });
+    }
     return {
       inWorker: true,
       stop: () => worker.postMessage({ cmd: 'stop' }),
