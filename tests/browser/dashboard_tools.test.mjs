@@ -10,21 +10,13 @@ import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
 import { CHROMIUM_ARGS, sleep } from './browser_env.mjs';
 import { allFixesOverRest } from './rest_reads.mjs';
+import { XSENS, gaussian, writeXsens } from './imu_test_data.mjs';
 
 const ARTIFACTS = path.join(repoRoot, 'tests', 'browser', 'artifacts');
-const XSENS = path.join(repoRoot, '..', 'shared', 'datasets', 'imu-tk-xsens');
-
-// Deterministic Gaussian noise (the test must not depend on Math.random).
-function gaussian(seed) {
-  let s = seed >>> 0;
-  const u = () => { s = (s * 1664525 + 1013904223) >>> 0; return (s + 0.5) / 4294967296; };
-  return () => Math.sqrt(-2 * Math.log(u())) * Math.cos(2 * Math.PI * u());
-}
 
 // WCAG 2 contrast ratio of two CSS colours "rgb(r, g, b)".
 function contrast(fg, bg) {
@@ -279,9 +271,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
     });
 
     await step('IMU tools: the calibration from the real binary on the imu_tk Xsens recording', async () => {
-      const acc = path.join(tmp, 'acc.mat'), gyro = path.join(tmp, 'gyro.mat');
-      fs.writeFileSync(acc, zlib.gunzipSync(fs.readFileSync(path.join(XSENS, 'xsens_acc.mat.gz'))));
-      fs.writeFileSync(gyro, zlib.gunzipSync(fs.readFileSync(path.join(XSENS, 'xsens_gyro.mat.gz'))));
+      const { acc, gyro } = writeXsens(tmp);
       const out = path.join(tmp, 'calib');
       execFileSync(bin, ['calibrate-imu', '--acc', acc, '--gyro', gyro, '--out-dir', out], { stdio: 'pipe', timeout: 30000 });
       const report = JSON.parse(fs.readFileSync(path.join(out, 'calibration.json'), 'utf8'));

@@ -11,18 +11,14 @@ import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
-import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
 import { CHROMIUM_ARGS } from './browser_env.mjs';
-
-const XSENS = path.join(repoRoot, '..', 'shared', 'datasets', 'imu-tk-xsens');
+import { XSENS, gaussian, writeXsens } from './imu_test_data.mjs';
 
 // Gaussian white noise, `n` rows of 3 rate columns (rad/s), sigma per axis: N = sigma / sqrt(rate).
 function whiteRates(n, sigmas, seed = 11) {
-  let s = seed >>> 0;
-  const uniform = () => { s = (Math.imul(s, 1664525) + 1013904223) >>> 0; return (s + 0.5) / 4294967296; };
-  const gauss = () => Math.sqrt(-2 * Math.log(uniform())) * Math.cos(2 * Math.PI * uniform());
+  const gauss = gaussian(seed);
   const rows = [];
   for (let i = 0; i < n; i++) rows.push(sigmas.map((sg) => (sg * gauss()).toExponential(6)).join(' '));
   return rows.join('\n') + '\n';
@@ -88,9 +84,7 @@ test('IMU tools run on the server from the dashboard', { timeout: 240000 }, asyn
     });
 
     await t.test('calibration of the imu_tk Xsens recording: the CLI\u2019s K and B, shown', { skip: fs.existsSync(XSENS) ? false : `${XSENS} is missing` }, async () => {
-      const acc = path.join(tmp, 'acc.mat'), gyro = path.join(tmp, 'gyro.mat');
-      fs.writeFileSync(acc, zlib.gunzipSync(fs.readFileSync(path.join(XSENS, 'xsens_acc.mat.gz'))));
-      fs.writeFileSync(gyro, zlib.gunzipSync(fs.readFileSync(path.join(XSENS, 'xsens_gyro.mat.gz'))));
+      const { acc, gyro } = writeXsens(tmp);
       const out = path.join(tmp, 'calib');
       execFileSync(bin, ['calibrate-imu', '--acc', acc, '--gyro', gyro, '--out-dir', out], { stdio: 'pipe', timeout: 60000 });
       const cli = JSON.parse(fs.readFileSync(path.join(out, 'calibration.json'), 'utf8'));

@@ -28,11 +28,8 @@ void run_until(net::io_context& io, bool& done, std::chrono::milliseconds timeou
   if (!done) throw std::runtime_error(std::string("timed out: ") + what);
 }
 
-}  // namespace
-
-HttpResult raw_request(int port, const std::string& bytes, std::chrono::milliseconds timeout) {
-  net::io_context io;
-  beast::tcp_stream stream(io);
+// Connects `stream` to 127.0.0.1:port within the timeout, or throws.
+void connect_loopback(net::io_context& io, beast::tcp_stream& stream, int port, std::chrono::milliseconds timeout) {
   stream.expires_after(timeout);
   beast::error_code result;
   bool done = false;
@@ -40,7 +37,16 @@ HttpResult raw_request(int port, const std::string& bytes, std::chrono::millisec
                        [&](beast::error_code ec) { result = ec; done = true; });
   run_until(io, done, timeout, "connect");
   if (result) throw std::runtime_error("connect: " + result.message());
-  done = false;
+}
+
+}  // namespace
+
+HttpResult raw_request(int port, const std::string& bytes, std::chrono::milliseconds timeout) {
+  net::io_context io;
+  beast::tcp_stream stream(io);
+  connect_loopback(io, stream, port, timeout);
+  beast::error_code result;
+  bool done = false;
   net::async_write(stream, net::buffer(bytes), [&](beast::error_code ec, std::size_t) { result = ec; done = true; });
   run_until(io, done, timeout, "write request");
   if (result) throw std::runtime_error("write: " + result.message());
@@ -61,13 +67,9 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
                         const std::string& body, std::chrono::milliseconds timeout) {
   net::io_context io;
   beast::tcp_stream stream(io);
-  stream.expires_after(timeout);
+  connect_loopback(io, stream, port, timeout);
   beast::error_code result;
   bool done = false;
-  stream.async_connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)),
-                       [&](beast::error_code ec) { result = ec; done = true; });
-  run_until(io, done, timeout, "connect");
-  if (result) throw std::runtime_error("connect: " + result.message());
 
   http::request<http::string_body> req{http::string_to_verb(method), target, 11};
   req.set(http::field::host, "127.0.0.1");
