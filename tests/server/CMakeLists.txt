@@ -24,7 +24,8 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     config_schema_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
-  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_openapi_contract Catch2::Catch2)
+  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu
+    uwbfuse_openapi_contract Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations" UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin

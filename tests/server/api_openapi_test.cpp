@@ -4,7 +4,9 @@
 // documented operation is answered.
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <set>
+#include <thread>
 
 #include "api_test_util.h"
 #include "openapi_contract.h"
@@ -21,6 +23,15 @@ json load_document(api::RestApi& a) {
   const auto r = a.handle(test::request("GET", "/api/v1/openapi.json"));
   REQUIRE(r.status == 200);
   return test::json_body(r);
+}
+
+// `n` Allan jobs on a few samples, each waited for: GET /api/v1/imu/jobs/1..n then answer 200.
+void finish_imu_jobs(test::ApiFixture& fx, int n) {
+  for (int i = 0; i < n; ++i) {
+    REQUIRE(fx.as_admin("POST", "/api/v1/imu/allan", R"({"rates":"1\n2\n3\n2\n1\n","rate_hz":10})").status == 202);
+    for (int k = 0; k < 500 && fx.imu_jobs.running(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    REQUIRE_FALSE(fx.imu_jobs.running());
+  }
 }
 
 std::string concrete_path(std::string path, std::int64_t run, std::int64_t point) {
@@ -118,6 +129,7 @@ TEST_CASE("every documented GET answers with a response that matches its schema"
   // Give every table rows, so arrays are not vacuously valid.
   REQUIRE(fx.as_admin("POST", "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals", R"({"tag":"T0","ref_point":2,"t":3.5})").status == 201);
   REQUIRE(fx.as_admin("POST", "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals", R"({"tag":"T1","ref_point":1})").status == 201);
+  finish_imu_jobs(fx, 2);  // so GET /api/v1/imu/jobs/2 is a real one
   const OpenApiContract c(load_document(fx.api));
   const json& doc = c.document();
   CHECK(doc["openapi"].get<std::string>().rfind("3.", 0) == 0);
@@ -162,6 +174,7 @@ TEST_CASE("mutating operations answer with their documented schemas", "[api.open
   admin("POST", "/api/v1/runs/{id}/stop", "/api/v1/runs/" + run + "/stop");
   admin("POST", "/api/v1/runs/{id}/stop", "/api/v1/runs/" + run + "/stop");
   admin("POST", "/api/v1/runs", "/api/v1/runs", R"({"name":"walk 2"})");
+  admin("POST", "/api/v1/imu/allan", "/api/v1/imu/allan", R"({"rates":"1\n2\n3\n","rate_hz":10})");
   check_response(c, "/api/v1/runs", "post", "/api/v1/runs",
                  fx.api.handle(test::request("POST", "/api/v1/runs", {}, R"({"name":"x"})")));
   check_response(c, "/api/v1/runs", "post", "/api/v1/runs",
@@ -170,6 +183,7 @@ TEST_CASE("mutating operations answer with their documented schemas", "[api.open
 
 TEST_CASE("documented operations and answered routes are the same set", "[api.openapi]") {
   ApiFixture fx;
+  finish_imu_jobs(fx, 1);
   const OpenApiContract c(load_document(fx.api));
   const json& doc = c.document();
   std::set<std::pair<std::string, std::string>> documented, answered;

@@ -7,6 +7,7 @@
 
 #include "server/api/api_tokens.h"
 #include "server/api/rest_api.h"
+#include "server/imu/imu_jobs.h"
 #include "server/pipeline/survey_job.h"
 #include "server/cli/serve_delays.h"
 #include "server/pipeline/tag_delay_job.h"
@@ -39,6 +40,7 @@ struct ApiFixture {
   TempDir dir;
   server::store::Store store{options_for(dir)};
   pipeline::SurveyJob survey;  // a real one, fed no ranges: a started survey ends in its verdict
+  imu::ImuJobs imu_jobs;       // the real IMU job thread (POST /api/v1/imu/...)
   server::api::RestApi api;
   std::int64_t run = 0;
   std::string admin, reader;
@@ -52,6 +54,7 @@ struct ApiFixture {
       : api(store, [] { return nlohmann::json{{"status", "ok"}, {"version", "0.1.0"}, {"uptime_s", 1.5}}; },
             options) {
     api.set_survey(&survey);
+    api.set_imu_jobs(&imu_jobs);
     store.put_anchors({{"A0", {0, 0, 0.2}}, {"A1", {1.2, 0, 0.2}}, {"A2", {0, 1.2, 0.2}}});
     store.put_anchors({{"A0", {0, 0, 0.3}}, {"A1", {1.2, 0, 0.3}}, {"A2", {0, 1.2, 0.3}}});  // the first is version 1
     store.put_reference_points({{"P1", {0.9, 0.9, 0.3}}, {"P2", {0.6, 0.9, 0.3}}});
