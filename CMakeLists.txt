@@ -30,6 +30,7 @@ find_package(FastFloat 3 REQUIRED CONFIG)  # libfast-float-dev: decimal -> doubl
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
+pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 
 # Where the server finds its static files and SQL migrations when run from the build tree.
 set(UWBFUSE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})

@@ -19,10 +19,11 @@ add_library(uwbfuse_drivers STATIC
   transport/serial_transport.cpp
   transport/serial_ports.cpp
   transport/tcp_transport.cpp
+  transport/mqtt_transport.cpp
   transport/file_transport.cpp
   transport/stdin_transport.cpp
 )
 target_include_directories(uwbfuse_drivers PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_drivers PRIVATE FastFloat::fast_float)
 target_link_libraries(uwbfuse_drivers PUBLIC uwbfuse_fusion Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::SERIALPORT)
+  PRIVATE PkgConfig::SERIALPORT PkgConfig::MOSQUITTO)

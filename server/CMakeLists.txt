@@ -3,10 +3,11 @@
 #   api/    REST handlers over the store (pure request -> response)               -> uwbfuse_data
 #   http/   Boost.Beast listener, sessions, WebSocket hub                          -> uwbfuse_http
 #   pipeline/ sources -> parsers -> time alignment -> engines -> fan-out          -> uwbfuse_pipeline
+#   mqtt/   fixes, source health and instance status published on a broker          -> uwbfuse_mqtt
 #   log/    structured log lines with levels                                      -> uwbfuse_log
 #   os/     thread names and scheduling roles                                      -> uwbfuse_os
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part log os store http pipeline cli)
+foreach(part log os store http pipeline mqtt cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -9,11 +9,13 @@ packages=(build-essential cmake pkg-config git python3
           libsqlite3-dev sqlite3 libserialport-dev catch2
           libdragonbox-dev libfast-float-dev  # double <-> decimal (CSV export, JSONL recordings)
           libssl-dev openssl  # TLS (serve --tls-cert); the openssl tool makes the tests' certificates
-          libvalijson-dev)  # JSON Schema validation of real responses in the tests (header-only)
+          libvalijson-dev  # JSON Schema validation of real responses in the tests (header-only)
+          libmosquitto-dev)  # the MQTT client (sources on a broker, serve --mqtt)
 # The test command also needs the browser test's Chromium and Node, and clang for the fuzzers.
 if [ "${UWBFUSE_WITH_BROWSER:-0}" = 1 ]; then
   packages+=(chromium clang libclang-rt-14-dev
-             prometheus)  # promtool checks a live /metrics
+             prometheus  # promtool checks a live /metrics
+             mosquitto mosquitto-clients)  # the broker the MQTT tests start, and its clients
   # Node and npm may come from outside Debian (as on the developers' machines): any working pair.
   command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 fi

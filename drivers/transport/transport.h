@@ -1,6 +1,6 @@
 #pragma once
-// A byte stream from a device: a serial port, a TCP connection to a serial-over-IP gateway, a file
-// of recorded device bytes, or stdin. One reader thread owns a transport; nothing here is
+// A byte stream from a device: a serial port, a TCP connection to a serial-over-IP gateway, an MQTT
+// topic a gateway publishes to, a file of recorded device bytes, or stdin. One reader thread owns a transport; nothing here is
 // thread-safe. Errors meant for the user (open failures) are TransportError with a message that
 // says what to do.
 #include <chrono>
@@ -45,6 +45,11 @@ class Transport {
   // True when the reader may pause without losing bytes (a file: they wait on disk). Its messages
   // then wait for room in the pipeline instead of displacing older ones.
   virtual bool pausing_is_lossless() const { return false; }
+  // True when a connection with nothing to say is healthy (a quiet MQTT topic: the protocol's
+  // keepalive finds a dead broker), so silence is no reason to reconnect.
+  virtual bool silence_is_idle() const { return false; }
+  // Messages the transport itself had to drop (too large, or over its bound), since it was made.
+  virtual std::uint64_t dropped_messages() const { return 0; }
 };
 
 }  // namespace uwbfuse::drivers::transport

@@ -1,5 +1,7 @@
 #include "drivers/transport/transport_spec.h"
 
+#include <mosquitto.h>
+
 #include <charconv>
 #include <cmath>
 #include <string_view>
@@ -7,6 +9,7 @@
 #include <vector>
 
 #include "drivers/transport/file_transport.h"
+#include "drivers/transport/mqtt_transport.h"
 #include "drivers/transport/serial_transport.h"
 #include "drivers/transport/stdin_transport.h"
 #include "drivers/transport/tcp_transport.h"
@@ -17,7 +20,8 @@ namespace {
 
 constexpr const char* kForms =
     "expected serial:DEVICE[?baud=N&bits=5..8&parity=none|odd|even|mark|space&stop=1|2&flow=none|xonxoff|"
-    "rtscts|dtrdsr], tcp://HOST:PORT, file:PATH[?rate=BYTES_PER_S | ?pace=device[&speed=X]] or stdin";
+    "rtscts|dtrdsr], tcp://HOST:PORT, mqtt://[USER[:PASS]@]HOST[:PORT]/TOPIC[?qos=0|1&client_id=ID&framing=auto|line|raw], "
+    "file:PATH[?rate=BYTES_PER_S | ?pace=device[&speed=X]] or stdin";
 
 [[noreturn]] void fail(const std::string& text, const std::string& why) {
   throw TransportError("transport '" + text + "': " + why);
@@ -94,6 +98,86 @@ TransportSpec parse_tcp(const std::string& text, std::string_view rest) {
   return spec;
 }
 
+// %XX escapes (a '?' or '@' in a topic, user or password); anything else is kept as written.
+std::string percent_decoded(const std::string& text, std::string_view s, const char* what) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] != '%') {
+      out.push_back(s[i]);
+      continue;
+    }
+    unsigned v = 0;
+    if (i + 2 >= s.size() || std::from_chars(s.data() + i + 1, s.data() + i + 3, v, 16).ptr != s.data() + i + 3)
+      fail(text, std::string("bad %-escape in the ") + what + ": write %XX with two hex digits (%23 for #, %3F for ?)");
+    out.push_back(static_cast<char>(v));
+    i += 2;
+  }
+  return out;
+}
+
+// A source's address (a topic to subscribe to) or, with `topic_required` false, a broker to
+// publish to (mqtt://HOST:PORT, a topic is refused there).
+MqttSettings parse_mqtt(const std::string& text, std::string_view rest, bool topic_required) {
+  MqttSettings m;
+  const auto slash = rest.find_first_of(topic_required ? "/" : "/?");
+  if (slash == std::string_view::npos && topic_required)
+    fail(text, "no topic: write mqtt://HOST:PORT/TOPIC, e.g. mqtt://127.0.0.1:1883/gateway/+/uwb");
+  std::string_view authority = rest.substr(0, slash);
+  std::string_view path = slash == std::string_view::npos ? std::string_view{} : rest.substr(slash + (rest[slash] == '/'));
+  if (const auto at = authority.rfind('@'); at != std::string_view::npos) {
+    const std::string_view userinfo = authority.substr(0, at);
+    authority = authority.substr(at + 1);
+    const auto colon = userinfo.find(':');
+    m.username = percent_decoded(text, userinfo.substr(0, colon), "user name");
+    if (colon != std::string_view::npos) m.password = percent_decoded(text, userinfo.substr(colon + 1), "password");
+    if (m.username.empty()) fail(text, "an empty user name before '@': write USER[:PASS]@HOST or drop the '@'");
+  }
+  std::string host;
+  std::string_view port_text;
+  if (!authority.empty() && authority.front() == '[') {
+    const auto close = authority.find(']');
+    if (close == std::string_view::npos) fail(text, "an IPv6 address needs its closing ']'");
+    host = std::string(authority.substr(1, close - 1));
+    if (close + 1 < authority.size()) {
+      if (authority[close + 1] != ':') fail(text, "expected ':PORT' after the IPv6 address");
+      port_text = authority.substr(close + 2);
+    }
+  } else {
+    const auto colon = authority.rfind(':');
+    host = std::string(authority.substr(0, colon));
+    if (colon != std::string_view::npos) port_text = authority.substr(colon + 1);
+  }
+  if (host.empty()) fail(text, "no broker host: write mqtt://HOST:PORT/TOPIC");
+  m.host = host;
+  if (!port_text.empty()) m.port = static_cast<std::uint16_t>(parse_int(text, "port", std::string(port_text), 1, 65535));
+  const auto q = path.find('?');
+  m.topic = percent_decoded(text, path.substr(0, q), "topic");
+  if (!topic_required && !m.topic.empty())
+    fail(text, "a broker to publish to takes no topic (uwbfuse publishes under uwbfuse/SITE/): write mqtt://HOST:PORT");
+  if (topic_required && m.topic.empty()) fail(text, "no topic after the broker: write mqtt://HOST:PORT/TOPIC");
+  if (topic_required && mosquitto_sub_topic_check(m.topic.c_str()) != MOSQ_ERR_SUCCESS)
+    fail(text, "'" + m.topic + "' is not a valid MQTT topic filter (+ must fill a whole level, # must be the last one)");
+  if (q == std::string_view::npos) return m;
+  for (const auto& kv : split_query(text, path.substr(q + 1))) {
+    const std::string& key = kv.first;
+    const std::string& value = kv.second;
+    if (key == "qos" && topic_required) {
+      m.qos = static_cast<int>(parse_int(text, "qos", value, 0, 1));
+    } else if (key == "client_id") {
+      m.client_id = percent_decoded(text, value, "client_id");
+      if (m.client_id.empty() || m.client_id.size() > 65535) fail(text, "client_id must be 1 to 65535 characters");
+    } else if (key == "framing" && topic_required) {
+      if (value == "auto") m.framing = MqttFraming::Auto;
+      else if (value == "line") m.framing = MqttFraming::Line;
+      else if (value == "raw") m.framing = MqttFraming::Raw;
+      else fail(text, "framing must be auto (a newline after each text payload without one), line or raw, got '" + value + "'");
+    } else {
+      fail(text, "unknown mqtt option '" + key + "' (accepted: " + (topic_required ? "qos, client_id, framing" : "client_id") + ")");
+    }
+  }
+  return m;
+}
+
 TransportSpec parse_file(const std::string& text, std::string_view rest) {
   TransportSpec spec;
   spec.kind = TransportSpec::Kind::File;
@@ -142,6 +226,9 @@ TransportSpec parse_transport_spec(const std::string& text) {
     spec = parse_serial(text, s.substr(7));
   } else if (s.rfind("tcp://", 0) == 0) {
     spec = parse_tcp(text, s.substr(6));
+  } else if (s.rfind("mqtt://", 0) == 0) {
+    spec.kind = TransportSpec::Kind::Mqtt;
+    spec.mqtt = parse_mqtt(text, s.substr(7), true);
   } else if (s.rfind("file:", 0) == 0) {
     spec = parse_file(text, s.substr(5));
   } else {
@@ -155,10 +242,35 @@ std::unique_ptr<Transport> make_transport(const TransportSpec& spec) {
   switch (spec.kind) {
     case TransportSpec::Kind::Serial: return std::make_unique<SerialTransport>(spec.serial, spec.text);
     case TransportSpec::Kind::Tcp: return std::make_unique<TcpTransport>(spec.tcp, spec.text);
+    case TransportSpec::Kind::Mqtt: return std::make_unique<MqttTransport>(spec.mqtt, redacted_transport(spec.text));
     case TransportSpec::Kind::File: return std::make_unique<FileTransport>(spec.file, spec.text);
     case TransportSpec::Kind::Stdin: return std::make_unique<StdinTransport>();
   }
   return nullptr;
+}
+
+MqttSettings parse_mqtt_broker(const std::string& text) {
+  if (text.rfind("mqtt://", 0) != 0) fail(text, "expected mqtt://[USER[:PASS]@]HOST[:PORT][?client_id=ID]");
+  return parse_mqtt(text, std::string_view(text).substr(7), false);
+}
+
+std::string redacted_transport(const std::string& text) {
+  if (text.rfind("mqtt://", 0) != 0) return text;
+  const auto slash = text.find('/', 7);
+  const auto at = text.rfind('@', slash);
+  if (at == std::string::npos || at < 7) return text;
+  const auto colon = text.find(':', 7);
+  if (colon == std::string::npos || colon > at) return text;
+  return text.substr(0, colon + 1) + "***" + text.substr(at);
+}
+
+const char* to_string(MqttFraming f) {
+  switch (f) {
+    case MqttFraming::Auto: return "auto";
+    case MqttFraming::Line: return "line";
+    case MqttFraming::Raw: return "raw";
+  }
+  return "?";
 }
 
 const char* to_string(Parity p) {

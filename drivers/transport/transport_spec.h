@@ -2,6 +2,8 @@
 // Transport addresses as users write them, parsed and checked:
 //   serial:/dev/ttyACM0?baud=115200&bits=8&parity=none&stop=1&flow=none
 //   tcp://HOST:PORT                       (ser2net and other serial-over-IP gateways)
+//   mqtt://[USER[:PASS]@]HOST:PORT/TOPIC[?qos=0|1&client_id=ID&framing=auto|line|raw]
+//                                         (each message's payload; TOPIC may hold + and #)
 //   file:PATH[?rate=BYTES_PER_S]          (raw device bytes; no rate = as fast as possible)
 //   file:PATH?pace=device[&speed=X]       (each message released at its own device timestamp,
 //                                          X times real time; the live source does the pacing)
@@ -33,6 +35,23 @@ struct TcpSettings {
   int connect_timeout_ms = 2000;
 };
 
+// Whether each MQTT message's payload ends a line: gateways publish one device line (or JSONL
+// recording lines) per message without its newline, and a line parser needs it; binary frames
+// must pass untouched. auto: a newline is added to a payload that is all text and lacks one.
+enum class MqttFraming { Auto, Line, Raw };
+
+struct MqttSettings {
+  std::string host;
+  std::uint16_t port = 1883;
+  std::string topic;  // a subscription filter: + and # allowed
+  int qos = 0;        // 0 or 1
+  std::string client_id;  // empty: the library makes one, and the session is clean
+  std::string username, password;
+  MqttFraming framing = MqttFraming::Auto;
+  int connect_timeout_ms = 2000;
+  int keepalive_s = 10;
+};
+
 struct FileSettings {
   std::string path;
   double rate_bytes_per_s = 0;  // 0 = as fast as the reader takes them
@@ -43,17 +62,23 @@ struct FileSettings {
 };
 
 struct TransportSpec {
-  enum class Kind { Serial, Tcp, File, Stdin } kind = Kind::Stdin;
+  enum class Kind { Serial, Tcp, Mqtt, File, Stdin } kind = Kind::Stdin;
   std::string text;  // as written
   SerialSettings serial;
   TcpSettings tcp;
+  MqttSettings mqtt;
   FileSettings file;
 };
 
 TransportSpec parse_transport_spec(const std::string& text);
 std::unique_ptr<Transport> make_transport(const TransportSpec& spec);
+// A broker to publish to: mqtt://[USER[:PASS]@]HOST[:PORT][?client_id=ID] (no topic).
+MqttSettings parse_mqtt_broker(const std::string& text);
+// The address as it may be shown and stored: an MQTT password replaced by "***".
+std::string redacted_transport(const std::string& text);
 
 const char* to_string(Parity p);
 const char* to_string(FlowControl f);
+const char* to_string(MqttFraming f);
 
 }  // namespace uwbfuse::drivers::transport

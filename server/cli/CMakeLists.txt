@@ -9,12 +9,13 @@ add_executable(uwbfuse
   args.cpp
   serve.cpp
   serve_storage.cpp
+  serve_mqtt.cpp
   anchor_range_input.cpp
   anchor_monitor_metrics.cpp
   survey_metrics.cpp
   simulate.cpp
   replay.cpp)
-target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http uwbfuse_serve_delays)
+target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http uwbfuse_serve_delays uwbfuse_mqtt)
 target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_VERSION="${PROJECT_VERSION}"
   UWBFUSE_DEFAULT_WEB_ROOT="${UWBFUSE_SOURCE_DIR}/web"

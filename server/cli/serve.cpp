@@ -21,6 +21,7 @@
 #include "server/cli/defaults.h"
 #include "server/cli/mirror_flags.h"
 #include "server/cli/serve_delays.h"
+#include "server/cli/serve_mqtt.h"
 #include "server/cli/serve_storage.h"
 #include "server/cli/survey_metrics.h"
 #include "server/http/http_server.h"
@@ -312,6 +313,7 @@ int run_serve(std::vector<std::string> argv) {
   // Storage: retention and a size quota (serve_storage.cpp); the options win over the file's "storage".
   const pipeline::StorageConfig storage =
       take_storage_options(args, live_config ? live_config->storage : pipeline::StorageConfig{});
+  const MqttOptions mqtt_options = take_mqtt_options(args, live_config);
   args.finish();
   if (!std::filesystem::exists(std::filesystem::path(web_root) / "index.html"))
     throw std::runtime_error("no dashboard at " + web_root + " (index.html missing): pass --web DIR");
@@ -400,6 +402,8 @@ int run_serve(std::vector<std::string> argv) {
   else sim_run->set_survey_job(&survey);
 
   std::unique_ptr<server::http::HttpServer> http;
+  std::unique_ptr<server::mqtt::Publisher> mqtt =
+      make_mqtt(mqtt_options, [&]() { return live_run ? live_run->sources_health() : sim_run->health(); });
 
   auto health = [&]() {
     nlohmann::json h;
@@ -430,6 +434,12 @@ int run_serve(std::vector<std::string> argv) {
     const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
     if (monitor.status.alarm.active) reasons.push_back(pipeline::moved_anchor_alarm_text(monitor));
+    if (mqtt) {
+      h["mqtt"] = mqtt_health(*mqtt);
+      if (const auto c = mqtt->counters(); !c.connected)
+        reasons.push_back("not connected to the MQTT broker" + (c.last_error.empty() ? "" : " (" + c.last_error + ")") +
+                          ": fixes are stored but not published; check the broker given to --mqtt");
+    }
     if (!reasons.empty()) {
       h["status"] = "degraded";
       h["reason"] = reasons.front();
@@ -475,10 +485,12 @@ int run_serve(std::vector<std::string> argv) {
   delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   add_survey_metrics(api, survey);
+  if (mqtt) add_mqtt_metrics(api, *mqtt);
   const std::uint16_t port = http->start();
   run_id = store.begin_run(run_name, now_ms(), config.dump());
   current_run.set(run_id);
   const char* scheme = http_options.tls ? "https" : "http";
+  if (mqtt) start_mqtt(*mqtt, port, std::string(scheme) + "://" + listen.host + ":" + std::to_string(port));
   // The first line is the one scripts (and the tests) read the port from.
   std::printf("listening on %s://%s:%u\n", scheme, listen.host.c_str(), port);
   if (live_run)
@@ -496,8 +508,10 @@ int run_serve(std::vector<std::string> argv) {
 
   pipeline::FixSinks sinks;
   sinks.store = [&store](server::FixRecord&& r) { store.submit(std::move(r)); };
-  sinks.publish = [&http](const server::FixRecord& r) {
-    http->publish(r.tag, fusion::to_string(r.source), std::make_shared<const std::string>(server::store::fix_message(r)));
+  sinks.publish = [&http, &mqtt](const server::FixRecord& r) {
+    auto message = std::make_shared<const std::string>(server::store::fix_message(r));
+    if (mqtt) mqtt->publish_fix(r.tag, *message);
+    http->publish(r.tag, fusion::to_string(r.source), std::move(message));
   };
   auto record = [&store, &current_run](double t, const char* kind, const std::string& tag, std::string line) {
     store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
@@ -532,6 +546,7 @@ int run_serve(std::vector<std::string> argv) {
   if (sim_run) sim_run->stop();
   store.flush();
   end_current_run();  // once: a run already stopped (the simulator finished, a REST stop) keeps its time
+  if (mqtt) mqtt->stop();
   http->stop();
   store.close();
   const auto c = store.counters();

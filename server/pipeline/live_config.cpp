@@ -1,3 +1,4 @@
+#include <cctype>
 #include "server/pipeline/live_config.h"
 
 #include <cmath>
@@ -170,11 +171,19 @@ void check_live_config(const LiveConfig& c, const std::string& origin) {
   }
 }
 
+std::string site_name_problem(const std::string& site) {
+  if (site.empty() || site.size() > 64) return "must be 1 to 64 characters";
+  for (const char ch : site)
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.'))
+      return "'" + site + "': only letters, digits, '-', '_' and '.' (it is one MQTT topic level)";
+  return {};
+}
+
 LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   const std::string pre = origin.empty() ? "" : origin + ": ";
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
-                                                             "reconnect", "queue", "reorder", "listen", "db", "noise",
+                                                             "reconnect", "queue", "reorder", "listen", "db", "mqtt", "site", "noise",
                                                              "storage", "http", "anchor_plane_side", "floor_z",
                                                              "survey", "anchor_monitor", "antenna_delays"});
   auto at_top = [&](const std::string& key) { return pre + key; };
@@ -309,6 +318,18 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   }
   if (top.has("listen")) c.listen = top.text("listen", "");
   if (top.has("db")) c.db = top.text("db", "");
+  if (top.has("mqtt")) {
+    c.mqtt = top.text("mqtt", "");
+    try {
+      drivers::transport::parse_mqtt_broker(*c.mqtt);
+    } catch (const drivers::transport::TransportError& e) {
+      fail(at_top("mqtt"), e.what());
+    }
+  }
+  if (top.has("site")) {
+    c.site = top.text("site", "");
+    if (const std::string why = site_name_problem(*c.site); !why.empty()) fail(at_top("site"), why);
+  }
   if (top.has("storage")) c.storage = parse_storage_config(top.at("storage"), at_top("storage"));  // storage_config.cpp
   if (top.has("http")) c.http = parse_http_config(top.at("http"), at_top("http"));  // http_config.cpp
   if (top.has("anchor_monitor"))
@@ -386,7 +407,8 @@ nlohmann::json to_json(const LiveConfig& c) {
     doc["reference_points"].push_back({{"name", p.name}, {"x", p.p.x()}, {"y", p.p.y()}, {"z", p.p.z()}});
   doc["sources"] = json::array();
   for (const auto& s : c.sources) {
-    json j = {{"name", s.name}, {"parser", s.parser}, {"transport", s.transport}, {"tag", s.tag},
+    // Stored with the run and shown over REST: without an MQTT password.
+    json j = {{"name", s.name}, {"parser", s.parser}, {"transport", drivers::transport::redacted_transport(s.transport)}, {"tag", s.tag},
               {"min_latency_s", s.min_latency_s}};
     if (s.rate_hz > 0) j["rate_hz"] = s.rate_hz;
     if (!s.acc_calib.empty()) j["calibration"] = {{"acc", s.acc_calib}, {"gyro", s.gyro_calib}};
@@ -398,6 +420,8 @@ nlohmann::json to_json(const LiveConfig& c) {
   doc["reorder"] = {{"capacity", c.reorder_capacity}, {"window_s", c.reorder_window_s}};
   if (c.listen) doc["listen"] = *c.listen;
   if (c.db) doc["db"] = *c.db;
+  if (c.mqtt) doc["mqtt"] = drivers::transport::redacted_transport(*c.mqtt);
+  if (c.site) doc["site"] = *c.site;
   if (!c.noise.empty()) doc["noise"] = c.noise;
   doc["storage"] = to_json(c.storage);
   doc["http"] = to_json(c.http);

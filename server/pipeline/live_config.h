@@ -70,6 +70,8 @@ struct LiveConfig {
   double reorder_window_s = 0.1;         // how long a measurement waits for older ones, s
   std::optional<std::string> listen;     // "127.0.0.1:8080"; --listen wins
   std::optional<std::string> db;         // database path; --db wins
+  std::optional<std::string> mqtt;       // a broker to publish to (docs/mqtt.md); --mqtt wins
+  std::optional<std::string> site;       // the site's name in MQTT topics; --site wins
   // `allan --out-json` files whose densities replace the EKF's process noise, in order (say, one
   // for the gyroscope, one for the accelerometer). Empty = the built-in (paper) noise.
   std::vector<std::string> noise;
@@ -82,6 +84,9 @@ struct LiveConfig {
 
 // Parses a configuration document; `origin` (the file name) prefixes error messages. Checks each
 // field; call check_live_config on the result once any command-line sources are added.
+// Empty when `site` can name the site in MQTT topics, else what is wrong with it.
+std::string site_name_problem(const std::string& site);
+
 LiveConfig parse_live_config(const nlohmann::json& doc, const std::string& origin);
 // Reads and parses a file. Throws ConfigError (unreadable file, bad JSON with its line, bad field).
 // Relative calibration and noise paths are taken relative to the file's folder.

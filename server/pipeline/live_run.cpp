@@ -153,6 +153,7 @@ nlohmann::json LiveRun::sources_health() const {
                    {"silent_after_s", c.silent_after_s},
                    {"silences", s.silences},
                    {"silent_reconnects", s.silent_reconnects},
+                   {"transport_dropped", s.transport_dropped},
                    {"last_error", s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error)},
                    {"last_byte_age_s", number_or_null(s.last_byte_age_s)}});
   }

@@ -225,6 +225,14 @@ tp::ReadResult LiveSource::pump() {
     }
     const tp::ReadResult r = transport_->read_some(buf, sizeof buf, kReadTimeout);
     const double now = clock_.now_s();
+    if (const std::uint64_t dropped = transport_->dropped_messages(); dropped != transport_dropped_) {
+      transport_dropped_ = dropped;
+      std::lock_guard lock(status_mu_);
+      status_.transport_dropped = dropped;
+      status_.last_error = std::to_string(dropped) +
+                           " messages dropped by the transport: over its size limit (MQTT: 1 MiB per payload; "
+                           "docs/configuration.md)";
+    }
     if (r.status == tp::ReadStatus::Data) {
       feed(buf, r.n, now);
       last_data_s = now;
@@ -250,7 +258,7 @@ tp::ReadResult LiveSource::pump() {
       }
       set_state(SourceState::Silent);
     }
-    if (silent && quiet >= 2 * silent_after && !transport_->end_is_final()) {
+    if (silent && quiet >= 2 * silent_after && !transport_->end_is_final() && !transport_->silence_is_idle()) {
       std::snprintf(why, sizeof why, "no bytes for %.1f s: reconnecting (a half-open connection never recovers)", quiet);
       std::lock_guard lock(status_mu_);
       ++status_.silent_reconnects;

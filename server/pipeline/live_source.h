@@ -8,7 +8,8 @@
 // A file or stdin that ends -> finished. stop() -> stopped. The server never restarts for it.
 // Connected but no byte for config.silent_after_s -> silent (back to running with the next byte);
 // a TCP or serial source silent for as long again is dropped and reconnected (a half-open TCP
-// connection or a wedged USB adapter otherwise never recovers). Files and stdin just wait.
+// connection or a wedged USB adapter otherwise never recovers). Files, stdin and MQTT (whose
+// keepalive finds a dead broker; a quiet topic is healthy) just wait.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -57,6 +58,7 @@ struct SourceStatus {
   std::uint64_t clock_relearns = 0;   // clock offset re-anchored (a lasting step under the jump threshold)
   std::uint64_t silences = 0;         // times the connection went silent (see silent_after_s)
   std::uint64_t silent_reconnects = 0;  // silent TCP / serial connections dropped and reopened
+  std::uint64_t transport_dropped = 0;  // messages the transport dropped (MQTT payloads over its limit)
   std::string last_error;             // the latest failure, for the user
   double last_byte_age_s = std::numeric_limits<double>::quiet_NaN();  // s since the last byte
 };
@@ -122,6 +124,7 @@ class LiveSource {
   SourceStatus status_;
   double retry_at_s_ = std::numeric_limits<double>::quiet_NaN();
   double last_byte_s_ = std::numeric_limits<double>::quiet_NaN();
+  std::uint64_t transport_dropped_ = 0;  // reader thread's copy
   RateMeter meter_;
 };
 

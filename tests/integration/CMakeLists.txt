@@ -165,3 +165,10 @@ set_tests_properties(integration.metrics_promtool PROPERTIES TIMEOUT 120)
 add_test(NAME integration.fixes_csv_python
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/fixes_csv_python.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.fixes_csv_python PROPERTIES TIMEOUT 120)
+
+# Issue 15, points 1, 2 and 5: serve with an MQTT source and publisher against a real Mosquitto
+# (started by the test on a free loopback port): two tags in and out, retained statuses, an
+# oversized payload, the broker restarted, serve killed (its last will).
+add_test(NAME integration.mqtt
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_serve.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt PROPERTIES TIMEOUT 180)

@@ -5,6 +5,7 @@ library only.
     with Serve(bin, root, speed=5) as s:      # a temp dir for the database, removed on exit
         status, body = s.get_json("/api/v1/health")
     s = Serve(bin, root, speed=20, db=path)   # a database of the caller's, left where it is
+    s = Serve(bin, root, config="site.json")  # live sources from a configuration, no simulator
 """
 import json
 import os
@@ -20,11 +21,12 @@ import urllib.request
 
 
 class Serve:
-    def __init__(self, bin_path, root, speed=5, extra_args=(), db=None):
+    def __init__(self, bin_path, root, speed=5, extra_args=(), db=None, config=None):
         self.tmp = tempfile.mkdtemp(prefix="uwbfuse-py-") if db is None else None
         self.db = db if db is not None else os.path.join(self.tmp, "serve.db")
+        run = ["--config", config] if config else ["--sim", "paper", "--speed", str(speed)]
         self.p = subprocess.Popen(
-            [bin_path, "serve", "--listen", "127.0.0.1:0", "--db", self.db, "--sim", "paper", "--speed", str(speed),
+            [bin_path, "serve", "--listen", "127.0.0.1:0", "--db", self.db, *run,
              "--migrations", os.path.join(root, "migrations"), "--web", os.path.join(root, "web"), *extra_args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.lines = []

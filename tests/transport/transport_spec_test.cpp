@@ -80,3 +80,60 @@ TEST_CASE("backoff doubles from the initial delay up to the cap and restarts aft
   b.reset();
   CHECK(b.next_delay() == 0.5);
 }
+
+TEST_CASE("mqtt addresses: broker, credentials, topic filter and options") {
+  const auto m = tp::parse_transport_spec("mqtt://gw:s3cr%40t@broker.local:1884/dwm/node/+/uplink/location?qos=1&client_id=uwb-1");
+  CHECK(m.kind == tp::TransportSpec::Kind::Mqtt);
+  CHECK(m.mqtt.host == "broker.local");
+  CHECK(m.mqtt.port == 1884);
+  CHECK(m.mqtt.username == "gw");
+  CHECK(m.mqtt.password == "s3cr@t");  // %40 is '@'
+  CHECK(m.mqtt.topic == "dwm/node/+/uplink/location");
+  CHECK(m.mqtt.qos == 1);
+  CHECK(m.mqtt.client_id == "uwb-1");
+  CHECK(m.mqtt.framing == tp::MqttFraming::Auto);
+  // '#' is a topic wildcard here, not a URI fragment; the port defaults to MQTT's 1883.
+  const auto all = tp::parse_transport_spec("mqtt://127.0.0.1/site/#?framing=raw");
+  CHECK(all.mqtt.topic == "site/#");
+  CHECK(all.mqtt.port == 1883);
+  CHECK(all.mqtt.qos == 0);
+  CHECK(all.mqtt.framing == tp::MqttFraming::Raw);
+  CHECK(all.mqtt.username.empty());
+  CHECK(tp::parse_transport_spec("mqtt://[::1]:1883/a?framing=line").mqtt.host == "::1");
+  CHECK(tp::parse_transport_spec("mqtt://h:1/a%3Fb").mqtt.topic == "a?b");
+}
+
+TEST_CASE("bad mqtt addresses say what to write") {
+  CHECK(error_of("mqtt://127.0.0.1:1883").find("no topic") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:1883/").find("no topic") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:1883/a/#/b").find("not a valid MQTT topic filter") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:1883/a+/b").find("not a valid MQTT topic filter") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:99999/a").find("port must be a whole number from 1 to 65535") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:1883/a?qos=2").find("qos must be a whole number from 0 to 1") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:1883/a?retain=1").find("unknown mqtt option 'retain'") != std::string::npos);
+  CHECK(error_of("mqtt://127.0.0.1:1883/a?framing=lines").find("framing must be auto") != std::string::npos);
+  CHECK(error_of("mqtt://:1883/a").find("no broker host") != std::string::npos);
+  CHECK(error_of("mqtt://@h/a").find("empty user name") != std::string::npos);
+  CHECK(error_of("mqtt://h/a%2").find("bad %-escape") != std::string::npos);
+  CHECK(error_of("mqtt://h/a%-1").find("bad %-escape") != std::string::npos);
+}
+
+TEST_CASE("a broker to publish to takes no topic; passwords are not shown") {
+  const auto b = tp::parse_mqtt_broker("mqtt://u:p@127.0.0.1:1883?client_id=site-a");
+  CHECK(b.host == "127.0.0.1");
+  CHECK(b.port == 1883);
+  CHECK(b.client_id == "site-a");
+  CHECK(b.password == "p");
+  CHECK(tp::parse_mqtt_broker("mqtt://127.0.0.1:1883/").topic.empty());
+  std::string why;
+  try {
+    tp::parse_mqtt_broker("mqtt://127.0.0.1:1883/uwbfuse");
+  } catch (const tp::TransportError& e) {
+    why = e.what();
+  }
+  CHECK(why.find("takes no topic") != std::string::npos);
+  CHECK(tp::redacted_transport("mqtt://gw:s3cret@h:1883/a/+") == "mqtt://gw:***@h:1883/a/+");
+  CHECK(tp::redacted_transport("mqtt://gw@h:1883/a") == "mqtt://gw@h:1883/a");
+  CHECK(tp::redacted_transport("mqtt://h:1883/a@b") == "mqtt://h:1883/a@b");  // an '@' in the topic is no password
+  CHECK(tp::redacted_transport("tcp://h:1") == "tcp://h:1");
+}
