@@ -26,6 +26,7 @@ commands:
                [--io-threads N] [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
                [--require-read-token] [--log-level info] [--log-format text|json]
                MQTT out (docs/mqtt.md): [--mqtt mqtt://HOST:PORT] [--site NAME]
+               shards (docs/scale-out.md): [--shard K/N]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
                     --uwb jsonl@mqtt://127.0.0.1:1883/site/+/lines
   simulate   write a recording of a simulated run (docs/simulator.md)

@@ -314,6 +314,13 @@ int run_serve(std::vector<std::string> argv) {
   const pipeline::StorageConfig storage =
       take_storage_options(args, live_config ? live_config->storage : pipeline::StorageConfig{});
   const MqttOptions mqtt_options = take_mqtt_options(args, live_config);
+  if (const auto shard = args.take("shard")) {
+    if (!live_config) throw UsageError("--shard splits live sources' tags between instances: give --config, --uwb or --imu");
+    std::string why;
+    const auto parsed = pipeline::parse_shard(*shard, &why);
+    if (!parsed) throw UsageError("--shard: " + why);
+    live_config->shard = *parsed;
+  }
   args.finish();
   if (!std::filesystem::exists(std::filesystem::path(web_root) / "index.html"))
     throw std::runtime_error("no dashboard at " + web_root + " (index.html missing): pass --web DIR");

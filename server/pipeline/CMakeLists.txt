@@ -8,6 +8,7 @@ add_library(uwbfuse_pipeline STATIC
   measurement_queue.cpp
   reorder_buffer.cpp
   live_config.cpp
+  shard.cpp
   tag_settings.cpp
   tag_config_json.cpp
   storage_config.cpp

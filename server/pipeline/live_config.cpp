@@ -183,7 +183,7 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
   const std::string pre = origin.empty() ? "" : origin + ": ";
   LiveConfig c = default_live_config();
   const Fields top(doc, origin.empty() ? "" : origin + ":", {"version", "anchors", "tags", "reference_points", "sources",
-                                                             "reconnect", "queue", "reorder", "listen", "db", "mqtt", "site", "noise",
+                                                             "reconnect", "queue", "reorder", "listen", "db", "mqtt", "site", "shard", "noise",
                                                              "storage", "http", "anchor_plane_side", "floor_z",
                                                              "survey", "anchor_monitor", "antenna_delays"});
   auto at_top = [&](const std::string& key) { return pre + key; };
@@ -330,6 +330,12 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     c.site = top.text("site", "");
     if (const std::string why = site_name_problem(*c.site); !why.empty()) fail(at_top("site"), why);
   }
+  if (top.has("shard")) {
+    std::string why;
+    const auto shard = parse_shard(top.text("shard", ""), &why);
+    if (!shard) fail(at_top("shard"), why);
+    c.shard = *shard;
+  }
   if (top.has("storage")) c.storage = parse_storage_config(top.at("storage"), at_top("storage"));  // storage_config.cpp
   if (top.has("http")) c.http = parse_http_config(top.at("http"), at_top("http"));  // http_config.cpp
   if (top.has("anchor_monitor"))
@@ -422,6 +428,7 @@ nlohmann::json to_json(const LiveConfig& c) {
   if (c.db) doc["db"] = *c.db;
   if (c.mqtt) doc["mqtt"] = drivers::transport::redacted_transport(*c.mqtt);
   if (c.site) doc["site"] = *c.site;
+  if (c.shard.count > 1) doc["shard"] = std::to_string(c.shard.index) + "/" + std::to_string(c.shard.count);
   if (!c.noise.empty()) doc["noise"] = c.noise;
   doc["storage"] = to_json(c.storage);
   doc["http"] = to_json(c.http);

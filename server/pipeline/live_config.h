@@ -14,6 +14,7 @@
 #include "drivers/measurement.h"
 #include "drivers/transport/backoff.h"
 #include "fusion/survey/moved_anchor_monitor.h"
+#include "server/pipeline/shard.h"
 #include "server/pipeline/antenna_delays.h"
 #include "server/pipeline/http_config.h"
 #include "server/pipeline/storage_config.h"
@@ -72,6 +73,7 @@ struct LiveConfig {
   std::optional<std::string> db;         // database path; --db wins
   std::optional<std::string> mqtt;       // a broker to publish to (docs/mqtt.md); --mqtt wins
   std::optional<std::string> site;       // the site's name in MQTT topics; --site wins
+  Shard shard;                           // the tags this instance fuses (docs/scale-out.md); --shard wins
   // `allan --out-json` files whose densities replace the EKF's process noise, in order (say, one
   // for the gyroscope, one for the accelerometer). Empty = the built-in (paper) noise.
   std::vector<std::string> noise;

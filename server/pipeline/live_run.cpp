@@ -62,8 +62,14 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 
   std::string line;
+  std::uint64_t other_shard = 0;
   auto process = [&](const QueuedMeasurement& q) {
     const drivers::Measurement& m = q.m;
+    // Another instance fuses (and stores) this tag's measurements.
+    if (!config_.shard.owns(tag_of(m))) {
+      ++other_shard;
+      return;
+    }
     if (const auto* truth = std::get_if<drivers::TruthPosition>(&m)) tracker.on_truth(*truth);
     if (record) {
       line.clear();
@@ -79,6 +85,7 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
   auto publish_stats = [&] {
     std::lock_guard lock(stats_mu_);
     fusion_counters_ = stage.counters();
+    other_shard_ = other_shard;
     liveness_.update(fusion_counters_, std::chrono::steady_clock::now());
     reorder_counters_ = reorder.counters();
     if (stage.anchor_monitor_revision() != monitor_revision) {  // copied only when it changed
@@ -191,10 +198,12 @@ nlohmann::json LiveRun::pipeline_health() const {
   const GeometryCounters g = geometry_.counters();
   FusionCounters f;
   ReorderCounters r;
+  std::uint64_t other_shard = 0;
   {
     std::lock_guard lock(stats_mu_);
     f = fusion_counters_;
     r = reorder_counters_;
+    other_shard = other_shard_;
   }
   return {{"queue", {{"depth", q.depth}, {"capacity", q.capacity}, {"high_water", q.high_water},
                      {"dropped_imu", q.dropped_imu}, {"dropped_other", q.dropped_other}}},
@@ -203,6 +212,7 @@ nlohmann::json LiveRun::pipeline_health() const {
           {"geometry", {{"anchor_sets", g.anchor_sets}, {"point_sets", g.point_sets}, {"delay_sets", g.delay_sets},
                         {"superseded", g.superseded}}},
           {"antenna_delays", to_json(antenna_delays())},
+          {"shard", {{"index", config_.shard.index}, {"count", config_.shard.count}, {"other_measurements", other_shard}}},
           {"fusion", {{"range_epochs", f.range_epochs}, {"imu_samples", f.imu_samples}, {"fixes", f.fixes},
                       {"unknown_anchor", f.unknown_anchor}, {"out_of_order", f.out_of_order},
                       {"raw_ranges_skipped", f.raw_ranges_skipped}}}};

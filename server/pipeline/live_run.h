@@ -96,6 +96,7 @@ class LiveRun {
 
   mutable std::mutex stats_mu_;  // snapshots published by the fusion thread
   FusionCounters fusion_counters_;
+  std::uint64_t other_shard_ = 0;  // measurements of tags another shard fuses (skipped)
   ReorderCounters reorder_counters_;
   AnchorMonitorSnapshot anchor_monitor_;
   FusionLiveness liveness_;

@@ -172,3 +172,9 @@ set_tests_properties(integration.fixes_csv_python PROPERTIES TIMEOUT 120)
 add_test(NAME integration.mqtt
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_serve.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.mqtt PROPERTIES TIMEOUT 180)
+
+# Issue 15, point 4: two `serve --shard K/2` instances on one MQTT topic of six tags: each tag
+# fused by the instance FNV-1a-32 names, every fix on MQTT, counts and RMSE equal to a replay.
+add_test(NAME integration.mqtt_shards
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt_shards PROPERTIES TIMEOUT 180)

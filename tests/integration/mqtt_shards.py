@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Two `serve --shard K/2` instances on one MQTT topic (issue 15, point 4, with the SQLite store).
+
+A real Mosquitto on a free loopback port; six simulated tags' recording lines (T0..T5, the paper
+experiment with seeds 1..6) published as JSONL, one line per message, at their pace, all on one
+topic (site/all/lines); two instances with the same sources (jsonl@mqtt://.../site/+/lines), `--shard 0/2` and
+`--shard 1/2`, each with its own database, both publishing on uwbfuse/s1/. Checked:
+- each tag is fused by exactly the instance FNV-1a-32(tag) mod 2 names (docs/scale-out.md): its
+  fixes are stored there and nowhere else, and each instance counts the others' measurements;
+- every tag's fixes are on MQTT, as many as the two stores hold together;
+- each tag's stored fused fixes number within 10 % of a single offline `replay` of the same lines,
+  and their 2D RMSE against the truth is within 20 % (+5 mm) of the replay's.
+
+Usage: mqtt_shards.py UWBFUSE_BIN REPO_ROOT
+"""
+import bisect
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from mosquitto_helper import Broker, Subscriber, publish_paced  # noqa: E402
+from mqtt_serve import stored_fixes  # noqa: E402
+from serve_helper import Serve, poll  # noqa: E402
+
+BIN, ROOT = sys.argv[1], sys.argv[2]
+TAGS = [f"T{i}" for i in range(6)]
+SPAN_S = 6.0
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+    return ok
+
+
+def fnv1a32(s):
+    h = 2166136261
+    for c in s.encode():
+        h = ((h ^ c) * 16777619) & 0xFFFFFFFF
+    return h
+
+
+def rmse2(fixes, truth):
+    """2D RMSE of fused fixes against the nearest truth sample (truth at 50 Hz)."""
+    ts = [t for t, _, _ in truth]
+    se, n = 0.0, 0
+    for f in fixes:
+        i = min(range(max(bisect.bisect_left(ts, f["t"]) - 1, 0), min(bisect.bisect_left(ts, f["t"]) + 1, len(ts))),
+                key=lambda k: abs(ts[k] - f["t"]))
+        se += (f["x"] - truth[i][1]) ** 2 + (f["y"] - truth[i][2]) ** 2
+        n += 1
+    return math.sqrt(se / n) if n else float("nan")
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="uwbfuse-shards-")
+    anchors, lines, truth = [], [], {tag: [] for tag in TAGS}
+    for seed, tag in enumerate(TAGS, start=1):
+        path = os.path.join(tmp, f"r{seed}.jsonl")
+        subprocess.run([BIN, "simulate", "--scenario", "paper", "--seed", str(seed), "--out", path], check=True, capture_output=True)
+        for line in open(path):
+            m = json.loads(line)
+            if m["type"] == "anchor" and seed == 1:
+                anchors.append(m)
+            elif m["type"] in ("range", "imu", "truth") and m["t"] < SPAN_S:
+                m["tag"] = tag
+                if m["type"] == "truth":
+                    truth[tag].append((m["t"], m["x"], m["y"]))
+                else:
+                    lines.append(m)
+    lines.sort(key=lambda m: m["t"])
+    merged = os.path.join(tmp, "merged.jsonl")
+    with open(merged, "w") as f:
+        for a in anchors:
+            f.write(json.dumps(a) + "\n")
+        for m in lines:
+            f.write(json.dumps(m) + "\n")
+    subprocess.run([BIN, "replay", "--in", merged, "--out", os.path.join(tmp, "replay.csv")], check=True, capture_output=True)
+    replay = {tag: [] for tag in TAGS}
+    for r in csv.DictReader(open(os.path.join(tmp, "replay.csv"))):
+        if r["source"] == "fused":
+            replay[r["tag"]].append({"t": float(r["t"]), "x": float(r["x"]), "y": float(r["y"])})
+
+    with Broker() as broker:
+        instances = []
+        for k in range(2):
+            site = {"version": 1, "anchors": [{"id": a["id"], "x": a["x"], "y": a["y"], "z": a["z"]} for a in anchors],
+                    "sources": [{"name": "gw", "parser": "jsonl",
+                                 "transport": f"mqtt://127.0.0.1:{broker.port}/site/+/lines?qos=1&client_id=uwbfuse-shard-{k}"}]}
+            config = os.path.join(tmp, f"site{k}.json")
+            json.dump(site, open(config, "w"))
+            instances.append(Serve(BIN, ROOT, config=config,
+                                   extra_args=["--mqtt", f"mqtt://127.0.0.1:{broker.port}", "--site", "s1", "--shard", f"{k}/2"]))
+        try:
+            for s in instances:
+                poll(lambda: s.get_json("/api/v1/health")[1],
+                     lambda h: h["sources"][0]["state"] == "running" and h["mqtt"]["connected"], 10)
+            sub = Subscriber(broker.port, "uwbfuse/s1/tags/+/fix")
+            time.sleep(0.3)
+            # One topic for all six, in the recording's order (a gateway's one stream): each epoch's
+            # range lines stay together, as the JSONL reader groups them (docs/recording-format.md).
+            publish_paced(broker.port, lambda line: "site/all/lines", [json.dumps(m) for m in lines])
+            for s in instances:
+                poll(lambda: s.get_json("/api/v1/health")[1]["pipeline"]["reorder"]["waiting"], lambda w: w == 0, 5)
+            time.sleep(0.5)
+            stored = [{tag: stored_fixes(s, tag) for tag in TAGS} for s in instances]
+            for k, s in enumerate(instances):
+                shard = s.get_json("/api/v1/health")[1]["pipeline"]["shard"]
+                check(shard["index"] == k and shard["count"] == 2 and shard["other_measurements"] > 1000,
+                      f"instance {k}/2 skipped {shard['other_measurements']} measurements of the other shard's tags")
+            total = sum(len(stored[k][t]) for k in range(2) for t in TAGS)
+            sub.wait(lambda m: len(m) >= total, 10)
+            for tag in TAGS:
+                owner = fnv1a32(tag) % 2
+                here = [len(stored[k][tag]) for k in range(2)]
+                check(here[owner] > 50 and here[1 - owner] == 0,
+                      f"{tag}: fused by instance {owner} only (stored {here[0]} / {here[1]})")
+                on_mqtt = len(sub.on(f"uwbfuse/s1/tags/{tag}/fix"))
+                check(on_mqtt == sum(here), f"{tag}: {on_mqtt} fixes on MQTT, {sum(here)} stored")
+                fused = [f for f in stored[owner][tag] if f["source"] == "fused"]
+                n_replay = len(replay[tag])
+                check(n_replay > 0 and abs(len(fused) - n_replay) <= 0.1 * n_replay,
+                      f"{tag}: {len(fused)} fused fixes stored, replay of the same lines {n_replay}")
+                e_live, e_replay = rmse2(fused, truth[tag]), rmse2(replay[tag], truth[tag])
+                check(e_live <= 1.2 * e_replay + 0.005,
+                      f"{tag}: fused 2D RMSE {100 * e_live:.2f} cm live, {100 * e_replay:.2f} cm replay")
+            sub.close()
+        finally:
+            for s in instances:
+                s.close()
+    print("mqtt shards: all checks passed" if not failures else f"mqtt shards: {len(failures)} check(s) failed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
