@@ -217,12 +217,13 @@ struct TagEngine::Impl {
 
   // One range's result into a filter's supervision; the counters follow the output filter only.
   void note_range(const update::RangeUpdateResult& r, engine::IntegrityMonitor& integrity,
-                  engine::RangeNoiseScale& scale, RangeLoss& loss, bool is_output) {
+                  engine::RangeNoiseScale& scale, RangeLoss& loss, bool is_output, int anchor) {
     integrity.add(r.nu, r.gated);
     scale.add(r.nu, r.gated);
     loss.add(r);
     if (is_output) {
       counters.ranges_gated += r.gated;
+      if (r.gated && anchor >= 0 && anchor < kCountedAnchors) ++counters.ranges_gated_by_anchor[static_cast<std::size_t>(anchor)];
       counters.ranges_downweighted += r.accepted && r.inflation > 1.0;
     }
   }
@@ -595,7 +596,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       update::RangeObservation o = obs[i];
       o.sigma *= m.noise_scale.scale();
       m.note_range(m.track.update_range(o, m.cfg.robust, m.cfg.iterated), m.track_integrity, m.noise_scale,
-                   m.track_loss, !m.output_imu);
+                   m.track_loss, !m.output_imu, e.ranges[i].anchor);
     }
     if (m.known_height()) m.track.update_height(m.cfg.tag_height);
     if (m.track_mirror.active()) {
@@ -634,7 +635,7 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
       update::RangeObservation o = obs[i];
       o.sigma *= m.imu_noise_scale.scale();
       m.note_range(m.bank.update_range(o, m.cfg.robust, m.cfg.iterated), m.imu_integrity, m.imu_noise_scale,
-                   m.imu_loss, m.output_imu);
+                   m.imu_loss, m.output_imu, e.ranges[i].anchor);
     }
     if (m.known_height())
       for (int k = 0; k < m.bank.size(); ++k) m.bank.filter(k).update_height(m.cfg.tag_height, m.cfg.track.height_sigma);

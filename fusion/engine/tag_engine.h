@@ -21,6 +21,9 @@ namespace smoother {
 class NodeSink;
 }
 
+// Anchors whose gated ranges are counted one by one (PUT /api/v1/anchors accepts at most 32).
+inline constexpr int kCountedAnchors = 32;
+
 // What the engine has dropped or done, for health reporting (all counts since construction).
 struct EngineCounters {
   long bad_epochs = 0;           // epochs with invalid ranges/anchor indices/non-monotonic time
@@ -28,6 +31,8 @@ struct EngineCounters {
   long uwb_failures = 0;         // ranging cycles without a UWB-only fix
   long ranges_gated = 0;         // ranges the output's gate rejected (NLOS, outliers)
   long ranges_downweighted = 0;  // ranges the robust weight (or the first-path diagnostic) trusted less
+  // ranges_gated by the anchor's index in the engine's set (the anchor list's rejected share)
+  std::array<long, kCountedAnchors> ranges_gated_by_anchor{};
   long track_starts = 0;         // range-only track (re)started from a multilateration
   long track_reopens = 0;        // its covariance reopened (residuals too large for it)
   long imu_starts = 0;           // UWB/IMU filter bank started

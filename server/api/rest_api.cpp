@@ -61,6 +61,7 @@ struct RestApi::Route {
 const std::vector<RestApi::Route>& RestApi::route_table() {
   static const std::vector<Route> kRoutes = {
       {"health", "GET", &RestApi::health},
+      {"tracking", "GET", &RestApi::tracking},
       {"anchors", "GET", &RestApi::get_anchors},
       {"anchors", "PUT", &RestApi::put_anchors},
       {"anchors/versions", "GET", &RestApi::list_anchor_versions},
@@ -238,6 +239,13 @@ HttpResponse RestApi::health(const HttpRequest& req, std::int64_t) {
     if (!h.contains("reason")) h["reason"] = why;
   }
   return json_response(h);
+}
+
+HttpResponse RestApi::tracking(const HttpRequest& req, std::int64_t) {
+  if (auto e = check_known_params(req, {})) return bad_parameter(*e);
+  if (!tracking_provider_)
+    return error_response(503, "unavailable", "this server runs no pipeline whose tags and anchors it could list");
+  return json_response(tracking_provider_());
 }
 
 HttpResponse RestApi::get_anchors(const HttpRequest& req, std::int64_t) {

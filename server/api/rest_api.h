@@ -74,6 +74,9 @@ class RestApi {
   // The antenna delays and their live calibration (antenna_delay_control.h); without one those
   // routes answer 503. Must outlive the API.
   void set_antenna_delay_control(AntennaDelayControl* control) { delays_ = control; }
+  // The body of GET /api/v1/tracking (the run's tag and anchor lists; tracking_report.h). Called
+  // on a REST worker; must not block. Without one that route answers 503.
+  void set_tracking_provider(std::function<nlohmann::json()> provider) { tracking_provider_ = std::move(provider); }
   // Extra /metrics families (pipeline, http). Called on each scrape; must not block.
   void add_metrics_provider(std::function<void(MetricsText&)> provider) {
     metrics_providers_.push_back(std::move(provider));
@@ -93,6 +96,7 @@ class RestApi {
                                         std::int64_t* token_id = nullptr);
 
   HttpResponse health(const HttpRequest& req, std::int64_t);
+  HttpResponse tracking(const HttpRequest& req, std::int64_t);
   HttpResponse get_anchors(const HttpRequest& req, std::int64_t);
   HttpResponse put_anchors(const HttpRequest& req, std::int64_t);
   HttpResponse list_anchor_versions(const HttpRequest& req, std::int64_t);
@@ -130,6 +134,7 @@ class RestApi {
 
   store::Store& store_;
   std::function<nlohmann::json()> health_provider_;
+  std::function<nlohmann::json()> tracking_provider_;
   RestApiOptions opt_;
   Auth auth_;
   std::function<void(const std::vector<drivers::AnchorPosition>&)> anchors_listener_;

@@ -406,11 +406,16 @@ int run_serve(std::vector<std::string> argv) {
     h["status"] = "ok";
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    // The server's wall clock, so a client can put its own clock beside the fixes' ts.
+    h["now_ts"] = now_ms();
     // The run fixes go to now (POST /api/v1/runs changes it); null in the instant before the first.
     h["run"] = nullptr;
     if (const std::int64_t id = current_run.id(); id != 0) {
-      if (const auto r = store.run(id)) h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts}};
-      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}};  // held back by a full disk
+      // stopped_ts: a finished simulation or a stopped run is not live, whatever the stream does.
+      if (const auto r = store.run(id))
+        h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts},
+                    {"stopped_ts", r->stopped_ts ? nlohmann::json(*r->stopped_ts) : nlohmann::json(nullptr)}};
+      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}, {"stopped_ts", nullptr}};  // held back by a full disk
     }
     std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
     if (live_run) {
@@ -475,6 +480,9 @@ int run_serve(std::vector<std::string> argv) {
   delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   add_survey_metrics(api, survey);
+  api.set_tracking_provider([&]() {
+    return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), now_ms());
+  });
   const std::uint16_t port = http->start();
   run_id = store.begin_run(run_name, now_ms(), config.dump());
   current_run.set(run_id);

@@ -19,6 +19,7 @@ add_library(uwbfuse_pipeline STATIC
   imu_files.cpp
   anchor_monitor_config.cpp
   anchor_monitor_report.cpp
+  tracking_report.cpp
   antenna_delays.cpp
   delay_report.cpp
   survey_report.cpp

@@ -25,6 +25,8 @@ void FusionStage::set_anchors(const std::vector<drivers::AnchorPosition>& anchor
   anchors_ = anchors;
   anchor_positions_.clear();
   for (const auto& a : anchors_) anchor_positions_.push_back(a.p);
+  anchor_tally_of_.clear();
+  for (const auto& a : anchors_) anchor_tally_of_.push_back(&anchor_tallies_[a.id]);
   resolve_anchor_delays();
   tags_.clear();
   rebuild_monitor();  // its residuals were against the old geometry
@@ -128,7 +130,8 @@ FusionStage::TagState& FusionStage::engine_for(const std::string& tag) {
     std::optional<fusion::calibration::ImuCalibration> calibration = default_calibration_;
     if (const auto c = setups_.find(tag); c != setups_.end() && c->second.calibration) calibration = c->second.calibration;
     it = tags_.emplace(tag, TagState{fusion::TagEngine(anchor_positions_, config_for(tag)),
-                                     -std::numeric_limits<double>::infinity(), calibration, tag_delay(tag)})
+                                     -std::numeric_limits<double>::infinity(), calibration, tag_delay(tag),
+                                     &tag_tallies_[tag]})
              .first;
     if (node_sink_for_) it->second.engine.set_node_sink(node_sink_for_(tag));
   }
@@ -162,7 +165,49 @@ fusion::FixBatch FusionStage::on_ranges(const drivers::RangeReport& r) {
   }
   s.last_t = r.t;
   ++counters_.range_epochs;
-  return s.engine.add_ranges(epoch);
+  fusion::FixBatch batch = s.engine.add_ranges(epoch);
+  tally_epoch(s, epoch);
+  return batch;
+}
+
+void FusionStage::tally_epoch(TagState& s, const fusion::RangeEpoch& epoch) {
+  const auto& gated = s.engine.counters().ranges_gated_by_anchor;
+  for (int i = 0; i < epoch.n; ++i) {
+    const int k = epoch.ranges[i].anchor;
+    RangeTally& a = *anchor_tally_of_[static_cast<std::size_t>(k)];
+    ++a.ranges;
+    a.last_t = epoch.t;
+    if (k < fusion::kCountedAnchors) {
+      const auto j = static_cast<std::size_t>(k);
+      const long newly = gated[j] - s.gated_seen[j];
+      a.rejected += static_cast<std::uint64_t>(newly);
+      s.tally->rejected += static_cast<std::uint64_t>(newly);
+      s.gated_seen[j] = gated[j];
+    }
+  }
+  s.tally->ranges += static_cast<std::uint64_t>(epoch.n);
+  if (epoch.n > 0) s.tally->last_t = epoch.t;
+}
+
+std::vector<TagTracking> FusionStage::tag_tracking() const {
+  std::vector<TagTracking> out;
+  for (const auto& [tag, tally] : tag_tallies_) {
+    TagTracking t{tag, tally, {}, false};
+    if (const auto it = tags_.find(tag); it != tags_.end()) {
+      t.offset = it->second.engine.range_offset();
+      t.imu_output = it->second.engine.imu_output();
+    }
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::vector<AnchorTracking> FusionStage::anchor_tracking() const {
+  std::vector<AnchorTracking> out;
+  for (const auto& a : anchors_) out.push_back({a.id, anchor_tallies_.at(a.id), true});
+  for (const auto& [id, tally] : anchor_tallies_)
+    if (anchor_index(id) < 0) out.push_back({id, tally, false});
+  return out;
 }
 
 fusion::FixBatch FusionStage::on_imu(const drivers::ImuReport& m) {

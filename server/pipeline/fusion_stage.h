@@ -2,6 +2,7 @@
 // Device measurements (string ids) in, fixes out: one TagEngine per tag, anchors mapped to the
 // engine's indices. The one engine path shared by `serve` and `replay`, so both give the same
 // fixes for the same measurements.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -39,6 +40,28 @@ struct AnchorRangeCounters {
   std::uint64_t bad_value = 0;        // non-finite time or range, range <= 0 or over 10 km
   std::uint64_t out_of_order = 0;     // more than 1 s older than the newest anchor range
   std::uint64_t alarms_raised = 0;
+};
+
+// The ranges behind the tag and anchor lists (GET /api/v1/tracking), over the run: kept by tag and
+// anchor id, so they go on when engines restart (new anchors, delays or settings).
+struct RangeTally {
+  std::uint64_t ranges = 0;    // given to the engines
+  std::uint64_t rejected = 0;  // of those, refused by the output filter's gate (NLOS, outliers)
+  double last_t = -1.0;        // s on the run's clock of the newest (-1: none yet)
+};
+
+// One tag as the tag list shows it: its ranges and the output filter's common range offset.
+struct TagTracking {
+  std::string tag;
+  RangeTally ranges;
+  fusion::RangeOffsetEstimate offset;  // not estimated while the tag has no engine
+  bool imu_output = false;             // the fused fixes come from the UWB/IMU filter
+};
+
+struct AnchorTracking {
+  std::string id;
+  RangeTally ranges;
+  bool configured = false;  // in the current anchor set (false: ranged before, since replaced)
 };
 
 class FusionStage {
@@ -115,6 +138,10 @@ class FusionStage {
   std::uint64_t anchor_monitor_revision() const { return (monitor_builds_ << 32) + monitor_.status().evaluations; }
   const AnchorRangeCounters& anchor_range_counters() const { return anchor_ranges_; }
 
+  // Every tag and anchor that ranged (and every configured anchor), by id.
+  std::vector<TagTracking> tag_tracking() const;
+  std::vector<AnchorTracking> anchor_tracking() const;
+
   // The live survey (survey_job.h): while it collects, every anchor-to-anchor range goes to it
   // first, as received. Not owned; must outlive the stage.
   void set_survey_job(SurveyJob* job) { survey_ = job; }
@@ -130,6 +157,9 @@ class FusionStage {
     double last_t;
     std::optional<fusion::calibration::ImuCalibration> calibration;  // looked up once, not per sample
     double delay_m = 0.0;  // the tag's antenna delay, m (looked up once, not per range)
+    RangeTally* tally = nullptr;  // in tag_tallies_ (map nodes stay put)
+    // The engine's ranges_gated_by_anchor already added to the anchors' tallies.
+    std::array<long, fusion::kCountedAnchors> gated_seen{};
   };
 
   fusion::FixBatch on_ranges(const drivers::RangeReport& r);
@@ -138,6 +168,7 @@ class FusionStage {
   void on_anchor_range(const drivers::InterAnchorRange& r);
   void rebuild_monitor();
   void resolve_anchor_delays();
+  void tally_epoch(TagState& s, const fusion::RangeEpoch& epoch);
   double tag_delay(const std::string& tag) const;
   TagState& engine_for(const std::string& tag);
   int anchor_index(const std::string& id) const;
@@ -164,6 +195,9 @@ class FusionStage {
   std::uint64_t monitor_builds_ = 0;
   std::uint64_t alarms_before_ = 0;   // raised by the monitors of earlier anchor sets
   AnchorRangeCounters anchor_ranges_;
+  std::map<std::string, RangeTally, std::less<>> tag_tallies_;
+  std::map<std::string, RangeTally, std::less<>> anchor_tallies_;
+  std::vector<RangeTally*> anchor_tally_of_;  // per anchor index, into anchor_tallies_
   SurveyJob* survey_ = nullptr;
 };
 

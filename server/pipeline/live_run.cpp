@@ -86,6 +86,7 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
       monitor_revision = stage.anchor_monitor_revision();
     }
     anchor_monitor_.counters = stage.anchor_range_counters();
+    tracking_ = snapshot_tracking(stage, tracking_, wall_clock_ms());
   };
   // An admin's new geometry: the anchors are recorded as announcements (so the recording shows
   // when they changed) and replace the engine's set as a whole.
@@ -117,7 +118,7 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
       reorder.drain(process);
       break;
     }
-    if (std::chrono::steady_clock::now() - last_publish > std::chrono::milliseconds(100)) {
+    if (std::chrono::steady_clock::now() - last_publish > kTrackingPeriod) {
       publish_stats();
       last_publish = std::chrono::steady_clock::now();
     }
@@ -162,6 +163,11 @@ nlohmann::json LiveRun::sources_health() const {
 AnchorMonitorSnapshot LiveRun::anchor_monitor() const {
   std::lock_guard lock(stats_mu_);
   return anchor_monitor_;
+}
+
+TrackingSnapshot LiveRun::tracking() const {
+  std::lock_guard lock(stats_mu_);
+  return tracking_;
 }
 
 std::vector<std::string> LiveRun::degraded_reasons() const {

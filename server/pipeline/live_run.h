@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "server/pipeline/anchor_monitor_report.h"
+#include "server/pipeline/tracking_report.h"
 #include "server/pipeline/current_run.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_liveness.h"
@@ -73,6 +74,8 @@ class LiveRun {
   nlohmann::json pipeline_health() const;
   // The moved-anchor monitor, as of the fusion thread's last publication (every 100 ms). Thread-safe.
   AnchorMonitorSnapshot anchor_monitor() const;
+  // The tag and anchor lists (GET /api/v1/tracking), as of the last snapshot (every 100 ms). Thread-safe.
+  TrackingSnapshot tracking() const;
   // Why the run is not working, in words, each with what to do: every source failing, ranges
   // arriving without fixes (FusionLiveness). Empty when neither. Thread-safe.
   std::vector<std::string> degraded_reasons() const;
@@ -98,6 +101,7 @@ class LiveRun {
   FusionCounters fusion_counters_;
   ReorderCounters reorder_counters_;
   AnchorMonitorSnapshot anchor_monitor_;
+  TrackingSnapshot tracking_;
   FusionLiveness liveness_;
 };
 

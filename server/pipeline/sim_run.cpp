@@ -92,6 +92,8 @@ void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids,
 
   std::uint64_t monitor_revision = ~std::uint64_t{0};
   const auto start = std::chrono::steady_clock::now();
+  // A snapshot of every tag and anchor per event would cost more than the event: one per period.
+  auto last_tracking = start - kTrackingPeriod;
   drivers::sim::DeviceEvent event;
   for (;;) {
     if (!devices.next(event)) {
@@ -115,7 +117,16 @@ void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids,
       monitor_revision = stage.anchor_monitor_revision();
     }
     anchor_monitor_.counters = stage.anchor_range_counters();
-    liveness_.update(stage.counters(), std::chrono::steady_clock::now());
+    const auto now = std::chrono::steady_clock::now();
+    liveness_.update(stage.counters(), now);
+    if (now - last_tracking >= kTrackingPeriod) {
+      tracking_ = snapshot_tracking(stage, tracking_, wall_clock_ms());
+      last_tracking = now;
+    }
+  }
+  {
+    std::lock_guard lock(status_mu_);
+    tracking_ = snapshot_tracking(stage, tracking_, wall_clock_ms());  // the run's last ranges
   }
   if (finished_ && on_finished) on_finished();
 }
@@ -123,6 +134,11 @@ void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids,
 AnchorMonitorSnapshot SimRun::anchor_monitor() const {
   std::lock_guard lock(status_mu_);
   return anchor_monitor_;
+}
+
+TrackingSnapshot SimRun::tracking() const {
+  std::lock_guard lock(status_mu_);
+  return tracking_;
 }
 
 std::vector<std::string> SimRun::degraded_reasons() const {

@@ -16,6 +16,7 @@
 #include "fusion/engine/tag_config.h"
 #include "fusion/sim/paper_setup.h"
 #include "server/pipeline/anchor_monitor_report.h"
+#include "server/pipeline/tracking_report.h"
 #include "server/pipeline/current_run.h"
 #include "server/pipeline/fix_fanout.h"
 #include "server/pipeline/fusion_liveness.h"
@@ -73,6 +74,8 @@ class SimRun {
   nlohmann::json health() const;
   // The moved-anchor monitor as of the last simulated event. Thread-safe.
   AnchorMonitorSnapshot anchor_monitor() const;
+  // The tag and anchor lists (GET /api/v1/tracking), as of the last snapshot (every 100 ms). Thread-safe.
+  TrackingSnapshot tracking() const;
   // Ranges arriving without fixes (an admin's anchors that fix no position): the reason, or
   // empty. Thread-safe.
   std::vector<std::string> degraded_reasons() const;
@@ -100,6 +103,7 @@ class SimRun {
   mutable std::mutex status_mu_;
   SourceStatus uwb_status_, imu_status_;
   AnchorMonitorSnapshot anchor_monitor_;
+  TrackingSnapshot tracking_;
   FusionLiveness liveness_;
 };
 

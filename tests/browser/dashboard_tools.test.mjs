@@ -222,12 +222,14 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       await page.keyboard.press('Home');
       await page.waitForFunction((n) => window.uwbfuse.history.index === n, atStart);
       // Arrow keys step one fix (the slider counts ms: its own step would be 1 ms); the readout
-      // is local time, like the From / To fields.
+      // is local time, like the From / To fields, with the zone's name.
       const distinct = [...new Set(runFixes.map((f) => f.ts))].sort((a, b) => a - b);
       const stepped = runFixes.filter((f) => f.ts <= distinct[1]).length;
       await page.keyboard.press('ArrowRight');
       await page.waitForFunction((n) => window.uwbfuse.history.index === n, stepped);
-      assert.match(await page.textContent('#hist-clock'), /\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3} local$/);
+      const zone = await page.evaluate(() => Intl.DateTimeFormat().resolvedOptions().timeZone);
+      assert.ok((await page.textContent('#hist-clock')).endsWith(` ${zone}`), 'the readout names the zone');
+      assert.match(await page.textContent('#hist-clock'), /\d{4}-\d\d-\d\d \d\d:\d\d:\d\d\.\d{3} \S+$/);
       await page.keyboard.press('ArrowLeft');
       await page.waitForFunction((n) => window.uwbfuse.history.index === n, atStart);
       await page.locator('#history-title').scrollIntoViewIfNeeded();
@@ -295,6 +297,9 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       const res = await page.textContent('#calib-residuals');
       assert.match(res, /m\/s²/);
       assert.ok(res.includes(String(Number(report.residuals.acc_rms_m_s2.toPrecision(4)))), `residual RMS shown: ${res}`);
+      // The residual count is of samples, not intervals (it used to read "3800 static intervals").
+      const samples = `${report.residuals.acc_residual_count.toLocaleString('en-US')} samples in ${report.static_intervals.length} static intervals`;
+      assert.ok(res.includes(samples), `residuals over ${samples}: ${res}`);
       await page.setInputFiles('#imu-files', [{ name: 'junk.json', mimeType: 'application/json', buffer: Buffer.from('{"x":1}') }]);
       await page.waitForFunction(() => /junk\.json: not a calibration report/.test(document.getElementById('imu-status').textContent));
       await page.locator('#imu-title').scrollIntoViewIfNeeded();

@@ -42,6 +42,8 @@ export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', cen
     '/api/v1/survey': { state: 'idle', progress: 0, message: null, ranges: 0, pairs: [], anchors_seen: [], result: null, applied: false },
     '/api/v1/anchors/versions': { versions: [], max_versions: 100 },
     '/api/v1/calibration/tag-delay': { state: 'idle', result: null },
+    // No ranges behind these fixes: the lists show the feed's tags with dashes for the server's part.
+    '/api/v1/tracking': { now_ts: Date.now(), snapshot_ts: null, tags: [], tags_omitted: 0, anchors: [] },
   };
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');

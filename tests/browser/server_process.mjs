@@ -20,12 +20,13 @@ const TAIL_LINES = 40; // of the server's output kept for failure messages
 
 // Runs `bin serve --listen 127.0.0.1:<port> --db <db> --sim paper --speed <speed> --web web <extraArgs>`
 // from the repo root and resolves once it prints its listening line. `sim: false` leaves out the
-// simulator's options (for `extraArgs: ['--config', FILE]`).
-export function startServer({ bin, db, port = 0, speed = 20, timeoutMs = 15000, extraArgs = [], sim = true }) {
+// simulator's options (for `extraArgs: ['--config', FILE]`). `web`: another dashboard to serve (an
+// older checkout's, to show a browser test fails without a fix).
+export function startServer({ bin, db, port = 0, speed = 20, timeoutMs = 15000, extraArgs = [], sim = true, web = path.join(repoRoot, 'web') }) {
   // --web: this checkout's dashboard, also when UWBFUSE_BIN is a binary built elsewhere (whose
   // default web root is next to its own source tree).
   const args = ['serve', '--listen', `127.0.0.1:${port}`, '--db', db, ...(sim ? ['--sim', 'paper', '--speed', String(speed)] : []),
-    '--web', path.join(repoRoot, 'web'), ...extraArgs];
+    '--web', web, ...extraArgs];
   const proc = spawn(bin, args, { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] });
   const tail = [];
   const keep = (prefix) => (line) => {

@@ -16,37 +16,13 @@ import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
 import { CHROMIUM_ARGS } from './browser_env.mjs';
+import { DISPLACED, surveySite } from './survey_site.mjs';
 
-const DISPLACED = { A0: [0.03, -0.03], A1: [-0.04, 0.03], A2: [0.04, -0.04], A3: [-0.04, 0.04], A4: [0.04, -0.04] }; // m
-
-// The recording without its anchor lines, the true anchors, and a configuration with them displaced.
-function site(bin, tmp) {
-  const full = path.join(tmp, 'full.jsonl');
-  execFileSync(bin, ['simulate', '--scenario', 'ceiling-cart', '--seed', '3', '--duration', '200', '--imu', 'off', '--out', full],
-    { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] });
-  const truth = {};
-  const lines = [];
-  for (const line of fs.readFileSync(full, 'utf8').split('\n')) {
-    if (!line) continue;
-    const m = JSON.parse(line);
-    if (m.type === 'anchor') truth[m.id] = [m.x, m.y, m.z];
-    else lines.push(line);
-  }
-  const rec = path.join(tmp, 'cart.jsonl');
-  fs.writeFileSync(rec, lines.join('\n') + '\n');
-  const configured = Object.entries(truth).map(([id, [x, y, z]]) => ({ id, x: x + DISPLACED[id][0], y: y + DISPLACED[id][1], z }));
-  const config = path.join(tmp, 'site.json');
-  fs.writeFileSync(config, JSON.stringify({
-    anchors: configured, tags: [{ id: 'T0' }],
-    sources: [{ name: 'rec', parser: 'jsonl', transport: `file:${rec}?pace=device&speed=4` }],
-  }));
-  return { truth, configured, config };
-}
 
 test('the live survey on the dashboard', { timeout: 150000 }, async () => {
   const bin = serverBinary();
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-survey-'));
-  const { truth, configured, config } = site(bin, tmp);
+  const { truth, configured, config } = surveySite(bin, tmp);
   const db = path.join(tmp, 'survey.db');
   const createToken = (role) => execFileSync(bin, ['token', 'create', '--role', role, '--db', db], { cwd: repoRoot, stdio: ['ignore', 'pipe', 'pipe'] })
     .toString().match(/uwbf_[A-Za-z0-9_-]{43}/)[0];

@@ -8,6 +8,7 @@
 #include "server/api/api_tokens.h"
 #include "server/api/rest_api.h"
 #include "server/pipeline/survey_job.h"
+#include "server/pipeline/tracking_report.h"
 #include "server/cli/serve_delays.h"
 #include "server/pipeline/tag_delay_job.h"
 #include "store_test_util.h"
@@ -47,6 +48,8 @@ struct ApiFixture {
   pipeline::TagDelayJob tag_delay_job;
   cli::ServeDelays delays{store, {}};
   std::vector<pipeline::AntennaDelays> posted_delays;
+  // GET /api/v1/tracking from a real fusion stage, given a second of one tag's ranges.
+  pipeline::FusionStage stage;
 
   explicit ApiFixture(server::api::RestApiOptions options = {})
       : api(store, [] { return nlohmann::json{{"status", "ok"}, {"version", "0.1.0"}, {"uptime_s", 1.5}}; },
@@ -68,6 +71,18 @@ struct ApiFixture {
     reader = server::api::create_token(store, server::api::Role::read, "test reader").token;
     delays.attach({[this](pipeline::AntennaDelays d) { posted_delays.push_back(std::move(d)); }, &tag_delay_job});
     api.set_antenna_delay_control(&delays);
+    const std::vector<drivers::AnchorPosition> anchors = {{"A0", {0, 0, 2.5}}, {"A1", {6, 0, 2.4}}, {"A2", {6, 5, 2.6}}, {"A3", {0, 5, 0.5}}};
+    for (const auto& a : anchors) stage.feed(drivers::Measurement{a}, [](auto&&...) {});
+    for (int i = 0; i < 10; ++i) {
+      drivers::RangeReport r;
+      r.t = 0.1 * i;
+      r.tag = "T0";
+      for (const auto& a : anchors) r.ranges[r.n++] = {a.id, (a.p - fusion::Vec3{2, 2.5, 1}).norm()};
+      stage.feed(drivers::Measurement{r}, [](auto&&...) {});
+    }
+    api.set_tracking_provider([this] {
+      return pipeline::tracking_json(pipeline::snapshot_tracking(stage, {}, 1'765'584'100'000), 1'765'584'100'050);
+    });
   }
 
   server::HttpResponse as_admin(const std::string& method, const std::string& path, std::string body = "",

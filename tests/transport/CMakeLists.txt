@@ -25,7 +25,8 @@ add_executable(uwbfuse_transport_tests
   imu_files_test.cpp
   range_input_test.cpp
   fusion_liveness_test.cpp
-  antenna_delays_test.cpp)
+  antenna_delays_test.cpp
+  tracking_report_test.cpp)
 target_link_libraries(uwbfuse_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline)
 target_compile_definitions(uwbfuse_transport_tests PRIVATE
   UWBFUSE_DATASETS_DIR="${UWBFUSE_DATASETS_DIR}"

@@ -6,6 +6,8 @@
 import { api, requestJson, storedToken, setToken } from './api.js';
 import { ActionReport } from './action_report.js';
 import { askToConfirm } from './confirm_dialog.js';
+import { localStamp } from './time_zone.js';
+import { checkFields, numberCheck, textCheck, readNumber } from './field_check.js';
 
 function el(tag, attrs = {}, text) {
   const e = document.createElement(tag);
@@ -110,19 +112,18 @@ export class AdminView {
   }
 
   async saveAnchors() {
-    // An emptied field is no coordinate (Number('') would quietly make it 0, on top of the origin).
-    const coordinate = (text) => (text.trim() === '' ? NaN : Number(text));
-    const anchors = [...this.el.anchorsBody.rows].map((tr) => {
-      const [id, x, y, z] = [...tr.querySelectorAll('input')].map((i) => i.value);
-      return { id: id.trim(), x: coordinate(x), y: coordinate(y), z: coordinate(z) };
-    });
-    const bad = anchors.find((a) => !a.id || ![a.x, a.y, a.z].every(Number.isFinite));
+    const rows = [...this.el.anchorsBody.rows].map((tr) => [...tr.querySelectorAll('input')]);
+    const bad = checkFields(rows.flatMap(([id, ...xyz]) => [[id, textCheck('the anchor id')], ...xyz.map((i) => [i, numberCheck({ unit: 'm' })])]));
     if (bad) {
-      const missing = ['x', 'y', 'z'].filter((k) => !Number.isFinite(bad[k]));
-      const what = !bad.id ? 'an anchor has no id' : `anchor "${bad.id}" has no ${missing.join(', ')} (m)`;
+      // The status line names the first row refused; every refused field is marked beside it.
+      const row = rows.find((inputs) => inputs.some((i) => i.getAttribute('aria-invalid') === 'true'));
+      const missing = ['x', 'y', 'z'].filter((k, i) => row[i + 1].getAttribute('aria-invalid') === 'true');
+      const id = row[0].value.trim();
+      const what = !id ? 'an anchor has no id' : `anchor "${id}" has no ${missing.join(', ')} (m)`;
       this.actions.refuse('Save anchors', `${what}: fill it in or remove the row; nothing was saved`);
       return;
     }
+    const anchors = rows.map(([id, x, y, z]) => ({ id: id.value.trim(), x: Number(x.value), y: Number(y.value), z: Number(z.value) }));
     const { ok, r } = await this.actions.send('Save anchors', 'PUT', '/api/v1/anchors', { anchors });
     if (!ok) return;
     this.actions.report('Save anchors', true, `${r.anchors.length} anchors stored`);
@@ -144,13 +145,18 @@ export class AdminView {
     this.el.pointsBody.append(tr);
   }
 
-  #pointBody(inputs) {
-    const [name, x, y, z] = inputs.map((i) => i.value);
-    return { name: name.trim(), x: Number(x), y: Number(y), z: Number(z) };
+  // The body of a point's fields, or null when one is empty or no number (marked beside it).
+  #pointBody(action, inputs) {
+    const [name, ...xyz] = inputs;
+    const bad = checkFields([[name, textCheck('a name')], ...xyz.map((i) => [i, numberCheck({ unit: 'm' })])]);
+    if (bad) { this.actions.refuse(action, `fill in the field${bad > 1 ? 's' : ''} marked; nothing was saved`); return null; }
+    const [x, y, z] = xyz.map((i) => Number(i.value));
+    return { name: name.value.trim(), x, y, z };
   }
 
   async savePoint(id, tr) {
-    const body = this.#pointBody([...tr.querySelectorAll('input')]);
+    const body = this.#pointBody(`Save point ${id}`, [...tr.querySelectorAll('input')]);
+    if (!body) return;
     const { ok, r } = await this.actions.send(`Save point ${id}`, 'PUT', `/api/v1/reference-points/${id}`, body);
     if (!ok) return;
     this.actions.report(`Save point ${id}`, true, `${r.name} at (${r.x}, ${r.y}, ${r.z}) m`);
@@ -181,7 +187,8 @@ export class AdminView {
   }
 
   async addPoint() {
-    const body = this.#pointBody([...this.el.newPoint.querySelectorAll('input')]);
+    const body = this.#pointBody('Add point', [...this.el.newPoint.querySelectorAll('input')]);
+    if (!body) return;
     const { ok, r } = await this.actions.send('Add point', 'POST', '/api/v1/reference-points', body);
     if (!ok) return;
     this.actions.report('Add point', true, `point ${r.id} "${r.name}" added at (${r.x}, ${r.y}, ${r.z}) m`);
@@ -192,7 +199,7 @@ export class AdminView {
   // ---- runs and arrivals -----------------------------------------------------------------------
   async startRun() {
     const name = this.el.runName.value.trim();
-    if (!name) { this.actions.refuse('Start run', 'give the run a name'); return; }
+    if (checkFields([[this.el.runName, textCheck('a name for the run')]])) { this.actions.refuse('Start run', 'give the run a name'); return; }
     const { ok, r } = await this.actions.send('Start run', 'POST', '/api/v1/runs', { name });
     if (!ok) return;
     this.actions.report('Start run', true, `run ${r.id} "${r.name}" started`);
@@ -210,7 +217,7 @@ export class AdminView {
     if (!run) { this.actions.refuse('Stop run', 'there is no run'); return; }
     const { ok, r } = await this.actions.send(`Stop run ${run.id}`, 'POST', `/api/v1/runs/${run.id}/stop`, {});
     if (!ok) return;
-    this.actions.report(`Stop run ${run.id}`, true, `stopped at ${new Date(r.stopped_ts).toISOString()}`);
+    this.actions.report(`Stop run ${run.id}`, true, `stopped at ${localStamp(r.stopped_ts)}`);
     this.onChanged();
   }
 
@@ -220,9 +227,11 @@ export class AdminView {
     const tag = this.el.arrivalTag.value.trim();
     const refPoint = Number(this.el.arrivalPoint.value);
     if (!tag || !Number.isInteger(refPoint)) { this.actions.refuse('Mark arrival', 'choose a tag and a reference point'); return; }
-    const tText = this.el.arrivalT.value.trim();
+    // Empty is "now"; typed text that is no number is refused, not taken as now.
+    const t = readNumber(this.el.arrivalT, { unit: 's', optional: true, min: 0 });
+    if (checkFields([[this.el.arrivalT, () => t.error || '']])) { this.actions.refuse('Mark arrival', 't is no time in s: correct it or empty it for now'); return; }
     const body = { tag, ref_point: refPoint };
-    if (tText) body.t = Number(tText);
+    if (t.value !== null) body.t = t.value;
     const { ok, r } = await this.actions.send('Mark arrival', 'POST', `/api/v1/runs/${run.id}/arrivals`, body);
     if (!ok) return;
     // Without a t the server takes the arrival as now; say so rather than "t = null s".

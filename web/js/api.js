@@ -148,6 +148,8 @@ export const api = {
     .then((b) => (Array.isArray(b.reference_points) ? b.reference_points : [])),
   tags: () => getJson('/api/v1/tags').then((b) => (Array.isArray(b.tags) ? b.tags : [])),
   stats: () => getJson('/api/v1/stats'),
+  tracking: () => getJson('/api/v1/tracking'),
+  survey: () => getJson('/api/v1/survey'),
   runs: () => getJson('/api/v1/runs').then((b) => (Array.isArray(b.runs) ? b.runs : [])),
 };
 

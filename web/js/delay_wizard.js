@@ -5,6 +5,7 @@
 // Server side: POST/GET /api/v1/calibration/tag-delay, POST .../apply, GET /api/v1/antenna-delays.
 
 import { requestJson, storedToken } from './api.js';
+import { checkFields, numberCheck, textCheck } from './field_check.js';
 
 const POLL_MS = 500;
 
@@ -90,6 +91,10 @@ export class DelayWizard {
   }
 
   async start() {
+    if (checkFields([[this.el.tag, textCheck('the tag id')], [this.el.duration, numberCheck({ unit: 's', min: 1, max: 600 })]])) {
+      this.#status('Not started: fill in the fields marked.', false);
+      return;
+    }
     const body = { tag: this.el.tag.value.trim(), point: Number(this.el.point.value), duration_s: Number(this.el.duration.value) };
     this.el.apply.disabled = true;
     this.el.result.hidden = true;

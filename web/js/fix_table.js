@@ -11,9 +11,11 @@ import { STALE_AFTER_S } from './plan_view.js';
 const SOURCE_LABEL = { uwb: 'UWB-only', fused: 'EKF fused' };
 
 export class FixTable {
-  constructor(table, fixState) {
+  // ageOf: track -> s since its last fix was made (the page's one age clock, server_clock.js).
+  constructor(table, fixState, ageOf) {
     this.table = table;
     this.state = fixState;
+    this.ageOf = ageOf;
     this.rows = new Map(); // "tag/source" -> { row, cells, text: {field: shown text}, index }
     // Only rows on screen (or near it) are updated. Rows are all one height, so the rows in view
     // follow from the table's position: one layout read per refresh (an IntersectionObserver per
@@ -61,7 +63,6 @@ export class FixTable {
 
   // Called on a timer (and after scrolling): positions, errors, ages and staleness.
   refresh() {
-    const now = Date.now();
     const [first, last] = this.#rowsInView();
     for (const [tag, entry] of this.state.tags) {
       for (const s of SOURCES) {
@@ -70,11 +71,10 @@ export class FixTable {
         const r = this.#row(tag, s);
         if (r.index < first || r.index > last) continue;
         const f = track.last;
-        // Age from the server's wall-clock stamp when there is one (a resynced fix can be old).
-        const made = f.ts !== null ? f.ts : track.receivedAt;
-        const ageText = seconds(Math.max(0, (now - made) / 1000));
-        // Stale by the same rule as the plan view: nothing received for STALE_AFTER_S.
-        const stale = (now - track.receivedAt) / 1000 > STALE_AFTER_S;
+        // The same age and stale rule as the plan's hover and markers (one clock for the page).
+        const age = this.ageOf(track);
+        const ageText = seconds(age);
+        const stale = age > STALE_AFTER_S;
         this.#set(r, 'quality', f.quality);
         if (r.row.dataset.quality !== f.quality) r.row.dataset.quality = f.quality;
         this.#set(r, 'x', metres(f.x));

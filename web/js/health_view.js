@@ -2,6 +2,10 @@
 // (/api/v1/health), shown as a definition list.
 
 import { count, seconds, metres, DASH } from './format.js';
+import { localStamp } from './time_zone.js';
+
+// Health is asked every 5 s while live; an answer older than this is out of date.
+export const HEALTH_OUT_OF_DATE_S = 12;
 
 function item(dl, label, value, attrs = {}) {
   const dt = document.createElement('dt');
@@ -50,4 +54,16 @@ export function anchorAlarmText(h) {
   const am = h && h.anchor_monitor;
   if (!am || am.state !== 'alarm' || typeof am.alarm !== 'string') return '';
   return `Moved anchor: ${am.alarm}`;
+}
+
+// '' while the System panel's values are current; else why they are not and how old they are. The
+// panel keeps the last answer (more use than a blank while the server restarts) but must not
+// pass it off as the present. lastOkAt: page clock (ms) of the last answer, or null; live: the
+// stream is open (health is only asked then).
+export function healthAgeText({ lastOkAt, now, live, error = '' }) {
+  if (lastOkAt === null || lastOkAt === undefined) return live ? '' : 'no answer from the server yet';
+  const age = (now - lastOkAt) / 1000;
+  if (live && age <= HEALTH_OUT_OF_DATE_S && !error) return '';
+  const why = !live ? 'the server is unreachable' : error ? `the server did not answer (${error})` : 'no recent answer';
+  return `out of date: ${why}; these are the values of ${seconds(age)} ago (${localStamp(lastOkAt)})`;
 }

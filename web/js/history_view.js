@@ -6,6 +6,7 @@
 // The playback clock is the server's wall-clock stamp `ts` (ms), so a time range spanning runs
 // plays in the order things happened; the readout also gives the run clock t of the last fix.
 
+import { localStamp, zoneName } from './time_zone.js';
 import { api, fetchAllFixes, fetchOk, fixesCsvUrl } from './api.js';
 import { fixesCsvName } from './download_name.js';
 import { FixState, parseFix } from './fix_state.js';
@@ -24,15 +25,6 @@ function localInputToMs(v) {
   return Number.isFinite(ms) ? ms : null;
 }
 
-// Wall-clock time in the browser's zone, as the From / To fields show it (they are
-// datetime-local), to the millisecond: "2026-12-24 08:57:03.120 local".
-function localTime(ts) {
-  const d = new Date(ts);
-  const p = (n, w = 2) => String(n).padStart(w, '0');
-  return `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}:` +
-    `${p(d.getSeconds())}.${p(d.getMilliseconds(), 3)} local`;
-}
-
 export class HistoryView {
   constructor(el) {
     this.el = el; // {form, run, from, to, tag, source, load, status, csv, plan, play, stepBack, stepFwd, speed, slider, clock}
@@ -47,6 +39,8 @@ export class HistoryView {
     this.loadGen = 0;
     this.filter = {};
     this.runStarts = new Map(); // run id (string) -> started_ts, for the download's name
+    // From/To are datetime-local fields: say which zone they are in, by name.
+    for (const z of el.zoneLabels || []) z.textContent = `(${zoneName()})`;
 
     el.form.addEventListener('submit', (ev) => { ev.preventDefault(); this.load(); });
     el.form.addEventListener('input', () => this.#updateCsvLink());
@@ -83,7 +77,7 @@ export class HistoryView {
       sel.replaceChildren(new Option('time range below', ''));
       this.runStarts = new Map(runs.map((r) => [String(r.id), r.started_ts]));
       for (const r of runs.slice().reverse()) {
-        const when = new Date(r.started_ts).toLocaleString();
+        const when = localStamp(r.started_ts);
         sel.append(new Option(`run ${r.id}: ${r.name} (${when}${r.stopped_ts ? '' : ', going'})`, String(r.id)));
       }
       if ([...sel.options].some((o) => o.value === keep)) sel.value = keep;
@@ -241,7 +235,7 @@ export class HistoryView {
     const text = this.fixes.length
       ? `${seconds((this.cursor - this.t0) / 1000)} of ${seconds((this.t1 - this.t0) / 1000)} · ` +
         `fix ${count(this.index)} of ${count(this.fixes.length)}` +
-        (last ? ` · run ${last.run}, t = ${fixed(last.t, 2)} s · ${localTime(last.ts)}` : '')
+        (last ? ` · run ${last.run}, t = ${fixed(last.t, 2)} s · ${localStamp(last.ts, { ms: true })}` : '')
       : '\u2013';
     this.el.clock.textContent = text;
     this.el.slider.setAttribute('aria-valuetext', text);

@@ -5,6 +5,7 @@
 import { classifyImuFile, SI_UNITS, PAPER_KEYS } from './imu_files.js';
 import { allanLines, ALLAN_TERMS } from './chart_math.js';
 import { drawChart, chartColors } from './chart.js';
+import { count } from './format.js';
 
 const TERM_NAME = {
   quantization: 'Quantization', angle_random_walk: 'Angle random walk', bias_instability: 'Bias instability',
@@ -158,7 +159,7 @@ export class ImuView {
     const res = k.residuals;
     const dl = el('dl', undefined, { class: 'kv', id: 'calib-residuals' });
     const item = (label, value) => { dl.append(el('dt', label), el('dd', value)); };
-    item('accelerometer RMS of |a| \u2212 g', `${sig(res.acc_rms_m_s2)} m/s\u00b2 over ${res.acc_residual_count ?? '\u2013'} static intervals`);
+    item('accelerometer RMS of |a| \u2212 g', `${sig(res.acc_rms_m_s2)} m/s\u00b2 over ${count(res.acc_residual_count)} samples in ${count(k.intervals.length)} static intervals`);
     item('gyroscope RMS gravity-direction error', `${sig(res.gyro_rms_angle_deg)}\u00b0 (max ${sig(res.gyro_max_angle_deg)}\u00b0) over ${res.gyro_rotations ?? '\u2013'} rotations`);
     item('static intervals used', String(k.intervals.length));
     if (k.detector.chosen_k !== undefined) item('detector threshold factor k', String(k.detector.chosen_k));

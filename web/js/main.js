@@ -8,7 +8,9 @@ import { PlanView, STALE_AFTER_S } from './plan_view.js';
 import { StatsTables } from './stats_table.js';
 import { FixTable } from './fix_table.js';
 import { RateMeter } from './rate_meter.js';
-import { renderHealth, anchorAlarmText } from './health_view.js';
+import { renderHealth, anchorAlarmText, healthAgeText } from './health_view.js';
+import { ServerClock } from './server_clock.js';
+import { liveState } from './live_state.js';
 import { rate, count, metres, seconds, cmWithUnit, fixed } from './format.js';
 import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
@@ -17,8 +19,11 @@ import { AdminView } from './admin_view.js';
 import { SurveyView } from './survey_view.js';
 import { DelayWizard } from './delay_wizard.js';
 import { trackSections } from './section_nav.js';
+import { TagList } from './tag_list.js';
+import { AnchorList } from './anchor_list.js';
 
 const STATS_PERIOD_MS = 1000;
+const TRACKING_PERIOD_MS = 2000; // the anchors' range rate is the change between two answers
 const HEALTH_PERIOD_MS = 5000;
 const UI_PERIOD_MS = 250;
 // The numbers that change with every message (rates, counts, the last-fix table) are written once
@@ -32,6 +37,10 @@ adoptTokenFromUrl(); // before the first request: `?token=` of the page address 
 
 const state = new FixState();
 const meter = new RateMeter();
+// One age clock: every age on the page (plan markers and hover, the last-fix table, the header's
+// state) is the server's now minus the fix's ts (server_clock.js).
+const clock = new ServerClock();
+const ageOf = (track) => clock.ageS(track.last, track.receivedAt);
 
 // The hover readout: tag, source, position, sigma and age of the marker under the pointer.
 function hoverReadout(box) {
@@ -56,7 +65,7 @@ function hoverReadout(box) {
   };
 }
 
-const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')) });
+const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')), ageOf });
 const samples = new ErrorSamples();
 const accuracy = new AccuracyView({ cdf: $('err-cdf'), cdfHover: $('err-cdf-hover'), histUwb: $('err-hist-uwb'), histFused: $('err-hist-fused'),
   scatterGrid: $('scatter-grid'), summary: $('accuracy-summary') }, samples);
@@ -64,7 +73,7 @@ const history = new HistoryView({
   form: $('history-form'), run: $('hist-run'), from: $('hist-from'), to: $('hist-to'), tag: $('hist-tag'),
   source: $('hist-source'), load: $('hist-load'), status: $('hist-status'), csv: $('hist-csv'), plan: $('hist-plan'),
   play: $('hist-play'), stepBack: $('hist-step-back'), stepFwd: $('hist-step-fwd'), speed: $('hist-speed'),
-  slider: $('hist-slider'), clock: $('hist-clock'),
+  slider: $('hist-slider'), clock: $('hist-clock'), zoneLabels: document.querySelectorAll('#history-form .tz-name'),
 });
 const imu = new ImuView({ input: $('imu-files'), status: $('imu-status'), allanCanvas: $('allan-chart'),
   allanTable: $('allan-terms-box'), allanInfo: $('allan-info'), calibBox: $('calib-box') });
@@ -89,11 +98,18 @@ const delayWizard = new DelayWizard({
 });
 delayWizard.refreshInForce();
 trackSections($('sticky-bar'), document.querySelector('nav.sections'));
-const fixTable = new FixTable($('fix-table'), state);
+const fixTable = new FixTable($('fix-table'), state, ageOf);
+const tagList = new TagList({ body: $('tag-list').tBodies[0], search: $('tag-search'), quality: $('tag-quality'),
+  source: $('tag-source'), summary: $('tag-summary') }, state, { ageOf, staleAfterS: STALE_AFTER_S });
+$('tag-filter').addEventListener('submit', (ev) => ev.preventDefault());
+const anchorList = new AnchorList({ body: $('anchor-list').tBodies[0] }, { ageOfTs: (ts) => clock.ageS({ ts }, Date.now()) });
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
 });
 let conn = { name: 'connecting', retryAt: null };
+let healthRun = null;                                 // health's run: is it stopped?
+let healthOk = { at: null, error: '' };               // the System panel's last answer (page clock)
+let shownState = { name: 'connecting', text: 'connecting\u2026' };
 let ignoredMessages = 0;
 
 function notice(where, text) {
@@ -103,20 +119,26 @@ function notice(where, text) {
 }
 
 // ---- connection state ----------------------------------------------------------------------
+// The age of the newest fix held (s, server clock), or null with none.
+function newestFixAgeS() {
+  let best = null;
+  for (const entry of state.tags.values())
+    for (const tr of [entry.uwb, entry.fused]) if (tr) { const a = ageOf(tr); if (best === null || a < best) best = a; }
+  return best;
+}
+
 function renderConn() {
   const el = $('conn-state');
-  el.dataset.state = conn.name;
-  let text = conn.name;
-  if (conn.name === 'connecting') text = 'connecting\u2026';
-  if (conn.name === 'reconnecting') {
-    const s = Math.ceil((conn.retryAt - Date.now()) / 1000);
-    text = s > 0 ? `reconnecting in ${s} s` : 'reconnecting\u2026';
-  }
-  if (el.textContent !== text) el.textContent = text;
+  shownState = liveState({ conn, run: healthRun, newestAgeS: newestFixAgeS(), staleAfterS: STALE_AFTER_S });
+  if (el.dataset.state !== shownState.name) el.dataset.state = shownState.name;
+  if (el.textContent !== shownState.text) el.textContent = shownState.text;
   // Screen readers hear state changes only, not the countdown ticking.
-  const spoken = `connection ${conn.name}`;
+  const spoken = `connection ${shownState.name}`;
   const live = $('conn-announce');
   if (live.textContent !== spoken) live.textContent = spoken;
+  const ageText = healthAgeText({ lastOkAt: healthOk.at, now: Date.now(), live: conn.name === 'live', error: healthOk.error });
+  const box = $('health-age');
+  if (box.textContent !== ageText) { box.textContent = ageText; box.hidden = !ageText; $('health').classList.toggle('out-of-date', Boolean(ageText)); }
 }
 
 // ---- stream --------------------------------------------------------------------------------
@@ -131,6 +153,7 @@ function onBatch({ fixes, messages, bad, ignored, decodeMs }) {
   for (const fix of fixes) {
     state.fixesReceived += 1;
     if (state.accept(fix)) changed = true;
+    tagList.countFix(fix.tag);
     samples.add(fix);
   }
   if (changed) plan.invalidate();
@@ -169,6 +192,7 @@ async function resync() {
   history.setGeometry(geometry);
   admin.setGeometry(geometry);
   if (geometry.refPoints) delayWizard.setPoints(geometry.refPoints);
+  if (geometry.anchors) anchorList.setAnchors(geometry.anchors);
   if (geometry.refPoints) accuracy.setRefPoints(geometry.refPoints);
   if (tags.status === 'fulfilled') {
     $('known-tags').replaceChildren(...tags.value.filter((t) => t && typeof t.tag === 'string').map((t) => new Option(t.tag)));
@@ -203,7 +227,7 @@ const streamOpts = {
   onBatch,
   onState: (s) => {
     conn = s; renderConn(); plan.setStale(s.name !== 'live');
-    if (s.name === 'live') { notice('token-notice', ''); pollStats(); }
+    if (s.name === 'live') { notice('token-notice', ''); pollStats(); pollTracking(); }
     if (s.name === 'reconnecting') checkAccess();
   },
   onOpen: () => { state.newConnection(); resync(); },
@@ -226,20 +250,44 @@ async function pollStats() {
   }
 }
 
+let trackingTimer = null, trackingPolls = 0;
+const SURVEY_EVERY_POLLS = 5; // the anchors' surveyed positions change rarely: every 10 s is enough
+async function pollTracking() {
+  clearTimeout(trackingTimer);
+  if (conn.name !== 'live') return;
+  if (trackingPolls++ % SURVEY_EVERY_POLLS === 0) api.survey().then((b) => anchorList.setSurvey(b), () => {});
+  try {
+    const body = await api.tracking();
+    tagList.setTracking(body);
+    anchorList.setTracking(body);
+    notice('lists-notice', '');
+  } catch (e) {
+    notice('lists-notice', `Ranges per tag and anchor unavailable: ${e.message}`);
+  }
+  trackingTimer = setTimeout(pollTracking, TRACKING_PERIOD_MS);
+}
+
 let healthTimer = null;
 async function pollHealth() {
   clearTimeout(healthTimer);
   if (conn.name !== 'live') return;
   try {
+    const sentAt = Date.now();
     const h = await api.health();
+    clock.observe(h.now_ts, sentAt, Date.now());
+    healthOk = { at: Date.now(), error: '' };
+    healthRun = h.run || null;
     renderHealth($('health'), h);
     notice('anchor-alarm', anchorAlarmText(h));
     const run = h.run ? h.run.id : null;
     if (run !== currentRun) { currentRun = run; loadRunSamples(run); }
     $('run-name').textContent = h.run && h.run.name ? `${h.run.name} (run ${h.run.id})` : '';
   } catch (e) {
-    renderHealth($('health'), null);
+    // The last answer stays, marked out of date (renderConn) instead of wiped.
+    healthOk = { ...healthOk, error: e.message };
+    if (healthOk.at === null) renderHealth($('health'), null);
   }
+  renderConn();
   healthTimer = setTimeout(pollHealth, HEALTH_PERIOD_MS);
 }
 
@@ -260,6 +308,8 @@ setInterval(() => {
   const bad = state.rejected + state.droppedTags;
   setText('bad-count', bad ? `${count(bad)} rejected msgs` : '');
   fixTable.refresh();
+  tagList.refresh();
+  anchorList.refresh();
 }, NUMBERS_PERIOD_MS);
 setInterval(() => {
   renderConn();
@@ -276,6 +326,8 @@ Object.defineProperty(window, 'uwbfuse', {
     get fixesReceived() { return state.fixesReceived; },
     get lastFix() { return state.lastFixSnapshot(); },
     get connection() { return conn.name; },
+    get liveState() { return { ...shownState }; },
+    get clockOffsetMs() { return clock.known ? clock.offsetMs : null; },
     get streamInWorker() { return stream.inWorker; },
     get streamStats() { return { ...streamStats }; },
     get tokenNotice() { return $('token-notice').hidden ? '' : $('token-notice').textContent; },
@@ -291,6 +343,8 @@ Object.defineProperty(window, 'uwbfuse', {
     get imu() { return imu.snapshot(); },
     get admin() { return admin.log.slice(); },
     get survey() { return survey.log.slice(); },
+    get tagList() { return tagList.snapshot(); },
+    get anchorList() { return anchorList.snapshot(); },
     worldToPlanPx(x, y) { return plan.tf ? plan.tf.toPx(x, y) : null; },
     historyWorldToPx(x, y) { return history.plan.tf ? history.plan.tf.toPx(x, y) : null; },
   }),

@@ -9,7 +9,7 @@
 // On touch screens one finger scrolls the page (touch-action: pan-y, style.css) and two fingers
 // pan and pinch-zoom the plan. Hovering over a marker reports the
 // fix through onHover (the page shows it in a readout box). A tag whose last fix is older than
-// staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale"; a fix
+// staleAfterS seconds (by ageOf: the page's one age clock, server_clock.js) is drawn hollow and labelled "stale"; a fix
 // the estimator marks degraded or reinit has a look of its own (markerLook, #markerSprite).
 
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from './plan_geometry.js';
@@ -42,8 +42,9 @@ function cssVar(style, name, fallback) {
 }
 
 export class PlanView {
-  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now() } = {}) {
+  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now(), ageOf = null } = {}) {
     this.onHover = onHover;
+    this.ageOf = ageOf; // track -> s since its last fix was made; null: since it arrived
     this.staleAfterS = staleAfterS;
     this.now = now;
     this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
@@ -241,7 +242,7 @@ export class PlanView {
     this.onHover(this.hover ? this.hitTest(this.hover.x, this.hover.y) : null, this.hover);
   }
 
-  #ageS(track) { return Math.max(0, (this.now() - track.receivedAt) / 1000); }
+  #ageS(track) { return this.ageOf ? this.ageOf(track) : Math.max(0, (this.now() - track.receivedAt) / 1000); }
 
   #isStale(track) { return this.#ageS(track) > this.staleAfterS; }
 

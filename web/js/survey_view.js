@@ -4,8 +4,10 @@
 // and restore the anchor layout versions. Mutating actions need the tab's admin token; a refusal
 // says why and what to do, like the other administration actions (admin_view.js).
 
+import { localStamp, zoneName } from './time_zone.js';
 import { requestJson, storedToken } from './api.js';
 import { ActionReport } from './action_report.js';
+import { checkFields, readNumber } from './field_check.js';
 import { cmFromMetres, count, fixed, seconds, DASH } from './format.js';
 
 const POLL_MS = 1000;
@@ -57,8 +59,8 @@ export class SurveyView {
 
 
   async start() {
-    const duration = Number(this.el.duration.value);
-    if (!Number.isFinite(duration) || duration < 1 || duration > 3600) {
+    const { value: duration, error } = readNumber(this.el.duration, { unit: 's', min: 1, max: 3600 });
+    if (checkFields([[this.el.duration, () => error || '']])) {
       this.actions.refuse('Start survey', 'the duration must be from 1 to 3600 s');
       return;
     }
@@ -177,8 +179,8 @@ export class SurveyView {
       return;
     }
     const wrap = table('anchor-versions', `Earlier anchor layouts (the newest ${v.max_versions} are kept)`,
-      ['version', 'replaced at (UTC)', 'replaced by', 'anchors (x, y, z in m)', ''],
-      v.versions.map((x) => [String(x.id), new Date(x.ts).toISOString().replace('T', ' ').slice(0, 19), x.reason,
+      ['version', `replaced at (${zoneName()})`, 'replaced by', 'anchors (x, y, z in m)', ''],
+      v.versions.map((x) => [String(x.id), localStamp(x.ts).replace(` ${zoneName()}`, ''), x.reason,
         x.anchors.map((a) => `${a.id} (${fixed(a.x, 2)}, ${fixed(a.y, 2)}, ${fixed(a.z, 2)})`).join(' ') || DASH, '']));
     const rows = wrap.querySelector('tbody').rows;
     v.versions.forEach((x, i) => {
