@@ -3,7 +3,7 @@
 // out-of-date text and time_zone.js.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { tagRows, filterTagRows, rangeRates, anchorRows } from '../../web/js/list_rows.js';
+import { tagRows, filterTagRows, rangeRates, anchorRows, nextRates, STILL_SNAPSHOT_MS } from '../../web/js/list_rows.js';
 import { ServerClock } from '../../web/js/server_clock.js';
 import { liveState } from '../../web/js/live_state.js';
 import { healthAgeText, HEALTH_OUT_OF_DATE_S } from '../../web/js/health_view.js';
@@ -129,4 +129,17 @@ test('web.list_rows: anchor range rates from two snapshots; surveyed beside conf
   assert.equal(rows[1].surveyed, null);
   assert.equal(rows[2].inSet, false);
   assert.equal(rows[2].configured, null);
+});
+
+test('web.list_rows: the same snapshot keeps the rates while recent, and reads 0 once the run stopped copying', () => {
+  const a = { now_ts: 10_050, snapshot_ts: 10_000, anchors: [{ id: 'A0', ranges: 100 }] };
+  const b = { now_ts: 12_050, snapshot_ts: 12_000, anchors: [{ id: 'A0', ranges: 140 }] };
+  let kept = nextRates(null, a, new Map());
+  assert.equal(kept.rates.get('A0'), null, 'one snapshot: no rate yet');
+  kept = nextRates(kept.tracking, b, kept.rates);
+  assert.equal(kept.rates.get('A0'), 20);
+  const again = nextRates(kept.tracking, { ...b, now_ts: 12_500 }, kept.rates);
+  assert.equal(again.rates.get('A0'), 20, 'a recent snapshot answered twice keeps its rate');
+  const still = nextRates(kept.tracking, { ...b, now_ts: 12_000 + STILL_SNAPSHOT_MS + 1 }, kept.rates);
+  assert.equal(still.rates.get('A0'), 0, 'a snapshot nobody renews: nothing arrives');
 });

@@ -2,7 +2,7 @@
 // outliers), when it last ranged, and its configured position beside the last survey's (the
 // rows: list_rows.js).
 
-import { anchorRows, rangeRates } from './list_rows.js';
+import { anchorRows, nextRates } from './list_rows.js';
 import { seconds, fixed, cmWithUnit, count, DASH } from './format.js';
 import { KeyedTable } from './keyed_table.js';
 
@@ -31,10 +31,7 @@ export class AnchorList {
   setSurvey(body) { this.survey = body; }
 
   setTracking(body) {
-    // A rate needs two snapshots; a body with the same snapshot keeps the last rate.
-    if (this.tracking && body && body.snapshot_ts === this.tracking.snapshot_ts) return;
-    this.rates = rangeRates(this.tracking, body);
-    this.tracking = body;
+    ({ rates: this.rates, tracking: this.tracking } = nextRates(this.tracking, body, this.rates));
   }
 
   refresh() {

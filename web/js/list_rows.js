@@ -80,6 +80,22 @@ export function rangeRates(previous, current) {
   return out;
 }
 
+// A snapshot older than this (against the answer's now_ts) means the run's thread has stopped
+// copying: nothing arrives (a finished simulation; a live run copies every 100 ms even when idle).
+export const STILL_SNAPSHOT_MS = 1000;
+
+// The anchors' rates after a new tracking body: from the change since the last one; the same
+// snapshot again keeps the last rates while it is recent, and reads 0 once it is STILL_SNAPSHOT_MS
+// old. Returns {rates, tracking} to keep for the next body.
+export function nextRates(last, body, rates) {
+  if (!body) return { rates, tracking: last };
+  if (last && body.snapshot_ts === last.snapshot_ts) {
+    const still = isNum(body.now_ts) && isNum(body.snapshot_ts) && body.now_ts - body.snapshot_ts > STILL_SNAPSHOT_MS;
+    return { rates: still ? new Map((body.anchors || []).map((a) => [a.id, 0])) : rates, tracking: body };
+  }
+  return { rates: rangeRates(last, body), tracking: body };
+}
+
 // One row per configured anchor, then any anchor that ranged but is no longer configured.
 //   anchors: /api/v1/anchors ([{id,x,y,z}]); tracking: the last /api/v1/tracking body;
 //   rates: rangeRates(); survey: the last /api/v1/survey body (its result's anchors, if any);
