@@ -103,6 +103,13 @@ const tagList = new TagList({ body: $('tag-list').tBodies[0], search: $('tag-sea
   source: $('tag-source'), summary: $('tag-summary') }, state, { ageOf, staleAfterS: STALE_AFTER_S });
 $('tag-filter').addEventListener('submit', (ev) => ev.preventDefault());
 const anchorList = new AnchorList({ body: $('anchor-list').tBodies[0] }, { ageOfTs: (ts) => clock.ageS({ ts }, Date.now()) });
+// The lists are refreshed only while on screen or within a screen of it: with 100 tags their
+// once-a-second texts would otherwise re-lay out a panel nobody sees.
+let listsInView = true;
+new IntersectionObserver((entries) => {
+  listsInView = entries.some((e) => e.isIntersecting);
+  if (listsInView) { tagList.refresh(); anchorList.refresh(); }
+}, { rootMargin: '100% 0px' }).observe(document.querySelector('.lists-panel'));
 const stats = new StatsTables({
   overall: $('stats-table'), points: $('points-table'), comparison: $('stats-compare'), runLabel: $('stats-run'),
 });
@@ -308,8 +315,7 @@ setInterval(() => {
   const bad = state.rejected + state.droppedTags;
   setText('bad-count', bad ? `${count(bad)} rejected msgs` : '');
   fixTable.refresh();
-  tagList.refresh();
-  anchorList.refresh();
+  if (listsInView) { tagList.refresh(); anchorList.refresh(); }
 }, NUMBERS_PERIOD_MS);
 setInterval(() => {
   renderConn();
