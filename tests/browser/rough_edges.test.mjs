@@ -94,12 +94,16 @@ test('dashboard rough edges: states, one age clock, field refusals, table widths
           const table = document.querySelector(s);
           const wrap = table.closest('.table-wrap') || table.parentElement;
           const w = wrap.getBoundingClientRect();
-          const outside = [...table.querySelectorAll('button, thead th')].filter((e) => {
+          const cells = [...table.querySelectorAll('button, thead th')];
+          const outside = cells.filter((e) => {
             const r = e.getBoundingClientRect();
-            return r.width > 0 && (r.right > w.right + 1 || r.left < w.left - 1);
+            return r.right > w.right + 1 || r.left < w.left - 1;
           }).map((e) => e.textContent.trim() || e.tagName);
-          return { s, outside, scroll: wrap.scrollWidth - wrap.clientWidth };
+          // Laid out for real (a panel off screen still has its boxes when asked): not a vacuous pass.
+          const laidOut = cells.length > 0 && cells.every((e) => e.getBoundingClientRect().width > 0 || e.classList.contains('visually-hidden'));
+          return { s, outside, laidOut, scroll: wrap.scrollWidth - wrap.clientWidth };
         }), tables);
+        for (const o of out.filter((x) => !x.laidOut)) problems.push(`${width} px: ${o.s} is not laid out`);
         for (const o of out.filter((x) => x.outside.length)) {
           problems.push(`${width} px: ${o.s} has ${o.outside.join(', ')} outside its visible box (scrolls ${o.scroll} px)`);
         }
