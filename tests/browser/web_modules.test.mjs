@@ -149,7 +149,8 @@ test('web.format: every number carries its unit; unknown reads as a dash', () =>
   assert.equal(fmt.seconds(1.234), '1.2 s');
   assert.equal(fmt.rate(123.4), '123 msg/s');
   assert.equal(fmt.percentChange(0.1482, 0.1033), '-30.3 %');
-  for (const f of [fmt.metres, fmt.cmFromMetres, fmt.seconds, fmt.rate, fmt.count])
+  assert.equal(fmt.percent(0.125), '12.5 %');
+  for (const f of [fmt.metres, fmt.cmFromMetres, fmt.seconds, fmt.rate, fmt.count, fmt.percent])
     assert.equal(f(undefined), fmt.DASH);
   assert.equal(fmt.metres(NaN), fmt.DASH);
 });

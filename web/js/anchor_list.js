@@ -3,7 +3,7 @@
 // rows: list_rows.js).
 
 import { anchorRows, nextRates } from './list_rows.js';
-import { seconds, fixed, cmWithUnit, count, DASH } from './format.js';
+import { seconds, fixed, cmWithUnit, count, percent, DASH } from './format.js';
 import { KeyedTable } from './keyed_table.js';
 
 const COLUMNS = [
@@ -44,7 +44,7 @@ export class AnchorList {
         id: r.inSet ? r.id : `${r.id} (replaced)`,
         rate: r.rate === null ? DASH : `${fixed(r.rate, 1)} ranges/s`,
         ranges: r.ranges === null ? DASH : count(r.ranges),
-        rejected: r.rejectedShare === null ? DASH : `${(r.rejectedShare * 100).toFixed(1)} %`,
+        rejected: percent(r.rejectedShare),
         seen: r.lastSeenS === null ? 'never' : `${seconds(r.lastSeenS)} ago`,
         configured: xyz(r.configured),
         surveyed: r.surveyed ? xyz(r.surveyed) : 'not surveyed',

@@ -43,6 +43,11 @@ export function count(v) {
   return isNum(v) ? Math.round(v).toLocaleString('en-US') : DASH;
 }
 
+// A share 0..1 as a percentage, "12.5 %".
+export function percent(v, digits = 1) {
+  return isNum(v) ? `${(v * 100).toFixed(digits)} %` : DASH;
+}
+
 // Signed relative change, "-30.3 %", for "fused vs UWB" comparisons.
 export function percentChange(from, to) {
   if (!isNum(from) || !isNum(to) || from === 0) return DASH;

@@ -4,7 +4,7 @@
 
 import { tagRows, filterTagRows } from './list_rows.js';
 import { RateMeter } from './rate_meter.js';
-import { seconds, fixed, cmWithUnit, count, DASH } from './format.js';
+import { seconds, fixed, cmWithUnit, count, percent, DASH } from './format.js';
 import { KeyedTable } from './keyed_table.js';
 import { MAX_TAGS } from './fix_state.js';
 
@@ -13,8 +13,6 @@ const COLUMNS = [
   { key: 'quality' }, { key: 'source' }, { key: 'speed', className: 'num' }, { key: 'offset', className: 'num' },
   { key: 'rejected', className: 'num' }, { key: 'zone' },
 ];
-
-const percent = (share) => (share === null ? DASH : `${(share * 100).toFixed(1)} %`);
 
 export class TagList {
   // el: {body, search, quality, source, summary}; state: FixState; ageOf: track -> s
