@@ -175,6 +175,11 @@ test('dashboard rough edges: states, one age clock, field refusals, table widths
       await page.fill(py, '');
       assert.match(await refused('#points-edit tr[data-point="1"] button:has-text("Save")'), /Save point 1 refused: fill in the field marked; nothing was saved/);
       assert.match((await errorBeside(py)).text, /empty/);
+      const keptInView = await page.$eval('#points-edit', (table) => {
+        const w = table.closest('.table-wrap').getBoundingClientRect();
+        return [...table.querySelectorAll('tr[data-point="1"] button')].every((b) => b.getBoundingClientRect().right <= w.right + 1);
+      });
+      assert.ok(keptInView, 'the message beside the field keeps the row\'s buttons in view');
       await page.fill('#point-new input[name="name"]', 'P99');
       await page.fill('#point-new input[name="x"]', '');
       await page.fill('#point-new input[name="y"]', '');
