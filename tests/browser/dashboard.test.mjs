@@ -58,8 +58,10 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
   const consoleErrors = [];
   let outage = false;
   try {
-    // The browser starts first: at --speed 20 the simulated run (nine 15 s stops) lasts only about
-    // 8 s of wall time, and the motion checks have to happen inside it.
+    // The browser starts first: the motion checks and the "live" state (fixes arriving, not a
+    // finished run) have to happen inside the simulated run (nine 15 s stops): at --speed 8 it
+    // lasts about 17 s of wall time, enough on a loaded machine, where the page took 15 s to
+    // connect and a --speed 20 run (8 s) was over by then.
     browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
     const context = await browser.newContext({ viewport: { width: 1280, height: 900 }, deviceScaleFactor: DPR });
     const page = await context.newPage();
@@ -78,7 +80,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       try { await fn(st); } catch (e) { failed = name; throw e; }
     });
 
-    server = await startServer({ bin, db });
+    server = await startServer({ bin, db, speed: 8 });
     const base = `http://127.0.0.1:${server.port}/`;
     t.diagnostic(`server on ${base}`);
 
@@ -96,7 +98,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
         return Object.values(lf).some((s) => s.fused && s.uwb);
       }, null, { timeout: 15000 });
       const a = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, last: window.uwbfuse.lastFix }));
-      // Two seconds: at --speed 20 the whole simulated run lasts only a few seconds of wall time.
+      // Two seconds: the whole simulated run lasts only some seconds of wall time.
       await sleep(2000);
       const b = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, last: window.uwbfuse.lastFix }));
       assert.ok(b.n > a.n, `fixesReceived grows (${a.n} -> ${b.n})`);
