@@ -59,8 +59,8 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
   let outage = false;
   try {
     // The browser starts first: the motion checks and the "live" state (fixes arriving, not a
-    // finished run) have to happen inside the simulated run (nine 15 s stops): at --speed 8 it
-    // lasts about 17 s of wall time, enough on a loaded machine, where the page took 15 s to
+    // finished run) have to happen inside the simulated run (nine 15 s stops): at --speed 4 it
+    // lasts about 34 s of wall time, enough on a loaded machine, where the page took 10-15 s to
     // connect and a --speed 20 run (8 s) was over by then.
     browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
     const context = await browser.newContext({ viewport: { width: 1280, height: 900 }, deviceScaleFactor: DPR });
@@ -80,7 +80,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       try { await fn(st); } catch (e) { failed = name; throw e; }
     });
 
-    server = await startServer({ bin, db, speed: 8 });
+    server = await startServer({ bin, db, speed: 4 });
     const base = `http://127.0.0.1:${server.port}/`;
     t.diagnostic(`server on ${base}`);
 

@@ -25,8 +25,15 @@ test('web.server_clock: ages count from the fix ts on the server clock, not from
   assert.equal(c.ageS({ ts: null }, now - 2000), 2, 'without ts: since receipt');
   c.observe(NaN, now, now);
   assert.equal(c.offsetMs, 5000, 'a health answer without now_ts changes nothing');
+  c.observe(now + 9000, now - 3000, now + 1000);
+  assert.equal(c.offsetMs, 5000, 'a slower answer within the minute does not replace the kept one');
+  c.observe(now + 6000, now - 20, now + 20);
+  assert.equal(c.offsetMs, 6000, 'a faster one does');
+  now += 61_000;
+  c.observe(now + 7000, now - 500, now + 500);
+  assert.equal(c.offsetMs, 7000, 'after a minute any answer replaces it');
   now += 1000;
-  assert.equal(c.ageS({ ts: now + 4000 }, 0), 1, 'the offset holds as the page clock moves on');
+  assert.equal(c.ageS({ ts: now + 6000 }, 0), 1, 'the offset holds as the page clock moves on');
 });
 
 test('web.live_state: live only while fresh fixes arrive; finished when the server says the run stopped', () => {
