@@ -162,7 +162,8 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       await page.waitForSelector('#points-table tbody tr td[data-source="fused"][data-stat="mean"]', { timeout: 10000 });
       const pointRows = await page.$$eval('#points-table tbody tr', (rows) => rows.length);
       assert.ok(pointRows >= 1, `per-point table has rows (${pointRows})`);
-      await page.screenshot({ path: path.join(ARTIFACTS, 'live.png'), fullPage: true });
+      // A full page at 2x took over 15 s on a machine with a load average of 20: an artifact, not a check.
+      await page.screenshot({ path: path.join(ARTIFACTS, 'live.png'), fullPage: true, timeout: 45000 });
     });
 
     await step('keyboard toggles the fused layer', async () => {
@@ -220,7 +221,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
         { timeout: 15000 });
       outage = false;
       await sleep(1500); // a stats poll and a health poll on the new server
-      await page.screenshot({ path: path.join(ARTIFACTS, 'recovered.png'), fullPage: true });
+      await page.screenshot({ path: path.join(ARTIFACTS, 'recovered.png'), fullPage: true, timeout: 45000 });
       assert.deepEqual(consoleErrors, [], 'no errors other than failed reconnect attempts');
     });
 
@@ -232,7 +233,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       assert.ok(scrollW <= innerW + 1, `page width ${scrollW} px fits the viewport ${innerW} px`);
       const px = await canvasColourCount(page, '--c-fused');
       assert.ok(px.match >= 50, `fused marker still drawn at phone width (${px.match} px)`);
-      await page.screenshot({ path: path.join(ARTIFACTS, 'phone.png'), fullPage: true });
+      await page.screenshot({ path: path.join(ARTIFACTS, 'phone.png'), fullPage: true, timeout: 45000 });
     });
 
     await step('SIGTERM: the server exits with status 0', async () => {
