@@ -26,7 +26,8 @@ add_executable(uwbfuse_transport_tests
   range_input_test.cpp
   fusion_liveness_test.cpp
   antenna_delays_test.cpp
-  shard_test.cpp)
+  shard_test.cpp
+  tracking_report_test.cpp)
 target_link_libraries(uwbfuse_transport_tests PRIVATE uwbfuse_catch_main Catch2::Catch2 uwbfuse_pipeline)
 target_compile_definitions(uwbfuse_transport_tests PRIVATE
   UWBFUSE_DATASETS_DIR="${UWBFUSE_DATASETS_DIR}"
