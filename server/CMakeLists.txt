@@ -5,8 +5,9 @@
 #   pipeline/ sources -> parsers -> time alignment -> engines -> fan-out          -> uwbfuse_pipeline
 #   log/    structured log lines with levels                                      -> uwbfuse_log
 #   os/     thread names and scheduling roles                                      -> uwbfuse_os
+#   zones/  zone geometry and the enter/exit dwell state machine (pure)           -> uwbfuse_zones
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part log os store http pipeline cli)
+foreach(part log os zones store http pipeline cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

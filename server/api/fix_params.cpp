@@ -61,6 +61,49 @@ std::optional<ParamError> check_known_params(const HttpRequest& req, std::initia
   return std::nullopt;
 }
 
+std::optional<ParamError> parse_tag_param(const HttpRequest& req, const char* name, std::optional<std::string>& out) {
+  const auto* tag = req.param(name);
+  if (!tag) return std::nullopt;
+  const std::string n(name);
+  if (tag->empty() || text::utf8_characters(*tag) > 64)
+    return ParamError{n, n + " must be 1..64 characters, e.g. " + n + (n == "tag" ? "=T0" : "=dock")};
+  for (unsigned char c : *tag)
+    if (c < 0x20 || c == 0x7f) return ParamError{n, n + " must not contain control characters"};
+  out = *tag;
+  return std::nullopt;
+}
+
+std::optional<ParamError> parse_time_range(const HttpRequest& req, std::optional<std::int64_t>& from_ts,
+                                           std::optional<std::int64_t>& to_ts) {
+  for (const char* name : {"from", "to"}) {
+    if (const auto* v = req.param(name)) {
+      const auto t = parse_time_param(*v);
+      if (!t.ms) return ParamError{name, std::string(name) + " '" + *v + "': " + t.error};
+      (std::string_view(name) == "from" ? from_ts : to_ts) = t.ms;
+    }
+  }
+  if (from_ts && to_ts && *from_ts > *to_ts) return ParamError{"from", "from is later than to"};
+  return std::nullopt;
+}
+
+std::optional<ParamError> parse_limit_param(const HttpRequest& req, int& out) {
+  if (const auto* lim = req.param("limit")) {
+    const auto v = parse_i64(*lim);
+    if (!v || *v < 1 || *v > kMaxFixLimit)
+      return ParamError{"limit", "limit must be an integer 1.." + std::to_string(kMaxFixLimit) + ", got '" + *lim + "'"};
+    out = static_cast<int>(*v);
+  }
+  return std::nullopt;
+}
+
+std::optional<ParamError> parse_cursor_param(const HttpRequest& req, std::optional<store::FixKey>& out) {
+  if (const auto* cur = req.param("cursor")) {
+    out = decode_cursor(*cur);
+    if (!out) return ParamError{"cursor", "cursor must be the next_cursor value of a previous page"};
+  }
+  return std::nullopt;
+}
+
 std::optional<ParamError> parse_fix_params(const HttpRequest& req, bool with_limit, FixParams& out) {
   auto known = with_limit ? check_known_params(req, {"tag", "source", "run", "from", "to", "limit", "cursor"})
                                 : check_known_params(req, {"tag", "source", "run", "from", "to", "cursor"});
@@ -71,12 +114,7 @@ std::optional<ParamError> parse_fix_params(const HttpRequest& req, bool with_lim
     return known;
   }
   out = FixParams{};
-  if (const auto* tag = req.param("tag")) {
-    if (tag->empty() || text::utf8_characters(*tag) > 64) return ParamError{"tag", "tag must be 1..64 characters, e.g. tag=T0"};
-    for (unsigned char c : *tag)
-      if (c < 0x20 || c == 0x7f) return ParamError{"tag", "tag must not contain control characters"};
-    out.filter.tag = *tag;
-  }
+  if (auto e = parse_tag_param(req, "tag", out.filter.tag)) return e;
   if (const auto* src = req.param("source")) {
     out.filter.source = store::parse_fix_source(*src);
     if (!out.filter.source) return ParamError{"source", "source must be 'uwb' or 'fused', got '" + *src + "'"};
@@ -85,27 +123,10 @@ std::optional<ParamError> parse_fix_params(const HttpRequest& req, bool with_lim
     out.filter.run = parse_positive_id(*run);
     if (!out.filter.run) return ParamError{"run", "run must be a positive integer run id, got '" + *run + "'"};
   }
-  for (const char* name : {"from", "to"}) {
-    if (const auto* v = req.param(name)) {
-      const auto t = parse_time_param(*v);
-      if (!t.ms) return ParamError{name, std::string(name) + " '" + *v + "': " + t.error};
-      (std::string_view(name) == "from" ? out.filter.from_ts : out.filter.to_ts) = t.ms;
-    }
-  }
-  if (out.filter.from_ts && out.filter.to_ts && *out.filter.from_ts > *out.filter.to_ts)
-    return ParamError{"from", "from is later than to"};
-  if (with_limit) {
-    if (const auto* lim = req.param("limit")) {
-      const auto v = parse_i64(*lim);
-      if (!v || *v < 1 || *v > kMaxFixLimit)
-        return ParamError{"limit", "limit must be an integer 1.." + std::to_string(kMaxFixLimit) + ", got '" + *lim + "'"};
-      out.limit = static_cast<int>(*v);
-    }
-  }
-  if (const auto* cur = req.param("cursor")) {
-    out.after = decode_cursor(*cur);
-    if (!out.after) return ParamError{"cursor", "cursor must be the next_cursor value of a previous page"};
-  }
+  if (auto e = parse_time_range(req, out.filter.from_ts, out.filter.to_ts)) return e;
+  if (with_limit)
+    if (auto e = parse_limit_param(req, out.limit)) return e;
+  if (auto e = parse_cursor_param(req, out.after)) return e;
   return std::nullopt;
 }
 

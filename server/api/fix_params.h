@@ -36,6 +36,14 @@ std::optional<ParamError> check_known_params(const HttpRequest& req, std::initia
 // Positive integer id (run=, ...), at most 2^53 so it survives JSON clients.
 std::optional<std::int64_t> parse_positive_id(std::string_view s);
 
+// The pieces parse_fix_params is made of, for other paged reads (zone events). Each reads its
+// parameter(s) if present and leaves `out` alone otherwise.
+std::optional<ParamError> parse_tag_param(const HttpRequest& req, const char* name, std::optional<std::string>& out);
+std::optional<ParamError> parse_time_range(const HttpRequest& req, std::optional<std::int64_t>& from_ts,
+                                           std::optional<std::int64_t>& to_ts);
+std::optional<ParamError> parse_limit_param(const HttpRequest& req, int& out);
+std::optional<ParamError> parse_cursor_param(const HttpRequest& req, std::optional<store::FixKey>& out);
+
 // The opaque cursor: "<ts>_<id>" of the last row of the previous page.
 std::string encode_cursor(const store::FixKey& key);
 std::optional<store::FixKey> decode_cursor(std::string_view s);

@@ -89,6 +89,9 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"calibration/tag-delay", "GET", &RestApi::get_tag_delay},
       {"calibration/tag-delay", "POST", &RestApi::start_tag_delay},
       {"calibration/tag-delay/apply", "POST", &RestApi::apply_tag_delay},
+      {"zones", "GET", &RestApi::get_zones},
+      {"zones", "PUT", &RestApi::put_zones},
+      {"zone-events", "GET", &RestApi::zone_events},
       {"openapi.json", "GET", &RestApi::openapi},
       {"metrics", "GET", &RestApi::metrics},
   };

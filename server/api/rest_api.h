@@ -4,6 +4,7 @@
 // who may do what (docs/security.md).
 #include <atomic>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -18,6 +19,7 @@
 #include "server/api/survey_control.h"
 #include "server/http/rest_types.h"
 #include "server/store/store.h"
+#include "server/zones/zone.h"
 
 namespace uwbfuse::server::api {
 
@@ -68,6 +70,13 @@ class RestApi {
   // After a run was started (POST /api/v1/runs; the run that was going is stopped first and
   // reported too) or stopped (POST /api/v1/runs/{id}/stop). `stopped_ts` tells which.
   void set_run_listener(std::function<void(const store::RunInfo&)> l) { run_listener_ = std::move(l); }
+  // After PUT /api/v1/zones stored a new set: the zone detector switches to it (and reports the
+  // exits it causes) before the PUT is answered.
+  void set_zones_listener(std::function<void(const zones::ZoneSet&)> l) { zones_listener_ = std::move(l); }
+  // The tags inside each zone now, by zone id (GET /api/v1/zones "occupants"); without one, every
+  // zone lists none.
+  using ZoneOccupants = std::map<std::string, std::vector<std::string>>;
+  void set_zone_occupants(std::function<ZoneOccupants()> p) { zone_occupants_ = std::move(p); }
   // The live survey behind /api/v1/survey (not owned; must outlive the API). Without one those
   // routes answer 503.
   void set_survey(SurveyControl* survey) { survey_ = survey; }
@@ -124,6 +133,10 @@ class RestApi {
   HttpResponse get_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse start_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse apply_tag_delay(const HttpRequest& req, std::int64_t);
+  HttpResponse get_zones(const HttpRequest& req, std::int64_t);
+  HttpResponse put_zones(const HttpRequest& req, std::int64_t);
+  HttpResponse zone_events(const HttpRequest& req, std::int64_t);
+  nlohmann::json zones_json(const zones::ZoneSet& set);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void notify_points();
@@ -136,6 +149,8 @@ class RestApi {
   std::function<void(const std::vector<store::StoredReferencePoint>&)> points_listener_;
   std::function<void(const store::ArrivalRecord&)> arrival_listener_;
   std::function<void(const store::RunInfo&)> run_listener_;
+  std::function<void(const zones::ZoneSet&)> zones_listener_;
+  std::function<ZoneOccupants()> zone_occupants_;
   std::vector<std::function<void(MetricsText&)>> metrics_providers_;
   SurveyControl* survey_ = nullptr;
   AntennaDelayControl* delays_ = nullptr;

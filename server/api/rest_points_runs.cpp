@@ -6,7 +6,6 @@
 
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
-#include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -39,20 +38,6 @@ json run_json(const store::RunInfo& r) {
 json arrival_json(const store::ArrivalRecord& a) {
   return {{"id", a.id}, {"run", a.run}, {"tag", a.tag}, {"ref_point", a.ref_point},
           {"t", a.t ? json(*a.t) : json(nullptr)}, {"ts", a.ts}};
-}
-
-// A required string field of 1..max printable characters (no control characters).
-std::optional<HttpResponse> text_field(const json& body, const char* field, std::size_t max, std::string& out) {
-  if (!body.contains(field) || !body[field].is_string())
-    return bad_body(std::string(field) + ": expected a string of 1.." + std::to_string(max) + " characters");
-  out = body[field].get<std::string>();
-  const std::size_t length = text::utf8_characters(out);
-  if (out.empty() || length > max)
-    return bad_body(std::string(field) + ": expected 1.." + std::to_string(max) + " characters, got " +
-                    std::to_string(length));
-  for (unsigned char c : out)
-    if (c < 0x20 || c == 0x7f) return bad_body(std::string(field) + ": must not contain control characters");
-  return std::nullopt;
 }
 
 std::optional<HttpResponse> parse_point(const HttpRequest& req, store::ReferencePoint& out) {

@@ -10,6 +10,7 @@
 
 #include "server/api/fix_params.h"
 #include "server/api/rest_api.h"
+#include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {
 
@@ -65,6 +66,22 @@ inline std::optional<HttpResponse> unknown_fields(const nlohmann::json& body, st
     for (const char* n : known) list += (list.empty() ? "" : ", ") + std::string(n);
     return bad_body(where + k + ": unknown field (accepted: " + list + ")");
   }
+  return std::nullopt;
+}
+
+// A required string field of 1..max printable characters (no control characters); `where`
+// prefixes the field's name in the message ("zones[2].").
+inline std::optional<HttpResponse> text_field(const nlohmann::json& body, const char* field, std::size_t max,
+                                              std::string& out, const std::string& where = "") {
+  const std::string name = where + field;
+  if (!body.contains(field) || !body[field].is_string())
+    return bad_body(name + ": expected a string of 1.." + std::to_string(max) + " characters");
+  out = body[field].get<std::string>();
+  const std::size_t length = text::utf8_characters(out);
+  if (out.empty() || length > max)
+    return bad_body(name + ": expected 1.." + std::to_string(max) + " characters, got " + std::to_string(length));
+  for (unsigned char c : out)
+    if (c < 0x20 || c == 0x7f) return bad_body(name + ": must not contain control characters");
   return std::nullopt;
 }
 

@@ -9,6 +9,7 @@ add_executable(uwbfuse
   args.cpp
   serve.cpp
   serve_storage.cpp
+  serve_zones.cpp
   anchor_range_input.cpp
   anchor_monitor_metrics.cpp
   survey_metrics.cpp

@@ -22,6 +22,7 @@
 #include "server/cli/mirror_flags.h"
 #include "server/cli/serve_delays.h"
 #include "server/cli/serve_storage.h"
+#include "server/cli/serve_zones.h"
 #include "server/cli/survey_metrics.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
@@ -400,6 +401,7 @@ int run_serve(std::vector<std::string> argv) {
   else sim_run->set_survey_job(&survey);
 
   std::unique_ptr<server::http::HttpServer> http;
+  const auto zone_detector = make_zone_detector(store, http);
 
   auto health = [&]() {
     nlohmann::json h;
@@ -475,6 +477,7 @@ int run_serve(std::vector<std::string> argv) {
   delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   add_survey_metrics(api, survey);
+  wire_zones(api, *zone_detector);
   const std::uint16_t port = http->start();
   run_id = store.begin_run(run_name, now_ms(), config.dump());
   current_run.set(run_id);
@@ -499,6 +502,7 @@ int run_serve(std::vector<std::string> argv) {
   sinks.publish = [&http](const server::FixRecord& r) {
     http->publish(r.tag, fusion::to_string(r.source), std::make_shared<const std::string>(server::store::fix_message(r)));
   };
+  sinks.observe = [&zone_detector](const server::FixRecord& r) { zone_detector->on_fix(r); };
   auto record = [&store, &current_run](double t, const char* kind, const std::string& tag, std::string line) {
     store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
   };

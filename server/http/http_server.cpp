@@ -97,6 +97,12 @@ void HttpServer::publish(const std::string& tag, std::string_view source, std::s
   state_->hub->publish(tag, source, std::move(message));
 }
 
+void HttpServer::publish_event(const std::string& tag, std::string_view channel,
+                               std::shared_ptr<const std::string> message) {
+  if (!message || state_->stopping.load(std::memory_order_acquire)) return;
+  state_->hub->publish_event(tag, channel, std::move(message));
+}
+
 void HttpServer::stop() {
   if (!started_ || stopped_) return;
   stopped_ = true;

@@ -62,6 +62,8 @@ class HttpServer {
   // Thread-safe and non-blocking (called by the pipeline for every fix): stores `message` as the
   // latest for (tag, source) and fans it out to every WebSocket client. No-op after stop().
   void publish(const std::string& tag, std::string_view source, std::shared_ptr<const std::string> message);
+  // The same for an event that is no fix (a zone enter/exit; WebsocketHub::publish_event).
+  void publish_event(const std::string& tag, std::string_view channel, std::shared_ptr<const std::string> message);
 
   // Stops accepting, closes every WebSocket with 1001 going away, lets in-flight answers finish
   // for up to options.stop_grace, then ends every connection and joins the threads. Idempotent.

@@ -14,7 +14,8 @@ bool valid_tag(std::string_view t) {
   });
 }
 
-bool valid_source(std::string_view s) { return s == "uwb" || s == "fused"; }
+// "zone" selects the zone enter/exit events (docs/api.md, "Zones"), which are no fixes' source.
+bool valid_source(std::string_view s) { return s == "uwb" || s == "fused" || s == kZoneEventSource; }
 
 bool add_tag(StreamFilter& f, std::string_view t, const char* parameter, FilterError& error) {
   if (!valid_tag(t)) {
@@ -32,7 +33,7 @@ bool add_tag(StreamFilter& f, std::string_view t, const char* parameter, FilterE
 
 bool add_source(StreamFilter& f, std::string_view s, const char* parameter, FilterError& error) {
   if (!valid_source(s)) {
-    error = {parameter, "source '" + std::string(s.substr(0, 16)) + "' is not one of uwb, fused"};
+    error = {parameter, "source '" + std::string(s.substr(0, 16)) + "' is not one of uwb, fused, zone"};
     return false;
   }
   if (std::find(f.sources.begin(), f.sources.end(), s) == f.sources.end()) f.sources.emplace_back(s);

@@ -12,7 +12,7 @@ namespace uwbfuse::server::http {
 
 struct StreamFilter {
   std::vector<std::string> tags;     // empty = every tag
-  std::vector<std::string> sources;  // empty = every source ("uwb", "fused")
+  std::vector<std::string> sources;  // empty = every source ("uwb", "fused", "zone")
   // `?batch=1` (query only, fixed for the connection): a WebSocket message may carry several fix
   // messages as one JSON array, so a client that fell behind catches up in one frame.
   bool batch = false;
@@ -22,6 +22,9 @@ struct StreamFilter {
 };
 
 inline constexpr std::size_t kMaxFilterTags = 256;
+// The `sources` value of zone events: a subscription without a sources list gets them, one with
+// a list gets them only when it names "zone" (so clients that asked for uwb/fused get what they did).
+inline constexpr std::string_view kZoneEventSource = "zone";
 inline constexpr std::size_t kMaxTagLength = 64;
 
 struct FilterError {

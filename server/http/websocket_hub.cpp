@@ -14,15 +14,32 @@ void WebsocketHub::publish(std::string_view tag, std::string_view source, Messag
   scratch_key_.append(source);
   auto it = latest_.find(scratch_key_);
   if (it == latest_.end()) {
-    if (latest_.size() >= key_limit_) {
+    if (next_key_ >= key_limit_) {
       rejected_keys_.fetch_add(1, std::memory_order_relaxed);
       return;
     }
-    const auto key = static_cast<StreamKey>(latest_.size());
+    const StreamKey key = next_key_++;
     it = latest_.emplace(scratch_key_, Latest{key, std::string(tag), std::string(source), nullptr}).first;
   }
   it->second.message = message;
   for (const auto& s : sessions_) s->offer(it->second.key, tag, source, message);
+}
+
+void WebsocketHub::publish_event(std::string_view tag, std::string_view channel, Message message) {
+  published_.fetch_add(1, std::memory_order_relaxed);
+  std::lock_guard lock(mutex_);
+  scratch_key_.assign(tag);
+  scratch_key_.push_back('\0');
+  scratch_key_.append(channel);
+  auto it = event_keys_.find(scratch_key_);
+  if (it == event_keys_.end()) {
+    if (next_key_ >= key_limit_) {
+      rejected_keys_.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    it = event_keys_.emplace(scratch_key_, next_key_++).first;
+  }
+  for (const auto& s : sessions_) s->offer(it->second, tag, kZoneEventSource, message);
 }
 
 void WebsocketHub::offer_snapshot(WebsocketSession& session) {

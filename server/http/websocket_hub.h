@@ -37,6 +37,10 @@ class WebsocketHub {
   // Any thread, never blocks on a client: stores `message` as the latest for (tag, source) and
   // offers it to every client's bounded queue.
   void publish(std::string_view tag, std::string_view source, Message message);
+  // An event (a zone enter/exit) for every client whose filter matches (tag, kZoneEventSource).
+  // Not kept for the snapshot. `channel` names its key ("dock"): a slow client's queue keeps at
+  // least the newest event of each tag and channel, like the newest fix of each tag and source.
+  void publish_event(std::string_view tag, std::string_view channel, Message message);
 
   // A session whose handshake completed: its queue gets the snapshot (the latest message of each
   // key its filter matches, ordered by tag then source) and from then on every published message
@@ -75,6 +79,8 @@ class WebsocketHub {
   std::size_t key_limit_;
   mutable std::mutex mutex_;
   std::map<std::string, Latest, std::less<>> latest_;  // "tag\0source" -> latest
+  std::map<std::string, StreamKey, std::less<>> event_keys_;  // "tag\0channel" -> key
+  StreamKey next_key_ = 0;                              // keys are dense over both maps, < key_limit_
   std::string scratch_key_;                             // reused to avoid an allocation per publish
   std::vector<std::shared_ptr<WebsocketSession>> sessions_;
   std::atomic<std::uint64_t> sent_{0}, frames_{0}, dropped_{0}, closed_slow_{0}, rejected_keys_{0}, published_{0},

@@ -23,6 +23,7 @@ add_library(uwbfuse_pipeline STATIC
   delay_report.cpp
   survey_report.cpp
   survey_job.cpp
-  tag_delay_job.cpp)
+  tag_delay_job.cpp
+  zone_detector.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os)
+target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os uwbfuse_zones)

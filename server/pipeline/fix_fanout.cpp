@@ -32,6 +32,7 @@ void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
   r.ref_point = at.ref_point;
   r.err = at.err;
   if (sinks_.publish) sinks_.publish(r);
+  if (sinks_.observe) sinks_.observe(r);
   if (sinks_.store) sinks_.store(std::move(r));
 }
 

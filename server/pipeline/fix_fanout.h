@@ -17,6 +17,9 @@ namespace uwbfuse::pipeline {
 struct FixSinks {
   std::function<void(server::FixRecord&&)> store;  // may block (storage backpressure)
   std::function<void(const server::FixRecord&)> publish;  // never blocks
+  // Sees every fix after it was published, before it is stored (the zone detector); may block
+  // like the store.
+  std::function<void(const server::FixRecord&)> observe;
 };
 
 class FixFanout {

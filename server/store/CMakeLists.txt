@@ -14,6 +14,8 @@ add_library(uwbfuse_data STATIC
   retention.cpp
   store_admin.cpp
   store_anchors.cpp
+  store_zones.cpp
+  zone_event_json.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp
@@ -23,13 +25,14 @@ add_library(uwbfuse_data STATIC
   ../api/rest_points_runs.cpp
   ../api/rest_survey.cpp
   ../api/rest_antenna_delays.cpp
+  ../api/rest_zones.cpp
   ../api/rest_metrics.cpp
   ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp
 )
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_data PUBLIC
-  SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os)
+  SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os uwbfuse_zones)
 target_link_libraries(uwbfuse_data PRIVATE dragonbox::dragonbox)
 
 # The OpenAPI document is a static file, embedded as a string at build time (re-run on change).

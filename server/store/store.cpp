@@ -421,13 +421,15 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   }
   const auto t0 = Clock::now();
   // Stats are accumulated once, before the attempts, so a retried batch is not counted twice.
-  std::uint64_t n_fix = 0, n_meas = 0;
+  std::uint64_t n_fix = 0, n_meas = 0, n_zone = 0;
   for (const auto& item : batch) {
     if (const auto* f = std::get_if<FixRecord>(&item)) {
       stats_book_.add(*f);
       ++n_fix;
-    } else {
+    } else if (std::holds_alternative<MeasurementRow>(item)) {
       ++n_meas;
+    } else {
+      ++n_zone;
     }
   }
   // Keys not refreshed now stay marked as changed and go out with a later batch.
@@ -450,6 +452,10 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       if (n_meas > 0)
         meas_ins.emplace(writer_db_->prepare(
             "INSERT INTO measurements (run, t, kind, tag, line, ts) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"));
+      std::optional<Stmt> zone_ins;
+      if (n_zone > 0)
+        zone_ins.emplace(writer_db_->prepare(
+            "INSERT INTO zone_events (run, tag, zone, event, t, ts) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"));
       for (const auto& item : batch) {
         if (const auto* f = std::get_if<FixRecord>(&item)) {
           fix_ins.bind(1, f->run_id).bind(2, std::string_view(f->tag))
@@ -461,6 +467,10 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
           if (f->ref_point >= 0) fix_ins.bind(16, f->ref_point);
           fix_ins.run();
           fix_ins.reset();
+        } else if (const auto* z = std::get_if<zones::ZoneEvent>(&item)) {
+          zone_ins->bind(1, z->run).bind(2, std::string_view(z->tag)).bind(3, std::string_view(z->zone))
+              .bind(4, std::string_view(z->enter ? "enter" : "exit")).bind(5, z->t).bind(6, z->ts).run();
+          zone_ins->reset();
         } else {
           const auto& m = std::get<MeasurementRow>(item);
           meas_ins->bind(1, m.run).bind(2, m.t).bind(3, std::string_view(m.kind))
@@ -488,6 +498,7 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       std::lock_guard lk(mu_);
       counters_.written_fixes += n_fix;
       counters_.written_measurements += n_meas;
+      counters_.written_zone_events += n_zone;
       ++counters_.batches;
       counters_.last_batch_ms = ms;
       counters_.last_commit_ts = now_ms();

@@ -38,6 +38,8 @@
 #include "server/store/retention.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/stats_book.h"
+#include "server/zones/zone.h"
+#include "server/zones/zone_tracker.h"
 
 namespace uwbfuse::server::store {
 
@@ -71,6 +73,7 @@ struct StoreCounters {
   std::size_t queue_capacity = 0;
   std::uint64_t written_fixes = 0;
   std::uint64_t written_measurements = 0;
+  std::uint64_t written_zone_events = 0;
   std::uint64_t batches = 0;
   std::uint64_t blocked_submits = 0;     // submits that had to wait for queue space
   double last_batch_ms = 0;              // wall time of the last commit, milliseconds
@@ -162,6 +165,25 @@ struct StatRow {
   std::int64_t updated_ts = 0;                // epoch ms
 };
 
+// An enter/exit event as stored (migration 007), id in (ts, id) order like fixes.
+struct StoredZoneEvent {
+  std::int64_t id = 0;
+  zones::ZoneEvent event;
+  FixKey key() const { return {event.ts, id}; }
+};
+
+struct ZoneEventFilter {
+  std::optional<std::string> tag;
+  std::optional<std::string> zone;
+  std::optional<std::int64_t> from_ts;   // inclusive, epoch ms
+  std::optional<std::int64_t> to_ts;     // inclusive, epoch ms
+};
+
+struct ZoneEventPage {
+  std::vector<StoredZoneEvent> events;
+  std::optional<FixKey> next;            // set when more rows follow
+};
+
 struct FixPage {
   std::vector<StoredFix> fixes;
   std::optional<FixKey> next;                 // set when more rows follow
@@ -209,10 +231,14 @@ class Store {
   // Antenna delays (store_admin.cpp): each record replaces its device's row, in one transaction;
   // the other devices keep theirs.
   void put_antenna_delays(const std::vector<AntennaDelayRecord>& delays);
+  // Replaces the zone set and its options in one transaction (store_zones.cpp; validated by the caller).
+  void put_zones(const zones::ZoneSet& set);
 
   // Asynchronous writes (see the header comment for the backpressure policy). Thread-safe.
   void submit(FixRecord fix);
   void submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line);
+  // A zone enter/exit event (store_zones.cpp), queued and committed like a fix.
+  void submit_zone_event(zones::ZoneEvent event);
   // Returns when everything submitted before the call is committed (or dropped after a failure).
   void flush();
   // flush() and stop the writer. Later submits are dropped and counted. Idempotent.
@@ -243,6 +269,9 @@ class Store {
   std::vector<ArrivalRecord> arrivals(std::int64_t run, int max_rows = 1000);  // the newest max_rows, oldest first
   std::vector<TokenRecord> tokens(bool active_only = false, int max_rows = 10000);  // by id
   std::vector<AntennaDelayRecord> antenna_delays();           // by kind, id
+  zones::ZoneSet zones();                                     // in their stored order; dwell_s default when none set
+  // Zone events oldest first in (ts, id) order, at most `limit`, strictly after `after`.
+  ZoneEventPage zone_events_page(const ZoneEventFilter& filter, std::optional<FixKey> after, int limit);
 
  private:
   struct MeasurementRow {
@@ -251,7 +280,7 @@ class Store {
     std::int64_t ts;  // epoch ms when submitted
     std::string kind, tag, line;
   };
-  using Item = std::variant<FixRecord, MeasurementRow>;
+  using Item = std::variant<FixRecord, MeasurementRow, zones::ZoneEvent>;
 
   void enqueue(Item item);
   void writer_loop();

@@ -22,6 +22,8 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     store_upgrade_test.cpp
     api_antenna_delays_test.cpp
     config_schema_test.cpp
+    zones_test.cpp
+    store_zones_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
   target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_openapi_contract Catch2::Catch2)
@@ -29,7 +31,8 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations" UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
                store.retention store.full store.upgrade
-               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi api.delays config.schema)
+               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi api.delays config.schema
+               zones.geometry zones.tracker store.zones api.zones)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()
 endif()
