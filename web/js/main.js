@@ -16,6 +16,7 @@ import { ImuView } from './imu_view.js';
 import { AdminView } from './admin_view.js';
 import { SurveyView } from './survey_view.js';
 import { DelayWizard } from './delay_wizard.js';
+import { ZonesView } from './zones_view.js';
 import { trackSections } from './section_nav.js';
 
 const STATS_PERIOD_MS = 1000;
@@ -88,6 +89,10 @@ const delayWizard = new DelayWizard({
   verdict: $('delay-verdict'), apply: $('delay-apply'), status: $('delay-status'), inForceBody: $('delays-in-force').tBodies[0],
 });
 delayWizard.refreshInForce();
+const zones = new ZonesView({
+  body: $('zones-table').tBodies[0], name: $('zone-name'), draw: $('zone-draw'), finish: $('zone-finish'),
+  cancel: $('zone-cancel'), dwell: $('zone-dwell'), save: $('zones-save'), status: $('zones-status'), hint: $('zone-hint'),
+}, plan);
 trackSections($('sticky-bar'), document.querySelector('nav.sections'));
 const fixTable = new FixTable($('fix-table'), state);
 const stats = new StatsTables({
@@ -122,7 +127,7 @@ function renderConn() {
 // ---- stream --------------------------------------------------------------------------------
 // Messages come decoded and validated, in batches (stream_worker.js, fix_batcher.js).
 const streamStats = { messages: 0, decodeMs: 0, fixes: 0, handleMs: 0 }; // for the browser benchmark
-function onBatch({ fixes, messages, bad, ignored, decodeMs }) {
+function onBatch({ fixes, zoneEvents = [], messages, bad, ignored, decodeMs }) {
   const t0 = performance.now();
   meter.tick(messages);
   state.rejected += bad;
@@ -134,6 +139,7 @@ function onBatch({ fixes, messages, bad, ignored, decodeMs }) {
     samples.add(fix);
   }
   if (changed) plan.invalidate();
+  if (zoneEvents.length) zones.onEvents(zoneEvents);
   streamStats.messages += messages;
   streamStats.decodeMs += decodeMs;
   streamStats.fixes += fixes.length;
@@ -166,6 +172,7 @@ async function resync() {
     refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined,
   };
   plan.setGeometry(geometry);
+  zones.load(); // the zones and who is inside them now; the stream's zone events keep it current
   history.setGeometry(geometry);
   admin.setGeometry(geometry);
   if (geometry.refPoints) delayWizard.setPoints(geometry.refPoints);
@@ -291,6 +298,7 @@ Object.defineProperty(window, 'uwbfuse', {
     get imu() { return imu.snapshot(); },
     get admin() { return admin.log.slice(); },
     get survey() { return survey.log.slice(); },
+    get zones() { return zones.snapshot(); },
     worldToPlanPx(x, y) { return plan.tf ? plan.tf.toPx(x, y) : null; },
     historyWorldToPx(x, y) { return history.plan.tf ? history.plan.tf.toPx(x, y) : null; },
   }),

@@ -62,6 +62,7 @@ export class PlanView {
     this.anchors = [];
     this.refPoints = [];
     this.layers = { uwb: true, fused: true, trails: true, ellipse: true };
+    this.overlays = []; // draw(ctx, tf, colors, u) each frame, under the fixes (zone_layer.js)
     this.stale = false; // no live connection: positions are the last known, drawn faded
     this.lastShown = []; // the markers of the last frame ({tag, f, u, stale}), for drawnMarkers()
     this.drawnVersion = -1;
@@ -277,6 +278,11 @@ export class PlanView {
     this.invalidate(true);
   }
 
+  addOverlay(draw) {
+    this.overlays.push(draw);
+    this.invalidate(true);
+  }
+
   setStale(stale) {
     if (stale === this.stale) return;
     this.stale = stale;
@@ -421,6 +427,7 @@ export class PlanView {
     ctx.beginPath();
     ctx.rect(rect.x, rect.y, rect.w, rect.h);
     ctx.clip();
+    for (const draw of this.overlays) draw(ctx, tf, c, this.u);
     this.#drawFixes(tf, c);
     ctx.restore();
     if (this.stale && this.state.tags.size > 0) {
