@@ -6,6 +6,15 @@ add_dependencies(uwbfuse_integration_tests uwbfuse)
 add_test(NAME integration.serve COMMAND uwbfuse_integration_tests)
 set_tests_properties(integration.serve PROPERTIES TIMEOUT 300)
 
+# Zones (issue 17): zone enter/exit events of the simulated tag through a real serve.
+add_executable(uwbfuse_zones_tests serve_zones_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_zones_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_zones_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_zones_tests uwbfuse)
+add_test(NAME integration.zones COMMAND uwbfuse_zones_tests)
+set_tests_properties(integration.zones PROPERTIES TIMEOUT 120)
+
 # The acceptance check of issue 2: simulate -> replay -> the project's scorer, over the stops.
 add_test(NAME integration.paper_accuracy
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})

@@ -37,6 +37,7 @@ HttpRequest concrete(const api::RouteInfo& route, std::int64_t run) {
   else if (path.ends_with("/runs")) body = R"({"name":"walk"})";
   else if (path.ends_with("/antenna-delays")) body = R"({"tags":{"T0":{"delta_m":0.1}}})";
   else if (path.ends_with("/calibration/tag-delay")) body = R"({"tag":"T0","point":1})";
+  else if (path.ends_with("/zones")) body = R"({"zones":[{"id":"dock","name":"Dock","polygon":[[0,0],[1,0],[0,1]]}]})";
   return request(route.method, path, {}, body);
 }
 
@@ -135,8 +136,8 @@ TEST_CASE("every mutating route needs admin: 401 without a token, 403 with read"
       CHECK(ok.status < 300);
   }
   // PUT anchors, restore a version; POST, PUT, DELETE reference points; POST runs, stop, arrivals;
-  // POST, DELETE survey, apply it; PUT antenna delays; POST tag-delay calibration, apply.
-  CHECK(mutating == 14);
+  // POST, DELETE survey, apply it; PUT antenna delays; POST tag-delay calibration, apply; PUT zones.
+  CHECK(mutating == 15);
 }
 
 TEST_CASE("reads are open by default; a presented token is still checked", "[api.auth]") {

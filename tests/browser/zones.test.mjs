@@ -1,0 +1,146 @@
+// Browser test of the zones panel (docs/dashboard.md, "Zones") against a real `serve --sim paper`:
+// without a token Save is refused (401, what to do); with an admin token a zone is named, drawn by
+// clicking four corners on the live plan, finished and saved — stored as clicked (GET
+// /api/v1/zones), listed, and drawn in its colour on the plan. The simulated tag then walks
+// through it: the row's occupants show T0 from the stream's enter event and empty again after the
+// exit; a page opened while T0 is inside knows it from GET /api/v1/zones alone; the events the
+// page saw are the stored ones (GET /api/v1/zone-events). Delete + Save removes the zone.
+//
+// Run from the repo root: UWBFUSE_BIN=$PWD/build/server/cli/uwbfuse node --test tests/browser/zones.test.mjs
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { chromium } from 'playwright-core';
+import { serverBinary, startServer, stopServer } from './server_process.mjs';
+import { CHROMIUM_ARGS } from './browser_env.mjs';
+
+// The paper path's left column (stops (0.3, 0.9) and (0.3, 0.6), 15 s each): m.
+const CORNERS = [[0.15, 0.45], [0.45, 0.45], [0.45, 1.05], [0.15, 1.05]];
+const ZONE_RGB = [0xcc, 0x79, 0xa7]; // zone_layer.js's first colour
+
+test('zones: draw, save, occupants from live events, reload, delete', { timeout: 150000 }, async (t) => {
+  const bin = serverBinary();
+  const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-zones-'));
+  const db = path.join(tmp, 'u.db');
+  const admin = execFileSync(bin, ['token', 'create', '--role', 'admin', '--db', db], { encoding: 'utf8' }).trim().split('\n').pop().trim();
+  // 4x real time: the tag reaches the column after about 10 s and stays about 9 s.
+  const server = await startServer({ bin, db, speed: 4 });
+  const base = `http://127.0.0.1:${server.port}`;
+  const browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium', args: CHROMIUM_ARGS, timeout: 20000 });
+  const pageErrors = [];
+  const open = async (query = '') => {
+    const page = await (await browser.newContext({ viewport: { width: 1280, height: 1000 } })).newPage();
+    page.setDefaultTimeout(20000);
+    page.on('pageerror', (e) => pageErrors.push(e.message));
+    await page.goto(`${base}/${query}`, { waitUntil: 'load' });
+    await page.waitForFunction(() => window.uwbfuse.connection === 'live' && window.uwbfuse.worldToPlanPx(0, 0) !== null);
+    return page;
+  };
+  const clickWorld = async (page, x, y) => {
+    const [px, py] = await page.evaluate(([wx, wy]) => window.uwbfuse.worldToPlanPx(wx, wy), [x, y]);
+    const box = await page.locator('#plan').boundingBox();
+    await page.mouse.click(box.x + px, box.y + py);
+  };
+  try {
+    await t.test('without a token, Save is refused and says what to do', async () => {
+      const page = await open();
+      await page.fill('#zone-name', 'Nowhere');
+      await page.click('#zone-draw');
+      for (const [x, y] of CORNERS) await clickWorld(page, x, y);
+      await page.click('#zone-finish');
+      await page.click('#zones-save');
+      await page.waitForFunction(() => /^Save zones refused/.test(document.querySelector('#zones-status').textContent));
+      assert.match(await page.textContent('#zones-status'), /\(HTTP 401\).*enter an admin token/);
+      assert.deepEqual((await (await fetch(`${base}/api/v1/zones`)).json()).zones, [], 'nothing stored');
+      await page.context().close();
+    });
+
+    let page;
+    await t.test('an admin draws a zone on the plan and saves it', async () => {
+      page = await open(`?token=${admin}`);
+      await page.click('#zone-finish').catch(() => {}); // disabled: nothing happens
+      await page.fill('#zone-name', 'Left column');
+      await page.click('#zone-draw');
+      for (const [x, y] of CORNERS) await clickWorld(page, x, y);
+      assert.equal((await page.evaluate(() => window.uwbfuse.zones.draft)).length, 4, 'four corners clicked');
+      await page.click('#zone-finish');
+      assert.equal(await page.evaluate(() => window.uwbfuse.zones.unsaved), true);
+      await page.click('#zones-save');
+      await page.waitForFunction(() => /^Save zones: 1 zone stored/.test(document.querySelector('#zones-status').textContent));
+
+      const stored = (await (await fetch(`${base}/api/v1/zones`)).json()).zones;
+      assert.equal(stored.length, 1);
+      assert.equal(stored[0].id, 'left-column');
+      assert.equal(stored[0].name, 'Left column');
+      stored[0].polygon.forEach(([x, y], i) => {
+        assert.ok(Math.hypot(x - CORNERS[i][0], y - CORNERS[i][1]) < 0.01, `corner ${i} stored at (${x}, ${y}), clicked at ${CORNERS[i]} (within 1 cm)`);
+      });
+      const row = await page.$$eval('#zones-table tbody tr', (rows) => rows.map((r) => [...r.cells].map((c) => c.textContent)));
+      assert.equal(row.length, 1);
+      assert.equal(row[0][0], 'Left column');
+      assert.equal(row[0][1], 'left-column');
+      assert.match(row[0][2], /^0\.18 m²$/, 'area 0.3 m x 0.6 m');
+
+      // The outline is drawn in the zone's colour: a pixel near the middle of its left edge.
+      const [ex, ey] = await page.evaluate(() => window.uwbfuse.worldToPlanPx(0.15, 0.75));
+      const near = await page.evaluate(([x, y]) => {
+        const cv = document.querySelector('#plan');
+        const k = cv.width / cv.getBoundingClientRect().width;
+        const d = cv.getContext('2d').getImageData(Math.round(x * k) - 3, Math.round(y * k) - 3, 7, 7).data;
+        const px = [];
+        for (let i = 0; i < d.length; i += 4) px.push([d[i], d[i + 1], d[i + 2]]);
+        return px;
+      }, [ex, ey]);
+      const dist = (p) => Math.hypot(p[0] - ZONE_RGB[0], p[1] - ZONE_RGB[1], p[2] - ZONE_RGB[2]);
+      const best = Math.min(...near.map(dist));
+      assert.ok(best < 40, `a pixel of the left edge has the zone colour (nearest ${best.toFixed(0)} away in RGB)`);
+    });
+
+    await t.test('the tag walks through: enter and exit from the stream, occupants from GET for a new page', async () => {
+      await page.waitForFunction(() => {
+        const z = window.uwbfuse.zones.zones[0];
+        return z && z.occupants.includes('T0');
+      }, null, { timeout: 60000 });
+      assert.equal(await page.textContent('#zones-table tbody tr td.occupants'), 'T0');
+      const entered = await page.evaluate(() => window.uwbfuse.zones.lastEvent);
+      assert.equal(entered.enter, true);
+      assert.equal(entered.zone, 'left-column');
+
+      // A page opened now knows T0 is inside before any event reaches it.
+      const late = await open();
+      await late.waitForFunction(() => window.uwbfuse.zones.zones.length === 1);
+      const lateState = await late.evaluate(() => window.uwbfuse.zones);
+      if (lateState.events === 0) assert.deepEqual(lateState.zones[0].occupants, ['T0'], 'GET /api/v1/zones gave the occupant');
+      else t.diagnostic('the tag left before the second page loaded; its initial state is not checked');
+      await late.context().close();
+
+      await page.waitForFunction(() => window.uwbfuse.zones.zones[0].occupants.length === 0, null, { timeout: 60000 });
+      assert.equal(await page.textContent('#zones-table tbody tr td.occupants'), '–');
+      const left = await page.evaluate(() => window.uwbfuse.zones.lastEvent);
+      assert.equal(left.enter, false);
+
+      const { events } = await (await fetch(`${base}/api/v1/zone-events?zone=left-column`)).json();
+      assert.deepEqual(events.map((e) => [e.tag, e.event]), [['T0', 'enter'], ['T0', 'exit']], 'one enter and one exit stored');
+      assert.equal(events[0].ts, entered.ts, 'the enter the page saw is the stored one');
+      assert.equal(events[1].ts, left.ts, 'the exit the page saw is the stored one');
+      // Both stops of the column are inside: 2 x 15 s standing, plus the drive between them.
+      assert.ok(events[1].t - events[0].t > 25, `inside for ${events[1].t - events[0].t} s of the run's clock`);
+    });
+
+    await t.test('Delete and Save remove the zone', async () => {
+      await page.click('#zones-table button');
+      await page.click('#zones-save');
+      await page.waitForFunction(() => /^Save zones: 0 zones stored/.test(document.querySelector('#zones-status').textContent));
+      assert.deepEqual((await (await fetch(`${base}/api/v1/zones`)).json()).zones, []);
+      assert.equal(await page.$$eval('#zones-table tbody tr', (r) => r.length), 0);
+    });
+    assert.deepEqual(pageErrors, [], 'no page errors');
+  } finally {
+    await browser.close();
+    await stopServer(server);
+    fs.rmSync(tmp, { recursive: true, force: true });
+  }
+});
