@@ -6,7 +6,7 @@ add_executable(uwbfuse-bench
 target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_fusion)
 # Speed benchmarks (docs/benchmarks.md); the replay one runs the CLI's own run_replay.
 target_sources(uwbfuse-bench PRIVATE bench_ekf.cpp bench_multilateration.cpp bench_parsers.cpp bench_replay.cpp
-  bench_storage.cpp bench_ingest.cpp
+  bench_storage.cpp bench_ingest.cpp bench_zones.cpp
   ${UWBFUSE_SOURCE_DIR}/server/cli/replay.cpp ${UWBFUSE_SOURCE_DIR}/server/cli/args.cpp)
 target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_pipeline uwbfuse_data)
 target_include_directories(uwbfuse-bench PRIVATE ${UWBFUSE_SOURCE_DIR})

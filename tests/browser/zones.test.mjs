@@ -1,10 +1,11 @@
-// Browser test of the zones panel (docs/dashboard.md, "Zones") against a real `serve --sim paper`:
+// Browser test of the zones panel (docs/dashboard.md, "Zones") against a real `serve --sim paper` (1.5x):
 // without a token Save is refused (401, what to do); with an admin token a zone is named, drawn by
 // clicking four corners on the live plan, finished and saved — stored as clicked (GET
 // /api/v1/zones), listed, and drawn in its colour on the plan. The simulated tag then walks
 // through it: the row's occupants show T0 from the stream's enter event and empty again after the
 // exit; a page opened while T0 is inside knows it from GET /api/v1/zones alone; the events the
-// page saw are the stored ones (GET /api/v1/zone-events). Delete + Save removes the zone.
+// page saw are the stored ones (GET /api/v1/zone-events), each decided by a stored fused fix after
+// a dwell of fixes on the new side (GET /api/v1/fixes). Delete + Save removes the zone.
 //
 // Run from the repo root: UWBFUSE_BIN=$PWD/build/server/cli/uwbfuse node --test tests/browser/zones.test.mjs
 import { test } from 'node:test';
@@ -16,18 +17,20 @@ import path from 'node:path';
 import { chromium } from 'playwright-core';
 import { serverBinary, startServer, stopServer } from './server_process.mjs';
 import { CHROMIUM_ARGS } from './browser_env.mjs';
+import { allFixesOverRest } from './rest_reads.mjs';
 
 // The paper path's left column (stops (0.3, 0.9) and (0.3, 0.6), 15 s each): m.
 const CORNERS = [[0.15, 0.45], [0.45, 0.45], [0.45, 1.05], [0.15, 1.05]];
 const ZONE_RGB = [0xcc, 0x79, 0xa7]; // zone_layer.js's first colour
 
-test('zones: draw, save, occupants from live events, reload, delete', { timeout: 150000 }, async (t) => {
+test('zones: draw, save, occupants from live events, reload, delete', { timeout: 180000 }, async (t) => {
   const bin = serverBinary();
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-zones-'));
   const db = path.join(tmp, 'u.db');
   const admin = execFileSync(bin, ['token', 'create', '--role', 'admin', '--db', db], { encoding: 'utf8' }).trim().split('\n').pop().trim();
-  // 4x real time: the tag reaches the column after about 10 s and stays about 9 s.
-  const server = await startServer({ bin, db, speed: 4 });
+  // 1.5x real time: the tag is in the column from about 25 s to 50 s after the start (38..75 s of
+  // the run's clock), time enough for two pages to load and a zone to be drawn on a loaded machine.
+  const server = await startServer({ bin, db, speed: 1.5 });
   const base = `http://127.0.0.1:${server.port}`;
   const browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium', args: CHROMIUM_ARGS, timeout: 20000 });
   const pageErrors = [];
@@ -40,6 +43,7 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
     return page;
   };
   const clickWorld = async (page, x, y) => {
+    await page.locator('#plan').scrollIntoViewIfNeeded();
     const [px, py] = await page.evaluate(([wx, wy]) => window.uwbfuse.worldToPlanPx(wx, wy), [x, y]);
     const box = await page.locator('#plan').boundingBox();
     await page.mouse.click(box.x + px, box.y + py);
@@ -126,8 +130,16 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
       assert.deepEqual(events.map((e) => [e.tag, e.event]), [['T0', 'enter'], ['T0', 'exit']], 'one enter and one exit stored');
       assert.equal(events[0].ts, entered.ts, 'the enter the page saw is the stored one');
       assert.equal(events[1].ts, left.ts, 'the exit the page saw is the stored one');
-      // Both stops of the column are inside: 2 x 15 s standing, plus the drive between them.
-      assert.ok(events[1].t - events[0].t > 25, `inside for ${events[1].t - events[0].t} s of the run's clock`);
+      // Against the stored fused fixes: each event was decided by a fix of its own t and ts, and
+      // every trusted fix of the dwell (1 s) before it was already on the new side.
+      const fused = await allFixesOverRest(`${base}/`, { tag: 'T0', source: 'fused' });
+      const inZone = (f) => f.x >= 0.15 && f.x <= 0.45 && f.y >= 0.45 && f.y <= 1.05;
+      for (const [ev, inside] of [[events[0], true], [events[1], false]]) {
+        assert.ok(fused.some((f) => f.t === ev.t && f.ts === ev.ts), `the ${ev.event} has a deciding fix (t ${ev.t} s)`);
+        const dwell = fused.filter((f) => f.quality === 'ok' && f.t >= ev.t - 1.0 - 1e-9 && f.t <= ev.t + 1e-9);
+        assert.ok(dwell.length >= 9, `about 10 fixes at 10 Hz in the dwell before the ${ev.event} (${dwell.length})`);
+        assert.ok(dwell.every((f) => inZone(f) === inside), `every fix of the dwell before the ${ev.event} is ${inside ? 'inside' : 'outside'}`);
+      }
     });
 
     await t.test('Delete and Save remove the zone', async () => {

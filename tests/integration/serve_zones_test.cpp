@@ -7,6 +7,8 @@
 // answer is checked against server/api/openapi.json by the client.
 #include <catch2/catch.hpp>
 
+#include <thread>
+
 #include <nlohmann/json.hpp>
 
 #include "loopback_client.h"
@@ -77,7 +79,12 @@ TEST_CASE("serve: zone enter and exit of the simulated tag, on the stream and in
   CHECK(exit["ts"].get<std::int64_t>() > enter["ts"].get<std::int64_t>());
   CHECK(json::parse(http_request(port, "GET", "/api/v1/zones").body)["zones"][0]["occupants"] == json::array());
 
-  // Stored, and paged one event at a time with the cursor.
+  // Stored (the batched writer commits within its batch time), then paged one event at a time.
+  for (int i = 0; i < 50; ++i) {
+    const auto all = json::parse(http_request(port, "GET", "/api/v1/zone-events").body);
+    if (all["events"].size() >= 2) break;
+    std::this_thread::sleep_for(100ms);
+  }
   std::vector<json> pages;
   std::string cursor;
   for (int i = 0; i < 5; ++i) {

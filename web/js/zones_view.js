@@ -65,6 +65,8 @@ export class ZonesView {
     const name = this.el.name.value.trim();
     if (!name) { this.actions.refuse('Draw zone', 'enter the zone\'s name first'); return; }
     this.draft = { name, points: [] };
+    // On a narrow screen the panel sits below the plan: bring the plan up to be clicked on.
+    this.plan.canvas.scrollIntoView({ block: 'nearest' });
     this.el.hint.textContent = `Click the corners of "${name}" on the plan, then Finish (at least 3 corners).`;
     this.#renderButtons();
     this.plan.invalidate(true);
