@@ -44,6 +44,18 @@ bool point_in_polygon(const Polygon& poly, Point2 p) {
   return inside;
 }
 
+Bounds bounds_of(const Polygon& poly) {
+  if (poly.empty()) return {};
+  Bounds b{poly[0].x, poly[0].y, poly[0].x, poly[0].y};
+  for (const Point2& p : poly) {
+    b.min_x = std::min(b.min_x, p.x);
+    b.max_x = std::max(b.max_x, p.x);
+    b.min_y = std::min(b.min_y, p.y);
+    b.max_y = std::max(b.max_y, p.y);
+  }
+  return b;
+}
+
 double twice_signed_area(const Polygon& poly) {
   double s = 0.0;
   for (std::size_t i = 0, n = poly.size(); i < n; ++i) {

@@ -28,6 +28,14 @@ struct OutlineProblem {
 };
 std::optional<OutlineProblem> outline_problem(const Polygon& polygon);
 
+// The axis-aligned box around a polygon (metres); a point outside it is outside the polygon,
+// which rejects most zones of a site with four comparisons instead of a walk along every edge.
+struct Bounds {
+  double min_x = 0, min_y = 0, max_x = 0, max_y = 0;
+  bool contains(Point2 p) const { return p.x >= min_x && p.x <= max_x && p.y >= min_y && p.y <= max_y; }
+};
+Bounds bounds_of(const Polygon& polygon);
+
 // Twice the signed area (positive counter-clockwise), m^2.
 double twice_signed_area(const Polygon& polygon);
 

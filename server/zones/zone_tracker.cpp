@@ -20,6 +20,8 @@ void ZoneTracker::set_zones(ZoneSet set, std::int64_t ts_ms, std::vector<ZoneEve
     state.sides = std::move(sides);
   }
   set_ = std::move(set);
+  bounds_.clear();
+  for (const Zone& z : set_.zones) bounds_.push_back(bounds_of(z.polygon));
 }
 
 void ZoneTracker::on_fix(std::int64_t run, const std::string& tag, double x, double y, double z, double t,
@@ -37,7 +39,7 @@ void ZoneTracker::on_fix(std::int64_t run, const std::string& tag, double x, dou
   st.last_t = t;
   for (std::size_t i = 0; i < set_.zones.size(); ++i) {
     Side& side = st.sides[i];
-    const bool in = contains(set_.zones[i], x, y, z);
+    const bool in = bounds_[i].contains({x, y}) && contains(set_.zones[i], x, y, z);
     if (in == side.inside) {
       side.pending = false;
       continue;

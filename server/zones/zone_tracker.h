@@ -59,6 +59,7 @@ class ZoneTracker {
 
   std::size_t max_tags_;
   ZoneSet set_;
+  std::vector<Bounds> bounds_;  // per zone, in set_.zones order
   std::unordered_map<std::string, TagState> tags_;
   std::uint64_t untracked_fixes_ = 0;
 };

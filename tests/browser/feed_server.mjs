@@ -42,6 +42,7 @@ export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', cen
     '/api/v1/survey': { state: 'idle', progress: 0, message: null, ranges: 0, pairs: [], anchors_seen: [], result: null, applied: false },
     '/api/v1/anchors/versions': { versions: [], max_versions: 100 },
     '/api/v1/calibration/tag-delay': { state: 'idle', result: null },
+    '/api/v1/zones': { dwell_s: 1, zones: [] },
   };
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');

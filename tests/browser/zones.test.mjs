@@ -117,7 +117,10 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
       const late = await open();
       await late.waitForFunction(() => window.uwbfuse.zones.zones.length === 1);
       const lateState = await late.evaluate(() => window.uwbfuse.zones);
-      if (lateState.events === 0) assert.deepEqual(lateState.zones[0].occupants, ['T0'], 'GET /api/v1/zones gave the occupant');
+      // Asked after the page's own GET: no exit stored yet means T0 was inside when the page asked.
+      const stored = (await (await fetch(`${base}/api/v1/zone-events?zone=left-column`)).json()).events;
+      if (lateState.events === 0 && !stored.some((e) => e.event === 'exit'))
+        assert.deepEqual(lateState.zones[0].occupants, ['T0'], 'GET /api/v1/zones gave the occupant');
       else t.diagnostic('the tag left before the second page loaded; its initial state is not checked');
       await late.context().close();
 

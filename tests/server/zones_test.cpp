@@ -58,6 +58,18 @@ TEST_CASE("point in polygon: a triangle and a ray through a vertex", "[zones.geo
   CHECK(point_in_polygon(tri, {2, 2}));            // the apex
 }
 
+TEST_CASE("bounds: the box around a concave outline, edges included", "[zones.geometry]") {
+  const Bounds b = bounds_of(kL);
+  CHECK(b.min_x == 0.0);
+  CHECK(b.max_x == 2.0);
+  CHECK(b.min_y == 0.0);
+  CHECK(b.max_y == 2.0);
+  CHECK(b.contains({2.0, 2.0}));
+  CHECK(b.contains({1.5, 1.5}));          // in the box, not in the L: the polygon test decides
+  CHECK_FALSE(point_in_polygon(kL, {1.5, 1.5}));
+  CHECK_FALSE(b.contains({2.0001, 1.0}));
+}
+
 TEST_CASE("outline checks: what a zone's polygon may not be", "[zones.geometry]") {
   CHECK_FALSE(outline_problem(square(0, 0, 1, 1)));
   CHECK_FALSE(outline_problem(kL));
