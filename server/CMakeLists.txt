@@ -6,8 +6,9 @@
 #   mqtt/   fixes, source health and instance status published on a broker          -> uwbfuse_mqtt
 #   log/    structured log lines with levels                                      -> uwbfuse_log
 #   os/     thread names and scheduling roles                                      -> uwbfuse_os
+#   zones/  zone geometry and the enter/exit dwell state machine (pure)           -> uwbfuse_zones
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part log os store http pipeline mqtt cli)
+foreach(part log os zones store http pipeline mqtt cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

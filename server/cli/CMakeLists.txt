@@ -10,6 +10,7 @@ add_executable(uwbfuse
   serve.cpp
   serve_storage.cpp
   serve_mqtt.cpp
+  serve_zones.cpp
   anchor_range_input.cpp
   anchor_monitor_metrics.cpp
   survey_metrics.cpp

@@ -23,6 +23,7 @@
 #include "server/cli/serve_delays.h"
 #include "server/cli/serve_mqtt.h"
 #include "server/cli/serve_storage.h"
+#include "server/cli/serve_zones.h"
 #include "server/cli/survey_metrics.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
@@ -411,6 +412,7 @@ int run_serve(std::vector<std::string> argv) {
   std::unique_ptr<server::http::HttpServer> http;
   std::unique_ptr<server::mqtt::Publisher> mqtt =
       make_mqtt(mqtt_options, [&]() { return live_run ? live_run->sources_health() : sim_run->health(); });
+  const auto zone_detector = make_zone_detector(store, http);
 
   auto health = [&]() {
     nlohmann::json h;
@@ -501,6 +503,7 @@ int run_serve(std::vector<std::string> argv) {
   api.set_tracking_provider([&]() {
     return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), now_ms());
   });
+  wire_zones(api, *zone_detector);
   const std::uint16_t port = http->start();
   run_id = store.begin_run(run_name, now_ms(), config.dump());
   current_run.set(run_id);
@@ -528,6 +531,7 @@ int run_serve(std::vector<std::string> argv) {
     if (mqtt) mqtt->publish_fix(r.tag, *message);
     http->publish(r.tag, fusion::to_string(r.source), std::move(message));
   };
+  sinks.observe = [&zone_detector](const server::FixRecord& r) { zone_detector->on_fix(r); };
   auto record = [&store, &current_run](double t, const char* kind, const std::string& tag, std::string line) {
     store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
   };
