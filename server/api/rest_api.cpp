@@ -89,6 +89,10 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"calibration/tag-delay", "GET", &RestApi::get_tag_delay},
       {"calibration/tag-delay", "POST", &RestApi::start_tag_delay},
       {"calibration/tag-delay/apply", "POST", &RestApi::apply_tag_delay},
+      {"floorplan", "GET", &RestApi::get_floorplan},
+      {"floorplan", "PUT", &RestApi::put_floorplan},
+      {"floorplan/placement", "GET", &RestApi::get_floorplan_placement},
+      {"floorplan/placement", "PUT", &RestApi::put_floorplan_placement},
       {"openapi.json", "GET", &RestApi::openapi},
       {"metrics", "GET", &RestApi::metrics},
   };

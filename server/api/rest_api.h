@@ -124,6 +124,10 @@ class RestApi {
   HttpResponse get_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse start_tag_delay(const HttpRequest& req, std::int64_t);
   HttpResponse apply_tag_delay(const HttpRequest& req, std::int64_t);
+  HttpResponse get_floorplan(const HttpRequest& req, std::int64_t);
+  HttpResponse put_floorplan(const HttpRequest& req, std::int64_t);
+  HttpResponse get_floorplan_placement(const HttpRequest& req, std::int64_t);
+  HttpResponse put_floorplan_placement(const HttpRequest& req, std::int64_t);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void notify_points();

@@ -43,6 +43,13 @@ bool is_api_path(std::string_view path) {
   return path == "/api" || path.rfind("/api/", 0) == 0 || path == "/metrics";
 }
 
+// PUT /api/v1/floorplan: the one request whose body may reach kFloorplanMaxBytes.
+template <class Header>
+bool takes_floorplan(const Header& head) {
+  const std::string_view target = to_std(head.target());
+  return head.method() == bh::verb::put && target.substr(0, target.find('?')) == kFloorplanPath;
+}
+
 std::string status_text(unsigned status) { return std::to_string(status); }
 
 // The request path for a log line: without the query, which may hold a `?token=` (the stream's,
@@ -80,7 +87,10 @@ HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerSt
       remote_(std::move(remote)),
       buffer_(state_->options.header_limit + 64 * 1024) {}
 
-HttpSession::~HttpSession() { state_->connections.remove(this); }
+HttpSession::~HttpSession() {
+  release_large_body();
+  state_->connections.remove(this);
+}
 
 void HttpSession::run() {
   net::dispatch(ex_, beast::bind_front_handler(stream_.is_tls() ? &HttpSession::do_detect : &HttpSession::do_read,
@@ -144,24 +154,57 @@ void HttpSession::shutdown() {
 void HttpSession::do_read() {
   if (state_->stopping.load()) return do_close(false);
   parser_.emplace();
-  parser_->body_limit(state_->options.body_limit);
+  // The header is read first and decides the body's limit (one route takes more, on_header); the
+  // parser checks a Content-Length against this limit as the header completes, so it is the
+  // larger of the two, and on_header applies the request's own.
+  parser_->body_limit(std::max(state_->options.body_limit, kFloorplanMaxBytes));
   parser_->header_limit(static_cast<std::uint32_t>(state_->options.header_limit));
   tcp().expires_after(state_->options.read_timeout);
+  reading_ = true;
+  bh::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+}
+
+void HttpSession::on_header(beast::error_code ec, std::size_t) {
+  reading_ = false;
+  if (ec) return on_read_error(ec);
+  const auto& head = parser_->get();
+  const bool floorplan = takes_floorplan(head);
+  body_limit_ = floorplan ? kFloorplanMaxBytes : state_->options.body_limit;
+  const auto length = parser_->content_length();
+  if (length && *length > body_limit_) return on_read_error(bh::error::body_limit);
+  if (floorplan && (!length || *length > state_->options.body_limit)) {
+    if (state_->large_bodies.fetch_add(1) >= ServerState::kMaxLargeBodies) {
+      state_->large_bodies.fetch_sub(1);
+      state_->large_bodies_refused.fetch_add(1);
+      log::warn("upload_busy", {{"remote", remote_}, {"path", loggable_path(head.target())}});
+      Request req = parser_->release();
+      req.keep_alive(false);  // its body is still on the way: close after the answer
+      return send_error(&req, 503, "busy",
+                        std::to_string(ServerState::kMaxLargeBodies) + " large uploads are in progress; retry shortly",
+                        {{"Retry-After", "2"}});
+    }
+    large_body_ = true;
+  }
+  // Chunked bodies count against this as they arrive.
+  parser_->body_limit(body_limit_);
+  if (parser_->is_done()) return on_read({}, 0);
   reading_ = true;
   bh::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }
 
-void HttpSession::on_read(beast::error_code ec, std::size_t) {
-  reading_ = false;
+void HttpSession::on_read_error(beast::error_code ec) {
   if (ec == bh::error::end_of_stream) return do_close(false);
   const auto refuse = [&](unsigned status, std::string_view code, const std::string& message) {
     state_->bad_requests.fetch_add(1);
     log::info("bad_request", {{"remote", remote_}, {"status", status_text(status)}, {"reason", message}});
     send_error(nullptr, status, code, message);
   };
+  // The header is parsed when its Content-Length is refused, so the route is known here.
   if (ec == bh::error::body_limit)
     return refuse(413, "payload_too_large",
-                  "request body exceeds " + std::to_string(state_->options.body_limit) + " bytes (--max-body-bytes)");
+                  takes_floorplan(parser_->get())
+                      ? "floor plan image exceeds " + std::to_string(kFloorplanMaxBytes) + " bytes (20 MiB)"
+                      : "request body exceeds " + std::to_string(state_->options.body_limit) + " bytes (--max-body-bytes)");
   if (ec == bh::error::header_limit || ec == beast::error_code(bh::error::buffer_overflow))
     return refuse(431, "header_too_large",
                   "request headers exceed " + std::to_string(state_->options.header_limit) + " bytes (--max-header-bytes)");
@@ -172,7 +215,18 @@ void HttpSession::on_read(beast::error_code ec, std::size_t) {
     state_->read_timeouts.fetch_add(1);
     log::info("read_timeout", {{"remote", remote_}, {"timeout_s", std::to_string(state_->options.read_timeout.count())}});
   }
-  if (ec) return do_close(false);  // timeout, reset, cancelled by stop(): nobody to answer
+  do_close(false);  // timeout, reset, cancelled by stop(): nobody to answer
+}
+
+void HttpSession::release_large_body() {
+  if (!large_body_) return;
+  large_body_ = false;
+  state_->large_bodies.fetch_sub(1);
+}
+
+void HttpSession::on_read(beast::error_code ec, std::size_t) {
+  reading_ = false;
+  if (ec) return on_read_error(ec);
 
   Request req = parser_->release();
   const auto admitted = state_->limiter.admit(remote_);
@@ -355,6 +409,7 @@ void HttpSession::send(bh::response<Body>&& res) {
 }
 
 void HttpSession::on_write(bool close, beast::error_code ec, std::size_t) {
+  release_large_body();  // the answer is out: the request and its body are gone
   if (ec) return do_close(false);
   if (close) return do_close(true);
   do_read();

@@ -43,7 +43,11 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void on_handshake(boost::beast::error_code ec, std::size_t used);
   void refuse_plain();  // plain HTTP on the TLS port
   void do_read();
+  void on_header(boost::beast::error_code ec, std::size_t bytes);
   void on_read(boost::beast::error_code ec, std::size_t bytes);
+  // The read failed (too large, malformed, timed out): answer what can be answered, or close.
+  void on_read_error(boost::beast::error_code ec);
+  void release_large_body();
   void handle(Request&& req);
   // WebSocket upgrade of /api/v1/stream: Origin, subscription and token checks, then the handover.
   void start_upgrade(Request&& req, RequestTarget&& target);
@@ -81,6 +85,8 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   boost::beast::flat_buffer buffer_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   bool reading_ = false;
+  bool large_body_ = false;  // holds one of ServerState::large_bodies
+  std::size_t body_limit_ = 0;  // of the request being read, bytes
   bool closed_ = false;
 
   struct Streaming {

@@ -9,7 +9,8 @@
 
 namespace uwbfuse::server::http {
 
-HttpRequest to_rest_request(const boost::beast::http::request<boost::beast::http::string_body>& req,
+// Moves the body out of `req` (a floor plan may be 20 MiB); the rest of `req` stays as it was.
+HttpRequest to_rest_request(boost::beast::http::request<boost::beast::http::string_body>& req,
                             RequestTarget&& target);
 
 // Status, Content-Type and the handler's extra headers, then the security headers (which a

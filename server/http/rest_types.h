@@ -11,12 +11,19 @@
 
 namespace uwbfuse::server {
 
+// The one route whose request body may exceed the server's --max-body-bytes: a floor plan image
+// (PUT /api/v1/floorplan) is a photo or a scan, megabytes where every other body is a few KiB.
+inline constexpr std::string_view kFloorplanPath = "/api/v1/floorplan";
+inline constexpr std::size_t kFloorplanMaxBytes = 20u << 20;  // 20 MiB
+
 struct HttpRequest {
   std::string method;         // "GET", "PUT", ...
   std::string path;           // decoded path, without the query: "/api/v1/fixes"
   std::vector<std::pair<std::string, std::string>> query;  // decoded, in order
   std::string authorization;  // the Authorization header, verbatim ("" if absent)
   std::string body;
+  std::string content_type;   // the Content-Type header, verbatim ("" if absent)
+  std::string if_none_match;  // the If-None-Match header, verbatim ("" if absent)
 
   // First value of a query parameter, or nullptr.
   const std::string* param(std::string_view name) const {

@@ -50,6 +50,11 @@ struct ServerState {
   std::atomic<std::uint64_t> rejected_connections_per_address{0};  // of those, over the per-address cap
   std::atomic<std::uint64_t> handler_errors{0};        // RestHandler or next_chunk threw
   std::atomic<std::uint64_t> bad_requests{0};          // malformed HTTP, 413, 431
+  // Requests now reading or holding a body over options.body_limit (a floor plan, up to 20 MiB
+  // each); at most kMaxLargeBodies at once, so uploads cannot take the memory of the process.
+  static constexpr int kMaxLargeBodies = 2;
+  std::atomic<int> large_bodies{0};
+  std::atomic<std::uint64_t> large_bodies_refused{0};  // 503s for that limit
   std::atomic<std::uint64_t> read_timeouts{0};         // a request not complete within read_timeout
   std::atomic<std::uint64_t> origin_refused{0};        // WebSocket upgrades from a foreign Origin
   std::atomic<std::uint64_t> stream_auth_refused{0};   // WebSocket upgrades refused for the token

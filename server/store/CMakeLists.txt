@@ -14,6 +14,7 @@ add_library(uwbfuse_data STATIC
   retention.cpp
   store_admin.cpp
   store_anchors.cpp
+  store_floorplan.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp
@@ -23,6 +24,8 @@ add_library(uwbfuse_data STATIC
   ../api/rest_points_runs.cpp
   ../api/rest_survey.cpp
   ../api/rest_antenna_delays.cpp
+  ../api/rest_floorplan.cpp
+  ../api/image_sniff.cpp
   ../api/rest_metrics.cpp
   ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp

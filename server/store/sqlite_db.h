@@ -68,6 +68,7 @@ class Stmt {
   Stmt& bind(int i, double v);
   Stmt& bind(int i, std::string_view v);
   Stmt& bind_null(int i);
+  Stmt& bind_blob(int i, std::string_view bytes);
   sqlite3_stmt* raw() const { return s_; }
 
   // Steps once: true when a row is available, false when done. Throws SqliteError.
@@ -80,6 +81,7 @@ class Stmt {
   std::int64_t i64(int col) const { return sqlite3_column_int64(s_, col); }
   double f64(int col) const;          // NULL reads as NaN
   std::string text(int col) const;
+  std::string blob(int col) const;    // the column's bytes as they are (NUL bytes included)
   std::optional<std::int64_t> opt_i64(int col) const {
     return is_null(col) ? std::nullopt : std::optional<std::int64_t>(i64(col));
   }

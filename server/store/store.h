@@ -155,6 +155,22 @@ struct AntennaDelayRecord {
   std::int64_t updated_ts = 0;  // epoch ms
 };
 
+// The floor plan image (migration 007): the bytes as uploaded and their checked media type.
+struct FloorplanImage {
+  std::string media_type;       // "image/png" | "image/jpeg" | "image/svg+xml"
+  std::string bytes;
+  std::string sha256;           // hex digest of bytes
+  std::int64_t updated_ts = 0;  // epoch ms
+};
+// Where the floor plan lies in the anchors' frame (migration 007): a plan point of image pixel
+// (u, v) (v down) is origin + metres_per_pixel * R(rotation_deg) * (u, -v).
+struct FloorplanPlacement {
+  double origin_x = 0.0, origin_y = 0.0;  // m, the image's top-left corner
+  double metres_per_pixel = 0.01;         // m/px, > 0
+  double rotation_deg = 0.0;              // degrees, counter-clockwise
+  std::optional<std::int64_t> updated_ts; // epoch ms; empty: never set (these defaults)
+};
+
 struct StatRow {
   std::int64_t ref_point = 0;                 // 0 = overall
   fusion::FixSource source = fusion::FixSource::Uwb;
@@ -209,6 +225,10 @@ class Store {
   // Antenna delays (store_admin.cpp): each record replaces its device's row, in one transaction;
   // the other devices keep theirs.
   void put_antenna_delays(const std::vector<AntennaDelayRecord>& delays);
+  // The floor plan (store_floorplan.cpp): the image replaces the stored one; the placement is
+  // kept apart and survives a new image.
+  void put_floorplan(const FloorplanImage& image);
+  void put_floorplan_placement(const FloorplanPlacement& placement);
 
   // Asynchronous writes (see the header comment for the backpressure policy). Thread-safe.
   void submit(FixRecord fix);
@@ -243,6 +263,10 @@ class Store {
   std::vector<ArrivalRecord> arrivals(std::int64_t run, int max_rows = 1000);  // the newest max_rows, oldest first
   std::vector<TokenRecord> tokens(bool active_only = false, int max_rows = 10000);  // by id
   std::vector<AntennaDelayRecord> antenna_delays();           // by kind, id
+  std::optional<FloorplanImage> floorplan();
+  // The stored image's sha256 without reading its bytes (a revalidating GET needs only this).
+  std::optional<std::string> floorplan_sha256();
+  FloorplanPlacement floorplan_placement();
 
  private:
   struct MeasurementRow {

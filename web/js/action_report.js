@@ -9,6 +9,8 @@ export function adviceFor(status) {
   if (status === 403) return 'this token may only read: use a token with the admin role';
   if (status === 409) return "the server's state does not allow this now (see the message)";
   if (status === 400) return 'correct the value named in the message';
+  if (status === 413) return 'choose a smaller file (a floor plan may be at most 20 MiB)';
+  if (status === 415) return 'choose a PNG, JPEG or SVG file';
   return 'check that the server is running';
 }
 

@@ -58,16 +58,18 @@ export async function getJson(path, opts = {}) {
 }
 
 // One JSON request. `token` (default: the tab's) goes in the Authorization header (never in the
-// URL, which ends up in logs and the history); `body` is sent as JSON. A 204 answers null.
-export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS, token = storedToken(), body } = {}) {
+// URL, which ends up in logs and the history); `body` is sent as JSON, or `blob` as it is (a
+// floor plan image, Content-Type its type). A 204 answers null.
+export async function requestJson(method, path, { timeoutMs = DEFAULT_TIMEOUT_MS, token = storedToken(), body, blob } = {}) {
   const ctrl = new AbortController();
   const timer = setTimeout(() => ctrl.abort(), timeoutMs);
   let res;
   const headers = authHeaders(token, { Accept: 'application/json' });
   if (body !== undefined) headers['Content-Type'] = 'application/json';
+  if (blob !== undefined) headers['Content-Type'] = blob.type;
   try {
     res = await fetch(path, { method, signal: ctrl.signal, headers, cache: 'no-store',
-      body: body === undefined ? undefined : JSON.stringify(body) });
+      body: blob !== undefined ? blob : body === undefined ? undefined : JSON.stringify(body) });
   } catch (e) {
     const timedOut = e && e.name === 'AbortError';
     throw new ApiError(timedOut ? `${path}: no answer within ${timeoutMs} ms` : `${path}: server unreachable`,
@@ -98,12 +100,13 @@ function answerError(path, status, answer) {
     { status, code: (err && err.code) || 'http_error' });
 }
 
-// A GET whose body the caller reads itself (the CSV export, streamed): the Response when it is
-// 2xx, else an ApiError as requestJson throws.
-export async function fetchOk(path, { token = storedToken() } = {}) {
+// A GET whose body the caller reads itself (the CSV export, streamed; the floor plan image, with
+// `cache: 'no-cache'` so the browser revalidates its copy by ETag): the Response when it is 2xx,
+// else an ApiError as requestJson throws.
+export async function fetchOk(path, { token = storedToken(), cache = 'no-store' } = {}) {
   let res;
   try {
-    res = await fetch(path, { headers: authHeaders(token), cache: 'no-store' });
+    res = await fetch(path, { headers: authHeaders(token), cache });
   } catch {
     throw new ApiError(`${path}: server unreachable`, { code: 'network' });
   }
@@ -149,6 +152,7 @@ export const api = {
   tags: () => getJson('/api/v1/tags').then((b) => (Array.isArray(b.tags) ? b.tags : [])),
   stats: () => getJson('/api/v1/stats'),
   runs: () => getJson('/api/v1/runs').then((b) => (Array.isArray(b.runs) ? b.runs : [])),
+  floorplanPlacement: () => getJson('/api/v1/floorplan/placement'),
 };
 
 // The batched stream (`?batch=1`: a frame carries every fix queued for this client, as a JSON

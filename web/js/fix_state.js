@@ -33,7 +33,7 @@ export function parseFix(m) {
   if (!QUALITIES.includes(quality)) return null;
   return {
     tag: m.tag, source: m.source, run: num(m.run) ?? 0, t, ts: num(m.ts), x, y, z: num(m.z),
-    sxx: num(m.sxx), syy: num(m.syy), sxy: num(m.sxy), id: num(m.id),
+    sxx: num(m.sxx), syy: num(m.syy), szz: num(m.szz), sxy: num(m.sxy), id: num(m.id),
     refPoint: num(m.ref_point), err: num(m.err), quality,
   };
 }

@@ -1,10 +1,10 @@
-// The "last fix" table: per tag and source, the latest position in metres, its quality (ok,
-// degraded, reinit: the row carries it as data-quality for the style) and its age.
+// The "last fix" table: per tag and source, the latest position in metres (z with its 1-sigma),
+// its quality (ok, degraded, reinit: the row carries it as data-quality for the style) and its age.
 // Updated on a timer (main.js, once a second: the stream can bring thousands of fixes a second),
 // and then only the rows on screen and only the cells whose text changed: with 100 tags,
 // rewriting 200 rows 4 times a second re-laid out the page and cost a frame each time.
 
-import { metres, seconds, cmWithUnit, DASH } from './format.js';
+import { metres, seconds, cmWithUnit, heightWithSigma, DASH } from './format.js';
 import { SOURCES } from './fix_state.js';
 import { STALE_AFTER_S } from './plan_view.js';
 
@@ -45,7 +45,7 @@ export class FixTable {
     quality.dataset.field = 'quality';
     const cells = { quality };
     row.append(th, src, quality);
-    for (const f of ['x', 'y', 'err', 'age']) {
+    for (const f of ['x', 'y', 'z', 'err', 'age']) {
       const td = document.createElement('td');
       td.dataset.field = f;
       td.className = 'num';
@@ -79,6 +79,7 @@ export class FixTable {
         if (r.row.dataset.quality !== f.quality) r.row.dataset.quality = f.quality;
         this.#set(r, 'x', metres(f.x));
         this.#set(r, 'y', metres(f.y));
+        this.#set(r, 'z', heightWithSigma(f.z, f.szz));
         this.#set(r, 'err', f.err === null ? DASH : cmWithUnit(f.err, 1));
         this.#set(r, 'age', stale ? `${ageText} (stale)` : ageText);
         if (r.stale !== stale) { r.stale = stale; r.row.classList.toggle('stale', stale); }

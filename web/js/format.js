@@ -12,6 +12,14 @@ export function metres(v, digits = 3) {
   return isNum(v) ? `${v.toFixed(digits)} m` : DASH;
 }
 
+// A height and its 1-sigma from the fix's variance szz (m^2): "1.250 ± 0.012 m"; without a
+// usable variance just the height.
+export function heightWithSigma(z, szz, digits = 3) {
+  if (!isNum(z)) return DASH;
+  if (!isNum(szz) || szz < 0) return `${z.toFixed(digits)} m`;
+  return `${z.toFixed(digits)} ± ${Math.sqrt(szz).toFixed(digits)} m`;
+}
+
 // A bare number (for table cells whose column header carries the unit).
 export function fixed(v, digits) {
   return isNum(v) ? v.toFixed(digits) : DASH;

@@ -9,7 +9,7 @@ import { StatsTables } from './stats_table.js';
 import { FixTable } from './fix_table.js';
 import { RateMeter } from './rate_meter.js';
 import { renderHealth, anchorAlarmText } from './health_view.js';
-import { rate, count, metres, seconds, cmWithUnit, fixed } from './format.js';
+import { rate, count, metres, seconds, cmWithUnit, fixed, heightWithSigma } from './format.js';
 import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
 import { ImuView } from './imu_view.js';
@@ -17,6 +17,9 @@ import { AdminView } from './admin_view.js';
 import { SurveyView } from './survey_view.js';
 import { DelayWizard } from './delay_wizard.js';
 import { trackSections } from './section_nav.js';
+import { FloorplanLayer } from './floorplan_layer.js';
+import { FloorplanAdmin } from './floorplan_admin.js';
+import { SideView } from './side_view.js';
 
 const STATS_PERIOD_MS = 1000;
 const HEALTH_PERIOD_MS = 5000;
@@ -42,7 +45,7 @@ function hoverReadout(box) {
     box.replaceChildren();
     const line = (k, v) => { const d = document.createElement('div'); const b = document.createElement('b'); b.textContent = k; d.append(b, ` ${v}`); box.append(d); };
     line(hit.tag, hit.source === 'fused' ? 'EKF fused' : 'UWB-only');
-    line('x', metres(f.x)); line('y', metres(f.y)); line('z', metres(f.z));
+    line('x', metres(f.x)); line('y', metres(f.y)); line('z', heightWithSigma(f.z, f.szz));
     line('σ', sigma === null ? '–' : `${cmWithUnit(sigma, 1)} (√(σx²+σy²))`);
     line('age', `${seconds(hit.ageS)}${hit.stale ? ' (stale)' : ''}`);
     line('quality', f.quality);
@@ -57,6 +60,8 @@ function hoverReadout(box) {
 }
 
 const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')) });
+const sideView = new SideView($('side-view'), state, { box: $('side-box') });
+const floorplan = new FloorplanLayer();
 const samples = new ErrorSamples();
 const accuracy = new AccuracyView({ cdf: $('err-cdf'), cdfHover: $('err-cdf-hover'), histUwb: $('err-hist-uwb'), histFused: $('err-hist-fused'),
   scatterGrid: $('scatter-grid'), summary: $('accuracy-summary') }, samples);
@@ -77,6 +82,22 @@ const admin = new AdminView({
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
   confirmDialog: $('confirm-dialog'),
 }, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow(streamUrl()) });
+const floorplanAdmin = new FloorplanAdmin({
+  file: $('floorplan-file'), upload: $('floorplan-upload'), originX: $('floorplan-origin-x'), originY: $('floorplan-origin-y'),
+  mpp: $('floorplan-mpp'), rotation: $('floorplan-rotation'), savePlacement: $('floorplan-place-save'),
+  calib: $('floorplan-calib'), calibPoints: $('floorplan-calib-points'), distance: $('floorplan-calib-distance'),
+  at1x: $('floorplan-calib-x'), at1y: $('floorplan-calib-y'), direction: $('floorplan-calib-direction'),
+  compute: $('floorplan-calib-compute'), clearPoints: $('floorplan-calib-clear'), status: $('floorplan-status'),
+}, floorplan, { onChanged: () => loadFloorplan() });
+
+// The floor plan on (re)connect and after an upload or a new placement; both plans draw it.
+async function loadFloorplan() {
+  await floorplan.load();
+  notice('floorplan-notice', floorplan.error);
+  plan.setFloorplan(floorplan);
+  history.plan.setFloorplan(floorplan);
+  floorplanAdmin.refresh();
+}
 const survey = new SurveyView({
   duration: $('survey-duration'), bias: $('survey-bias'), start: $('survey-start'), cancel: $('survey-cancel'),
   progress: $('survey-progress'), progressText: $('survey-progress-text'), status: $('survey-status'),
@@ -133,7 +154,7 @@ function onBatch({ fixes, messages, bad, ignored, decodeMs }) {
     if (state.accept(fix)) changed = true;
     samples.add(fix);
   }
-  if (changed) plan.invalidate();
+  if (changed) { plan.invalidate(); sideView.invalidate(); }
   streamStats.messages += messages;
   streamStats.decodeMs += decodeMs;
   streamStats.fixes += fixes.length;
@@ -166,6 +187,7 @@ async function resync() {
     refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined,
   };
   plan.setGeometry(geometry);
+  sideView.setGeometry(geometry);
   history.setGeometry(geometry);
   admin.setGeometry(geometry);
   if (geometry.refPoints) delayWizard.setPoints(geometry.refPoints);
@@ -182,6 +204,7 @@ async function resync() {
   }
   pollHealth();
   history.refreshRuns();
+  loadFloorplan();
 }
 
 // A stream that will not open may be refused for want of a token (--require-read-token): the
@@ -284,6 +307,9 @@ Object.defineProperty(window, 'uwbfuse', {
     get staleTags() { return plan.staleTags(); },
     get planDraws() { return { ...plan.drawStats }; },
     get planMarkers() { return plan.drawnMarkers(); },
+    get sideView() { return sideView.snapshot(); },
+    get floorplan() { return floorplan.snapshot(); },
+    get floorplanAdmin() { return { ...floorplanAdmin.snapshot(), log: floorplanAdmin.log.slice() }; },
     get zoom() { return plan.zoom; },
     get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
     get accuracy() { return accuracy.info; },

@@ -16,6 +16,7 @@ import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse }
 import { SOURCES } from './fix_state.js';
 import { TrailLayer } from './trail_layer.js';
 import { SpriteCache, blit } from './plan_sprites.js';
+import { paintMarker } from './marker_paint.js';
 
 const PAD = { left: 56, right: 16, top: 16, bottom: 44 }; // CSS px around the plot at u = 1, for labels
 const K95_2D = Math.sqrt(5.991); // 95 % of a 2-D Gaussian lies within this many sigmas
@@ -277,6 +278,14 @@ export class PlanView {
     this.invalidate(true);
   }
 
+  // The floor plan image (floorplan_layer.js), drawn under the grid, anchors and trails; call
+  // again after it or its placement changed.
+  setFloorplan(layer) {
+    this.floorplan = layer;
+    this.geometryVersion += 1;
+    this.invalidate(true);
+  }
+
   setStale(stale) {
     if (stale === this.stale) return;
     this.stale = stale;
@@ -391,6 +400,7 @@ export class PlanView {
         this.ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
         this.ctx.fillStyle = c.bg;
         this.ctx.fillRect(0, 0, W, H);
+        this.floorplan?.draw(this.ctx, tf, rect, this.dpr);
         this.#drawGrid(tf, rect, c);
         this.ctx.save();
         this.ctx.beginPath();
@@ -623,69 +633,9 @@ export class PlanView {
     blit(ctx, this.sprites.get(key, qa + 2, this.dpr, (g) => paint(g, 0, 0, qa, qb, (qdeg * Math.PI) / 180)), px, py, this.dpr);
   }
 
-  // UWB-only: a diamond; EKF fused: a disc, in the source colour. The look (markerLook):
-  //   ok        filled, with a halo;
-  //   degraded  a pale fill hatched with diagonal lines and a solid outline: the fix is there but
-  //             wide (its covariance, not its point, is the answer);
-  //   reinit    hollow with a second, outer ring: a track that just (re)started;
-  //   stale     hollow and dashed.
-  // One sprite per (kind, look): at most 8, drawn once each.
+  // One sprite per (kind, look): at most 8, drawn once each (marker_paint.js draws them).
   #markerSprite(kind, look, c) {
-    const u = this.u;
-    const r = 7 * u;
-    const colour = c[kind];
-    return this.sprites.get(`m|${kind}|${look}`, r + 4, this.dpr, (g) => {
-      const shape = (rr) => {
-        g.beginPath();
-        if (kind === 'uwb') {
-          g.moveTo(0, -rr); g.lineTo(rr, 0); g.lineTo(0, rr); g.lineTo(-rr, 0);
-          g.closePath();
-        } else {
-          g.arc(0, 0, rr, 0, 2 * Math.PI);
-        }
-      };
-      shape(r);
-      if (look === 'stale') {
-        g.lineWidth = 2;
-        g.strokeStyle = colour;
-        g.setLineDash([3, 2]);
-        g.stroke();
-        return;
-      }
-      if (look === 'reinit') {
-        g.lineWidth = 2;
-        g.strokeStyle = colour;
-        g.stroke();
-        shape(r + 3 * u);
-        g.lineWidth = 1;
-        g.stroke();
-        return;
-      }
-      if (look === 'degraded') {
-        g.save();
-        g.clip();
-        g.globalAlpha = 0.3;
-        g.fillStyle = colour;
-        g.fillRect(-r, -r, 2 * r, 2 * r);
-        g.globalAlpha = 1;
-        g.beginPath();
-        const gap = 3.5 * u; // px between hatch lines
-        for (let d = -2 * r; d <= 2 * r; d += gap) { g.moveTo(d - r, r); g.lineTo(d + r, -r); }
-        g.lineWidth = 1.2;
-        g.strokeStyle = colour;
-        g.stroke();
-        g.restore();
-        shape(r);
-        g.lineWidth = 1.5;
-        g.strokeStyle = colour;
-        g.stroke();
-        return;
-      }
-      g.fillStyle = colour;
-      g.fill();
-      g.lineWidth = kind === 'uwb' ? 1.5 : 2;
-      g.strokeStyle = c.halo;
-      g.stroke();
-    });
+    const r = 7 * this.u;
+    return this.sprites.get(`m|${kind}|${look}`, r + 4, this.dpr, (g) => paintMarker(g, kind, look, r, this.u, c[kind], c.halo));
   }
 }
