@@ -165,3 +165,12 @@ set_tests_properties(integration.metrics_promtool PROPERTIES TIMEOUT 120)
 add_test(NAME integration.fixes_csv_python
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/fixes_csv_python.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.fixes_csv_python PROPERTIES TIMEOUT 120)
+
+# Issue 17, floor plans: upload, types and sizes, ETag, placement validation, restart.
+add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+target_compile_definitions(uwbfuse_floorplan_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_floorplan_tests uwbfuse)
+add_test(NAME integration.floorplan_api COMMAND uwbfuse_floorplan_tests)
+set_tests_properties(integration.floorplan_api PROPERTIES TIMEOUT 120)

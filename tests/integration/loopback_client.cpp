@@ -34,8 +34,28 @@ HttpResult http_get(int port, const std::string& target, std::chrono::millisecon
   return http_request(port, "GET", target, {}, {}, timeout);
 }
 
+std::string HttpResult::header(const std::string& name) const {
+  for (const auto& [k, v] : headers)
+    if (beast::iequals(k, name)) return v;
+  return {};
+}
+
+int HttpResult::header_count(const std::string& name) const {
+  int n = 0;
+  for (const auto& [k, v] : headers) n += beast::iequals(k, name) ? 1 : 0;
+  return n;
+}
+
 HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token,
                         const std::string& body, std::chrono::milliseconds timeout) {
+  HttpOptions options;
+  options.timeout = timeout;
+  return http_request(port, method, target, token, body, options);
+}
+
+HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token,
+                        const std::string& body, const HttpOptions& options) {
+  const auto timeout = options.timeout;
   net::io_context io;
   beast::tcp_stream stream(io);
   stream.expires_after(timeout);
@@ -50,9 +70,10 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
   req.set(http::field::host, "127.0.0.1");
   if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
   if (!body.empty()) {
-    req.set(http::field::content_type, "application/json");
+    req.set(http::field::content_type, options.content_type);
     req.body() = body;
   }
+  for (const auto& [name, value] : options.headers) req.set(name, value);
   req.prepare_payload();
   done = false;
   http::async_write(stream, req, [&](beast::error_code ec, std::size_t) { result = ec; done = true; });
@@ -62,12 +83,14 @@ HttpResult http_request(int port, const std::string& method, const std::string& 
   beast::flat_buffer buffer;
   http::response_parser<http::string_body> parser;
   parser.body_limit(1ull << 31);
+  parser.skip(method == "HEAD");  // a HEAD answer has GET's Content-Length and no body
   done = false;
   http::async_read(stream, buffer, parser, [&](beast::error_code ec, std::size_t) { result = ec; done = true; });
   run_until(io, done, timeout, ("read response to " + target).c_str());
   if (result) throw std::runtime_error("read: " + result.message());
   auto res = parser.release();
-  HttpResult out{res.result_int(), std::string(res[http::field::content_type]), std::move(res.body())};
+  HttpResult out{res.result_int(), std::string(res[http::field::content_type]), std::move(res.body()), {}};
+  for (const auto& field : res) out.headers.emplace_back(std::string(field.name_string()), std::string(field.value()));
   // Every answer a test receives from the API is held to the OpenAPI document.
   if (target.rfind("/api/", 0) == 0 || target.rfind("/metrics", 0) == 0) {
     const auto broken = OpenApiContract::project().violations(method, target, out.status, out.content_type, out.body);

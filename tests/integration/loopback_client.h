@@ -5,6 +5,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace uwbfuse::test {
 
@@ -12,6 +14,18 @@ struct HttpResult {
   unsigned status = 0;
   std::string content_type;
   std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;  // every header, in order
+  // The first header of that name (case-insensitive), or "" when there is none.
+  std::string header(const std::string& name) const;
+  // How many headers of that name came (a policy may come twice).
+  int header_count(const std::string& name) const;
+};
+
+// What http_request sends besides method, target, token and body.
+struct HttpOptions {
+  std::string content_type = "application/json";  // for a non-empty body
+  std::vector<std::pair<std::string, std::string>> headers;  // more request headers
+  std::chrono::milliseconds timeout = std::chrono::seconds(10);
 };
 
 // `method` http://127.0.0.1:port/target, with a bearer token and a JSON body when given. Throws on
@@ -19,6 +33,9 @@ struct HttpResult {
 // server/api/openapi.json documents (tests/contracts/openapi_contract.h).
 HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token = {},
                         const std::string& body = {}, std::chrono::milliseconds timeout = std::chrono::seconds(10));
+// The same with a body of any type (a floor plan image) and more headers (If-None-Match).
+HttpResult http_request(int port, const std::string& method, const std::string& target, const std::string& token,
+                        const std::string& body, const HttpOptions& options);
 // GET http://127.0.0.1:port/target. Throws on connection failure or timeout.
 HttpResult http_get(int port, const std::string& target, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 
