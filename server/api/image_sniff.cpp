@@ -28,8 +28,8 @@ bool skip_past(std::string_view& s, std::string_view end) {
   return true;
 }
 
-// The root element's name after the prolog (declaration, comments, processing instructions,
-// DOCTYPE), or "" when the text is not XML-like at all.
+// Whether the root element after the prolog (declaration, comments, processing instructions,
+// DOCTYPE) is <svg>.
 bool svg_root(std::string_view s) {
   if (starts_with(s, "\xEF\xBB\xBF")) s.remove_prefix(3);
   for (;;) {
@@ -73,7 +73,7 @@ SniffedImage sniff_image(std::string_view b) {
   if (svg_root(b)) return {"image/svg+xml", "an SVG image"};
   if (b.empty()) return {"", "no bytes at all"};
   if (starts_with(b, "GIF87a") || starts_with(b, "GIF89a")) return {"", "a GIF image"};
-  if (starts_with(b, "RIFF") && b.substr(8, 4) == "WEBP") return {"", "a WebP image"};
+  if (b.size() >= 12 && starts_with(b, "RIFF") && b.substr(8, 4) == "WEBP") return {"", "a WebP image"};
   if (starts_with(b, "%PDF-")) return {"", "a PDF document"};
   std::string_view t = b;
   if (starts_with(t, "\xEF\xBB\xBF")) t.remove_prefix(3);

@@ -48,9 +48,18 @@ json placement_json(const store::FloorplanPlacement& p) {
           {"updated_ts", p.updated_ts ? json(*p.updated_ts) : json(nullptr)}};
 }
 
-json image_json(const store::FloorplanImage& img) {
-  return {{"media_type", img.media_type}, {"bytes", img.bytes.size()}, {"etag", etag_of(img.sha256)},
+json image_json(const store::FloorplanInfo& img) {
+  return {{"media_type", img.media_type}, {"bytes", img.bytes}, {"etag", etag_of(img.sha256)},
           {"updated_ts", img.updated_ts}};
+}
+
+// The placement, and what image it places (null: none stored), so a client learns whether to
+// fetch an image without asking for one that is not there.
+json placement_answer(store::Store& store) {
+  json out = placement_json(store.floorplan_placement());
+  const auto info = store.floorplan_info();
+  out["image"] = info ? image_json(*info) : json(nullptr);
+  return out;
 }
 
 // A finite number within [lo, hi] at body[key] (where: the field's path for the message).
@@ -71,14 +80,14 @@ std::optional<HttpResponse> number_field(const json& body, const char* key, cons
 
 HttpResponse RestApi::get_floorplan(const HttpRequest& req, std::int64_t) {
   if (auto e = check_known_params(req, {})) return bad_parameter(*e);
-  const auto sha = store_.floorplan_sha256();
-  if (!sha) return error_response(404, "not_found", "no floor plan stored; upload one with PUT /api/v1/floorplan");
+  const auto info = store_.floorplan_info();
+  if (!info) return error_response(404, "not_found", "no floor plan stored; upload one with PUT /api/v1/floorplan");
   HttpResponse r;
   // Revalidate every time (an admin may replace the image at any moment), but a browser holding
   // the same bytes gets a bodiless 304 instead of megabytes.
-  r.headers.emplace_back("ETag", etag_of(*sha));
+  r.headers.emplace_back("ETag", etag_of(info->sha256));
   r.headers.emplace_back("Cache-Control", "no-cache");
-  if (!req.if_none_match.empty() && none_match_hits(req.if_none_match, etag_of(*sha))) {
+  if (!req.if_none_match.empty() && none_match_hits(req.if_none_match, etag_of(info->sha256))) {
     r.status = 304;
     r.content_type.clear();
     return r;
@@ -120,14 +129,14 @@ HttpResponse RestApi::put_floorplan(const HttpRequest& req, std::int64_t) {
   img.updated_ts = now_ms();
   img.bytes = req.body;
   store_.put_floorplan(img);
-  json out = image_json(img);
+  json out = image_json({img.media_type, static_cast<std::int64_t>(img.bytes.size()), img.sha256, img.updated_ts});
   out["placement"] = placement_json(store_.floorplan_placement());
   return json_response(out);
 }
 
 HttpResponse RestApi::get_floorplan_placement(const HttpRequest& req, std::int64_t) {
   if (auto e = check_known_params(req, {})) return bad_parameter(*e);
-  return json_response(placement_json(store_.floorplan_placement()));
+  return json_response(placement_answer(store_));
 }
 
 HttpResponse RestApi::put_floorplan_placement(const HttpRequest& req, std::int64_t) {
@@ -150,7 +159,7 @@ HttpResponse RestApi::put_floorplan_placement(const HttpRequest& req, std::int64
     return std::move(*e);
   p.updated_ts = now_ms();
   store_.put_floorplan_placement(p);
-  return json_response(placement_json(p));
+  return json_response(placement_answer(store_));
 }
 
 }  // namespace uwbfuse::server::api

@@ -229,6 +229,9 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
               static_cast<double>(net.rate_clients_evicted));
     m.counter("uwbfuse_http_bad_requests_total", "malformed requests, bodies over the limit (413), headers over the limit (431)",
               static_cast<double>(net.bad_requests));
+    m.counter("uwbfuse_http_large_uploads_refused_total",
+              "floor plan uploads answered 503 because two large bodies were already being read or held",
+              static_cast<double>(net.large_uploads_refused));
     m.counter("uwbfuse_http_read_timeouts_total", "connections closed because a request was not complete within --read-timeout",
               static_cast<double>(net.read_timeouts));
     m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.origin_refused),

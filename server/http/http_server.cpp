@@ -132,6 +132,7 @@ NetworkCounters HttpServer::network_counters() const {
   c.rate_clients_evicted = s.limiter.evicted();
   c.bad_requests = s.bad_requests.load();
   c.read_timeouts = s.read_timeouts.load();
+  c.large_uploads_refused = s.large_bodies_refused.load();
   c.origin_refused = s.origin_refused.load();
   c.stream_auth_refused = s.stream_auth_refused.load();
   c.handler_errors = s.handler_errors.load();

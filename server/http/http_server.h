@@ -30,6 +30,7 @@ struct NetworkCounters {
   std::uint64_t rate_clients_evicted = 0;  // addresses forgotten because the table was full
   std::uint64_t bad_requests = 0;          // malformed HTTP, 413, 431
   std::uint64_t read_timeouts = 0;         // connections closed: a request begun but not complete within read_timeout
+  std::uint64_t large_uploads_refused = 0; // floor plan uploads answered 503: kMaxLargeBodies in progress
   std::uint64_t origin_refused = 0;        // WebSocket upgrades from a foreign Origin (403)
   std::uint64_t stream_auth_refused = 0;   // WebSocket upgrades refused for the token (401/403)
   std::uint64_t handler_errors = 0;        // REST handler or streamed body threw

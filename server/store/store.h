@@ -162,6 +162,13 @@ struct FloorplanImage {
   std::string sha256;           // hex digest of bytes
   std::int64_t updated_ts = 0;  // epoch ms
 };
+// The stored image without its bytes: what a revalidating GET and the placement need.
+struct FloorplanInfo {
+  std::string media_type;
+  std::int64_t bytes = 0;       // its size
+  std::string sha256;
+  std::int64_t updated_ts = 0;  // epoch ms
+};
 // Where the floor plan lies in the anchors' frame (migration 007): a plan point of image pixel
 // (u, v) (v down) is origin + metres_per_pixel * R(rotation_deg) * (u, -v).
 struct FloorplanPlacement {
@@ -264,8 +271,8 @@ class Store {
   std::vector<TokenRecord> tokens(bool active_only = false, int max_rows = 10000);  // by id
   std::vector<AntennaDelayRecord> antenna_delays();           // by kind, id
   std::optional<FloorplanImage> floorplan();
-  // The stored image's sha256 without reading its bytes (a revalidating GET needs only this).
-  std::optional<std::string> floorplan_sha256();
+  // The stored image's type, size and sha256 without reading its bytes.
+  std::optional<FloorplanInfo> floorplan_info();
   FloorplanPlacement floorplan_placement();
 
  private:

@@ -35,11 +35,11 @@ std::optional<FloorplanImage> Store::floorplan() {
   return FloorplanImage{s.text(0), s.blob(1), s.text(2), s.i64(3)};
 }
 
-std::optional<std::string> Store::floorplan_sha256() {
+std::optional<FloorplanInfo> Store::floorplan_info() {
   std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare("SELECT sha256 FROM floorplan WHERE id = 1");
+  auto s = read_db_->prepare("SELECT media_type, length(image), sha256, updated_ts FROM floorplan WHERE id = 1");
   if (!s.step()) return std::nullopt;
-  return s.text(0);
+  return FloorplanInfo{s.text(0), s.i64(1), s.text(2), s.i64(3)};
 }
 
 FloorplanPlacement Store::floorplan_placement() {

@@ -4,7 +4,8 @@
 // has one tag; this one moves `tags` tags at `hz` fixes per second per source. `quality(k, source)`
 // gives each fix of tag k its quality (default 'ok'; the real engine's degraded and reinit fixes
 // cannot be provoked on demand, so the dashboard test of their markers feeds them from here), and
-// `centre(k)` the [x, y] (m) it circles (default: a 10 x 10 grid over the area).
+// `centre(k)` the [x, y] (m) it circles (default: a 10 x 10 grid over the area), `height(k)` its
+// z and `szz(k)` that z's variance (default 0.3 m, 1e-6 m^2: the paper's flat site).
 import http from 'node:http';
 import crypto from 'node:crypto';
 import fs from 'node:fs';
@@ -29,7 +30,7 @@ function textFrame(s) {
 
 const gridCentre = (k) => [0.15 + 0.9 * ((k % 10) / 9), 0.15 + 0.9 * (Math.floor(k / 10) / 9)];
 
-export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', centre = gridCentre } = {}) {
+export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', centre = gridCentre, height = () => 0.3, szz = () => 1e-6 } = {}) {
   const sockets = new Set();
   const rest = {
     '/api/v1/anchors': { anchors: ANCHORS },
@@ -42,6 +43,7 @@ export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', cen
     '/api/v1/survey': { state: 'idle', progress: 0, message: null, ranges: 0, pairs: [], anchors_seen: [], result: null, applied: false },
     '/api/v1/anchors/versions': { versions: [], max_versions: 100 },
     '/api/v1/calibration/tag-delay': { state: 'idle', result: null },
+    '/api/v1/floorplan/placement': { origin: { x: 0, y: 0 }, metres_per_pixel: 0.01, rotation_deg: 0, updated_ts: null, image: null },
   };
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');
@@ -100,8 +102,8 @@ export async function startFeed({ tags = 100, hz = 10, quality = () => 'ok', cen
       for (const source of ['uwb', 'fused']) {
         const noise = source === 'uwb' ? 0.02 : 0.005;
         const fix = { type: 'fix', id: ++id, run: 1, tag: `T${k}`, source, t, ts: Date.now(),
-          x: x + noise * (Math.random() - 0.5), y: y + noise * (Math.random() - 0.5), z: 0.3,
-          sxx: 4e-4, syy: 2.5e-4, szz: 1e-6, sxy: 5e-5, vx: 0, vy: 0, vz: 0, ref_point: null, err: null,
+          x: x + noise * (Math.random() - 0.5), y: y + noise * (Math.random() - 0.5), z: height(k),
+          sxx: 4e-4, syy: 2.5e-4, szz: szz(k), sxy: 5e-5, vx: 0, vy: 0, vz: 0, ref_point: null, err: null,
           quality: quality(k, source) };
         fixes.push(fix);
       }

@@ -140,6 +140,7 @@ TEST_CASE("serve: the floor plan image and its placement over REST", "[floorplan
     const json none = json::parse(http_get(port, "/api/v1/floorplan/placement").body);
     CHECK(none.at("updated_ts").is_null());
     CHECK(none.at("metres_per_pixel") == 0.01);
+    CHECK(none.at("image").is_null());
 
     // Writes need admin.
     CHECK(put_image(port, "", "image/png", png(100)).status == 401);
@@ -162,6 +163,10 @@ TEST_CASE("serve: the floor plan image and its placement over REST", "[floorplan
     CHECK(got.header("ETag") == etag);
     CHECK(got.header("Cache-Control") == "no-cache");
     CHECK(sqlite_one(db, "SELECT length(image) FROM floorplan") == std::to_string(big_png.size()));
+    const json told = json::parse(http_get(port, "/api/v1/floorplan/placement").body).at("image");
+    CHECK(told.at("etag") == etag);
+    CHECK(told.at("bytes") == big_png.size());
+    CHECK(told.at("media_type") == "image/png");
     HttpOptions revalidate;
     revalidate.headers = {{"If-None-Match", etag}};
     const auto same = http_request(port, "GET", "/api/v1/floorplan", "", "", revalidate);

@@ -21,6 +21,7 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     store_full_disk_test.cpp
     store_upgrade_test.cpp
     api_antenna_delays_test.cpp
+    api_floorplan_test.cpp
     config_schema_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
@@ -29,7 +30,7 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations" UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
                store.retention store.full store.upgrade
-               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi api.delays config.schema)
+               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi api.delays api.floorplan config.schema)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()
 endif()

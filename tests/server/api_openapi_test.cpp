@@ -118,6 +118,7 @@ TEST_CASE("every documented GET answers with a response that matches its schema"
   // Give every table rows, so arrays are not vacuously valid.
   REQUIRE(fx.as_admin("POST", "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals", R"({"tag":"T0","ref_point":2,"t":3.5})").status == 201);
   REQUIRE(fx.as_admin("POST", "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals", R"({"tag":"T1","ref_point":1})").status == 201);
+  fx.store.put_floorplan({"image/png", std::string("\x89PNG\r\n\x1a\n", 8), "0", 0});  // GET /floorplan is 404 without
   const OpenApiContract c(load_document(fx.api));
   const json& doc = c.document();
   CHECK(doc["openapi"].get<std::string>().rfind("3.", 0) == 0);
@@ -170,6 +171,7 @@ TEST_CASE("mutating operations answer with their documented schemas", "[api.open
 
 TEST_CASE("documented operations and answered routes are the same set", "[api.openapi]") {
   ApiFixture fx;
+  fx.store.put_floorplan({"image/png", std::string("\x89PNG\r\n\x1a\n", 8), "0", 0});  // GET /floorplan is 404 without
   const OpenApiContract c(load_document(fx.api));
   const json& doc = c.document();
   std::set<std::pair<std::string, std::string>> documented, answered;

@@ -29,39 +29,47 @@ export class FloorplanLayer {
     this.width = 0; this.height = 0; // px
     this.mediaType = null;
     this.bytes = 0;
+    this.etag = null; // of the image held, so a new placement does not fetch it again
     this.placement = DEFAULT_PLACEMENT;
     this.error = '';
     this.loads = 0;
   }
 
-  // Loads placement and image; a site without a floor plan (404) simply has none. Resolves to
-  // true when something changed.
+  // Loads the placement and, when the placement says one is stored, the image (asking for one
+  // that is not there would log a 404 in the console). Resolves to true when something changed.
   async load() {
     this.loads += 1;
+    let answer;
     try {
-      this.placement = await api.floorplanPlacement();
+      answer = await api.floorplanPlacement();
     } catch (e) {
       this.error = `floor plan placement: ${e.message}`;
       return false;
     }
-    let res;
-    try {
-      res = await fetchOk('/api/v1/floorplan', { cache: 'no-cache' });
-    } catch (e) {
-      if (e.status !== 404) this.error = `floor plan: ${e.message}`;
-      else this.error = '';
+    const { image, ...placement } = answer;
+    this.placement = placement;
+    this.error = '';
+    if (!image) {
       const had = this.image !== null;
-      this.image = null; this.width = this.height = this.bytes = 0; this.mediaType = null;
+      this.image = null; this.width = this.height = this.bytes = 0; this.mediaType = null; this.etag = null;
       return had;
     }
-    const blob = await res.blob();
+    if (image.etag === this.etag && this.image) return true; // the placement may have changed
+    let blob;
+    try {
+      blob = await (await fetchOk('/api/v1/floorplan', { cache: 'no-cache' })).blob();
+    } catch (e) {
+      this.error = `floor plan: ${e.message}`;
+      return false;
+    }
     try {
       Object.assign(this, await decodeImage(blob));
       this.mediaType = blob.type;
       this.bytes = blob.size;
-      this.error = '';
+      this.etag = image.etag;
     } catch {
       this.image = null;
+      this.etag = null;
       this.error = `floor plan: the browser cannot decode the stored ${blob.type} image`;
     }
     return true;

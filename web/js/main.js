@@ -201,6 +201,7 @@ async function resync() {
       }
     }
     plan.invalidate();
+    sideView.invalidate();
   }
   pollHealth();
   history.refreshRuns();
