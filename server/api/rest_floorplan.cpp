@@ -4,6 +4,7 @@
 // the network layer lets this one route's body reach kFloorplanMaxBytes.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "server/api/image_sniff.h"
 #include "server/api/rest_api.h"

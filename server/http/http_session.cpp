@@ -7,6 +7,7 @@
 #include <boost/asio/write.hpp>
 #include <boost/beast/core/bind_handler.hpp>
 #include <boost/beast/core/detect_ssl.hpp>
+#include <boost/beast/core/string.hpp>
 #include <boost/beast/http/chunk_encode.hpp>
 #include <boost/beast/http/file_body.hpp>
 #include <boost/beast/http/read.hpp>
@@ -188,6 +189,19 @@ void HttpSession::on_header(beast::error_code ec, std::size_t) {
   // Chunked bodies count against this as they arrive.
   parser_->body_limit(body_limit_);
   if (parser_->is_done()) return on_read({}, 0);
+  if (beast::iequals(head[bh::field::expect], "100-continue")) {
+    // curl asks before it sends a body over 1 MB and, unanswered, waits a second first.
+    static const std::string kContinue = "HTTP/1.1 100 Continue\r\n\r\n";
+    net::async_write(stream_, net::buffer(kContinue), [self = shared_from_this()](beast::error_code wec, std::size_t) {
+      if (wec) return self->do_close(false);
+      self->read_body();
+    });
+    return;
+  }
+  read_body();
+}
+
+void HttpSession::read_body() {
   reading_ = true;
   bh::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }

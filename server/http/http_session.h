@@ -44,6 +44,7 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void refuse_plain();  // plain HTTP on the TLS port
   void do_read();
   void on_header(boost::beast::error_code ec, std::size_t bytes);
+  void read_body();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   // The read failed (too large, malformed, timed out): answer what can be answered, or close.
   void on_read_error(boost::beast::error_code ec);

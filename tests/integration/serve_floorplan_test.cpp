@@ -18,6 +18,8 @@
 #include <random>
 #include <sqlite3.h>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "loopback_client.h"
 #include "openapi_contract.h"
@@ -232,6 +234,63 @@ TEST_CASE("serve: the floor plan image and its placement over REST", "[floorplan
     INFO(at_limit.body);
     CHECK(at_limit.status == 200);
     CHECK(http_get(port, "/api/v1/floorplan", 30s).body == full);
+    REQUIRE(put_image(port, admin, "image/svg+xml", kSvg).status == 200);
+
+    // A client that asks first (curl does above 1 MB) is told to go on, then answered.
+    {
+      net::io_context ioc;
+      net::ip::tcp::socket sock(ioc);
+      sock.connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+      timeval tv{10, 0};
+      setsockopt(sock.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+      const std::string body = png(2u << 20, 8);
+      net::write(sock, net::buffer("PUT /api/v1/floorplan HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + admin +
+                                   "\r\nContent-Type: image/png\r\nExpect: 100-continue\r\nContent-Length: " +
+                                   std::to_string(body.size()) + "\r\n\r\n"));
+      beast::flat_buffer buffer;
+      bh::response<bh::empty_body> interim;
+      bh::read(sock, buffer, interim);
+      CHECK(interim.result_int() == 100);
+      net::write(sock, net::buffer(body));
+      bh::response<bh::string_body> final_answer;
+      bh::read(sock, buffer, final_answer);
+      CHECK(final_answer.result_int() == 200);
+      CHECK(http_get(port, "/api/v1/floorplan", 30s).body == body);
+    }
+
+    // Two uploads over the normal limit whose bodies are still coming hold both slots: a third
+    // is 503 with Retry-After (each would hold up to 20 MiB); once they are gone it is taken.
+    {
+      net::io_context ioc;
+      std::vector<net::ip::tcp::socket> held;
+      for (int i = 0; i < 2; ++i) {
+        held.emplace_back(ioc);
+        held.back().connect(net::ip::tcp::endpoint(net::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
+        net::write(held.back(), net::buffer("PUT /api/v1/floorplan HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\n"
+                                            "Content-Length: 10485760\r\n\r\n\x89PNG\r\n\x1a\n"));
+      }
+      HttpResult busy;
+      for (int i = 0; i < 50; ++i) {  // until the server has read both headers
+        busy = put_image(port, admin, "image/png", png(2u << 20, 6));
+        if (busy.status == 503) break;
+        std::this_thread::sleep_for(100ms);
+      }
+      CHECK(busy.status == 503);
+      CHECK(busy.header("Retry-After") == "2");
+      CHECK(error_message(busy).find("2 large uploads are in progress") != std::string::npos);
+      CHECK(put_image(port, admin, "image/png", png(1000, 7)).status == 200);  // a small one needs no slot
+    }
+    HttpResult after;
+    for (int i = 0; i < 50; ++i) {  // the closed connections give their slots back
+      after = put_image(port, admin, "image/svg+xml", kSvg + std::string(2u << 20, ' '));
+      if (after.status == 200) break;
+      std::this_thread::sleep_for(100ms);
+    }
+    CHECK(after.status == 200);
+    const std::string metrics = http_get(port, "/metrics").body;
+    const auto at = metrics.find("\nuwbfuse_http_large_uploads_refused_total ");
+    REQUIRE(at != std::string::npos);
+    CHECK(std::stod(metrics.substr(at + 42)) >= 1);  // counted
     REQUIRE(put_image(port, admin, "image/svg+xml", kSvg).status == 200);
 
     // Placement: every field checked, a refusal names it and changes nothing.
