@@ -137,7 +137,7 @@ test('dashboard tools against the real server', { timeout: 110000 }, async (t) =
       assert.match(text, new RegExp(spot.tag));
       assert.match(text, /(EKF fused|UWB-only)/);
       assert.match(text, /x -?\d+\.\d{3} m/);
-      assert.match(text, /z (-?\d+\.\d{3} m|–)/);
+      assert.match(text, /z (-?\d+\.\d{3}( ± \d+\.\d{3})? m|–)/); // z ± its 1-sigma
       assert.match(text, /σ \d+\.\d cm/);
       assert.match(text, /age \d+(\.\d)? s/);
       await page.mouse.move(5, 5);

@@ -41,7 +41,8 @@ export class FloorplanAdmin {
       this.el.mpp.value = String(p.metres_per_pixel);
       this.el.rotation.value = String(p.rotation_deg);
     }
-    this.points = [];
+    // Clicked points belong to the image they were clicked on: a reconnect keeps them, a new image not.
+    if (this.layer.etag !== this.pointsEtag) { this.points = []; this.pointsEtag = this.layer.etag; }
     this.#drawCalib();
   }
 
