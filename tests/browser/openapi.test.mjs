@@ -8,11 +8,13 @@
 // Run from the repo root: UWBFUSE_BIN=$PWD/build/server/cli/uwbfuse node --test tests/browser/openapi.test.mjs
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import SwaggerParser from '@apidevtools/swagger-parser';
 import { repoRoot, serverBinary, startServer, stopServer } from './server_process.mjs';
+import { makePng } from './png_image.mjs';
 
 const METHODS = ['get', 'put', 'post', 'delete', 'patch', 'head', 'options', 'trace'];
 
@@ -31,8 +33,14 @@ test('the served OpenAPI document is valid and lists the real routes', { timeout
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-openapi-'));
   let server = null;
   try {
-    server = await startServer({ bin, db: path.join(tmp, 'o.db'), speed: 20 });
+    const db = path.join(tmp, 'o.db');
+    const admin = execFileSync(bin, ['token', 'create', '--role', 'admin', '--db', db], { encoding: 'utf8' }).trim().split('\n').pop().trim();
+    server = await startServer({ bin, db, speed: 20 });
     const base = `http://127.0.0.1:${server.port}`;
+    // GET /api/v1/floorplan is a 404 until a floor plan is stored: store one, so every GET is real.
+    const put = await fetch(`${base}/api/v1/floorplan`, { method: 'PUT', body: makePng(2, 2, () => [0, 0, 0]),
+      headers: { 'Content-Type': 'image/png', Authorization: `Bearer ${admin}` } });
+    assert.equal(put.status, 200, 'PUT /api/v1/floorplan');
     const res = await fetch(`${base}/api/v1/openapi.json`);
     assert.equal(res.status, 200, 'GET /api/v1/openapi.json');
     assert.match(res.headers.get('content-type') || '', /^application\/json/);
