@@ -37,7 +37,13 @@ HttpRequest concrete(const api::RouteInfo& route, std::int64_t run) {
   else if (path.ends_with("/runs")) body = R"({"name":"walk"})";
   else if (path.ends_with("/antenna-delays")) body = R"({"tags":{"T0":{"delta_m":0.1}}})";
   else if (path.ends_with("/calibration/tag-delay")) body = R"({"tag":"T0","point":1})";
-  return request(route.method, path, {}, body);
+  else if (path.ends_with("/floorplan/placement")) body = R"({"origin":{"x":0,"y":0},"metres_per_pixel":0.01,"rotation_deg":0})";
+  auto r = request(route.method, path, {}, body);
+  if (path.ends_with("/floorplan")) {
+    r.body = std::string("\x89PNG\r\n\x1a\n", 8);
+    r.content_type = "image/png";
+  }
+  return r;
 }
 
 }  // namespace
@@ -135,8 +141,9 @@ TEST_CASE("every mutating route needs admin: 401 without a token, 403 with read"
       CHECK(ok.status < 300);
   }
   // PUT anchors, restore a version; POST, PUT, DELETE reference points; POST runs, stop, arrivals;
-  // POST, DELETE survey, apply it; PUT antenna delays; POST tag-delay calibration, apply.
-  CHECK(mutating == 14);
+  // POST, DELETE survey, apply it; PUT antenna delays; POST tag-delay calibration, apply; PUT the
+  // floor plan and its placement.
+  CHECK(mutating == 16);
 }
 
 TEST_CASE("reads are open by default; a presented token is still checked", "[api.auth]") {
