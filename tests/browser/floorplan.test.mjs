@@ -205,12 +205,15 @@ test('height: side view for tags at height, with ±1 sigma and quality; z ± sig
     page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
     page.on('pageerror', (e) => errors.push(e.message));
     await page.goto(`http://127.0.0.1:${feed.port}/`, { waitUntil: 'load' });
-    await page.waitForFunction(() => window.uwbfuse.connection === 'live' && window.uwbfuse.sideView.markers.length === 6);
+    // Once the anchors are in (the verdict is taken again when they arrive).
+    await page.waitForFunction(() => window.uwbfuse.connection === 'live' && window.uwbfuse.sideView.markers.length === 6 &&
+      /the anchors$/.test(window.uwbfuse.sideView.why));
     const side = await page.evaluate(() => window.uwbfuse.sideView);
     assert.equal(side.shown, true);
     assert.equal(await page.isVisible('#side-box'), true);
-    // The anchors are flat (0.3 m): T1 at 1.5 m with sigma 2 cm makes the site 3D.
-    assert.match(side.why, /^T1 at 1\.50 m, 1\.20 m above the anchors$/);
+    // The anchors are flat (0.3 m): T1 at 1.5 m or T2 at 2.4 m, with sigma 2 cm, makes the site
+    // 3D (whichever the page heard of first).
+    assert.match(side.why, /^(T1 at 1\.50 m, 1\.20 m|T2 at 2\.40 m, 2\.10 m) above the anchors$/);
     assert.match(await page.textContent('#side-box figcaption'), /x–z, m.*±1 σ of z/);
     const plan = Object.fromEntries((await page.evaluate(() => window.uwbfuse.planMarkers)).map((m) => [`${m.tag}/${m.source}`, m.look]));
     for (const m of side.markers) {

@@ -74,6 +74,7 @@ test('side view: shown for anchors spanning height or a well-determined tag off 
   const up = heightVerdict(flat, [{ tag: 'T1', z: 1.5, szz: 0.01 }]);
   assert.equal(up.threeD, true);
   assert.match(up.why, /T1 at 1\.50 m, 1\.20 m above/);
+  assert.equal(heightVerdict([], [{ tag: 'T1', z: 1.5, szz: 0.01 }]).why, 'T1 at 1.50 m, 1.50 m above z = 0 (no anchors known)');
   // A z far off but with a 1-sigma of 1 m says nothing about height.
   assert.equal(heightVerdict(flat, [{ tag: 'T1', z: 1.5, szz: 1 }]).threeD, false);
   assert.equal(heightVerdict(flat, [{ tag: 'T1', z: 1.5, szz: null }]).threeD, false);

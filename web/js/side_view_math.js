@@ -18,7 +18,7 @@ export function heightVerdict(anchors, fixes) {
     if (!Number.isFinite(f.z) || !Number.isFinite(f.szz) || f.szz < 0) continue;
     const off = f.z - ref;
     if (Math.abs(off) >= THREE_D_SPAN_M && Math.sqrt(f.szz) < WELL_DETERMINED_SIGMA_M)
-      return { threeD: true, why: `${f.tag} at ${f.z.toFixed(2)} m, ${Math.abs(off).toFixed(2)} m ${off > 0 ? 'above' : 'below'} the anchors` };
+      return { threeD: true, why: `${f.tag} at ${f.z.toFixed(2)} m, ${Math.abs(off).toFixed(2)} m ${off > 0 ? 'above' : 'below'} ${zs.length ? 'the anchors' : 'z = 0 (no anchors known)'}` };
   }
   return { threeD: false, why: 'every anchor and fix at one height' };
 }
