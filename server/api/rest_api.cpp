@@ -93,6 +93,10 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"zones", "GET", &RestApi::get_zones},
       {"zones", "PUT", &RestApi::put_zones},
       {"zone-events", "GET", &RestApi::zone_events},
+      {"floorplan", "GET", &RestApi::get_floorplan},
+      {"floorplan", "PUT", &RestApi::put_floorplan},
+      {"floorplan/placement", "GET", &RestApi::get_floorplan_placement},
+      {"floorplan/placement", "PUT", &RestApi::put_floorplan_placement},
       {"openapi.json", "GET", &RestApi::openapi},
       {"metrics", "GET", &RestApi::metrics},
   };

@@ -141,6 +141,10 @@ class RestApi {
   HttpResponse put_zones(const HttpRequest& req, std::int64_t);
   HttpResponse zone_events(const HttpRequest& req, std::int64_t);
   nlohmann::json zones_json(const zones::ZoneSet& set);
+  HttpResponse get_floorplan(const HttpRequest& req, std::int64_t);
+  HttpResponse put_floorplan(const HttpRequest& req, std::int64_t);
+  HttpResponse get_floorplan_placement(const HttpRequest& req, std::int64_t);
+  HttpResponse put_floorplan_placement(const HttpRequest& req, std::int64_t);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void notify_points();

@@ -16,6 +16,7 @@ add_library(uwbfuse_data STATIC
   store_anchors.cpp
   store_zones.cpp
   zone_event_json.cpp
+  store_floorplan.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp
@@ -26,6 +27,8 @@ add_library(uwbfuse_data STATIC
   ../api/rest_survey.cpp
   ../api/rest_antenna_delays.cpp
   ../api/rest_zones.cpp
+  ../api/rest_floorplan.cpp
+  ../api/image_sniff.cpp
   ../api/rest_metrics.cpp
   ../api/storage_health.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp

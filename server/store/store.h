@@ -158,6 +158,29 @@ struct AntennaDelayRecord {
   std::int64_t updated_ts = 0;  // epoch ms
 };
 
+// The floor plan image (migration 007): the bytes as uploaded and their checked media type.
+struct FloorplanImage {
+  std::string media_type;       // "image/png" | "image/jpeg" | "image/svg+xml"
+  std::string bytes;
+  std::string sha256;           // hex digest of bytes
+  std::int64_t updated_ts = 0;  // epoch ms
+};
+// The stored image without its bytes: what a revalidating GET and the placement need.
+struct FloorplanInfo {
+  std::string media_type;
+  std::int64_t bytes = 0;       // its size
+  std::string sha256;
+  std::int64_t updated_ts = 0;  // epoch ms
+};
+// Where the floor plan lies in the anchors' frame (migration 007): a plan point of image pixel
+// (u, v) (v down) is origin + metres_per_pixel * R(rotation_deg) * (u, -v).
+struct FloorplanPlacement {
+  double origin_x = 0.0, origin_y = 0.0;  // m, the image's top-left corner
+  double metres_per_pixel = 0.01;         // m/px, > 0
+  double rotation_deg = 0.0;              // degrees, counter-clockwise
+  std::optional<std::int64_t> updated_ts; // epoch ms; empty: never set (these defaults)
+};
+
 struct StatRow {
   std::int64_t ref_point = 0;                 // 0 = overall
   fusion::FixSource source = fusion::FixSource::Uwb;
@@ -233,6 +256,10 @@ class Store {
   void put_antenna_delays(const std::vector<AntennaDelayRecord>& delays);
   // Replaces the zone set and its options in one transaction (store_zones.cpp; validated by the caller).
   void put_zones(const zones::ZoneSet& set);
+  // The floor plan (store_floorplan.cpp): the image replaces the stored one; the placement is
+  // kept apart and survives a new image.
+  void put_floorplan(const FloorplanImage& image);
+  void put_floorplan_placement(const FloorplanPlacement& placement);
 
   // Asynchronous writes (see the header comment for the backpressure policy). Thread-safe.
   void submit(FixRecord fix);
@@ -272,6 +299,10 @@ class Store {
   zones::ZoneSet zones();                                     // in their stored order; dwell_s default when none set
   // Zone events oldest first in (ts, id) order, at most `limit`, strictly after `after`.
   ZoneEventPage zone_events_page(const ZoneEventFilter& filter, std::optional<FixKey> after, int limit);
+  std::optional<FloorplanImage> floorplan();
+  // The stored image's type, size and sha256 without reading its bytes.
+  std::optional<FloorplanInfo> floorplan_info();
+  FloorplanPlacement floorplan_placement();
 
  private:
   struct MeasurementRow {

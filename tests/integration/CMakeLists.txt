@@ -187,3 +187,11 @@ set_tests_properties(integration.mqtt PROPERTIES TIMEOUT 180)
 add_test(NAME integration.mqtt_shards
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.mqtt_shards PROPERTIES TIMEOUT 180)
+# Issue 17, floor plans: upload, types and sizes, ETag, placement validation, restart.
+add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+target_compile_definitions(uwbfuse_floorplan_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_floorplan_tests uwbfuse)
+add_test(NAME integration.floorplan_api COMMAND uwbfuse_floorplan_tests)
+set_tests_properties(integration.floorplan_api PROPERTIES TIMEOUT 120)

@@ -11,7 +11,7 @@ import { RateMeter } from './rate_meter.js';
 import { renderHealth, anchorAlarmText, healthAgeText } from './health_view.js';
 import { ServerClock } from './server_clock.js';
 import { liveState } from './live_state.js';
-import { rate, count, metres, seconds, cmWithUnit, fixed } from './format.js';
+import { rate, count, metres, seconds, cmWithUnit, fixed, heightWithSigma } from './format.js';
 import { ErrorSamples, AccuracyView } from './accuracy_view.js';
 import { HistoryView } from './history_view.js';
 import { ImuView } from './imu_view.js';
@@ -22,6 +22,9 @@ import { ZonesView } from './zones_view.js';
 import { trackSections } from './section_nav.js';
 import { TagList } from './tag_list.js';
 import { AnchorList } from './anchor_list.js';
+import { FloorplanLayer } from './floorplan_layer.js';
+import { FloorplanAdmin } from './floorplan_admin.js';
+import { SideView } from './side_view.js';
 
 const STATS_PERIOD_MS = 1000;
 const TRACKING_PERIOD_MS = 2000; // the anchors' range rate is the change between two answers
@@ -52,7 +55,7 @@ function hoverReadout(box) {
     box.replaceChildren();
     const line = (k, v) => { const d = document.createElement('div'); const b = document.createElement('b'); b.textContent = k; d.append(b, ` ${v}`); box.append(d); };
     line(hit.tag, hit.source === 'fused' ? 'EKF fused' : 'UWB-only');
-    line('x', metres(f.x)); line('y', metres(f.y)); line('z', metres(f.z));
+    line('x', metres(f.x)); line('y', metres(f.y)); line('z', heightWithSigma(f.z, f.szz));
     line('σ', sigma === null ? '–' : `${cmWithUnit(sigma, 1)} (√(σx²+σy²))`);
     line('age', `${seconds(hit.ageS)}${hit.stale ? ' (stale)' : ''}`);
     line('quality', f.quality);
@@ -67,6 +70,8 @@ function hoverReadout(box) {
 }
 
 const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')), ageOf });
+const sideView = new SideView($('side-view'), state, { box: $('side-box') });
+const floorplan = new FloorplanLayer();
 const samples = new ErrorSamples();
 const accuracy = new AccuracyView({ cdf: $('err-cdf'), cdfHover: $('err-cdf-hover'), histUwb: $('err-hist-uwb'), histFused: $('err-hist-fused'),
   scatterGrid: $('scatter-grid'), summary: $('accuracy-summary') }, samples);
@@ -87,6 +92,22 @@ const admin = new AdminView({
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
   confirmDialog: $('confirm-dialog'),
 }, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow(streamUrl()) });
+const floorplanAdmin = new FloorplanAdmin({
+  file: $('floorplan-file'), upload: $('floorplan-upload'), originX: $('floorplan-origin-x'), originY: $('floorplan-origin-y'),
+  mpp: $('floorplan-mpp'), rotation: $('floorplan-rotation'), savePlacement: $('floorplan-place-save'),
+  calib: $('floorplan-calib'), calibPoints: $('floorplan-calib-points'), distance: $('floorplan-calib-distance'),
+  at1x: $('floorplan-calib-x'), at1y: $('floorplan-calib-y'), direction: $('floorplan-calib-direction'),
+  compute: $('floorplan-calib-compute'), clearPoints: $('floorplan-calib-clear'), status: $('floorplan-status'),
+}, floorplan, { onChanged: () => loadFloorplan() });
+
+// The floor plan on (re)connect and after an upload or a new placement; both plans draw it.
+async function loadFloorplan() {
+  await floorplan.load();
+  notice('floorplan-notice', floorplan.error);
+  plan.setFloorplan(floorplan);
+  history.plan.setFloorplan(floorplan);
+  floorplanAdmin.refresh();
+}
 const survey = new SurveyView({
   duration: $('survey-duration'), bias: $('survey-bias'), start: $('survey-start'), cancel: $('survey-cancel'),
   progress: $('survey-progress'), progressText: $('survey-progress-text'), status: $('survey-status'),
@@ -168,7 +189,7 @@ function onBatch({ fixes, zoneEvents = [], messages, bad, ignored, decodeMs }) {
     tagList.countFix(fix.tag);
     samples.add(fix);
   }
-  if (changed) plan.invalidate();
+  if (changed) { plan.invalidate(); sideView.invalidate(); }
   if (zoneEvents.length) zones.onEvents(zoneEvents);
   streamStats.messages += messages;
   streamStats.decodeMs += decodeMs;
@@ -203,6 +224,7 @@ async function resync() {
   };
   plan.setGeometry(geometry);
   zones.load(); // the zones and who is inside them now; the stream's zone events keep it current
+  sideView.setGeometry(geometry);
   history.setGeometry(geometry);
   admin.setGeometry(geometry);
   if (geometry.refPoints) delayWizard.setPoints(geometry.refPoints);
@@ -217,9 +239,11 @@ async function resync() {
       }
     }
     plan.invalidate();
+    sideView.invalidate();
   }
   pollHealth();
   history.refreshRuns();
+  loadFloorplan();
 }
 
 // A stream that will not open may be refused for want of a token (--require-read-token): the
@@ -349,6 +373,9 @@ Object.defineProperty(window, 'uwbfuse', {
     get staleTags() { return plan.staleTags(); },
     get planDraws() { return { ...plan.drawStats }; },
     get planMarkers() { return plan.drawnMarkers(); },
+    get sideView() { return sideView.snapshot(); },
+    get floorplan() { return floorplan.snapshot(); },
+    get floorplanAdmin() { return { ...floorplanAdmin.snapshot(), log: floorplanAdmin.log.slice() }; },
     get zoom() { return plan.zoom; },
     get samples() { return { run: samples.run, uwb: samples.bySource.uwb.length, fused: samples.bySource.fused.length }; },
     get accuracy() { return accuracy.info; },
