@@ -4,6 +4,7 @@
 // who may do what (docs/security.md).
 #include <atomic>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -19,6 +20,7 @@
 #include "server/api/survey_control.h"
 #include "server/http/rest_types.h"
 #include "server/store/store.h"
+#include "server/zones/zone.h"
 
 namespace uwbfuse::server::api {
 
@@ -69,6 +71,13 @@ class RestApi {
   // After a run was started (POST /api/v1/runs; the run that was going is stopped first and
   // reported too) or stopped (POST /api/v1/runs/{id}/stop). `stopped_ts` tells which.
   void set_run_listener(std::function<void(const store::RunInfo&)> l) { run_listener_ = std::move(l); }
+  // After PUT /api/v1/zones stored a new set: the zone detector switches to it (and reports the
+  // exits it causes) before the PUT is answered.
+  void set_zones_listener(std::function<void(const zones::ZoneSet&)> l) { zones_listener_ = std::move(l); }
+  // The tags inside each zone now, by zone id (GET /api/v1/zones "occupants"); without one, every
+  // zone lists none.
+  using ZoneOccupants = std::map<std::string, std::vector<std::string>>;
+  void set_zone_occupants(std::function<ZoneOccupants()> p) { zone_occupants_ = std::move(p); }
   // The live survey behind /api/v1/survey (not owned; must outlive the API). Without one those
   // routes answer 503.
   void set_survey(SurveyControl* survey) { survey_ = survey; }
@@ -78,6 +87,9 @@ class RestApi {
   // The IMU jobs behind /api/v1/imu (imu_job_control.h); without them those routes answer 503.
   // Must outlive the API.
   void set_imu_jobs(ImuJobControl* jobs) { imu_jobs_ = jobs; }
+  // The body of GET /api/v1/tracking (the run's tag and anchor lists; tracking_report.h). Called
+  // on a REST worker; must not block. Without one that route answers 503.
+  void set_tracking_provider(std::function<nlohmann::json()> provider) { tracking_provider_ = std::move(provider); }
   // Extra /metrics families (pipeline, http). Called on each scrape; must not block.
   void add_metrics_provider(std::function<void(MetricsText&)> provider) {
     metrics_providers_.push_back(std::move(provider));
@@ -97,6 +109,7 @@ class RestApi {
                                         std::int64_t* token_id = nullptr);
 
   HttpResponse health(const HttpRequest& req, std::int64_t);
+  HttpResponse tracking(const HttpRequest& req, std::int64_t);
   HttpResponse get_anchors(const HttpRequest& req, std::int64_t);
   HttpResponse put_anchors(const HttpRequest& req, std::int64_t);
   HttpResponse list_anchor_versions(const HttpRequest& req, std::int64_t);
@@ -131,18 +144,29 @@ class RestApi {
   HttpResponse start_imu_calibration(const HttpRequest& req, std::int64_t);
   HttpResponse start_imu_allan(const HttpRequest& req, std::int64_t);
   HttpResponse get_imu_job(const HttpRequest& req, std::int64_t id);
+  HttpResponse get_zones(const HttpRequest& req, std::int64_t);
+  HttpResponse put_zones(const HttpRequest& req, std::int64_t);
+  HttpResponse zone_events(const HttpRequest& req, std::int64_t);
+  nlohmann::json zones_json(const zones::ZoneSet& set);
+  HttpResponse get_floorplan(const HttpRequest& req, std::int64_t);
+  HttpResponse put_floorplan(const HttpRequest& req, std::int64_t);
+  HttpResponse get_floorplan_placement(const HttpRequest& req, std::int64_t);
+  HttpResponse put_floorplan_placement(const HttpRequest& req, std::int64_t);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void notify_points();
 
   store::Store& store_;
   std::function<nlohmann::json()> health_provider_;
+  std::function<nlohmann::json()> tracking_provider_;
   RestApiOptions opt_;
   Auth auth_;
   std::function<void(const std::vector<drivers::AnchorPosition>&)> anchors_listener_;
   std::function<void(const std::vector<store::StoredReferencePoint>&)> points_listener_;
   std::function<void(const store::ArrivalRecord&)> arrival_listener_;
   std::function<void(const store::RunInfo&)> run_listener_;
+  std::function<void(const zones::ZoneSet&)> zones_listener_;
+  std::function<ZoneOccupants()> zone_occupants_;
   std::vector<std::function<void(MetricsText&)>> metrics_providers_;
   SurveyControl* survey_ = nullptr;
   AntennaDelayControl* delays_ = nullptr;

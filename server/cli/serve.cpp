@@ -21,7 +21,9 @@
 #include "server/cli/defaults.h"
 #include "server/cli/mirror_flags.h"
 #include "server/cli/serve_delays.h"
+#include "server/cli/serve_mqtt.h"
 #include "server/cli/serve_storage.h"
+#include "server/cli/serve_zones.h"
 #include "server/cli/survey_metrics.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
@@ -233,6 +235,9 @@ void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer&
               static_cast<double>(net.uploads_refused));
     m.counter("uwbfuse_http_bad_requests_total", "malformed requests, bodies over the limit (413), headers over the limit (431)",
               static_cast<double>(net.bad_requests));
+    m.counter("uwbfuse_http_large_uploads_refused_total",
+              "floor plan uploads answered 503 because two large bodies were already being read or held",
+              static_cast<double>(net.large_uploads_refused));
     m.counter("uwbfuse_http_read_timeouts_total", "connections closed because a request was not complete within --read-timeout",
               static_cast<double>(net.read_timeouts));
     m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.origin_refused),
@@ -316,6 +321,14 @@ int run_serve(std::vector<std::string> argv) {
   // Storage: retention and a size quota (serve_storage.cpp); the options win over the file's "storage".
   const pipeline::StorageConfig storage =
       take_storage_options(args, live_config ? live_config->storage : pipeline::StorageConfig{});
+  const MqttOptions mqtt_options = take_mqtt_options(args, live_config);
+  if (const auto shard = args.take("shard")) {
+    if (!live_config) throw UsageError("--shard splits live sources' tags between instances: give --config, --uwb or --imu");
+    std::string why;
+    const auto parsed = pipeline::parse_shard(*shard, &why);
+    if (!parsed) throw UsageError("--shard: " + why);
+    live_config->shard = *parsed;
+  }
   args.finish();
   if (!std::filesystem::exists(std::filesystem::path(web_root) / "index.html"))
     throw std::runtime_error("no dashboard at " + web_root + " (index.html missing): pass --web DIR");
@@ -406,17 +419,25 @@ int run_serve(std::vector<std::string> argv) {
   else sim_run->set_survey_job(&survey);
 
   std::unique_ptr<server::http::HttpServer> http;
+  std::unique_ptr<server::mqtt::Publisher> mqtt =
+      make_mqtt(mqtt_options, [&]() { return live_run ? live_run->sources_health() : sim_run->health(); });
+  const auto zone_detector = make_zone_detector(store, http);
 
   auto health = [&]() {
     nlohmann::json h;
     h["status"] = "ok";
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    // The server's wall clock, so a client can put its own clock beside the fixes' ts.
+    h["now_ts"] = now_ms();
     // The run fixes go to now (POST /api/v1/runs changes it); null in the instant before the first.
     h["run"] = nullptr;
     if (const std::int64_t id = current_run.id(); id != 0) {
-      if (const auto r = store.run(id)) h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts}};
-      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}};  // held back by a full disk
+      // stopped_ts: a finished simulation or a stopped run is not live, whatever the stream does.
+      if (const auto r = store.run(id))
+        h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts},
+                    {"stopped_ts", r->stopped_ts ? nlohmann::json(*r->stopped_ts) : nlohmann::json(nullptr)}};
+      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}, {"stopped_ts", nullptr}};  // held back by a full disk
     }
     std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
     if (live_run) {
@@ -436,6 +457,12 @@ int run_serve(std::vector<std::string> argv) {
     const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
     if (monitor.status.alarm.active) reasons.push_back(pipeline::moved_anchor_alarm_text(monitor));
+    if (mqtt) {
+      h["mqtt"] = mqtt_health(*mqtt);
+      if (const auto c = mqtt->counters(); !c.connected)
+        reasons.push_back("not connected to the MQTT broker" + (c.last_error.empty() ? "" : " (" + c.last_error + ")") +
+                          ": fixes are stored but not published; check the broker given to --mqtt");
+    }
     if (!reasons.empty()) {
       h["status"] = "degraded";
       h["reason"] = reasons.front();
@@ -490,10 +517,16 @@ int run_serve(std::vector<std::string> argv) {
   delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
   add_survey_metrics(api, survey);
+  if (mqtt) add_mqtt_metrics(api, *mqtt);
+  api.set_tracking_provider([&]() {
+    return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), now_ms());
+  });
+  wire_zones(api, *zone_detector);
   const std::uint16_t port = http->start();
   run_id = store.begin_run(run_name, now_ms(), config.dump());
   current_run.set(run_id);
   const char* scheme = http_options.tls ? "https" : "http";
+  if (mqtt) start_mqtt(*mqtt, port, std::string(scheme) + "://" + listen.host + ":" + std::to_string(port));
   // The first line is the one scripts (and the tests) read the port from.
   std::printf("listening on %s://%s:%u\n", scheme, listen.host.c_str(), port);
   if (live_run)
@@ -511,9 +544,12 @@ int run_serve(std::vector<std::string> argv) {
 
   pipeline::FixSinks sinks;
   sinks.store = [&store](server::FixRecord&& r) { store.submit(std::move(r)); };
-  sinks.publish = [&http](const server::FixRecord& r) {
-    http->publish(r.tag, fusion::to_string(r.source), std::make_shared<const std::string>(server::store::fix_message(r)));
+  sinks.publish = [&http, &mqtt](const server::FixRecord& r) {
+    auto message = std::make_shared<const std::string>(server::store::fix_message(r));
+    if (mqtt) mqtt->publish_fix(r.tag, *message);
+    http->publish(r.tag, fusion::to_string(r.source), std::move(message));
   };
+  sinks.observe = [&zone_detector](const server::FixRecord& r) { zone_detector->on_fix(r); };
   auto record = [&store, &current_run](double t, const char* kind, const std::string& tag, std::string line) {
     store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
   };
@@ -547,6 +583,7 @@ int run_serve(std::vector<std::string> argv) {
   if (sim_run) sim_run->stop();
   store.flush();
   end_current_run();  // once: a run already stopped (the simulator finished, a REST stop) keeps its time
+  if (mqtt) mqtt->stop();
   http->stop();
   store.close();
   const auto c = store.counters();

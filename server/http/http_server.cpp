@@ -99,6 +99,12 @@ void HttpServer::publish(const std::string& tag, std::string_view source, std::s
   state_->hub->publish(tag, source, std::move(message));
 }
 
+void HttpServer::publish_event(const std::string& tag, std::string_view channel,
+                               std::shared_ptr<const std::string> message) {
+  if (!message || state_->stopping.load(std::memory_order_acquire)) return;
+  state_->hub->publish_event(tag, channel, std::move(message));
+}
+
 void HttpServer::stop() {
   if (!started_ || stopped_) return;
   stopped_ = true;
@@ -135,6 +141,7 @@ NetworkCounters HttpServer::network_counters() const {
   c.bad_requests = s.bad_requests.load();
   c.uploads_refused = s.uploads_refused.load();
   c.read_timeouts = s.read_timeouts.load();
+  c.large_uploads_refused = s.large_bodies_refused.load();
   c.origin_refused = s.origin_refused.load();
   c.stream_auth_refused = s.stream_auth_refused.load();
   c.handler_errors = s.handler_errors.load();

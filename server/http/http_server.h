@@ -31,6 +31,7 @@ struct NetworkCounters {
   std::uint64_t bad_requests = 0;          // malformed HTTP, 413, 431
   std::uint64_t uploads_refused = 0;       // 429: max_uploads upload bodies were held already
   std::uint64_t read_timeouts = 0;         // connections closed: a request begun but not complete within read_timeout
+  std::uint64_t large_uploads_refused = 0; // floor plan uploads answered 503: kMaxLargeBodies in progress
   std::uint64_t origin_refused = 0;        // WebSocket upgrades from a foreign Origin (403)
   std::uint64_t stream_auth_refused = 0;   // WebSocket upgrades refused for the token (401/403)
   std::uint64_t handler_errors = 0;        // REST handler or streamed body threw
@@ -63,6 +64,8 @@ class HttpServer {
   // Thread-safe and non-blocking (called by the pipeline for every fix): stores `message` as the
   // latest for (tag, source) and fans it out to every WebSocket client. No-op after stop().
   void publish(const std::string& tag, std::string_view source, std::shared_ptr<const std::string> message);
+  // The same for an event that is no fix (a zone enter/exit; WebsocketHub::publish_event).
+  void publish_event(const std::string& tag, std::string_view channel, std::shared_ptr<const std::string> message);
 
   // Stops accepting, closes every WebSocket with 1001 going away, lets in-flight answers finish
   // for up to options.stop_grace, then ends every connection and joins the threads. Idempotent.

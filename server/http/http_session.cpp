@@ -8,6 +8,7 @@
 #include <boost/asio/write.hpp>
 #include <boost/beast/core/bind_handler.hpp>
 #include <boost/beast/core/detect_ssl.hpp>
+#include <boost/beast/core/string.hpp>
 #include <boost/beast/http/chunk_encode.hpp>
 #include <boost/beast/http/file_body.hpp>
 #include <boost/beast/http/read.hpp>
@@ -44,11 +45,27 @@ bool is_api_path(std::string_view path) {
   return path == "/api" || path.rfind("/api/", 0) == 0 || path == "/metrics";
 }
 
+// PUT /api/v1/floorplan: the one request whose body may reach kFloorplanMaxBytes.
+template <class Header>
+bool takes_floorplan(const Header& head) {
+  const std::string_view target = to_std(head.target());
+  return head.method() == bh::verb::put && target.substr(0, target.find('?')) == kFloorplanPath;
+}
+
 // Upload routes (files in the body): the raw target, before decoding; a target that only decodes
 // to one of these gets the ordinary body limit, which errs on the safe side.
 template <class Head>
 bool is_upload(const Head& head) {
   return head.method() == bh::verb::post && to_std(head.target()).rfind("/api/v1/imu/", 0) == 0;
+}
+
+// The body limit of a request, from its header: a floor plan may reach kFloorplanMaxBytes, an IMU
+// upload upload_body_limit (--max-upload-bytes), everything else body_limit (--max-body-bytes).
+template <class Head>
+std::size_t route_body_limit(const Head& head, const HttpServerOptions& options) {
+  if (takes_floorplan(head)) return kFloorplanMaxBytes;
+  if (is_upload(head)) return options.upload_body_limit;
+  return options.body_limit;
 }
 
 // A weak validator from the file's size and modification time (ns): a file edited in place gets
@@ -116,7 +133,10 @@ HttpSession::HttpSession(net::ip::tcp::socket&& socket, std::shared_ptr<ServerSt
       remote_(std::move(remote)),
       buffer_(state_->options.header_limit + 64 * 1024) {}
 
-HttpSession::~HttpSession() { state_->connections.remove(this); }
+HttpSession::~HttpSession() {
+  release_large_body();
+  state_->connections.remove(this);
+}
 
 void HttpSession::run() {
   net::dispatch(ex_, beast::bind_front_handler(stream_.is_tls() ? &HttpSession::do_detect : &HttpSession::do_read,
@@ -181,30 +201,45 @@ void HttpSession::do_read() {
   if (state_->stopping.load()) return do_close(false);
   parser_.emplace();
   parser_->header_limit(static_cast<std::uint32_t>(state_->options.header_limit));
-  // Beast checks Content-Length against the limit as the header ends: the larger one here, the
-  // route's own in on_header.
-  parser_->body_limit(std::max(state_->options.body_limit, state_->options.upload_body_limit));
+  // The header is read first and decides the body's limit (route_body_limit, on_header). Beast
+  // checks a Content-Length against the parser's limit as the header completes, so it is the
+  // largest of them here, and on_header applies the request's own.
+  parser_->body_limit(std::max({state_->options.body_limit, state_->options.upload_body_limit, kFloorplanMaxBytes}));
   upload_slot_.reset();
   tcp().expires_after(state_->options.read_timeout);
   reading_ = true;
-  // The header first: the body limit depends on the route (uploads have their own).
   bh::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
 }
 
-void HttpSession::on_header(beast::error_code ec, std::size_t bytes) {
-  if (ec) return on_read(ec, bytes);
+void HttpSession::on_header(beast::error_code ec, std::size_t) {
+  reading_ = false;
+  if (ec) return on_read_error(ec);
   const auto& head = parser_->get();
+  const bool floorplan = takes_floorplan(head);
   const bool upload = is_upload(head);
-  const std::size_t limit = upload ? state_->options.upload_body_limit : state_->options.body_limit;
-  if (const auto length = parser_->content_length(); length && *length > limit)
-    return on_read(bh::error::body_limit, bytes);
-  parser_->body_limit(limit);  // a chunked body is checked as it arrives
+  body_limit_ = route_body_limit(head, state_->options);
+  const auto length = parser_->content_length();
+  if (length && *length > body_limit_) return on_read_error(bh::error::body_limit);
+  if (floorplan && (!length || *length > state_->options.body_limit)) {
+    // A floor plan over the ordinary limit: at most kMaxLargeBodies read or held at once (503).
+    if (state_->large_bodies.fetch_add(1) >= ServerState::kMaxLargeBodies) {
+      state_->large_bodies.fetch_sub(1);
+      state_->large_bodies_refused.fetch_add(1);
+      log::warn("upload_busy", {{"remote", remote_}, {"path", loggable_path(head.target())}});
+      Request req = parser_->release();
+      req.keep_alive(false);  // its body is still on the way: close after the answer
+      return send_error(&req, 503, "busy",
+                        std::to_string(ServerState::kMaxLargeBodies) + " large uploads are in progress; retry shortly",
+                        {{"Retry-After", "2"}});
+    }
+    large_body_ = true;
+  }
   if (upload) {
-    // Bounds the memory of uploads: each may hold upload_body_limit bytes, twice over while parsed.
+    // Bounds the memory of IMU uploads: each may hold upload_body_limit bytes, twice over while
+    // parsed; at most max_uploads received or handled at once (429).
     if (state_->uploads.fetch_add(1) >= state_->options.max_uploads) {
       state_->uploads.fetch_sub(1);
       state_->uploads_refused.fetch_add(1);
-      reading_ = false;
       log::info("upload_refused", {{"remote", remote_}, {"path", loggable_path(head.target())}});
       // The body was not read, so the connection cannot carry another request: close after it.
       return send_error(nullptr, 429, "busy",
@@ -214,20 +249,40 @@ void HttpSession::on_header(beast::error_code ec, std::size_t bytes) {
     }
     upload_slot_ = std::shared_ptr<void>(nullptr, [state = state_](void*) { state->uploads.fetch_sub(1); });
   }
+  // Chunked bodies count against this as they arrive.
+  parser_->body_limit(body_limit_);
+  if (parser_->is_done()) return on_read({}, 0);
+  if (beast::iequals(head[bh::field::expect], "100-continue")) {
+    // Any route: curl asks before it sends a body over 1 MB and, unanswered, waits a second first.
+    static const std::string kContinue = "HTTP/1.1 100 Continue\r\n\r\n";
+    net::async_write(stream_, net::buffer(kContinue), [self = shared_from_this()](beast::error_code wec, std::size_t) {
+      if (wec) return self->do_close(false);
+      self->read_body();
+    });
+    return;
+  }
+  read_body();
+}
+
+void HttpSession::read_body() {
+  reading_ = true;
   bh::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }
 
-void HttpSession::on_read(beast::error_code ec, std::size_t) {
-  reading_ = false;
+void HttpSession::on_read_error(beast::error_code ec) {
   if (ec == bh::error::end_of_stream) return do_close(false);
   const auto refuse = [&](unsigned status, std::string_view code, const std::string& message) {
     state_->bad_requests.fetch_add(1);
     log::info("bad_request", {{"remote", remote_}, {"status", status_text(status)}, {"reason", message}});
     send_error(nullptr, status, code, message);
   };
+  // The header is parsed when its Content-Length is refused, so the route is known here.
   if (ec == bh::error::body_limit) {
-    // The request line is parsed by now, also when Content-Length failed the check at the header's end.
-    const bool upload = is_upload(parser_->get());
+    const auto& head = parser_->get();
+    if (takes_floorplan(head))
+      return refuse(413, "payload_too_large",
+                    "floor plan image exceeds " + std::to_string(kFloorplanMaxBytes) + " bytes (20 MiB)");
+    const bool upload = is_upload(head);
     return refuse(413, "payload_too_large",
                   "request body exceeds " +
                       std::to_string(upload ? state_->options.upload_body_limit : state_->options.body_limit) +
@@ -243,7 +298,18 @@ void HttpSession::on_read(beast::error_code ec, std::size_t) {
     state_->read_timeouts.fetch_add(1);
     log::info("read_timeout", {{"remote", remote_}, {"timeout_s", std::to_string(state_->options.read_timeout.count())}});
   }
-  if (ec) return do_close(false);  // timeout, reset, cancelled by stop(): nobody to answer
+  do_close(false);  // timeout, reset, cancelled by stop(): nobody to answer
+}
+
+void HttpSession::release_large_body() {
+  if (!large_body_) return;
+  large_body_ = false;
+  state_->large_bodies.fetch_sub(1);
+}
+
+void HttpSession::on_read(beast::error_code ec, std::size_t) {
+  reading_ = false;
+  if (ec) return on_read_error(ec);
 
   Request req = parser_->release();
   const auto admitted = state_->limiter.admit(remote_);
@@ -438,6 +504,7 @@ void HttpSession::send(bh::response<Body>&& res) {
 }
 
 void HttpSession::on_write(bool close, beast::error_code ec, std::size_t) {
+  release_large_body();  // the answer is out: the request and its body are gone
   if (ec) return do_close(false);
   if (close) return do_close(true);
   do_read();

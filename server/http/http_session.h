@@ -44,7 +44,11 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void refuse_plain();  // plain HTTP on the TLS port
   void do_read();
   void on_header(boost::beast::error_code ec, std::size_t bytes);
+  void read_body();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
+  // The read failed (too large, malformed, timed out): answer what can be answered, or close.
+  void on_read_error(boost::beast::error_code ec);
+  void release_large_body();
   void handle(Request&& req);
   // WebSocket upgrade of /api/v1/stream: Origin, subscription and token checks, then the handover.
   void start_upgrade(Request&& req, RequestTarget&& target);
@@ -84,6 +88,8 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   bool reading_ = false;
   // Held while an upload body is received and handled (ServerState::uploads); released with it.
   std::shared_ptr<void> upload_slot_;
+  bool large_body_ = false;  // holds one of ServerState::large_bodies
+  std::size_t body_limit_ = 0;  // of the request being read, bytes
   bool closed_ = false;
 
   struct Streaming {

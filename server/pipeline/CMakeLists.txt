@@ -8,6 +8,7 @@ add_library(uwbfuse_pipeline STATIC
   measurement_queue.cpp
   reorder_buffer.cpp
   live_config.cpp
+  shard.cpp
   tag_settings.cpp
   tag_config_json.cpp
   storage_config.cpp
@@ -19,10 +20,12 @@ add_library(uwbfuse_pipeline STATIC
   imu_files.cpp
   anchor_monitor_config.cpp
   anchor_monitor_report.cpp
+  tracking_report.cpp
   antenna_delays.cpp
   delay_report.cpp
   survey_report.cpp
   survey_job.cpp
-  tag_delay_job.cpp)
+  tag_delay_job.cpp
+  zone_detector.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os)
+target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os uwbfuse_zones)

@@ -58,8 +58,10 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
   const consoleErrors = [];
   let outage = false;
   try {
-    // The browser starts first: at --speed 20 the simulated run (nine 15 s stops) lasts only about
-    // 8 s of wall time, and the motion checks have to happen inside it.
+    // The browser starts first: the motion checks and the "live" state (fixes arriving, not a
+    // finished run) have to happen inside the simulated run (nine 15 s stops): at --speed 4 it
+    // lasts about 34 s of wall time, enough on a loaded machine, where the page took 10-15 s to
+    // connect and a --speed 20 run (8 s) was over by then.
     browser = await chromium.launch({ executablePath, args: CHROMIUM_ARGS, timeout: 20000 });
     const context = await browser.newContext({ viewport: { width: 1280, height: 900 }, deviceScaleFactor: DPR });
     const page = await context.newPage();
@@ -78,7 +80,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       try { await fn(st); } catch (e) { failed = name; throw e; }
     });
 
-    server = await startServer({ bin, db });
+    server = await startServer({ bin, db, speed: 4 });
     const base = `http://127.0.0.1:${server.port}/`;
     t.diagnostic(`server on ${base}`);
 
@@ -96,7 +98,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
         return Object.values(lf).some((s) => s.fused && s.uwb);
       }, null, { timeout: 15000 });
       const a = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, last: window.uwbfuse.lastFix }));
-      // Two seconds: at --speed 20 the whole simulated run lasts only a few seconds of wall time.
+      // Two seconds: the whole simulated run lasts only some seconds of wall time.
       await sleep(2000);
       const b = await page.evaluate(() => ({ n: window.uwbfuse.fixesReceived, last: window.uwbfuse.lastFix }));
       assert.ok(b.n > a.n, `fixesReceived grows (${a.n} -> ${b.n})`);
@@ -160,7 +162,8 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       await page.waitForSelector('#points-table tbody tr td[data-source="fused"][data-stat="mean"]', { timeout: 10000 });
       const pointRows = await page.$$eval('#points-table tbody tr', (rows) => rows.length);
       assert.ok(pointRows >= 1, `per-point table has rows (${pointRows})`);
-      await page.screenshot({ path: path.join(ARTIFACTS, 'live.png'), fullPage: true });
+      // A full page at 2x took over 15 s on a machine with a load average of 20: an artifact, not a check.
+      await page.screenshot({ path: path.join(ARTIFACTS, 'live.png'), fullPage: true, timeout: 45000 });
     });
 
     await step('keyboard toggles the fused layer', async () => {
@@ -218,7 +221,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
         { timeout: 15000 });
       outage = false;
       await sleep(1500); // a stats poll and a health poll on the new server
-      await page.screenshot({ path: path.join(ARTIFACTS, 'recovered.png'), fullPage: true });
+      await page.screenshot({ path: path.join(ARTIFACTS, 'recovered.png'), fullPage: true, timeout: 45000 });
       assert.deepEqual(consoleErrors, [], 'no errors other than failed reconnect attempts');
     });
 
@@ -230,7 +233,7 @@ test('dashboard against the real server', { timeout: 90000 }, async (t) => {
       assert.ok(scrollW <= innerW + 1, `page width ${scrollW} px fits the viewport ${innerW} px`);
       const px = await canvasColourCount(page, '--c-fused');
       assert.ok(px.match >= 50, `fused marker still drawn at phone width (${px.match} px)`);
-      await page.screenshot({ path: path.join(ARTIFACTS, 'phone.png'), fullPage: true });
+      await page.screenshot({ path: path.join(ARTIFACTS, 'phone.png'), fullPage: true, timeout: 45000 });
     });
 
     await step('SIGTERM: the server exits with status 0', async () => {

@@ -6,6 +6,15 @@ add_dependencies(uwbfuse_integration_tests uwbfuse)
 add_test(NAME integration.serve COMMAND uwbfuse_integration_tests)
 set_tests_properties(integration.serve PROPERTIES TIMEOUT 300)
 
+# Zones (issue 17): zone enter/exit events of the simulated tag through a real serve.
+add_executable(uwbfuse_zones_tests serve_zones_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_zones_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(uwbfuse_zones_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_zones_tests uwbfuse)
+add_test(NAME integration.zones COMMAND uwbfuse_zones_tests)
+set_tests_properties(integration.zones PROPERTIES TIMEOUT 120)
+
 # The acceptance check of issue 2: simulate -> replay -> the project's scorer, over the stops.
 add_test(NAME integration.paper_accuracy
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paper_accuracy.sh $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
@@ -175,3 +184,24 @@ target_compile_definitions(uwbfuse_imu_jobs_tests PRIVATE UWBFUSE_BIN="$<TARGET_
 add_dependencies(uwbfuse_imu_jobs_tests uwbfuse)
 add_test(NAME integration.serve_imu_jobs COMMAND uwbfuse_imu_jobs_tests)
 set_tests_properties(integration.serve_imu_jobs PROPERTIES TIMEOUT 240)
+
+# Issue 15, points 1, 2 and 5: serve with an MQTT source and publisher against a real Mosquitto
+# (started by the test on a free loopback port): two tags in and out, retained statuses, an
+# oversized payload, the broker restarted, serve killed (its last will).
+add_test(NAME integration.mqtt
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_serve.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt PROPERTIES TIMEOUT 180)
+
+# Issue 15, point 4: two `serve --shard K/2` instances on one MQTT topic of six tags: each tag
+# fused by the instance FNV-1a-32 names, every fix on MQTT, counts and RMSE equal to a replay.
+add_test(NAME integration.mqtt_shards
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt_shards PROPERTIES TIMEOUT 180)
+# Issue 17, floor plans: upload, types and sizes, ETag, placement validation, restart.
+add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
+target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2
+  Boost::system nlohmann_json::nlohmann_json SQLite::SQLite3 Threads::Threads)
+target_compile_definitions(uwbfuse_floorplan_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
+add_dependencies(uwbfuse_floorplan_tests uwbfuse)
+add_test(NAME integration.floorplan_api COMMAND uwbfuse_floorplan_tests)
+set_tests_properties(integration.floorplan_api PROPERTIES TIMEOUT 120)

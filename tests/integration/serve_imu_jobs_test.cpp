@@ -195,5 +195,16 @@ TEST_CASE("serve: IMU calibration and Allan analysis run as server jobs", "[imu_
     const auto missing = http_request(port, "GET", "/api/v1/imu/jobs/999");
     CHECK(missing.status == 404);
     CHECK(missing.body.find("no IMU job 999") != std::string::npos);
+    // One header-first path for both kinds of large body: the floor plan keeps its own 20 MiB
+    // (not --max-upload-bytes), and 413 names the limit that applied.
+    const auto plan = uwbfuse::test::raw_request(port, "PUT /api/v1/floorplan HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + admin +
+                                                           "\r\nContent-Type: image/png\r\nContent-Length: 20971521\r\n\r\n");
+    CHECK(plan.status == 413);
+    CHECK(plan.body.find("20971520 bytes (20 MiB)") != std::string::npos);
+    // Expect: 100-continue is answered on an upload route too, once the header is accepted (last:
+    // the body never comes, and the upload slot is held until the connection ends).
+    const auto cont = uwbfuse::test::raw_request(port, "POST /api/v1/imu/allan HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + admin +
+                                                           "\r\nContent-Type: application/json\r\nExpect: 100-continue\r\nContent-Length: 100\r\n\r\n");
+    CHECK(cont.status == 100);
   }
 }

@@ -39,7 +39,14 @@ HttpRequest concrete(const api::RouteInfo& route, std::int64_t run) {
   else if (path.ends_with("/calibration/tag-delay")) body = R"({"tag":"T0","point":1})";
   else if (path.ends_with("/imu/calibration")) body = R"({"acc":"0 1 2 3\n0.01 1 2 3\n","gyro":"0 1 2 3\n0.01 1 2 3\n"})";
   else if (path.ends_with("/imu/allan")) body = R"({"rates":"1\n2\n3\n","rate_hz":10})";
-  return request(route.method, path, {}, body);
+  else if (path.ends_with("/zones")) body = R"({"zones":[{"id":"dock","name":"Dock","polygon":[[0,0],[1,0],[0,1]]}]})";
+  else if (path.ends_with("/floorplan/placement")) body = R"({"origin":{"x":0,"y":0},"metres_per_pixel":0.01,"rotation_deg":0})";
+  auto r = request(route.method, path, {}, body);
+  if (path.ends_with("/floorplan")) {
+    r.body = std::string("\x89PNG\r\n\x1a\n", 8);
+    r.content_type = "image/png";
+  }
+  return r;
 }
 
 }  // namespace
@@ -137,9 +144,9 @@ TEST_CASE("every mutating route needs admin: 401 without a token, 403 with read"
       CHECK(ok.status < 300);
   }
   // PUT anchors, restore a version; POST, PUT, DELETE reference points; POST runs, stop, arrivals;
-  // POST, DELETE survey, apply it; PUT antenna delays; POST tag-delay calibration, apply; POST the
-  // IMU calibration and Allan jobs.
-  CHECK(mutating == 16);
+  // POST, DELETE survey, apply it; PUT antenna delays; POST tag-delay calibration, apply; PUT zones;
+  // PUT the floor plan and its placement; POST the IMU calibration and Allan jobs.
+  CHECK(mutating == 19);
 }
 
 TEST_CASE("reads are open by default; a presented token is still checked", "[api.auth]") {

@@ -1,19 +1,21 @@
-// The "last fix" table: per tag and source, the latest position in metres, its quality (ok,
-// degraded, reinit: the row carries it as data-quality for the style) and its age.
+// The "last fix" table: per tag and source, the latest position in metres (z with its 1-sigma),
+// its quality (ok, degraded, reinit: the row carries it as data-quality for the style) and its age.
 // Updated on a timer (main.js, once a second: the stream can bring thousands of fixes a second),
 // and then only the rows on screen and only the cells whose text changed: with 100 tags,
 // rewriting 200 rows 4 times a second re-laid out the page and cost a frame each time.
 
-import { metres, seconds, cmWithUnit, DASH } from './format.js';
+import { metres, seconds, cmWithUnit, heightWithSigma, DASH } from './format.js';
 import { SOURCES } from './fix_state.js';
 import { STALE_AFTER_S } from './plan_view.js';
 
 const SOURCE_LABEL = { uwb: 'UWB-only', fused: 'EKF fused' };
 
 export class FixTable {
-  constructor(table, fixState) {
+  // ageOf: track -> s since its last fix was made (the page's one age clock, server_clock.js).
+  constructor(table, fixState, ageOf) {
     this.table = table;
     this.state = fixState;
+    this.ageOf = ageOf;
     this.rows = new Map(); // "tag/source" -> { row, cells, text: {field: shown text}, index }
     // Only rows on screen (or near it) are updated. Rows are all one height, so the rows in view
     // follow from the table's position: one layout read per refresh (an IntersectionObserver per
@@ -45,7 +47,7 @@ export class FixTable {
     quality.dataset.field = 'quality';
     const cells = { quality };
     row.append(th, src, quality);
-    for (const f of ['x', 'y', 'err', 'age']) {
+    for (const f of ['x', 'y', 'z', 'err', 'age']) {
       const td = document.createElement('td');
       td.dataset.field = f;
       td.className = 'num';
@@ -61,7 +63,6 @@ export class FixTable {
 
   // Called on a timer (and after scrolling): positions, errors, ages and staleness.
   refresh() {
-    const now = Date.now();
     const [first, last] = this.#rowsInView();
     for (const [tag, entry] of this.state.tags) {
       for (const s of SOURCES) {
@@ -70,15 +71,15 @@ export class FixTable {
         const r = this.#row(tag, s);
         if (r.index < first || r.index > last) continue;
         const f = track.last;
-        // Age from the server's wall-clock stamp when there is one (a resynced fix can be old).
-        const made = f.ts !== null ? f.ts : track.receivedAt;
-        const ageText = seconds(Math.max(0, (now - made) / 1000));
-        // Stale by the same rule as the plan view: nothing received for STALE_AFTER_S.
-        const stale = (now - track.receivedAt) / 1000 > STALE_AFTER_S;
+        // The same age and stale rule as the plan's hover and markers (one clock for the page).
+        const age = this.ageOf(track);
+        const ageText = seconds(age);
+        const stale = age > STALE_AFTER_S;
         this.#set(r, 'quality', f.quality);
         if (r.row.dataset.quality !== f.quality) r.row.dataset.quality = f.quality;
         this.#set(r, 'x', metres(f.x));
         this.#set(r, 'y', metres(f.y));
+        this.#set(r, 'z', heightWithSigma(f.z, f.szz));
         this.#set(r, 'err', f.err === null ? DASH : cmWithUnit(f.err, 1));
         this.#set(r, 'age', stale ? `${ageText} (stale)` : ageText);
         if (r.stale !== stale) { r.stale = stale; r.row.classList.toggle('stale', stale); }

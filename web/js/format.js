@@ -12,6 +12,14 @@ export function metres(v, digits = 3) {
   return isNum(v) ? `${v.toFixed(digits)} m` : DASH;
 }
 
+// A height and its 1-sigma from the fix's variance szz (m^2): "1.250 ± 0.012 m"; without a
+// usable variance just the height.
+export function heightWithSigma(z, szz, digits = 3) {
+  if (!isNum(z)) return DASH;
+  if (!isNum(szz) || szz < 0) return `${z.toFixed(digits)} m`;
+  return `${z.toFixed(digits)} ± ${Math.sqrt(szz).toFixed(digits)} m`;
+}
+
 // A bare number (for table cells whose column header carries the unit).
 export function fixed(v, digits) {
   return isNum(v) ? v.toFixed(digits) : DASH;
@@ -41,6 +49,11 @@ export function rate(v) {
 
 export function count(v) {
   return isNum(v) ? Math.round(v).toLocaleString('en-US') : DASH;
+}
+
+// A share 0..1 as a percentage, "12.5 %".
+export function percent(v, digits = 1) {
+  return isNum(v) ? `${(v * 100).toFixed(digits)} %` : DASH;
 }
 
 // Signed relative change, "-30.3 %", for "fused vs UWB" comparisons.

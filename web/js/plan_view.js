@@ -9,13 +9,14 @@
 // On touch screens one finger scrolls the page (touch-action: pan-y, style.css) and two fingers
 // pan and pinch-zoom the plan. Hovering over a marker reports the
 // fix through onHover (the page shows it in a readout box). A tag whose last fix is older than
-// staleAfterS seconds (wall clock since it arrived) is drawn hollow and labelled "stale"; a fix
+// staleAfterS seconds (by ageOf: the page's one age clock, server_clock.js) is drawn hollow and labelled "stale"; a fix
 // the estimator marks degraded or reinit has a look of its own (markerLook, #markerSprite).
 
 import { fitBox, makeTransform, niceStep, ticks, stepDigits, covarianceEllipse } from './plan_geometry.js';
 import { SOURCES } from './fix_state.js';
 import { TrailLayer } from './trail_layer.js';
 import { SpriteCache, blit } from './plan_sprites.js';
+import { paintMarker } from './marker_paint.js';
 
 const PAD = { left: 56, right: 16, top: 16, bottom: 44 }; // CSS px around the plot at u = 1, for labels
 const K95_2D = Math.sqrt(5.991); // 95 % of a 2-D Gaussian lies within this many sigmas
@@ -42,8 +43,9 @@ function cssVar(style, name, fallback) {
 }
 
 export class PlanView {
-  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now() } = {}) {
+  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now(), ageOf = null } = {}) {
     this.onHover = onHover;
+    this.ageOf = ageOf; // track -> s since its last fix was made; null: since it arrived
     this.staleAfterS = staleAfterS;
     this.now = now;
     this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
@@ -62,6 +64,7 @@ export class PlanView {
     this.anchors = [];
     this.refPoints = [];
     this.layers = { uwb: true, fused: true, trails: true, ellipse: true };
+    this.overlays = []; // draw(ctx, tf, colors, u) each frame, under the fixes (zone_layer.js)
     this.stale = false; // no live connection: positions are the last known, drawn faded
     this.lastShown = []; // the markers of the last frame ({tag, f, u, stale}), for drawnMarkers()
     this.drawnVersion = -1;
@@ -241,7 +244,7 @@ export class PlanView {
     this.onHover(this.hover ? this.hitTest(this.hover.x, this.hover.y) : null, this.hover);
   }
 
-  #ageS(track) { return Math.max(0, (this.now() - track.receivedAt) / 1000); }
+  #ageS(track) { return this.ageOf ? this.ageOf(track) : Math.max(0, (this.now() - track.receivedAt) / 1000); }
 
   #isStale(track) { return this.#ageS(track) > this.staleAfterS; }
 
@@ -273,6 +276,19 @@ export class PlanView {
   setGeometry({ anchors, refPoints }) {
     if (anchors) this.anchors = anchors;
     if (refPoints) this.refPoints = refPoints;
+    this.geometryVersion += 1;
+    this.invalidate(true);
+  }
+
+  addOverlay(draw) {
+    this.overlays.push(draw);
+    this.invalidate(true);
+  }
+
+  // The floor plan image (floorplan_layer.js), drawn under the grid, anchors and trails; call
+  // again after it or its placement changed.
+  setFloorplan(layer) {
+    this.floorplan = layer;
     this.geometryVersion += 1;
     this.invalidate(true);
   }
@@ -392,6 +408,7 @@ export class PlanView {
         this.ctx.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
         this.ctx.fillStyle = c.bg;
         this.ctx.fillRect(0, 0, W, H);
+        this.floorplan?.draw(this.ctx, tf, rect, this.dpr);
         this.#drawGrid(tf, rect, c);
         this.ctx.save();
         this.ctx.beginPath();
@@ -422,6 +439,7 @@ export class PlanView {
     ctx.beginPath();
     ctx.rect(rect.x, rect.y, rect.w, rect.h);
     ctx.clip();
+    for (const draw of this.overlays) draw(ctx, tf, c, this.u);
     this.#drawFixes(tf, c);
     ctx.restore();
     if (this.stale && this.state.tags.size > 0) {
@@ -624,69 +642,9 @@ export class PlanView {
     blit(ctx, this.sprites.get(key, qa + 2, this.dpr, (g) => paint(g, 0, 0, qa, qb, (qdeg * Math.PI) / 180)), px, py, this.dpr);
   }
 
-  // UWB-only: a diamond; EKF fused: a disc, in the source colour. The look (markerLook):
-  //   ok        filled, with a halo;
-  //   degraded  a pale fill hatched with diagonal lines and a solid outline: the fix is there but
-  //             wide (its covariance, not its point, is the answer);
-  //   reinit    hollow with a second, outer ring: a track that just (re)started;
-  //   stale     hollow and dashed.
-  // One sprite per (kind, look): at most 8, drawn once each.
+  // One sprite per (kind, look): at most 8, drawn once each (marker_paint.js draws them).
   #markerSprite(kind, look, c) {
-    const u = this.u;
-    const r = 7 * u;
-    const colour = c[kind];
-    return this.sprites.get(`m|${kind}|${look}`, r + 4, this.dpr, (g) => {
-      const shape = (rr) => {
-        g.beginPath();
-        if (kind === 'uwb') {
-          g.moveTo(0, -rr); g.lineTo(rr, 0); g.lineTo(0, rr); g.lineTo(-rr, 0);
-          g.closePath();
-        } else {
-          g.arc(0, 0, rr, 0, 2 * Math.PI);
-        }
-      };
-      shape(r);
-      if (look === 'stale') {
-        g.lineWidth = 2;
-        g.strokeStyle = colour;
-        g.setLineDash([3, 2]);
-        g.stroke();
-        return;
-      }
-      if (look === 'reinit') {
-        g.lineWidth = 2;
-        g.strokeStyle = colour;
-        g.stroke();
-        shape(r + 3 * u);
-        g.lineWidth = 1;
-        g.stroke();
-        return;
-      }
-      if (look === 'degraded') {
-        g.save();
-        g.clip();
-        g.globalAlpha = 0.3;
-        g.fillStyle = colour;
-        g.fillRect(-r, -r, 2 * r, 2 * r);
-        g.globalAlpha = 1;
-        g.beginPath();
-        const gap = 3.5 * u; // px between hatch lines
-        for (let d = -2 * r; d <= 2 * r; d += gap) { g.moveTo(d - r, r); g.lineTo(d + r, -r); }
-        g.lineWidth = 1.2;
-        g.strokeStyle = colour;
-        g.stroke();
-        g.restore();
-        shape(r);
-        g.lineWidth = 1.5;
-        g.strokeStyle = colour;
-        g.stroke();
-        return;
-      }
-      g.fillStyle = colour;
-      g.fill();
-      g.lineWidth = kind === 'uwb' ? 1.5 : 2;
-      g.strokeStyle = c.halo;
-      g.stroke();
-    });
+    const r = 7 * this.u;
+    return this.sprites.get(`m|${kind}|${look}`, r + 4, this.dpr, (g) => paintMarker(g, kind, look, r, this.u, c[kind], c.halo));
   }
 }
