@@ -29,6 +29,7 @@ CONFIG_SRCS=(server/pipeline/live_config.cpp server/pipeline/tag_settings.cpp se
       drivers/sim/sc_ahrs_encoder.cpp fusion/sim/paper_scenario.cpp fusion/sim/trajectory.cpp
       drivers/transport/transport_spec.cpp drivers/transport/serial_transport.cpp drivers/transport/serial_ports.cpp
       drivers/transport/tcp_transport.cpp drivers/transport/file_transport.cpp drivers/transport/stdin_transport.cpp)
+CONFIG_SRCS+=(drivers/transport/mqtt_transport.cpp server/pipeline/shard.cpp)  # "mqtt", "shard", mqtt:// sources
 CONFIG_SRCS+=(server/pipeline/anchor_monitor_config.cpp)  # the "anchor_monitor" object
 CONFIG_SRCS+=(server/pipeline/antenna_delays.cpp)  # the "antenna_delays" object
 mkdir -p "$DIR/obj" "$DIR/crashes"
@@ -78,7 +79,7 @@ status=0
 for t in "${TARGETS[@]}"; do
   echo "== fuzz_$t: build"
   extra=()
-  [ "$t" = config ] && extra=("${config_objs[@]}" -lserialport)
+  [ "$t" = config ] && extra=("${config_objs[@]}" -lserialport -lmosquitto)
   "$CXX" "${COMMON[@]}" -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
     "$ROOT/tests/fuzz/fuzz_$t.cpp" "${objs[@]}" "${extra[@]}" -o "$DIR/fuzz_$t"
   mkdir -p "$DIR/corpus/$t"
