@@ -73,6 +73,8 @@ test('tag and anchor lists against a real serve', { timeout: 150000 }, async (t)
     });
 
     await step('the tag list: last seen, rate, quality, source, speed, offset, rejected, zone', async () => {
+      // The lists refresh only while near the screen (main.js): go to them, as a user does.
+      await page.locator('#lists-title').scrollIntoViewIfNeeded();
       await sleep(3500); // the rate meter averages over complete seconds
       await page.waitForSelector('#tag-list tr[data-tag="T0"]');
       const c = await rowCells(page, '#tag-list tr[data-tag="T0"]');
@@ -156,6 +158,7 @@ test('anchor list: surveyed beside configured, on a live source', { timeout: 150
     page.on('pageerror', (e) => pageErrors.push(e.message));
     await page.goto(base, { waitUntil: 'load' });
     await page.waitForFunction(() => window.uwbfuse && window.uwbfuse.connection === 'live');
+    await page.locator('#lists-title').scrollIntoViewIfNeeded();  // the lists refresh near the screen
     // The live run's numbers reach the list too (LiveRun's snapshot, not the simulator's).
     await page.waitForFunction(() => window.uwbfuse.anchorList.length === 5 && window.uwbfuse.anchorList.every((a) => a.ranges > 0));
     // After a live survey the surveyed positions stand beside the configured ones.

@@ -64,7 +64,7 @@ test('dashboard rough edges: states, one age clock, field refusals, table widths
       assert.ok(looks.every((l) => l === 'stale'), `old fixes are drawn stale at once: ${looks}`);
       assert.notEqual(await page.getAttribute('#conn-state', 'data-state'), 'live', 'the pill is not "live" with nothing arriving');
       await page.waitForSelector('#conn-state[data-state="finished"]', { timeout: 10000 });
-      assert.match(await page.textContent('#conn-state'), /run finished · last fix \d+ s ago/);
+      assert.match(await page.textContent('#conn-state'), /run finished · last fix \d+(\.\d)? s ago/);
       assert.equal((await page.evaluate(() => window.uwbfuse.liveState)).name, 'finished');
     });
 
