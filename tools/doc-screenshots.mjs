@@ -33,10 +33,10 @@ async function main() {
   // The image's corner at (-0.5, 1.5) m (the image's y grows downwards), 2 cm per pixel.
   await put('api/v1/floorplan', FLOOR_SVG, 'image/svg+xml');
   await put('api/v1/floorplan/placement', JSON.stringify({ origin: { x: -0.5, y: 2.5 }, metres_per_pixel: 0.02, rotation_deg: 0 }), 'application/json');
-  await put('api/v1/zones', JSON.stringify([
+  await put('api/v1/zones', JSON.stringify({ dwell_s: 1, zones: [
     { id: 'table', name: 'Table', polygon: [[0, 0], [1.2, 0], [1.2, 1.2], [0, 1.2]], z_min: null, z_max: null },
     { id: 'rack', name: 'Rack', polygon: [[1.6, 1.3], [2.3, 1.3], [2.3, 2.2], [1.6, 2.2]], z_min: null, z_max: null },
-  ]), 'application/json');
+  ] }), 'application/json');
   const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: CHROMIUM_ARGS });
   fs.mkdirSync(path.join(repoRoot, 'docs', 'img'), { recursive: true });
   try {
