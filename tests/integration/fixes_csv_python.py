@@ -21,20 +21,12 @@ import sys
 import urllib.parse
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from serve_helper import Serve, poll  # noqa: E402
+from serve_helper import Serve, check, failures, poll  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
-failures = []
 PAGE = 500  # JSON page size: small, so a run's fixes take several pages
 INTEGER = {"id", "run", "ts", "ref_point"}
 TEXT = {"tag", "source", "quality"}
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
-    return ok
 
 
 def documented_header():
@@ -42,22 +34,6 @@ def documented_header():
     doc = open(os.path.join(ROOT, "docs", "api.md"), encoding="utf-8").read()
     section = doc[doc.index("## GET /api/v1/fixes.csv"):]
     return re.search(r"header\s+row:\s+`([a-z_,]+)`", section).group(1).split(",")
-
-
-def json_pages(s, params):
-    fixes, pages, cursor = [], 0, None
-    while True:
-        q = dict(params, limit=PAGE, **({"cursor": cursor} if cursor else {}))
-        status, page = s.get_json("/api/v1/fixes?" + urllib.parse.urlencode(q))
-        if status != 200:
-            raise RuntimeError(f"GET /api/v1/fixes {q}: {status} {page}")
-        fixes += page["fixes"]
-        pages += 1
-        cursor = page["next_cursor"]
-        if cursor is None:
-            return fixes, pages
-        if pages > 10000:
-            raise RuntimeError("next_cursor never ends")
 
 
 def csv_export(s, params):
@@ -89,7 +65,7 @@ def cell_matches(col, cell, value):
 
 def compare(name, s, params, header):
     print(f"-- {name}: {params}")
-    fixes, pages = json_pages(s, params)
+    fixes, pages = s.fixes_pages(params, PAGE)
     ctype, body, fieldnames, rows = csv_export(s, params)
     check(ctype == "text/csv; charset=utf-8", f"Content-Type {ctype!r}")
     check(fieldnames == header, f"the CSV header is the documented one ({','.join(fieldnames or [])})")

@@ -25,17 +25,9 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Subscriber, publish_file, publish_paced  # noqa: E402
-from serve_helper import Serve, poll  # noqa: E402
+from serve_helper import Serve, check, failures, poll  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
-    return ok
 
 
 def recording(seed, tag, tmp):
@@ -51,19 +43,6 @@ def recording(seed, tag, tmp):
             m["tag"] = tag
             lines.append(m)
     return anchors, lines
-
-
-def stored_fixes(s, tag):
-    out, cursor = [], None
-    while True:
-        q = f"/api/v1/fixes?tag={tag}&limit=10000" + (f"&cursor={cursor}" if cursor else "")
-        status, body = s.get_json(q)
-        if status != 200:
-            raise RuntimeError(f"GET {q}: {status} {body}")
-        out += body["fixes"]
-        cursor = body.get("next_cursor")
-        if not cursor:
-            return out
 
 
 def span(lines, t0, t1):
@@ -97,7 +76,7 @@ def main():
                   f"both tags' lines sent ({sent})")
             done = poll(lambda: s.get_json("/api/v1/health")[1]["pipeline"]["reorder"]["waiting"], lambda w: w == 0, 5)
             time.sleep(0.5)
-            stored = {tag: stored_fixes(s, tag) for tag in ("T0", "T1")}
+            stored = {tag: s.fixes_pages({"tag": tag})[0] for tag in ("T0", "T1")}
             for tag in ("T0", "T1"):
                 topic = f"uwbfuse/s1/tags/{tag}/fix"
                 sub.wait(lambda m: len([1 for t, _ in m if t == topic]) >= len(stored[tag]), 5)
@@ -151,10 +130,10 @@ def main():
             check(h["sources"][0]["state"] == "running" and h["sources"][0]["connects"] >= 2,
                   f"the source reconnected (connects {h['sources'][0]['connects']})")
             check(h["mqtt"]["connected"] and h["mqtt"]["connects"] >= 2, f"the publisher reconnected (connects {h['mqtt']['connects']})")
-            before = len(stored_fixes(s, "T0"))
+            before = len(s.fixes_pages({"tag": "T0"})[0])
             publish_paced(broker.port, lambda line: "site/T0/lines", span(t0_lines, 8, 11))
             time.sleep(1.0)
-            after = len(stored_fixes(s, "T0"))
+            after = len(s.fixes_pages({"tag": "T0"})[0])
             sub.wait(lambda m: len(m) >= after - before, 5)
             check(after - before > 30 and len(sub.on("uwbfuse/s1/tags/T0/fix")) == after - before,
                   f"after the restart: {after - before} new fixes stored, {len(sub.on('uwbfuse/s1/tags/T0/fix'))} published")

@@ -25,20 +25,11 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Subscriber, publish_paced  # noqa: E402
-from mqtt_serve import stored_fixes  # noqa: E402
-from serve_helper import Serve, poll  # noqa: E402
+from serve_helper import Serve, check, failures, poll  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
 TAGS = [f"T{i}" for i in range(6)]
 SPAN_S = 6.0
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
-    return ok
 
 
 def fnv1a32(s):
@@ -111,7 +102,7 @@ def main():
             for s in instances:
                 poll(lambda: s.get_json("/api/v1/health")[1]["pipeline"]["reorder"]["waiting"], lambda w: w == 0, 5)
             time.sleep(0.5)
-            stored = [{tag: stored_fixes(s, tag) for tag in TAGS} for s in instances]
+            stored = [{tag: s.fixes_pages({"tag": tag})[0] for tag in TAGS} for s in instances]
             for k, s in enumerate(instances):
                 shard = s.get_json("/api/v1/health")[1]["pipeline"]["shard"]
                 check(shard["index"] == k and shard["count"] == 2 and shard["other_measurements"] > 1000,

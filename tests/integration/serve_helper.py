@@ -6,6 +6,8 @@ library only.
         status, body = s.get_json("/api/v1/health")
     s = Serve(bin, root, speed=20, db=path)   # a database of the caller's, left where it is
     s = Serve(bin, root, config="site.json")  # live sources from a configuration, no simulator
+    fixes, pages = s.fixes_pages({"tag": "T0"})   # every fix over the paged JSON API
+    check(ok, "what")                         # prints ok/FAIL; the test exits 1 if `failures`
 """
 import json
 import os
@@ -17,6 +19,7 @@ import tempfile
 import threading
 import time
 import urllib.error
+import urllib.parse
 import urllib.request
 
 
@@ -83,6 +86,22 @@ class Serve:
         status, _, body = self.get(path)
         return status, json.loads(body or b"{}")
 
+    def fixes_pages(self, params, limit=10000):
+        """Every fix of GET /api/v1/fixes?params, following next_cursor: (fixes, pages)."""
+        fixes, pages, cursor = [], 0, None
+        while True:
+            q = dict(params, limit=limit, **({"cursor": cursor} if cursor else {}))
+            status, page = self.get_json("/api/v1/fixes?" + urllib.parse.urlencode(q))
+            if status != 200:
+                raise RuntimeError(f"GET /api/v1/fixes {q}: {status} {page}")
+            fixes += page["fixes"]
+            pages += 1
+            cursor = page["next_cursor"]
+            if cursor is None:
+                return fixes, pages
+            if pages > 10000:
+                raise RuntimeError("next_cursor never ends")
+
     def close(self):
         """SIGTERM (SIGKILL after 30 s), the last output lines read, then the temp dir (if this
         made one) removed. Returns the exit code."""
@@ -98,6 +117,17 @@ class Serve:
         if self.tmp:
             shutil.rmtree(self.tmp, ignore_errors=True)
         return code
+
+
+# One line per check ("ok   ..." / "FAIL ..."); a test exits 1 when `failures` is not empty.
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+    return ok
 
 
 def poll(fn, pred, seconds, interval=0.1):

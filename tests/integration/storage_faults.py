@@ -19,16 +19,9 @@ import sys
 import tempfile
 import time
 
-from serve_helper import Serve, poll
+from serve_helper import Serve, check, failures, poll
 
 MODE, BIN, ROOT = sys.argv[1], sys.argv[2], sys.argv[3]
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures.append(what)
 
 
 def start(db, speed, what):
