@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "server/api/sha256.h"
+#include "server/os/wall_clock.h"
 #include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {
@@ -16,11 +17,6 @@ constexpr std::size_t kMaxTokenLength = 256;   // a real one is 48 characters; l
 constexpr std::size_t kMaxNameLength = 64;
 constexpr std::int64_t kTouchIntervalMs = 60'000;
 constexpr int kMaxActiveTokens = 10'000;
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string base64url(const unsigned char* p, std::size_t n) {
   static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_";
@@ -90,7 +86,7 @@ CreatedToken create_token(store::Store& store, Role role, const std::string& nam
   t.token = generate_token();
   t.role = role;
   t.name = name;
-  t.id = store.add_token(name, to_string(role), token_hash_hex(t.token), now_ms());
+  t.id = store.add_token(name, to_string(role), token_hash_hex(t.token), os::wall_clock_ms());
   return t;
 }
 
@@ -105,7 +101,7 @@ std::optional<Auth::Grant> Auth::authenticate_token(std::string_view token) {
   if (!match) return std::nullopt;
   const auto role = parse_role(match->role);
   if (!role) return std::nullopt;
-  const std::int64_t now = now_ms();
+  const std::int64_t now = os::wall_clock_ms();
   bool touch = false;
   {
     std::lock_guard lk(mu_);

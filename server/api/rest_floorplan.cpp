@@ -10,6 +10,7 @@
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
 #include "server/api/sha256.h"
+#include "server/os/wall_clock.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -18,11 +19,6 @@ using nlohmann::json;
 constexpr double kMaxCoordinate = 1e4;  // metres, as for anchors
 constexpr double kMaxMetresPerPixel = 1e3;
 constexpr double kMaxRotation = 360.0;  // degrees
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 std::string etag_of(const std::string& sha256_hex) { return "\"" + sha256_hex + "\""; }
 
@@ -127,7 +123,7 @@ HttpResponse RestApi::put_floorplan(const HttpRequest& req, std::int64_t) {
   store::FloorplanImage img;
   img.media_type = declared;
   img.sha256 = to_hex(sha256(req.body));
-  img.updated_ts = now_ms();
+  img.updated_ts = os::wall_clock_ms();
   img.bytes = req.body;
   store_.put_floorplan(img);
   json out = image_json({img.media_type, static_cast<std::int64_t>(img.bytes.size()), img.sha256, img.updated_ts});
@@ -158,7 +154,7 @@ HttpResponse RestApi::put_floorplan_placement(const HttpRequest& req, std::int64
   if (p.metres_per_pixel <= 0) return bad_body("metres_per_pixel: expected a number > 0 (m/px)");
   if (auto e = number_field(body, "rotation_deg", "", -kMaxRotation, kMaxRotation, "degrees", p.rotation_deg))
     return std::move(*e);
-  p.updated_ts = now_ms();
+  p.updated_ts = os::wall_clock_ms();
   store_.put_floorplan_placement(p);
   return json_response(placement_answer(store_));
 }

@@ -6,6 +6,7 @@
 
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
+#include "server/os/wall_clock.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -17,11 +18,6 @@ constexpr std::size_t kMaxRunNameLength = 200;
 constexpr std::size_t kMaxConfigBytes = 64 * 1024;
 constexpr std::size_t kMaxReferencePoints = 1000;
 constexpr double kMaxRunTime = 1e9;        // seconds on the run's clock (~31 years)
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 json point_json(const store::StoredReferencePoint& r) {
   return {{"id", r.id}, {"name", r.point.name}, {"x", r.point.p.x()}, {"y", r.point.p.y()}, {"z", r.point.p.z()}};
@@ -151,7 +147,7 @@ HttpResponse RestApi::start_run(const HttpRequest& req, std::int64_t) {
     if (config.size() > kMaxConfigBytes) return bad_body("config: at most 64 KiB of JSON");
   }
   // One run at a time: the one still going ends where the new one starts.
-  const std::int64_t now = now_ms();
+  const std::int64_t now = os::wall_clock_ms();
   if (const auto current = store_.latest_run(); current && store_.stop_run(*current, now))
     if (run_listener_)
       if (const auto stopped = store_.run(*current)) run_listener_(*stopped);
@@ -171,7 +167,7 @@ HttpResponse RestApi::stop_run(const HttpRequest& req, std::int64_t id) {
     if (parse_object(req, "{}", body) || !body.empty()) return bad_body("the body must be empty or {}");
   }
   if (!store_.run(id)) return no_run(id);
-  if (!store_.stop_run(id, now_ms()))
+  if (!store_.stop_run(id, os::wall_clock_ms()))
     return error_response(409, "conflict", "run " + std::to_string(id) + " is already stopped");
   const auto stopped = store_.run(id);
   if (!stopped) return no_run(id);
@@ -212,7 +208,7 @@ HttpResponse RestApi::add_arrival(const HttpRequest& req, std::int64_t id) {
     return error_response(409, "conflict", "run " + std::to_string(id) + " is stopped; arrivals go to a running run");
   if (!store_.reference_point(point))
     return bad_body("ref_point: no reference point " + std::to_string(point) + "; see /api/v1/reference-points");
-  const auto arrival = store_.add_arrival(id, tag, point, t, now_ms());
+  const auto arrival = store_.add_arrival(id, tag, point, t, os::wall_clock_ms());
   if (arrival_listener_) arrival_listener_(arrival);
   return json_response(arrival_json(arrival), 201);
 }

@@ -28,6 +28,7 @@
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
 #include "server/log/logger.h"
+#include "server/os/wall_clock.h"
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
@@ -39,12 +40,6 @@
 
 namespace uwbfuse::cli {
 namespace {
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 constexpr const char* kNoSources =
     "no sources configured: nothing is tracked; add \"sources\" to the configuration file or give --uwb / --imu "
@@ -406,7 +401,7 @@ int run_serve(std::vector<std::string> argv) {
   auto end_current_run = [&store, &current_run] {
     const std::int64_t id = current_run.id();
     const auto stored = store.run(id);
-    if (!stored || !stored->stopped_ts) store.end_run(id, now_ms());  // not stored: held back by a full disk
+    if (!stored || !stored->stopped_ts) store.end_run(id, server::os::wall_clock_ms());  // not stored: held back by a full disk
   };
 
   if (live_run) live_run->set_survey_job(&survey);
@@ -423,7 +418,7 @@ int run_serve(std::vector<std::string> argv) {
     h["version"] = UWBFUSE_VERSION;
     h["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     // The server's wall clock, so a client can put its own clock beside the fixes' ts.
-    h["now_ts"] = now_ms();
+    h["now_ts"] = server::os::wall_clock_ms();
     // The run fixes go to now (POST /api/v1/runs changes it); null in the instant before the first.
     h["run"] = nullptr;
     if (const std::int64_t id = current_run.id(); id != 0) {
@@ -504,11 +499,11 @@ int run_serve(std::vector<std::string> argv) {
   add_survey_metrics(api, survey);
   if (mqtt) add_mqtt_metrics(api, *mqtt);
   api.set_tracking_provider([&]() {
-    return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), now_ms());
+    return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), server::os::wall_clock_ms());
   });
   wire_zones(api, *zone_detector);
   const std::uint16_t port = http->start();
-  run_id = store.begin_run(run_name, now_ms(), config.dump());
+  run_id = store.begin_run(run_name, server::os::wall_clock_ms(), config.dump());
   current_run.set(run_id);
   const char* scheme = http_options.tls ? "https" : "http";
   if (mqtt) start_mqtt(*mqtt, port, std::string(scheme) + "://" + listen.host + ":" + std::to_string(port));

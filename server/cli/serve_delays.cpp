@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "server/log/logger.h"
+#include "server/os/wall_clock.h"
 #include "server/pipeline/live_config.h"
 
 namespace uwbfuse::cli {
@@ -13,11 +14,6 @@ using nlohmann::json;
 constexpr const char* kPrecedence =
     "the configuration file's antenna_delays are the base; delays stored in the database (PUT /api/v1/antenna-delays, "
     "an applied calibration) win for their devices";
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 pipeline::AntennaDelays from_rows(const std::vector<server::store::AntennaDelayRecord>& rows) {
   pipeline::AntennaDelays out;
@@ -61,7 +57,7 @@ server::api::ControlAnswer ServeDelays::put_delays(const json& body) {
     return server::api::ControlError{400, "bad_body", e.what()};
   }
   if (changes.empty()) return server::api::ControlError{400, "bad_body", "give at least one device under \"anchors\" or \"tags\""};
-  const std::int64_t ts = now_ms();
+  const std::int64_t ts = server::os::wall_clock_ms();
   for (auto* kind : {&changes.anchors, &changes.tags})
     for (auto& [id, d] : *kind) {
       d.source = "PUT /api/v1/antenna-delays";  // how it was obtained: an admin's PUT, whatever the body says
@@ -95,7 +91,7 @@ server::api::ControlAnswer ServeDelays::apply_tag_delay() {
                                      "no finished tag-delay calibration to apply: POST /api/v1/calibration/tag-delay first "
                                      "and wait for state \"done\""};
   pipeline::AntennaDelays changes;
-  changes.tags[r->tag] = {r->delay.delta_m, r->delay.sigma_m, "tag-delay job at " + r->point_name, now_ms()};
+  changes.tags[r->tag] = {r->delay.delta_m, r->delay.sigma_m, "tag-delay job at " + r->point_name, server::os::wall_clock_ms()};
   {
     std::lock_guard lock(mu_);
     store_and_apply(changes);

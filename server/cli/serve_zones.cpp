@@ -1,6 +1,6 @@
 #include "server/cli/serve_zones.h"
 
-#include "server/pipeline/fix_fanout.h"
+#include "server/os/wall_clock.h"
 #include "server/store/zone_event_json.h"
 
 namespace uwbfuse::cli {
@@ -14,7 +14,7 @@ std::unique_ptr<pipeline::ZoneDetector> make_zone_detector(server::store::Store&
 }
 
 void wire_zones(server::api::RestApi& api, pipeline::ZoneDetector& detector) {
-  api.set_zones_listener([&detector](const zones::ZoneSet& set) { detector.replace(set, pipeline::wall_clock_ms()); });
+  api.set_zones_listener([&detector](const zones::ZoneSet& set) { detector.replace(set, server::os::wall_clock_ms()); });
   api.set_zone_occupants([&detector] { return detector.occupants(); });
   api.add_metrics_provider([&detector](server::api::MetricsText& m) {
     const auto c = detector.counters();

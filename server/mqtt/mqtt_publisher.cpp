@@ -5,15 +5,9 @@
 #include <chrono>
 #include <cstring>
 
+#include "server/os/wall_clock.h"
+
 namespace uwbfuse::server::mqtt {
-
-namespace {
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
 
 bool valid_topic_level(const std::string& s) {
   if (s.empty() || s.size() > 256) return false;
@@ -39,7 +33,7 @@ std::string Publisher::instance_status(const char* state) const {
   j["state"] = state;
   j["instance"] = instance_id_;
   j["site"] = options_.site;
-  j["ts"] = now_ms();
+  j["ts"] = os::wall_clock_ms();
   return j.dump();
 }
 
@@ -178,7 +172,7 @@ void Publisher::publish_sources(bool all) {
       if (!all && it != source_states_.end() && it->second == state) continue;
     }
     nlohmann::json payload = s;
-    payload["ts"] = now_ms();
+    payload["ts"] = os::wall_clock_ms();
     payload["instance"] = instance_id_;
     if (publish("uwbfuse/" + options_.site + "/sources/" + name + "/status", payload.dump(), 1, true)) {
       ++statuses_published_;

@@ -1,12 +1,8 @@
 #include "server/pipeline/fix_fanout.h"
 
-namespace uwbfuse::pipeline {
+#include "server/os/wall_clock.h"
 
-std::int64_t wall_clock_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+namespace uwbfuse::pipeline {
 
 server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, const fusion::Fix& fix,
                                   std::int64_t ts_ms) {
@@ -27,7 +23,7 @@ server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, c
 }
 
 void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
-  server::FixRecord r = make_fix_record(run_.id(), tag, fix, wall_clock_ms());
+  server::FixRecord r = make_fix_record(run_.id(), tag, fix, server::os::wall_clock_ms());
   const PointAssignment at = tracker_.assign(tag, fix.p);
   r.ref_point = at.ref_point;
   r.err = at.err;

@@ -40,7 +40,4 @@ class FixFanout {
 server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, const fusion::Fix& fix,
                                   std::int64_t ts_ms = 0);
 
-// The server's wall clock, Unix epoch milliseconds.
-std::int64_t wall_clock_ms();
-
 }  // namespace uwbfuse::pipeline

@@ -1,3 +1,4 @@
+#include "server/os/wall_clock.h"
 #include "server/pipeline/live_run.h"
 
 #include <cmath>
@@ -93,7 +94,7 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
       monitor_revision = stage.anchor_monitor_revision();
     }
     anchor_monitor_.counters = stage.anchor_range_counters();
-    tracking_ = snapshot_tracking(stage, tracking_, wall_clock_ms());
+    tracking_ = snapshot_tracking(stage, tracking_, server::os::wall_clock_ms());
   };
   // An admin's new geometry: the anchors are recorded as announcements (so the recording shows
   // when they changed) and replace the engine's set as a whole.

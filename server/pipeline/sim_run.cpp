@@ -1,3 +1,4 @@
+#include "server/os/wall_clock.h"
 #include "server/pipeline/sim_run.h"
 
 #include <chrono>
@@ -120,13 +121,13 @@ void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids,
     const auto now = std::chrono::steady_clock::now();
     liveness_.update(stage.counters(), now);
     if (now - last_tracking >= kTrackingPeriod) {
-      tracking_ = snapshot_tracking(stage, tracking_, wall_clock_ms());
+      tracking_ = snapshot_tracking(stage, tracking_, server::os::wall_clock_ms());
       last_tracking = now;
     }
   }
   {
     std::lock_guard lock(status_mu_);
-    tracking_ = snapshot_tracking(stage, tracking_, wall_clock_ms());  // the run's last ranges
+    tracking_ = snapshot_tracking(stage, tracking_, server::os::wall_clock_ms());  // the run's last ranges
   }
   if (finished_ && on_finished) on_finished();
 }

@@ -33,11 +33,6 @@ inline constexpr std::size_t kMaxTrackedTags = 1000;
 // last_ts, so "last seen" is when its ranges last arrived, to the publishing period.
 TrackingSnapshot snapshot_tracking(const FusionStage& stage, const TrackingSnapshot& previous, std::int64_t now_ms);
 
-// The wall clock the snapshots are stamped with, epoch ms.
-inline std::int64_t wall_clock_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 // How often the run threads take a snapshot (and so the resolution of last_ts).
 inline constexpr std::chrono::milliseconds kTrackingPeriod{100};
 

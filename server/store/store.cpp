@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "server/os/thread_role.h"
+#include "server/os/wall_clock.h"
 #include "server/store/migrations.h"
 
 namespace uwbfuse::server::store {
@@ -20,12 +21,6 @@ namespace {
 
 // A recording line is a few hundred bytes; anything this long is garbage, not a measurement.
 constexpr std::size_t kMaxMeasurementLine = 64 * 1024;
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 void configure(Db& db, int busy_timeout_ms) {
   sqlite3_busy_timeout(db.raw(), busy_timeout_ms);
@@ -204,7 +199,7 @@ void Store::submit_measurement(std::int64_t run, double t, std::string kind, std
                                             : "measurement with non-finite t rejected";
     return;
   }
-  enqueue(MeasurementRow{run, t, now_ms(), std::move(kind), std::move(tag), std::move(line)});
+  enqueue(MeasurementRow{run, t, os::wall_clock_ms(), std::move(kind), std::move(tag), std::move(line)});
 }
 
 void Store::enqueue(Item item) {
@@ -336,7 +331,7 @@ void Store::prune_if_due(Clock::time_point& next_prune) {
   std::string error;
   const auto t0 = Clock::now();
   try {
-    r = pruner_->step(now_ms());
+    r = pruner_->step(os::wall_clock_ms());
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -346,7 +341,7 @@ void Store::prune_if_due(Clock::time_point& next_prune) {
   std::lock_guard lk(mu_);
   auto& c = counters_.retention_counters;
   ++c.steps;
-  c.last_step_ts = now_ms();
+  c.last_step_ts = os::wall_clock_ms();
   c.last_step_ms = ms;
   c.pruned_fixes += static_cast<std::uint64_t>(r.fixes);
   c.pruned_measurements += static_cast<std::uint64_t>(r.measurements);
@@ -435,7 +430,7 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   // Keys not refreshed now stay marked as changed and go out with a later batch.
   const auto changed = refresh_stats ? stats_book_.take_changed()
                                      : std::vector<std::pair<StatsKey, fusion::stats::ErrorSummary>>{};
-  const std::int64_t updated = now_ms();
+  const std::int64_t updated = os::wall_clock_ms();
 
   std::string error;
   const PendingRunWrites runs = take_pending_runs_for_write();
@@ -501,7 +496,7 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       counters_.written_zone_events += n_zone;
       ++counters_.batches;
       counters_.last_batch_ms = ms;
-      counters_.last_commit_ts = now_ms();
+      counters_.last_commit_ts = os::wall_clock_ms();
       batch_seconds_.observe(ms / 1000.0);
       if (full_) {
         full_ = false;
