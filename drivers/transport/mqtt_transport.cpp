@@ -49,14 +49,10 @@ void MqttTransport::on_message(mosquitto*, void* self, const mosquitto_message* 
   const bool add_newline = n > 0 && p[n - 1] != '\n' &&
                            (t->settings_.framing == MqttFraming::Line ||
                             (t->settings_.framing == MqttFraming::Auto && looks_like_text(p, n)));
-  const std::size_t held = t->pending_.size() - t->pending_at_;
-  if (n > kMaxPayload || held + n + 1 > kMaxPending) {
+  // The loop runs only once pending_ is read out (read_some), so it holds this pass's messages.
+  if (n > kMaxPayload || t->pending_.size() + n + 1 > kMaxPending) {
     ++t->dropped_;
     return;
-  }
-  if (t->pending_at_ > 0) {
-    t->pending_.erase(0, t->pending_at_);
-    t->pending_at_ = 0;
   }
   t->pending_.append(reinterpret_cast<const char*>(p), n);
   if (add_newline) t->pending_.push_back('\n');

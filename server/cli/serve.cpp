@@ -448,8 +448,9 @@ int run_serve(std::vector<std::string> argv) {
     if (monitor.status.alarm.active) reasons.push_back(pipeline::moved_anchor_alarm_text(monitor));
     if (mqtt) {
       h["mqtt"] = mqtt_health(*mqtt);
-      if (const auto c = mqtt->counters(); !c.connected)
-        reasons.push_back("not connected to the MQTT broker" + (c.last_error.empty() ? "" : " (" + c.last_error + ")") +
+      if (const auto& m = h["mqtt"]; !m["connected"].get<bool>())
+        reasons.push_back("not connected to the MQTT broker" +
+                          (m["last_error"].is_null() ? "" : " (" + m["last_error"].get<std::string>() + ")") +
                           ": fixes are stored but not published; check the broker given to --mqtt");
     }
     if (!reasons.empty()) {

@@ -29,7 +29,6 @@ std::unique_ptr<server::mqtt::Publisher> make_mqtt(const MqttOptions& options, s
   if (!options.broker) return nullptr;
   server::mqtt::PublisherOptions p;
   p.broker = drivers::transport::parse_mqtt_broker(*options.broker);
-  p.broker_text = drivers::transport::redacted_transport(*options.broker);
   p.site = options.site;
   p.sources = std::move(sources);
   return std::make_unique<server::mqtt::Publisher>(std::move(p));
@@ -41,7 +40,7 @@ void start_mqtt(server::mqtt::Publisher& p, std::uint16_t port, const std::strin
   // One topic level.
   std::string id = std::string(host) + "-" + std::to_string(port);
   for (char& c : id)
-    if (!server::mqtt::valid_topic_level(std::string(1, c))) c = '_';
+    if (c == '/' || c == '+' || c == '#') c = '_';
   p.start(id, {{"version", UWBFUSE_VERSION}, {"listen", listen_url}, {"pid", static_cast<long long>(::getpid())}});
 }
 

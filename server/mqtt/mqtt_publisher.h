@@ -27,7 +27,6 @@ namespace uwbfuse::server::mqtt {
 
 struct PublisherOptions {
   drivers::transport::MqttSettings broker;  // host, port, user, password, client_id
-  std::string broker_text;                  // as the user wrote it, password redacted
   std::string site = "default";
   // Each source's health object (with its "name"), read on the publisher's status thread.
   std::function<nlohmann::json()> sources;
