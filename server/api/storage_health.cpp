@@ -1,5 +1,6 @@
 #include "server/api/storage_health.h"
 
+#include "server/os/wall_clock.h"
 #include <chrono>
 
 namespace uwbfuse::server::api {
@@ -29,9 +30,7 @@ std::string storage_degraded_reason(const store::StoreCounters& c) {
 }
 
 json storage_health(const store::Store& store, const store::StoreCounters& c) {
-  const std::int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                                  std::chrono::system_clock::now().time_since_epoch())
-                                  .count();
+  const std::int64_t now_ms = server::os::wall_clock_ms();
   const auto& r = c.retention_counters;
   json retention = {{"enabled", c.retention.enabled()},
                     {"fixes", table_json(c.retention.fixes)},

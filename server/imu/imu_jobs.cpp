@@ -13,6 +13,7 @@
 #include "server/imu/calibration_report.h"
 #include "server/imu/rate_table.h"
 #include "server/os/thread_role.h"
+#include "server/os/wall_clock.h"
 
 namespace uwbfuse::imu {
 
@@ -31,11 +32,6 @@ struct Abandoned : std::runtime_error {
 };
 
 ControlError invalid(const std::string& message) { return ControlError{400, "bad_body", message}; }
-
-std::int64_t now_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 // A file's text: a required string field.
 std::optional<ControlError> file_field(const json& body, const char* field, const char* what, const std::string*& out) {
@@ -169,7 +165,7 @@ ControlAnswer ImuJobs::submit(const char* kind, json inputs, Work work) {
   auto j = std::make_shared<Job>();
   j->id = next_id_++;
   j->kind = kind;
-  j->created_ts = now_ms();
+  j->created_ts = server::os::wall_clock_ms();
   j->inputs = std::move(inputs);
   j->work = std::move(work);
   jobs_.push_back(j);

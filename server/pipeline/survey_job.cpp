@@ -6,6 +6,7 @@
 
 #include "fusion/survey/anchor_survey.h"
 #include "server/os/thread_role.h"
+#include "server/os/wall_clock.h"
 #include "server/pipeline/survey_report.h"
 
 namespace uwbfuse::pipeline {
@@ -13,10 +14,6 @@ namespace {
 
 using nlohmann::json;
 namespace survey = fusion::survey;
-
-std::int64_t epoch_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 double seconds(std::chrono::steady_clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -102,7 +99,7 @@ bool SurveyJob::start(server::api::SurveyRequest request) {
   collector_ = survey::SurveyCollector(opt_.max_samples);
   started_ = Clock::now();
   finished_ = {};
-  started_ts_ = epoch_ms();
+  started_ts_ = server::os::wall_clock_ms();
   t_first_ = t_last_ = 0;
   heard_ = clock_full_ = cancel_ = applied_ = false;
   late_ = no_time_ = 0;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/store/store.h"
+#include "server/os/wall_clock.h"
 
 namespace uwbfuse::server::store {
 namespace {
@@ -51,7 +52,7 @@ std::optional<std::int64_t> Store::put_anchors(const std::vector<drivers::Anchor
     if (!a.p.allFinite()) throw std::invalid_argument("anchor " + a.id + " has a non-finite position");
   }
   if (ts_ms == 0)
-    ts_ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    ts_ms = server::os::wall_clock_ms();
   std::lock_guard lk(read_mu_);
   Transaction tx(*read_db_);
   const std::vector<drivers::AnchorPosition> before = read_anchors(*read_db_);

@@ -3,6 +3,9 @@
 // misalignments and scale errors that were put in.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "fusion/calibration/multi_position.h"
 #include "multi_position_sim.h"
@@ -57,6 +60,28 @@ TEST_CASE("synthetic Xsens-like recording: T, K, B of both triads recovered", "[
   CHECK(res.gyro.lm.initial_cost > 100.0 * res.gyro.lm.final_cost);
   // The isotropic scan lands within 2 % of the mean true gyro scale.
   CHECK(res.gyro_initial.K(0, 0) == Approx(truth.gyro.K.trace() / 3.0).epsilon(0.02));
+}
+
+TEST_CASE("calibration reports its stages in order with a share that never goes back", "[calibration][synthetic]") {
+  const auto truth = sim::xsens_like_truth();
+  sim::SimConfig cfg;
+  cfg.positions = 12;
+  const auto rec = sim::simulate(cfg, truth);
+  cal::MultiPositionConfig mp;
+  mp.g = cfg.g;
+  mp.init_static_s = cfg.init_static_s;
+  std::vector<std::pair<std::string, double>> seen;
+  cal::calibrate_multi_position(rec.acc, rec.gyro, mp, {},
+                                [&](const std::string& stage, double fraction) { seen.emplace_back(stage, fraction); });
+  const int ks = mp.k_max - mp.k_min + 1;
+  REQUIRE(seen.size() == static_cast<std::size_t>(ks + 2));  // one per k, the gyroscope fit, done
+  for (int i = 0; i < ks; ++i)
+    CHECK(seen[i].first.find("accelerometer fit, k = " + std::to_string(mp.k_min + i)) == 0);
+  CHECK(seen[ks].first == "gyroscope fit");
+  CHECK(seen[ks + 1].first == "done");
+  CHECK(seen.front().second == 0.0);
+  for (std::size_t i = 1; i < seen.size(); ++i) CHECK(seen[i].second > seen[i - 1].second);
+  CHECK(seen.back().second <= 1.0);
 }
 
 TEST_CASE("calibrated samples of a new recording read gravity and the true rates", "[calibration][synthetic]") {

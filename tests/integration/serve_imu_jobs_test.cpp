@@ -147,7 +147,12 @@ TEST_CASE("serve: IMU calibration and Allan analysis run as server jobs", "[imu_
     }
     CHECK(rep.at("inputs").at("acc") == "acc.txt");
     CHECK(done.at("result").at("acc_calib").get<std::string>().size() > 100);
-    CHECK(std::find(stages.begin(), stages.end(), "gyroscope fit") != stages.end());
+    // Which stages a poll catches depends on the machine's speed (the stage order itself is
+    // checked in test_multi_position.cpp); every one caught is a stage the calibration names.
+    for (const auto& s : stages)
+      CHECK((s == "queued" || s == "starting" || s == "gyroscope fit" || s == "done" ||
+             s.rfind("accelerometer fit, k = ", 0) == 0));
+    CHECK(stages.back() == "done");
   }
 
   SECTION("Allan: known white noise density, time column or rate, errors by line") {
