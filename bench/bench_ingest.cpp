@@ -22,7 +22,7 @@
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
 #include "server/store/fix_json.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 namespace {
 
@@ -57,7 +57,7 @@ IngestRun ingest_once(const fs::path& recording, const fs::path& db_path, std::u
   IngestRun out;
   server::store::StoreOptions options;
   options.path = db_path.string();
-  server::store::Store store(options);
+  server::store::SqliteStore store(options);
   pipeline::LiveConfig config = pipeline::default_live_config();
   pipeline::SourceConfig source;
   source.name = "rec";

@@ -42,7 +42,7 @@
 #include "server/api/rest_api.h"
 #include "server/store/retention.h"
 #include "server/store/sqlite_db.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 namespace {
 
@@ -108,7 +108,7 @@ struct StorageFixture {
     fs::create_directories(dir);
     server::store::StoreOptions o;
     o.path = (dir / "bench.db").string();
-    store = std::make_unique<server::store::Store>(o);
+    store = std::make_unique<server::store::SqliteStore>(o);
     run = store->begin_run("bench", kStartTs, "{}");
     const auto t0 = Clock::now();
     for (int i = 0; i < kFixes; ++i) {

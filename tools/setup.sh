@@ -10,12 +10,14 @@ packages=(build-essential cmake pkg-config git python3
           libdragonbox-dev libfast-float-dev  # double <-> decimal (CSV export, JSONL recordings)
           libssl-dev openssl  # TLS (serve --tls-cert); the openssl tool makes the tests' certificates
           libvalijson-dev  # JSON Schema validation of real responses in the tests (header-only)
-          libmosquitto-dev)  # the MQTT client (sources on a broker, serve --mqtt)
+          libmosquitto-dev  # the MQTT client (sources on a broker, serve --mqtt)
+          libpq-dev)  # the PostgreSQL client (serve --db postgresql://...)
 # The test command also needs the browser test's Chromium and Node, and clang for the fuzzers.
 if [ "${UWBFUSE_WITH_BROWSER:-0}" = 1 ]; then
   packages+=(chromium clang libclang-rt-14-dev
              prometheus  # promtool checks a live /metrics
-             mosquitto mosquitto-clients)  # the broker the MQTT tests start, and its clients
+             mosquitto mosquitto-clients  # the broker the MQTT tests start, and its clients
+             postgresql-15)  # the throw-away clusters the PostgreSQL tests start (initdb, pg_ctl)
   # Node and npm may come from outside Debian (as on the developers' machines): any working pair.
   command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 fi

@@ -7,6 +7,7 @@
 #include "server/api/fix_params.h"
 #include "server/api/rest_util.h"
 #include "server/api/storage_health.h"
+#include "server/store/fix_csv_cursor.h"
 #include "server/store/fix_json.h"
 
 namespace uwbfuse::server::api {
@@ -123,6 +124,8 @@ HttpResponse RestApi::handle(const HttpRequest& req) {
   HttpResponse r;
   try {
     r = dispatch(req);
+  } catch (const store::StoreUnavailable& e) {
+    r = error_response(503, "unavailable", e.what());
   } catch (const std::exception& e) {
     r = error_response(500, "internal", std::string("internal error: ") + e.what());
   }
@@ -333,7 +336,7 @@ HttpResponse RestApi::fixes(const HttpRequest& req, std::int64_t) {
 HttpResponse RestApi::fixes_csv(const HttpRequest& req, std::int64_t) {
   FixParams p;
   if (auto e = parse_fix_params(req, false, p)) return bad_parameter(*e);
-  std::shared_ptr<store::FixCsvCursor> cursor = store_.open_fixes_csv(p.filter, p.after);
+  std::shared_ptr<store::FixCsvExport> cursor = store_.open_fixes_csv(p.filter, p.after);
   if (!cursor) {
     HttpResponse r = error_response(503, "busy", "too many CSV exports running at once; retry shortly");
     r.headers.emplace_back("Retry-After", "5");

@@ -18,12 +18,14 @@ json epoch_or_null(std::int64_t ts) { return ts > 0 ? json(ts) : json(nullptr); 
 }  // namespace
 
 bool storage_degrades_health(const store::StoreCounters& c) {
-  return c.state == "error" || c.state == "full" || c.state == "gone" || c.pending_run_writes > 0;
+  return c.state == "error" || c.state == "full" || c.state == "gone" || c.state == "unreachable" ||
+         c.pending_run_writes > 0;
 }
 
 std::string storage_degraded_reason(const store::StoreCounters& c) {
   if (c.state == "full") return "storage full: " + c.alarm;
   if (c.state == "gone") return "storage gone: " + c.alarm;
+  if (c.state == "unreachable") return "storage unreachable: " + c.alarm;
   if (c.state == "error") return "storage error: " + c.last_error + " (rows of a failed batch are dropped and counted)";
   return "storage: the run's start or end could not be written (" + c.last_error +
          "); it is kept in memory and written as soon as a write succeeds: free disk space";
@@ -43,7 +45,8 @@ json storage_health(const store::Store& store, const store::StoreCounters& c) {
                     {"last_step_ts", epoch_or_null(r.last_step_ts)},
                     {"last_step_ms", r.last_step_ms},
                     {"last_error", r.last_error.empty() ? json(nullptr) : json(r.last_error)}};
-  return {{"path", store.path()},
+  return {{"engine", c.engine},
+          {"path", store.path()},
           {"schema_version", store.schema_version()},
           {"db_bytes", c.db_bytes},
           {"wal_bytes", c.wal_bytes},
@@ -63,6 +66,8 @@ json storage_health(const store::Store& store, const store::StoreCounters& c) {
           {"pending_run_writes", c.pending_run_writes},
           {"dropped_while_gone", c.dropped_while_gone},
           {"full_events", c.full_events},
+          {"unreachable_events", c.unreachable_events},
+          {"dropped_while_unreachable", c.dropped_while_unreachable},
           {"rejected_rows", c.rejected_rows},
           {"state", c.state},
           {"alarm", c.alarm.empty() ? json(nullptr) : json(c.alarm)},

@@ -20,14 +20,15 @@ int run_export_recording(std::vector<std::string> argv) {
   const std::string out_path = args.take_required("out");
   args.finish();
 
-  server::store::Store store(options);
+  const auto store_owner = server::store::open_store(options);
+  server::store::Store& store = *store_owner;
   std::int64_t run = run_arg;
   if (run > 0) {
     if (!store.run(run))
-      throw UsageError("--run: no run " + std::to_string(run) + " in " + options.path + " (GET /api/v1/runs lists them)");
+      throw UsageError("--run: no run " + std::to_string(run) + " in " + store.path() + " (GET /api/v1/runs lists them)");
   } else {
     const auto latest = store.latest_run();
-    if (!latest) throw std::runtime_error("no runs in " + options.path + ": nothing to export");
+    if (!latest) throw std::runtime_error("no runs in " + store.path() + ": nothing to export");
     run = *latest;
   }
 

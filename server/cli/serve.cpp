@@ -336,7 +336,8 @@ int run_serve(std::vector<std::string> argv) {
   store_options.migrations_dir = migrations;
   store_options.retention = storage.retention;
   store_options.max_db_bytes = storage.max_db_bytes();
-  server::store::Store store(store_options);
+  const auto store_owner = server::store::open_store(store_options);
+  server::store::Store& store = *store_owner;
   // A full disk at start-up: the site's anchors and points cannot be stored, but the server still
   // starts, serves what is stored and tracks (issue 18); health says what was not stored.
   std::vector<std::string> setup_not_stored;
@@ -406,8 +407,12 @@ int run_serve(std::vector<std::string> argv) {
   // Ends the run fixes go to, unless it was stopped already (POST /api/v1/runs/{id}/stop).
   auto end_current_run = [&store, &current_run] {
     const std::int64_t id = current_run.id();
-    const auto stored = store.run(id);
-    if (!stored || !stored->stopped_ts) store.end_run(id, server::os::wall_clock_ms());  // not stored: held back by a full disk
+    try {
+      const auto stored = store.run(id);
+      if (!stored || !stored->stopped_ts) store.end_run(id, server::os::wall_clock_ms());  // not stored: held back by a full disk
+    } catch (const server::store::StoreUnavailable& e) {
+      std::printf("warning: the end of run %lld was not stored: %s\n", static_cast<long long>(id), e.what());
+    }
   };
 
   if (live_run) live_run->set_survey_job(&survey);
@@ -429,10 +434,16 @@ int run_serve(std::vector<std::string> argv) {
     h["run"] = nullptr;
     if (const std::int64_t id = current_run.id(); id != 0) {
       // stopped_ts: a finished simulation or a stopped run is not live, whatever the stream does.
-      if (const auto r = store.run(id))
+      std::optional<server::store::RunInfo> r;
+      try {
+        r = store.run(id);
+      } catch (const server::store::StoreUnavailable&) {
+        // The database is down: health still answers, and its storage block says why.
+      }
+      if (r)
         h["run"] = {{"id", r->id}, {"name", r->name}, {"started_ts", r->started_ts},
                     {"stopped_ts", r->stopped_ts ? nlohmann::json(*r->stopped_ts) : nlohmann::json(nullptr)}};
-      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}, {"stopped_ts", nullptr}};  // held back by a full disk
+      else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}, {"stopped_ts", nullptr}};  // held back by a full disk, or unreachable
     }
     std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
     if (live_run) {
@@ -528,11 +539,11 @@ int run_serve(std::vector<std::string> argv) {
   if (live_run)
     std::printf("uwbfuse %s: dashboard at %s://%s:%u/, database %s, run %lld (%s); source states at "
                 "%s://%s:%u/api/v1/health\n",
-                UWBFUSE_VERSION, scheme, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
+                UWBFUSE_VERSION, scheme, listen.host.c_str(), port, store.path().c_str(), static_cast<long long>(run_id),
                 run_name.c_str(), scheme, listen.host.c_str(), port);
   else
     std::printf("uwbfuse %s: dashboard at %s://%s:%u/, database %s, run %lld (%s, %gx real time)\n",
-                UWBFUSE_VERSION, scheme, listen.host.c_str(), port, db_path.c_str(), static_cast<long long>(run_id),
+                UWBFUSE_VERSION, scheme, listen.host.c_str(), port, store.path().c_str(), static_cast<long long>(run_id),
                 run_name.c_str(), sim_options.speed);
   if (live_run && live_run->config().sources.empty()) std::printf("note: %s\n", kNoSources);
   std::fflush(stdout);
@@ -573,7 +584,7 @@ int run_serve(std::vector<std::string> argv) {
     std::fflush(stdout);
   }
   std::printf("%s: stopping inputs, flushing fixes to %s, closing clients\n",
-              sig == SIGINT ? "SIGINT" : "SIGTERM", db_path.c_str());
+              sig == SIGINT ? "SIGINT" : "SIGTERM", store.path().c_str());
   std::fflush(stdout);
   if (live_run) live_run->stop();
   if (sim_run) sim_run->stop();

@@ -57,7 +57,8 @@ int run_token(std::vector<std::string> argv) {
     const std::string name = args.take_or("name", "");
     auto options = store_options(args);
     args.finish();
-    server::store::Store store(options);
+    const auto store_owner = server::store::open_store(options);
+    server::store::Store& store = *store_owner;
     server::api::CreatedToken t;
     try {
       t = server::api::create_token(store, *role, name);
@@ -65,14 +66,15 @@ int run_token(std::vector<std::string> argv) {
       throw UsageError(std::string("--name: ") + e.what());
     }
     std::fprintf(stderr, "created token %lld (role %s) in %s; it is shown only this once:\n",
-                 static_cast<long long>(t.id), server::api::to_string(t.role), options.path.c_str());
+                 static_cast<long long>(t.id), server::api::to_string(t.role), store.path().c_str());
     std::printf("%s\n", t.token.c_str());
     return 0;
   }
   if (sub == "list") {
     auto options = store_options(args);
     args.finish();
-    server::store::Store store(options);
+    const auto store_owner = server::store::open_store(options);
+    server::store::Store& store = *store_owner;
     std::printf("%-6s %-6s %-8s %-20s %-20s %s\n", "id", "role", "state", "created (UTC)", "last used (UTC)", "name");
     for (const auto& t : store.tokens()) {
       std::printf("%-6lld %-6s %-8s %-20s %-20s %s\n", static_cast<long long>(t.id), t.role.c_str(),
@@ -86,10 +88,11 @@ int run_token(std::vector<std::string> argv) {
     if (!id) throw UsageError("token ID must be a positive integer, got '" + id_text + "'");
     auto options = store_options(args);
     args.finish();
-    server::store::Store store(options);
+    const auto store_owner = server::store::open_store(options);
+    server::store::Store& store = *store_owner;
     if (!store.revoke_token(*id)) {
       std::fprintf(stderr, "uwbfuse token: no active token %lld in %s (see `uwbfuse token list`)\n",
-                   static_cast<long long>(*id), options.path.c_str());
+                   static_cast<long long>(*id), store.path().c_str());
       return 1;
     }
     std::printf("revoked token %lld\n", static_cast<long long>(*id));

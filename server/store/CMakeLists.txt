@@ -1,4 +1,6 @@
-# uwbfuse_data: the SQLite store (this folder) and the REST handlers over it (../api).
+# uwbfuse_data: the stores (this folder: SQLite; postgres/: PostgreSQL) and the REST handlers over
+# them (../api).
+find_package(PostgreSQL REQUIRED)
 add_library(uwbfuse_data STATIC
   sqlite_db.cpp
   migrations.cpp
@@ -10,13 +12,20 @@ add_library(uwbfuse_data STATIC
   export_row.cpp
   read_ahead.cpp
   fix_csv_cursor.cpp
-  store.cpp
+  sqlite_store.cpp
   retention.cpp
-  store_admin.cpp
-  store_anchors.cpp
-  store_zones.cpp
+  sqlite_store_admin.cpp
+  sqlite_store_anchors.cpp
+  sqlite_store_zones.cpp
   zone_event_json.cpp
-  store_floorplan.cpp
+  sqlite_store_floorplan.cpp
+  open_store.cpp
+  postgres/pg_conn.cpp
+  postgres/pg_migrations.cpp
+  postgres/pg_fix_select.cpp
+  postgres/pg_fix_csv.cpp
+  postgres/pg_store.cpp
+  postgres/pg_store_site.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp
@@ -36,7 +45,7 @@ add_library(uwbfuse_data STATIC
 )
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_data PUBLIC
-  SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os uwbfuse_zones)
+  SQLite::SQLite3 PostgreSQL::PostgreSQL nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os uwbfuse_zones)
 target_link_libraries(uwbfuse_data PRIVATE dragonbox::dragonbox)
 
 # The OpenAPI document is a static file, embedded as a string at build time (re-run on change).

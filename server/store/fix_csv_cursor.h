@@ -18,6 +18,7 @@
 #include <string>
 #include <string_view>
 
+#include "server/store/fix_csv_export.h"
 #include "server/store/fix_select.h"
 #include "server/store/fixes_csv.h"
 #include "server/store/read_ahead.h"
@@ -27,7 +28,7 @@ namespace uwbfuse::server::store {
 
 enum class CsvExportMode { Serial, Pipelined };
 
-class FixCsvCursor {
+class FixCsvCursor final : public FixCsvExport {
  public:
   // `open_count` (optional) is incremented now and decremented on destruction, so the store can
   // bound the number of concurrent exports.
@@ -37,7 +38,7 @@ class FixCsvCursor {
                std::shared_ptr<std::atomic<int>> open_count = nullptr,
                CsvExportMode mode = CsvExportMode::Pipelined);
   // Pipelined: stops and joins the reader thread (it ends its current chunk first).
-  ~FixCsvCursor();
+  ~FixCsvCursor() override;
   FixCsvCursor(const FixCsvCursor&) = delete;
   FixCsvCursor& operator=(const FixCsvCursor&) = delete;
 
@@ -46,9 +47,9 @@ class FixCsvCursor {
   // Appends up to rows_per_chunk rows to `out`. Returns false (appending nothing) when the
   // selection is exhausted. Throws SqliteError if the database fails mid-export (pipelined:
   // after the chunks read before the failure), and returns false after that.
-  bool next(std::string& out);
+  bool next(std::string& out) override;
 
-  std::uint64_t rows_written() const { return rows_; }
+  std::uint64_t rows_written() const override { return rows_; }
 
  private:
   // Reads the next chunk after after_, calling on_row(statement) for each row; returns the row

@@ -197,6 +197,16 @@ set_tests_properties(integration.mqtt PROPERTIES TIMEOUT 180)
 add_test(NAME integration.mqtt_shards
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.mqtt_shards PROPERTIES TIMEOUT 180)
+# Issue 15, points 3 and 5, on a throw-away PostgreSQL 15 cluster each (pg_cluster.py: initdb,
+# pg_ctl on a free loopback port, as the postgres user under root): serve --db postgresql://...
+# (REST, CSV, the database restarted under it, an instance killed and restarted), and the two
+# shards above sharing one database.
+add_test(NAME integration.postgres
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/pg_serve.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.postgres PROPERTIES TIMEOUT 180)
+add_test(NAME integration.mqtt_shards_postgres
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR} --postgres)
+set_tests_properties(integration.mqtt_shards_postgres PROPERTIES TIMEOUT 180)
 # Issue 17, floor plans: upload, types and sizes, ETag, placement validation, restart.
 add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2

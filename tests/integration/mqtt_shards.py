@@ -1,17 +1,20 @@
 #!/usr/bin/env python3
-"""Two `serve --shard K/2` instances on one MQTT topic (issue 15, point 4, with the SQLite store).
+"""Two `serve --shard K/2` instances on one MQTT topic (issue 15, point 4): each with its own SQLite
+file, or (--postgres) both on one PostgreSQL database (a throw-away cluster, pg_cluster.py).
 
 A real Mosquitto on a free loopback port; six simulated tags' recording lines (T0..T5, the paper
 experiment with seeds 1..6) published as JSONL, one line per message, at their pace, all on one
 topic (site/all/lines); two instances with the same sources (jsonl@mqtt://.../site/+/lines), `--shard 0/2` and
 `--shard 1/2`, each with its own database, both publishing on uwbfuse/s1/. Checked:
 - each tag is fused by exactly the instance FNV-1a-32(tag) mod 2 names (docs/scale-out.md): its
-  fixes are stored there and nowhere else, and each instance counts the others' measurements;
+  fixes are stored there and nowhere else (SQLite), or all carry that instance's run (PostgreSQL,
+  where either instance's history answers for every tag, the same fixes), and each instance
+  counts the others' measurements;
 - every tag's fixes are on MQTT, as many as the two stores hold together;
 - each tag's stored fused fixes number within 10 % of a single offline `replay` of the same lines,
   and their 2D RMSE against the truth is within 20 % (+5 mm) of the replay's.
 
-Usage: mqtt_shards.py UWBFUSE_BIN REPO_ROOT
+Usage: mqtt_shards.py UWBFUSE_BIN REPO_ROOT [--postgres]
 """
 import bisect
 import csv
@@ -25,9 +28,11 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Subscriber, publish_paced  # noqa: E402
+from pg_cluster import Cluster  # noqa: E402
 from serve_helper import Serve, check, failures, poll  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
+POSTGRES = "--postgres" in sys.argv[3:]
 TAGS = [f"T{i}" for i in range(6)]
 SPAN_S = 6.0
 
@@ -80,6 +85,15 @@ def main():
         if r["source"] == "fused":
             replay[r["tag"]].append({"t": float(r["t"]), "x": float(r["x"]), "y": float(r["y"])})
 
+    pg = Cluster() if POSTGRES else None
+    try:
+        return with_broker(tmp, anchors, lines, truth, replay, pg)
+    finally:
+        if pg:
+            pg.close()
+
+
+def with_broker(tmp, anchors, lines, truth, replay, pg):
     with Broker() as broker:
         instances = []
         for k in range(2):
@@ -88,7 +102,7 @@ def main():
                                  "transport": f"mqtt://127.0.0.1:{broker.port}/site/+/lines?qos=1&client_id=uwbfuse-shard-{k}"}]}
             config = os.path.join(tmp, f"site{k}.json")
             json.dump(site, open(config, "w"))
-            instances.append(Serve(BIN, ROOT, config=config,
+            instances.append(Serve(BIN, ROOT, config=config, db=pg.uri if pg else None,
                                    extra_args=["--mqtt", f"mqtt://127.0.0.1:{broker.port}", "--site", "s1", "--shard", f"{k}/2"]))
         try:
             for s in instances:
@@ -109,8 +123,18 @@ def main():
                       f"instance {k}/2 skipped {shard['other_measurements']} measurements of the other shard's tags")
             total = sum(len(stored[k][t]) for k in range(2) for t in TAGS)
             sub.wait(lambda m: len(m) >= total, 10)
+            runs = [s.get_json("/api/v1/health")[1]["run"]["id"] for s in instances]
             for tag in TAGS:
                 owner = fnv1a32(tag) % 2
+                if pg:
+                    # One database: both instances answer with every tag's fixes, the same ones, all
+                    # made by the owner (its run); `here` counts them once.
+                    same = [f["id"] for f in stored[0][tag]] == [f["id"] for f in stored[1][tag]]
+                    by = {f["run"] for f in stored[0][tag]}
+                    check(len(stored[0][tag]) > 50 and same and by == {runs[owner]},
+                          f"{tag}: {len(stored[0][tag])} fixes, the same from both instances, all of run "
+                          f"{runs[owner]} (instance {owner}; runs found {sorted(by)})")
+                    stored[1 - owner][tag] = []
                 here = [len(stored[k][tag]) for k in range(2)]
                 check(here[owner] > 50 and here[1 - owner] == 0,
                       f"{tag}: fused by instance {owner} only (stored {here[0]} / {here[1]})")
@@ -127,7 +151,8 @@ def main():
         finally:
             for s in instances:
                 s.close()
-    print("mqtt shards: all checks passed" if not failures else f"mqtt shards: {len(failures)} check(s) failed")
+    what = "mqtt shards on PostgreSQL" if pg else "mqtt shards"
+    print(f"{what}: all checks passed" if not failures else f"{what}: {len(failures)} check(s) failed")
     return 1 if failures else 0
 
 

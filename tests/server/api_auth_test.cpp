@@ -65,7 +65,7 @@ TEST_CASE("generated tokens: prefix, 32 random bytes in base64url, all different
 
 TEST_CASE("only the SHA-256 of a token is stored", "[api.auth]") {
   test::TempDir dir;
-  store::Store store(test::options_for(dir));
+  store::SqliteStore store(test::options_for(dir));
   const auto t = api::create_token(store, Role::admin, "ops laptop");
   test::RawDb raw(dir.file("test.db"));
   CHECK(raw.scalar("SELECT COUNT(*) FROM api_tokens") == 1);

@@ -34,7 +34,7 @@ TEST_CASE("floor plan bytes: PNG, JPEG and SVG recognised, anything else named",
 
 TEST_CASE("floor plan rows: the image as sent, replaced whole; the placement apart", "[api.floorplan]") {
   uwbfuse::test::TempDir dir;
-  uwbfuse::server::store::Store store(uwbfuse::test::options_for(dir));
+  uwbfuse::server::store::SqliteStore store(uwbfuse::test::options_for(dir));
   CHECK_FALSE(store.floorplan());
   CHECK_FALSE(store.floorplan_info());
   CHECK_FALSE(store.floorplan_placement().updated_ts);

@@ -41,7 +41,7 @@ void check_fix_shape(const json& f, bool with_id) {
 
 struct Fixture {
   TempDir dir;
-  store::Store store{test::options_for(dir)};
+  store::SqliteStore store{test::options_for(dir)};
   api::RestApi api{store, [] { return json{{"status", "ok"}, {"version", "0.1.0"}, {"uptime_s", 1.5}}; }};
   std::int64_t run = 0;
 
@@ -221,7 +221,7 @@ TEST_CASE("stats: per point and overall for the latest run by default", "[api.re
 
 TEST_CASE("stats before any run", "[api.rest]") {
   TempDir dir;
-  store::Store store(test::options_for(dir));
+  store::SqliteStore store(test::options_for(dir));
   api::RestApi api(store, nullptr);
   const auto j = body(api.handle(get("/api/v1/stats")));
   CHECK(j["run"].is_null());

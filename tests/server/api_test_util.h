@@ -39,7 +39,7 @@ inline nlohmann::json json_body(const server::HttpResponse& r) {
 
 struct ApiFixture {
   TempDir dir;
-  server::store::Store store{options_for(dir)};
+  server::store::SqliteStore store{options_for(dir)};
   pipeline::SurveyJob survey;  // a real one, fed no ranges: a started survey ends in its verdict
   imu::ImuJobs imu_jobs;       // the real IMU job thread (POST /api/v1/imu/...)
   server::api::RestApi api;

@@ -47,7 +47,7 @@ server::FixRecord record(std::int64_t run, int i) {
 struct QualityFixture {
   test::TempDir dir;
   store::StoreOptions options = test::options_for(dir);
-  store::Store store{options};
+  store::SqliteStore store{options};
   api::RestApi api{store, [] { return json{{"status", "ok"}, {"version", "0.1.0"}, {"uptime_s", 1.0}}; }};
   std::int64_t run = 0;
   std::vector<server::FixRecord> written;

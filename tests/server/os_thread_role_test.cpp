@@ -102,7 +102,7 @@ TEST_CASE("a running server's io thread is a latency thread; the SQLite writer i
   uwbfuse::server::http::HttpServer server(o, nullptr);
   server.start();
   uwbfuse::test::TempDir dir;
-  uwbfuse::server::store::Store store(uwbfuse::test::options_for(dir));
+  uwbfuse::server::store::SqliteStore store(uwbfuse::test::options_for(dir));
   std::filesystem::path io, writer;
   for (int i = 0; i < 200 && (io.empty() || writer.empty()); ++i) {  // named once each thread runs
     io = task_named("uwbfuse-io");

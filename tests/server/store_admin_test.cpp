@@ -11,7 +11,7 @@ using test::TempDir;
 
 TEST_CASE("reference points one at a time", "[store.admin]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   store.put_reference_points({{"P1", {1, 1, 0}}, {"P2", {2, 2, 0}}});
   const auto p3 = store.add_reference_point({"P3", {3, 3, 0.5}});
   CHECK(p3.id == 3);
@@ -33,7 +33,7 @@ TEST_CASE("reference points one at a time", "[store.admin]") {
 
 TEST_CASE("stop_run, arrivals, tokens", "[store.admin]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto run = store.begin_run("r", 1000, "{}");
   CHECK(store.stop_run(run, 2000));
   CHECK_FALSE(store.stop_run(run, 3000));
@@ -74,7 +74,7 @@ TEST_CASE("anchor versions: every replaced layout is kept, bounded, and survives
   const std::vector<drivers::AnchorPosition> a = {{"A0", {0, 0, 2}}, {"A1", {5, 0, 2}}};
   const std::vector<drivers::AnchorPosition> b = {{"A0", {0.1, 0, 2}}, {"A1", {5, 0.2, 2}}};
   {
-    Store store(test::options_for(dir));
+    SqliteStore store(test::options_for(dir));
     CHECK_FALSE(store.put_anchors(a, "serve start", 1000));  // nothing stored before: nothing kept
     CHECK_FALSE(store.put_anchors(a, "PUT /api/v1/anchors", 2000));  // the same layout: nothing kept
     const auto kept = store.put_anchors(b, "survey apply", 3000);
@@ -89,7 +89,7 @@ TEST_CASE("anchor versions: every replaced layout is kept, bounded, and survives
     CHECK(store.anchors()[1].p == b[1].p);
     CHECK_FALSE(store.anchor_version(*kept + 1));
   }
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   REQUIRE(store.anchor_versions().size() == 1);
   CHECK(store.anchor_versions()[0].reason == "survey apply");
   // Past the bound, the oldest go; the newest come first.
@@ -105,7 +105,7 @@ TEST_CASE("anchor versions: every replaced layout is kept, bounded, and survives
 TEST_CASE("antenna delays: one row per device, replaced per device, kept across a reopen", "[store.admin]") {
   TempDir dir;
   {
-    Store store(test::options_for(dir));
+    SqliteStore store(test::options_for(dir));
     CHECK(store.antenna_delays().empty());
     store.put_antenna_delays({{"anchor", "A0", 0.031, 0.004, "calibrate-delays", 1000},
                               {"tag", "T0", 0.25, 0.003, "tag-delay job", 2000}});
@@ -113,7 +113,7 @@ TEST_CASE("antenna delays: one row per device, replaced per device, kept across 
     CHECK_THROWS_AS(store.put_antenna_delays({{"gateway", "G0", 0.1, 0, "x", 1}}), std::invalid_argument);
     CHECK_THROWS_AS(store.put_antenna_delays({{"tag", "T1", std::nan(""), 0, "x", 1}}), std::invalid_argument);
   }
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto all = store.antenna_delays();
   REQUIRE(all.size() == 2);
   CHECK(all[0].kind == "anchor");

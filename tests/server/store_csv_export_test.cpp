@@ -152,7 +152,7 @@ namespace {
 // through FixCsvCursor and a plain connection.
 std::string hundred_fixes(const TempDir& dir) {
   const auto o = test::options_for(dir);
-  Store store(o);
+  SqliteStore store(o);
   const auto run = store.begin_run("export", 1000, "{}");
   for (int i = 0; i < 100; ++i) store.submit(test::make_fix(run, "T1", FixSource::Uwb, i * 0.1, 10'000 + i));
   store.flush();

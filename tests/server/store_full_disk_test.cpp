@@ -11,6 +11,7 @@
 
 using namespace std::chrono_literals;
 using uwbfuse::fusion::FixSource;
+using uwbfuse::server::store::SqliteStore;
 using uwbfuse::server::store::Store;
 using uwbfuse::server::store::StoreCounters;
 using uwbfuse::test::RawDb;
@@ -36,7 +37,7 @@ TEST_CASE("a full database stops writing, raises the alarm, keeps serving, and r
   o.max_db_bytes = 512 * 1024;   // 128 pages of 4 KiB
   o.full_retry_ms = 20;
   o.queue_capacity = 1000;
-  Store store(o);
+  SqliteStore store(o);
   uwbfuse::server::api::RestApi api(store, [] { return nlohmann::json{{"status", "ok"}}; });
   const auto run = store.begin_run("r", 1, "{}");
   int t = 0;
@@ -109,7 +110,7 @@ TEST_CASE("retention frees pages in a full database and writing resumes", "[stor
   auto o = uwbfuse::test::options_for(dir);
   o.max_db_bytes = 512 * 1024;
   o.full_retry_ms = 20;
-  Store store(o);
+  SqliteStore store(o);
   const auto run = store.begin_run("r", 1, "{}");
   int t = 0;
   const std::uint64_t written = fill_until_full(store, run, t);
@@ -120,7 +121,7 @@ TEST_CASE("retention frees pages in a full database and writing resumes", "[stor
   // go to the free list, and the next probe batch fits.
   o.retention.fixes.max_rows = static_cast<std::int64_t>(written / 2);
   o.retention.interval_ms = 10;
-  Store again(o);
+  SqliteStore again(o);
   const auto give_up = std::chrono::steady_clock::now() + 10s;
   std::uint64_t stored_after = 0;
   while (std::chrono::steady_clock::now() < give_up) {

@@ -39,7 +39,7 @@ TEST_CASE("migrations apply from empty and set user_version to the number of fil
   const int files = count_sql_files(test::migrations_dir());
   REQUIRE(files >= 1);
   {
-    Store store(test::options_for(dir));
+    SqliteStore store(test::options_for(dir));
     CHECK(store.schema_version() == files);
   }
   RawDb raw(dir.file("test.db"));
@@ -57,10 +57,10 @@ TEST_CASE("re-opening applies nothing twice", "[store.migrations]") {
   TempDir dir;
   std::int64_t run = 0;
   {
-    Store store(test::options_for(dir));
+    SqliteStore store(test::options_for(dir));
     run = store.begin_run("first", 1000, "{}");
   }
-  Store again(test::options_for(dir));  // would fail on "table runs already exists" if re-applied
+  SqliteStore again(test::options_for(dir));  // would fail on "table runs already exists" if re-applied
   CHECK(again.schema_version() == count_sql_files(test::migrations_dir()));
   REQUIRE(again.runs().size() == 1);
   CHECK(again.runs()[0].id == run);
@@ -124,13 +124,13 @@ TEST_CASE("opening an unusable path says what to do", "[store.migrations]") {
   write(dir.path() / "plain-file", "x");
   auto o = test::options_for(dir);
   o.path = (dir.path() / "plain-file" / "sub" / "uwbfuse.db").string();  // parent is a file
-  std::string err = error_of([&] { Store s(o); });
+  std::string err = error_of([&] { SqliteStore s(o); });
   CHECK_THAT(err, Catch::Contains("cannot open"));
   CHECK_THAT(err, Catch::Contains("--db PATH"));
 
   write(dir.path() / "garbage.db", std::string(4096, 'g'));
   o.path = dir.file("garbage.db");
-  err = error_of([&] { Store s(o); });
+  err = error_of([&] { SqliteStore s(o); });
   CHECK_THAT(err, Catch::Contains("not a database"));
   CHECK_THAT(err, Catch::Contains("--db PATH"));
   // A damaged file is called so, with what to do about it, not "a writable file".
@@ -138,6 +138,6 @@ TEST_CASE("opening an unusable path says what to do", "[store.migrations]") {
   CHECK_THAT(err, !Catch::Contains("writable file"));
 
   o.path = dir.file("nested/deeper/uwbfuse.db");  // parents are created
-  CHECK(error_of([&] { Store s(o); }).empty());
+  CHECK(error_of([&] { SqliteStore s(o); }).empty());
   CHECK(std::filesystem::exists(o.path));
 }

@@ -88,7 +88,7 @@ std::string query_plan(const std::string& db_path, const std::string& sql) {
 
 TEST_CASE("cursor pages return every row exactly once, in (ts, id) order, when rows share ts", "[store.queries]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto w = fill(store);
   for (int limit : {1, 7, 37, 100, 1200, 5000}) {
     int pages = 0;
@@ -110,7 +110,7 @@ TEST_CASE("cursor pages return every row exactly once, in (ts, id) order, when r
 
 TEST_CASE("filters select exactly what a brute-force filter selects", "[store.queries]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto w = fill(store);
   std::vector<FixFilter> filters;
   filters.push_back({});
@@ -138,7 +138,7 @@ TEST_CASE("filters select exactly what a brute-force filter selects", "[store.qu
 
 TEST_CASE("every fixes query shape reads an index in order (no full scan, no sort)", "[store.queries]") {
   TempDir dir;
-  { Store store(test::options_for(dir)); }
+  { SqliteStore store(test::options_for(dir)); }
   const std::string cols = "SELECT id FROM fixes WHERE (ts, id) > (?1, ?2)";
   for (const std::string where : {"", " AND tag = 'T0'", " AND tag = 'T0' AND source = 'uwb'", " AND run = 1",
                                   " AND run = 1 AND tag = 'T0' AND source = 'uwb'", " AND ts >= 5 AND ts <= 9"}) {
@@ -154,7 +154,7 @@ TEST_CASE("a page starting at `from` costs its own size, not its distance from t
   // seeked on the keyset and filtered `from`, visiting every row before it. Counted in SQLite VM
   // steps (deterministic), not time.
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto run = store.begin_run("r", 1, "{}");
   for (int i = 0; i < 20000; ++i)
     store.submit(test::make_fix(run, i % 2 ? "T1" : "T0", FixSource::Uwb, i * 0.1, 1'000'000 + i));
@@ -179,7 +179,7 @@ TEST_CASE("a page starting at `from` costs its own size, not its distance from t
 
 TEST_CASE("last fix per tag and source", "[store.queries]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto w = fill(store);
   std::map<std::pair<std::string, FixSource>, double> expect;  // newest by (ts, submit order)
   for (const auto& f : w.fixes) expect[{f.tag, f.source}] = f.t;
@@ -190,7 +190,7 @@ TEST_CASE("last fix per tag and source", "[store.queries]") {
 
 TEST_CASE("anchors, reference points and runs", "[store.queries]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   store.put_anchors({{"A0", {0, 0, 0.3}}, {"A1", {1.2, 0, 0.3}}, {"A2", {0, 1.2, 0.3}}});
   store.put_anchors({{"B1", {1, 2, 3}}, {"A9", {-1, -2, -3}}});  // replaces, keeps given order
   const auto a = store.anchors();
@@ -228,7 +228,7 @@ TEST_CASE("anchors, reference points and runs", "[store.queries]") {
 
 TEST_CASE("the CSV cursor streams the frozen selection in bounded chunks from another thread", "[store.queries]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto w = fill(store);
   const FixFilter q = make_filter("T1");
   auto cursor = store.open_fixes_csv(q, std::nullopt, 10);
@@ -267,7 +267,7 @@ TEST_CASE("the CSV export writes each stored row as append_csv_row writes its de
   // with a short chunk (7), with an empty one (8: 240 rows), one row each and all in one.
   TempDir dir;
   const auto o = test::options_for(dir);
-  Store store(o);
+  SqliteStore store(o);
   const auto run = store.begin_run("csv", 1000, "{}");
   const std::string long_tag = "=" + std::string(150, 'x') + ",\"q\"";
   const std::string tags[] = {"T0", "=cmd|x", "a,\"b\"", "-1", "@x\r\ny", "", long_tag};
@@ -307,7 +307,7 @@ TEST_CASE("concurrent CSV exports are bounded", "[store.queries]") {
   TempDir dir;
   auto o = test::options_for(dir);
   o.max_csv_exports = 2;
-  Store store(o);
+  SqliteStore store(o);
   auto a = store.open_fixes_csv({});
   auto b = store.open_fixes_csv({});
   CHECK(a);

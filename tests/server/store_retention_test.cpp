@@ -8,6 +8,7 @@
 #include "store_test_util.h"
 
 using namespace std::chrono_literals;
+using uwbfuse::server::store::SqliteStore;
 using uwbfuse::server::store::Store;
 using uwbfuse::server::store::StoreCounters;
 using uwbfuse::test::RawDb;
@@ -42,7 +43,7 @@ TEST_CASE("fixes and measurements older than the age limit are pruned in small s
   std::int64_t old_run = 0, new_run = 0;
   {
     // Measurements older than migration 003 (ts NULL) take their run's start as their age.
-    Store seed(uwbfuse::test::options_for(dir));
+    SqliteStore seed(uwbfuse::test::options_for(dir));
     old_run = seed.begin_run("old", now - 10 * kDay, "{}");
     new_run = seed.begin_run("new", now, "{}");
   }
@@ -61,7 +62,7 @@ TEST_CASE("fixes and measurements older than the age limit are pruned in small s
   o.retention.measurements.max_age_days = 2;
   o.retention.batch_rows = 100;
   o.retention.interval_ms = 10;
-  Store store(o);
+  SqliteStore store(o);
   // 1,000 fixes three days old, 500 from now; then ingest goes on while the old ones are pruned.
   for (int i = 0; i < 1000; ++i)
     store.submit(uwbfuse::test::make_fix(new_run, "T0", uwbfuse::fusion::FixSource::Fused, i * 0.01, now - 3 * kDay + i));
@@ -102,7 +103,7 @@ TEST_CASE("a row limit keeps exactly the newest rows", "[store.retention]") {
   o.retention.measurements.max_rows = 50;
   o.retention.batch_rows = 64;
   o.retention.interval_ms = 10;
-  Store store(o);
+  SqliteStore store(o);
   const auto run = store.begin_run("r", epoch_ms(), "{}");
   for (int i = 0; i < 1000; ++i)
     store.submit(uwbfuse::test::make_fix(run, "T0", uwbfuse::fusion::FixSource::Uwb, i * 0.1, 1000 + i));
@@ -123,7 +124,7 @@ TEST_CASE("a row limit keeps exactly the newest rows", "[store.retention]") {
 
 TEST_CASE("without retention nothing is pruned", "[store.retention]") {
   TempDir dir;
-  Store store(uwbfuse::test::options_for(dir));
+  SqliteStore store(uwbfuse::test::options_for(dir));
   const auto run = store.begin_run("r", 0, "{}");
   for (int i = 0; i < 100; ++i)
     store.submit(uwbfuse::test::make_fix(run, "T0", uwbfuse::fusion::FixSource::Uwb, i * 0.1, 1 + i));  // 1970
@@ -137,7 +138,7 @@ TEST_CASE("without retention nothing is pruned", "[store.retention]") {
 
 TEST_CASE("every pruning statement reads an index or the rowid in order, without a sort", "[store.retention]") {
   TempDir dir;
-  { Store store(uwbfuse::test::options_for(dir)); }
+  { SqliteStore store(uwbfuse::test::options_for(dir)); }
   RawDb raw(dir.file("test.db"));
   const auto plan = [&](const std::string& sql) {
     sqlite3_stmt* s = nullptr;

@@ -130,7 +130,7 @@ TEST_CASE("the number of keys held is bounded", "[store.stats]") {
 
 TEST_CASE("the writer keeps the stats table up to date per batch", "[store.stats]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto run = store.begin_run("s", 0, "{}");
   std::vector<double> p1_uwb, all_uwb, p2_fused;
   for (int i = 0; i < 500; ++i) {

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "server/store/fix_record.h"
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 namespace uwbfuse::test {
 

@@ -10,6 +10,7 @@
 #include "store_test_util.h"
 
 using uwbfuse::server::store::list_migrations;
+using uwbfuse::server::store::SqliteStore;
 using uwbfuse::server::store::Store;
 using uwbfuse::test::RawDb;
 using uwbfuse::test::TempDir;
@@ -60,7 +61,7 @@ TEST_CASE("a database built by the real scripts at each earlier version upgrades
     }
     auto o = uwbfuse::test::options_for(dir, "old.db");
     {
-      Store store(o);
+      SqliteStore store(o);
       CHECK(store.schema_version() == static_cast<int>(files.size()));
       REQUIRE(store.run(7));
       CHECK(store.run(7)->name == "old run");
@@ -119,7 +120,7 @@ TEST_CASE("004 gives the fixes of a version-3 database quality 'ok' and admits o
                ", 1, 2, 0.3)");
   }
   {
-    Store store(uwbfuse::test::options_for(dir, "v3.db"));
+    SqliteStore store(uwbfuse::test::options_for(dir, "v3.db"));
     CHECK(store.schema_version() == static_cast<int>(files.size()));
     const auto page = store.fixes_page({}, std::nullopt, 10);
     REQUIRE(page.fixes.size() == 5);

@@ -29,7 +29,7 @@ bool eventually(F f) {
 
 TEST_CASE("50,000 fixes and measurements from two threads are all committed by flush()", "[store.writer]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   const auto run = store.begin_run("bulk", 1'765'584'000'000, R"({"sim":"paper"})");
   constexpr int kFixes = 50'000, kMeasurements = 30'000;
   std::thread meas([&] {
@@ -74,7 +74,7 @@ TEST_CASE("a full queue blocks submitters and loses nothing", "[store.writer]") 
   o.queue_capacity = 4;
   o.batch_max_rows = 3;
   o.busy_timeout_ms = 60'000;  // the writer must wait out the test's lock, not fail
-  Store store(o);
+  SqliteStore store(o);
   const auto run = store.begin_run("bp", 0, "{}");
 
   RawDb locker(dir.file("test.db"));
@@ -110,7 +110,7 @@ TEST_CASE("close() commits what was queued; later submits are rejected and count
   {
     auto o = test::options_for(dir);
     o.batch_max_ms = 10'000;  // a long fill window: only close() can make the writer commit early
-    Store store(o);
+    SqliteStore store(o);
     for (int i = 0; i < 10'000; ++i) store.submit(test::make_fix(1, "T0", FixSource::Fused, i, i));
     store.close();
     store.submit(test::make_fix(1, "T0", FixSource::Fused, 1e6, 1));
@@ -129,7 +129,7 @@ TEST_CASE("the destructor flushes too", "[store.writer]") {
   {
     auto o = test::options_for(dir);
     o.batch_max_ms = 10'000;
-    Store store(o);
+    SqliteStore store(o);
     for (int i = 0; i < 777; ++i) store.submit_measurement(1, i, "imu", "T0", "{}");
   }
   RawDb raw(dir.file("test.db"));
@@ -138,7 +138,7 @@ TEST_CASE("the destructor flushes too", "[store.writer]") {
 
 TEST_CASE("rows with a non-finite time or an oversized line are rejected at submit", "[store.writer]") {
   TempDir dir;
-  Store store(test::options_for(dir));
+  SqliteStore store(test::options_for(dir));
   store.submit(test::make_fix(1, "T0", FixSource::Uwb, std::numeric_limits<double>::quiet_NaN(), 1));
   store.submit_measurement(1, std::numeric_limits<double>::infinity(), "imu", "T0", "{}");
   store.submit_measurement(1, 1.0, "range", "T0", std::string(100'000, 'x'));  // over the 64 KiB line cap
@@ -154,7 +154,7 @@ TEST_CASE("a batch SQLite refuses is retried, then dropped and reported; flush()
   TempDir dir;
   auto o = test::options_for(dir);
   o.batch_max_ms = 10'000;  // only flush() ends the fill window: the five rows form one batch
-  Store store(o);
+  SqliteStore store(o);
   {
     RawDb raw(dir.file("test.db"));
     raw.exec("DROP TABLE fixes");  // every insert now fails

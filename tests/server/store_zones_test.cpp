@@ -48,7 +48,7 @@ TEST_CASE("zones: a PUT is stored, read back in order with the options, and reac
 
   // Kept in the database: a second store on the same file reads the same set.
   f.store.close();
-  server::store::Store again(test::options_for(f.dir));
+  server::store::SqliteStore again(test::options_for(f.dir));
   const auto set = again.zones();
   REQUIRE(set.zones.size() == 2);
   CHECK(set.zones[1].polygon == zones::Polygon{{2, 0}, {3, 0}, {3, 4}, {2, 4}});

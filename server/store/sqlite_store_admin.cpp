@@ -5,7 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 namespace uwbfuse::server::store {
 namespace {
@@ -18,7 +18,7 @@ int changes(const Db& db) { return sqlite3_changes(db.raw()); }
 
 }  // namespace
 
-StoredReferencePoint Store::add_reference_point(const ReferencePoint& point) {
+StoredReferencePoint SqliteStore::add_reference_point(const ReferencePoint& point) {
   check_point(point);
   std::lock_guard lk(read_mu_);
   Transaction tx(*read_db_);
@@ -32,7 +32,7 @@ StoredReferencePoint Store::add_reference_point(const ReferencePoint& point) {
   return {id, point};
 }
 
-bool Store::update_reference_point(std::int64_t id, const ReferencePoint& point) {
+bool SqliteStore::update_reference_point(std::int64_t id, const ReferencePoint& point) {
   check_point(point);
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("UPDATE reference_points SET name = ?2, x = ?3, y = ?4, z = ?5 WHERE id = ?1");
@@ -40,14 +40,14 @@ bool Store::update_reference_point(std::int64_t id, const ReferencePoint& point)
   return changes(*read_db_) == 1;
 }
 
-bool Store::delete_reference_point(std::int64_t id) {
+bool SqliteStore::delete_reference_point(std::int64_t id) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("DELETE FROM reference_points WHERE id = ?1");
   s.bind(1, id).run();
   return changes(*read_db_) == 1;
 }
 
-std::optional<StoredReferencePoint> Store::reference_point(std::int64_t id) {
+std::optional<StoredReferencePoint> SqliteStore::reference_point(std::int64_t id) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT id, name, x, y, z FROM reference_points WHERE id = ?1");
   s.bind(1, id);
@@ -55,14 +55,14 @@ std::optional<StoredReferencePoint> Store::reference_point(std::int64_t id) {
   return StoredReferencePoint{s.i64(0), {s.text(1), {s.f64(2), s.f64(3), s.f64(4)}}};
 }
 
-bool Store::stop_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
+bool SqliteStore::stop_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("UPDATE runs SET stopped_ts = ?1 WHERE id = ?2 AND stopped_ts IS NULL");
   s.bind(1, stopped_ts_ms).bind(2, run_id).run();
   return changes(*read_db_) == 1;
 }
 
-ArrivalRecord Store::add_arrival(std::int64_t run, const std::string& tag, std::int64_t ref_point,
+ArrivalRecord SqliteStore::add_arrival(std::int64_t run, const std::string& tag, std::int64_t ref_point,
                                  std::optional<double> t, std::int64_t ts_ms) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("INSERT INTO arrivals (run, tag, ref_point, t, ts) VALUES (?1, ?2, ?3, ?4, ?5)");
@@ -72,7 +72,7 @@ ArrivalRecord Store::add_arrival(std::int64_t run, const std::string& tag, std::
   return {read_db_->last_insert_id(), run, tag, ref_point, t, ts_ms};
 }
 
-std::vector<ArrivalRecord> Store::arrivals(std::int64_t run, int max_rows) {
+std::vector<ArrivalRecord> SqliteStore::arrivals(std::int64_t run, int max_rows) {
   std::vector<ArrivalRecord> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare(
@@ -85,7 +85,7 @@ std::vector<ArrivalRecord> Store::arrivals(std::int64_t run, int max_rows) {
   return out;
 }
 
-std::int64_t Store::add_token(const std::string& name, const std::string& role, const std::string& hash_hex,
+std::int64_t SqliteStore::add_token(const std::string& name, const std::string& role, const std::string& hash_hex,
                               std::int64_t created_ts_ms) {
   if (role != "read" && role != "admin") throw std::invalid_argument("token role must be 'read' or 'admin'");
   if (hash_hex.size() != 64) throw std::invalid_argument("token hash must be 64 hex digits (SHA-256)");
@@ -96,14 +96,14 @@ std::int64_t Store::add_token(const std::string& name, const std::string& role, 
   return read_db_->last_insert_id();
 }
 
-bool Store::revoke_token(std::int64_t id) {
+bool SqliteStore::revoke_token(std::int64_t id) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("UPDATE api_tokens SET revoked = 1 WHERE id = ?1 AND revoked = 0");
   s.bind(1, id).run();
   return changes(*read_db_) == 1;
 }
 
-void Store::touch_token(std::int64_t id, std::int64_t used_ts_ms) {
+void SqliteStore::touch_token(std::int64_t id, std::int64_t used_ts_ms) {
   std::lock_guard lk(read_mu_);
   try {
     auto s = read_db_->prepare("UPDATE api_tokens SET last_used_ts = ?2 WHERE id = ?1");
@@ -114,7 +114,7 @@ void Store::touch_token(std::int64_t id, std::int64_t used_ts_ms) {
   }
 }
 
-std::vector<TokenRecord> Store::tokens(bool active_only, int max_rows) {
+std::vector<TokenRecord> SqliteStore::tokens(bool active_only, int max_rows) {
   std::vector<TokenRecord> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare(
@@ -125,7 +125,7 @@ std::vector<TokenRecord> Store::tokens(bool active_only, int max_rows) {
   return out;
 }
 
-void Store::put_antenna_delays(const std::vector<AntennaDelayRecord>& delays) {
+void SqliteStore::put_antenna_delays(const std::vector<AntennaDelayRecord>& delays) {
   for (const auto& d : delays) {
     if (d.kind != "anchor" && d.kind != "tag") throw std::invalid_argument("antenna delay kind must be anchor or tag, got " + d.kind);
     if (d.id.empty()) throw std::invalid_argument("antenna delay device id must not be empty");
@@ -144,7 +144,7 @@ void Store::put_antenna_delays(const std::vector<AntennaDelayRecord>& delays) {
   tx.commit();
 }
 
-std::vector<AntennaDelayRecord> Store::antenna_delays() {
+std::vector<AntennaDelayRecord> SqliteStore::antenna_delays() {
   std::vector<AntennaDelayRecord> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT kind, id, delta_m, sigma_m, source, updated_ts FROM antenna_delays ORDER BY kind, id");

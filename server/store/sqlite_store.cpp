@@ -1,4 +1,4 @@
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 #include <sys/stat.h>
 
@@ -19,9 +19,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-// A recording line is a few hundred bytes; anything this long is garbage, not a measurement.
-constexpr std::size_t kMaxMeasurementLine = 64 * 1024;
-
 void configure(Db& db, int busy_timeout_ms) {
   sqlite3_busy_timeout(db.raw(), busy_timeout_ms);
 }
@@ -34,7 +31,7 @@ std::uint64_t file_bytes(const std::string& path) {
 
 }  // namespace
 
-Store::Store(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.stats) {
+SqliteStore::SqliteStore(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.stats) {
   if (opt_.migrations_dir.empty()) opt_.migrations_dir = default_migrations_dir();
   opt_.queue_capacity = std::max<std::size_t>(opt_.queue_capacity, 1);
   opt_.batch_max_rows = std::max(opt_.batch_max_rows, 1);
@@ -89,14 +86,14 @@ Store::Store(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.
     file_dev_ = static_cast<std::uint64_t>(st.st_dev);
     file_ino_ = static_cast<std::uint64_t>(st.st_ino);
   }
-  writer_ = std::thread(&Store::writer_loop, this);
+  writer_ = std::thread(&SqliteStore::writer_loop, this);
 }
 
-Store::~Store() { close(); }
+SqliteStore::~SqliteStore() { close(); }
 
 // ---- synchronous writes ------------------------------------------------------------------------
 
-std::int64_t Store::begin_run(const std::string& name, std::int64_t started_ts_ms, const std::string& config_json) {
+std::int64_t SqliteStore::begin_run(const std::string& name, std::int64_t started_ts_ms, const std::string& config_json) {
   std::lock_guard lk(read_mu_);
   try {
     auto s = read_db_->prepare("INSERT INTO runs (name, started_ts, config) VALUES (?1, ?2, ?3)");
@@ -115,7 +112,7 @@ std::int64_t Store::begin_run(const std::string& name, std::int64_t started_ts_m
   }
 }
 
-void Store::end_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
+void SqliteStore::end_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
   {
     std::lock_guard q(mu_);
     if (pending_runs_.begin && pending_runs_.begin->id == run_id) {  // not stored yet: ends with its start
@@ -135,12 +132,12 @@ void Store::end_run(std::int64_t run_id, std::int64_t stopped_ts_ms) {
   }
 }
 
-Store::PendingRunWrites Store::take_pending_runs_for_write() {
+SqliteStore::PendingRunWrites SqliteStore::take_pending_runs_for_write() {
   std::lock_guard lk(mu_);
   return pending_runs_;
 }
 
-void Store::write_pending_runs(Db& db, const PendingRunWrites& w) {
+void SqliteStore::write_pending_runs(Db& db, const PendingRunWrites& w) {
   if (w.begin) {
     auto s = db.prepare("INSERT INTO runs (id, name, started_ts, config) VALUES (?1, ?2, ?3, ?4)");
     s.bind(1, w.begin->id).bind(2, std::string_view(w.begin->name)).bind(3, w.begin->started_ts)
@@ -152,13 +149,13 @@ void Store::write_pending_runs(Db& db, const PendingRunWrites& w) {
   }
 }
 
-void Store::clear_pending_runs(const PendingRunWrites& written) {
+void SqliteStore::clear_pending_runs(const PendingRunWrites& written) {
   std::lock_guard lk(mu_);
   if (written.begin && pending_runs_.begin && pending_runs_.begin->id == written.begin->id) pending_runs_.begin.reset();
   if (written.end && pending_runs_.end == written.end) pending_runs_.end.reset();
 }
 
-std::vector<std::int64_t> Store::put_reference_points(const std::vector<ReferencePoint>& points) {
+std::vector<std::int64_t> SqliteStore::put_reference_points(const std::vector<ReferencePoint>& points) {
   for (const auto& p : points)
     if (!p.p.allFinite()) throw std::invalid_argument("reference point " + p.name + " has a non-finite position");
   std::vector<std::int64_t> ids;
@@ -179,7 +176,7 @@ std::vector<std::int64_t> Store::put_reference_points(const std::vector<Referenc
 
 // ---- asynchronous writes -----------------------------------------------------------------------
 
-void Store::submit(FixRecord fix) {
+void SqliteStore::submit(FixRecord fix) {
   if (!std::isfinite(fix.t)) {
     std::lock_guard lk(mu_);
     ++counters_.rejected_rows;
@@ -190,7 +187,7 @@ void Store::submit(FixRecord fix) {
   enqueue(std::move(fix));
 }
 
-void Store::submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) {
+void SqliteStore::submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) {
   if (!std::isfinite(t) || line.size() > kMaxMeasurementLine) {
     std::lock_guard lk(mu_);
     ++counters_.rejected_rows;
@@ -202,7 +199,7 @@ void Store::submit_measurement(std::int64_t run, double t, std::string kind, std
   enqueue(MeasurementRow{run, t, os::wall_clock_ms(), std::move(kind), std::move(tag), std::move(line)});
 }
 
-void Store::enqueue(Item item) {
+void SqliteStore::enqueue(Item item) {
   std::unique_lock lk(mu_);
   if (queue_.size() >= opt_.queue_capacity && !stopping_) {
     ++counters_.blocked_submits;
@@ -224,7 +221,7 @@ void Store::enqueue(Item item) {
   if (queue_.size() == 1 || queue_.size() >= fill) not_empty_.notify_one();
 }
 
-void Store::flush() {
+void SqliteStore::flush() {
   std::unique_lock lk(mu_);
   const std::uint64_t target = submitted_;
   if (finished_ >= target) return;
@@ -234,7 +231,7 @@ void Store::flush() {
   --flush_waiters_;
 }
 
-void Store::close() {
+void SqliteStore::close() {
   {
     std::lock_guard lk(mu_);
     if (closed_) return;
@@ -260,7 +257,7 @@ void Store::close() {
   if (counters_.state == "ok") counters_.state = "closed";  // "gone" and "full" stay: they say what happened
 }
 
-void Store::writer_loop() {
+void SqliteStore::writer_loop() {
   os::set_thread_role("uwbfuse-store", os::ThreadRole::Normal);
   std::vector<Item> batch;
   batch.reserve(static_cast<std::size_t>(opt_.batch_max_rows));
@@ -309,7 +306,7 @@ void Store::writer_loop() {
   }
 }
 
-void Store::apply_max_db_bytes() {
+void SqliteStore::apply_max_db_bytes() {
   const std::uint64_t bytes = max_db_bytes_.load();
   if (bytes == applied_max_db_bytes_) return;
   auto ps = writer_db_->prepare("PRAGMA page_size");
@@ -322,9 +319,9 @@ void Store::apply_max_db_bytes() {
   applied_max_db_bytes_ = bytes;
 }
 
-void Store::set_max_db_bytes(std::uint64_t bytes) { max_db_bytes_ = bytes; }
+void SqliteStore::set_max_db_bytes(std::uint64_t bytes) { max_db_bytes_ = bytes; }
 
-void Store::prune_if_due(Clock::time_point& next_prune) {
+void SqliteStore::prune_if_due(Clock::time_point& next_prune) {
   const auto now = Clock::now();
   if (now < next_prune) return;
   PruneResult r;
@@ -352,7 +349,7 @@ void Store::prune_if_due(Clock::time_point& next_prune) {
   }
 }
 
-void Store::enter_full(const std::string& error, std::size_t rows) {
+void SqliteStore::enter_full(const std::string& error, std::size_t rows) {
   next_full_probe_ = Clock::now() + std::chrono::milliseconds(opt_.full_retry_ms);
   std::lock_guard lk(mu_);
   ++counters_.errors;
@@ -372,7 +369,7 @@ void Store::enter_full(const std::string& error, std::size_t rows) {
       ". Writing is retried every " + std::to_string(opt_.full_retry_ms) + " ms.";
 }
 
-void Store::check_file() {
+void SqliteStore::check_file() {
   const auto now = Clock::now();
   if (gone_ || now < next_file_check_) return;
   next_file_check_ = now + std::chrono::seconds(1);
@@ -394,7 +391,7 @@ void Store::check_file() {
                     "it from a backup (docs/operations.md) or restart serve to begin a new database.";
 }
 
-void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
+void SqliteStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   check_file();
   if (gone_) {
     std::lock_guard lk(mu_);
@@ -519,14 +516,14 @@ void Store::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   counters_.dropped_rows += batch.size();
 }
 
-void Store::record_error(const std::string& what) {
+void SqliteStore::record_error(const std::string& what) {
   std::lock_guard lk(mu_);
   ++counters_.errors;
   counters_.state = "error";
   counters_.last_error = what;
 }
 
-StoreCounters Store::counters() const {
+StoreCounters SqliteStore::counters() const {
   std::lock_guard lk(mu_);
   StoreCounters c = counters_;
   c.queue_depth = queue_.size();
@@ -539,7 +536,7 @@ StoreCounters Store::counters() const {
 
 // ---- reads -------------------------------------------------------------------------------------
 
-FixPage Store::fixes_page(const FixFilter& filter, std::optional<FixKey> after, int limit) {
+FixPage SqliteStore::fixes_page(const FixFilter& filter, std::optional<FixKey> after, int limit) {
   limit = std::max(limit, 1);
   FixPage page;
   std::lock_guard lk(read_mu_);
@@ -553,7 +550,7 @@ FixPage Store::fixes_page(const FixFilter& filter, std::optional<FixKey> after, 
   return page;
 }
 
-std::unique_ptr<FixCsvCursor> Store::open_fixes_csv(const FixFilter& filter, std::optional<FixKey> after,
+std::unique_ptr<FixCsvExport> SqliteStore::open_fixes_csv(const FixFilter& filter, std::optional<FixKey> after,
                                                    int rows_per_chunk) {
   // Check-then-open can overshoot by the number of racing callers; the limit is a resource guard,
   // not an exact quota.
@@ -561,7 +558,7 @@ std::unique_ptr<FixCsvCursor> Store::open_fixes_csv(const FixFilter& filter, std
   return std::make_unique<FixCsvCursor>(opt_.path, filter, rows_per_chunk, after, open_exports_);
 }
 
-std::vector<StoredFix> Store::last_fixes() {
+std::vector<StoredFix> SqliteStore::last_fixes() {
   std::vector<StoredFix> out;
   std::lock_guard lk(read_mu_);
   // Distinct tags by skip-scan over fixes_tag_ts: one index seek per tag, not a table scan.
@@ -582,7 +579,7 @@ std::vector<StoredFix> Store::last_fixes() {
   return out;
 }
 
-std::vector<StoredReferencePoint> Store::reference_points() {
+std::vector<StoredReferencePoint> SqliteStore::reference_points() {
   std::vector<StoredReferencePoint> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT id, name, x, y, z FROM reference_points ORDER BY ord, id");
@@ -596,7 +593,7 @@ RunInfo read_run(const Stmt& s) {
 }
 }  // namespace
 
-std::vector<RunInfo> Store::runs(int max_runs) {
+std::vector<RunInfo> SqliteStore::runs(int max_runs) {
   std::vector<RunInfo> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare(
@@ -607,7 +604,7 @@ std::vector<RunInfo> Store::runs(int max_runs) {
   return out;
 }
 
-std::optional<RunInfo> Store::run(std::int64_t id) {
+std::optional<RunInfo> SqliteStore::run(std::int64_t id) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT id, name, started_ts, stopped_ts, config FROM runs WHERE id = ?1");
   s.bind(1, id);
@@ -615,14 +612,14 @@ std::optional<RunInfo> Store::run(std::int64_t id) {
   return read_run(s);
 }
 
-std::optional<std::int64_t> Store::latest_run() {
+std::optional<std::int64_t> SqliteStore::latest_run() {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT MAX(id) FROM runs");
   s.step();
   return s.opt_i64(0);
 }
 
-std::uint64_t Store::for_each_recording_line(std::int64_t run_id,
+std::uint64_t SqliteStore::for_each_recording_line(std::int64_t run_id,
                                              const std::function<void(std::string_view)>& out) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT line FROM measurements WHERE run = ?1 ORDER BY id");
@@ -635,7 +632,7 @@ std::uint64_t Store::for_each_recording_line(std::int64_t run_id,
   return rows;
 }
 
-std::vector<StatRow> Store::stats(std::int64_t run_id) {
+std::vector<StatRow> SqliteStore::stats(std::int64_t run_id) {
   std::vector<StatRow> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare(

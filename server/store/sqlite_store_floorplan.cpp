@@ -3,11 +3,11 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 
 namespace uwbfuse::server::store {
 
-void Store::put_floorplan(const FloorplanImage& image) {
+void SqliteStore::put_floorplan(const FloorplanImage& image) {
   if (image.bytes.empty()) throw std::invalid_argument("floor plan image must not be empty");
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare(
@@ -16,7 +16,7 @@ void Store::put_floorplan(const FloorplanImage& image) {
       .bind(4, image.updated_ts).run();
 }
 
-void Store::put_floorplan_placement(const FloorplanPlacement& p) {
+void SqliteStore::put_floorplan_placement(const FloorplanPlacement& p) {
   if (!std::isfinite(p.origin_x) || !std::isfinite(p.origin_y) || !std::isfinite(p.rotation_deg) ||
       !std::isfinite(p.metres_per_pixel) || p.metres_per_pixel <= 0)
     throw std::invalid_argument("floor plan placement needs finite numbers and metres_per_pixel > 0");
@@ -28,21 +28,21 @@ void Store::put_floorplan_placement(const FloorplanPlacement& p) {
       .bind(5, p.updated_ts.value_or(0)).run();
 }
 
-std::optional<FloorplanImage> Store::floorplan() {
+std::optional<FloorplanImage> SqliteStore::floorplan() {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT media_type, image, sha256, updated_ts FROM floorplan WHERE id = 1");
   if (!s.step()) return std::nullopt;
   return FloorplanImage{s.text(0), s.blob(1), s.text(2), s.i64(3)};
 }
 
-std::optional<FloorplanInfo> Store::floorplan_info() {
+std::optional<FloorplanInfo> SqliteStore::floorplan_info() {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT media_type, length(image), sha256, updated_ts FROM floorplan WHERE id = 1");
   if (!s.step()) return std::nullopt;
   return FloorplanInfo{s.text(0), s.i64(1), s.text(2), s.i64(3)};
 }
 
-FloorplanPlacement Store::floorplan_placement() {
+FloorplanPlacement SqliteStore::floorplan_placement() {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare(
       "SELECT origin_x, origin_y, metres_per_pixel, rotation_deg, updated_ts FROM floorplan_placement WHERE id = 1");

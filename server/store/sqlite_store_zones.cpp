@@ -4,12 +4,12 @@
 #include <chrono>
 #include <cmath>
 
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/store/zone_event_json.h"
 
 namespace uwbfuse::server::store {
 
-void Store::put_zones(const zones::ZoneSet& set) {
+void SqliteStore::put_zones(const zones::ZoneSet& set) {
   std::lock_guard lk(read_mu_);
   Transaction tx(*read_db_);
   read_db_->exec("DELETE FROM zones");
@@ -29,7 +29,7 @@ void Store::put_zones(const zones::ZoneSet& set) {
   tx.commit();
 }
 
-zones::ZoneSet Store::zones() {
+zones::ZoneSet SqliteStore::zones() {
   zones::ZoneSet set;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT id, name, polygon, z_min, z_max FROM zones ORDER BY ord, id");
@@ -44,7 +44,7 @@ zones::ZoneSet Store::zones() {
   return set;
 }
 
-void Store::submit_zone_event(zones::ZoneEvent event) {
+void SqliteStore::submit_zone_event(zones::ZoneEvent event) {
   if (!std::isfinite(event.t)) {
     std::lock_guard lk(mu_);
     ++counters_.rejected_rows;
@@ -55,7 +55,7 @@ void Store::submit_zone_event(zones::ZoneEvent event) {
   enqueue(std::move(event));
 }
 
-ZoneEventPage Store::zone_events_page(const ZoneEventFilter& f, std::optional<FixKey> after, int limit) {
+ZoneEventPage SqliteStore::zone_events_page(const ZoneEventFilter& f, std::optional<FixKey> after, int limit) {
   limit = std::max(limit, 1);
   // Unset filters bind NULL and match everything; the (ts, id) row value keeps the scan on an index range.
   std::string sql =

@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "server/store/store.h"
+#include "server/store/sqlite_store.h"
 #include "server/os/wall_clock.h"
 
 namespace uwbfuse::server::store {
@@ -43,7 +43,7 @@ AnchorVersion version_of(Stmt& s) {
 
 }  // namespace
 
-std::optional<std::int64_t> Store::put_anchors(const std::vector<drivers::AnchorPosition>& anchors,
+std::optional<std::int64_t> SqliteStore::put_anchors(const std::vector<drivers::AnchorPosition>& anchors,
                                                const std::string& reason, std::int64_t ts_ms) {
   std::set<std::string> ids;
   for (const auto& a : anchors) {
@@ -74,12 +74,12 @@ std::optional<std::int64_t> Store::put_anchors(const std::vector<drivers::Anchor
   return kept;
 }
 
-std::vector<drivers::AnchorPosition> Store::anchors() {
+std::vector<drivers::AnchorPosition> SqliteStore::anchors() {
   std::lock_guard lk(read_mu_);
   return read_anchors(*read_db_);
 }
 
-std::vector<AnchorVersion> Store::anchor_versions() {
+std::vector<AnchorVersion> SqliteStore::anchor_versions() {
   std::vector<AnchorVersion> out;
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT id, ts, reason, anchors FROM anchor_versions ORDER BY id DESC LIMIT ?1");
@@ -88,7 +88,7 @@ std::vector<AnchorVersion> Store::anchor_versions() {
   return out;
 }
 
-std::optional<AnchorVersion> Store::anchor_version(std::int64_t id) {
+std::optional<AnchorVersion> SqliteStore::anchor_version(std::int64_t id) {
   std::lock_guard lk(read_mu_);
   auto s = read_db_->prepare("SELECT id, ts, reason, anchors FROM anchor_versions WHERE id = ?1");
   s.bind(1, id);
