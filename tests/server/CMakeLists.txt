@@ -25,6 +25,7 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     config_schema_test.cpp
     zones_test.cpp
     store_zones_test.cpp
+    store_postgres_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
   target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu
@@ -37,6 +38,17 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
                zones.geometry zones.tracker store.zones api.zones)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()
+  # PgStore against SqliteStore on a throw-away PostgreSQL cluster, started and stopped by fixtures.
+  set(UWBFUSE_TEST_PG_DIR "${CMAKE_CURRENT_BINARY_DIR}/pg-cluster")
+  add_test(NAME server.store.pg_start
+    COMMAND python3 ${UWBFUSE_SOURCE_DIR}/tests/integration/pg_cluster.py start ${UWBFUSE_TEST_PG_DIR})
+  add_test(NAME server.store.pg_stop
+    COMMAND python3 ${UWBFUSE_SOURCE_DIR}/tests/integration/pg_cluster.py stop ${UWBFUSE_TEST_PG_DIR})
+  set_tests_properties(server.store.pg_start PROPERTIES FIXTURES_SETUP postgres TIMEOUT 120)
+  set_tests_properties(server.store.pg_stop PROPERTIES FIXTURES_CLEANUP postgres)
+  add_test(NAME server.store.postgres COMMAND test_server_data "[store.postgres]")
+  set_tests_properties(server.store.postgres PROPERTIES FIXTURES_REQUIRED postgres TIMEOUT 180
+    ENVIRONMENT "UWBFUSE_TEST_PG_DIR=${UWBFUSE_TEST_PG_DIR}")
 endif()
 
 # The per-fix quality end to end: the store, REST, the CSV export, FixFanout and the stream

@@ -181,6 +181,7 @@ Stmt& Stmt::bind(int i, std::int64_t v) {
 
 Stmt& Stmt::bind(int i, double v) {
   if (!std::isfinite(v)) return bind_null(i);
+  if (v == 0.0) v = 0.0;  // -0 stored as 0, as SQLite stores it: both stores read back the same
   slot(i);
   char buf[kShortestDoubleBufferSize];
   values_[static_cast<std::size_t>(i - 1)] = std::string(buf, write_shortest_double(buf, v));
@@ -367,6 +368,7 @@ void copy_double(std::string& out, double v) {
     copy_null(out);
     return;
   }
+  if (v == 0.0) v = 0.0;  // as Stmt::bind
   char buf[kShortestDoubleBufferSize];
   out.append(buf, write_shortest_double(buf, v));
 }
