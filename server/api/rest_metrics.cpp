@@ -32,9 +32,14 @@ void store_metrics(MetricsText& m, const store::StoreCounters& c) {
             static_cast<double>(c.retention_counters.pruned_fixes), {{"table", "fixes"}});
   m.counter("uwbfuse_store_pruned_rows_total", "", static_cast<double>(c.retention_counters.pruned_measurements),
             {{"table", "measurements"}});
-  for (const char* state : {"ok", "error", "full", "gone", "closed"})
+  for (const char* state : {"ok", "error", "full", "gone", "unreachable", "closed"})
     m.gauge("uwbfuse_store_state", "1 for the store's current state, 0 for the others.", c.state == state ? 1 : 0,
             {{"state", state}});
+  m.counter("uwbfuse_store_unreachable_total", "Times the database (PostgreSQL) became unreachable.",
+            static_cast<double>(c.unreachable_events));
+  m.counter("uwbfuse_store_dropped_while_unreachable_total",
+            "Rows dropped because the queue was full while the database was unreachable.",
+            static_cast<double>(c.dropped_while_unreachable));
   m.histogram("uwbfuse_store_batch_seconds", "Time to write and commit one batch, seconds.", c.batch_seconds);
 }
 

@@ -68,6 +68,9 @@ def main():
             check(up["dropped_rows"] == 0 and up["dropped_while_unreachable"] == 0,
                   f"nothing dropped across the outage ({up['dropped_rows']} rows)")
             check(up["written_fixes"] > before["written_fixes"], "writing resumed")
+            metrics = s.get("/metrics")[2].decode()
+            check("uwbfuse_store_unreachable_total 1" in metrics and 'uwbfuse_store_state{state="ok"} 1' in metrics,
+                  "/metrics: one outage counted, state ok again")
             time.sleep(0.5)
             fixes, _ = s.fixes_pages({"tag": "T0", "source": "fused"})
             gap = max_gap([f["t"] for f in fixes])
