@@ -21,3 +21,8 @@ if(TARGET uwbfuse_openapi_contract)
   target_compile_definitions(uwbfuse-load PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>")
   add_dependencies(uwbfuse-load uwbfuse)
 endif()
+
+# uwbfuse-mqtt-load: the capacity benchmark's gateway and fix consumer on a broker (issue 15, point
+# 6; bench/mqtt_capacity.py runs it against Mosquitto, shards and a store; docs/benchmarks.md).
+add_executable(uwbfuse-mqtt-load mqtt_load.cpp)
+target_link_libraries(uwbfuse-mqtt-load PRIVATE nlohmann_json::nlohmann_json Threads::Threads PkgConfig::MOSQUITTO)

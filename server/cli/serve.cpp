@@ -421,7 +421,7 @@ int run_serve(std::vector<std::string> argv) {
   std::unique_ptr<server::http::HttpServer> http;
   std::unique_ptr<server::mqtt::Publisher> mqtt =
       make_mqtt(mqtt_options, [&]() { return live_run ? live_run->sources_health() : sim_run->health(); });
-  const auto zone_detector = make_zone_detector(store, http);
+  const auto zone_detector = make_zone_detector(store, http, mqtt.get());
 
   auto health = [&]() {
     nlohmann::json h;

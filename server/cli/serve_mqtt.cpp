@@ -52,6 +52,8 @@ nlohmann::json mqtt_health(const server::mqtt::Publisher& p) {
           {"connects", c.connects},
           {"fixes_published", c.fixes_published},
           {"statuses_published", c.statuses_published},
+          {"zone_events_published", c.zone_events_published},
+          {"zone_events_dropped", c.zone_events_dropped},
           {"dropped_disconnected", c.dropped_disconnected},
           {"dropped_backlog", c.dropped_backlog},
           {"dropped_topic", c.dropped_topic},
@@ -68,6 +70,10 @@ void add_mqtt_metrics(server::api::RestApi& api, const server::mqtt::Publisher& 
               static_cast<double>(c.fixes_published));
     m.counter("uwbfuse_mqtt_statuses_published_total", "source statuses published (retained)",
               static_cast<double>(c.statuses_published));
+    m.counter("uwbfuse_mqtt_zone_events_published_total", "zone events published on uwbfuse/SITE/zones/ZONE/events",
+              static_cast<double>(c.zone_events_published));
+    m.counter("uwbfuse_mqtt_zone_events_dropped_total", "zone events not published (broker away, backlog, topic)",
+              static_cast<double>(c.zone_events_dropped));
     m.counter("uwbfuse_mqtt_fixes_dropped_total", "fixes not published", static_cast<double>(c.dropped_disconnected),
               {{"reason", "disconnected"}});
     m.counter("uwbfuse_mqtt_fixes_dropped_total", "fixes not published", static_cast<double>(c.dropped_backlog),

@@ -155,6 +155,15 @@ void Publisher::publish_fix(const std::string& tag, const std::string& message) 
   else ++dropped_disconnected_;
 }
 
+void Publisher::publish_zone_event(const std::string& zone, const std::string& message) {
+  if (!valid_topic_level(zone) || !connected_ || backlog_.load() >= kMaxBacklog) {
+    ++zone_events_dropped_;
+    return;
+  }
+  if (publish("uwbfuse/" + options_.site + "/zones/" + zone + "/events", message, 1, false)) ++zone_events_published_;
+  else ++zone_events_dropped_;
+}
+
 void Publisher::publish_sources(bool all) {
   if (!options_.sources || !connected_) return;
   const nlohmann::json list = options_.sources();
@@ -203,6 +212,8 @@ PublisherCounters Publisher::counters() const {
   c.connects = connects_;
   c.fixes_published = fixes_published_;
   c.statuses_published = statuses_published_;
+  c.zone_events_published = zone_events_published_;
+  c.zone_events_dropped = zone_events_dropped_;
   c.dropped_disconnected = dropped_disconnected_;
   c.dropped_backlog = dropped_backlog_;
   c.dropped_topic = dropped_topic_;

@@ -4,6 +4,8 @@
 //   uwbfuse/<site>/sources/<name>/status      each source's health, retained
 //   uwbfuse/<site>/instances/<id>/status      this instance online, retained; the broker says
 //                                             offline for it (the last will) if it vanishes
+//   uwbfuse/<site>/zones/<zone>/events        every zone enter/exit, QoS 1 (an event is not
+//                                             superseded a moment later as a position is)
 // libmosquitto's own thread runs the connection and reconnects (1 s doubling to 30 s). Publishing
 // never blocks: while the broker is away, or more than kMaxBacklog messages wait to be written
 // to it, a fix is dropped and counted (a position is stale in a second; the store keeps them
@@ -38,6 +40,8 @@ struct PublisherCounters {
   std::uint64_t connects = 0;
   std::uint64_t fixes_published = 0;
   std::uint64_t statuses_published = 0;
+  std::uint64_t zone_events_published = 0;
+  std::uint64_t zone_events_dropped = 0;   // while the broker was away, over the backlog, or a bad topic
   std::uint64_t dropped_disconnected = 0;  // fixes while the broker was away
   std::uint64_t dropped_backlog = 0;       // fixes over kMaxBacklog
   std::uint64_t dropped_topic = 0;         // names that cannot be a topic level (/, +, #, empty)
@@ -64,6 +68,8 @@ class Publisher {
 
   // Any thread; never blocks. `message`: the fix's WebSocket message.
   void publish_fix(const std::string& tag, const std::string& message);
+  // Any thread; never blocks. `message`: the zone event's WebSocket message ({"type":"zone",...}).
+  void publish_zone_event(const std::string& zone, const std::string& message);
 
   PublisherCounters counters() const;
   std::string instance_topic() const;
@@ -86,6 +92,7 @@ class Publisher {
   std::atomic<bool> connected_{false};
   std::atomic<int> backlog_{0};
   std::atomic<std::uint64_t> connects_{0}, fixes_published_{0}, statuses_published_{0};
+  std::atomic<std::uint64_t> zone_events_published_{0}, zone_events_dropped_{0};
   std::atomic<std::uint64_t> dropped_disconnected_{0}, dropped_backlog_{0}, dropped_topic_{0};
   mutable std::mutex mu_;
   std::string last_error_;

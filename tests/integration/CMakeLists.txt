@@ -204,6 +204,10 @@ set_tests_properties(integration.mqtt_shards PROPERTIES TIMEOUT 180)
 add_test(NAME integration.postgres
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/pg_serve.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.postgres PROPERTIES TIMEOUT 180)
+# Zone enter/exit events published on uwbfuse/<site>/zones/<zone>/events, equal to the stored ones.
+add_test(NAME integration.mqtt_zones
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_zones.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt_zones PROPERTIES TIMEOUT 180)
 add_test(NAME integration.mqtt_shards_postgres
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR} --postgres)
 set_tests_properties(integration.mqtt_shards_postgres PROPERTIES TIMEOUT 180)
