@@ -129,7 +129,14 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
       const left = await page.evaluate(() => window.uwbfuse.zones.lastEvent);
       assert.equal(left.enter, false);
 
-      const { events } = await (await fetch(`${base}/api/v1/zone-events?zone=left-column`)).json();
+      // The stream carries an event as it is decided; the store commits it with the writer's next
+      // batch, so under load the exit may be stored a little after the page has seen it.
+      let events = [];
+      for (const deadline = Date.now() + 10000; Date.now() < deadline;) {
+        ({ events } = await (await fetch(`${base}/api/v1/zone-events?zone=left-column`)).json());
+        if (events.length >= 2) break;
+        await new Promise((r) => setTimeout(r, 100));
+      }
       assert.deepEqual(events.map((e) => [e.tag, e.event]), [['T0', 'enter'], ['T0', 'exit']], 'one enter and one exit stored');
       assert.equal(events[0].ts, entered.ts, 'the enter the page saw is the stored one');
       assert.equal(events[1].ts, left.ts, 'the exit the page saw is the stored one');
