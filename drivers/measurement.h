@@ -81,9 +81,6 @@ class Parser {
  public:
   virtual ~Parser() = default;
   virtual void feed(const std::uint8_t* data, std::size_t size, const MeasurementSink& sink) = 0;
-  // The bytes fed so far ended a whole message of a message-framed transport (an MQTT payload):
-  // nothing that follows belongs with them, so a parser may emit what it holds for more.
-  virtual void end_of_message(const MeasurementSink& /*sink*/) {}
   virtual const ParserCounters& counters() const = 0;
   virtual const char* name() const = 0;
 };

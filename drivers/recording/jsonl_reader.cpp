@@ -563,10 +563,6 @@ void JsonlReader::finish(const MeasurementSink& sink) {
   flush_group(sink);
 }
 
-void JsonlReader::end_of_message(const MeasurementSink& sink) {
-  if (line_.empty() && !overflow_) flush_group(sink);
-}
-
 void JsonlReader::end_line(std::string_view v, const MeasurementSink& sink) {
   ++line_no_;
   if (overflow_) {

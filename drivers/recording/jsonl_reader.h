@@ -29,9 +29,6 @@ class JsonlReader final : public Parser {
   void feed(const std::uint8_t* data, std::size_t size, const MeasurementSink& sink) override;
   // End of input: parses a last line that has no newline and emits the pending range group.
   void finish(const MeasurementSink& sink);
-  // An MQTT payload ended: its range group is complete (a gateway's message holds whole epochs),
-  // so it goes out now rather than with the next message's first line, up to 100 ms later.
-  void end_of_message(const MeasurementSink& sink) override;
 
   const ParserCounters& counters() const override { return counters_; }
   const char* name() const override { return "jsonl"; }

@@ -147,8 +147,7 @@ ReadResult MqttTransport::read_some(std::uint8_t* buf, std::size_t cap, std::chr
   const std::size_t n = std::min(cap, pending_.size() - pending_at_);
   std::memcpy(buf, pending_.data() + pending_at_, n);
   pending_at_ += n;
-  // pending_ holds whole payloads, so read out to its end the read ends a message.
-  return {ReadStatus::Data, n, {}, pending_at_ >= pending_.size()};
+  return {ReadStatus::Data, n, {}};
 }
 
 void MqttTransport::close() {

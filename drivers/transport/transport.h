@@ -26,8 +26,6 @@ struct ReadResult {
   ReadStatus status = ReadStatus::Timeout;
   std::size_t n = 0;
   std::string error;  // Closed / Failed: what happened, for the health page
-  // Data: the bytes end a whole message of a message-framed transport (MQTT), not just a read.
-  bool ends_message = false;
 };
 
 class Transport {

@@ -192,7 +192,7 @@ bool LiveSource::connect_once() {
     std::uint8_t buf[kReadChunk];
     while (std::chrono::steady_clock::now() < until) {
       const tp::ReadResult r = transport_->read_some(buf, sizeof buf, kReadTimeout);
-      if (r.status == tp::ReadStatus::Data) feed(buf, r.n, clock_.now_s(), r.ends_message);
+      if (r.status == tp::ReadStatus::Data) feed(buf, r.n, clock_.now_s());
       else if (r.status != tp::ReadStatus::Timeout) return true;  // pump() sees the end again
       std::lock_guard lock(wake_mu_);
       if (stop_) return false;
@@ -234,7 +234,7 @@ tp::ReadResult LiveSource::pump() {
                            "docs/configuration.md)";
     }
     if (r.status == tp::ReadStatus::Data) {
-      feed(buf, r.n, now, r.ends_message);
+      feed(buf, r.n, now);
       last_data_s = now;
       if (silent) {
         silent = false;
@@ -300,12 +300,11 @@ drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
   };
 }
 
-void LiveSource::feed(const std::uint8_t* data, std::size_t n, double arrival_s, bool ends_message) {
+void LiveSource::feed(const std::uint8_t* data, std::size_t n, double arrival_s) {
   // Every message this chunk completes arrived with the chunk's last byte.
   const drivers::MeasurementSink sink = sink_for(arrival_s);
   const std::uint64_t jumps_before = aligner_.clock_jumps(), relearns_before = aligner_.relearns();
   parser_->feed(data, n, sink);
-  if (ends_message) parser_->end_of_message(sink);
   std::lock_guard lock(status_mu_);
   status_.bytes += n;
   status_.parser_counters = parser_->counters();

@@ -93,7 +93,7 @@ class LiveSource {
   bool connect_once();  // false when stopped meanwhile
   // Reads until the connection ends; returns its ReadResult (Closed/Failed) or Timeout if stopped.
   drivers::transport::ReadResult pump();
-  void feed(const std::uint8_t* data, std::size_t n, double arrival_s, bool ends_message = false);
+  void feed(const std::uint8_t* data, std::size_t n, double arrival_s);
   // Aligns each measurement's time and queues it.
   drivers::MeasurementSink sink_for(double arrival_s);
   bool wait_s(double seconds);  // false when stop() was called

@@ -121,31 +121,6 @@ TEST_CASE("jsonl: one range line per anchor, grouped back by t and tag", "[jsonl
   CHECK(std::get<RangeReport>(c.out[5]).ranges[0].anchor == "A2");
 }
 
-TEST_CASE("jsonl: the end of a message closes its range group; a read boundary does not", "[jsonl]") {
-  const std::string epoch =
-      R"({"type":"range","t":2.005,"tag":"T0","anchor":"A0","d":1.0})" "\n"
-      R"({"type":"range","t":2.005,"tag":"T0","anchor":"A1","d":2.0})" "\n";
-  JsonlReader reader;
-  std::vector<Measurement> out;
-  const MeasurementSink sink = [&](const Measurement& m) { out.push_back(m); };
-  reader.feed(reinterpret_cast<const std::uint8_t*>(epoch.data()), epoch.size(), sink);
-  CHECK(out.empty());  // a serial read may end between an epoch's lines: the group waits
-  reader.end_of_message(sink);
-  REQUIRE(out.size() == 1);  // an MQTT payload ended: the epoch is whole, out at once
-  CHECK(std::get<RangeReport>(out[0]).n == 2);
-  // Mid-line, the end of a read is not the end of a message: nothing is cut.
-  const std::string half = R"({"type":"range","t":2.105,"tag":"T0","anchor":"A0","d":1.1})" "\n"
-                           R"({"type":"range","t":2.105,"tag":"T0","anc)";
-  reader.feed(reinterpret_cast<const std::uint8_t*>(half.data()), half.size(), sink);
-  reader.end_of_message(sink);
-  CHECK(out.size() == 1);
-  const std::string rest = R"(hor":"A1","d":2.1})" "\n";
-  reader.feed(reinterpret_cast<const std::uint8_t*>(rest.data()), rest.size(), sink);
-  reader.end_of_message(sink);
-  REQUIRE(out.size() == 2);
-  CHECK(std::get<RangeReport>(out[1]).n == 2);
-}
-
 TEST_CASE("jsonl: malformed lines are counted with their line numbers and skipped", "[jsonl]") {
   const std::string text =
       R"({"type":"anchor","id":"A0","x":0,"y":0,"z":0.3})" "\n"                 // 1 ok
