@@ -18,6 +18,7 @@ Usage: mqtt_shards.py UWBFUSE_BIN REPO_ROOT [--postgres]
 """
 import bisect
 import csv
+import io
 import json
 import math
 import os
@@ -25,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import urllib.parse
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Subscriber, publish_paced  # noqa: E402
@@ -134,6 +136,11 @@ def with_broker(tmp, anchors, lines, truth, replay, pg):
                     check(len(stored[0][tag]) > 50 and same and by == {runs[owner]},
                           f"{tag}: {len(stored[0][tag])} fixes, the same from both instances, all of run "
                           f"{runs[owner]} (instance {owner}; runs found {sorted(by)})")
+                    for k, s in enumerate(instances):  # and the CSV export, from both
+                        status, _, body = s.get("/api/v1/fixes.csv?" + urllib.parse.urlencode({"tag": tag}))
+                        rows = list(csv.DictReader(io.StringIO(body.decode())))
+                        check(status == 200 and [int(r["id"]) for r in rows] == [f["id"] for f in stored[0][tag]],
+                              f"{tag}: instance {k}'s fixes.csv has the {len(rows)} fixes, in order")
                     stored[1 - owner][tag] = []
                 here = [len(stored[k][tag]) for k in range(2)]
                 check(here[owner] > 50 and here[1 - owner] == 0,
