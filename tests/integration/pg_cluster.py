@@ -7,8 +7,8 @@ As a module:
     with Cluster() as pg:          # pg.uri: postgresql://uwbfuse@127.0.0.1:PORT/uwbfuse
         pg.stop(); pg.start()      # the database restarted on the same port
 As a command (ctest fixtures):
-    pg_cluster.py start DIR        # writes DIR/uri; prints it
-    pg_cluster.py stop DIR
+    pg_cluster.py start DIR        # a cluster in a temp folder; writes DIR/uri (and DIR/cluster); prints the URI
+    pg_cluster.py stop DIR         # stops and removes it
 """
 import glob
 import os
@@ -45,9 +45,10 @@ def _as_server_user(cmd):
 
 
 class Cluster:
-    def __init__(self, directory=None):
-        self.dir = directory or tempfile.mkdtemp(prefix="uwbfuse-pg-")
-        os.makedirs(self.dir, exist_ok=True)
+    def __init__(self):
+        # Always under the temp folder: the server's user must reach it, and a checkout under
+        # /root (mode 700) is out of reach of `postgres`.
+        self.dir = tempfile.mkdtemp(prefix="uwbfuse-pg-")
         self.data = os.path.join(self.dir, "data")
         self.sock = os.path.join(self.dir, "sock")
         os.makedirs(self.sock, exist_ok=True)
@@ -104,16 +105,25 @@ def main(argv):
         return 2
     directory = os.path.abspath(argv[2])
     if argv[1] == "start":
-        shutil.rmtree(directory, ignore_errors=True)
-        c = Cluster(directory)
+        main(["", "stop", directory])  # a cluster a killed run left behind
+        os.makedirs(directory, exist_ok=True)
+        c = Cluster()
+        with open(os.path.join(directory, "cluster"), "w") as f:
+            f.write(c.dir + "\n")
         with open(os.path.join(directory, "uri"), "w") as f:
             f.write(c.uri + "\n")
         print(c.uri)
         return 0
-    data = os.path.join(directory, "data")
-    if os.path.exists(os.path.join(data, "postmaster.pid")):
-        subprocess.run(_as_server_user([_bin("pg_ctl"), "-D", data, "-m", "immediate", "-w", "stop"]),
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        cluster_dir = open(os.path.join(directory, "cluster")).read().strip()
+    except OSError:
+        cluster_dir = None
+    if cluster_dir:
+        data = os.path.join(cluster_dir, "data")
+        if os.path.exists(os.path.join(data, "postmaster.pid")):
+            subprocess.run(_as_server_user([_bin("pg_ctl"), "-D", data, "-m", "immediate", "-w", "stop"]),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        shutil.rmtree(cluster_dir, ignore_errors=True)
     shutil.rmtree(directory, ignore_errors=True)
     return 0
 
