@@ -8,6 +8,7 @@
 
 #include "server/store/sqlite_store.h"
 #include "server/os/wall_clock.h"
+#include "server/store/anchor_layout_text.h"
 
 namespace uwbfuse::server::store {
 namespace {
@@ -19,27 +20,7 @@ std::vector<drivers::AnchorPosition> read_anchors(Db& db) {
   return out;
 }
 
-bool same(const std::vector<drivers::AnchorPosition>& a, const std::vector<drivers::AnchorPosition>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k].id != b[k].id || a[k].p != b[k].p) return false;
-  return true;
-}
-
-std::string to_json_text(const std::vector<drivers::AnchorPosition>& anchors) {
-  nlohmann::json arr = nlohmann::json::array();
-  for (const auto& a : anchors) arr.push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
-  return arr.dump();
-}
-
-AnchorVersion version_of(Stmt& s) {
-  AnchorVersion v{s.i64(0), s.i64(1), s.text(2), {}};
-  const auto arr = nlohmann::json::parse(s.text(3), nullptr, false);
-  if (arr.is_array())
-    for (const auto& a : arr)
-      v.anchors.push_back({a.value("id", ""), {a.value("x", 0.0), a.value("y", 0.0), a.value("z", 0.0)}});
-  return v;
-}
+AnchorVersion version_of(Stmt& s) { return {s.i64(0), s.i64(1), s.text(2), layout_from_text(s.text(3))}; }
 
 }  // namespace
 
@@ -57,9 +38,9 @@ std::optional<std::int64_t> SqliteStore::put_anchors(const std::vector<drivers::
   Transaction tx(*read_db_);
   const std::vector<drivers::AnchorPosition> before = read_anchors(*read_db_);
   std::optional<std::int64_t> kept;
-  if (!before.empty() && !same(before, anchors)) {
+  if (!before.empty() && !same_layout(before, anchors)) {
     auto v = read_db_->prepare("INSERT INTO anchor_versions (ts, reason, anchors) VALUES (?1, ?2, ?3)");
-    v.bind(1, ts_ms).bind(2, std::string_view(reason)).bind(3, std::string_view(to_json_text(before))).run();
+    v.bind(1, ts_ms).bind(2, std::string_view(reason)).bind(3, std::string_view(layout_text(before))).run();
     kept = read_db_->last_insert_id();
     auto prune = read_db_->prepare("DELETE FROM anchor_versions WHERE id <= ?1");
     prune.bind(1, *kept - kMaxAnchorVersions).run();

@@ -14,6 +14,7 @@
 #include <set>
 #include <thread>
 
+#include "server/store/anchor_layout_text.h"
 #include "server/store/postgres/pg_conn.h"
 #include "server/store/postgres/pg_store.h"
 #include "store_test_util.h"
@@ -49,13 +50,6 @@ StoreOptions pg_options(const std::string& uri) {
   o.path = uri;
   o.migrations_dir = test::migrations_dir();
   return o;
-}
-
-bool same_anchors(const std::vector<drivers::AnchorPosition>& a, const std::vector<drivers::AnchorPosition>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k].id != b[k].id || a[k].p != b[k].p) return false;
-  return true;
 }
 
 bool same_double(double a, double b) { return (std::isnan(a) && std::isnan(b)) || std::memcmp(&a, &b, sizeof a) == 0; }
@@ -219,13 +213,13 @@ TEST_CASE("PostgreSQL answers every read as the SQLite store does for the same w
   CHECK(pg.latest_run() == lite.latest_run());
   CHECK(!pg.run(99));
 
-  CHECK(same_anchors(pg.anchors(), lite.anchors()));
+  CHECK(same_layout(pg.anchors(), lite.anchors()));
   CHECK(pg.anchors().size() == 3);
   const auto va = lite.anchor_versions(), vb = pg.anchor_versions();
   REQUIRE(vb.size() == 1);
-  CHECK(same_anchors(vb[0].anchors, va[0].anchors));
+  CHECK(same_layout(vb[0].anchors, va[0].anchors));
   CHECK(vb[0].reason == va[0].reason);
-  CHECK(same_anchors(pg.anchor_version(vb[0].id)->anchors, va[0].anchors));
+  CHECK(same_layout(pg.anchor_version(vb[0].id)->anchors, va[0].anchors));
 
   const auto pa = lite.reference_points(), pb = pg.reference_points();
   REQUIRE(pa.size() == pb.size());

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "server/store/fixes_csv.h"
+#include "server/store/fix_query.h"
 #include "server/store/postgres/pg_fix_select.h"
 
 namespace uwbfuse::server::store {
@@ -12,7 +13,7 @@ PgFixCsvCursor::PgFixCsvCursor(const std::string& uri, FixFilter filter, int row
     : open_count_(std::move(open_count)),
       conn_(uri),
       filter_(std::move(filter)),
-      sql_(pg_fix_select_sql(filter_, true)),
+      sql_(fix_select_sql(filter_, true)),
       rows_per_chunk_(std::max(rows_per_chunk, 1)),
       after_(after) {
   auto s = conn_.prepare("SELECT COALESCE(MAX(id), 0) FROM fixes");
@@ -30,7 +31,7 @@ bool PgFixCsvCursor::next(std::string& out) {
   int n = 0;
   try {
     auto s = conn_.prepare(sql_);
-    pg_bind_fix_select(s, filter_, after_, max_id_, rows_per_chunk_);
+    bind_fix_select(s, filter_, after_, max_id_, rows_per_chunk_);
     while (s.step()) {
       const StoredFix f = pg_read_fix_row(s);
       append_csv_row(out, kExportColumns, f.fix, f.id);

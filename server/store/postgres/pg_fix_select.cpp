@@ -3,7 +3,7 @@
 #include <limits>
 
 #include "server/store/fix_quality.h"
-#include "server/store/fix_select.h"
+#include "server/store/fix_filter.h"
 
 namespace uwbfuse::server::store {
 
@@ -28,32 +28,6 @@ StoredFix pg_read_fix_row(const pg::Stmt& s) {
   f.err = s.f64(kColErr);
   f.quality = stored_fix_quality(s.text(kColQuality).c_str());
   return row;
-}
-
-std::string pg_fix_select_sql(const FixFilter& f, bool has_max_id) {
-  // As fix_select.cpp: equality filters, then the (ts, id) keyset bound that `from` folds into.
-  std::string sql = std::string("SELECT ") + kFixSelectColumns + " FROM fixes WHERE (ts, id) > (?1, ?2)";
-  if (f.run) sql += " AND run = ?3";
-  if (f.tag) sql += " AND tag = ?4";
-  if (f.source) sql += " AND source = ?5";
-  if (f.to_ts) sql += " AND ts <= ?7";
-  if (has_max_id) sql += " AND id <= ?8";
-  sql += " ORDER BY ts, id LIMIT ?9";
-  return sql;
-}
-
-void pg_bind_fix_select(pg::Stmt& s, const FixFilter& f, std::optional<FixKey> after, std::optional<std::int64_t> max_id,
-                        int limit) {
-  constexpr auto kMin = std::numeric_limits<std::int64_t>::min();
-  FixKey lower = after.value_or(FixKey{kMin, kMin});
-  if (f.from_ts && lower.ts < *f.from_ts) lower = {*f.from_ts, kMin};
-  s.bind(1, lower.ts).bind(2, lower.id);
-  if (f.run) s.bind(3, *f.run);
-  if (f.tag) s.bind(4, std::string_view(*f.tag));
-  if (f.source) s.bind(5, std::string_view(fusion::to_string(*f.source)));
-  if (f.to_ts) s.bind(7, *f.to_ts);
-  if (max_id) s.bind(8, *max_id);
-  s.bind(9, limit);
 }
 
 }  // namespace uwbfuse::server::store

@@ -1,6 +1,6 @@
 #pragma once
-// The fixes query of fix_select.h for PostgreSQL: the same columns (kFixSelectColumns), filters
-// and (ts, id) keyset order, for the JSON pages and the CSV export of PgStore.
+// A row of the fixes query (fix_query.h) as PostgreSQL returns it, for PgStore's JSON pages and
+// its CSV export.
 #include <optional>
 #include <string>
 
@@ -9,9 +9,6 @@
 
 namespace uwbfuse::server::store {
 
-std::string pg_fix_select_sql(const FixFilter& filter, bool has_max_id);
-void pg_bind_fix_select(pg::Stmt& s, const FixFilter& filter, std::optional<FixKey> after,
-                        std::optional<std::int64_t> max_id, int limit);
 StoredFix pg_read_fix_row(const pg::Stmt& s);
 
 }  // namespace uwbfuse::server::store

@@ -10,6 +10,7 @@
 #include "server/store/fix_quality.h"
 #include "server/store/migrations.h"
 #include "server/store/postgres/pg_fix_csv.h"
+#include "server/store/fix_query.h"
 #include "server/store/postgres/pg_fix_select.h"
 #include "server/store/postgres/pg_migrations.h"
 
@@ -452,8 +453,8 @@ FixPage PgStore::fixes_page(const FixFilter& filter, std::optional<FixKey> after
   limit = std::max(limit, 1);
   return with_read([&](Conn& c) {
     FixPage page;
-    auto s = c.prepare(pg_fix_select_sql(filter, false));
-    pg_bind_fix_select(s, filter, after, std::nullopt, limit + 1);
+    auto s = c.prepare(fix_select_sql(filter, false));
+    bind_fix_select(s, filter, after, std::nullopt, limit + 1);
     while (s.step()) page.fixes.push_back(pg_read_fix_row(s));
     if (static_cast<int>(page.fixes.size()) > limit) {
       page.fixes.pop_back();

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "server/os/wall_clock.h"
+#include "server/store/anchor_layout_text.h"
 #include "server/store/postgres/pg_store.h"
 #include "server/store/zone_event_json.h"
 
@@ -30,27 +31,7 @@ std::vector<drivers::AnchorPosition> read_anchors(Conn& c) {
   return out;
 }
 
-bool same(const std::vector<drivers::AnchorPosition>& a, const std::vector<drivers::AnchorPosition>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k].id != b[k].id || a[k].p != b[k].p) return false;
-  return true;
-}
-
-std::string to_json_text(const std::vector<drivers::AnchorPosition>& anchors) {
-  nlohmann::json arr = nlohmann::json::array();
-  for (const auto& a : anchors) arr.push_back({{"id", a.id}, {"x", a.p.x()}, {"y", a.p.y()}, {"z", a.p.z()}});
-  return arr.dump();
-}
-
-AnchorVersion version_of(const Stmt& s) {
-  AnchorVersion v{s.i64(0), s.i64(1), s.text(2), {}};
-  const auto arr = nlohmann::json::parse(s.text(3), nullptr, false);
-  if (arr.is_array())
-    for (const auto& a : arr)
-      v.anchors.push_back({a.value("id", ""), {a.value("x", 0.0), a.value("y", 0.0), a.value("z", 0.0)}});
-  return v;
-}
+AnchorVersion version_of(const Stmt& s) { return {s.i64(0), s.i64(1), s.text(2), layout_from_text(s.text(3))}; }
 
 }  // namespace
 
@@ -71,9 +52,9 @@ std::optional<std::int64_t> PgStore::put_anchors(const std::vector<drivers::Anch
     c.exec("LOCK TABLE anchors IN EXCLUSIVE MODE");
     const auto before = read_anchors(c);
     std::optional<std::int64_t> kept;
-    if (!before.empty() && !same(before, anchors)) {
+    if (!before.empty() && !same_layout(before, anchors)) {
       auto v = c.prepare("INSERT INTO anchor_versions (ts, reason, anchors) VALUES (?1, ?2, ?3) RETURNING id");
-      v.bind(1, ts_ms).bind(2, std::string_view(reason)).bind(3, std::string_view(to_json_text(before)));
+      v.bind(1, ts_ms).bind(2, std::string_view(reason)).bind(3, std::string_view(layout_text(before)));
       v.step();
       kept = v.i64(0);
       auto prune = c.prepare("DELETE FROM anchor_versions WHERE id <= ?1");
