@@ -19,6 +19,7 @@ add_library(uwbfuse_data STATIC
   sqlite_store_zones.cpp
   zone_event_json.cpp
   sqlite_store_floorplan.cpp
+  write_queue.cpp
   open_store.cpp
   postgres/pg_conn.cpp
   postgres/pg_migrations.cpp

@@ -31,7 +31,11 @@ std::uint64_t file_bytes(const std::string& path) {
 
 }  // namespace
 
-SqliteStore::SqliteStore(StoreOptions options) : opt_(std::move(options)), stats_book_(opt_.stats) {
+SqliteStore::SqliteStore(StoreOptions options)
+    : opt_(std::move(options)),
+      stats_book_(opt_.stats),
+      queue_({opt_.queue_capacity, static_cast<std::size_t>(std::max(opt_.batch_max_rows, 1)), opt_.batch_max_ms,
+              opt_.stats_refresh_ms}) {
   if (opt_.migrations_dir.empty()) opt_.migrations_dir = default_migrations_dir();
   opt_.queue_capacity = std::max<std::size_t>(opt_.queue_capacity, 1);
   opt_.batch_max_rows = std::max(opt_.batch_max_rows, 1);
@@ -200,46 +204,17 @@ void SqliteStore::submit_measurement(std::int64_t run, double t, std::string kin
 }
 
 void SqliteStore::enqueue(Item item) {
-  std::unique_lock lk(mu_);
-  if (queue_.size() >= opt_.queue_capacity && !stopping_) {
-    ++counters_.blocked_submits;
-    not_empty_.notify_one();  // a full queue is a full batch: make sure the writer is awake
-    not_full_.wait(lk, [&] { return queue_.size() < opt_.queue_capacity || stopping_; });
-  }
-  if (stopping_) {
-    ++counters_.rejected_rows;
-    ++counters_.errors;
-    counters_.last_error = "row submitted after close() rejected";
-    return;
-  }
-  queue_.push_back(std::move(item));
-  ++submitted_;
-  if (const auto* f = std::get_if<FixRecord>(&queue_.back()))
-    ++counters_.accepted_fixes[f->source == fusion::FixSource::Uwb ? 0 : 1][fix_quality_index(f->quality)];
-  // Wake the writer only when it has something new to decide on, not on every row.
-  const std::size_t fill = std::min<std::size_t>(static_cast<std::size_t>(opt_.batch_max_rows), opt_.queue_capacity);
-  if (queue_.size() == 1 || queue_.size() >= fill) not_empty_.notify_one();
+  if (queue_.push(std::move(item)) != WriteQueue::Pushed::Closed) return;
+  std::lock_guard lk(mu_);
+  ++counters_.rejected_rows;
+  ++counters_.errors;
+  counters_.last_error = "row submitted after close() rejected";
 }
 
-void SqliteStore::flush() {
-  std::unique_lock lk(mu_);
-  const std::uint64_t target = submitted_;
-  if (finished_ >= target) return;
-  ++flush_waiters_;
-  not_empty_.notify_one();
-  committed_.wait(lk, [&] { return finished_ >= target; });
-  --flush_waiters_;
-}
+void SqliteStore::flush() { queue_.flush(); }
 
 void SqliteStore::close() {
-  {
-    std::lock_guard lk(mu_);
-    if (closed_) return;
-    closed_ = true;
-    stopping_ = true;  // the writer drains everything already queued before it exits
-  }
-  not_empty_.notify_all();
-  not_full_.notify_all();
+  if (!queue_.close()) return;
   if (writer_.joinable()) writer_.join();
   // A run start or end still held (the disk was full at the last batch): one more try.
   if (const PendingRunWrites w = take_pending_runs_for_write(); !w.empty()) {
@@ -261,48 +236,17 @@ void SqliteStore::writer_loop() {
   os::set_thread_role("uwbfuse-store", os::ThreadRole::Normal);
   std::vector<Item> batch;
   batch.reserve(static_cast<std::size_t>(opt_.batch_max_rows));
-  const std::size_t max_rows = static_cast<std::size_t>(opt_.batch_max_rows);
-  const std::size_t fill = std::min(max_rows, opt_.queue_capacity);
-  auto last_stats_refresh = Clock::now();
   auto next_prune = Clock::now();
-  std::unique_lock lk(mu_);
-  for (;;) {
-    const auto has_work = [&] { return stopping_ || !queue_.empty(); };
-    if (pruner_) {
-      not_empty_.wait_until(lk, next_prune, has_work);
-    } else {
-      not_empty_.wait(lk, has_work);
-    }
-    if (queue_.empty()) {
-      if (stopping_) break;  // stopping and drained
-      lk.unlock();  // idle: a good moment to prune
+  bool refresh_stats = false;
+  while (queue_.next_batch(batch, refresh_stats, pruner_ ? std::optional(next_prune) : std::nullopt)) {
+    if (batch.empty()) {  // idle: a good moment to prune
       prune_if_due(next_prune);
-      lk.lock();
       continue;
     }
-    // Let a partial batch fill for up to batch_max_ms: fewer, larger transactions. A waiting
-    // flush() or close() cuts this short; a full queue cannot grow, so it does not wait either.
-    const auto deadline = Clock::now() + std::chrono::milliseconds(opt_.batch_max_ms);
-    not_empty_.wait_until(lk, deadline, [&] {
-      return queue_.size() >= fill || flush_waiters_ > 0 || stopping_;
-    });
-    const std::size_t n = std::min(queue_.size(), max_rows);
-    for (std::size_t i = 0; i < n; ++i) {
-      batch.push_back(std::move(queue_.front()));
-      queue_.pop_front();
-    }
-    const auto now = Clock::now();
-    const bool refresh_stats = queue_.empty() || flush_waiters_ > 0 || stopping_ ||
-                               now - last_stats_refresh >= std::chrono::milliseconds(opt_.stats_refresh_ms);
-    if (refresh_stats) last_stats_refresh = now;
-    lk.unlock();
-    not_full_.notify_all();
     write_batch(batch, refresh_stats);
     if (pruner_) prune_if_due(next_prune);
-    lk.lock();
-    finished_ += batch.size();
+    queue_.done(batch.size());
     batch.clear();
-    committed_.notify_all();
   }
 }
 
@@ -526,7 +470,9 @@ void SqliteStore::record_error(const std::string& what) {
 StoreCounters SqliteStore::counters() const {
   std::lock_guard lk(mu_);
   StoreCounters c = counters_;
-  c.queue_depth = queue_.size();
+  c.queue_depth = queue_.depth();
+  c.blocked_submits = queue_.blocked_submits();
+  c.accepted_fixes = queue_.accepted_fixes();
   c.pending_run_writes = (pending_runs_.begin ? 1 : 0) + (pending_runs_.end ? 1 : 0);
   c.batch_seconds = batch_seconds_.snapshot();
   c.db_bytes = file_bytes(opt_.path);

@@ -21,6 +21,7 @@
 #include "server/store/fix_csv_cursor.h"
 #include "server/store/fix_select.h"
 #include "server/store/queued_row.h"
+#include "server/store/write_queue.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/store.h"
 
@@ -121,14 +122,8 @@ class SqliteStore final : public Store {
   StatsBook stats_book_;            // writer thread only
   std::shared_ptr<std::atomic<int>> open_exports_ = std::make_shared<std::atomic<int>>(0);
 
-  mutable std::mutex mu_;
-  std::condition_variable not_empty_, not_full_, committed_;
-  std::deque<Item> queue_;
-  std::uint64_t submitted_ = 0;     // rows accepted onto the queue
-  std::uint64_t finished_ = 0;      // rows committed or dropped by the writer
-  int flush_waiters_ = 0;
-  bool stopping_ = false;
-  bool closed_ = false;
+  WriteQueue queue_;
+  mutable std::mutex mu_;           // counters_ and what is marked "under mu_"
   StoreCounters counters_;
   LatencyHistogram batch_seconds_;  // under mu_
   std::unique_ptr<Pruner> pruner_;  // writer thread only; null when retention is off

@@ -104,17 +104,18 @@ def main():
             # Killed without a chance to flush: what it had committed stays.
             poll(lambda: s2.get_json("/api/v1/health")[1]["storage"], lambda st: st["written_fixes"] > 100, 30)
             run2 = s2.get_json("/api/v1/runs")[1]["runs"][-1]["id"]
-            committed = count(pg, "SELECT COUNT(*) FROM fixes")
-            ids_before = pg.psql("SELECT md5(string_agg(id::text, ',' ORDER BY id)) FROM fixes WHERE id <= "
-                                 f"(SELECT MAX(id) FROM fixes WHERE run = {run2})").strip()
+            # What is committed now (serve goes on committing until the kill: those rows count too,
+            # but the check is on the ones before this moment).
+            top = count(pg, "SELECT MAX(id) FROM fixes")
+            committed = count(pg, f"SELECT COUNT(*) FROM fixes WHERE id <= {top}")
+            ids_before = pg.psql(f"SELECT md5(string_agg(id::text, ',' ORDER BY id)) FROM fixes WHERE id <= {top}").strip()
             s2.p.send_signal(signal.SIGKILL)
             s2.p.wait()
         with Serve(BIN, ROOT, speed=5, db=uri) as s3:
             poll(lambda: s3.get_json("/api/v1/health")[1]["storage"], lambda st: st["written_fixes"] > 50, 30)
             runs = s3.get_json("/api/v1/runs")[1]["runs"]
             run3 = runs[-1]["id"]
-            ids_after = pg.psql("SELECT md5(string_agg(id::text, ',' ORDER BY id)) FROM fixes WHERE id <= "
-                                f"(SELECT MAX(id) FROM fixes WHERE run = {run2})").strip()
+            ids_after = pg.psql(f"SELECT md5(string_agg(id::text, ',' ORDER BY id)) FROM fixes WHERE id <= {top}").strip()
             check(ids_after == ids_before and count(pg, "SELECT COUNT(*) FROM fixes") > committed,
                   f"after SIGKILL and a restart: the {committed} fixes committed before are all there, "
                   f"run {run3} adds more")

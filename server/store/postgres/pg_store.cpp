@@ -62,7 +62,11 @@ std::string open_hint() {
 }  // namespace
 
 PgStore::PgStore(StoreOptions options)
-    : opt_(std::move(options)), shown_(pg::redact_uri(opt_.path)), stats_book_(opt_.stats) {
+    : opt_(std::move(options)),
+      shown_(pg::redact_uri(opt_.path)),
+      stats_book_(opt_.stats),
+      queue_({opt_.queue_capacity, static_cast<std::size_t>(std::max(opt_.batch_max_rows, 1)), opt_.batch_max_ms,
+              opt_.stats_refresh_ms}) {
   if (opt_.migrations_dir.empty()) opt_.migrations_dir = default_migrations_dir();
   opt_.queue_capacity = std::max<std::size_t>(opt_.queue_capacity, 1);
   opt_.batch_max_rows = std::max(opt_.batch_max_rows, 1);
@@ -147,55 +151,26 @@ void PgStore::submit_zone_event(zones::ZoneEvent event) {
 }
 
 void PgStore::enqueue(Item item) {
-  std::unique_lock lk(mu_);
-  if (queue_.size() >= opt_.queue_capacity && !stopping_) {
-    if (unreachable_) {  // the writer cannot make room until the database is back: do not stall the pipeline
-      ++counters_.dropped_rows;
-      ++counters_.dropped_while_unreachable;
-      return;
-    }
-    ++counters_.blocked_submits;
-    not_empty_.notify_one();
-    not_full_.wait(lk, [&] { return queue_.size() < opt_.queue_capacity || stopping_ || unreachable_; });
-    if (unreachable_ && queue_.size() >= opt_.queue_capacity) {
-      ++counters_.dropped_rows;
-      ++counters_.dropped_while_unreachable;
-      return;
-    }
-  }
-  if (stopping_) {
-    ++counters_.rejected_rows;
-    ++counters_.errors;
-    counters_.last_error = "row submitted after close() rejected";
+  // While the database is down the writer cannot make room: a full queue drops rather than stall
+  // the pipeline.
+  const auto pushed = queue_.push(std::move(item), [this] { return unreachable_.load(); });
+  if (pushed == WriteQueue::Pushed::Queued) return;
+  std::lock_guard lk(mu_);
+  if (pushed == WriteQueue::Pushed::Dropped) {
+    ++counters_.dropped_rows;
+    ++counters_.dropped_while_unreachable;
     return;
   }
-  queue_.push_back(std::move(item));
-  ++submitted_;
-  if (const auto* f = std::get_if<FixRecord>(&queue_.back()))
-    ++counters_.accepted_fixes[f->source == fusion::FixSource::Uwb ? 0 : 1][fix_quality_index(f->quality)];
-  const std::size_t fill = std::min<std::size_t>(static_cast<std::size_t>(opt_.batch_max_rows), opt_.queue_capacity);
-  if (queue_.size() == 1 || queue_.size() >= fill) not_empty_.notify_one();
+  ++counters_.rejected_rows;
+  ++counters_.errors;
+  counters_.last_error = "row submitted after close() rejected";
 }
 
-void PgStore::flush() {
-  std::unique_lock lk(mu_);
-  const std::uint64_t target = submitted_;
-  if (finished_ >= target) return;
-  ++flush_waiters_;
-  not_empty_.notify_one();
-  committed_.wait(lk, [&] { return finished_ >= target; });
-  --flush_waiters_;
-}
+void PgStore::flush() { queue_.flush(); }
 
 void PgStore::close() {
-  {
-    std::lock_guard lk(mu_);
-    if (closed_) return;
-    closed_ = true;
-    stopping_ = true;
-  }
-  not_empty_.notify_all();
-  not_full_.notify_all();
+  closing_ = true;
+  if (!queue_.close()) return;
   if (writer_.joinable()) writer_.join();
   std::lock_guard lk(mu_);
   if (counters_.state == "ok") counters_.state = "closed";
@@ -205,43 +180,16 @@ void PgStore::writer_loop() {
   os::set_thread_role("uwbfuse-store", os::ThreadRole::Normal);
   std::vector<Item> batch;
   batch.reserve(static_cast<std::size_t>(opt_.batch_max_rows));
-  const std::size_t max_rows = static_cast<std::size_t>(opt_.batch_max_rows);
-  const std::size_t fill = std::min(max_rows, opt_.queue_capacity);
-  auto last_stats_refresh = Clock::now();
-  auto next_prune = Clock::now();
+  auto next_prune = opt_.retention.enabled() ? Clock::now() : Clock::time_point::max();
   auto next_size = Clock::now();
-  std::unique_lock lk(mu_);
-  for (;;) {
-    const auto has_work = [&] { return stopping_ || !queue_.empty(); };
-    not_empty_.wait_until(lk, std::min(next_prune, next_size), has_work);
-    if (queue_.empty()) {
-      if (stopping_) break;
-      lk.unlock();
-      if (opt_.retention.enabled()) prune_if_due(next_prune); else next_prune = Clock::now() + std::chrono::hours(1);
-      refresh_db_bytes(next_size);
-      lk.lock();
-      continue;
-    }
-    const auto deadline = Clock::now() + std::chrono::milliseconds(opt_.batch_max_ms);
-    not_empty_.wait_until(lk, deadline, [&] { return queue_.size() >= fill || flush_waiters_ > 0 || stopping_; });
-    const std::size_t n = std::min(queue_.size(), max_rows);
-    for (std::size_t i = 0; i < n; ++i) {
-      batch.push_back(std::move(queue_.front()));
-      queue_.pop_front();
-    }
-    const auto now = Clock::now();
-    const bool refresh_stats = queue_.empty() || flush_waiters_ > 0 || stopping_ ||
-                               now - last_stats_refresh >= std::chrono::milliseconds(opt_.stats_refresh_ms);
-    if (refresh_stats) last_stats_refresh = now;
-    lk.unlock();
-    not_full_.notify_all();
-    write_batch(batch, refresh_stats);
+  bool refresh_stats = false;
+  while (queue_.next_batch(batch, refresh_stats, std::min(next_prune, next_size))) {
+    if (!batch.empty()) write_batch(batch, refresh_stats);
     if (opt_.retention.enabled()) prune_if_due(next_prune);
     refresh_db_bytes(next_size);
-    lk.lock();
-    finished_ += batch.size();
+    if (batch.empty()) continue;
+    queue_.done(batch.size());
     batch.clear();
-    committed_.notify_all();
   }
 }
 
@@ -285,6 +233,7 @@ void PgStore::set_unreachable(const std::string& error) {
   counters_.last_error = error;
   if (unreachable_) return;
   unreachable_ = true;
+  queue_.wake_blocked();  // blocked submits now drop instead of waiting
   ++counters_.unreachable_events;
   counters_.state = "unreachable";
   counters_.alarm = "the database is unreachable: " + error + ". The writer holds its batch and retries it every " +
@@ -292,7 +241,6 @@ void PgStore::set_unreachable(const std::string& error) {
                     std::to_string(opt_.queue_capacity) +
                     " rows) and are dropped, counted in dropped_while_unreachable, only once it is full. "
                     "Bring PostgreSQL back (or check the network to it); the server keeps tracking and serving.";
-  not_full_.notify_all();  // blocked submits now drop instead of waiting
 }
 
 void PgStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
@@ -335,12 +283,7 @@ void PgStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
     } catch (const PgError& e) {
       if (e.connection_lost()) {
         set_unreachable(e.what());
-        bool stopping = false;
-        {
-          std::unique_lock lk(mu_);
-          stopping = stopping_;
-        }
-        if (stopping && Clock::now() >= give_up) break;
+        if (closing_ && Clock::now() >= give_up) break;
         std::this_thread::sleep_for(std::chrono::milliseconds(opt_.full_retry_ms));
         continue;
       }
@@ -438,7 +381,9 @@ void PgStore::refresh_db_bytes(Clock::time_point& next) {
 StoreCounters PgStore::counters() const {
   std::lock_guard lk(mu_);
   StoreCounters c = counters_;
-  c.queue_depth = queue_.size();
+  c.queue_depth = queue_.depth();
+  c.blocked_submits = queue_.blocked_submits();
+  c.accepted_fixes = queue_.accepted_fixes();
   c.batch_seconds = batch_seconds_.snapshot();
   return c;
 }

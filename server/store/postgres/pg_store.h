@@ -22,6 +22,7 @@
 
 #include "server/store/postgres/pg_conn.h"
 #include "server/store/queued_row.h"
+#include "server/store/write_queue.h"
 #include "server/store/store.h"
 
 namespace uwbfuse::server::store {
@@ -109,15 +110,12 @@ class PgStore final : public Store {
   StatsBook stats_book_;            // writer thread only
   std::shared_ptr<std::atomic<int>> open_exports_ = std::make_shared<std::atomic<int>>(0);
 
-  mutable std::mutex mu_;
-  std::condition_variable not_empty_, not_full_, committed_;
-  std::deque<Item> queue_;
-  std::uint64_t submitted_ = 0;     // rows accepted onto the queue
-  std::uint64_t finished_ = 0;      // rows committed or dropped by the writer
-  int flush_waiters_ = 0;
-  bool stopping_ = false;
-  bool closed_ = false;
-  bool unreachable_ = false;        // under mu_; the writer is retrying a batch the database refused
+  WriteQueue queue_;
+  mutable std::mutex mu_;           // counters_
+  std::atomic<bool> closing_{false};
+  // The writer is retrying a batch the database refused; set and cleared by the writer (under mu_,
+  // with the counters), read by submits deciding to drop.
+  std::atomic<bool> unreachable_{false};
   StoreCounters counters_;
   LatencyHistogram batch_seconds_;  // under mu_
   std::thread writer_;
