@@ -175,7 +175,8 @@ int main(int argc, char** argv) {
         const std::string topic = "site/gw" + std::to_string(i % 4) + "/lines";
         // The epoch's ranges first, then the IMU batch: the JSONL reader closes a range group on
         // the next line, so the IMU batch ends the epoch at once. (IMU first loses every range
-        // epoch as out of order in the reorder stage: an open finding, docs/benchmarks.md.)
+        // epoch as out of order: jsonl's t is taken as the run clock, so the reorder stage holds
+        // nothing back; docs/benchmarks.md.)
         for (const std::string* part : {&slots[slot].ranges, &slots[slot].imu}) {
           if (part->empty()) continue;
           const std::string payload = with_tag(*part, tag);
