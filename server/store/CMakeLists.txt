@@ -19,11 +19,11 @@ add_library(uwbfuse_data STATIC
   sqlite_store_zones.cpp
   zone_event_json.cpp
   sqlite_store_floorplan.cpp
+  store.cpp
   write_queue.cpp
   open_store.cpp
   postgres/pg_conn.cpp
   postgres/pg_migrations.cpp
-  postgres/pg_fix_select.cpp
   postgres/pg_fix_csv.cpp
   postgres/pg_store.cpp
   postgres/pg_store_site.cpp

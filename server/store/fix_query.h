@@ -1,7 +1,7 @@
 #pragma once
-// The one fixes query of both stores (fix_select.cpp for SQLite, postgres/pg_fix_select.cpp): its
-// SQL for a filter shape (`?N` placeholders) and its values, bound through either engine's
-// statement (the two have the same bind calls).
+// The one fixes query of both stores (fix_select.cpp for SQLite, postgres/ for PostgreSQL): its SQL
+// for a filter shape (`?N` placeholders), its values, and the decoder of its rows, through either
+// engine's statement (the two have the same bind and column calls).
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "server/store/fix_filter.h"
+#include "server/store/fix_quality.h"
 
 namespace uwbfuse::server::store {
 
@@ -42,6 +43,30 @@ void bind_fix_select(Statement& s, const FixFilter& f, std::optional<FixKey> aft
   if (f.to_ts) s.bind(7, *f.to_ts);
   if (max_id) s.bind(8, *max_id);
   s.bind(9, limit);
+}
+
+// A row of kFixSelectColumns. NULL reads as NaN (doubles) and -1 (ref_point); a source other than
+// "fused" is uwb.
+template <class Statement>
+StoredFix read_fix_row(const Statement& s) {
+  StoredFix row;
+  row.id = s.i64(kColId);
+  FixRecord& f = row.fix;
+  f.run_id = s.i64(kColRun);
+  f.tag = s.text(kColTag);
+  f.source = s.text(kColSource) == "fused" ? fusion::FixSource::Fused : fusion::FixSource::Uwb;
+  f.t = s.f64(kColT);
+  f.ts_ms = s.i64(kColTs);
+  f.p = {s.f64(kColX), s.f64(kColY), s.f64(kColZ)};
+  f.sxx = s.f64(kColSxx);
+  f.syy = s.f64(kColSyy);
+  f.szz = s.f64(kColSzz);
+  f.sxy = s.f64(kColSxy);
+  f.v = {s.f64(kColVx), s.f64(kColVy), s.f64(kColVz)};
+  f.ref_point = s.is_null(kColRefPoint) ? -1 : s.i64(kColRefPoint);
+  f.err = s.f64(kColErr);
+  f.quality = stored_fix_quality(s.text(kColQuality).c_str());
+  return row;
 }
 
 }  // namespace uwbfuse::server::store

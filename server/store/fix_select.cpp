@@ -7,27 +7,6 @@
 
 namespace uwbfuse::server::store {
 
-StoredFix read_fix_row(const Stmt& s) {
-  StoredFix row;
-  row.id = s.i64(0);
-  FixRecord& f = row.fix;
-  f.run_id = s.i64(1);
-  f.tag = s.text(2);
-  f.source = s.text(3) == "fused" ? fusion::FixSource::Fused : fusion::FixSource::Uwb;
-  f.t = s.f64(4);
-  f.ts_ms = s.i64(5);
-  f.p = {s.f64(6), s.f64(7), s.f64(8)};
-  f.sxx = s.f64(9);
-  f.syy = s.f64(10);
-  f.szz = s.f64(11);
-  f.sxy = s.f64(12);
-  f.v = {s.f64(13), s.f64(14), s.f64(15)};
-  f.ref_point = s.is_null(16) ? -1 : s.i64(16);
-  f.err = s.f64(17);
-  f.quality = stored_fix_quality(reinterpret_cast<const char*>(sqlite3_column_text(s.raw(), kColQuality)));
-  return row;
-}
-
 FixSelect::FixSelect(const Db& db, FixFilter filter, std::optional<std::int64_t> max_id)
     : filter_(std::move(filter)), max_id_(max_id), stmt_(db.prepare(fix_select_sql(filter_, max_id_.has_value()))) {}
 

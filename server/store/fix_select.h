@@ -8,13 +8,11 @@
 #include <string>
 
 #include "server/store/fix_filter.h"
+#include "server/store/fix_query.h"
 #include "server/store/fix_record.h"
 #include "server/store/sqlite_db.h"
 
 namespace uwbfuse::server::store {
-
-// Decodes a row of kFixSelectColumns (fix_filter.h).
-StoredFix read_fix_row(const Stmt& s);
 
 class FixSelect {
  public:

@@ -180,35 +180,15 @@ std::vector<std::int64_t> SqliteStore::put_reference_points(const std::vector<Re
 
 // ---- asynchronous writes -----------------------------------------------------------------------
 
-void SqliteStore::submit(FixRecord fix) {
-  if (!std::isfinite(fix.t)) {
-    std::lock_guard lk(mu_);
-    ++counters_.rejected_rows;
-    ++counters_.errors;
-    counters_.last_error = "fix with non-finite t rejected (tag " + fix.tag + ")";
-    return;
-  }
-  enqueue(std::move(fix));
-}
-
-void SqliteStore::submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) {
-  if (!std::isfinite(t) || line.size() > kMaxMeasurementLine) {
-    std::lock_guard lk(mu_);
-    ++counters_.rejected_rows;
-    ++counters_.errors;
-    counters_.last_error = std::isfinite(t) ? "measurement line longer than 64 KiB rejected"
-                                            : "measurement with non-finite t rejected";
-    return;
-  }
-  enqueue(MeasurementRow{run, t, os::wall_clock_ms(), std::move(kind), std::move(tag), std::move(line)});
-}
-
-void SqliteStore::enqueue(Item item) {
-  if (queue_.push(std::move(item)) != WriteQueue::Pushed::Closed) return;
+void SqliteStore::reject(const std::string& why) {
   std::lock_guard lk(mu_);
   ++counters_.rejected_rows;
   ++counters_.errors;
-  counters_.last_error = "row submitted after close() rejected";
+  counters_.last_error = why;
+}
+
+void SqliteStore::enqueue(Item item) {
+  if (queue_.push(std::move(item)) == WriteQueue::Pushed::Closed) reject("row submitted after close() rejected");
 }
 
 void SqliteStore::flush() { queue_.flush(); }

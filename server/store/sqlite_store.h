@@ -13,8 +13,6 @@
 // Retention (retention.h) is pruned by the writer thread between batches.
 // Run, anchor and reference-point writes are synchronous. Reads use their own connection,
 // serialized by a mutex, and are safe from any thread.
-#include <condition_variable>
-#include <deque>
 #include <thread>
 #include <variant>
 
@@ -54,9 +52,6 @@ class SqliteStore final : public Store {
   void put_zones(const zones::ZoneSet& set) override;
   void put_floorplan(const FloorplanImage& image) override;
   void put_floorplan_placement(const FloorplanPlacement& placement) override;
-  void submit(FixRecord fix) override;
-  void submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) override;
-  void submit_zone_event(zones::ZoneEvent event) override;
   void flush() override;
   void close() override;
   StoreCounters counters() const override;
@@ -87,7 +82,8 @@ class SqliteStore final : public Store {
  private:
   using Item = QueuedRow;
 
-  void enqueue(Item item);
+  void enqueue(Item item) override;
+  void reject(const std::string& why) override;
   void writer_loop();
   void write_batch(std::vector<Item>& batch, bool refresh_stats);
   void record_error(const std::string& what);

@@ -44,17 +44,6 @@ zones::ZoneSet SqliteStore::zones() {
   return set;
 }
 
-void SqliteStore::submit_zone_event(zones::ZoneEvent event) {
-  if (!std::isfinite(event.t)) {
-    std::lock_guard lk(mu_);
-    ++counters_.rejected_rows;
-    ++counters_.errors;
-    counters_.last_error = "zone event with non-finite t rejected (tag " + event.tag + ")";
-    return;
-  }
-  enqueue(std::move(event));
-}
-
 ZoneEventPage SqliteStore::zone_events_page(const ZoneEventFilter& f, std::optional<FixKey> after, int limit) {
   limit = std::max(limit, 1);
   // Unset filters bind NULL and match everything; the (ts, id) row value keeps the scan on an index range.

@@ -24,6 +24,7 @@
 #include "server/store/fix_record.h"
 #include "server/store/fix_filter.h"
 #include "server/store/latency_histogram.h"
+#include "server/store/queued_row.h"
 #include "server/store/retention.h"
 #include "server/store/stats_book.h"
 #include "server/zones/zone.h"
@@ -263,11 +264,13 @@ class Store {
   virtual void put_floorplan(const FloorplanImage& image) = 0;
   virtual void put_floorplan_placement(const FloorplanPlacement& placement) = 0;
 
-  // Asynchronous writes (see the header comment for the backpressure policy). Thread-safe.
-  virtual void submit(FixRecord fix) = 0;
-  virtual void submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) = 0;
-  // A zone enter/exit event (store_zones.cpp), queued and committed like a fix.
-  virtual void submit_zone_event(zones::ZoneEvent event) = 0;
+  // Asynchronous writes, queued for the writer thread (each engine's header says what a full queue
+  // does). Thread-safe. A row that cannot be stored (a non-finite t, a measurement line over
+  // 64 KiB) is not queued: it is counted in rejected_rows and errors, with last_error saying why.
+  void submit(FixRecord fix);
+  void submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line);
+  // A zone enter/exit event, queued and committed like a fix.
+  void submit_zone_event(zones::ZoneEvent event);
   // Returns when everything submitted before the call is committed (or dropped after a failure).
   virtual void flush() = 0;
   // flush() and stop the writer. Later submits are dropped and counted. Idempotent.
@@ -305,6 +308,12 @@ class Store {
   // The stored image's type, size and sha256 without reading its bytes.
   virtual std::optional<FloorplanInfo> floorplan_info() = 0;
   virtual FloorplanPlacement floorplan_placement() = 0;
+
+ protected:
+  // A row that passed submit's checks, for the writer's queue.
+  virtual void enqueue(QueuedRow row) = 0;
+  // A row submit refused: counted, `why` becomes last_error.
+  virtual void reject(const std::string& why) = 0;
 };
 
 // The store --db names: a postgresql:// (or postgres://) URI opens PgStore, anything else is the

@@ -4,7 +4,6 @@
 
 #include "server/store/fixes_csv.h"
 #include "server/store/fix_query.h"
-#include "server/store/postgres/pg_fix_select.h"
 
 namespace uwbfuse::server::store {
 
@@ -33,7 +32,7 @@ bool PgFixCsvCursor::next(std::string& out) {
     auto s = conn_.prepare(sql_);
     bind_fix_select(s, filter_, after_, max_id_, rows_per_chunk_);
     while (s.step()) {
-      const StoredFix f = pg_read_fix_row(s);
+      const StoredFix f = read_fix_row(s);
       append_csv_row(out, kExportColumns, f.fix, f.id);
       after_ = f.key();
       ++n;

@@ -11,7 +11,6 @@
 #include "server/store/migrations.h"
 #include "server/store/postgres/pg_fix_csv.h"
 #include "server/store/fix_query.h"
-#include "server/store/postgres/pg_fix_select.h"
 #include "server/store/postgres/pg_migrations.h"
 
 namespace uwbfuse::server::store {
@@ -133,37 +132,16 @@ void PgStore::reject(const std::string& why) {
   counters_.last_error = why;
 }
 
-void PgStore::submit(FixRecord fix) {
-  if (!std::isfinite(fix.t)) return reject("fix with non-finite t rejected (tag " + fix.tag + ")");
-  enqueue(std::move(fix));
-}
-
-void PgStore::submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) {
-  if (!std::isfinite(t) || line.size() > kMaxMeasurementLine)
-    return reject(std::isfinite(t) ? "measurement line longer than 64 KiB rejected"
-                                   : "measurement with non-finite t rejected");
-  enqueue(MeasurementRow{run, t, os::wall_clock_ms(), std::move(kind), std::move(tag), std::move(line)});
-}
-
-void PgStore::submit_zone_event(zones::ZoneEvent event) {
-  if (!std::isfinite(event.t)) return reject("zone event with non-finite t rejected (tag " + event.tag + ")");
-  enqueue(std::move(event));
-}
-
 void PgStore::enqueue(Item item) {
   // While the database is down the writer cannot make room: a full queue drops rather than stall
   // the pipeline.
   const auto pushed = queue_.push(std::move(item), [this] { return unreachable_.load(); });
-  if (pushed == WriteQueue::Pushed::Queued) return;
-  std::lock_guard lk(mu_);
+  if (pushed == WriteQueue::Pushed::Closed) return reject("row submitted after close() rejected");
   if (pushed == WriteQueue::Pushed::Dropped) {
+    std::lock_guard lk(mu_);
     ++counters_.dropped_rows;
     ++counters_.dropped_while_unreachable;
-    return;
   }
-  ++counters_.rejected_rows;
-  ++counters_.errors;
-  counters_.last_error = "row submitted after close() rejected";
 }
 
 void PgStore::flush() { queue_.flush(); }
@@ -400,7 +378,7 @@ FixPage PgStore::fixes_page(const FixFilter& filter, std::optional<FixKey> after
     FixPage page;
     auto s = c.prepare(fix_select_sql(filter, false));
     bind_fix_select(s, filter, after, std::nullopt, limit + 1);
-    while (s.step()) page.fixes.push_back(pg_read_fix_row(s));
+    while (s.step()) page.fixes.push_back(read_fix_row(s));
     if (static_cast<int>(page.fixes.size()) > limit) {
       page.fixes.pop_back();
       page.next = page.fixes.back().key();
@@ -428,7 +406,7 @@ std::vector<StoredFix> PgStore::last_fixes() {
         "CROSS JOIN LATERAL (SELECT ") + kFixSelectColumns +
         " FROM fixes WHERE fixes.tag = t.tag AND fixes.source = src.source ORDER BY ts DESC, id DESC LIMIT 1) AS l "
         "ORDER BY l.tag, CASE l.source WHEN 'uwb' THEN 0 ELSE 1 END");
-    while (s.step()) out.push_back(pg_read_fix_row(s));
+    while (s.step()) out.push_back(read_fix_row(s));
     return out;
   });
 }

@@ -13,8 +13,6 @@
 // blocks on a database that is down). A batch that fails for another reason is retried once,
 // then dropped and counted, as in the SQLite store. Reads and synchronous writes reconnect on
 // their next call.
-#include <condition_variable>
-#include <deque>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -55,9 +53,6 @@ class PgStore final : public Store {
   void put_zones(const zones::ZoneSet& set) override;
   void put_floorplan(const FloorplanImage& image) override;
   void put_floorplan_placement(const FloorplanPlacement& placement) override;
-  void submit(FixRecord fix) override;
-  void submit_measurement(std::int64_t run, double t, std::string kind, std::string tag, std::string line) override;
-  void submit_zone_event(zones::ZoneEvent event) override;
   void flush() override;
   void close() override;
   StoreCounters counters() const override;
@@ -87,8 +82,8 @@ class PgStore final : public Store {
 
  private:
   using Item = QueuedRow;
-  void enqueue(Item item);
-  void reject(const std::string& why);
+  void enqueue(Item item) override;
+  void reject(const std::string& why) override;
   void writer_loop();
   void write_batch(std::vector<Item>& batch, bool refresh_stats);
   void commit_batch(const std::vector<Item>& batch,
