@@ -68,7 +68,10 @@ class Cluster:
         self._run([_bin("createdb"), "-h", "127.0.0.1", "-p", str(self.port), "-U", "uwbfuse", "uwbfuse"], "createdb")
 
     def _run(self, cmd, what):
-        r = subprocess.run(_as_server_user(cmd), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        # In the cluster's own folder: the server's user may not enter the caller's (a private
+        # temp folder), and psql would say so on the output that is parsed.
+        r = subprocess.run(_as_server_user(cmd), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                           cwd=self.dir)
         if r.returncode != 0:
             raise RuntimeError(f"{what} failed ({r.returncode}): {r.stdout[-2000:]}")
         return r.stdout
