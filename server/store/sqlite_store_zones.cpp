@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "server/store/sqlite_store.h"
-#include "server/store/zone_event_json.h"
+#include "server/store/zone_polygon_text.h"
 
 namespace uwbfuse::server::store {
 

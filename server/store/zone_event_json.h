@@ -19,8 +19,5 @@ nlohmann::json zone_event_to_json(const zones::ZoneEvent& e, std::optional<std::
 std::string zone_event_message(const zones::ZoneEvent& e);
 // {"id","name","polygon":[[x,y],...],"z_min","z_max"} (metres; unset bounds null).
 nlohmann::json zone_to_json(const zones::Zone& z);
-// The polygon as stored: [[x,y],...].
-std::string polygon_text(const zones::Polygon& p);
-zones::Polygon polygon_from_text(const std::string& text);
 
 }  // namespace uwbfuse::server::store

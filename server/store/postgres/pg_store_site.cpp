@@ -12,7 +12,7 @@
 #include "server/os/wall_clock.h"
 #include "server/store/anchor_layout_text.h"
 #include "server/store/postgres/pg_store.h"
-#include "server/store/zone_event_json.h"
+#include "server/store/zone_polygon_text.h"
 
 namespace uwbfuse::server::store {
 namespace {
