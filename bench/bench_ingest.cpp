@@ -21,7 +21,7 @@
 #include "drivers/recording/jsonl_reader.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
-#include "server/store/fix_json.h"
+#include "server/api/fix_json.h"
 #include "server/store/sqlite_store.h"
 
 namespace {

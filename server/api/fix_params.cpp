@@ -3,7 +3,7 @@
 #include <charconv>
 
 #include "server/api/time_param.h"
-#include "server/store/fix_json.h"
+#include "server/api/fix_json.h"
 #include "server/text/utf8.h"
 
 namespace uwbfuse::server::api {

@@ -8,7 +8,7 @@
 #include "server/api/rest_util.h"
 #include "server/api/storage_health.h"
 #include "server/store/fix_csv_cursor.h"
-#include "server/store/fix_json.h"
+#include "server/api/fix_json.h"
 
 namespace uwbfuse::server::api {
 namespace {

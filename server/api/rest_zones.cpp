@@ -5,7 +5,7 @@
 
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
-#include "server/store/zone_event_json.h"
+#include "server/api/zone_event_json.h"
 
 namespace uwbfuse::server::api {
 namespace {

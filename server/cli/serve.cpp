@@ -35,7 +35,7 @@
 #include "server/imu/imu_jobs.h"
 #include "server/pipeline/sim_run.h"
 #include "server/pipeline/tag_config_json.h"
-#include "server/store/fix_json.h"
+#include "server/api/fix_json.h"
 #include "server/store/sqlite_db.h"
 #include "server/store/store.h"
 

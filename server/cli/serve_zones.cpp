@@ -1,7 +1,7 @@
 #include "server/cli/serve_zones.h"
 
 #include "server/os/wall_clock.h"
-#include "server/store/zone_event_json.h"
+#include "server/api/zone_event_json.h"
 
 namespace uwbfuse::cli {
 

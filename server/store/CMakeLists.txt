@@ -7,7 +7,7 @@ add_library(uwbfuse_data STATIC
   stats_book.cpp
   shortest_double.cpp
   fixes_csv.cpp
-  fix_json.cpp
+  ../api/fix_json.cpp
   fix_select.cpp
   export_row.cpp
   read_ahead.cpp
@@ -17,7 +17,7 @@ add_library(uwbfuse_data STATIC
   sqlite_store_admin.cpp
   sqlite_store_anchors.cpp
   sqlite_store_zones.cpp
-  zone_event_json.cpp
+  ../api/zone_event_json.cpp
   zone_polygon_text.cpp
   sqlite_store_floorplan.cpp
   store.cpp

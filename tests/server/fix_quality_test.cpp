@@ -16,7 +16,7 @@
 #include "api_test_util.h"
 #include "server/http/http_server.h"
 #include "server/pipeline/fix_fanout.h"
-#include "server/store/fix_json.h"
+#include "server/api/fix_json.h"
 #include "tests/server/http_test_support.h"
 
 using namespace uwbfuse;

@@ -1,4 +1,4 @@
-#include "server/store/fix_json.h"
+#include "server/api/fix_json.h"
 
 #include <cmath>
 

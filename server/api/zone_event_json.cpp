@@ -1,4 +1,4 @@
-#include "server/store/zone_event_json.h"
+#include "server/api/zone_event_json.h"
 
 #include "server/store/zone_polygon_text.h"
 
