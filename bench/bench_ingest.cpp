@@ -74,7 +74,7 @@ IngestRun ingest_once(const fs::path& recording, const fs::path& db_path, std::u
 
   pipeline::FixSinks sinks;
   sinks.store = [&store](server::FixRecord&& r) { store.submit(std::move(r)); };
-  sinks.publish = [](const server::FixRecord& r) { bench::keep(static_cast<double>(server::store::fix_message(r).size())); };
+  sinks.publish = [](const server::FixRecord& r) { bench::keep(static_cast<double>(server::api::fix_message(r).size())); };
   auto record = [&store, run_id](double t, const char* kind, const std::string& tag, std::string line) {
     store.submit_measurement(run_id, t, kind, tag, std::move(line));
   };

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace uwbfuse::server::store {
+namespace uwbfuse::server::api {
 namespace {
 
 nlohmann::json number(double v) {
@@ -49,4 +49,4 @@ std::optional<fusion::FixSource> parse_fix_source(std::string_view s) {
   return std::nullopt;
 }
 
-}  // namespace uwbfuse::server::store
+}  // namespace uwbfuse::server::api

@@ -8,7 +8,7 @@
 
 #include "server/store/fix_record.h"
 
-namespace uwbfuse::server::store {
+namespace uwbfuse::server::api {
 
 // {"id":17,"run":1,"tag":"T0","source":"fused","t":..,"ts":..,"x":..,...,"ref_point":1,"err":0.04,
 //  "quality":"ok"}
@@ -21,4 +21,4 @@ std::string fix_message(const FixRecord& fix);
 // Parses "uwb" / "fused".
 std::optional<fusion::FixSource> parse_fix_source(std::string_view s);
 
-}  // namespace uwbfuse::server::store
+}  // namespace uwbfuse::server::api

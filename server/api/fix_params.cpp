@@ -116,7 +116,7 @@ std::optional<ParamError> parse_fix_params(const HttpRequest& req, bool with_lim
   out = FixParams{};
   if (auto e = parse_tag_param(req, "tag", out.filter.tag)) return e;
   if (const auto* src = req.param("source")) {
-    out.filter.source = store::parse_fix_source(*src);
+    out.filter.source = parse_fix_source(*src);
     if (!out.filter.source) return ParamError{"source", "source must be 'uwb' or 'fused', got '" + *src + "'"};
   }
   if (const auto* run = req.param("run")) {

@@ -314,7 +314,7 @@ HttpResponse RestApi::tags(const HttpRequest& req, std::int64_t) {
   for (const auto& f : store_.last_fixes()) {
     json& entry = by_tag[f.fix.tag];
     if (entry.is_null()) entry = {{"tag", f.fix.tag}, {"last", json::object()}};
-    entry["last"][fusion::to_string(f.fix.source)] = store::fix_to_json(f.fix, f.id);
+    entry["last"][fusion::to_string(f.fix.source)] = fix_to_json(f.fix, f.id);
   }
   for (auto& [tag, entry] : by_tag) arr.push_back(std::move(entry));
   return json_response({{"tags", arr}});
@@ -328,7 +328,7 @@ HttpResponse RestApi::fixes(const HttpRequest& req, std::int64_t) {
   json body = json::object();
   json& arr = body["fixes"] = json::array();
   arr.get_ref<json::array_t&>().reserve(page.fixes.size());
-  for (const auto& f : page.fixes) arr.push_back(store::fix_to_json(f.fix, f.id));
+  for (const auto& f : page.fixes) arr.push_back(fix_to_json(f.fix, f.id));
   body["next_cursor"] = page.next ? json(encode_cursor(*page.next)) : json(nullptr);
   return json_response(body);
 }

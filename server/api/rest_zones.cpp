@@ -107,7 +107,7 @@ json RestApi::zones_json(const zones::ZoneSet& set) {
   const ZoneOccupants occupants = zone_occupants_ ? zone_occupants_() : ZoneOccupants{};
   json arr = json::array();
   for (const auto& z : set.zones) {
-    json j = store::zone_to_json(z);
+    json j = zone_to_json(z);
     const auto it = occupants.find(z.id);
     j["occupants"] = it == occupants.end() ? json::array() : json(it->second);
     arr.push_back(std::move(j));
@@ -142,7 +142,7 @@ HttpResponse RestApi::zone_events(const HttpRequest& req, std::int64_t) {
   const auto page = store_.zone_events_page(filter, after, limit);
   json body = json::object();
   json& arr = body["events"] = json::array();
-  for (const auto& e : page.events) arr.push_back(store::zone_event_to_json(e.event, e.id));
+  for (const auto& e : page.events) arr.push_back(zone_event_to_json(e.event, e.id));
   body["next_cursor"] = page.next ? json(encode_cursor(*page.next)) : json(nullptr);
   return json_response(body);
 }

@@ -2,7 +2,7 @@
 
 #include "server/store/zone_polygon_text.h"
 
-namespace uwbfuse::server::store {
+namespace uwbfuse::server::api {
 namespace {
 
 using nlohmann::json;
@@ -30,8 +30,8 @@ std::string zone_event_message(const zones::ZoneEvent& e) {
 }
 
 json zone_to_json(const zones::Zone& z) {
-  return {{"id", z.id}, {"name", z.name}, {"polygon", polygon_json(z.polygon)},
+  return {{"id", z.id}, {"name", z.name}, {"polygon", store::polygon_json(z.polygon)},
           {"z_min", optional_number(z.z_min)}, {"z_max", optional_number(z.z_max)}};
 }
 
-}  // namespace uwbfuse::server::store
+}  // namespace uwbfuse::server::api

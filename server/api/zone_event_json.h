@@ -11,7 +11,7 @@
 #include "server/zones/zone.h"
 #include "server/zones/zone_tracker.h"
 
-namespace uwbfuse::server::store {
+namespace uwbfuse::server::api {
 
 // {"id":3,"run":1,"tag":"T0","zone":"dock","event":"enter","t":12.3,"ts":1765584012300}; "id" only when given.
 nlohmann::json zone_event_to_json(const zones::ZoneEvent& e, std::optional<std::int64_t> id = std::nullopt);
@@ -20,4 +20,4 @@ std::string zone_event_message(const zones::ZoneEvent& e);
 // {"id","name","polygon":[[x,y],...],"z_min","z_max"} (metres; unset bounds null).
 nlohmann::json zone_to_json(const zones::Zone& z);
 
-}  // namespace uwbfuse::server::store
+}  // namespace uwbfuse::server::api

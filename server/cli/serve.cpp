@@ -552,7 +552,7 @@ int run_serve(std::vector<std::string> argv) {
   pipeline::FixSinks sinks;
   sinks.store = [&store](server::FixRecord&& r) { store.submit(std::move(r)); };
   sinks.publish = [&http, &mqtt](const server::FixRecord& r) {
-    auto message = std::make_shared<const std::string>(server::store::fix_message(r));
+    auto message = std::make_shared<const std::string>(server::api::fix_message(r));
     if (mqtt) mqtt->publish_fix(r.tag, *message);
     http->publish(r.tag, fusion::to_string(r.source), std::move(message));
   };

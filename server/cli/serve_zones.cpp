@@ -9,7 +9,7 @@ std::unique_ptr<pipeline::ZoneDetector> make_zone_detector(server::store::Store&
                                                            const std::unique_ptr<server::http::HttpServer>& http,
                                                            server::mqtt::Publisher* mqtt) {
   return std::make_unique<pipeline::ZoneDetector>(store.zones(), [&store, &http, mqtt](const zones::ZoneEvent& e) {
-    const auto message = std::make_shared<const std::string>(server::store::zone_event_message(e));
+    const auto message = std::make_shared<const std::string>(server::api::zone_event_message(e));
     if (http) http->publish_event(e.tag, e.zone, message);
     if (mqtt) mqtt->publish_zone_event(e.zone, *message);
     store.submit_zone_event(e);

@@ -223,7 +223,7 @@ TEST_CASE("CSV export: the serial and pipelined cursors and /api/v1/fixes.csv wr
 TEST_CASE("the WebSocket fix message carries the quality, a frame per fix and in ?batch=1 arrays", "[quality]") {
   QualityFixture fx;
   // The single-fix message itself.
-  const auto one = json::parse(store::fix_message(fx.written[2]));  // fix 2: degraded
+  const auto one = json::parse(api::fix_message(fx.written[2]));  // fix 2: degraded
   CHECK(one["type"] == "fix");
   CHECK(one["quality"] == "degraded");
 
@@ -244,7 +244,7 @@ TEST_CASE("the WebSocket fix message carries the quality, a frame per fix and in
   // The fixes as the pipeline publishes them (serve.cpp's publish sink), read back from the store.
   for (const auto& r : fx.store.fixes_page({}, std::nullopt, 1000).fixes)
     server.publish(r.fix.tag, fusion::to_string(r.fix.source),
-                   std::make_shared<const std::string>(store::fix_message(r.fix)));
+                   std::make_shared<const std::string>(api::fix_message(r.fix)));
 
   for (auto* c : {&single, &batched}) {
     const bool is_batched = c == &batched;
