@@ -8,7 +8,7 @@ target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_fusion)
 target_sources(uwbfuse-bench PRIVATE bench_ekf.cpp bench_multilateration.cpp bench_parsers.cpp bench_replay.cpp
   bench_storage.cpp bench_ingest.cpp bench_zones.cpp
   ${UWBFUSE_SOURCE_DIR}/server/cli/replay.cpp ${UWBFUSE_SOURCE_DIR}/server/cli/args.cpp)
-target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_pipeline uwbfuse_data)
+target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_pipeline uwbfuse_api)
 target_include_directories(uwbfuse-bench PRIVATE ${UWBFUSE_SOURCE_DIR})
 
 # uwbfuse-load: the issue-5 load test against the real `uwbfuse serve` (not in ctest; docs/benchmarks.md).

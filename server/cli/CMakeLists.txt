@@ -2,7 +2,7 @@
 # library of its own, so the REST tests run the real one.
 add_library(uwbfuse_serve_delays STATIC serve_delays.cpp)
 target_include_directories(uwbfuse_serve_delays PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_serve_delays PUBLIC uwbfuse_pipeline uwbfuse_data uwbfuse_log)
+target_link_libraries(uwbfuse_serve_delays PUBLIC uwbfuse_pipeline uwbfuse_api uwbfuse_log)
 
 add_executable(uwbfuse
   main.cpp
@@ -16,7 +16,7 @@ add_executable(uwbfuse
   survey_metrics.cpp
   simulate.cpp
   replay.cpp)
-target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_data uwbfuse_http uwbfuse_serve_delays uwbfuse_imu uwbfuse_mqtt)
+target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_api uwbfuse_http uwbfuse_serve_delays uwbfuse_imu uwbfuse_mqtt)
 target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_VERSION="${PROJECT_VERSION}"
   UWBFUSE_DEFAULT_WEB_ROOT="${UWBFUSE_SOURCE_DIR}/web"

@@ -1,6 +1,6 @@
 # Server tests. Store and REST handler tests (store_*.cpp, api_*.cpp) build into one binary and are
 # registered per area by Catch2 tag; the network layer's tests live in http_tests.cmake (its owner's).
-if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
+if(TARGET uwbfuse_api AND TARGET uwbfuse_pipeline)
   add_executable(test_server_data
     store_migrations_test.cpp
     store_writer_test.cpp
@@ -28,7 +28,7 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     store_postgres_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
-  target_link_libraries(test_server_data PRIVATE uwbfuse_data uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu
+  target_link_libraries(test_server_data PRIVATE uwbfuse_api uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu
     uwbfuse_openapi_contract Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations" UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
@@ -53,9 +53,9 @@ endif()
 
 # The per-fix quality end to end: the store, REST, the CSV export, FixFanout and the stream
 # through a real HttpServer, so this binary links the network layer and the pipeline too.
-if(TARGET uwbfuse_data AND TARGET uwbfuse_http AND TARGET uwbfuse_pipeline)
+if(TARGET uwbfuse_api AND TARGET uwbfuse_http AND TARGET uwbfuse_pipeline)
   add_executable(test_server_quality fix_quality_test.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
-  target_link_libraries(test_server_quality PRIVATE uwbfuse_data uwbfuse_serve_delays uwbfuse_http uwbfuse_pipeline uwbfuse_imu Catch2::Catch2)
+  target_link_libraries(test_server_quality PRIVATE uwbfuse_api uwbfuse_serve_delays uwbfuse_http uwbfuse_pipeline uwbfuse_imu Catch2::Catch2)
   target_compile_definitions(test_server_quality PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   add_test(NAME server.quality COMMAND test_server_quality "[quality]")

@@ -28,12 +28,12 @@ endforeach()
 
 # ... and with the real REST API over a real SQLite store: WebSocket tokens and Origin, abuse.
 # (The pipeline for the fixture's SurveyJob, api_test_util.h.)
-if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
+if(TARGET uwbfuse_api AND TARGET uwbfuse_pipeline)
   add_executable(test_server_http_api
     ${CMAKE_CURRENT_LIST_DIR}/http_ws_access.cpp
     ${CMAKE_CURRENT_LIST_DIR}/http_abuse.cpp
     ${CMAKE_CURRENT_LIST_DIR}/os_thread_role_test.cpp)
-  target_link_libraries(test_server_http_api PRIVATE uwbfuse_http uwbfuse_data uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu uwbfuse_catch_main Catch2::Catch2
+  target_link_libraries(test_server_http_api PRIVATE uwbfuse_http uwbfuse_api uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu uwbfuse_catch_main Catch2::Catch2
                                                      nlohmann_json::nlohmann_json)
   target_include_directories(test_server_http_api PRIVATE ${CMAKE_CURRENT_LIST_DIR})
   target_compile_definitions(test_server_http_api PRIVATE
