@@ -1,6 +1,8 @@
 # Network layer: Boost.Beast listener, HTTP and WebSocket sessions, WebSocket hub, static files.
 add_library(uwbfuse_http STATIC
+  chunked_writer.cpp
   connection_tracker.cpp
+  http_decisions.cpp
   http_server.cpp
   http_session.cpp
   listener.cpp

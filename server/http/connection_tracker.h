@@ -40,7 +40,7 @@ class ConnectionTracker {
 
  private:
   std::size_t limit_;
-  mutable std::mutex mutex_;
+  mutable std::mutex mutex_;  // guards entries_; sessions of every io thread add and remove
   std::condition_variable empty_;
   struct Entry {
     const Connection* key;

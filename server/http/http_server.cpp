@@ -120,8 +120,8 @@ void HttpServer::stop() {
   // A handler still running finishes and posts its answer into the stopped io_context, which
   // drops it; requests still waiting for a worker are dropped here.
   state_->workers.stop();
-  // Sessions still open past the grace period: drop the hub's references first, then the
-  // io_context destroys the handlers that hold the rest (and with them the sockets).
+  // Sessions still open past the grace period: the hub forgets them first (a publish from now on
+  // reaches nobody), then the io_context destroys the handlers that own them (and the sockets).
   state_->hub->clear();
   listener_.reset();
   token_recheck_.reset();

@@ -77,6 +77,8 @@ class HttpServer {
   std::uint16_t port() const { return port_; }
 
  private:
+  // The owner's thread only (start, stop, the destructor); the io threads and sessions share
+  // only state_, whose fields guard themselves (server_state.h).
   std::shared_ptr<ServerState> state_;
   std::unique_ptr<boost::asio::io_context> ioc_;
   std::shared_ptr<Listener> listener_;

@@ -24,6 +24,8 @@ class Listener : public std::enable_shared_from_this<Listener> {
   // Over max_connections (or, per_address, max_connections_per_address): 503, close, count, log.
   void refuse(boost::asio::ip::tcp::socket& socket, bool per_address, const std::string& address);
 
+  // On the acceptor's strand only (acceptor_.get_executor(): start(), stop() and the accept
+  // handlers are dispatched there).
   boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer retry_;  // backs off after an accept error (e.g. out of descriptors)

@@ -38,9 +38,9 @@ class RateLimiter {
     std::list<std::string>::iterator lru;
   };
 
-  double rate_, burst_;
+  double rate_, burst_;        // set at construction
   std::size_t max_clients_;
-  mutable std::mutex mutex_;
+  mutable std::mutex mutex_;   // guards every member below; admit() is called by every io thread
   std::list<std::string> lru_;  // most recently seen first
   std::unordered_map<std::string, Bucket> buckets_;
   std::uint64_t refused_ = 0, evicted_ = 0;

@@ -40,7 +40,7 @@ class RestWorkers {
   void run();
 
   std::size_t queue_limit_;
-  mutable std::mutex mutex_;
+  mutable std::mutex mutex_;  // guards every member below except threads_ (the owner's: constructor, stop)
   std::condition_variable wake_;
   std::deque<Task> tasks_;
   std::size_t new_tasks_ = 0;  // tasks_ entries that came through try_submit

@@ -46,6 +46,7 @@ class SendQueue {
  private:
   std::uint32_t& queued(StreamKey key);
 
+  // Not synchronized: the owner's lock guards it (WebsocketSession::mutex_).
   std::size_t limit_;
   std::deque<Item> items_;
   // Messages queued per key, indexed by key: the hub interns keys densely from 0, so this holds at

@@ -1,5 +1,8 @@
 #pragma once
 // What every session of one HttpServer shares; sessions hold it by shared_ptr so it outlives them.
+// Guards: the const members and the two callbacks are set before start() and only read after;
+// ConnectionTracker, RateLimiter, RestWorkers and the hub each guard themselves with a mutex; the
+// flags and counters are atomics.
 #include <atomic>
 #include <functional>
 #include <memory>

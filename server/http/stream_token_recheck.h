@@ -25,8 +25,8 @@ class StreamTokenRecheck : public std::enable_shared_from_this<StreamTokenRechec
   void check();
 
   boost::asio::strand<boost::asio::io_context::executor_type> strand_;
-  boost::asio::steady_timer timer_;
-  std::shared_ptr<ServerState> state_;
+  boost::asio::steady_timer timer_;  // strand-only
+  const std::shared_ptr<ServerState> state_;
   std::atomic<bool> in_flight_{false};  // one database read at a time, however slow it is
   bool stopped_ = false;                // strand-only
 };

@@ -6,40 +6,64 @@
 
 namespace uwbfuse::server::http {
 
+template <class F>
+void WebsocketHub::for_each_live(std::vector<std::shared_ptr<WebsocketSession>>& held, F&& f) {
+  for (std::size_t i = 0; i < sessions_.size();) {
+    auto s = sessions_[i].session.lock();
+    if (!s) {
+      sessions_[i] = std::move(sessions_.back());
+      sessions_.pop_back();
+      continue;
+    }
+    f(*s);
+    held.push_back(std::move(s));
+    ++i;
+  }
+}
+
 void WebsocketHub::publish(std::string_view tag, std::string_view source, Message message) {
   published_.fetch_add(1, std::memory_order_relaxed);
-  std::lock_guard lock(mutex_);
-  scratch_key_.assign(tag);
-  scratch_key_.push_back('\0');
-  scratch_key_.append(source);
-  auto it = latest_.find(scratch_key_);
-  if (it == latest_.end()) {
-    if (next_key_ >= key_limit_) {
-      rejected_keys_.fetch_add(1, std::memory_order_relaxed);
-      return;
+  // Per thread and reused: no allocation per publish once it has grown to the number of clients.
+  thread_local std::vector<std::shared_ptr<WebsocketSession>> held;
+  {
+    std::lock_guard lock(mutex_);
+    scratch_key_.assign(tag);
+    scratch_key_.push_back('\0');
+    scratch_key_.append(source);
+    auto it = latest_.find(scratch_key_);
+    if (it == latest_.end()) {
+      if (next_key_ >= key_limit_) {
+        rejected_keys_.fetch_add(1, std::memory_order_relaxed);
+        return;
+      }
+      const StreamKey key = next_key_++;
+      it = latest_.emplace(scratch_key_, Latest{key, std::string(tag), std::string(source), nullptr}).first;
     }
-    const StreamKey key = next_key_++;
-    it = latest_.emplace(scratch_key_, Latest{key, std::string(tag), std::string(source), nullptr}).first;
+    it->second.message = message;
+    for_each_live(held, [&](WebsocketSession& s) { s.offer(it->second.key, tag, source, message); });
   }
-  it->second.message = message;
-  for (const auto& s : sessions_) s->offer(it->second.key, tag, source, message);
+  held.clear();
 }
 
 void WebsocketHub::publish_event(std::string_view tag, std::string_view channel, Message message) {
   published_.fetch_add(1, std::memory_order_relaxed);
-  std::lock_guard lock(mutex_);
-  scratch_key_.assign(tag);
-  scratch_key_.push_back('\0');
-  scratch_key_.append(channel);
-  auto it = event_keys_.find(scratch_key_);
-  if (it == event_keys_.end()) {
-    if (next_key_ >= key_limit_) {
-      rejected_keys_.fetch_add(1, std::memory_order_relaxed);
-      return;
+  thread_local std::vector<std::shared_ptr<WebsocketSession>> held;
+  {
+    std::lock_guard lock(mutex_);
+    scratch_key_.assign(tag);
+    scratch_key_.push_back('\0');
+    scratch_key_.append(channel);
+    auto it = event_keys_.find(scratch_key_);
+    if (it == event_keys_.end()) {
+      if (next_key_ >= key_limit_) {
+        rejected_keys_.fetch_add(1, std::memory_order_relaxed);
+        return;
+      }
+      it = event_keys_.emplace(scratch_key_, next_key_++).first;
     }
-    it = event_keys_.emplace(scratch_key_, next_key_++).first;
+    for_each_live(held, [&](WebsocketSession& s) { s.offer(it->second, tag, kZoneEventSource, message); });
   }
-  for (const auto& s : sessions_) s->offer(it->second, tag, kZoneEventSource, message);
+  held.clear();
 }
 
 void WebsocketHub::offer_snapshot(WebsocketSession& session) {
@@ -48,8 +72,10 @@ void WebsocketHub::offer_snapshot(WebsocketSession& session) {
 
 void WebsocketHub::join(const std::shared_ptr<WebsocketSession>& session) {
   std::lock_guard lock(mutex_);
+  // Forgetting the expired here too bounds the list when nothing is published.
+  std::erase_if(sessions_, [](const Joined& j) { return j.session.expired(); });
   offer_snapshot(*session);
-  sessions_.push_back(session);
+  sessions_.push_back(Joined{session.get(), session, session->token_id()});
 }
 
 void WebsocketHub::resubscribe(WebsocketSession& session, StreamFilter filter, Message ack) {
@@ -60,35 +86,34 @@ void WebsocketHub::resubscribe(WebsocketSession& session, StreamFilter filter, M
 }
 
 void WebsocketHub::leave(const WebsocketSession* session) {
-  std::shared_ptr<WebsocketSession> last;  // destroyed after the lock is released
   std::lock_guard lock(mutex_);
-  const auto it = std::find_if(sessions_.begin(), sessions_.end(), [session](const auto& s) { return s.get() == session; });
-  if (it == sessions_.end()) return;
-  last = std::move(*it);
-  *it = std::move(sessions_.back());
-  sessions_.pop_back();
+  // An expired entry may carry the same address as `session` (memory reused): both go.
+  std::erase_if(sessions_, [session](const Joined& j) { return j.key == session || j.session.expired(); });
 }
 
 void WebsocketHub::clear() {
-  std::vector<std::shared_ptr<WebsocketSession>> released;
+  std::vector<Joined> released;
   std::lock_guard lock(mutex_);
   released.swap(sessions_);
 }
 
 bool WebsocketHub::any_token_streams() const {
   std::lock_guard lock(mutex_);
-  return std::any_of(sessions_.begin(), sessions_.end(), [](const auto& s) { return s->token_id() != 0; });
+  return std::any_of(sessions_.begin(), sessions_.end(),
+                     [](const Joined& j) { return j.token_id != 0 && !j.session.expired(); });
 }
 
 std::size_t WebsocketHub::close_revoked(const std::vector<std::int64_t>& allowed) {
   std::size_t closed = 0;
+  std::vector<std::shared_ptr<WebsocketSession>> held;
   {
     std::lock_guard lock(mutex_);
-    for (const auto& s : sessions_)
-      if (s->token_id() != 0 && !std::binary_search(allowed.begin(), allowed.end(), s->token_id())) {
-        s->close_revoked();
+    for_each_live(held, [&](WebsocketSession& s) {
+      if (s.token_id() != 0 && !std::binary_search(allowed.begin(), allowed.end(), s.token_id())) {
+        s.close_revoked();
         ++closed;
       }
+    });
   }
   closed_revoked_.fetch_add(closed, std::memory_order_relaxed);
   return closed;
@@ -98,7 +123,8 @@ HubCounters WebsocketHub::counters() const {
   HubCounters c;
   {
     std::lock_guard lock(mutex_);
-    c.clients = sessions_.size();
+    c.clients = static_cast<std::size_t>(
+        std::count_if(sessions_.begin(), sessions_.end(), [](const Joined& j) { return !j.session.expired(); }));
   }
   c.messages_sent = sent_.load(std::memory_order_relaxed);
   c.frames_sent = frames_.load(std::memory_order_relaxed);

@@ -1,6 +1,9 @@
 #pragma once
 // The shared state of the live stream (chat-multi's shared_state): the latest message of every
 // (tag, source) for the snapshot, and the WebSocket clients a published message fans out to.
+// Clients are held by weak reference: the hub never keeps a session alive, so a session that ends
+// without leave() is dropped the next time the hub meets it and is neither counted nor sent to.
+// Every member below the counters is guarded by mutex_; the counters are atomics.
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
@@ -49,9 +52,10 @@ class WebsocketHub {
   // A joined session changes its subscription: under the same lock, the filter is swapped, the
   // acknowledgement `ack` queued, then the snapshot of what the new filter matches.
   void resubscribe(WebsocketSession& session, StreamFilter filter, Message ack);
-  // The session's read loop ended; drops the hub's reference to it.
+  // The session's read loop ended; forgets it now rather than when it is destroyed.
   void leave(const WebsocketSession* session);
-  // After the io threads stopped: release every session still held.
+  // After the io threads stopped: forget every session, so that no later publish posts to the
+  // io_context about to be destroyed.
   void clear();
   // Whether any joined session runs on an API token (only then is revocation worth checking).
   bool any_token_streams() const;
@@ -75,14 +79,26 @@ class WebsocketHub {
     Message message;
   };
   void offer_snapshot(WebsocketSession& session);
+  // mutex_ held: calls f on each live session, forgetting the expired ones. The sessions visited
+  // are kept alive in `held` until the caller has released the lock, so a session whose last
+  // owner was the hub's temporary reference is destroyed outside it.
+  template <class F>
+  void for_each_live(std::vector<std::shared_ptr<WebsocketSession>>& held, F&& f);
 
-  std::size_t key_limit_;
+  struct Joined {
+    const WebsocketSession* key;  // for leave(), which must not take a reference
+    std::weak_ptr<WebsocketSession> session;
+    std::int64_t token_id;        // the session's, fixed at the upgrade
+  };
+
+  const std::size_t key_limit_;
   mutable std::mutex mutex_;
-  std::map<std::string, Latest, std::less<>> latest_;  // "tag\0source" -> latest
-  std::map<std::string, StreamKey, std::less<>> event_keys_;  // "tag\0channel" -> key
-  StreamKey next_key_ = 0;                              // keys are dense over both maps, < key_limit_
-  std::string scratch_key_;                             // reused to avoid an allocation per publish
-  std::vector<std::shared_ptr<WebsocketSession>> sessions_;
+  std::map<std::string, Latest, std::less<>> latest_;  // mutex_: "tag\0source" -> latest
+  std::map<std::string, StreamKey, std::less<>> event_keys_;  // mutex_: "tag\0channel" -> key
+  StreamKey next_key_ = 0;                              // mutex_: keys are dense over both maps, < key_limit_
+  std::string scratch_key_;                             // mutex_: reused to avoid an allocation per publish
+  std::vector<Joined> sessions_;                        // mutex_: joined, not yet left
+  // Atomics, any thread.
   std::atomic<std::uint64_t> sent_{0}, frames_{0}, dropped_{0}, closed_slow_{0}, rejected_keys_{0}, published_{0},
       write_wakeups_{0}, closed_revoked_{0};
 };

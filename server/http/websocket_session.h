@@ -60,13 +60,10 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   void close_with(boost::beast::websocket::close_code code, const char* why);  // any thread
   void do_close(boost::beast::websocket::close_code code, const char* why);    // on the strand
 
+  // Strand-only (the socket's strand, ws_.get_executor()).
   boost::beast::websocket::stream<SessionStream> ws_;
-  std::shared_ptr<ServerState> state_;
-  const std::int64_t token_id_;
   boost::beast::flat_buffer read_buffer_;
   Message writing_;  // the one frame being written; keeps its bytes alive
-
-  // Strand-only.
   std::vector<Message> batch_items_;  // the messages of the batch frame being built (reused)
   std::string batch_frame_;           // the batch frame being written (reused: no allocation per frame)
   std::size_t writing_count_ = 0;     // messages in the frame being written
@@ -76,7 +73,11 @@ class WebsocketSession : public Connection, public std::enable_shared_from_this<
   bool close_started_ = false;
   bool joined_ = false;
 
-  // Shared with offer() callers.
+  // Set at construction, read from any thread.
+  const std::shared_ptr<ServerState> state_;
+  const std::int64_t token_id_;
+
+  // Guarded by mutex_: shared with offer() callers (the hub, under its own lock, taken first).
   std::mutex mutex_;
   SendQueue queue_;
   StreamFilter filter_;

@@ -6,9 +6,12 @@ add_executable(test_server_http
   ${CMAKE_CURRENT_LIST_DIR}/http_static.cpp
   ${CMAKE_CURRENT_LIST_DIR}/http_rest.cpp
   ${CMAKE_CURRENT_LIST_DIR}/http_websocket.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/http_hub.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/http_decisions.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/http_chunked.cpp
 )
 target_link_libraries(test_server_http PRIVATE uwbfuse_http uwbfuse_catch_main Catch2::Catch2 nlohmann_json::nlohmann_json)
-foreach(part target queue static rest websocket)
+foreach(part target queue static rest websocket hub decisions chunked)
   add_test(NAME server.http.${part} COMMAND test_server_http "[${part}]")
   # A hung socket must fail the run, not stall it.
   set_tests_properties(server.http.${part} PROPERTIES TIMEOUT 120)
