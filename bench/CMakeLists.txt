@@ -11,7 +11,7 @@ target_sources(uwbfuse-bench PRIVATE bench_ekf.cpp bench_multilateration.cpp ben
 target_link_libraries(uwbfuse-bench PRIVATE uwbfuse_pipeline uwbfuse_data)
 target_include_directories(uwbfuse-bench PRIVATE ${UWBFUSE_SOURCE_DIR})
 
-# uwbfuse-load: the issue-5 load test against the real `uwbfuse serve` (not in ctest; docs/benchmarks.md).
+# uwbfuse-load: the load test against the real `uwbfuse serve` (not in ctest; docs/benchmarks.md).
 # It talks through the integration tests' client, which comes with the tests (UWBFUSE_TESTS).
 if(TARGET uwbfuse_openapi_contract)
   add_executable(uwbfuse-load load_test.cpp
@@ -22,7 +22,7 @@ if(TARGET uwbfuse_openapi_contract)
   add_dependencies(uwbfuse-load uwbfuse)
 endif()
 
-# uwbfuse-mqtt-load: the capacity benchmark's gateway and fix consumer on a broker (issue 15, point
-# 6; bench/mqtt_capacity.py runs it against Mosquitto, shards and a store; docs/benchmarks.md).
+# uwbfuse-mqtt-load: the capacity benchmark's gateway and fix consumer on a broker
+# (bench/mqtt_capacity.py runs it against Mosquitto, shards and a store; docs/benchmarks.md).
 add_executable(uwbfuse-mqtt-load mqtt_load.cpp)
 target_link_libraries(uwbfuse-mqtt-load PRIVATE nlohmann_json::nlohmann_json Threads::Threads PkgConfig::MOSQUITTO)

@@ -1,4 +1,4 @@
-// ingest_measurements_per_s (issue 5, "maximum sustained ingest with fusion, one core"): the
+// ingest_measurements_per_s (the maximum sustained ingest with fusion, on one core): the
 // live pipeline of `uwbfuse serve` as fast as it goes, every thread of it pinned to ONE core.
 // A `jsonl@file:` source (its reader waits for room, so nothing is dropped and the rate is the
 // pipeline's own) -> the bounded queue -> the reorder buffer -> FusionStage -> FixFanout ->

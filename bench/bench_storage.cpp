@@ -1,4 +1,4 @@
-// Storage benchmarks (issue 5) on a real SQLite file in a temporary folder, removed afterwards:
+// Storage benchmarks on a real SQLite file in a temporary folder, removed afterwards:
 //  - store_fixes_per_s: one million fixes through Store::submit -> the batched writer thread ->
 //    committed (flush), 20 tag/source streams, every fix with a reference point and an error so
 //    the statistics are kept too (the costliest case: a simulated or scored run).

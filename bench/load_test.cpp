@@ -1,4 +1,4 @@
-// uwbfuse-load: the load test of issue 5 against the real `uwbfuse serve` on loopback. Not in ctest
+// uwbfuse-load: the server load test against the real `uwbfuse serve` on loopback. Not in ctest
 // (minutes of two busy cores); results in docs/benchmarks.md.
 //
 // It plays a TCP serial-over-IP gateway that carries a JSONL stream (the `jsonl` parser) of N

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The capacity benchmark (issue 15, point 6; docs/benchmarks.md): N tags at 10 Hz ranging and
+"""The capacity benchmark (docs/benchmarks.md): N tags at 10 Hz ranging and
 100 Hz IMU (IMU lines batched 10 per message) published on a real Mosquitto by
 uwbfuse-mqtt-load, fused by `serve` instances subscribed to the gateways' topic, fixes back on
 MQTT, history in the store. Two set-ups, each on this machine:

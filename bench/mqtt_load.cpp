@@ -1,4 +1,4 @@
-// uwbfuse-mqtt-load: the capacity benchmark's gateway and consumer (issue 15, point 6; driven by
+// uwbfuse-mqtt-load: the capacity benchmark's gateway and consumer (driven by
 // bench/mqtt_capacity.py, docs/benchmarks.md). It publishes N tags' measurements on a broker the
 // way UWB gateways do, each tag's recording lines (a simulated recording, the tag id rewritten):
 // every 100 ms one message with the epoch's range lines (10 Hz ranging) and one with the ten IMU

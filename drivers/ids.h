@@ -6,7 +6,7 @@
 namespace uwbfuse::drivers {
 
 // std::to_chars, not snprintf: the parsers name every range's anchor, and snprintf's format
-// machinery was half of the TREK1000 parser's instructions.
+// machinery would cost more than the rest of a line's parsing.
 inline std::string indexed_id(char prefix, int k) {
   char buf[16];
   buf[0] = prefix;

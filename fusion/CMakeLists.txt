@@ -28,8 +28,8 @@ add_library(uwbfuse_fusion STATIC
 target_include_directories(uwbfuse_fusion PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_fusion PUBLIC Eigen3::Eigen)
 # The filter's hot functions start on a cache line wherever the linker puts them: with GCC's
-# default 16-byte alignment the same object code ran the covariance step 12 % slower or faster
-# depending on what else was linked in (docs/benchmarks.md, "Function alignment").
+# default 16-byte alignment the speed of the same object code (the covariance step) depends on
+# what else is linked in, which makes benchmarks of unrelated changes move.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(uwbfuse_fusion PRIVATE -falign-functions=64)
 endif()

@@ -95,8 +95,7 @@ void add_outer_pair_upper(Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<do
 // two products in the other order, the same sum in floating point: with P symmetric the result
 // is exactly symmetric, so only the upper triangle (by column blocks) is formed and the lower
 // one copied, the same bits as forming both. (Two lazy outer products in one expression, not
-// KWt + KWt^T: reading an N x N temporary transposed defeats vectorisation, 3.7x the
-// instructions at N = 16, callgrind.)
+// KWt + KWt^T: reading an N x N temporary transposed defeats vectorisation.)
 template <int N, int M>
 void add_joseph_correction(Eigen::Matrix<double, N, N>& P, const Eigen::Matrix<double, N, M>& K,
                            const Eigen::Matrix<double, M, M>& S, const Eigen::Matrix<double, N, M>& PHt) {

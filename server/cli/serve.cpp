@@ -339,7 +339,7 @@ int run_serve(std::vector<std::string> argv) {
   const auto store_owner = server::store::open_store(store_options);
   server::store::Store& store = *store_owner;
   // A full disk at start-up: the site's anchors and points cannot be stored, but the server still
-  // starts, serves what is stored and tracks (issue 18); health says what was not stored.
+  // starts, serves what is stored and tracks; health says what was not stored.
   std::vector<std::string> setup_not_stored;
   // `route`: where the stored ones can be read (GET /api/v1/<route>).
   auto store_setup = [&](const char* what, const char* route, const std::function<void()>& write) {

@@ -50,7 +50,7 @@ class SendQueue {
   std::deque<Item> items_;
   // Messages queued per key, indexed by key: the hub interns keys densely from 0, so this holds at
   // most the hub's key limit entries, and a vector index is much cheaper than a hash lookup on
-  // every push and pop (it showed in the fan-out profile). The one sparse key (the session's
+  // every push and pop, which the fan-out does per client per fix. The one sparse key (the session's
   // kControlKey) has its own counter.
   std::vector<std::uint32_t> queued_per_key_;
   std::uint32_t queued_control_ = 0;

@@ -57,9 +57,9 @@ void WebsocketSession::run(beast::http::request<beast::http::string_body> reques
     self->ws_.read_message_max(self->state_->options.ws_read_message_limit);
     self->ws_.text(true);
     // Beast splits an outgoing message into 4 KiB frames by default, one socket write and one
-    // trip through the io queue (behind every other client's work) each: a batch frame of a burst
-    // took several such trips, most of the batched stream's p99 (docs/benchmarks.md). A batch is
-    // bounded by the send queue, so each message goes whole.
+    // trip through the io queue (behind every other client's work) each, so a batch frame of a
+    // burst would wait several rounds over all clients. A batch is bounded by the send queue, so
+    // each message goes whole.
     self->ws_.auto_fragment(false);
     self->ws_.async_accept(req, beast::bind_front_handler(&WebsocketSession::on_accept, self));
   });

@@ -15,8 +15,8 @@ namespace uwbfuse::server::store {
 
 // Equality filters first so the engine picks the matching (…, ts, id) index and reads it in order.
 // `from` is not a term of its own: the binding folds it into the (ts, id) lower bound, because with
-// two lower bounds on ts SQLite seeks on the row value and filters the other, which made a page
-// far into the table scan every row before `from` (80 ms at one million rows).
+// two lower bounds on ts SQLite seeks on the row value and filters the other, so a page far into
+// the table would read every row before `from`.
 inline std::string fix_select_sql(const FixFilter& f, bool has_max_id) {
   std::string sql = std::string("SELECT ") + kFixSelectColumns + " FROM fixes WHERE (ts, id) > (?1, ?2)";
   if (f.run) sql += " AND run = ?3";

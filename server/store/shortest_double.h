@@ -2,7 +2,7 @@
 // std::to_chars(first, last, double) — the shortest decimal that reads back as the same double,
 // fixed or scientific notation, whichever is shorter (fixed on a tie) — byte for byte, at a fraction of
 // libstdc++'s cost. The CSV export formats twelve
-// doubles a row, and libstdc++'s to_chars was half of the export's CPU (callgrind, Dec 2026).
+// doubles a row, and libstdc++'s general-purpose to_chars would dominate the export's CPU.
 //
 // How: Dragonbox (libdragonbox-dev) finds the digits; they are laid out as libstdc++ does (fixed
 // or scientific, whichever is shorter) with wide copies. Magnitudes of 2^53 and more, which

@@ -1,4 +1,4 @@
-// Browser test of the accuracy charts' scales against the real server (issue 17, point 5.1): each
+// Browser test of the accuracy charts' scales against the real server: each
 // histogram has bins of its own source's errors, the scatter's axes fit the offsets they show, and
 // the CDF's median / 95 % marks and hover readout give the quantiles of the stored fixes.
 //

@@ -1,4 +1,4 @@
-// Browser test of how the dashboard shares input with the page (issue 17, point 5): the mouse
+// Browser test of how the dashboard shares input with the page: the mouse
 // wheel over a plan scrolls the page unless the plan was clicked or Ctrl/⌘ is held (and the plan
 // says so); on a phone one finger scrolls the page over a plan and two fingers pinch-zoom it;
 // deleting a reference point asks first, in the page; the header and section bar stay on screen

@@ -1,4 +1,4 @@
-// Browser test of the dashboard's download names against the real server (issue 17, point 5.2):
+// Browser test of the dashboard's download names against the real server:
 // the history CSV is saved as uwbfuse-run<id>-<tag>-<source>-<time>.csv with only the parts the
 // selection has, the time local with its zone offset (the page runs in Asia/Kolkata, +05:30, so
 // a missing or wrong offset shows), and the file holds that selection.

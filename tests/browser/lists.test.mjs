@@ -1,4 +1,4 @@
-// Browser test of the tag and anchor lists (issue 17, point 3) in Debian's Chromium:
+// Browser test of the tag and anchor lists in Debian's Chromium:
 //   - against a real `uwbfuse serve --sim paper`: the tag's last seen, fix rate, quality, source,
 //     speed, range offset and rejected share, and per anchor the range rate, rejected (NLOS)
 //     share, last seen and configured position, each compared with what the server reports

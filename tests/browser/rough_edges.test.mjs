@@ -1,4 +1,4 @@
-// Browser test of the dashboard's rough edges (issue 17, point 5) against a real `uwbfuse serve
+// Browser test of the dashboard's rough edges against a real `uwbfuse serve
 // --sim paper` in Debian's Chromium, each step a complaint that used to be true:
 //   - a finished run looked live (green "live" at 0.0 msg/s) and a long-old fix was drawn as
 //     current for the first seconds after a load;

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Python's csv module reading the CSV export of a real `serve` (issue 19, point 4).
+"""Python's csv module reading the CSV export of a real `serve`.
 
 The simulator's run is left to end (every fix stored, the run stopped), then each selection
 (the run; the run's fused fixes; a time window of it) is downloaded from /api/v1/fixes.csv and

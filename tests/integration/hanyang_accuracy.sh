@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 3's real-data target, as a user runs it: convert the Hanyang dynamic recording
+# The real-data accuracy target, as a user runs it: convert the Hanyang dynamic recording
 # (Trajectory_A/Case_1: 4 clustered anchors, the tag up to 50 m away, RTK-GNSS truth), replay it
 # (no IMU: the range-only filter), score every fix in the truth span in 2D with the project's judge
 # and require 2D RMSE <= 0.5 m, with no fix withheld and the per-cycle LS rows bounded. The
@@ -31,9 +31,9 @@ f, u = s["fused"], s["uwb"]
 print(f"fused: 2D RMSE {f['rmse']:.3f} m, mean {f['mean']:.3f} m, max {f['max']:.3f} m, n {f['n']} "
       f"(of {ranges} ranges); uwb (per-cycle LS): RMSE {u['rmse']:.3f} m, max {u['max']:.3f} m, n {u['n']}; "
       f"authors' LS rescored: RMSE {ls['rmse']:.3f} m, n {ls['n']} (published 1.038 m)")
-# Measured 0.452 m (docs/benchmarks.md); 0.50 m is issue 3's target.
+# The gates are the targets; docs/benchmarks.md has the values measured.
 checks = [
-    ("fused 2D RMSE <= 0.50 m (measured 0.452 m; issue 3's target)", f["rmse"] <= 0.50),
+    ("fused 2D RMSE <= 0.50 m", f["rmse"] <= 0.50),
     ("fused beats the authors' LS (1.038 m published, rescored here)", f["rmse"] < min(ls["rmse"], 1.038)),
     ("a fused fix for nearly every range (none withheld)", f["n"] >= 0.99 * ranges),
     ("fused max bounded (no divergence): < 3 m", f["max"] < 3.0),
@@ -58,9 +58,8 @@ import json, sys
 f, s = (json.load(open(p))["fused"] for p in sys.argv[1:3])
 print(f"stamps as recorded: filtered 2D RMSE {f['rmse']:.3f} m (n {f['n']}); smoothed {s['rmse']:.3f} m "
       f"(max {s['max']:.3f} m, n {s['n']})")
-# Measured 0.527 m filtered and 0.390 m smoothed (docs/benchmarks.md).
 checks = [
-    ("smoothed 2D RMSE <= 0.50 m without the truth-fitted delay (measured 0.390 m)", s["rmse"] <= 0.50),
+    ("smoothed 2D RMSE <= 0.50 m without the truth-fitted delay", s["rmse"] <= 0.50),
     ("smoothing beats the forward filter", s["rmse"] < f["rmse"]),
     ("the smoother keeps every fused fix", s["n"] == f["n"]),
 ]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""`promtool check metrics` on a live /metrics (issue 19, point 3).
+"""`promtool check metrics` on a live /metrics.
 
 A real `serve` with the simulator; once fixes are being made, /metrics is scraped twice, a second
 apart, and each scrape is piped to Prometheus' own linter: any output or a nonzero status fails.

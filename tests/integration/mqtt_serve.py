@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""`serve` against a real Mosquitto (issue 15, points 1, 2 and 5): positions in and out over MQTT.
+"""`serve` against a real Mosquitto: positions in and out over MQTT.
 
 A broker on a free loopback port; `serve --config site.json --mqtt mqtt://127.0.0.1:PORT --site s1`
 whose only source is `jsonl@mqtt://127.0.0.1:PORT/site/+/lines?qos=1&client_id=...` (a wildcard

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Two `serve --shard K/2` instances on one MQTT topic (issue 15, point 4): each with its own SQLite
+"""Two `serve --shard K/2` instances on one MQTT topic: each with its own SQLite
 file, or (--postgres) both on one PostgreSQL database (a throw-away cluster, pg_cluster.py).
 
 A real Mosquitto on a free loopback port; six simulated tags' recording lines (T0..T5, the paper

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Zone events on MQTT (issue 15, point 2): a real Mosquitto, `serve --sim paper --mqtt ... --site z1`
+"""Zone events on MQTT: a real Mosquitto, `serve --sim paper --mqtt ... --site z1`
 with a zone on the paper's path (PUT /api/v1/zones with an admin token). Checked: every enter and
 exit the server stores (GET /api/v1/zone-events) is published on uwbfuse/z1/zones/<zone>/events,
 in order, the same payload fields (tag, zone, event, t, ts) as the stored event, and counted in

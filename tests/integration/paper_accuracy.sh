@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 2's acceptance check, exactly as a user runs it: simulate the reference experiment, replay
+# The reference experiment's acceptance check, exactly as a user runs it: simulate the reference experiment, replay
 # it, score the fixes over the stops with the project's judge (../shared/tools/score-fixes.py).
 # UWB-only must match the paper (14.82 cm mean, 26.40 cm max): the simulator's range error is
 # dominated by the tag's common range offset c (an uncalibrated antenna delay, ~12 cm), so the

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""serve on a real PostgreSQL 15 (issue 15, points 3 and 5): a throw-away cluster (pg_cluster.py),
+"""serve on a real PostgreSQL 15: a throw-away cluster (pg_cluster.py),
 `serve --db postgresql://...` with the built-in simulator.
 
 Checked:

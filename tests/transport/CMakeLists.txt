@@ -41,7 +41,7 @@ set_tests_properties(transport.serial_pty PROPERTIES
   TIMEOUT 60)
 set_tests_properties(transport.unit PROPERTIES TIMEOUT 60)
 
-# `uwbfuse ports` (issue 4) through the real libserialport on a fake /sys/class/tty the test
+# `uwbfuse ports` through the real libserialport on a fake /sys/class/tty the test
 # builds; the shim redirects libserialport's sysfs lookups there (UWBFUSE_FAKE_SYSFS).
 add_library(uwbfuse_sysfs_shim MODULE sysfs_shim.c)
 target_link_libraries(uwbfuse_sysfs_shim PRIVATE ${CMAKE_DL_LIBS})

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# `uwbfuse ports` (issue 4: "lists ports with USB VID/PID, manufacturer, product and serial
-# number") through the real libserialport, on a fake sysfs: sysfs_shim.c (preloaded) points
+# `uwbfuse ports` (lists ports with USB VID/PID, manufacturer, product and serial number)
+# through the real libserialport, on a fake sysfs: sysfs_shim.c (preloaded) points
 # libserialport's /sys/class/tty lookups at a tree built here in the shape the kernel gives it:
 # a USB CDC TREK1000 (ttyACM0), a CP2102 USB-UART bridge (ttyUSB0, its USB device one level
 # further up), a PNP COM port (ttyS0), and two ttys libserialport must skip: a virtual console
