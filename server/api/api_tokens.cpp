@@ -1,11 +1,8 @@
 #include "server/api/api_tokens.h"
 
-#include <array>
-#include <chrono>
-#include <cstdio>
 #include <stdexcept>
 
-#include "server/api/sha256.h"
+#include "server/api/crypto.h"
 #include "server/os/wall_clock.h"
 #include "server/text/utf8.h"
 
@@ -46,22 +43,8 @@ std::optional<Role> parse_role(std::string_view s) {
 }
 
 std::string generate_token() {
-  std::array<unsigned char, kTokenBytes> raw{};
-  std::FILE* f = std::fopen("/dev/urandom", "rb");
-  if (!f) throw std::runtime_error("cannot open /dev/urandom to generate a token");
-  const std::size_t got = std::fread(raw.data(), 1, raw.size(), f);
-  std::fclose(f);
-  if (got != raw.size()) throw std::runtime_error("short read from /dev/urandom while generating a token");
-  return std::string(kTokenPrefix) + base64url(raw.data(), raw.size());
-}
-
-std::string token_hash_hex(std::string_view token) { return to_hex(sha256(token)); }
-
-bool constant_time_equal(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;  // lengths are public (hashes are always 64)
-  unsigned char diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i]);
-  return diff == 0;
+  const std::string raw = random_bytes(kTokenBytes);
+  return std::string(kTokenPrefix) + base64url(reinterpret_cast<const unsigned char*>(raw.data()), raw.size());
 }
 
 std::optional<std::string_view> bearer_token(std::string_view h) {
@@ -86,19 +69,19 @@ CreatedToken create_token(store::Store& store, Role role, const std::string& nam
   t.token = generate_token();
   t.role = role;
   t.name = name;
-  t.id = store.add_token(name, to_string(role), token_hash_hex(t.token), os::wall_clock_ms());
+  t.id = store.add_token(name, to_string(role), sha256_hex(t.token), os::wall_clock_ms());
   return t;
 }
 
 std::optional<Auth::Grant> Auth::authenticate_token(std::string_view token) {
   if (token.empty() || token.size() > kMaxTokenLength || token.substr(0, kTokenPrefix.size()) != kTokenPrefix)
     return std::nullopt;
-  const std::string hash = token_hash_hex(token);
-  std::optional<store::TokenRecord> match;
-  // Every active hash is compared in full, match or not: the time taken does not depend on which.
-  for (auto& t : store_.tokens(true, kMaxActiveTokens))
-    if (constant_time_equal(t.hash, hash) && !match) match = std::move(t);
-  if (!match) return std::nullopt;
+  const std::string hash = sha256_hex(token);
+  // The lookup's time may depend on the stored hashes near this one, which tells an attacker
+  // nothing: finding a token from its hash is SHA-256's preimage problem. The row is compared again
+  // in constant time so that only an exact match is taken, whatever the engine's text equality.
+  auto match = store_.token_by_hash(hash);
+  if (!match || match->revoked || !equal_constant_time(match->hash, hash)) return std::nullopt;
   const auto role = parse_role(match->role);
   if (!role) return std::nullopt;
   const std::int64_t now = os::wall_clock_ms();

@@ -21,12 +21,9 @@ std::optional<Role> parse_role(std::string_view s);
 inline bool satisfies(Role have, Role need) { return have == Role::admin || need == Role::read; }
 
 inline constexpr std::string_view kTokenPrefix = "uwbf_";
-// Prefix + 43 base64url characters = 32 bytes from /dev/urandom. Throws std::runtime_error if the
-// kernel's random source cannot be read (never falls back to a weak generator).
+// Prefix + 43 base64url characters = 32 bytes from OpenSSL's RAND_bytes. Throws
+// std::runtime_error if the generator cannot be seeded (never falls back to a weak one).
 std::string generate_token();
-std::string token_hash_hex(std::string_view token);   // SHA-256, 64 lowercase hex digits
-// Compares every byte whatever the contents, so timing does not tell how much of a hash matched.
-bool constant_time_equal(std::string_view a, std::string_view b);
 // The token of an `Authorization: Bearer <token>` header ("Bearer" case-insensitive), or nullopt.
 std::optional<std::string_view> bearer_token(std::string_view authorization);
 
@@ -40,8 +37,8 @@ struct CreatedToken {
 // std::invalid_argument for a bad name.
 CreatedToken create_token(store::Store& store, Role role, const std::string& name);
 
-// Looks tokens up in the store on every call, so `uwbfuse token revoke` in another process takes
-// effect on the next request. Thread-safe.
+// Looks the token's hash up in the store on every call (one indexed row, Store::token_by_hash), so
+// `uwbfuse token revoke` in another process takes effect on the next request. Thread-safe.
 class Auth {
  public:
   explicit Auth(store::Store& store) : store_(store) {}

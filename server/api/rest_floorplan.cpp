@@ -9,7 +9,7 @@
 #include "server/api/image_sniff.h"
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
-#include "server/api/sha256.h"
+#include "server/api/crypto.h"
 #include "server/os/wall_clock.h"
 
 namespace uwbfuse::server::api {
@@ -20,7 +20,7 @@ constexpr double kMaxCoordinate = 1e4;  // metres, as for anchors
 constexpr double kMaxMetresPerPixel = 1e3;
 constexpr double kMaxRotation = 360.0;  // degrees
 
-std::string etag_of(const std::string& sha256_hex) { return "\"" + sha256_hex + "\""; }
+std::string etag_of(const std::string& digest_hex) { return "\"" + digest_hex + "\""; }
 
 // RFC 9110 13.1.2: `*`, or a comma-separated list of (possibly weak) entity tags; a GET compares
 // weakly, so W/"x" matches "x".
@@ -122,7 +122,7 @@ HttpResponse RestApi::put_floorplan(const HttpRequest& req, std::int64_t) {
                               "; send image/png, image/jpeg or image/svg+xml with the matching type");
   store::FloorplanImage img;
   img.media_type = declared;
-  img.sha256 = to_hex(sha256(req.body));
+  img.sha256 = sha256_hex(req.body);
   img.updated_ts = os::wall_clock_ms();
   img.bytes = req.body;
   store_.put_floorplan(img);

@@ -1,6 +1,7 @@
 # uwbfuse_data: the stores (this folder: SQLite; postgres/: PostgreSQL) and the REST handlers over
 # them (../api).
 find_package(PostgreSQL REQUIRED)
+find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256, random bytes, constant-time compare (api/crypto.h)
 add_library(uwbfuse_data STATIC
   sqlite_db.cpp
   migrations.cpp
@@ -27,7 +28,7 @@ add_library(uwbfuse_data STATIC
   postgres/pg_fix_csv.cpp
   postgres/pg_store.cpp
   postgres/pg_store_site.cpp
-  ../api/sha256.cpp
+  ../api/crypto.cpp
   ../api/api_tokens.cpp
   ../api/metrics_text.cpp
   ../api/time_param.cpp
@@ -47,7 +48,7 @@ add_library(uwbfuse_data STATIC
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_data PUBLIC
   SQLite::SQLite3 PostgreSQL::PostgreSQL nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os uwbfuse_zones)
-target_link_libraries(uwbfuse_data PRIVATE dragonbox::dragonbox)
+target_link_libraries(uwbfuse_data PRIVATE dragonbox::dragonbox OpenSSL::Crypto)
 
 # The OpenAPI document is a static file, embedded as a string at build time (re-run on change).
 set(UWBFUSE_OPENAPI_JSON "${UWBFUSE_SOURCE_DIR}/server/api/openapi.json")

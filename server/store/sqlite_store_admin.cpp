@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "server/store/sqlite_store.h"
+#include "server/store/token_query.h"
 
 namespace uwbfuse::server::store {
 namespace {
@@ -117,12 +118,18 @@ void SqliteStore::touch_token(std::int64_t id, std::int64_t used_ts_ms) {
 std::vector<TokenRecord> SqliteStore::tokens(bool active_only, int max_rows) {
   std::vector<TokenRecord> out;
   std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare(
-      "SELECT id, name, role, hash, created_ts, last_used_ts, revoked FROM api_tokens "
-      "WHERE (?1 = 0 OR revoked = 0) ORDER BY id LIMIT ?2");
+  auto s = read_db_->prepare(kTokensSql);
   s.bind(1, active_only ? 1 : 0).bind(2, std::max(max_rows, 0));
-  while (s.step()) out.push_back({s.i64(0), s.text(1), s.text(2), s.text(3), s.i64(4), s.opt_i64(5), s.i64(6) != 0});
+  while (s.step()) out.push_back(read_token_row(s));
   return out;
+}
+
+std::optional<TokenRecord> SqliteStore::token_by_hash(const std::string& hash_hex) {
+  std::lock_guard lk(read_mu_);
+  auto s = read_db_->prepare(kTokenByHashSql);
+  s.bind(1, std::string_view(hash_hex));
+  if (!s.step()) return std::nullopt;
+  return read_token_row(s);
 }
 
 void SqliteStore::put_antenna_delays(const std::vector<AntennaDelayRecord>& delays) {

@@ -300,6 +300,8 @@ class Store {
   virtual std::optional<StoredReferencePoint> reference_point(std::int64_t id) = 0;
   virtual std::vector<ArrivalRecord> arrivals(std::int64_t run, int max_rows = 1000) = 0;  // the newest max_rows, oldest first
   virtual std::vector<TokenRecord> tokens(bool active_only = false, int max_rows = 10000) = 0;  // by id
+  // The token with this hash, revoked or not: one row through the UNIQUE index on api_tokens.hash.
+  virtual std::optional<TokenRecord> token_by_hash(const std::string& hash_hex) = 0;
   virtual std::vector<AntennaDelayRecord> antenna_delays() = 0;  // by kind, id
   virtual zones::ZoneSet zones() = 0;  // in their stored order; dwell_s default when none set
   // Zone events oldest first in (ts, id) order, at most `limit`, strictly after `after`.

@@ -12,7 +12,7 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     api_time_param_test.cpp
     api_rest_test.cpp
     store_admin_test.cpp
-    api_sha256_test.cpp
+    api_crypto_test.cpp
     api_auth_test.cpp
     api_crud_test.cpp
     api_metrics_test.cpp
@@ -34,7 +34,7 @@ if(TARGET uwbfuse_data AND TARGET uwbfuse_pipeline)
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations" UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
                store.retention store.full store.upgrade
-               api.time_param api.rest api.sha256 api.auth api.crud api.metrics api.openapi api.delays api.floorplan config.schema
+               api.time_param api.rest api.crypto api.auth api.crud api.metrics api.openapi api.delays api.floorplan config.schema
                zones.geometry zones.tracker store.zones api.zones)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()

@@ -5,7 +5,7 @@
 #include <set>
 
 #include "api_test_util.h"
-#include "server/api/sha256.h"
+#include "server/api/crypto.h"
 
 using namespace uwbfuse;
 using namespace uwbfuse::server;
@@ -71,7 +71,7 @@ TEST_CASE("only the SHA-256 of a token is stored", "[api.auth]") {
   CHECK(raw.scalar("SELECT COUNT(*) FROM api_tokens") == 1);
   const auto rows = store.tokens();
   REQUIRE(rows.size() == 1);
-  CHECK(rows[0].hash == api::to_hex(api::sha256(t.token)));
+  CHECK(rows[0].hash == api::sha256_hex(t.token));
   CHECK(rows[0].role == "admin");
   CHECK(rows[0].name == "ops laptop");
   CHECK_FALSE(rows[0].last_used_ts);
@@ -82,12 +82,7 @@ TEST_CASE("only the SHA-256 of a token is stored", "[api.auth]") {
   CHECK_THROWS_AS(api::create_token(store, Role::read, "tab\there"), std::invalid_argument);
 }
 
-TEST_CASE("constant-time comparison and bearer parsing", "[api.auth]") {
-  CHECK(api::constant_time_equal("abcd", "abcd"));
-  CHECK_FALSE(api::constant_time_equal("abcd", "abce"));
-  CHECK_FALSE(api::constant_time_equal("abcd", "Abcd"));
-  CHECK_FALSE(api::constant_time_equal("abc", "abcd"));
-  CHECK(api::constant_time_equal("", ""));
+TEST_CASE("bearer parsing", "[api.auth]") {
   CHECK(api::bearer_token("Bearer uwbf_x") == std::optional<std::string_view>("uwbf_x"));
   CHECK(api::bearer_token("bearer   uwbf_x  ") == std::optional<std::string_view>("uwbf_x"));
   CHECK_FALSE(api::bearer_token("Basic dXNlcjpwdw=="));

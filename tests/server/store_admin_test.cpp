@@ -3,6 +3,7 @@
 // store_upgrade_test.cpp.)
 #include <catch2/catch.hpp>
 
+#include "server/store/token_query.h"
 #include "store_test_util.h"
 
 using namespace uwbfuse;
@@ -67,6 +68,44 @@ TEST_CASE("stop_run, arrivals, tokens", "[store.admin]") {
   const auto active = store.tokens(true);
   REQUIRE(active.size() == 1);
   CHECK(active[0].id == t2);
+
+  // The lookup an authenticated request makes: one row by hash, revoked ones included.
+  const auto by2 = store.token_by_hash(h2);
+  REQUIRE(by2);
+  CHECK(by2->id == t2);
+  CHECK(by2->role == "read");
+  CHECK(by2->last_used_ts == 999);
+  CHECK_FALSE(by2->revoked);
+  REQUIRE(store.token_by_hash(h1));
+  CHECK(store.token_by_hash(h1)->revoked);
+  CHECK_FALSE(store.token_by_hash(std::string(64, 'c')));
+  CHECK_FALSE(store.token_by_hash(std::string(64, 'A')));  // hex is lowercase: equality is exact
+  CHECK_FALSE(store.token_by_hash(""));
+}
+
+TEST_CASE("the token lookup by hash is a search of the hash's index, not a scan", "[store.admin]") {
+  TempDir dir;
+  {
+    SqliteStore store(test::options_for(dir));
+    for (int i = 0; i < 200; ++i) {
+      std::string h(64, '0');
+      const std::string n = std::to_string(i);
+      h.replace(64 - n.size(), n.size(), n);
+      store.add_token("t" + n, "read", h, i);
+    }
+  }
+  test::RawDb raw(dir.file("test.db"));
+  raw.exec("ANALYZE");
+  sqlite3_stmt* s = nullptr;
+  REQUIRE(sqlite3_prepare_v2(raw.raw(), ("EXPLAIN QUERY PLAN " + std::string(kTokenByHashSql)).c_str(), -1, &s,
+                             nullptr) == SQLITE_OK);
+  std::string plan;
+  while (sqlite3_step(s) == SQLITE_ROW) plan += std::string(reinterpret_cast<const char*>(sqlite3_column_text(s, 3))) + "; ";
+  sqlite3_finalize(s);
+  INFO(plan);
+  CHECK(plan.find("SEARCH api_tokens USING INDEX") != std::string::npos);
+  CHECK(plan.find("(hash=?)") != std::string::npos);
+  CHECK(plan.find("SCAN") == std::string::npos);
 }
 
 TEST_CASE("anchor versions: every replaced layout is kept, bounded, and survives a reopen", "[store.admin]") {

@@ -239,6 +239,16 @@ TEST_CASE("PostgreSQL answers every read as the SQLite store does for the same w
   CHECK(tb[0].revoked);
   CHECK(tb[0].last_used_ts == ta[0].last_used_ts);
   CHECK(pg.tokens(true).size() == 1);
+  for (const auto& hash : {std::string(64, 'a'), std::string(64, 'b'), std::string(64, 'c')}) {
+    const auto la = lite.token_by_hash(hash), lb = pg.token_by_hash(hash);
+    REQUIRE(la.has_value() == lb.has_value());
+    if (!la) continue;
+    CHECK(lb->id == la->id);
+    CHECK(lb->role == la->role);
+    CHECK(lb->revoked == la->revoked);
+    CHECK(lb->last_used_ts == la->last_used_ts);
+  }
+  CHECK(pg.token_by_hash(std::string(64, 'a'))->revoked);
 
   const auto da = lite.antenna_delays(), db = pg.antenna_delays();
   REQUIRE(db.size() == 2);

@@ -73,6 +73,7 @@ class PgStore final : public Store {
   std::optional<StoredReferencePoint> reference_point(std::int64_t id) override;
   std::vector<ArrivalRecord> arrivals(std::int64_t run, int max_rows = 1000) override;
   std::vector<TokenRecord> tokens(bool active_only = false, int max_rows = 10000) override;
+  std::optional<TokenRecord> token_by_hash(const std::string& hash_hex) override;
   std::vector<AntennaDelayRecord> antenna_delays() override;
   zones::ZoneSet zones() override;
   ZoneEventPage zone_events_page(const ZoneEventFilter& filter, std::optional<FixKey> after, int limit) override;

@@ -12,6 +12,7 @@
 #include "server/os/wall_clock.h"
 #include "server/store/anchor_layout_text.h"
 #include "server/store/postgres/pg_store.h"
+#include "server/store/token_query.h"
 #include "server/store/zone_event_json.h"
 
 namespace uwbfuse::server::store {
@@ -220,12 +221,19 @@ void PgStore::touch_token(std::int64_t id, std::int64_t used_ts_ms) {
 std::vector<TokenRecord> PgStore::tokens(bool active_only, int max_rows) {
   return with_read([&](Conn& c) {
     std::vector<TokenRecord> out;
-    auto s = c.prepare(
-        "SELECT id, name, role, hash, created_ts, last_used_ts, revoked FROM api_tokens "
-        "WHERE (?1 = 0 OR revoked = 0) ORDER BY id LIMIT ?2");
+    auto s = c.prepare(kTokensSql);
     s.bind(1, active_only ? 1 : 0).bind(2, std::max(max_rows, 0));
-    while (s.step()) out.push_back({s.i64(0), s.text(1), s.text(2), s.text(3), s.i64(4), s.opt_i64(5), s.i64(6) != 0});
+    while (s.step()) out.push_back(read_token_row(s));
     return out;
+  });
+}
+
+std::optional<TokenRecord> PgStore::token_by_hash(const std::string& hash_hex) {
+  return with_read([&](Conn& c) -> std::optional<TokenRecord> {
+    auto s = c.prepare(kTokenByHashSql);
+    s.bind(1, std::string_view(hash_hex));
+    if (!s.step()) return std::nullopt;
+    return read_token_row(s);
   });
 }
 
