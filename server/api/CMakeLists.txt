@@ -2,7 +2,7 @@
 # metrics text and the wire formats the API owns (the JSON of a fix and of a zone event, also what
 # the WebSocket stream sends). It depends on the stores (../store); the stores never on it.
 add_library(uwbfuse_api STATIC
-  sha256.cpp
+  crypto.cpp
   api_tokens.cpp
   metrics_text.cpp
   time_param.cpp
@@ -22,7 +22,9 @@ add_library(uwbfuse_api STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp
 )
 target_include_directories(uwbfuse_api PUBLIC ${UWBFUSE_SOURCE_DIR})
+find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256, random bytes, constant-time compare (crypto.h)
 target_link_libraries(uwbfuse_api PUBLIC uwbfuse_data nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(uwbfuse_api PRIVATE OpenSSL::Crypto)
 set_target_properties(uwbfuse_api PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The OpenAPI document is a static file, embedded as a string at build time (re-run on change).
