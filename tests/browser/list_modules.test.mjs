@@ -83,7 +83,8 @@ test('web.list_rows: one row per tag with age, rate, quality, source, speed, off
   ]);
   const ageOf = (tr) => (10_000 - tr.last.ts) / 1000;
   const tracking = { tags: [{ tag: 'T10', range_offset_m: 0.052, range_offset_sigma_m: 0.004, rejected_share: 0.125, imu_output: true }] };
-  const rows = tagRows(st.tags, { ageOf, rateOf: (t) => (t === 'T10' ? 20 : 10), tracking, staleAfterS: 3 });
+  const zonesOf = (t) => (t === 'T10' ? [{ id: 'dock', name: 'Loading dock' }, { id: 'aisle-3', name: '' }] : []);
+  const rows = tagRows(st.tags, { ageOf, rateOf: (t) => (t === 'T10' ? 20 : 10), tracking, staleAfterS: 3, zonesOf });
   assert.deepEqual(rows.map((r) => r.tag), ['T2', 'T10'], 'numeric order of the ids');
   const [t2, t10] = rows;
   assert.equal(t10.ageS, 0.5, 'last seen: the newer of its two sources');
@@ -99,7 +100,9 @@ test('web.list_rows: one row per tag with age, rate, quality, source, speed, off
   assert.equal(t2.quality, 'degraded');
   assert.equal(t2.speed, null, 'no fused fix: no speed');
   assert.equal(t2.offsetM, null, 'not in tracking: no offset');
-  assert.equal(t2.zone, null);
+  assert.deepEqual(t2.zones, [], 'in no zone');
+  assert.deepEqual(t10.zones, ['Loading dock', 'aisle-3'], 'every zone it is in, by name (the id when unnamed)');
+  assert.deepEqual(tagRows(st.tags, { ageOf, rateOf: () => null, tracking: null, staleAfterS: 3 })[1].zones, [], 'no zones known');
 });
 
 test('web.list_rows: search by id and filter by quality and source', () => {

@@ -45,6 +45,9 @@ test('zones: occupancy starts from the GET and follows events, idempotently', ()
   assert.equal(occ.events, 4);
   assert.deepEqual(occ.occupants('aisle'), []);
   assert.equal(occ.zones[1].z_max, 3);
+  occ.apply(parseZoneEvent({ ...enter, zone: 'aisle' }));
+  assert.deepEqual(occ.zonesOf('T0').map((z) => z.id), ['dock', 'aisle'], 'a tag\'s zones, in the list\'s order');
+  assert.deepEqual(occ.zonesOf('T2'), []);
 });
 
 test('zones: ids from names are the server\'s alphabet and unique', () => {

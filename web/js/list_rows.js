@@ -3,7 +3,8 @@
 // /api/v1/tracking snapshots.
 //
 // Tags come from the page's live state (last seen, rate, quality, source, speed: the stream) and
-// from /api/v1/tracking (range offset, rejected share); anchors from /api/v1/anchors (configured
+// from /api/v1/tracking (range offset, rejected share), its zones from the page's zone occupancy
+// (zone_state.js); anchors from /api/v1/anchors (configured
 // position), /api/v1/tracking (ranges, rejected, last seen) and /api/v1/survey (surveyed position).
 
 import { isNum } from './format.js';
@@ -15,7 +16,8 @@ export const SOURCE_FILTERS = ['all', 'fused', 'uwb'];
 //   ageOf(track): s since the track's last fix was made (the page's one clock)
 //   rateOf(tag): fixes/s of the tag (both sources)
 //   tracking: the last /api/v1/tracking body or null
-export function tagRows(tags, { ageOf, rateOf, tracking, staleAfterS }) {
+//   zonesOf(tag): [{id, name}] of the zones the tag is in now
+export function tagRows(tags, { ageOf, rateOf, tracking, staleAfterS, zonesOf = () => [] }) {
   const byTag = new Map(((tracking && tracking.tags) || []).map((t) => [t.tag, t]));
   const rows = [];
   for (const [tag, entry] of tags) {
@@ -44,7 +46,7 @@ export function tagRows(tags, { ageOf, rateOf, tracking, staleAfterS }) {
       offsetM: t && isNum(t.range_offset_m) ? t.range_offset_m : null,
       offsetSigmaM: t && isNum(t.range_offset_sigma_m) ? t.range_offset_sigma_m : null,
       rejectedShare: t && isNum(t.rejected_share) ? t.rejected_share : null,
-      zone: null, // zones are not known to the server yet: the column shows a dash
+      zones: zonesOf(tag).map((z) => z.name || z.id),
     });
   }
   rows.sort((a, b) => a.tag.localeCompare(b.tag, 'en', { numeric: true }));

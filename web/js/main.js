@@ -132,7 +132,8 @@ const zones = new ZonesView({
 trackSections($('sticky-bar'), document.querySelector('nav.sections'));
 const fixTable = new FixTable($('fix-table'), state, ageOf);
 const tagList = new TagList({ body: $('tag-list').tBodies[0], search: $('tag-search'), quality: $('tag-quality'),
-  source: $('tag-source'), summary: $('tag-summary') }, state, { ageOf, staleAfterS: STALE_AFTER_S });
+  source: $('tag-source'), summary: $('tag-summary') }, state,
+  { ageOf, staleAfterS: STALE_AFTER_S, zonesOf: (tag) => zones.occupancy.zonesOf(tag) });
 $('tag-filter').addEventListener('submit', (ev) => ev.preventDefault());
 const anchorList = new AnchorList({ body: $('anchor-list').tBodies[0] }, { ageOfTs: (ts) => clock.ageS({ ts }, Date.now()) });
 // The lists are refreshed only while on screen or within a screen of it: with 100 tags their

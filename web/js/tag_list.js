@@ -15,11 +15,13 @@ const COLUMNS = [
 ];
 
 export class TagList {
-  // el: {body, search, quality, source, summary}; state: FixState; ageOf: track -> s
-  constructor(el, state, { ageOf, staleAfterS }) {
+  // el: {body, search, quality, source, summary}; state: FixState; ageOf: track -> s;
+  // zonesOf: tag -> [{id, name}] of the zones it is in now
+  constructor(el, state, { ageOf, staleAfterS, zonesOf }) {
     this.el = el;
     this.state = state;
     this.ageOf = ageOf;
+    this.zonesOf = zonesOf;
     this.staleAfterS = staleAfterS;
     this.tracking = null;
     this.rates = new Map(); // tag -> RateMeter (at most MAX_TAGS, like the state)
@@ -42,7 +44,7 @@ export class TagList {
 
   refresh() {
     const rows = tagRows(this.state.tags, {
-      ageOf: this.ageOf, staleAfterS: this.staleAfterS, tracking: this.tracking,
+      ageOf: this.ageOf, staleAfterS: this.staleAfterS, tracking: this.tracking, zonesOf: this.zonesOf,
       rateOf: (tag) => (this.rates.has(tag) ? this.rates.get(tag).perSecond() : null),
     });
     const shown = filterTagRows(rows, { search: this.el.search.value, quality: this.el.quality.value, source: this.el.source.value });
@@ -59,7 +61,7 @@ export class TagList {
         speed: r.speed === null ? DASH : `${fixed(r.speed, 2)} m/s`,
         offset: r.offsetM === null ? DASH : `${cmWithUnit(r.offsetM, 1)} \u00b1 ${cmWithUnit(r.offsetSigmaM, 1)}`,
         rejected: percent(r.rejectedShare),
-        zone: r.zone ?? DASH,
+        zone: r.zones.length ? r.zones.join(', ') : DASH,
       },
     })));
     const tags = (n) => `${count(n)} tag${n === 1 ? '' : 's'}`;

@@ -52,4 +52,9 @@ export class ZoneOccupancy {
   occupants(id) {
     return [...(this.inside.get(id) || [])].sort();
   }
+
+  // The zones a tag is in now, in the zone list's order (the tag list's zone column).
+  zonesOf(tag) {
+    return this.zones.filter((z) => this.inside.has(z.id) && this.inside.get(z.id).has(tag));
+  }
 }
