@@ -34,9 +34,9 @@ inline HttpResponse bad_parameter(const ParamError& e) {
 
 inline HttpResponse bad_body(const std::string& message) { return error_response(400, "bad_body", message); }
 
-// The body as a JSON object, or the error to answer. A key given twice in one object is an error
-// naming it (a JSON parser would keep one of the two silently).
-inline std::optional<HttpResponse> parse_object(const HttpRequest& req, const char* example, nlohmann::json& out) {
+// The body as JSON of any type (discarded when it is none), and the first key given twice in one
+// object, or "" (a JSON parser would keep one of the two silently).
+inline std::string parse_json_body(const HttpRequest& req, nlohmann::json& out) {
   using json = nlohmann::json;
   std::vector<std::set<std::string>> keys;  // per open object
   std::string duplicate;
@@ -49,9 +49,17 @@ inline std::optional<HttpResponse> parse_object(const HttpRequest& req, const ch
     return true;
   };
   out = json::parse(req.body, cb, false);
+  return duplicate;
+}
+
+inline HttpResponse duplicate_key(const std::string& key) { return bad_body(key + ": given twice; give each field once"); }
+
+// The body as a JSON object, or the error to answer (a key given twice in one object is one).
+inline std::optional<HttpResponse> parse_object(const HttpRequest& req, const char* example, nlohmann::json& out) {
+  const std::string duplicate = parse_json_body(req, out);
   if (out.is_discarded() || !out.is_object())
     return bad_body(std::string("the body must be a JSON object like ") + example);
-  if (!duplicate.empty()) return bad_body(duplicate + ": given twice; give each field once");
+  if (!duplicate.empty()) return duplicate_key(duplicate);
   return std::nullopt;
 }
 

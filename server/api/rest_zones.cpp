@@ -16,6 +16,8 @@ constexpr std::size_t kMaxZoneName = 64;
 constexpr std::size_t kMaxZoneId = 64;
 constexpr const char* kExample =
     R"({"dwell_s":1,"zones":[{"id":"dock","name":"Loading dock","polygon":[[0,0],[2,0],[2,1]],"z_min":null,"z_max":null}]})";
+constexpr const char* kListExample =
+    R"([{"id":"dock","name":"Loading dock","polygon":[[0,0],[2,0],[2,1]],"z_min":null,"z_max":null}])";
 
 // Zone ids travel in query strings and stream filters: the stream's tag alphabet.
 bool valid_zone_id(const std::string& id) {
@@ -65,9 +67,17 @@ std::optional<HttpResponse> parse_bound(const json& z, const char* field, const 
   return std::nullopt;
 }
 
+// The body is the zone set {"zones": [...], "dwell_s": ...} or, as issue 17 writes it, the bare
+// list of zones [...]: that list is the set's "zones" with the default dwell, checked the same way
+// (its messages name zones[i] as well).
 std::optional<HttpResponse> parse_zone_set(const HttpRequest& req, zones::ZoneSet& out) {
   json body;
-  if (auto e = parse_object(req, kExample, body)) return e;
+  const std::string duplicate = parse_json_body(req, body);
+  if (body.is_array()) body = json{{"zones", std::move(body)}};
+  if (body.is_discarded() || !body.is_object())
+    return bad_body(std::string("the body must be a JSON object like ") + kExample + " or a list of zones like " +
+                    kListExample);
+  if (!duplicate.empty()) return duplicate_key(duplicate);
   if (auto e = unknown_fields(body, {"zones", "dwell_s"})) return e;
   if (!body.contains("zones") || !body["zones"].is_array())
     return bad_body(std::string("zones: expected an array of zones like ") + kExample);

@@ -120,8 +120,21 @@ TEST_CASE("serve: zone enter and exit of the simulated tag, on the stream and in
     const auto lim = http_request(port, "GET", "/api/v1/zone-events?limit=0");
     CHECK(lim.status == 400);
     CHECK_THAT(lim.body, Catch::Contains("(parameter: limit)"));
+    // The bare list, as issue 17 writes it: checked the same way, with the same message.
+    const auto bare_bow = http_request(port, "PUT", "/api/v1/zones", admin,
+                                       R"([{"id":"x","name":"X","polygon":[[0,0],[1,1],[1,0],[0,1]]}])");
+    CHECK(bare_bow.status == 400);
+    CHECK(json::parse(bare_bow.body) == json::parse(bow.body));
     // None of the refused PUTs changed the zones.
     CHECK(json::parse(http_request(port, "GET", "/api/v1/zones").body)["zones"][0]["id"] == "left");
+    const auto bare = http_request(port, "PUT", "/api/v1/zones", admin,
+                                   R"([{"id":"dock","name":"Loading dock","polygon":[[2,2],[3,2],[3,3]],"z_min":null,"z_max":null}])");
+    REQUIRE(bare.status == 200);
+    const json now = json::parse(http_request(port, "GET", "/api/v1/zones").body);
+    CHECK(now["dwell_s"] == 1.0);
+    REQUIRE(now["zones"].size() == 1);
+    CHECK(now["zones"][0]["id"] == "dock");
+    CHECK(now["zones"][0]["polygon"] == json::parse("[[2,2],[3,2],[3,3]]"));
     const auto metrics = http_request(port, "GET", "/metrics");
     CHECK_THAT(metrics.body, Catch::Contains("uwbfuse_zone_events_total{event=\"enter\"} 1"));
     CHECK_THAT(metrics.body, Catch::Contains("uwbfuse_zone_events_total{event=\"exit\"} 1"));

@@ -60,7 +60,8 @@ TEST_CASE("zones: bad bodies are 400 naming the field and change nothing", "[api
   REQUIRE(f.as_admin("PUT", "/api/v1/zones", kDock).status == 200);
   const std::string before = f.get("/api/v1/zones").body;
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {R"([{"id":"dock"}])", "the body must be a JSON object"},
+      {R"("dock")", "the body must be a JSON object like"},
+      {R"(12)", "the body must be a JSON object like"},
       {R"({"zones":[{"id":"a","name":"A","polygon":[[0,0],[1,0]]}]})", "zones[0].polygon: expected at least 3 points"},
       {R"({"zones":[{"id":"a","name":"A","polygon":[[0,0],[1,1],[1,0],[0,1]]}]})", "zones[0].polygon: edges 0 and 2 cross"},
       {R"({"zones":[{"id":"a","name":"A","polygon":[[0,0],[1,0],["x",1]]}]})", "zones[0].polygon[2][0]: expected a number"},
@@ -76,6 +77,7 @@ TEST_CASE("zones: bad bodies are 400 naming the field and change nothing", "[api
       {R"({"zones":[],"dwell_s":-1})", "dwell_s:"},
       {R"({"zones":[],"dwell":1})", "dwell: unknown field"},
   };
+  std::size_t bare_lists = 0;
   for (const auto& [body, message] : cases) {
     INFO(body);
     const auto r = f.as_admin("PUT", "/api/v1/zones", body);
@@ -83,8 +85,49 @@ TEST_CASE("zones: bad bodies are 400 naming the field and change nothing", "[api
     const json err = test::json_body(r);
     CHECK(err["error"]["code"] == "bad_body");
     CHECK_THAT(err["error"]["message"].get<std::string>(), Catch::StartsWith(message));
+    // The same zones as a bare list are refused with the same message.
+    const json parsed = json::parse(body, nullptr, false);
+    if (!parsed.is_object() || parsed.size() != 1 || !parsed.contains("zones") || !parsed["zones"].is_array()) continue;
+    const std::string list = parsed["zones"].dump();
+    INFO(list);
+    const auto bare = f.as_admin("PUT", "/api/v1/zones", list);
+    CHECK(bare.status == 400);
+    CHECK(test::json_body(bare)["error"] == err["error"]);
+    ++bare_lists;
   }
+  CHECK(bare_lists >= 10);
+  const auto twice = f.as_admin("PUT", "/api/v1/zones", R"({"zones":[],"zones":[]})");
+  CHECK(twice.status == 400);
+  CHECK_THAT(twice.body, Catch::Contains("zones: given twice"));
+  const auto dup = f.as_admin("PUT", "/api/v1/zones", R"([{"id":"a","id":"b","name":"A","polygon":[[0,0],[1,0],[0,1]]}])");
+  CHECK(dup.status == 400);
+  CHECK_THAT(dup.body, Catch::Contains("id: given twice"));
   CHECK(f.get("/api/v1/zones").body == before);
+}
+
+TEST_CASE("zones: a bare list of zones is the zone set with the default dwell", "[api.zones]") {
+  ApiFixture f;
+  const json set = json::parse(kDock);
+  const std::string list = set["zones"].dump();  // [{"id":"dock",...},{"id":"aisle-2",...}]
+  REQUIRE(list.front() == '[');
+  const auto put = f.as_admin("PUT", "/api/v1/zones", list);
+  REQUIRE(put.status == 200);
+  const json got = test::json_body(f.get("/api/v1/zones"));
+  CHECK(test::json_body(put) == got);
+  CHECK(got["dwell_s"] == 1.0);
+  REQUIRE(got["zones"].size() == 2);
+  CHECK(got["zones"][0]["id"] == "dock");
+  CHECK(got["zones"][0]["z_max"] == 2.5);
+  CHECK(got["zones"][1]["polygon"] == set["zones"][1]["polygon"]);
+
+  // The object form without dwell_s stores the same.
+  json object = set;
+  object.erase("dwell_s");
+  REQUIRE(f.as_admin("PUT", "/api/v1/zones", object.dump()).status == 200);
+  CHECK(test::json_body(f.get("/api/v1/zones")) == got);
+  // An empty list clears the zones, as {"zones": []} does.
+  REQUIRE(f.as_admin("PUT", "/api/v1/zones", "[]").status == 200);
+  CHECK(test::json_body(f.get("/api/v1/zones"))["zones"].empty());
 }
 
 TEST_CASE("zones: writing needs an admin token", "[api.zones]") {
