@@ -97,6 +97,7 @@ const std::vector<RestApi::Route>& RestApi::route_table() {
       {"zones", "GET", &RestApi::get_zones},
       {"zones", "PUT", &RestApi::put_zones},
       {"zone-events", "GET", &RestApi::zone_events},
+      {"zone-events.csv", "GET", &RestApi::zone_events_csv},
       {"floorplan", "GET", &RestApi::get_floorplan},
       {"floorplan", "PUT", &RestApi::put_floorplan},
       {"floorplan/placement", "GET", &RestApi::get_floorplan_placement},

@@ -147,6 +147,7 @@ class RestApi {
   HttpResponse get_zones(const HttpRequest& req, std::int64_t);
   HttpResponse put_zones(const HttpRequest& req, std::int64_t);
   HttpResponse zone_events(const HttpRequest& req, std::int64_t);
+  HttpResponse zone_events_csv(const HttpRequest& req, std::int64_t);
   nlohmann::json zones_json(const zones::ZoneSet& set);
   HttpResponse get_floorplan(const HttpRequest& req, std::int64_t);
   HttpResponse put_floorplan(const HttpRequest& req, std::int64_t);

@@ -1,11 +1,13 @@
 // REST handlers for zones (GET/PUT /api/v1/zones, admin to write) and their enter/exit events
-// (GET /api/v1/zone-events, keyset pages like /api/v1/fixes). docs/api.md, "Zones".
+// (GET /api/v1/zone-events, keyset pages like /api/v1/fixes; GET /api/v1/zone-events.csv, all of
+// them streamed like /api/v1/fixes.csv). docs/api.md, "Zones".
 #include <cmath>
 #include <set>
 
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
 #include "server/store/zone_event_json.h"
+#include "server/store/zone_events_csv.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -111,6 +113,15 @@ std::optional<HttpResponse> parse_zone_set(const HttpRequest& req, zones::ZoneSe
   return std::nullopt;
 }
 
+// The filters both event reads take: tag, zone, from, to, cursor.
+std::optional<ParamError> parse_zone_event_filter(const HttpRequest& req, store::ZoneEventFilter& filter,
+                                                  std::optional<store::FixKey>& after) {
+  if (auto e = parse_tag_param(req, "tag", filter.tag)) return e;
+  if (auto e = parse_tag_param(req, "zone", filter.zone)) return e;
+  if (auto e = parse_time_range(req, filter.from_ts, filter.to_ts)) return e;
+  return parse_cursor_param(req, after);
+}
+
 }  // namespace
 
 json RestApi::zones_json(const zones::ZoneSet& set) {
@@ -144,17 +155,33 @@ HttpResponse RestApi::zone_events(const HttpRequest& req, std::int64_t) {
   store::ZoneEventFilter filter;
   int limit = kDefaultFixLimit;
   std::optional<store::FixKey> after;
-  if (auto e = parse_tag_param(req, "tag", filter.tag)) return bad_parameter(*e);
-  if (auto e = parse_tag_param(req, "zone", filter.zone)) return bad_parameter(*e);
-  if (auto e = parse_time_range(req, filter.from_ts, filter.to_ts)) return bad_parameter(*e);
+  if (auto e = parse_zone_event_filter(req, filter, after)) return bad_parameter(*e);
   if (auto e = parse_limit_param(req, limit)) return bad_parameter(*e);
-  if (auto e = parse_cursor_param(req, after)) return bad_parameter(*e);
   const auto page = store_.zone_events_page(filter, after, limit);
   json body = json::object();
   json& arr = body["events"] = json::array();
   for (const auto& e : page.events) arr.push_back(store::zone_event_to_json(e.event, e.id));
   body["next_cursor"] = page.next ? json(encode_cursor(*page.next)) : json(nullptr);
   return json_response(body);
+}
+
+HttpResponse RestApi::zone_events_csv(const HttpRequest& req, std::int64_t) {
+  if (auto e = check_known_params(req, {"tag", "zone", "from", "to", "cursor"})) {
+    if (e->parameter == "limit")
+      e->message = "limit does not apply to zone-events.csv, which streams every matching event; "
+                   "use from/to or cursor to narrow it";
+    return bad_parameter(*e);
+  }
+  store::ZoneEventFilter filter;
+  std::optional<store::FixKey> after;
+  if (auto e = parse_zone_event_filter(req, filter, after)) return bad_parameter(*e);
+  auto stream = std::make_shared<store::ZoneEventCsvStream>(store_, std::move(filter), after);
+  HttpResponse r;
+  r.content_type = "text/csv; charset=utf-8";
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"zone-events.csv\"");
+  r.body = store::zone_events_csv_header();
+  r.next_chunk = [stream](std::string& out) { return stream->next(out); };
+  return r;
 }
 
 }  // namespace uwbfuse::server::api

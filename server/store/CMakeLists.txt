@@ -18,6 +18,7 @@ add_library(uwbfuse_data STATIC
   sqlite_store_anchors.cpp
   sqlite_store_zones.cpp
   zone_event_json.cpp
+  zone_events_csv.cpp
   sqlite_store_floorplan.cpp
   store.cpp
   write_queue.cpp

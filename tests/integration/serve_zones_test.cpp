@@ -2,9 +2,11 @@
 // paper path's left column is PUT at start; the simulated tag walks through it, and the enter and
 // the exit arrive on a stream subscribed to zone events only, among the fixes on a default stream,
 // and in GET /api/v1/zone-events (paged one by one with the cursor, the same events); GET
-// /api/v1/zones lists the occupant while inside and none after. Bad bodies are 400s naming the
-// field, a read token is refused (403), no token too (401); /metrics counts the events. Every
-// answer is checked against server/api/openapi.json by the client.
+// /api/v1/zones lists the occupant while inside and none after; GET /api/v1/zone-events.csv
+// streams the same events as CSV, with the same filters. Bad bodies are 400s naming the field, a
+// read token is refused (403), no token too (401); the bare list of zones is the zone set with
+// the default dwell; /metrics counts the events. Every answer is checked against
+// server/api/openapi.json by the client.
 #include <catch2/catch.hpp>
 
 #include <thread>
@@ -26,6 +28,25 @@ namespace {
 // The paper path's left column: its stops (0.3, 0.9) and (0.3, 0.6) inside (m).
 const json kZones = json::parse(R"({"dwell_s":1,"zones":[{"id":"left","name":"Left column",
   "polygon":[[0.15,0.45],[0.45,0.45],[0.45,1.05],[0.15,1.05]],"z_min":null,"z_max":null}]})");
+
+// RFC 4180 rows of a CSV without quoted cells (ids and numbers only here), CRLF-terminated.
+std::vector<std::vector<std::string>> csv_rows(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = text.find("\r\n", at);
+    REQUIRE(end != std::string::npos);  // every row ends in CRLF
+    std::vector<std::string> cells;
+    const std::string line = text.substr(at, end - at);
+    std::size_t from = 0;
+    for (std::size_t comma; (comma = line.find(',', from)) != std::string::npos; from = comma + 1)
+      cells.push_back(line.substr(from, comma - from));
+    cells.push_back(line.substr(from));
+    rows.push_back(std::move(cells));
+    at = end + 2;
+  }
+  return rows;
+}
 
 json zone_message(WsClient& ws, std::chrono::seconds timeout) {
   for (;;) {
@@ -102,6 +123,35 @@ TEST_CASE("serve: zone enter and exit of the simulated tag, on the stream and in
     json stored = pages[i];
     stored.erase("id");
     CHECK(stored == streamed);
+  }
+
+  {  // the same events as CSV, every one in one answer; the filters as for the JSON
+    const auto csv = http_request(port, "GET", "/api/v1/zone-events.csv");
+    REQUIRE(csv.status == 200);
+    CHECK(csv.content_type == "text/csv; charset=utf-8");
+    CHECK_THAT(csv.header("Content-Disposition"), Catch::Contains("zone-events.csv"));
+    const auto rows = csv_rows(csv.body);
+    REQUIRE(rows.size() == 3);
+    CHECK(rows[0] == std::vector<std::string>{"id", "run", "tag", "zone", "event", "t", "ts"});
+    for (std::size_t i = 0; i < 2; ++i) {
+      const json& e = pages[i];
+      CHECK(rows[i + 1] == std::vector<std::string>{std::to_string(e["id"].get<std::int64_t>()), std::to_string(e["run"].get<std::int64_t>()),
+                                                    e["tag"].get<std::string>(), e["zone"].get<std::string>(),
+                                                    e["event"].get<std::string>(), rows[i + 1][5],
+                                                    std::to_string(e["ts"].get<std::int64_t>())});
+      CHECK(std::stod(rows[i + 1][5]) == e["t"].get<double>());  // shortest round-trip: the same double
+    }
+    const std::string enter_ts = std::to_string(pages[0]["ts"].get<std::int64_t>());
+    CHECK(csv_rows(http_request(port, "GET", "/api/v1/zone-events.csv?zone=left&tag=T0&from=" + enter_ts + "&to=" + enter_ts).body).size() == 2);
+    CHECK(csv_rows(http_request(port, "GET", "/api/v1/zone-events.csv?zone=elsewhere").body).size() == 1);  // the header alone
+    const std::string first_cursor = json::parse(http_request(port, "GET", "/api/v1/zone-events?limit=1").body)["next_cursor"];
+    const auto after = csv_rows(http_request(port, "GET", "/api/v1/zone-events.csv?cursor=" + first_cursor).body);
+    REQUIRE(after.size() == 2);
+    CHECK(after[1][4] == "exit");
+    const auto limited = http_request(port, "GET", "/api/v1/zone-events.csv?limit=5");
+    CHECK(limited.status == 400);
+    CHECK_THAT(limited.body, Catch::Contains("limit does not apply to zone-events.csv"));
+    CHECK(http_request(port, "GET", "/api/v1/zone-events.csv?zone=a%20b").status == 400);
   }
 
   {  // validation and roles
