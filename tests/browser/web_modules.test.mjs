@@ -7,7 +7,7 @@ import { FixState, parseFix, QUALITIES, TRAIL_WINDOW_S, MAX_TAGS, TRAIL_LOG_MAX 
 import { markerLook } from '../../web/js/plan_view.js';
 import { FixBatcher } from '../../web/js/fix_batcher.js';
 import { ecdf, histogram, binWidth, quantileSorted, allanLines, logAxis, linearAxis, cdfAt, cdfMarks, errorBins, symmetricRange } from '../../web/js/chart_math.js';
-import { safePart, fileStamp, fixesCsvName } from '../../web/js/download_name.js';
+import { safePart, fileStamp, fixesCsvName, zoneEventsCsvName } from '../../web/js/download_name.js';
 import { parseAllanCsv, parseAllanJson, parseCalibration, classifyImuFile } from '../../web/js/imu_files.js';
 import { upperBound, lowerBound, stepTime } from '../../web/js/history_view_math.js';
 import { RateMeter } from '../../web/js/rate_meter.js';
@@ -253,6 +253,16 @@ test('web.download_name: named by run, tag, source and local time with its offse
   assert.equal(safePart('../x y:z'), 'x_y_z', 'no separators, no leading dot');
   assert.equal(fixesCsvName({ tag: '///' }), 'uwbfuse-tag.csv');
   assert.equal(safePart('a'.repeat(100)).length, 40);
+});
+
+test('web.download_name: zone events named by zone and time', () => {
+  const t = Date.UTC(2026, 11, 24, 9, 15, 42);
+  const at = { offset: () => 60 };
+  assert.equal(zoneEventsCsvName({ zone: 'dock', to: t }, at), 'uwbfuse-zone-events-dock-to-20261224T1015+0100.csv');
+  assert.equal(zoneEventsCsvName({ to: t }, at), 'uwbfuse-zone-events-to-20261224T1015+0100.csv', 'every zone');
+  assert.equal(zoneEventsCsvName({ zone: 'aisle:3', tag: 'T0', from: t, to: t + 3600e3 }, at),
+    'uwbfuse-zone-events-aisle_3-T0-20261224T1015+0100-to-20261224T1115+0100.csv');
+  assert.equal(zoneEventsCsvName({ zone: '..' }), 'uwbfuse-zone-events-zone.csv');
 });
 
 // An independent Allan deviation (non-overlapping, from its definition) of simulated noise with

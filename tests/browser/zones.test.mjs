@@ -1,11 +1,13 @@
-// Browser test of the zones panel (docs/dashboard.md, "Zones") against a real `serve --sim paper` (1.5x):
-// without a token Save is refused (401, what to do); with an admin token a zone is named, drawn by
-// clicking four corners on the live plan, finished and saved — stored as clicked (GET
-// /api/v1/zones), listed, and drawn in its colour on the plan. The simulated tag then walks
-// through it: the row's occupants show T0 from the stream's enter event and empty again after the
-// exit; a page opened while T0 is inside knows it from GET /api/v1/zones alone; the events the
-// page saw are the stored ones (GET /api/v1/zone-events), each decided by a stored fused fix after
-// a dwell of fixes on the new side (GET /api/v1/fixes). Delete + Save removes the zone.
+// Browser test of the zones panel (docs/dashboard.md, "Zones") against a real `serve --sim paper`
+// (1x): with an admin token a zone is named, drawn by clicking four corners on the live plan,
+// finished and saved — stored as clicked (GET /api/v1/zones), listed, and drawn in its colour on
+// the plan. The simulated tag then walks through it: the row's occupants show T0 from the stream's
+// enter event and empty again after the exit, and the tag list's zone column names the zone while
+// T0 is in it; a page opened while T0 is inside knows it from GET /api/v1/zones alone; the events
+// the page saw are the stored ones (GET /api/v1/zone-events), each decided by a stored fused fix
+// after a dwell of fixes on the new side (GET /api/v1/fixes), and the panel's download saves them
+// as CSV named by zone and time. Delete + Save removes the zone; without a token Save is refused
+// (401, what to do).
 //
 // Run from the repo root: UWBFUSE_BIN=$PWD/build/server/cli/uwbfuse node --test tests/browser/zones.test.mjs
 import { test } from 'node:test';
@@ -28,9 +30,10 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
   const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'uwbfuse-zones-'));
   const db = path.join(tmp, 'u.db');
   const admin = execFileSync(bin, ['token', 'create', '--role', 'admin', '--db', db], { encoding: 'utf8' }).trim().split('\n').pop().trim();
-  // 1.5x real time: the tag is in the column from about 25 s to 50 s after the start (38..75 s of
-  // the run's clock), time enough for two pages to load and a zone to be drawn on a loaded machine.
-  const server = await startServer({ bin, db, speed: 1.5 });
+  // Real time: the tag is in the column from about 38 s to 75 s after the start (the run's clock),
+  // time enough for two pages to load and a zone to be drawn on a loaded machine; the refusal
+  // without a token is checked last, after the walk.
+  const server = await startServer({ bin, db, speed: 1 });
   const base = `http://127.0.0.1:${server.port}`;
   const browser = await chromium.launch({ executablePath: process.env.CHROMIUM || '/usr/bin/chromium', args: CHROMIUM_ARGS, timeout: 20000 });
   const pageErrors = [];
@@ -49,19 +52,6 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
     await page.mouse.click(box.x + px, box.y + py);
   };
   try {
-    await t.test('without a token, Save is refused and says what to do', async () => {
-      const page = await open();
-      await page.fill('#zone-name', 'Nowhere');
-      await page.click('#zone-draw');
-      for (const [x, y] of CORNERS) await clickWorld(page, x, y);
-      await page.click('#zone-finish');
-      await page.click('#zones-save');
-      await page.waitForFunction(() => /^Save zones refused/.test(document.querySelector('#zones-status').textContent));
-      assert.match(await page.textContent('#zones-status'), /\(HTTP 401\).*enter an admin token/);
-      assert.deepEqual((await (await fetch(`${base}/api/v1/zones`)).json()).zones, [], 'nothing stored');
-      await page.context().close();
-    });
-
     let page;
     await t.test('an admin draws a zone on the plan and saves it', async () => {
       page = await open(`?token=${admin}`);
@@ -112,6 +102,10 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
       const entered = await page.evaluate(() => window.uwbfuse.zones.lastEvent);
       assert.equal(entered.enter, true);
       assert.equal(entered.zone, 'left-column');
+      // The tag list names the zone T0 is in (it refreshes while on screen, as a user sees it).
+      const zoneCell = '#tag-list tr[data-tag="T0"] td[data-field="zone"]';
+      await page.locator('#lists-title').scrollIntoViewIfNeeded();
+      await page.waitForFunction((sel) => document.querySelector(sel)?.textContent === 'Left column', zoneCell);
 
       // A page opened now knows T0 is inside before any event reaches it.
       const late = await open();
@@ -128,6 +122,7 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
       assert.equal(await page.textContent('#zones-table tbody tr td.occupants'), '–');
       const left = await page.evaluate(() => window.uwbfuse.zones.lastEvent);
       assert.equal(left.enter, false);
+      await page.waitForFunction((sel) => document.querySelector(sel)?.textContent === '\u2013', zoneCell);
 
       // The stream carries an event as it is decided; the store commits it with the writer's next
       // batch, so under load the exit may be stored a little after the page has seen it.
@@ -150,15 +145,46 @@ test('zones: draw, save, occupants from live events, reload, delete', { timeout:
         assert.ok(dwell.length >= 9, `about 10 fixes at 10 Hz in the dwell before the ${ev.event} (${dwell.length})`);
         assert.ok(dwell.every((f) => inZone(f) === inside), `every fix of the dwell before the ${ev.event} is ${inside ? 'inside' : 'outside'}`);
       }
+
+      // The events as CSV from the panel: named by zone and time, holding the stored events.
+      await page.selectOption('#zone-events-zone', 'left-column');
+      const before = Date.now();
+      const [download] = await Promise.all([page.waitForEvent('download'), page.click('#zone-events-csv')]);
+      const file = path.join(tmp, 'zone-events.csv');
+      await download.saveAs(file);
+      const name = download.suggestedFilename();
+      const m = /^uwbfuse-zone-events-left-column-to-(\d{8}T\d{4})(Z|[+-]\d{4})\.csv$/.exec(name);
+      assert.ok(m, `named by zone and time: ${name}`);
+      const minute = (ms) => { const d = new Date(ms); const p = (n) => String(n).padStart(2, '0');
+        return `${d.getFullYear()}${p(d.getMonth() + 1)}${p(d.getDate())}T${p(d.getHours())}${p(d.getMinutes())}`; };
+      assert.ok([minute(before), minute(Date.now())].includes(m[1]), `the time is now, local (${m[1]})`);
+      const lines = fs.readFileSync(file, 'utf8').split('\r\n').filter(Boolean);
+      assert.equal(lines[0], 'id,run,tag,zone,event,t,ts');
+      assert.deepEqual(lines.slice(1).map((l) => l.split(',')).map(([id, , tag, zone, event, t, ts]) => [Number(id), tag, zone, event, Number(t), Number(ts)]),
+        events.map((e) => [e.id, e.tag, e.zone, e.event, e.t, e.ts]), 'the stored events, oldest first');
+      assert.match(await page.textContent('#zones-status'), /^Download zone events: saved uwbfuse-zone-events-left-column-to-/);
     });
 
     await t.test('Delete and Save remove the zone', async () => {
-      await page.click('#zones-table button');
+      await page.click('#zones-table button:has-text("Delete")');
       await page.click('#zones-save');
       await page.waitForFunction(() => /^Save zones: 0 zones stored/.test(document.querySelector('#zones-status').textContent));
       assert.deepEqual((await (await fetch(`${base}/api/v1/zones`)).json()).zones, []);
       assert.equal(await page.$$eval('#zones-table tbody tr', (r) => r.length), 0);
     });
+    await t.test('without a token, Save is refused and says what to do', async () => {
+      const page = await open();
+      await page.fill('#zone-name', 'Nowhere');
+      await page.click('#zone-draw');
+      for (const [x, y] of CORNERS) await clickWorld(page, x, y);
+      await page.click('#zone-finish');
+      await page.click('#zones-save');
+      await page.waitForFunction(() => /^Save zones refused/.test(document.querySelector('#zones-status').textContent));
+      assert.match(await page.textContent('#zones-status'), /\(HTTP 401\).*enter an admin token/);
+      assert.deepEqual((await (await fetch(`${base}/api/v1/zones`)).json()).zones, [], 'nothing stored (the zone above was deleted)');
+      await page.context().close();
+    });
+
     assert.deepEqual(pageErrors, [], 'no page errors');
   } finally {
     await browser.close();

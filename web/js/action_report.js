@@ -39,13 +39,13 @@ export class ActionReport {
     s.dataset.status = String(status);
   }
 
-  // The request with the tab's token; a refusal is reported here. {ok, r}.
+  // The request with the tab's token; a refusal is reported here. {ok, r} or {ok: false, error}.
   async send(action, method, path, body) {
     try {
       return { ok: true, r: await requestJson(method, path, { token: storedToken(), body, timeoutMs: 8000 }) };
     } catch (e) {
       this.report(action, false, e.message, e.status);
-      return { ok: false };
+      return { ok: false, error: e };
     }
   }
 }

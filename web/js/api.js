@@ -143,6 +143,7 @@ export async function fetchAllFixes(filter, { max = 200000, pageSize = 10000, on
 }
 
 export const fixesCsvUrl = (filter) => `/api/v1/fixes.csv${query(filter)}`;
+export const zoneEventsCsvUrl = (filter) => `/api/v1/zone-events.csv${query(filter)}`;
 
 export const api = {
   health: () => getJson('/api/v1/health'),

@@ -1,6 +1,7 @@
 // File names of the dashboard's downloads, DOM-free (tested under node). Named by what they hold,
 // so that several exports side by side in a downloads folder can be told apart:
 //   uwbfuse-run3-T0-fused-20261224T1015+0100.csv
+//   uwbfuse-zone-events-dock-to-20261224T1015+0100.csv
 // with only the parts the selection has (no tag part when every tag is in it, no source part for
 // both). The time is the selection's start (From, else the run's start), and its end after "-to-"
 // when To is set; local time, with the zone's offset (or Z at UTC) so the name is unambiguous.
@@ -24,13 +25,27 @@ export function fileStamp(ms, offsetMin = -new Date(ms).getTimezoneOffset()) {
 // filter: {run, tag, source, from, to} as sent to /fixes.csv (from/to epoch ms); runStart: the
 // run's started_ts (epoch ms) when known. `offset(ms)` gives the zone offset, for tests.
 export function fixesCsvName(filter, { runStart = null, ext = 'csv', offset } = {}) {
-  const stamp = (ms) => (offset ? fileStamp(ms, offset(ms)) : fileStamp(ms));
   const parts = ['uwbfuse'];
   if (filter.run) parts.push(`run${safePart(filter.run)}`);
   if (filter.tag) parts.push(safePart(filter.tag) || 'tag');
   if (filter.source) parts.push(safePart(filter.source));
   const start = Number.isFinite(filter.from) ? filter.from : Number.isFinite(runStart) ? runStart : null;
-  if (start !== null) parts.push(stamp(start));
-  if (Number.isFinite(filter.to)) parts.push('to', stamp(filter.to));
-  return `${parts.join('-')}.${ext}`;
+  return named(parts, start, filter.to, { ext, offset });
+}
+
+// filter: {zone, tag, from, to} as sent to /zone-events.csv: "zone-events", then the zone (none:
+// every zone) and the tag, then the times as for fixes.
+export function zoneEventsCsvName(filter, { ext = 'csv', offset } = {}) {
+  const parts = ['uwbfuse', 'zone-events'];
+  if (filter.zone) parts.push(safePart(filter.zone) || 'zone');
+  if (filter.tag) parts.push(safePart(filter.tag) || 'tag');
+  return named(parts, Number.isFinite(filter.from) ? filter.from : null, filter.to, { ext, offset });
+}
+
+function named(parts, start, end, { ext, offset }) {
+  const stamp = (ms) => (offset ? fileStamp(ms, offset(ms)) : fileStamp(ms));
+  const all = [...parts];
+  if (start !== null) all.push(stamp(start));
+  if (Number.isFinite(end)) all.push('to', stamp(end));
+  return `${all.join('-')}.${ext}`;
 }

@@ -7,8 +7,9 @@
 // plays in the order things happened; the readout also gives the run clock t of the last fix.
 
 import { localStamp, zoneName } from './time_zone.js';
-import { api, fetchAllFixes, fetchOk, fixesCsvUrl } from './api.js';
+import { api, fetchAllFixes, fixesCsvUrl } from './api.js';
 import { fixesCsvName } from './download_name.js';
+import { saveCsv } from './csv_download.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView } from './plan_view.js';
 import { count, seconds, fixed } from './format.js';
@@ -106,35 +107,14 @@ export class HistoryView {
     this.el.csv.download = fixesCsvName(f, { runStart: f.run ? this.runStarts.get(f.run) : null });
   }
 
-  // The server names every CSV "fixes.csv" (Content-Disposition), and a browser prefers that name
-  // to the link's `download` attribute: so the page fetches the file itself (which also sends the
-  // tab's token, that a plain link cannot) and saves it from a blob, under the link's name. The
-  // chunks go into the Blob as they come; Chromium spills large blobs to disk.
+  // Saved under the link's name (csv_download.js says why the page fetches it itself).
   async #downloadCsv() {
     this.#updateCsvLink();
     const name = this.el.csv.download;
     this.#status(`Downloading ${name}…`);
     try {
-      const res = await fetchOk(this.el.csv.getAttribute('href'));
-      const chunks = [];
-      let bytes = 0;
-      const reader = res.body.getReader();
-      for (;;) {
-        const { done, value } = await reader.read();
-        if (done) break;
-        chunks.push(value);
-        bytes += value.length;
-        this.#status(`Downloading ${name}… ${fixed(bytes / 1e6, 1)} MB`);
-      }
-      const url = URL.createObjectURL(new Blob(chunks, { type: 'text/csv' }));
-      const a = document.createElement('a');
-      a.href = url;
-      a.download = name;
-      document.body.append(a);
-      a.click();
-      a.remove();
-      // Revoked later, not at once: the browser reads the blob after click() returns.
-      setTimeout(() => URL.revokeObjectURL(url), 60000);
+      const bytes = await saveCsv(this.el.csv.getAttribute('href'), name,
+        (n) => this.#status(`Downloading ${name}… ${fixed(n / 1e6, 1)} MB`));
       this.#status(`Saved ${name} (${fixed(bytes / 1e6, 1)} MB).`);
     } catch (e) {
       this.#status(`Could not download ${name}: ${e.message}`, true);

@@ -128,7 +128,10 @@ delayWizard.refreshInForce();
 const zones = new ZonesView({
   body: $('zones-table').tBodies[0], name: $('zone-name'), draw: $('zone-draw'), finish: $('zone-finish'),
   cancel: $('zone-cancel'), dwell: $('zone-dwell'), save: $('zones-save'), status: $('zones-status'), hint: $('zone-hint'),
-}, plan);
+  edit: $('zone-edit'), editId: $('zone-edit-id'), editName: $('zone-edit-name'), editZMin: $('zone-edit-zmin'),
+  editZMax: $('zone-edit-zmax'), editSave: $('zone-edit-save'), editCancel: $('zone-edit-cancel'),
+  eventsZone: $('zone-events-zone'), eventsCsv: $('zone-events-csv'),
+}, plan, { serverNow: () => clock.serverNow() });
 trackSections($('sticky-bar'), document.querySelector('nav.sections'));
 const fixTable = new FixTable($('fix-table'), state, ageOf);
 const tagList = new TagList({ body: $('tag-list').tBodies[0], search: $('tag-search'), quality: $('tag-quality'),

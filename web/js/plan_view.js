@@ -65,6 +65,7 @@ export class PlanView {
     this.refPoints = [];
     this.layers = { uwb: true, fused: true, trails: true, ellipse: true };
     this.overlays = []; // draw(ctx, tf, colors, u) each frame, under the fixes (zone_layer.js)
+    this.grabbers = []; // see addGrabber()
     this.stale = false; // no live connection: positions are the last known, drawn faded
     this.lastShown = []; // the markers of the last frame ({tag, f, u, stale}), for drawnMarkers()
     this.drawnVersion = -1;
@@ -161,13 +162,17 @@ export class PlanView {
       // One finger belongs to the page (it scrolls); touch pans and zooms with two, below.
       if (ev.button !== 0 || ev.pointerType === 'touch') return;
       this.#setWheelZooms(true);
-      drag = { x: ev.clientX, y: ev.clientY, id: ev.pointerId };
+      // An overlay may take the press (a zone's corner being moved); otherwise it pans.
+      const [x, y] = local(ev);
+      const grab = this.grabbers.reduce((g, grabber) => g || grabber(x, y), null);
+      drag = { x: ev.clientX, y: ev.clientY, id: ev.pointerId, grab };
       cv.setPointerCapture(ev.pointerId);
       cv.classList.add('dragging');
     });
     cv.addEventListener('pointermove', (ev) => {
       if (drag && ev.pointerId === drag.id) {
-        this.panBy(ev.clientX - drag.x, ev.clientY - drag.y);
+        if (drag.grab) drag.grab.move(...local(ev));
+        else this.panBy(ev.clientX - drag.x, ev.clientY - drag.y);
         drag.x = ev.clientX; drag.y = ev.clientY;
       }
       const [x, y] = local(ev);
@@ -175,7 +180,11 @@ export class PlanView {
       this.#reportHover();
     });
     const end = (ev) => {
-      if (drag && ev.pointerId === drag.id) { drag = null; cv.classList.remove('dragging'); }
+      if (drag && ev.pointerId === drag.id) {
+        if (drag.grab) drag.grab.end();
+        drag = null;
+        cv.classList.remove('dragging');
+      }
     };
     cv.addEventListener('pointerup', end);
     cv.addEventListener('pointercancel', end);
@@ -283,6 +292,13 @@ export class PlanView {
   addOverlay(draw) {
     this.overlays.push(draw);
     this.invalidate(true);
+  }
+
+  // grab(px, py) -> {move(px, py), end()} or null, asked on each mouse press (CSS px on the
+  // canvas): a handle it returns follows the pointer until the button is released, instead of
+  // the press panning the plan.
+  addGrabber(grab) {
+    this.grabbers.push(grab);
   }
 
   // The floor plan image (floorplan_layer.js), drawn under the grid, anchors and trails; call
