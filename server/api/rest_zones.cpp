@@ -1,11 +1,13 @@
 // REST handlers for zones (GET/PUT /api/v1/zones, admin to write) and their enter/exit events
-// (GET /api/v1/zone-events, keyset pages like /api/v1/fixes). docs/api.md, "Zones".
+// (GET /api/v1/zone-events, keyset pages like /api/v1/fixes; GET /api/v1/zone-events.csv, all of
+// them streamed like /api/v1/fixes.csv). docs/api.md, "Zones".
 #include <cmath>
 #include <set>
 
 #include "server/api/rest_api.h"
 #include "server/api/rest_util.h"
 #include "server/api/zone_event_json.h"
+#include "server/store/zone_events_csv.h"
 
 namespace uwbfuse::server::api {
 namespace {
@@ -16,6 +18,8 @@ constexpr std::size_t kMaxZoneName = 64;
 constexpr std::size_t kMaxZoneId = 64;
 constexpr const char* kExample =
     R"({"dwell_s":1,"zones":[{"id":"dock","name":"Loading dock","polygon":[[0,0],[2,0],[2,1]],"z_min":null,"z_max":null}]})";
+constexpr const char* kListExample =
+    R"([{"id":"dock","name":"Loading dock","polygon":[[0,0],[2,0],[2,1]],"z_min":null,"z_max":null}])";
 
 // Zone ids travel in query strings and stream filters: the stream's tag alphabet.
 bool valid_zone_id(const std::string& id) {
@@ -65,9 +69,17 @@ std::optional<HttpResponse> parse_bound(const json& z, const char* field, const 
   return std::nullopt;
 }
 
+// The body is the zone set {"zones": [...], "dwell_s": ...} or, as issue 17 writes it, the bare
+// list of zones [...]: that list is the set's "zones" with the default dwell, checked the same way
+// (its messages name zones[i] as well).
 std::optional<HttpResponse> parse_zone_set(const HttpRequest& req, zones::ZoneSet& out) {
   json body;
-  if (auto e = parse_object(req, kExample, body)) return e;
+  const std::string duplicate = parse_json_body(req, body);
+  if (body.is_array()) body = json{{"zones", std::move(body)}};
+  if (body.is_discarded() || !body.is_object())
+    return bad_body(std::string("the body must be a JSON object like ") + kExample + " or a list of zones like " +
+                    kListExample);
+  if (!duplicate.empty()) return duplicate_key(duplicate);
   if (auto e = unknown_fields(body, {"zones", "dwell_s"})) return e;
   if (!body.contains("zones") || !body["zones"].is_array())
     return bad_body(std::string("zones: expected an array of zones like ") + kExample);
@@ -99,6 +111,15 @@ std::optional<HttpResponse> parse_zone_set(const HttpRequest& req, zones::ZoneSe
     out.zones.push_back(std::move(zone));
   }
   return std::nullopt;
+}
+
+// The filters both event reads take: tag, zone, from, to, cursor.
+std::optional<ParamError> parse_zone_event_filter(const HttpRequest& req, store::ZoneEventFilter& filter,
+                                                  std::optional<store::FixKey>& after) {
+  if (auto e = parse_tag_param(req, "tag", filter.tag)) return e;
+  if (auto e = parse_tag_param(req, "zone", filter.zone)) return e;
+  if (auto e = parse_time_range(req, filter.from_ts, filter.to_ts)) return e;
+  return parse_cursor_param(req, after);
 }
 
 }  // namespace
@@ -134,17 +155,33 @@ HttpResponse RestApi::zone_events(const HttpRequest& req, std::int64_t) {
   store::ZoneEventFilter filter;
   int limit = kDefaultFixLimit;
   std::optional<store::FixKey> after;
-  if (auto e = parse_tag_param(req, "tag", filter.tag)) return bad_parameter(*e);
-  if (auto e = parse_tag_param(req, "zone", filter.zone)) return bad_parameter(*e);
-  if (auto e = parse_time_range(req, filter.from_ts, filter.to_ts)) return bad_parameter(*e);
+  if (auto e = parse_zone_event_filter(req, filter, after)) return bad_parameter(*e);
   if (auto e = parse_limit_param(req, limit)) return bad_parameter(*e);
-  if (auto e = parse_cursor_param(req, after)) return bad_parameter(*e);
   const auto page = store_.zone_events_page(filter, after, limit);
   json body = json::object();
   json& arr = body["events"] = json::array();
   for (const auto& e : page.events) arr.push_back(zone_event_to_json(e.event, e.id));
   body["next_cursor"] = page.next ? json(encode_cursor(*page.next)) : json(nullptr);
   return json_response(body);
+}
+
+HttpResponse RestApi::zone_events_csv(const HttpRequest& req, std::int64_t) {
+  if (auto e = check_known_params(req, {"tag", "zone", "from", "to", "cursor"})) {
+    if (e->parameter == "limit")
+      e->message = "limit does not apply to zone-events.csv, which streams every matching event; "
+                   "use from/to or cursor to narrow it";
+    return bad_parameter(*e);
+  }
+  store::ZoneEventFilter filter;
+  std::optional<store::FixKey> after;
+  if (auto e = parse_zone_event_filter(req, filter, after)) return bad_parameter(*e);
+  auto stream = std::make_shared<store::ZoneEventCsvStream>(store_, std::move(filter), after);
+  HttpResponse r;
+  r.content_type = "text/csv; charset=utf-8";
+  r.headers.emplace_back("Content-Disposition", "attachment; filename=\"zone-events.csv\"");
+  r.body = store::zone_events_csv_header();
+  r.next_chunk = [stream](std::string& out) { return stream->next(out); };
+  return r;
 }
 
 }  // namespace uwbfuse::server::api

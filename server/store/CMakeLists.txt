@@ -17,6 +17,7 @@ add_library(uwbfuse_data STATIC
   sqlite_store_anchors.cpp
   sqlite_store_zones.cpp
   zone_polygon_text.cpp
+  zone_events_csv.cpp
   sqlite_store_floorplan.cpp
   store.cpp
   write_queue.cpp
