@@ -151,7 +151,7 @@ TEST_CASE("serve: zone enter and exit of the simulated tag, on the stream and in
     const auto limited = http_request(port, "GET", "/api/v1/zone-events.csv?limit=5");
     CHECK(limited.status == 400);
     CHECK_THAT(limited.body, Catch::Contains("limit does not apply to zone-events.csv"));
-    CHECK(http_request(port, "GET", "/api/v1/zone-events.csv?zone=a%20b").status == 400);
+    CHECK(http_request(port, "GET", "/api/v1/zone-events.csv?zone=").status == 400);  // as for /zone-events
   }
 
   {  // validation and roles
