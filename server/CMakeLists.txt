@@ -5,11 +5,12 @@
 #   pipeline/ sources -> parsers -> time alignment -> engines -> fan-out          -> uwbfuse_pipeline
 #   mqtt/   fixes, source health and instance status published on a broker          -> uwbfuse_mqtt
 #   log/    structured log lines with levels                                      -> uwbfuse_log
+#   obs/    counters and gauges, declared once, rendered as /metrics and /health  -> uwbfuse_obs
 #   os/     thread names and scheduling roles                                      -> uwbfuse_os
 #   imu/    IMU calibration and Allan reports, the CLI's and serve's IMU jobs       -> uwbfuse_imu
 #   zones/  zone geometry and the enter/exit dwell state machine (pure)           -> uwbfuse_zones
 #   cli/    the `uwbfuse` binary and its subcommands
-foreach(part log os zones store http imu pipeline mqtt cli)
+foreach(part log obs os zones store http imu pipeline mqtt cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

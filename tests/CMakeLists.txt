@@ -6,7 +6,7 @@ target_link_libraries(uwbfuse_catch_main PUBLIC Catch2::Catch2)
 # them skips with a clear message when they are absent.
 set(UWBFUSE_DATASETS_DIR "${UWBFUSE_SOURCE_DIR}/../shared/datasets" CACHE PATH "Shared datasets folder")
 
-foreach(area contracts fusion fusion_engine fusion_calibration fusion_allan fusion_twr fusion_sim drivers server transport integration)
+foreach(area contracts fusion fusion_engine fusion_calibration fusion_allan fusion_twr fusion_sim drivers obs server transport integration)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

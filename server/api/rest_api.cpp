@@ -7,6 +7,7 @@
 #include "server/api/fix_params.h"
 #include "server/api/rest_util.h"
 #include "server/api/storage_health.h"
+#include "server/obs/health_json.h"
 #include "server/store/fix_csv_cursor.h"
 #include "server/store/fix_json.h"
 
@@ -118,7 +119,9 @@ std::vector<RouteInfo> RestApi::routes() {
 }
 
 RestApi::RestApi(store::Store& store, std::function<nlohmann::json()> health_provider, RestApiOptions options)
-    : store_(store), health_provider_(std::move(health_provider)), opt_(options), auth_(store) {}
+    : store_(store), health_provider_(std::move(health_provider)), opt_(options), auth_(store) {
+  register_metrics();  // rest_metrics.cpp
+}
 
 HttpResponse RestApi::handle(const HttpRequest& req) {
   HttpResponse r;
@@ -130,9 +133,9 @@ HttpResponse RestApi::handle(const HttpRequest& req) {
     r = error_response(500, "internal", std::string("internal error: ") + e.what());
   }
   const unsigned cls = r.status / 100;
-  responses_[cls >= 1 && cls <= 5 ? cls : 5].fetch_add(1, std::memory_order_relaxed);
-  if (r.status == 401) unauthorized_.fetch_add(1, std::memory_order_relaxed);
-  if (r.status == 403) forbidden_.fetch_add(1, std::memory_order_relaxed);
+  responses_[cls >= 1 && cls <= 5 ? cls : 5].inc();
+  if (r.status == 401) unauthorized_.inc();
+  if (r.status == 403) forbidden_.inc();
   return r;
 }
 
@@ -242,6 +245,7 @@ HttpResponse RestApi::health(const HttpRequest& req, std::int64_t) {
   json storage = h.contains("storage") && h["storage"].is_object() ? h["storage"] : json::object();
   storage.update(storage_health(store_, c));  // storage_health.cpp
   h["storage"] = storage;
+  obs::put_health(h, registry_.snapshot());  // every layer's numbers, as /metrics has them
   if (storage_degrades_health(c)) {
     // The storage's alarm joins the process's reasons (or is the only one).
     const std::string why = storage_degraded_reason(c);

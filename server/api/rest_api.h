@@ -16,9 +16,9 @@
 #include "server/api/antenna_delay_control.h"
 #include "server/api/api_tokens.h"
 #include "server/api/imu_job_control.h"
-#include "server/api/metrics_text.h"
 #include "server/api/survey_control.h"
 #include "server/http/rest_types.h"
+#include "server/obs/registry.h"
 #include "server/store/store.h"
 #include "server/zones/zone.h"
 
@@ -90,10 +90,9 @@ class RestApi {
   // The body of GET /api/v1/tracking (the run's tag and anchor lists; tracking_report.h). Called
   // on a REST worker; must not block. Without one that route answers 503.
   void set_tracking_provider(std::function<nlohmann::json()> provider) { tracking_provider_ = std::move(provider); }
-  // Extra /metrics families (pipeline, http). Called on each scrape; must not block.
-  void add_metrics_provider(std::function<void(MetricsText&)> provider) {
-    metrics_providers_.push_back(std::move(provider));
-  }
+  // The counters and gauges /metrics and the numbers of /health are rendered from (server/obs):
+  // the store's and the API's own are registered here; every other layer registers its own.
+  obs::Registry& registry() { return registry_; }
 
   // Every (method, path template) handle() answers (HEAD is implied by GET). For the OpenAPI test.
   static std::vector<RouteInfo> routes();
@@ -154,6 +153,7 @@ class RestApi {
   HttpResponse put_floorplan_placement(const HttpRequest& req, std::int64_t);
   HttpResponse openapi(const HttpRequest& req, std::int64_t);
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
+  void register_metrics();
   void notify_points();
 
   store::Store& store_;
@@ -167,13 +167,13 @@ class RestApi {
   std::function<void(const store::RunInfo&)> run_listener_;
   std::function<void(const zones::ZoneSet&)> zones_listener_;
   std::function<ZoneOccupants()> zone_occupants_;
-  std::vector<std::function<void(MetricsText&)>> metrics_providers_;
+  obs::Registry registry_;
   SurveyControl* survey_ = nullptr;
   AntennaDelayControl* delays_ = nullptr;
   ImuJobControl* imu_jobs_ = nullptr;
   // Answers by status class (index status / 100, 1..5) and auth refusals, for /metrics.
-  std::atomic<std::uint64_t> responses_[6] = {};
-  std::atomic<std::uint64_t> unauthorized_{0}, forbidden_{0};
+  obs::Counter responses_[6];
+  obs::Counter unauthorized_, forbidden_;
 };
 
 // {"error":{"code":code,"message":message}} with the given status.

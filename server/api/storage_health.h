@@ -1,6 +1,7 @@
 #pragma once
-// The `storage` section of GET /api/v1/health (docs/api.md): the store's counters with units in
-// the names, file sizes, the age of the last commit, retention and the full-disk alarm.
+// The `storage` section of GET /api/v1/health (docs/api.md) beside its counts and sizes (those are
+// the store's registered metrics, server/store/store_metrics.h): the engine, path, state, the age
+// of the last commit, retention's settings and the full-disk alarm.
 #include <nlohmann/json.hpp>
 #include <string>
 

@@ -25,6 +25,7 @@
 #include "server/cli/serve_storage.h"
 #include "server/cli/serve_zones.h"
 #include "server/cli/survey_metrics.h"
+#include "server/http/http_metrics.h"
 #include "server/http/http_server.h"
 #include "server/http/tls_context.h"
 #include "server/log/logger.h"
@@ -32,6 +33,7 @@
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_run.h"
+#include "server/imu/imu_job_metrics.h"
 #include "server/imu/imu_jobs.h"
 #include "server/pipeline/sim_run.h"
 #include "server/pipeline/tag_config_json.h"
@@ -209,60 +211,6 @@ HttpFlags take_http_flags(Args& args, const pipeline::HttpConfig& file) {
   return f;
 }
 
-// The network layer's counters in /metrics.
-void add_http_metrics(server::api::RestApi& api, const server::http::HttpServer& http) {
-  api.add_metrics_provider([&http](server::api::MetricsText& m) {
-    const auto hub = http.counters();
-    const auto net = http.network_counters();
-    m.gauge("uwbfuse_http_connections", "open HTTP and WebSocket connections", static_cast<double>(http.open_connections()));
-    m.counter("uwbfuse_http_connections_refused_total",
-              "connections refused over --max-connections or --max-connections-per-address (503)",
-              static_cast<double>(net.rejected_connections));
-    m.counter("uwbfuse_http_connections_refused_per_address_total",
-              "of those, connections refused over --max-connections-per-address (503)",
-              static_cast<double>(net.rejected_connections_per_address));
-    m.counter("uwbfuse_http_rate_limited_total", "requests answered 429 by the per-client rate limit",
-              static_cast<double>(net.rate_limited));
-    m.gauge("uwbfuse_http_rate_clients", "client addresses in the rate limiter's table", static_cast<double>(net.rate_clients));
-    m.counter("uwbfuse_http_rate_clients_evicted_total", "addresses forgotten because the rate table was full",
-              static_cast<double>(net.rate_clients_evicted));
-    m.counter("uwbfuse_http_uploads_refused_total", "upload requests refused with 429: --max-uploads were held already",
-              static_cast<double>(net.uploads_refused));
-    m.counter("uwbfuse_http_bad_requests_total", "malformed requests, bodies over the limit (413), headers over the limit (431)",
-              static_cast<double>(net.bad_requests));
-    m.counter("uwbfuse_http_large_uploads_refused_total",
-              "floor plan uploads answered 503 because two large bodies were already being read or held",
-              static_cast<double>(net.large_uploads_refused));
-    m.counter("uwbfuse_http_read_timeouts_total", "connections closed because a request was not complete within --read-timeout",
-              static_cast<double>(net.read_timeouts));
-    m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.origin_refused),
-              {{"reason", "origin"}});
-    m.counter("uwbfuse_http_ws_refused_total", "WebSocket upgrades refused", static_cast<double>(net.stream_auth_refused),
-              {{"reason", "token"}});
-    m.counter("uwbfuse_http_tls_handshake_failures_total",
-              "TLS handshakes that failed or timed out (--read-timeout), and plain HTTP sent to the TLS port",
-              static_cast<double>(net.tls_handshake_failures));
-    m.counter("uwbfuse_http_handler_errors_total", "REST handlers or streamed bodies that threw",
-              static_cast<double>(net.handler_errors));
-    m.counter("uwbfuse_http_rest_queue_full_total", "REST requests answered 503 because the worker queue was full",
-              static_cast<double>(net.rest_queue_full));
-    m.gauge("uwbfuse_http_rest_queue_depth", "REST requests waiting for a worker", static_cast<double>(net.rest_queued));
-    m.gauge("uwbfuse_http_rest_busy_workers", "REST workers running a handler", static_cast<double>(net.rest_busy));
-    m.gauge("uwbfuse_ws_clients", "WebSocket clients connected", static_cast<double>(hub.clients));
-    m.counter("uwbfuse_ws_messages_sent_total", "WebSocket messages written (a batch frame counts each fix)", static_cast<double>(hub.messages_sent));
-    m.counter("uwbfuse_ws_dropped_total", "queued fixes replaced by a newer one of the same tag and source (slow clients)",
-              static_cast<double>(hub.dropped));
-    m.counter("uwbfuse_ws_closed_slow_total", "WebSocket clients closed 1008 for being too slow",
-              static_cast<double>(hub.closed_slow));
-    m.counter("uwbfuse_ws_closed_revoked_total", "WebSocket clients closed 1008 because their token was revoked",
-              static_cast<double>(hub.closed_revoked));
-    m.counter("uwbfuse_ws_frames_sent_total", "WebSocket frames written (a batch frame counts once)",
-              static_cast<double>(hub.frames_sent));
-    m.counter("uwbfuse_ws_published_total", "fixes published to the WebSocket hub", static_cast<double>(hub.published));
-    m.counter("uwbfuse_ws_write_wakeups_total", "client writes scheduled (posts to a client's strand)",
-              static_cast<double>(hub.write_wakeups));
-  });
-}
 // ---- end of the network block ----
 
 }  // namespace
@@ -476,24 +424,12 @@ int run_serve(std::vector<std::string> argv) {
       h["reasons"] = reasons;
     }
     h["survey"] = survey.health();
-    if (http) {
-      const auto c = http->counters();
-      h["websocket"] = {{"clients", c.clients}, {"sent", c.messages_sent}, {"dropped", c.dropped},
-                        {"closed_slow", c.closed_slow}, {"closed_revoked", c.closed_revoked}};
-    }
     return h;
   };
   server::api::RestApi api(store, health, {.require_read_token = http_flags.require_read_token});
   api.set_survey(&survey);
   api.set_imu_jobs(&imu_jobs);
-  api.add_metrics_provider([&imu_jobs](server::api::MetricsText& m) {
-    const auto c = imu_jobs.counters();
-    const char* help = "IMU jobs (POST /api/v1/imu/...) by how they ended or were refused";
-    for (const auto& [outcome, n] : {std::pair{"started", c.started}, {"done", c.done}, {"failed", c.failed},
-                                     {"refused_busy", c.refused_busy}, {"refused_invalid", c.refused_invalid}})
-      m.counter("uwbfuse_imu_jobs_total", help, static_cast<double>(n), {{"outcome", outcome}});
-    m.gauge("uwbfuse_imu_job_running", "1 while an IMU job is queued or running", imu_jobs.running() ? 1.0 : 0.0);
-  });
+  api.registry().add([&imu_jobs](obs::Samples& m) { imu::collect_imu_jobs(imu_jobs, m); });
   // An admin's anchor or reference-point edit reaches the running engines (the store is written
   // first; the run's thread switches at its next loop, see server/pipeline/geometry_mailbox.h).
   // A run started over REST takes the fixes from then on (the one going was stopped first).
@@ -519,12 +455,13 @@ int run_serve(std::vector<std::string> argv) {
                                               [&api](const server::HttpRequest& r) { return api.handle(r); });
   http->set_stream_authorizer([&api](const server::HttpRequest& r) { return api.authorize_stream(r); });
   http->set_stream_token_check([&api] { return api.stream_token_ids(); });
-  add_http_metrics(api, *http);
+  api.registry().add([&http](obs::Samples& m) { server::http::collect_http(*http, m); });
   api.set_antenna_delay_control(&delays);
   delays.add_metrics(api);
   add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
+  api.registry().add([&](obs::Samples& m) { live_run ? live_run->collect(m) : sim_run->collect(m); });
   add_survey_metrics(api, survey);
-  if (mqtt) add_mqtt_metrics(api, *mqtt);
+  if (mqtt) api.registry().add([&mqtt](obs::Samples& m) { collect_mqtt(*mqtt, m); });
   api.set_tracking_provider([&]() {
     return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), server::os::wall_clock_ms());
   });
@@ -561,10 +498,6 @@ int run_serve(std::vector<std::string> argv) {
     store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
   };
   if (live_run) {
-    live_run->set_event_sink([](const std::string& line) {
-      std::printf("source %s\n", line.c_str());
-      std::fflush(stdout);
-    });
     live_run->start(current_run, point_ids, std::move(sinks), record);
   } else {
     auto finished = [&current_run, &end_current_run]() {

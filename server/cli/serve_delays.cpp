@@ -102,18 +102,18 @@ server::api::ControlAnswer ServeDelays::apply_tag_delay() {
 }
 
 void ServeDelays::add_metrics(server::api::RestApi& api) {
-  api.add_metrics_provider([this](server::api::MetricsText& m) {
+  api.registry().add([this](obs::Samples& m) {
+    static constexpr obs::Metric kDelay = obs::gauge(
+        "uwbfuse_antenna_delay_meters", "antenna delay in force, subtracted from the device's ranges (m)", "meters");
     pipeline::AntennaDelays d;
     {
       std::lock_guard lock(mu_);
       d = current_;
     }
     for (const auto& [id, v] : d.anchors)
-      m.gauge("uwbfuse_antenna_delay_meters", "antenna delay in force, subtracted from the device's ranges (m)", v.delta_m,
-              {{"kind", "anchor"}, {"id", id}});
+      m.add(kDelay, v.delta_m, {{"kind", "anchor"}, {"id", id}});
     for (const auto& [id, v] : d.tags)
-      m.gauge("uwbfuse_antenna_delay_meters", "antenna delay in force, subtracted from the device's ranges (m)", v.delta_m,
-              {{"kind", "tag"}, {"id", id}});
+      m.add(kDelay, v.delta_m, {{"kind", "tag"}, {"id", id}});
   });
 }
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "drivers/transport/transport_spec.h"
+#include "server/obs/health_json.h"
 
 namespace uwbfuse::cli {
 
@@ -44,43 +45,41 @@ void start_mqtt(server::mqtt::Publisher& p, std::uint16_t port, const std::strin
   p.start(id, {{"version", UWBFUSE_VERSION}, {"listen", listen_url}, {"pid", static_cast<long long>(::getpid())}});
 }
 
+namespace {
+
+constexpr obs::Metric kConnected = obs::gauge("uwbfuse_mqtt_connected", "1 while the MQTT publisher is connected to its broker", "", "mqtt/connected", obs::Json::boolean);
+constexpr obs::Metric kConnects = obs::counter("uwbfuse_mqtt_connects_total", "MQTT publisher connections made (the first and every reconnection)", "mqtt/connects");
+constexpr obs::Metric kFixesPublished = obs::counter("uwbfuse_mqtt_fixes_published_total", "fixes published on uwbfuse/SITE/tags/TAG/fix", "mqtt/fixes_published");
+constexpr obs::Metric kStatusesPublished = obs::counter("uwbfuse_mqtt_statuses_published_total", "source statuses published (retained)", "mqtt/statuses_published");
+constexpr obs::Metric kZoneEventsPublished = obs::counter("uwbfuse_mqtt_zone_events_published_total", "zone events published on uwbfuse/SITE/zones/ZONE/events", "mqtt/zone_events_published");
+constexpr obs::Metric kZoneEventsDropped = obs::counter("uwbfuse_mqtt_zone_events_dropped_total", "zone events not published (broker away, backlog, topic)", "mqtt/zone_events_dropped");
+constexpr obs::Metric kFixesDropped = obs::counter("uwbfuse_mqtt_fixes_dropped_total", "fixes not published", "mqtt/dropped_{reason}");
+
+}  // namespace
+
 nlohmann::json mqtt_health(const server::mqtt::Publisher& p) {
   const auto c = p.counters();
-  return {{"connected", c.connected},
-          {"site", p.site()},
-          {"instance_topic", p.instance_topic()},
-          {"connects", c.connects},
-          {"fixes_published", c.fixes_published},
-          {"statuses_published", c.statuses_published},
-          {"zone_events_published", c.zone_events_published},
-          {"zone_events_dropped", c.zone_events_dropped},
-          {"dropped_disconnected", c.dropped_disconnected},
-          {"dropped_backlog", c.dropped_backlog},
-          {"dropped_topic", c.dropped_topic},
-          {"last_error", c.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.last_error)}};
+  nlohmann::json h = {{"site", p.site()},
+                      {"instance_topic", p.instance_topic()},
+                      {"last_error", c.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.last_error)}};
+  obs::Samples s;
+  collect_mqtt(p, s);
+  nlohmann::json doc = {{"mqtt", std::move(h)}};
+  obs::put_health(doc, s);
+  return doc["mqtt"];
 }
 
-void add_mqtt_metrics(server::api::RestApi& api, const server::mqtt::Publisher& p) {
-  api.add_metrics_provider([&p](server::api::MetricsText& m) {
-    const auto c = p.counters();
-    m.gauge("uwbfuse_mqtt_connected", "1 while the MQTT publisher is connected to its broker", c.connected ? 1 : 0);
-    m.counter("uwbfuse_mqtt_connects_total", "MQTT publisher connections made (the first and every reconnection)",
-              static_cast<double>(c.connects));
-    m.counter("uwbfuse_mqtt_fixes_published_total", "fixes published on uwbfuse/SITE/tags/TAG/fix",
-              static_cast<double>(c.fixes_published));
-    m.counter("uwbfuse_mqtt_statuses_published_total", "source statuses published (retained)",
-              static_cast<double>(c.statuses_published));
-    m.counter("uwbfuse_mqtt_zone_events_published_total", "zone events published on uwbfuse/SITE/zones/ZONE/events",
-              static_cast<double>(c.zone_events_published));
-    m.counter("uwbfuse_mqtt_zone_events_dropped_total", "zone events not published (broker away, backlog, topic)",
-              static_cast<double>(c.zone_events_dropped));
-    m.counter("uwbfuse_mqtt_fixes_dropped_total", "fixes not published", static_cast<double>(c.dropped_disconnected),
-              {{"reason", "disconnected"}});
-    m.counter("uwbfuse_mqtt_fixes_dropped_total", "fixes not published", static_cast<double>(c.dropped_backlog),
-              {{"reason", "backlog"}});
-    m.counter("uwbfuse_mqtt_fixes_dropped_total", "fixes not published", static_cast<double>(c.dropped_topic),
-              {{"reason", "topic"}});
-  });
+void collect_mqtt(const server::mqtt::Publisher& p, obs::Samples& s) {
+  const auto c = p.counters();
+  s.add(kConnected, c.connected ? 1 : 0);
+  s.add(kConnects, static_cast<double>(c.connects));
+  s.add(kFixesPublished, static_cast<double>(c.fixes_published));
+  s.add(kStatusesPublished, static_cast<double>(c.statuses_published));
+  s.add(kZoneEventsPublished, static_cast<double>(c.zone_events_published));
+  s.add(kZoneEventsDropped, static_cast<double>(c.zone_events_dropped));
+  s.add(kFixesDropped, static_cast<double>(c.dropped_disconnected), {{"reason", "disconnected"}});
+  s.add(kFixesDropped, static_cast<double>(c.dropped_backlog), {{"reason", "backlog"}});
+  s.add(kFixesDropped, static_cast<double>(c.dropped_topic), {{"reason", "topic"}});
 }
 
 }  // namespace uwbfuse::cli

@@ -12,6 +12,7 @@
 #include "server/api/rest_api.h"
 #include "server/cli/args.h"
 #include "server/mqtt/mqtt_publisher.h"
+#include "server/obs/metric.h"
 #include "server/pipeline/live_config.h"
 
 namespace uwbfuse::cli {
@@ -31,6 +32,7 @@ void start_mqtt(server::mqtt::Publisher& p, std::uint16_t port, const std::strin
 
 // health's "mqtt" object.
 nlohmann::json mqtt_health(const server::mqtt::Publisher& p);
-void add_mqtt_metrics(server::api::RestApi& api, const server::mqtt::Publisher& p);
+// The publisher's counters (/metrics uwbfuse_mqtt_*, /health "mqtt").
+void collect_mqtt(const server::mqtt::Publisher& p, obs::Samples& s);
 
 }  // namespace uwbfuse::cli

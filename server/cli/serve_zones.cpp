@@ -19,14 +19,15 @@ std::unique_ptr<pipeline::ZoneDetector> make_zone_detector(server::store::Store&
 void wire_zones(server::api::RestApi& api, pipeline::ZoneDetector& detector) {
   api.set_zones_listener([&detector](const zones::ZoneSet& set) { detector.replace(set, server::os::wall_clock_ms()); });
   api.set_zone_occupants([&detector] { return detector.occupants(); });
-  api.add_metrics_provider([&detector](server::api::MetricsText& m) {
+  api.registry().add([&detector](obs::Samples& m) {
+    static constexpr obs::Metric kEvents = obs::counter("uwbfuse_zone_events_total", "zone events decided");
+    static constexpr obs::Metric kIgnored =
+        obs::counter("uwbfuse_zone_fixes_ignored_total", "fused fixes that moved no tag between zones");
     const auto c = detector.counters();
-    m.counter("uwbfuse_zone_events_total", "zone events decided", static_cast<double>(c.enters), {{"event", "enter"}});
-    m.counter("uwbfuse_zone_events_total", "zone events decided", static_cast<double>(c.exits), {{"event", "exit"}});
-    m.counter("uwbfuse_zone_fixes_ignored_total", "fused fixes that moved no tag between zones",
-              static_cast<double>(c.untrusted_fixes), {{"reason", "quality"}});
-    m.counter("uwbfuse_zone_fixes_ignored_total", "fused fixes that moved no tag between zones",
-              static_cast<double>(c.untracked_fixes), {{"reason", "untracked_tag"}});
+    m.add(kEvents, static_cast<double>(c.enters), {{"event", "enter"}});
+    m.add(kEvents, static_cast<double>(c.exits), {{"event", "exit"}});
+    m.add(kIgnored, static_cast<double>(c.untrusted_fixes), {{"reason", "quality"}});
+    m.add(kIgnored, static_cast<double>(c.untracked_fixes), {{"reason", "untracked_tag"}});
   });
 }
 

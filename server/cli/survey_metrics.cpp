@@ -3,17 +3,19 @@
 namespace uwbfuse::cli {
 
 void add_survey_metrics(server::api::RestApi& api, const pipeline::SurveyJob& job) {
-  api.add_metrics_provider([&job](server::api::MetricsText& m) {
+  api.registry().add([&job](obs::Samples& m) {
+    static constexpr obs::Metric kRanges =
+        obs::counter("uwbfuse_survey_ranges_total", "Anchor-to-anchor ranges a live survey collected for its solve.");
+    static constexpr obs::Metric kDropped = obs::counter("uwbfuse_survey_ranges_dropped_total",
+                                                         "Anchor-to-anchor ranges a live survey did not use, by reason.");
+    static constexpr obs::Metric kJobs =
+        obs::counter("uwbfuse_survey_jobs_total", "Live surveys finished, by outcome (done, failed, cancelled).");
     const pipeline::SurveyJobCounters c = job.counters();
-    m.counter("uwbfuse_survey_ranges_total", "Anchor-to-anchor ranges a live survey collected for its solve.",
-              static_cast<double>(c.ranges_collected));
-    m.counter("uwbfuse_survey_ranges_dropped_total", "Anchor-to-anchor ranges a live survey did not use, by reason.",
-              static_cast<double>(c.ranges_over_cap), {{"reason", "over_cap"}});
-    m.counter("uwbfuse_survey_ranges_dropped_total", "Anchor-to-anchor ranges a live survey did not use, by reason.",
-              static_cast<double>(c.ranges_rejected), {{"reason", "rejected"}});
+    m.add(kRanges, static_cast<double>(c.ranges_collected));
+    m.add(kDropped, static_cast<double>(c.ranges_over_cap), {{"reason", "over_cap"}});
+    m.add(kDropped, static_cast<double>(c.ranges_rejected), {{"reason", "rejected"}});
     for (const auto& [outcome, n] : {std::pair{"done", c.done}, {"failed", c.failed}, {"cancelled", c.cancelled}})
-      m.counter("uwbfuse_survey_jobs_total", "Live surveys finished, by outcome (done, failed, cancelled).",
-                static_cast<double>(n), {{"outcome", outcome}});
+      m.add(kJobs, static_cast<double>(n), {{"outcome", outcome}});
   });
 }
 

@@ -2,6 +2,7 @@
 add_library(uwbfuse_http STATIC
   connection_tracker.cpp
   http_server.cpp
+  http_metrics.cpp
   http_session.cpp
   listener.cpp
   origin_policy.cpp
@@ -21,6 +22,6 @@ add_library(uwbfuse_http STATIC
 target_include_directories(uwbfuse_http PUBLIC ${UWBFUSE_SOURCE_DIR})
 # TLS (serve --tls-cert/--tls-key): boost/asio/ssl over OpenSSL (Debian: libssl-dev).
 find_package(OpenSSL REQUIRED)
-target_link_libraries(uwbfuse_http PUBLIC Boost::system Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto uwbfuse_log uwbfuse_os
+target_link_libraries(uwbfuse_http PUBLIC Boost::system Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto uwbfuse_log uwbfuse_os uwbfuse_obs
                                    PRIVATE nlohmann_json::nlohmann_json)
 target_compile_features(uwbfuse_http PUBLIC cxx_std_20)

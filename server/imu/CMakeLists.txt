@@ -4,6 +4,7 @@ add_library(uwbfuse_imu STATIC
   rate_table.cpp
   allan_report.cpp
   calibration_report.cpp
-  imu_jobs.cpp)
+  imu_jobs.cpp
+  imu_job_metrics.cpp)
 target_include_directories(uwbfuse_imu PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_imu PUBLIC uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os)
+target_link_libraries(uwbfuse_imu PUBLIC uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os uwbfuse_obs)

@@ -21,6 +21,8 @@ add_library(uwbfuse_pipeline STATIC
   anchor_monitor_config.cpp
   anchor_monitor_report.cpp
   tracking_report.cpp
+  engine_metrics.cpp
+  source_metrics.cpp
   antenna_delays.cpp
   delay_report.cpp
   survey_report.cpp
@@ -28,4 +30,4 @@ add_library(uwbfuse_pipeline STATIC
   tag_delay_job.cpp
   zone_detector.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
-target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os uwbfuse_zones)
+target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os uwbfuse_zones uwbfuse_obs uwbfuse_log)

@@ -88,21 +88,15 @@ json anchor_monitor_health(const AnchorMonitorSnapshot& s) {
                      {"drifting_for_s", p.drifting_for_s}});
   }
   const std::string text = moved_anchor_alarm_text(s);
-  const AnchorRangeCounters& c = s.counters;
   return {{"state", sv::to_string(st.state)},
           {"alarm", text.empty() ? json(nullptr) : json(text)},
           {"moved_anchor", moved},
           {"t_s", number_or_null(st.t)},
-          {"common_bias_m", number_or_null(st.common_bias_m)},
           {"bias_estimated", st.bias_estimated},
           {"judged_pairs", st.judged_pairs},
-          {"alarms_raised", c.alarms_raised},
           {"settings", {{"sigma_m", s.config.sigma_m}, {"sigma_floor_m", s.config.sigma_floor_m},
                         {"threshold_sigmas", s.config.threshold_sigmas}, {"hold_s", s.config.hold_s},
                         {"clear_s", s.config.clear_s}, {"window_s", s.config.window_s}}},
-          {"anchor_ranges", {{"received", c.received}, {"used", c.used}, {"unknown_anchor", c.unknown_anchor},
-                             {"same_anchor", c.same_anchor}, {"bad_value", c.bad_value},
-                             {"out_of_order", c.out_of_order}}},
           {"pairs", pairs}};
 }
 

@@ -26,7 +26,8 @@ std::string pair_name(const AnchorMonitorSnapshot& s, const fusion::survey::Pair
 // The alarm as one sentence, e.g. "anchor A2 appears to have moved by 0.31 m (pairs A2-A0 +0.29 m,
 // A2-A1 +0.27 m); re-survey the site (docs/commissioning.md)"; empty while there is none.
 std::string moved_anchor_alarm_text(const AnchorMonitorSnapshot& s);
-// health's "anchor_monitor" object.
+// health's "anchor_monitor" object, without its numbers the registry writes (common_bias_m,
+// alarms_raised, anchor_ranges: server/cli/anchor_monitor_metrics.cpp).
 nlohmann::json anchor_monitor_health(const AnchorMonitorSnapshot& s);
 
 }  // namespace uwbfuse::pipeline

@@ -13,7 +13,7 @@ FusionStage::FusionStage(fusion::TagConfig default_config) : default_config_(std
 
 void FusionStage::set_tag_config(const std::string& tag, const fusion::TagConfig& config) {
   setups_[tag].config = config;
-  tags_.erase(tag);  // its state was estimated under the old settings
+  drop_engine(tag);  // its state was estimated under the old settings
 }
 
 const fusion::TagConfig& FusionStage::config_for(const std::string& tag) const {
@@ -28,7 +28,7 @@ void FusionStage::set_anchors(const std::vector<drivers::AnchorPosition>& anchor
   anchor_tally_of_.clear();
   for (const auto& a : anchors_) anchor_tally_of_.push_back(&anchor_tallies_[a.id]);
   resolve_anchor_delays();
-  tags_.clear();
+  drop_engines();
   rebuild_monitor();  // its residuals were against the old geometry
 }
 
@@ -58,12 +58,48 @@ void FusionStage::set_antenna_delays(const AntennaDelays& delays) {
   delays_ = delays;
   if (anchors_changed) {
     resolve_anchor_delays();
-    tags_.clear();
+    drop_engines();
     rebuild_monitor();
     return;
   }
-  for (auto it = tags_.begin(); it != tags_.end();)
-    it = it->second.delay_m != tag_delay(it->first) ? tags_.erase(it) : std::next(it);
+  std::vector<std::string> changed;
+  for (const auto& [tag, state] : tags_)
+    if (state.delay_m != tag_delay(tag)) changed.push_back(tag);
+  for (const auto& tag : changed) drop_engine(tag);
+}
+
+namespace {
+void add_counts(fusion::EngineCounters& sum, const fusion::EngineCounters& c) {
+  sum.bad_epochs += c.bad_epochs;
+  sum.bad_imu += c.bad_imu;
+  sum.uwb_failures += c.uwb_failures;
+  sum.ranges_gated += c.ranges_gated;
+  sum.ranges_downweighted += c.ranges_downweighted;
+  sum.track_starts += c.track_starts;
+  sum.track_reopens += c.track_reopens;
+  sum.imu_starts += c.imu_starts;
+  sum.imu_drops += c.imu_drops;
+  sum.zupts += c.zupts;
+}
+}  // namespace
+
+void FusionStage::drop_engine(const std::string& tag) {
+  const auto it = tags_.find(tag);
+  if (it == tags_.end()) return;
+  add_counts(retired_[tag], it->second.engine.counters());
+  tags_.erase(it);
+}
+
+void FusionStage::drop_engines() {
+  for (const auto& [tag, state] : tags_) add_counts(retired_[tag], state.engine.counters());
+  tags_.clear();
+}
+
+fusion::EngineCounters FusionStage::engine_totals(const std::string& tag) const {
+  fusion::EngineCounters sum;
+  if (const auto it = retired_.find(tag); it != retired_.end()) add_counts(sum, it->second);
+  if (const auto it = tags_.find(tag); it != tags_.end()) add_counts(sum, it->second.engine.counters());
+  return sum;
 }
 
 void FusionStage::set_anchor_monitor(const fusion::survey::MovedAnchorConfig& config,
@@ -192,10 +228,15 @@ void FusionStage::tally_epoch(TagState& s, const fusion::RangeEpoch& epoch) {
 std::vector<TagTracking> FusionStage::tag_tracking() const {
   std::vector<TagTracking> out;
   for (const auto& [tag, tally] : tag_tallies_) {
-    TagTracking t{tag, tally, {}, false};
+    TagTracking t{tag, tally, {}, false, engine_totals(tag), {}};
     if (const auto it = tags_.find(tag); it != tags_.end()) {
       t.offset = it->second.engine.range_offset();
       t.imu_output = it->second.engine.imu_output();
+      const fusion::AnchorBiasEstimate b = it->second.engine.anchor_biases();
+      for (int k = 0; k < b.n && k < static_cast<int>(anchors_.size()); ++k)
+        if (b.has[static_cast<std::size_t>(k)])
+          t.biases.push_back({anchors_[static_cast<std::size_t>(k)].id, b.b[static_cast<std::size_t>(k)],
+                              b.sigma[static_cast<std::size_t>(k)]});
     }
     out.push_back(std::move(t));
   }

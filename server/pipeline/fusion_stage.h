@@ -50,12 +50,23 @@ struct RangeTally {
   double last_t = -1.0;        // s on the run's clock of the newest (-1: none yet)
 };
 
+// The output filter's range bias of one anchor beyond the tag's common offset c.
+struct AnchorBias {
+  std::string anchor;
+  double b = 0.0;      // m
+  double sigma = 0.0;  // m
+};
+
 // One tag as the tag list shows it: its ranges and the output filter's common range offset.
 struct TagTracking {
   std::string tag;
   RangeTally ranges;
   fusion::RangeOffsetEstimate offset;  // not estimated while the tag has no engine
   bool imu_output = false;             // the fused fixes come from the UWB/IMU filter
+  // Summed over every engine the tag had in the run (engines restart on new anchors, delays or
+  // settings), so the counts never go down; ranges_gated_by_anchor is not summed.
+  fusion::EngineCounters engine;
+  std::vector<AnchorBias> biases;  // the anchors with a bias state, in the engine's anchor order
 };
 
 struct AnchorTracking {
@@ -171,6 +182,10 @@ class FusionStage {
   void tally_epoch(TagState& s, const fusion::RangeEpoch& epoch);
   double tag_delay(const std::string& tag) const;
   TagState& engine_for(const std::string& tag);
+  // Ends a tag's engine (or all of them), keeping its counters for the run's totals.
+  void drop_engine(const std::string& tag);
+  void drop_engines();
+  fusion::EngineCounters engine_totals(const std::string& tag) const;
   int anchor_index(const std::string& id) const;
 
   // What one tag's engine is made with; a part left unset is the stage's default.
@@ -185,6 +200,7 @@ class FusionStage {
   AntennaDelays delays_;
   std::vector<double> anchor_delay_m_;  // per anchor index, m (resolved when anchors or delays change)
   std::map<std::string, TagState, std::less<>> tags_;
+  std::map<std::string, fusion::EngineCounters, std::less<>> retired_;  // counters of ended engines, by tag
   std::optional<fusion::calibration::ImuCalibration> default_calibration_;
   std::map<std::string, TagSetup, std::less<>> setups_;  // by tag
   FusionCounters counters_;

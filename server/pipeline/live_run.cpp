@@ -4,18 +4,15 @@
 #include <cmath>
 
 #include "drivers/recording/jsonl_writer.h"
+#include "server/obs/health_json.h"
+#include "server/pipeline/engine_metrics.h"
+#include "server/pipeline/source_metrics.h"
 #include "server/os/thread_role.h"
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/measurement_fields.h"
 #include "server/pipeline/reference_tracker.h"
 
 namespace uwbfuse::pipeline {
-
-namespace {
-
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-}  // namespace
 
 LiveRun::LiveRun(LiveConfig config)
     : config_(std::move(config)),
@@ -30,10 +27,6 @@ LiveRun::LiveRun(LiveConfig config)
 }
 
 LiveRun::~LiveRun() { stop(); }
-
-void LiveRun::set_event_sink(SourceEventSink sink) {
-  for (auto& s : sources_) s->set_event_sink(sink);
-}
 
 void LiveRun::start(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
   if (started_.exchange(true)) return;
@@ -135,38 +128,51 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
 }
 
 nlohmann::json LiveRun::sources_health() const {
-  nlohmann::json out = nlohmann::json::array();
+  nlohmann::json sources = nlohmann::json::array();
+  for (const auto& source : sources_) {
+    const SourceStatus s = source->status();
+    const SourceConfig& c = source->config();
+    sources.push_back({{"name", s.name},
+                       {"parser", s.parser},
+                       {"transport", s.transport},
+                       {"tag", c.tag},
+                       {"state", to_string(s.state)},
+                       {"silent_after_s", c.silent_after_s},
+                       {"last_error", s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error)}});
+  }
+  nlohmann::json doc = {{"sources", std::move(sources)}};
+  obs::Samples samples;
+  collect_sources(samples);
+  obs::put_health(doc, samples);
+  return doc["sources"];
+}
+
+void LiveRun::collect_sources(obs::Samples& out) const {
+  using namespace source_metrics;
   for (std::size_t i = 0; i < sources_.size(); ++i) {
     const SourceStatus s = sources_[i]->status();
-    const SourceConfig& c = sources_[i]->config();
-    out.push_back({{"name", s.name},
-                   {"parser", s.parser},
-                   {"transport", s.transport},
-                   {"tag", c.tag},
-                   {"state", to_string(s.state)},
-                   {"retry_in_s", number_or_null(s.retry_in_s)},
-                   {"bytes", s.bytes},
-                   {"messages", s.messages},
-                   {"bytes_per_s", s.bytes_per_s},
-                   {"messages_per_s", s.messages_per_s},
-                   {"bad_frames", s.parser_counters.bad_frames},
-                   {"ignored", s.parser_counters.ignored},
-                   {"resyncs", s.parser_counters.resyncs},
-                   {"queue_drops", queue_.drops_of(static_cast<int>(i))},
-                   {"connects", s.connects},
-                   {"disconnects", s.disconnects},
-                   {"failed_attempts", s.failed_attempts},
-                   {"write_errors", s.write_errors},
-                   {"clock_resets", s.clock_resets},
-                   {"clock_relearns", s.clock_relearns},
-                   {"silent_after_s", c.silent_after_s},
-                   {"silences", s.silences},
-                   {"silent_reconnects", s.silent_reconnects},
-                   {"transport_dropped", s.transport_dropped},
-                   {"last_error", s.last_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_error)},
-                   {"last_byte_age_s", number_or_null(s.last_byte_age_s)}});
+    const obs::Labels l{{"source", s.name}};
+    const auto n = [](std::uint64_t v) { return static_cast<double>(v); };
+    collect_source_counts(s.name, s.bytes, s.messages, s.parser_counters, out);
+    out.add(kQueueDrops, n(queue_.drops_of(static_cast<int>(i))), l);
+    out.add(kConnects, n(s.connects), l);
+    out.add(kDisconnects, n(s.disconnects), l);
+    out.add(kFailedAttempts, n(s.failed_attempts), l);
+    out.add(kWriteErrors, n(s.write_errors), l);
+    out.add(kClockResets, n(s.clock_resets), l);
+    out.add(kClockRelearns, n(s.clock_relearns), l);
+    out.add(kSilences, n(s.silences), l);
+    out.add(kSilentReconnects, n(s.silent_reconnects), l);
+    out.add(kTransportDropped, n(s.transport_dropped), l);
+    out.add(kBytesRate, s.bytes_per_s, l);
+    out.add(kMessagesRate, s.messages_per_s, l);
+    out.add(kLastByteAge, s.last_byte_age_s, l);
+    out.add(kRetryIn, s.retry_in_s, l);
+    for (const SourceState state : {SourceState::Connecting, SourceState::Running, SourceState::Silent,
+                                    SourceState::Disconnected, SourceState::BackingOff, SourceState::Finished,
+                                    SourceState::Stopped})
+      out.add(kState, s.state == state ? 1 : 0, {{"source", s.name}, {"state", to_string(state)}});
   }
-  return out;
 }
 
 AnchorMonitorSnapshot LiveRun::anchor_monitor() const {
@@ -200,7 +206,41 @@ std::vector<std::string> LiveRun::degraded_reasons() const {
   return reasons;
 }
 
+namespace {
+
+using obs::counter;
+using obs::gauge;
+
+constexpr obs::Metric kQueueDepth = gauge("uwbfuse_pipeline_queue_depth", "Measurements waiting in the sources' queue for the fusion thread.", "", "pipeline/queue/depth");
+constexpr obs::Metric kQueueCapacity = gauge("uwbfuse_pipeline_queue_capacity", "Capacity of the measurement queue.", "", "pipeline/queue/capacity");
+constexpr obs::Metric kQueueHighWater = gauge("uwbfuse_pipeline_queue_high_water", "Most measurements the queue has held at once.", "", "pipeline/queue/high_water");
+constexpr obs::Metric kQueueDropped = counter("uwbfuse_pipeline_queue_dropped_total", "Measurements the full queue dropped (IMU samples first).", "pipeline/queue/dropped_{kind}");
+constexpr obs::Metric kReorderWaiting = gauge("uwbfuse_pipeline_reorder_waiting", "Measurements held by the reorder buffer.", "", "pipeline/reorder/waiting");
+constexpr obs::Metric kReorderCapacity = gauge("uwbfuse_pipeline_reorder_capacity", "Capacity of the reorder buffer.", "", "pipeline/reorder/capacity");
+constexpr obs::Metric kReorderForced = counter("uwbfuse_pipeline_reorder_forced_total", "Measurements released before their window because the reorder buffer was full.", "pipeline/reorder/forced");
+constexpr obs::Metric kReorderLate = counter("uwbfuse_pipeline_reorder_late_total", "Measurements that arrived after newer ones had been released.", "pipeline/reorder/late");
+constexpr obs::Metric kGeometrySets = counter("uwbfuse_pipeline_geometry_sets_total", "Anchor, reference-point and antenna-delay sets handed to the fusion thread.", "pipeline/geometry/{kind}_sets");
+constexpr obs::Metric kGeometrySuperseded = counter("uwbfuse_pipeline_geometry_superseded_total", "Sets replaced by a newer one before the fusion thread took them.", "pipeline/geometry/superseded");
+constexpr obs::Metric kOtherShard = counter("uwbfuse_pipeline_other_shard_measurements_total", "Measurements of tags another shard fuses (skipped).", "pipeline/shard/other_measurements");
+constexpr obs::Metric kRangeEpochs = counter("uwbfuse_fusion_range_epochs_total", "Ranging epochs given to the engines.", "pipeline/fusion/range_epochs");
+constexpr obs::Metric kImuSamples = counter("uwbfuse_fusion_imu_samples_total", "IMU samples given to the engines.", "pipeline/fusion/imu_samples");
+constexpr obs::Metric kFusionFixes = counter("uwbfuse_fusion_fixes_total", "Fixes the engines made.", "pipeline/fusion/fixes");
+constexpr obs::Metric kFusionSkipped = counter("uwbfuse_fusion_skipped_total", "Measurements the fusion stage did not use: an anchor with no position, older than the tag's last, TREK1000 raw ranges.", "pipeline/fusion/{reason}");
+
+}  // namespace
+
 nlohmann::json LiveRun::pipeline_health() const {
+  nlohmann::json doc = {{"pipeline",
+                         {{"reorder", {{"window_s", config_.reorder_window_s}}},
+                          {"antenna_delays", to_json(antenna_delays())},
+                          {"shard", {{"index", config_.shard.index}, {"count", config_.shard.count}}}}}};
+  obs::Samples s;
+  collect_pipeline(s);
+  obs::put_health(doc, s);
+  return doc["pipeline"];
+}
+
+void LiveRun::collect_pipeline(obs::Samples& s) const {
   const QueueCounters q = queue_.counters();
   const GeometryCounters g = geometry_.counters();
   FusionCounters f;
@@ -212,17 +252,33 @@ nlohmann::json LiveRun::pipeline_health() const {
     r = reorder_counters_;
     other_shard = other_shard_;
   }
-  return {{"queue", {{"depth", q.depth}, {"capacity", q.capacity}, {"high_water", q.high_water},
-                     {"dropped_imu", q.dropped_imu}, {"dropped_other", q.dropped_other}}},
-          {"reorder", {{"waiting", r.waiting}, {"capacity", r.capacity}, {"window_s", config_.reorder_window_s},
-                       {"forced", r.forced}, {"late", r.late}}},
-          {"geometry", {{"anchor_sets", g.anchor_sets}, {"point_sets", g.point_sets}, {"delay_sets", g.delay_sets},
-                        {"superseded", g.superseded}}},
-          {"antenna_delays", to_json(antenna_delays())},
-          {"shard", {{"index", config_.shard.index}, {"count", config_.shard.count}, {"other_measurements", other_shard}}},
-          {"fusion", {{"range_epochs", f.range_epochs}, {"imu_samples", f.imu_samples}, {"fixes", f.fixes},
-                      {"unknown_anchor", f.unknown_anchor}, {"out_of_order", f.out_of_order},
-                      {"raw_ranges_skipped", f.raw_ranges_skipped}}}};
+  const auto n = [](std::uint64_t v) { return static_cast<double>(v); };
+  s.add(kQueueDepth, n(q.depth));
+  s.add(kQueueCapacity, n(q.capacity));
+  s.add(kQueueHighWater, n(q.high_water));
+  s.add(kQueueDropped, n(q.dropped_imu), {{"kind", "imu"}});
+  s.add(kQueueDropped, n(q.dropped_other), {{"kind", "other"}});
+  s.add(kReorderWaiting, n(r.waiting));
+  s.add(kReorderCapacity, n(r.capacity));
+  s.add(kReorderForced, n(r.forced));
+  s.add(kReorderLate, n(r.late));
+  s.add(kGeometrySets, n(g.anchor_sets), {{"kind", "anchor"}});
+  s.add(kGeometrySets, n(g.point_sets), {{"kind", "point"}});
+  s.add(kGeometrySets, n(g.delay_sets), {{"kind", "delay"}});
+  s.add(kGeometrySuperseded, n(g.superseded));
+  s.add(kOtherShard, n(other_shard));
+  s.add(kRangeEpochs, n(f.range_epochs));
+  s.add(kImuSamples, n(f.imu_samples));
+  s.add(kFusionFixes, n(f.fixes));
+  s.add(kFusionSkipped, n(f.unknown_anchor), {{"reason", "unknown_anchor"}});
+  s.add(kFusionSkipped, n(f.out_of_order), {{"reason", "out_of_order"}});
+  s.add(kFusionSkipped, n(f.raw_ranges_skipped), {{"reason", "raw_ranges_skipped"}});
+}
+
+void LiveRun::collect(obs::Samples& s) const {
+  collect_sources(s);
+  collect_pipeline(s);
+  collect_engines(tracking(), s);
 }
 
 }  // namespace uwbfuse::pipeline

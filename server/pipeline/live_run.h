@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "server/obs/metric.h"
 #include "server/pipeline/anchor_monitor_report.h"
 #include "server/pipeline/tracking_report.h"
 #include "server/pipeline/current_run.h"
@@ -41,8 +42,6 @@ class LiveRun {
 
   const LiveConfig& config() const { return config_; }
 
-  // Where the sources' state changes go (see LiveSource); before start().
-  void set_event_sink(SourceEventSink sink);
   // The live survey the fusion thread hands anchor-to-anchor ranges to (not owned); before start().
   void set_survey_job(SurveyJob* job) { survey_ = job; }
   // point_ids[i] is the stored id of config().reference_points[i].
@@ -72,6 +71,9 @@ class LiveRun {
   nlohmann::json sources_health() const;
   // The queue, the reorder buffer and the engine's drop counters. Thread-safe.
   nlohmann::json pipeline_health() const;
+  // The sources', the pipeline's and the engines' counters and gauges (source_metrics.h,
+  // engine_metrics.h): the numbers of sources_health() and pipeline_health(). Thread-safe.
+  void collect(obs::Samples& s) const;
   // The moved-anchor monitor, as of the fusion thread's last publication (every 100 ms). Thread-safe.
   AnchorMonitorSnapshot anchor_monitor() const;
   // The tag and anchor lists (GET /api/v1/tracking), as of the last snapshot (every 100 ms). Thread-safe.
@@ -81,6 +83,8 @@ class LiveRun {
   std::vector<std::string> degraded_reasons() const;
 
  private:
+  void collect_sources(obs::Samples& s) const;
+  void collect_pipeline(obs::Samples& s) const;
   void fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record);
 
   LiveConfig config_;

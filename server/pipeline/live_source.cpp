@@ -1,5 +1,7 @@
 #include "server/pipeline/live_source.h"
 
+#include "server/log/logger.h"
+
 #include <cmath>
 #include <cstdio>
 #include <variant>
@@ -99,23 +101,22 @@ void LiveSource::set_state(SourceState s, double retry_in_s) {
     retry_at_s_ = std::isnan(retry_in_s) ? retry_in_s : clock_.now_s() + retry_in_s;
     error = status_.last_error;
   }
-  if (!events_) return;
   // Connecting is too brief to mention; a repeated backoff is mentioned only with a new error.
   const bool changed = s != announced_ && s != SourceState::Connecting;
-  const bool new_error = (s == SourceState::BackingOff || s == SourceState::Disconnected) && error != announced_error_;
+  const bool failing = s == SourceState::BackingOff || s == SourceState::Disconnected;
+  const bool new_error = failing && error != announced_error_;
   if (!changed && !new_error) return;
-  std::string line = config_.name + " (" + config_.parser + "@" + status_.transport + "): " + to_string(s);
-  if ((s == SourceState::BackingOff || s == SourceState::Disconnected || s == SourceState::Finished ||
-       s == SourceState::Silent) && !error.empty())
-    line += " - " + error;
-  if (s == SourceState::BackingOff || s == SourceState::Disconnected) {
-    char retry[64];
-    std::snprintf(retry, sizeof retry, " (retry in %.1f s)", retry_in_s);
-    line += retry;
-  }
   announced_ = s;
   announced_error_ = error;
-  events_(line);
+  const bool with_error = (failing || s == SourceState::Finished || s == SourceState::Silent) && !error.empty();
+  char retry[32] = "";
+  if (failing) std::snprintf(retry, sizeof retry, "%.1f", retry_in_s);
+  const log::Level level = failing || s == SourceState::Silent ? log::Level::warn : log::Level::info;
+  if (!log::logger().enabled(level)) return;
+  log::logger().log(level, "source_state",
+                    {{"source", config_.name}, {"parser", config_.parser}, {"transport", status_.transport},
+                     {"state", to_string(s)}, {"error", with_error ? std::string_view(error) : std::string_view()},
+                     {"retry_in_s", retry}});
 }
 
 void LiveSource::note_error(const std::string& e) {

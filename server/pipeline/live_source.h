@@ -63,10 +63,6 @@ struct SourceStatus {
   double last_byte_age_s = std::numeric_limits<double>::quiet_NaN();  // s since the last byte
 };
 
-// Called (on the reader thread) when a source changes state, and for each new error while it
-// backs off: one line for the user, e.g. "uwb0 (trek1000@serial:/dev/ttyACM0): running".
-using SourceEventSink = std::function<void(const std::string& line)>;
-
 class LiveSource {
  public:
   // `transport` may be null: it is then made from config.transport (tests pass their own).
@@ -76,8 +72,6 @@ class LiveSource {
   LiveSource(const LiveSource&) = delete;
   LiveSource& operator=(const LiveSource&) = delete;
 
-  // Before start().
-  void set_event_sink(SourceEventSink sink) { events_ = std::move(sink); }
   void start();
   // Ends the thread within about one read timeout (plus a TCP connect timeout at worst).
   void stop();
@@ -100,7 +94,6 @@ class LiveSource {
   void set_state(SourceState s, double retry_in_s = std::numeric_limits<double>::quiet_NaN());
   void note_error(const std::string& e);
 
-  SourceEventSink events_;
   SourceState announced_ = SourceState::Stopped;
   std::string announced_error_;
   const SourceConfig config_;

@@ -1,6 +1,10 @@
 #include "server/os/wall_clock.h"
 #include "server/pipeline/sim_run.h"
 
+#include "server/obs/health_json.h"
+#include "server/pipeline/engine_metrics.h"
+#include "server/pipeline/source_metrics.h"
+
 #include <chrono>
 
 #include "drivers/recording/jsonl_writer.h"
@@ -148,23 +152,39 @@ std::vector<std::string> SimRun::degraded_reasons() const {
   return {};
 }
 
+const char* SimRun::state() const { return finished_ ? "finished" : running_ ? "running" : "stopped"; }
+
 nlohmann::json SimRun::health() const {
-  std::lock_guard lock(status_mu_);
-  const char* state = finished_ ? "finished" : running_ ? "running" : "stopped";
-  auto source = [&](const char* name, const char* parser, const SourceStatus& s) {
-    return nlohmann::json{{"name", name},
-                          {"parser", parser},
-                          {"transport", "sim"},
-                          {"state", state},
-                          {"bytes", s.counters.bytes},
-                          {"messages", s.counters.messages},
-                          {"bad_frames", s.counters.bad_frames},
-                          {"ignored", s.counters.ignored},
-                          {"resyncs", s.counters.resyncs},
-                          {"last_t_s", s.last_t}};
+  const char* state = this->state();
+  auto source = [&](const char* name, const char* parser) {
+    return nlohmann::json{{"name", name}, {"parser", parser}, {"transport", "sim"}, {"state", state}};
   };
-  return nlohmann::json::array({source("sim-uwb", "trek1000", uwb_status_),
-                                source("sim-imu", "sc-ahrs-100d2", imu_status_)});
+  nlohmann::json doc = {{"sources", nlohmann::json::array({source("sim-uwb", "trek1000"), source("sim-imu", "sc-ahrs-100d2")})}};
+  obs::Samples s;
+  collect_sources(s);
+  obs::put_health(doc, s);
+  return doc["sources"];
+}
+
+void SimRun::collect_sources(obs::Samples& s) const {
+  SourceStatus uwb, imu;
+  {
+    std::lock_guard lock(status_mu_);
+    uwb = uwb_status_;
+    imu = imu_status_;
+  }
+  const char* now = state();
+  for (const auto& [name, st] : {std::pair<const char*, const SourceStatus&>{"sim-uwb", uwb}, {"sim-imu", imu}}) {
+    collect_source_counts(name, st.counters.bytes, st.counters.messages, st.counters, s);
+    s.add(source_metrics::kLastT, st.last_t, {{"source", name}});
+    for (const char* state : {"running", "finished", "stopped"})
+      s.add(source_metrics::kState, std::string_view(now) == state ? 1 : 0, {{"source", name}, {"state", state}});
+  }
+}
+
+void SimRun::collect(obs::Samples& s) const {
+  collect_sources(s);
+  collect_engines(tracking(), s);
 }
 
 }  // namespace uwbfuse::pipeline

@@ -8,6 +8,8 @@
 #include <mutex>
 #include <string>
 #include <nlohmann/json.hpp>
+
+#include "server/obs/metric.h"
 #include <thread>
 #include <vector>
 
@@ -72,6 +74,8 @@ class SimRun {
 
   // The sources' state and counters, for /api/v1/health. Thread-safe.
   nlohmann::json health() const;
+  // The sources' and the engines' counters and gauges (source_metrics.h, engine_metrics.h). Thread-safe.
+  void collect(obs::Samples& s) const;
   // The moved-anchor monitor as of the last simulated event. Thread-safe.
   AnchorMonitorSnapshot anchor_monitor() const;
   // The tag and anchor lists (GET /api/v1/tracking), as of the last snapshot (every 100 ms). Thread-safe.
@@ -85,6 +89,8 @@ class SimRun {
     drivers::ParserCounters counters;
     double last_t = 0;  // run clock of the last message, s
   };
+  const char* state() const;
+  void collect_sources(obs::Samples& s) const;
   void run(const CurrentRun& current, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
            std::function<void()> on_finished);
 

@@ -1,5 +1,7 @@
 #include "server/pipeline/source_device.h"
 
+#include "server/log/logger.h"
+
 #include <cmath>
 #include <cstdio>
 
@@ -46,8 +48,7 @@ std::unique_ptr<drivers::Parser> make_source_parser(const SourceConfig& s) {
     // Bounded by the parser's own counting; a source that sends nonsense is visible in health.
     static thread_local int reported = 0;
     if (reported++ < 20)
-      std::fprintf(stderr, "source %s: recording line %llu: %s (skipped)\n", name.c_str(),
-                   static_cast<unsigned long long>(e.line), e.message.c_str());
+      log::warn("source_parse_error", {{"source", name}, {"line", std::to_string(e.line)}, {"error", e.message}});
   };
   std::string error;
   auto parser = drivers::make_parser(s.parser, options, &error);

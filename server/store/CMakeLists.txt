@@ -21,6 +21,7 @@ add_library(uwbfuse_data STATIC
   sqlite_store_floorplan.cpp
   store.cpp
   write_queue.cpp
+  store_metrics.cpp
   open_store.cpp
   postgres/pg_conn.cpp
   postgres/pg_migrations.cpp
@@ -29,7 +30,6 @@ add_library(uwbfuse_data STATIC
   postgres/pg_store_site.cpp
   ../api/sha256.cpp
   ../api/api_tokens.cpp
-  ../api/metrics_text.cpp
   ../api/time_param.cpp
   ../api/fix_params.cpp
   ../api/rest_api.cpp
@@ -46,7 +46,7 @@ add_library(uwbfuse_data STATIC
 )
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_data PUBLIC
-  SQLite::SQLite3 PostgreSQL::PostgreSQL nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os uwbfuse_zones)
+  SQLite::SQLite3 PostgreSQL::PostgreSQL nlohmann_json::nlohmann_json Threads::Threads uwbfuse_fusion uwbfuse_os uwbfuse_zones uwbfuse_obs)
 target_link_libraries(uwbfuse_data PRIVATE dragonbox::dragonbox)
 
 # The OpenAPI document is a static file, embedded as a string at build time (re-run on change).

@@ -168,6 +168,10 @@ set_tests_properties(integration.calibrate_delays_cli PROPERTIES TIMEOUT 120)
 add_test(NAME integration.metrics_promtool
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/metrics_promtool.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.metrics_promtool PROPERTIES TIMEOUT 120)
+# /metrics and /health agree on every number they share (one registry, server/obs).
+add_test(NAME integration.metrics_health_agree
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/metrics_health_agree.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.metrics_health_agree PROPERTIES TIMEOUT 300)
 
 # Issue 19, point 4: the CSV export read by Python's csv module (DictReader) against the paged JSON
 # /api/v1/fixes for the same selections of a finished simulated run (standard library only).

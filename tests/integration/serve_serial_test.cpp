@@ -223,8 +223,10 @@ TEST_CASE("serve --config: a TREK1000 and an SC-AHRS-100D2 on serial ports, each
 
   uwbfuse::test::ChildOptions child;
   child.env = {"LD_PRELOAD=" + shim_path(), "ASAN_OPTIONS=verify_asan_link_order=0"};
-  ServerProcess server(UWBFUSE_BIN, {"serve", "--config", config_file.string(), "--listen", "127.0.0.1:0", "--db",
-                                     (dir.path / "serial.db").string()},
+  // stderr too: the source events are log lines.
+  ServerProcess server("/bin/sh", uwbfuse::test::with_stderr(UWBFUSE_BIN, {"serve", "--config", config_file.string(),
+                                                                         "--listen", "127.0.0.1:0", "--db",
+                                                                         (dir.path / "serial.db").string()}),
                        child);
   const auto listening = server.wait_for("listening on", 20s);
   INFO(server.output());
@@ -361,12 +363,13 @@ TEST_CASE("serve --config: a TREK1000 and an SC-AHRS-100D2 on serial ports, each
   const auto code = server.wait(15s);
   REQUIRE(code);
   CHECK(*code == 0);
-  // The terminal told the user too.
+  // The log told the operator too.
   const std::string out = server.output();
-  const std::string uwb_line = "source uwb0 (trek1000@" + uwb_transport + "): ";
+  // The transport has '=' in it, so the log quotes it.
+  const std::string uwb_line = "source_state source=uwb0 parser=trek1000 transport=\"" + uwb_transport + "\" state=";
   CHECK(out.find(uwb_line + "running") != std::string::npos);
-  CHECK(out.find(uwb_line + "disconnected - ") != std::string::npos);
-  CHECK(out.find(uwb_line + "backing-off - no serial device at " + devices.link(kUwb)) != std::string::npos);
+  CHECK(out.find(uwb_line + "disconnected error=") != std::string::npos);
+  CHECK(out.find(uwb_line + "backing-off error=\"no serial device at " + devices.link(kUwb)) != std::string::npos);
 
   // Every raw measurement was stored: the run exported as a recording and replayed offline gives
   // its fixes again, exactly, unplugs and corrupt bytes included.

@@ -75,8 +75,10 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin, two tags, three sources: cl
   uwbfuse::test::ChildOptions child;
   child.stdin_pipe = true;
   // The anchor on the command line, next to the configuration file's IMU: named uwb0.
-  ServerProcess server(UWBFUSE_BIN, {"serve", "--config", config_file.string(), "--uwb", "trek1000@stdin", "--listen", "127.0.0.1:0", "--db",
-                                     (dir.path / "stdin.db").string()},
+  // stderr too: the source events are log lines.
+  ServerProcess server("/bin/sh", uwbfuse::test::with_stderr(UWBFUSE_BIN, {"serve", "--config", config_file.string(), "--uwb",
+                                                                         "trek1000@stdin", "--listen", "127.0.0.1:0", "--db",
+                                                                         (dir.path / "stdin.db").string()}),
                        child);
   const auto listening = server.wait_for("listening on", 20s);
   INFO(server.output());
@@ -162,5 +164,6 @@ TEST_CASE("serve --config FILE --uwb trek1000@stdin, two tags, three sources: cl
   const auto code = server.wait(15s);
   REQUIRE(code);
   CHECK(*code == 0);
-  CHECK(server.output().find("source uwb0 (trek1000@stdin): finished - end of stdin") != std::string::npos);
+  CHECK(server.output().find("info source_state source=uwb0 parser=trek1000 transport=stdin state=finished error=\"end of stdin\"") !=
+        std::string::npos);
 }

@@ -181,8 +181,10 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
   const fs::path config_file = dir.path / "uwbfuse.json";
   std::ofstream(config_file) << config.dump(2);
 
-  ServerProcess server(UWBFUSE_BIN, {"serve", "--config", config_file.string(), "--listen", "127.0.0.1:0", "--db",
-                                     (dir.path / "live.db").string()});
+  // stderr too: the source events are log lines.
+  ServerProcess server("/bin/sh", uwbfuse::test::with_stderr(UWBFUSE_BIN, {"serve", "--config", config_file.string(),
+                                                                         "--listen", "127.0.0.1:0", "--db",
+                                                                         (dir.path / "live.db").string()}));
   const auto listening = server.wait_for("listening on", 20s);
   INFO(server.output());
   REQUIRE(listening);
@@ -252,13 +254,14 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
   const auto code = server.wait(15s);
   REQUIRE(code);
   CHECK(*code == 0);
-  // The terminal told the user too, one line per change.
+  // The log told the operator too, one structured line per change.
   const std::string out = server.output();
-  const std::string uwb_line = "source uwb0 (trek1000@tcp://127.0.0.1:" + std::to_string(gateway.port()) + "): ";
-  CHECK(out.find(uwb_line + "running") != std::string::npos);
-  CHECK(out.find(uwb_line + "disconnected - connection closed by") != std::string::npos);
-  CHECK(out.find(uwb_line + "backing-off - cannot connect to") != std::string::npos);
-  CHECK(out.find("source imu0 (sc-ahrs-100d2@file:") != std::string::npos);
+  const std::string uwb_line =
+      "source_state source=uwb0 parser=trek1000 transport=tcp://127.0.0.1:" + std::to_string(gateway.port()) + " state=";
+  CHECK(out.find("info " + uwb_line + "running") != std::string::npos);
+  CHECK(out.find("warn " + uwb_line + "disconnected error=\"connection closed by") != std::string::npos);
+  CHECK(out.find("warn " + uwb_line + "backing-off error=\"cannot connect to") != std::string::npos);
+  CHECK(out.find("source_state source=imu0 parser=sc-ahrs-100d2 transport=file:") != std::string::npos);
 }
 
 TEST_CASE("serve --config with a bad field exits 2 and names the field") {

@@ -1,6 +1,7 @@
 // /metrics in the Prometheus text format 0.0.4, checked line by line: HELP then TYPE once per
 // family, samples of a family together, label quoting, cumulative buckets ending in +Inf = _count,
-// _sum; the store's numbers equal its counters; providers' families are included.
+// _sum; the store's numbers equal its counters and /health's; registered families are included.
+// (The renderer itself: tests/obs/registry_test.cpp.)
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -12,10 +13,10 @@
 #include <tuple>
 
 #include "api_test_util.h"
+#include "server/obs/prometheus_text.h"
 
 using namespace uwbfuse;
 using namespace uwbfuse::server;
-using api::MetricsText;
 using test::ApiFixture;
 
 namespace {
@@ -82,35 +83,6 @@ double sample(const Parsed& p, const std::string& name, const std::string& label
 
 }  // namespace
 
-TEST_CASE("value formatting and escaping", "[api.metrics]") {
-  CHECK(MetricsText::format_value(42) == "42");
-  CHECK(MetricsText::format_value(0.25) == "0.25");
-  CHECK(MetricsText::format_value(1e-7) == "1e-07");
-  CHECK(std::stod(MetricsText::format_value(0.1 + 0.2)) == 0.1 + 0.2);  // round-trips
-  CHECK(MetricsText::format_value(std::numeric_limits<double>::infinity()) == "+Inf");
-  CHECK(MetricsText::format_value(-std::numeric_limits<double>::infinity()) == "-Inf");
-  CHECK(MetricsText::format_value(std::nan("")) == "NaN");
-  CHECK(MetricsText::escape_label_value("a\"b\\c\nd") == "a\\\"b\\\\c\\nd");
-  CHECK(MetricsText::escape_help("x\\y\nz \"q\"") == "x\\\\y\\nz \"q\"");
-}
-
-TEST_CASE("families are grouped, labels quoted, bad names refused", "[api.metrics]") {
-  MetricsText m;
-  m.counter("x_total", "X things.", 1, {{"source", "uwb"}});
-  m.gauge("y", "Y now.", 2.5);
-  m.counter("x_total", "ignored", 3, {{"source", "say \"hi\"\\\n"}});
-  const std::string text = m.str();
-  CHECK(text ==
-        "# HELP x_total X things.\n# TYPE x_total counter\nx_total{source=\"uwb\"} 1\n"
-        "x_total{source=\"say \\\"hi\\\"\\\\\\n\"} 3\n# HELP y Y now.\n# TYPE y gauge\ny 2.5\n");
-  parse_exposition(text);
-  CHECK_THROWS_AS(m.gauge("x_total", "", 1), std::invalid_argument);
-  CHECK_THROWS_AS(m.gauge("9lives", "", 1), std::invalid_argument);
-  CHECK_THROWS_AS(m.gauge("a-b", "", 1), std::invalid_argument);
-  CHECK_THROWS_AS(m.gauge("ok", "", 1, {{"le", "1"}}), std::invalid_argument);
-  CHECK_THROWS_AS(m.gauge("ok", "", 1, {{"bad-label", "1"}}), std::invalid_argument);
-}
-
 TEST_CASE("the histogram counts each value in its bucket, cumulatively", "[api.metrics]") {
   store::LatencyHistogram h;
   std::vector<double> values;
@@ -127,9 +99,10 @@ TEST_CASE("the histogram counts each value in its bucket, cumulatively", "[api.m
     const auto brute = std::count_if(values.begin(), values.end(), [&](double v) { return v <= s.upper_bounds[i]; });
     CHECK(s.cumulative[i] == static_cast<std::uint64_t>(brute));
   }
-  MetricsText m;
-  m.histogram("lat_seconds", "Latency.", s, {{"part", "a"}});
-  const auto p = parse_exposition(m.str());
+  static constexpr obs::Metric kLat{obs::Kind::histogram, "lat_seconds", "Latency.", "seconds"};
+  obs::Samples m;
+  m.add(kLat, obs::Histogram{s.upper_bounds, s.cumulative, s.sum, s.count}, {{"part", "a"}});
+  const auto p = parse_exposition(obs::prometheus_text(m));
   CHECK(p.type.at("lat_seconds") == "histogram");
   double prev = 0;
   int buckets = 0;
@@ -153,9 +126,11 @@ TEST_CASE("the histogram counts each value in its bucket, cumulatively", "[api.m
 
 TEST_CASE("GET /metrics: the store's counters, the API's, and the providers'", "[api.metrics]") {
   ApiFixture fx;
-  fx.api.add_metrics_provider([](MetricsText& m) {
-    m.counter("uwbfuse_ws_dropped_total", "Messages dropped for slow clients.", 7);
-    m.gauge("uwbfuse_ws_clients", "Connected WebSocket clients.", 3);
+  static constexpr obs::Metric kDropped = obs::counter("uwbfuse_ws_dropped_total", "Messages dropped for slow clients.");
+  static constexpr obs::Metric kClients = obs::gauge("uwbfuse_ws_clients", "Connected WebSocket clients.");
+  fx.api.registry().add([](obs::Samples& m) {
+    m.add(kDropped, 7);
+    m.add(kClients, 3);
   });
   fx.get("/api/v1/nope");  // one 4xx
   const auto r = fx.get("/metrics");
@@ -186,6 +161,12 @@ TEST_CASE("GET /metrics: the store's counters, the API's, and the providers'", "
   CHECK(again.status == 200);
   CHECK(again.content_type == r.content_type);
   CHECK(fx.get("/metrics", {{"x", "1"}}).status == 400);
+  // /health's storage numbers are the same registered values.
+  const auto h = nlohmann::json::parse(fx.get("/api/v1/health").body);
+  CHECK(h["storage"]["written_fixes"] == c.written_fixes);
+  CHECK(h["storage"]["queue_capacity"] == 65536);
+  CHECK(h["storage"]["retention"]["pruned_fixes"] == 0);
+  CHECK(h["storage"]["written_fixes"].is_number_unsigned());
 }
 
 TEST_CASE("GET /metrics: uwbfuse_fixes_total counts fixes by source and quality, zeros included", "[api.metrics]") {

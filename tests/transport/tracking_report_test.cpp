@@ -8,6 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/obs/health_json.h"
+#include "server/obs/prometheus_text.h"
+#include "server/pipeline/engine_metrics.h"
 #include "server/pipeline/fusion_stage.h"
 #include "server/pipeline/tracking_report.h"
 
@@ -17,6 +20,7 @@ using uwbfuse::drivers::AnchorPosition;
 using uwbfuse::drivers::Measurement;
 using uwbfuse::drivers::RangeReport;
 using uwbfuse::fusion::Vec3;
+namespace fusion = uwbfuse::fusion;
 using namespace uwbfuse::pipeline;
 
 const std::vector<AnchorPosition> kAnchors = {
@@ -111,4 +115,45 @@ TEST_CASE("tracking: last_ts stays while the counts stand still; the JSON body",
   CHECK(empty["anchors"][0]["rejected_share"].is_null());
   CHECK(empty["anchors"][0]["last_t_s"].is_null());
   CHECK(empty["anchors"][0]["last_ts"].is_null());
+}
+
+TEST_CASE("engines: counts go on over engine restarts; c, its sigma and the biases as metrics and health",
+          "[pipeline]") {
+  FusionStage stage;
+  for (const auto& a : kAnchors) stage.feed(Measurement{a}, [](auto&&...) {});
+  feed(stage, 100, 0.0, false);
+  feed(stage, 100, 10.0, true);  // A2 1.5 m long on every other epoch: gated
+  const fusion::EngineCounters before = stage.tag_tracking().at(0).engine;
+  CHECK(before.ranges_gated > 0);
+  CHECK(before.track_starts >= 1);
+  // New anchors (the same set) restart the engine: its counts are kept, not lost.
+  stage.set_anchors(kAnchors);
+  CHECK(stage.tag_tracking().at(0).engine.ranges_gated == before.ranges_gated);
+  feed(stage, 100, 20.0, true);
+  const TagTracking t = stage.tag_tracking().at(0);
+  CHECK(t.engine.ranges_gated > before.ranges_gated);
+  CHECK(t.engine.track_starts > before.track_starts);  // the new engine started its own track
+  REQUIRE(!t.biases.empty());
+  for (const AnchorBias& b : t.biases) {
+    CHECK((b.anchor == "A0" || b.anchor == "A1" || b.anchor == "A2" || b.anchor == "A3" || b.anchor == "A4"));
+    CHECK(b.sigma > 0.0);
+  }
+
+  TrackingSnapshot snap;
+  snap.tags.push_back({t, 0});
+  uwbfuse::obs::Samples s;
+  collect_engines(snap, s);
+  nlohmann::json doc = nlohmann::json::object();
+  uwbfuse::obs::put_health(doc, s);
+  REQUIRE(doc["engines"].size() == 1);
+  const auto& e = doc["engines"][0];
+  CHECK(e["tag"] == "T0");
+  CHECK(e["ranges_gated"] == t.engine.ranges_gated);
+  CHECK(e["range_offset_m"].get<double>() == t.offset.c);
+  CHECK(e["range_offset_sigma_m"].get<double>() == t.offset.sigma);
+  CHECK(e["anchor_biases"].size() == t.biases.size());
+  const std::string text = uwbfuse::obs::prometheus_text(s);
+  CHECK(text.find("uwbfuse_engine_ranges_gated_total{tag=\"T0\"} " + std::to_string(t.engine.ranges_gated) + "\n") !=
+        std::string::npos);
+  CHECK(text.find("uwbfuse_engine_anchor_bias_meters{tag=\"T0\",anchor=\"" + t.biases[0].anchor + "\"}") != std::string::npos);
 }
