@@ -4,7 +4,6 @@
 add_library(uwbfuse_api STATIC
   crypto.cpp
   api_tokens.cpp
-  metrics_text.cpp
   time_param.cpp
   fix_json.cpp
   zone_event_json.cpp
@@ -23,7 +22,7 @@ add_library(uwbfuse_api STATIC
 )
 target_include_directories(uwbfuse_api PUBLIC ${UWBFUSE_SOURCE_DIR})
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256, random bytes, constant-time compare (crypto.h)
-target_link_libraries(uwbfuse_api PUBLIC uwbfuse_data nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(uwbfuse_api PUBLIC uwbfuse_data uwbfuse_obs nlohmann_json::nlohmann_json Threads::Threads)
 target_link_libraries(uwbfuse_api PRIVATE OpenSSL::Crypto)
 set_target_properties(uwbfuse_api PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
