@@ -46,8 +46,9 @@ def one_run(setup, tags, seconds, recording, anchors, tmp):
         with Broker() as broker:
             instances = []
             for k in range(shards):
-                # Sized for a batch's age and every tag's lines of it (on these JSONL sources the
-                # window has no effect yet: docs/benchmarks.md).
+                # Sized for a batch's age and every tag's lines of it: each line waits until the
+                # window is past when it happened (docs/mqtt.md, "The gateway's clock"), so the
+                # window is also the least fix latency.
                 site = {"version": 1, "anchors": anchors, "reorder": {"window_s": 0.25, "capacity": 65536},
                         "sources": [{"name": "gw", "parser": "jsonl",
                                      "transport": f"mqtt://127.0.0.1:{broker.port}/site/+/lines?qos=1&client_id=cap-{k}"}]}

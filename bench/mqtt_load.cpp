@@ -173,10 +173,8 @@ int main(int argc, char** argv) {
       for (int i = tick % 10; i < o.tags; i += 10) {  // a tenth of the tags each 10 ms
         const std::string& tag = tags[static_cast<std::size_t>(i)];
         const std::string topic = "site/gw" + std::to_string(i % 4) + "/lines";
-        // The epoch's ranges first, then the IMU batch: the JSONL reader closes a range group on
-        // the next line, so the IMU batch ends the epoch at once. (IMU first loses every range
-        // epoch as out of order: jsonl's t is taken as the run clock, so the reorder stage holds
-        // nothing back; docs/benchmarks.md.)
+        // The epoch's ranges first, then the IMU batch (the reorder window puts them in time
+        // order whichever comes first; docs/mqtt.md, "The gateway's clock").
         for (const std::string* part : {&slots[slot].ranges, &slots[slot].imu}) {
           if (part->empty()) continue;
           const std::string payload = with_tag(*part, tag);

@@ -81,6 +81,9 @@ class Parser {
  public:
   virtual ~Parser() = default;
   virtual void feed(const std::uint8_t* data, std::size_t size, const MeasurementSink& sink) = 0;
+  // The input went quiet after the bytes fed so far (a live transport's read found nothing for a
+  // short gap): a parser that holds a message open for what may follow it may emit it now.
+  virtual void input_paused(const MeasurementSink& /*sink*/) {}
   virtual const ParserCounters& counters() const = 0;
   virtual const char* name() const = 0;
 };

@@ -17,7 +17,8 @@ namespace uwbfuse::drivers {
 enum class TimeBase {
   DeviceClock,   // the device's own clock: map with a ClockAligner (wrap period below)
   Arrival,       // no device time (t = NaN): the pipeline stamps the arrival time
-  RunClock,      // already on the run clock (recordings)
+  RunClock,      // already on the run clock (recordings); on a live transport, the sender's own
+                 // clock, kept as it is and aligned only for when each message happened (LiveSource)
 };
 
 struct ParserInfo {

@@ -563,6 +563,10 @@ void JsonlReader::finish(const MeasurementSink& sink) {
   flush_group(sink);
 }
 
+void JsonlReader::input_paused(const MeasurementSink& sink) {
+  if (line_.empty() && !overflow_) flush_group(sink);
+}
+
 void JsonlReader::end_line(std::string_view v, const MeasurementSink& sink) {
   ++line_no_;
   if (overflow_) {

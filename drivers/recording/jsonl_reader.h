@@ -2,7 +2,8 @@
 // Streaming reader of the JSON Lines recording format (docs/recording-format.md). Fed arbitrary
 // chunks; keeps one line (at most max_line bytes) and one pending range group, nothing else.
 // Consecutive `range` lines with the same t and tag become one RangeReport, emitted when the
-// group closes (a different line, a full group, a repeated anchor, or finish()).
+// group closes (a different line, a full group, a repeated anchor, a pause in the input after a
+// whole line, or finish()).
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -29,6 +30,10 @@ class JsonlReader final : public Parser {
   void feed(const std::uint8_t* data, std::size_t size, const MeasurementSink& sink) override;
   // End of input: parses a last line that has no newline and emits the pending range group.
   void finish(const MeasurementSink& sink);
+  // A pause after a burst of lines (a gateway's message): the pending range group goes out now
+  // rather than with the next message, up to a batch period later. Mid-line, the rest of the
+  // line is still to come, so nothing is emitted.
+  void input_paused(const MeasurementSink& sink) override;
 
   const ParserCounters& counters() const override { return counters_; }
   const char* name() const override { return "jsonl"; }

@@ -56,6 +56,7 @@ LiveSource::LiveSource(SourceConfig config, int index, MeasurementQueue& queue, 
   } catch (const tp::TransportError&) {
     // A test's own transport behind a placeholder address: nothing to pace.
   }
+  sender_clock_ = info_.time == drivers::TimeBase::RunClock && !transport_->end_is_final();
   status_.name = config_.name;
   status_.parser = config_.parser;
   status_.transport = transport_->describe();
@@ -217,13 +218,14 @@ tp::ReadResult LiveSource::pump() {
   std::uint8_t buf[kReadChunk];
   double last_data_s = clock_.now_s();  // the connection's start counts as its first sign of life
   bool silent = false;
+  bool burst = false;  // bytes came since the last pause
   const double silent_after = config_.silent_after_s;
   for (;;) {
     {
       std::lock_guard lock(wake_mu_);
       if (stop_) return {tp::ReadStatus::Timeout, 0, "stopped"};
     }
-    const tp::ReadResult r = transport_->read_some(buf, sizeof buf, kReadTimeout);
+    const tp::ReadResult r = transport_->read_some(buf, sizeof buf, burst ? kPauseGap : kReadTimeout);
     const double now = clock_.now_s();
     if (const std::uint64_t dropped = transport_->dropped_messages(); dropped != transport_dropped_) {
       transport_dropped_ = dropped;
@@ -236,11 +238,14 @@ tp::ReadResult LiveSource::pump() {
     if (r.status == tp::ReadStatus::Data) {
       feed(buf, r.n, now);
       last_data_s = now;
+      burst = true;
       if (silent) {
         silent = false;
         set_state(SourceState::Running);
       }
     } else {
+      if (burst) paused(last_data_s);
+      burst = false;
       std::lock_guard lock(status_mu_);
       meter_.sample(now, status_.bytes, status_.messages);
     }
@@ -277,12 +282,14 @@ drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
       if (wait > 0) wait_s(wait);
       arrival_s = clock_.now_s();
     }
+    double happened = std::numeric_limits<double>::quiet_NaN();  // at its t
     std::visit(
         [&](auto& v) {
           if constexpr (requires { v.t; }) {
             if (std::isnan(v.t)) v.t = arrival_s;  // the device sent no time
             else if (info_.time == drivers::TimeBase::DeviceClock) v.t = aligner_.align(v.t, arrival_s);
             else if (info_.time == drivers::TimeBase::Arrival) v.t = arrival_s;
+            else if (sender_clock_) happened = aligner_.align(v.t, arrival_s);
           }
         },
         copy);
@@ -293,10 +300,10 @@ drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
           std::lock_guard lock(wake_mu_);
           if (stop_) break;  // stopping: queued like any source's (the oldest IMU sample may go)
         }
-        if (queue_.push_when_room(index_, copy, kReadTimeout)) return;
+        if (queue_.push_when_room(index_, copy, kReadTimeout, happened)) return;
       }
     }
-    queue_.push(index_, std::move(copy));
+    queue_.push(index_, std::move(copy), happened);
   };
 }
 
@@ -305,12 +312,25 @@ void LiveSource::feed(const std::uint8_t* data, std::size_t n, double arrival_s)
   const drivers::MeasurementSink sink = sink_for(arrival_s);
   const std::uint64_t jumps_before = aligner_.clock_jumps(), relearns_before = aligner_.relearns();
   parser_->feed(data, n, sink);
+  account(n, arrival_s, jumps_before, relearns_before);
+}
+
+void LiveSource::paused(double arrival_s) {
+  // What the pause completes arrived with the burst's last byte.
+  const drivers::MeasurementSink sink = sink_for(arrival_s);
+  const std::uint64_t jumps_before = aligner_.clock_jumps(), relearns_before = aligner_.relearns();
+  parser_->input_paused(sink);
+  account(0, arrival_s, jumps_before, relearns_before);
+}
+
+void LiveSource::account(std::size_t n, double arrival_s, std::uint64_t jumps_before, std::uint64_t relearns_before) {
   std::lock_guard lock(status_mu_);
-  status_.bytes += n;
   status_.parser_counters = parser_->counters();
   status_.messages = status_.parser_counters.messages;
   status_.clock_resets += aligner_.clock_jumps() - jumps_before;
   status_.clock_relearns += aligner_.relearns() - relearns_before;
+  if (n == 0) return;
+  status_.bytes += n;
   last_byte_s_ = arrival_s;
   meter_.sample(arrival_s, status_.bytes, status_.messages);
 }

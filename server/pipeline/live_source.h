@@ -1,7 +1,10 @@
 #pragma once
 // One live source: a reader thread that owns a transport and a parser, puts every measurement's
 // time on the run clock (ClockAligner from the arrival times, or the arrival time itself for
-// devices that send none) and pushes it into the shared MeasurementQueue.
+// devices that send none) and pushes it into the shared MeasurementQueue. A `jsonl` source on a
+// live transport (not a file or stdin) keeps the sender's stamps, as a replay keeps a
+// recording's, and aligns that clock the same way only to say when each line happened
+// (QueuedMeasurement::happened_s), which the reorder stage releases by.
 //
 // States: connecting -> running; a lost connection -> disconnected (waits reconnect.initial_s)
 // -> connecting; a failed attempt -> backing-off (exponential delay, capped) -> connecting.
@@ -87,6 +90,9 @@ class LiveSource {
 
   static constexpr std::chrono::milliseconds kReadTimeout{200};
   static constexpr std::size_t kReadChunk = 4096;  // bytes per read
+  // Quiet this long after bytes, the input has paused (Parser::input_paused): longer than the
+  // gaps inside one burst of a gateway's lines, far shorter than its batch period.
+  static constexpr std::chrono::milliseconds kPauseGap{5};
 
  private:
   void run();
@@ -94,6 +100,10 @@ class LiveSource {
   // Reads until the connection ends; returns its ReadResult (Closed/Failed) or Timeout if stopped.
   drivers::transport::ReadResult pump();
   void feed(const std::uint8_t* data, std::size_t n, double arrival_s);
+  // The input paused after bytes that arrived at arrival_s.
+  void paused(double arrival_s);
+  // The status after the parser ran on n bytes (0 for a pause).
+  void account(std::size_t n, double arrival_s, std::uint64_t jumps_before, std::uint64_t relearns_before);
   // Aligns each measurement's time and queues it.
   drivers::MeasurementSink sink_for(double arrival_s);
   bool wait_s(double seconds);  // false when stop() was called
@@ -112,6 +122,8 @@ class LiveSource {
   std::unique_ptr<drivers::Parser> parser_;
   const drivers::ParserInfo& info_;
   drivers::ClockAligner aligner_;
+  // The parser's t is on the sender's own clock (jsonl on a live transport), not the run clock.
+  bool sender_clock_ = false;
   ConnectPlan plan_;
   std::optional<DevicePacer> pacer_;  // file:...?pace=device
 

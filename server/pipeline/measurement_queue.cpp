@@ -10,7 +10,7 @@ MeasurementQueue::MeasurementQueue(std::size_t capacity, int sources)
   c_.capacity = capacity_;
 }
 
-void MeasurementQueue::push(int source, drivers::Measurement m) {
+void MeasurementQueue::push(int source, drivers::Measurement m, double happened_s) {
   bool was_empty = false;
   {
     std::lock_guard lock(mu_);
@@ -30,7 +30,7 @@ void MeasurementQueue::push(int source, drivers::Measurement m) {
       if (const auto s = static_cast<std::size_t>(victim->source); s < drops_.size()) ++drops_[s];
       items_.erase(victim);
     }
-    items_.push_back({source, std::move(m)});
+    items_.push_back({source, std::move(m), happened_s});
     ++c_.pushed;
     c_.high_water = std::max(c_.high_water, items_.size());
   }
@@ -39,7 +39,8 @@ void MeasurementQueue::push(int source, drivers::Measurement m) {
   if (was_empty) ready_.notify_one();
 }
 
-bool MeasurementQueue::push_when_room(int source, drivers::Measurement& m, std::chrono::milliseconds timeout) {
+bool MeasurementQueue::push_when_room(int source, drivers::Measurement& m, std::chrono::milliseconds timeout,
+                                      double happened_s) {
   bool was_empty = false;
   {
     std::unique_lock lock(mu_);
@@ -49,7 +50,7 @@ bool MeasurementQueue::push_when_room(int source, drivers::Measurement& m, std::
     if (!room) return false;
     if (closed_) return true;
     was_empty = items_.empty();
-    items_.push_back({source, std::move(m)});
+    items_.push_back({source, std::move(m), happened_s});
     ++c_.pushed;
     c_.high_water = std::max(c_.high_water, items_.size());
   }

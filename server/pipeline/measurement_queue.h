@@ -11,6 +11,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <mutex>
 #include <vector>
 
@@ -21,6 +22,9 @@ namespace uwbfuse::pipeline {
 struct QueuedMeasurement {
   int source = 0;  // index of the producing source
   drivers::Measurement m;
+  // When it happened on the run clock, if its t is on another clock (a JSONL gateway's own
+  // stamps, kept as a replay keeps a recording's); NaN: at its t.
+  double happened_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct QueueCounters {
@@ -36,10 +40,12 @@ class MeasurementQueue {
 
   MeasurementQueue(std::size_t capacity, int sources);
 
-  void push(int source, drivers::Measurement m);
+  // happened_s: see QueuedMeasurement.
+  void push(int source, drivers::Measurement m, double happened_s = std::numeric_limits<double>::quiet_NaN());
   // Queues m once there is room; waits at most `timeout` for it. False (m untouched) when the
   // queue stayed full that long; true once queued, or when closed (m is then ignored, as by push).
-  bool push_when_room(int source, drivers::Measurement& m, std::chrono::milliseconds timeout);
+  bool push_when_room(int source, drivers::Measurement& m, std::chrono::milliseconds timeout,
+                      double happened_s = std::numeric_limits<double>::quiet_NaN());
   // Waits up to `timeout` for a measurement; false on timeout, or when closed and empty.
   bool pop(QueuedMeasurement& out, std::chrono::milliseconds timeout);
   // Wakes the consumer; later pushes are ignored, what is queued can still be popped.

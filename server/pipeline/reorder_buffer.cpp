@@ -30,7 +30,8 @@ void ReorderBuffer::add(QueuedMeasurement q) {
   double t = time_of(q.m, -std::numeric_limits<double>::infinity());
   if (std::isnan(t)) t = -std::numeric_limits<double>::infinity();  // leaves at once; the engine decides
   if (t < released_t_) ++c_.late;
-  heap_.push_back({t, seq_++, std::move(q)});
+  const double due = (std::isnan(q.happened_s) ? t : q.happened_s) + window_s_;
+  heap_.push_back({t, due, seq_++, std::move(q)});
   std::push_heap(heap_.begin(), heap_.end(), Later{});
 }
 

@@ -1,10 +1,12 @@
 #pragma once
 // Merges the sources' streams into time order before the engines see them. Each stream is in
 // order on its own, but a UWB line and an IMU frame stamped 5 ms apart can arrive the other way
-// round (different cables, buffers, line lengths), and the engine drops a measurement older than
-// the tag's last one. So measurements wait here until the run clock is `window_s` past their time,
-// and leave oldest first. Bounded: when `capacity` are waiting, the oldest leaves at once
-// (counted as `forced`). A measurement older than one already released is passed on anyway
+// round (different cables, buffers, line lengths), and a gateway may send its IMU batch before
+// the ranges of the same 100 ms; the engine drops a measurement older than the tag's last one.
+// So measurements wait here, ordered by their time t, until the run clock is `window_s` past when
+// each happened (its due time: QueuedMeasurement::happened_s, which is t unless t is a gateway's
+// own clock), and leave oldest first. Bounded: when `capacity` are waiting, the oldest leaves at
+// once (counted as `forced`). A measurement older than one already released is passed on anyway
 // (counted as `late`); the engine then decides (it drops it and counts it as out of order).
 #include <cstdint>
 #include <vector>
@@ -36,10 +38,11 @@ class ReorderBuffer {
     add(std::move(q));
   }
 
-  // Releases, oldest first, everything whose time is at most now_s - window_s.
+  // Releases, oldest first, while the oldest is due (it happened at most now_s - window_s). One
+  // behind it that is due already waits for it: a source's t and happened_s rise together.
   template <class Emit>
   void release_due(double now_s, Emit&& emit) {
-    while (!heap_.empty() && heap_.front().t <= now_s - window_s_) emit(pop_oldest());
+    while (!heap_.empty() && heap_.front().due <= now_s) emit(pop_oldest());
   }
 
   // Releases everything (end of run).
@@ -53,7 +56,8 @@ class ReorderBuffer {
 
  private:
   struct Entry {
-    double t;
+    double t;    // the order
+    double due;  // when it may leave, on the run clock
     std::uint64_t seq;  // arrival order breaks ties, so equal times keep their order
     QueuedMeasurement q;
   };

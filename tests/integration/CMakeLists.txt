@@ -211,6 +211,11 @@ set_tests_properties(integration.mqtt_zones PROPERTIES TIMEOUT 180)
 add_test(NAME integration.mqtt_shards_postgres
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_shards.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR} --postgres)
 set_tests_properties(integration.mqtt_shards_postgres PROPERTIES TIMEOUT 180)
+# A JSONL gateway with its own clock (1000 s ahead, 5 s behind), IMU lines before the ranges in
+# 100 ms messages: the fused fixes equal a replay of the same lines in number and 2D RMSE.
+add_test(NAME integration.mqtt_gateway_clock
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_gateway_clock.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt_gateway_clock PROPERTIES TIMEOUT 180)
 # Issue 17, floor plans: upload, types and sizes, ETag, placement validation, restart.
 add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2

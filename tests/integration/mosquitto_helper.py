@@ -5,11 +5,13 @@ python integration tests (mqtt_serve.py). Standard library only; Debian's `mosqu
     with Broker() as b:                       # a generated config in a temp dir; stopped on exit
         sub = Subscriber(b.port, "uwbfuse/#")  # mosquitto_sub -v in the background
         publish_lines(b.port, "site/T0/lines", lines)
+        gw = Gateway(b.port); gw.publish("site/gw/lines", b"line\nline\n")   # one message, many lines
         b.stop(); b.start()                   # the broker restarted on the same port
 """
 import os
 import shutil
 import socket
+import struct
 import subprocess
 import tempfile
 import threading
@@ -140,3 +142,39 @@ def publish_paced(port, topic_of, lines, speed=1.0):
             p.stdin.close()
             p.wait(30)
     return sent
+
+
+class Gateway:
+    """A gateway's own MQTT connection (3.1.1, QoS 0): publishes payloads of any bytes, such as a
+    batch of several lines in one message, which mosquitto_pub -l (a message per line) cannot."""
+
+    def __init__(self, port, client_id="uwbfuse-test-gateway"):
+        self.s = socket.create_connection(("127.0.0.1", port), timeout=10)
+        cid = client_id.encode()
+        # Protocol "MQTT" level 4, clean session, 60 s keepalive; the payload is the client id.
+        self._send(0x10, b"\x00\x04MQTT\x04\x02\x00\x3c" + struct.pack("!H", len(cid)) + cid)
+        ack = b""
+        while len(ack) < 4:
+            chunk = self.s.recv(4 - len(ack))
+            if not chunk:
+                raise RuntimeError("the broker closed the connection before its CONNACK")
+            ack += chunk
+        if ack[0] != 0x20 or ack[3] != 0:
+            raise RuntimeError(f"the broker refused the connection: {ack!r}")
+
+    def _send(self, first, body):
+        n, length = len(body), b""
+        while True:  # the remaining length, 7 bits a byte
+            n, digit = n >> 7, n & 0x7F
+            length += bytes([digit | (0x80 if n else 0)])
+            if not n:
+                break
+        self.s.sendall(bytes([first]) + length + body)
+
+    def publish(self, topic, payload):
+        t = topic.encode()
+        self._send(0x30, struct.pack("!H", len(t)) + t + payload)
+
+    def close(self):
+        self._send(0xE0, b"")
+        self.s.close()

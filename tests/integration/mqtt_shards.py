@@ -16,11 +16,9 @@ topic (site/all/lines); two instances with the same sources (jsonl@mqtt://.../si
 
 Usage: mqtt_shards.py UWBFUSE_BIN REPO_ROOT [--postgres]
 """
-import bisect
 import csv
 import io
 import json
-import math
 import os
 import subprocess
 import sys
@@ -31,7 +29,7 @@ import urllib.parse
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Subscriber, publish_paced  # noqa: E402
 from pg_cluster import Cluster  # noqa: E402
-from serve_helper import Serve, check, failures, poll  # noqa: E402
+from serve_helper import Serve, check, failures, poll, rmse2  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
 POSTGRES = "--postgres" in sys.argv[3:]
@@ -44,18 +42,6 @@ def fnv1a32(s):
     for c in s.encode():
         h = ((h ^ c) * 16777619) & 0xFFFFFFFF
     return h
-
-
-def rmse2(fixes, truth):
-    """2D RMSE of fused fixes against the nearest truth sample (truth at 50 Hz)."""
-    ts = [t for t, _, _ in truth]
-    se, n = 0.0, 0
-    for f in fixes:
-        i = min(range(max(bisect.bisect_left(ts, f["t"]) - 1, 0), min(bisect.bisect_left(ts, f["t"]) + 1, len(ts))),
-                key=lambda k: abs(ts[k] - f["t"]))
-        se += (f["x"] - truth[i][1]) ** 2 + (f["y"] - truth[i][2]) ** 2
-        n += 1
-    return math.sqrt(se / n) if n else float("nan")
 
 
 def main():

@@ -8,8 +8,11 @@ library only.
     s = Serve(bin, root, config="site.json")  # live sources from a configuration, no simulator
     fixes, pages = s.fixes_pages({"tag": "T0"})   # every fix over the paged JSON API
     check(ok, "what")                         # prints ok/FAIL; the test exits 1 if `failures`
+    rmse2(fixes, truth)                       # 2D RMSE of fixes against [(t, x, y)] truth samples
 """
+import bisect
 import json
+import math
 import os
 import re
 import shutil
@@ -138,3 +141,15 @@ def poll(fn, pred, seconds, interval=0.1):
         if pred(v) or time.time() >= deadline:
             return v
         time.sleep(interval)
+
+
+def rmse2(fixes, truth):
+    """2D RMSE of fixes ({"t", "x", "y"}) against the nearest truth sample ((t, x, y), in time order)."""
+    ts = [t for t, _, _ in truth]
+    se, n = 0.0, 0
+    for f in fixes:
+        i = min(range(max(bisect.bisect_left(ts, f["t"]) - 1, 0), min(bisect.bisect_left(ts, f["t"]) + 1, len(ts))),
+                key=lambda k: abs(ts[k] - f["t"]))
+        se += (f["x"] - truth[i][1]) ** 2 + (f["y"] - truth[i][2]) ** 2
+        n += 1
+    return math.sqrt(se / n) if n else float("nan")
