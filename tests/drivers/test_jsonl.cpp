@@ -121,6 +121,37 @@ TEST_CASE("jsonl: one range line per anchor, grouped back by t and tag", "[jsonl
   CHECK(std::get<RangeReport>(c.out[5]).ranges[0].anchor == "A2");
 }
 
+TEST_CASE("jsonl: a pause after whole lines closes the range group; a pause mid-line does not", "[jsonl]") {
+  const std::string epoch =
+      R"({"type":"imu","t":2.0,"tag":"T0","ax":0,"ay":0,"az":9.81,"gx":0,"gy":0,"gz":0})" "\n"
+      R"({"type":"range","t":2.005,"tag":"T0","anchor":"A0","d":1.0})" "\n"
+      R"({"type":"range","t":2.005,"tag":"T0","anchor":"A1","d":2.0})" "\n";
+  JsonlReader reader;
+  std::vector<Measurement> out;
+  const MeasurementSink sink = [&](const Measurement& m) { out.push_back(m); };
+  reader.feed(reinterpret_cast<const std::uint8_t*>(epoch.data()), epoch.size(), sink);
+  CHECK(out.size() == 1);  // the IMU line; the group may still grow
+  reader.input_paused(sink);
+  REQUIRE(out.size() == 2);  // the gateway paused after its burst: the epoch is whole
+  CHECK(std::get<RangeReport>(out[1]).n == 2);
+  reader.input_paused(sink);
+  CHECK(out.size() == 2);  // nothing pending: a second pause emits nothing
+  // A pause inside a line: the line's rest is still to come, and the group stays open for it.
+  const std::string half = R"({"type":"range","t":2.105,"tag":"T0","anchor":"A0","d":1.1})" "\n"
+                           R"({"type":"range","t":2.105,"tag":"T0","anc)";
+  reader.feed(reinterpret_cast<const std::uint8_t*>(half.data()), half.size(), sink);
+  reader.input_paused(sink);
+  CHECK(out.size() == 2);
+  const std::string rest = R"(hor":"A1","d":2.1})" "\n";
+  reader.feed(reinterpret_cast<const std::uint8_t*>(rest.data()), rest.size(), sink);
+  CHECK(out.size() == 2);
+  reader.input_paused(sink);
+  REQUIRE(out.size() == 3);
+  CHECK(std::get<RangeReport>(out[2]).n == 2);
+  CHECK(std::get<RangeReport>(out[2]).t == 2.105);
+  CHECK(reader.counters().messages == 3);
+}
+
 TEST_CASE("jsonl: malformed lines are counted with their line numbers and skipped", "[jsonl]") {
   const std::string text =
       R"({"type":"anchor","id":"A0","x":0,"y":0,"z":0.3})" "\n"                 // 1 ok

@@ -20,6 +20,11 @@ QueuedMeasurement range(double t) {
   m.t = t;
   return {0, m};
 }
+// A gateway's line: t on its own clock, happened_s when that was on the run clock.
+QueuedMeasurement stamped(QueuedMeasurement q, double happened_s) {
+  q.happened_s = happened_s;
+  return q;
+}
 double t_of(const QueuedMeasurement& q) {
   return std::visit([](const auto& v) -> double {
     if constexpr (requires { v.t; }) return v.t;
@@ -71,4 +76,36 @@ TEST_CASE("anchor positions (no time) leave before any timed measurement") {
   b.release_due(0.0, emit);
   REQUIRE(kinds.size() == 1);
   CHECK(kinds[0] == 3);  // AnchorPosition
+}
+
+TEST_CASE("a gateway's lines are ordered by their own t and leave by when they happened") {
+  ReorderBuffer b(16, 0.1);
+  std::vector<double> out;
+  auto emit = [&](QueuedMeasurement q) { out.push_back(t_of(q)); };
+  // The gateway's clock is 1000 s ahead of the run clock; it sends 100 ms of IMU, then the range
+  // measured in the middle of it.
+  b.push(stamped(imu(1001.00), 1.00), emit);
+  b.push(stamped(imu(1001.09), 1.09), emit);
+  b.push(stamped(range(1001.05), 1.05), emit);
+  b.release_due(1.099, emit);  // nothing happened 0.1 s ago yet (the gateway's t says nothing of that)
+  CHECK(out.empty());
+  b.release_due(1.101, emit);
+  CHECK(out == std::vector<double>{1001.00});
+  b.release_due(1.151, emit);  // the range, in its place before the newer IMU sample
+  CHECK(out == std::vector<double>{1001.00, 1001.05});
+  b.release_due(1.191, emit);
+  CHECK(out == std::vector<double>{1001.00, 1001.05, 1001.09});
+  CHECK(b.counters().late == 0);
+
+  // A gateway behind the run clock: its t is long past, its lines still wait for the window.
+  ReorderBuffer behind(16, 0.1);
+  out.clear();
+  behind.push(stamped(imu(-4.00), 2.00), emit);
+  behind.push(stamped(range(-4.01), 1.99), emit);
+  behind.release_due(2.05, emit);
+  CHECK(out.empty());
+  behind.release_due(2.101, emit);
+  CHECK(out == std::vector<double>{-4.01, -4.00});
+  CHECK(behind.counters().late == 0);
+  CHECK(behind.counters().forced == 0);
 }

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
 #include "drivers/parsers/sc_ahrs_frame.h"
@@ -17,11 +18,13 @@
 #include "drivers/transport/tcp_transport.h"
 #include "drivers/transport/transport_spec.h"
 #include "server/pipeline/live_source.h"
+#include "server/pipeline/measurement_fields.h"
 #include "test_support.h"
 
 using namespace std::chrono_literals;
 using uwbfuse::pipeline::LiveSource;
 using uwbfuse::pipeline::MeasurementQueue;
+using uwbfuse::pipeline::QueuedMeasurement;
 using uwbfuse::pipeline::RunClock;
 using uwbfuse::pipeline::SourceConfig;
 using uwbfuse::pipeline::SourceState;
@@ -178,6 +181,69 @@ TEST_CASE("a TCP connection that goes quiet is reported silent, dropped and reco
   ::close(conn);
   ::close(quiet);
   ::close(listener);
+}
+
+TEST_CASE("a JSONL gateway keeps its own stamps; the source learns when each line happened and ends an epoch at a pause", "[tcp]") {
+  // A gateway sends every 100 ms what it measured meanwhile, stamped by its own clock: the IMU
+  // samples first, then the range epoch measured in the middle. Its clock is far ahead of the
+  // run clock, or behind it.
+  for (const double ahead_s : {1000.0, -5.0}) {
+    INFO("the gateway's clock is " << ahead_s << " s ahead of the run clock");
+    const int listener = listen_on(0);
+    MeasurementQueue queue(4096, 1);
+    RunClock clock;
+    SourceConfig cfg;
+    cfg.name = "gw";
+    cfg.parser = "jsonl";
+    cfg.transport = "tcp://127.0.0.1:" + std::to_string(port_of(listener));
+    LiveSource source(cfg, 0, queue, clock, {0.05, 0.2, 2.0});
+    source.start();
+    const int conn = ::accept(listener, nullptr, nullptr);
+    REQUIRE(conn >= 0);
+    // Stamps are truncated to the microsecond, so a line never says it happened after it did.
+    const auto stamp = [&](double age_s) { return std::floor((clock.now_s() - age_s + ahead_s) * 1e6) / 1e6; };
+    constexpr int kBatches = 12;
+    for (int batch = 0; batch < kBatches; ++batch) {
+      std::string bytes;
+      char line[200];
+      for (int i = 9; i >= 0; --i) {
+        std::snprintf(line, sizeof line,
+                      R"({"type":"imu","t":%.6f,"tag":"T0","ax":0,"ay":0,"az":9.81,"gx":0,"gy":0,"gz":0})" "\n", stamp(0.01 * i));
+        bytes += line;
+      }
+      const double range_t = stamp(0.045);
+      for (const char* anchor : {"A0", "A1"}) {
+        std::snprintf(line, sizeof line, R"({"type":"range","t":%.6f,"tag":"T0","anchor":"%s","d":2.5})" "\n", range_t, anchor);
+        bytes += line;
+      }
+      REQUIRE(::send(conn, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size()));
+      // The epoch ends its batch: it must come with the pause after it, not with the next batch.
+      bool epoch = false;
+      QueuedMeasurement q;
+      const auto deadline = std::chrono::steady_clock::now() + 10s;
+      while (!epoch && std::chrono::steady_clock::now() < deadline) {
+        if (!queue.pop(q, 20ms)) continue;
+        const double t = uwbfuse::pipeline::time_of(q.m);
+        CHECK(t > ahead_s - 0.1);  // the gateway's stamp, as sent (at most 90 ms old)
+        REQUIRE(std::isfinite(q.happened_s));
+        CHECK(q.happened_s >= t - ahead_s - 1e-6);      // not before it happened
+        CHECK(q.happened_s <= clock.now_s());           // nor after it arrived
+        if (const auto* r = std::get_if<uwbfuse::drivers::RangeReport>(&q.m)) {
+          CHECK(r->t == range_t);
+          CHECK(r->n == 2);
+          epoch = true;
+        }
+      }
+      REQUIRE(epoch);
+      std::this_thread::sleep_for(100ms);
+    }
+    const auto st = source.status();
+    CHECK(st.messages == kBatches * 11);  // ten IMU samples and one epoch (its two lines) each
+    CHECK(st.clock_resets == 1);       // the connection's; the batches are one steady clock
+    source.stop();
+    ::close(conn);
+    ::close(listener);
+  }
 }
 
 TEST_CASE("an SC-AHRS-100D2 behind a TCP gateway gets set-rate and start over the connection, frames decode", "[tcp]") {
