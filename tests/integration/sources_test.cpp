@@ -261,7 +261,8 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
   CHECK(out.find("info " + uwb_line + "running") != std::string::npos);
   CHECK(out.find("warn " + uwb_line + "disconnected error=\"connection closed by") != std::string::npos);
   CHECK(out.find("warn " + uwb_line + "backing-off error=\"cannot connect to") != std::string::npos);
-  CHECK(out.find("source_state source=imu0 parser=sc-ahrs-100d2 transport=file:") != std::string::npos);
+  // The file's transport text holds '=' (?rate=), so the logger quotes it.
+  CHECK(out.find("source_state source=imu0 parser=sc-ahrs-100d2 transport=\"file:") != std::string::npos);
 }
 
 TEST_CASE("serve --config with a bad field exits 2 and names the field") {
