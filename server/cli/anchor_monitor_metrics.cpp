@@ -55,14 +55,14 @@ void add_anchor_monitor_metrics(server::api::RestApi& api, std::function<pipelin
     // NaN before the first judged pair: absent from /metrics.
     m.add(kCommonBias, st.common_bias_m);
     const pipeline::AnchorRangeCounters& c = s.counters;
-    m.add(kReceived, static_cast<double>(c.received));
-    m.add(kUsed, static_cast<double>(c.used));
+    m.add(kReceived, c.received);
+    m.add(kUsed, c.used);
     const std::pair<const char*, std::uint64_t> rejected[] = {{"unknown_anchor", c.unknown_anchor},
                                                               {"same_anchor", c.same_anchor},
                                                               {"bad_value", c.bad_value},
                                                               {"out_of_order", c.out_of_order}};
-    for (const auto& [reason, n] : rejected) m.add(kRejected, static_cast<double>(n), {{"reason", reason}});
-    m.add(kAlarms, static_cast<double>(c.alarms_raised));
+    for (const auto& [reason, n] : rejected) m.add(kRejected, n, {{"reason", reason}});
+    m.add(kAlarms, c.alarms_raised);
   });
 }
 

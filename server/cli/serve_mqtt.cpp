@@ -72,14 +72,14 @@ nlohmann::json mqtt_health(const server::mqtt::Publisher& p) {
 void collect_mqtt(const server::mqtt::Publisher& p, obs::Samples& s) {
   const auto c = p.counters();
   s.add(kConnected, c.connected ? 1 : 0);
-  s.add(kConnects, static_cast<double>(c.connects));
-  s.add(kFixesPublished, static_cast<double>(c.fixes_published));
-  s.add(kStatusesPublished, static_cast<double>(c.statuses_published));
-  s.add(kZoneEventsPublished, static_cast<double>(c.zone_events_published));
-  s.add(kZoneEventsDropped, static_cast<double>(c.zone_events_dropped));
-  s.add(kFixesDropped, static_cast<double>(c.dropped_disconnected), {{"reason", "disconnected"}});
-  s.add(kFixesDropped, static_cast<double>(c.dropped_backlog), {{"reason", "backlog"}});
-  s.add(kFixesDropped, static_cast<double>(c.dropped_topic), {{"reason", "topic"}});
+  s.add(kConnects, c.connects);
+  s.add(kFixesPublished, c.fixes_published);
+  s.add(kStatusesPublished, c.statuses_published);
+  s.add(kZoneEventsPublished, c.zone_events_published);
+  s.add(kZoneEventsDropped, c.zone_events_dropped);
+  s.add(kFixesDropped, c.dropped_disconnected, {{"reason", "disconnected"}});
+  s.add(kFixesDropped, c.dropped_backlog, {{"reason", "backlog"}});
+  s.add(kFixesDropped, c.dropped_topic, {{"reason", "topic"}});
 }
 
 }  // namespace uwbfuse::cli

@@ -24,10 +24,10 @@ void wire_zones(server::api::RestApi& api, pipeline::ZoneDetector& detector) {
     static constexpr obs::Metric kIgnored =
         obs::counter("uwbfuse_zone_fixes_ignored_total", "fused fixes that moved no tag between zones");
     const auto c = detector.counters();
-    m.add(kEvents, static_cast<double>(c.enters), {{"event", "enter"}});
-    m.add(kEvents, static_cast<double>(c.exits), {{"event", "exit"}});
-    m.add(kIgnored, static_cast<double>(c.untrusted_fixes), {{"reason", "quality"}});
-    m.add(kIgnored, static_cast<double>(c.untracked_fixes), {{"reason", "untracked_tag"}});
+    m.add(kEvents, c.enters, {{"event", "enter"}});
+    m.add(kEvents, c.exits, {{"event", "exit"}});
+    m.add(kIgnored, c.untrusted_fixes, {{"reason", "quality"}});
+    m.add(kIgnored, c.untracked_fixes, {{"reason", "untracked_tag"}});
   });
 }
 

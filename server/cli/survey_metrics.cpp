@@ -11,11 +11,11 @@ void add_survey_metrics(server::api::RestApi& api, const pipeline::SurveyJob& jo
     static constexpr obs::Metric kJobs =
         obs::counter("uwbfuse_survey_jobs_total", "Live surveys finished, by outcome (done, failed, cancelled).");
     const pipeline::SurveyJobCounters c = job.counters();
-    m.add(kRanges, static_cast<double>(c.ranges_collected));
-    m.add(kDropped, static_cast<double>(c.ranges_over_cap), {{"reason", "over_cap"}});
-    m.add(kDropped, static_cast<double>(c.ranges_rejected), {{"reason", "rejected"}});
+    m.add(kRanges, c.ranges_collected);
+    m.add(kDropped, c.ranges_over_cap, {{"reason", "over_cap"}});
+    m.add(kDropped, c.ranges_rejected, {{"reason", "rejected"}});
     for (const auto& [outcome, n] : {std::pair{"done", c.done}, {"failed", c.failed}, {"cancelled", c.cancelled}})
-      m.add(kJobs, static_cast<double>(n), {{"outcome", outcome}});
+      m.add(kJobs, n, {{"outcome", outcome}});
   });
 }
 

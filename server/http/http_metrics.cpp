@@ -31,38 +31,36 @@ constexpr obs::Metric kWsFrames = counter("uwbfuse_ws_frames_sent_total", "WebSo
 constexpr obs::Metric kWsPublished = counter("uwbfuse_ws_published_total", "fixes published to the WebSocket hub", "websocket/published");
 constexpr obs::Metric kWsWakeups = counter("uwbfuse_ws_write_wakeups_total", "client writes scheduled (posts to a client's strand)");
 
-double d(std::uint64_t v) { return static_cast<double>(v); }
-
 }  // namespace
 
 void collect_http(const HttpServer& http, obs::Samples& s) {
   const auto hub = http.counters();
   const auto net = http.network_counters();
-  s.add(kConnections, d(http.open_connections()));
-  s.add(kRefused, d(net.rejected_connections));
-  s.add(kRefusedPerAddress, d(net.rejected_connections_per_address));
-  s.add(kRateLimited, d(net.rate_limited));
-  s.add(kRateClients, d(net.rate_clients));
-  s.add(kRateEvicted, d(net.rate_clients_evicted));
-  s.add(kUploadsRefused, d(net.uploads_refused));
-  s.add(kBadRequests, d(net.bad_requests));
-  s.add(kLargeUploadsRefused, d(net.large_uploads_refused));
-  s.add(kReadTimeouts, d(net.read_timeouts));
-  s.add(kWsRefused, d(net.origin_refused), {{"reason", "origin"}});
-  s.add(kWsRefused, d(net.stream_auth_refused), {{"reason", "token"}});
-  s.add(kTlsFailures, d(net.tls_handshake_failures));
-  s.add(kHandlerErrors, d(net.handler_errors));
-  s.add(kRestQueueFull, d(net.rest_queue_full));
-  s.add(kRestQueueDepth, d(net.rest_queued));
-  s.add(kRestBusy, d(net.rest_busy));
-  s.add(kWsClients, d(hub.clients));
-  s.add(kWsSent, d(hub.messages_sent));
-  s.add(kWsDropped, d(hub.dropped));
-  s.add(kWsClosedSlow, d(hub.closed_slow));
-  s.add(kWsClosedRevoked, d(hub.closed_revoked));
-  s.add(kWsFrames, d(hub.frames_sent));
-  s.add(kWsPublished, d(hub.published));
-  s.add(kWsWakeups, d(hub.write_wakeups));
+  s.add(kConnections, http.open_connections());
+  s.add(kRefused, net.rejected_connections);
+  s.add(kRefusedPerAddress, net.rejected_connections_per_address);
+  s.add(kRateLimited, net.rate_limited);
+  s.add(kRateClients, net.rate_clients);
+  s.add(kRateEvicted, net.rate_clients_evicted);
+  s.add(kUploadsRefused, net.uploads_refused);
+  s.add(kBadRequests, net.bad_requests);
+  s.add(kLargeUploadsRefused, net.large_uploads_refused);
+  s.add(kReadTimeouts, net.read_timeouts);
+  s.add(kWsRefused, net.origin_refused, {{"reason", "origin"}});
+  s.add(kWsRefused, net.stream_auth_refused, {{"reason", "token"}});
+  s.add(kTlsFailures, net.tls_handshake_failures);
+  s.add(kHandlerErrors, net.handler_errors);
+  s.add(kRestQueueFull, net.rest_queue_full);
+  s.add(kRestQueueDepth, net.rest_queued);
+  s.add(kRestBusy, net.rest_busy);
+  s.add(kWsClients, hub.clients);
+  s.add(kWsSent, hub.messages_sent);
+  s.add(kWsDropped, hub.dropped);
+  s.add(kWsClosedSlow, hub.closed_slow);
+  s.add(kWsClosedRevoked, hub.closed_revoked);
+  s.add(kWsFrames, hub.frames_sent);
+  s.add(kWsPublished, hub.published);
+  s.add(kWsWakeups, hub.write_wakeups);
 }
 
 }  // namespace uwbfuse::server::http

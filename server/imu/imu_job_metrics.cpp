@@ -14,7 +14,7 @@ void collect_imu_jobs(const ImuJobs& jobs, obs::Samples& s) {
   const auto c = jobs.counters();
   for (const auto& [outcome, n] : {std::pair{"started", c.started}, {"done", c.done}, {"failed", c.failed},
                                    {"refused_busy", c.refused_busy}, {"refused_invalid", c.refused_invalid}})
-    s.add(kJobs, static_cast<double>(n), {{"outcome", outcome}});
+    s.add(kJobs, n, {{"outcome", outcome}});
   s.add(kRunning, jobs.running() ? 1.0 : 0.0);
 }
 

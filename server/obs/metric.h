@@ -4,6 +4,7 @@
 // help and unit and, when /api/v1/health shows it too, the place it takes there. Collections
 // (`Samples`) of those declarations are rendered both as /metrics (prometheus_text.h) and as the
 // numeric fields of /health (health_json.h), so the two cannot disagree or drift apart.
+#include <concepts>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -57,6 +58,11 @@ class Samples {
  public:
   // `m` must outlive the samples (declare it `inline constexpr` in the owner's header or file).
   void add(const Metric& m, double value, Labels labels = {}) { all_.push_back({&m, std::move(labels), value, {}}); }
+  // Counts arrive as the owners keep them (whole numbers); the sample holds them as a double.
+  template <std::integral T>
+  void add(const Metric& m, T count, Labels labels = {}) {
+    add(m, static_cast<double>(count), std::move(labels));
+  }
   void add(const Metric& m, Histogram h, Labels labels = {}) {
     all_.push_back({&m, std::move(labels), 0, std::move(h)});
   }

@@ -25,8 +25,6 @@ constexpr obs::Metric kOffsetSigma = gauge("uwbfuse_engine_range_offset_sigma_me
 constexpr obs::Metric kBias = gauge("uwbfuse_engine_anchor_bias_meters", "The output filter's range bias of the anchor beyond c, m.", "meters", "engines[tag=tag]/anchor_biases[anchor=anchor]/b_m", Json::number);
 constexpr obs::Metric kBiasSigma = gauge("uwbfuse_engine_anchor_bias_sigma_meters", "The standard deviation of that bias, m.", "meters", "engines[tag=tag]/anchor_biases[anchor=anchor]/sigma_m", Json::number);
 
-double d(long v) { return static_cast<double>(v); }
-
 }  // namespace
 
 void collect_engines(const TrackingSnapshot& s, obs::Samples& m) {
@@ -35,16 +33,16 @@ void collect_engines(const TrackingSnapshot& s, obs::Samples& m) {
     const TagTracking& t = s.tags[i].t;
     const obs::Labels tag{{"tag", t.tag}};
     const fusion::EngineCounters& c = t.engine;
-    m.add(kRangesGated, d(c.ranges_gated), tag);
-    m.add(kRangesDownweighted, d(c.ranges_downweighted), tag);
-    m.add(kBadEpochs, d(c.bad_epochs), tag);
-    m.add(kBadImu, d(c.bad_imu), tag);
-    m.add(kUwbFailures, d(c.uwb_failures), tag);
-    m.add(kTrackStarts, d(c.track_starts), tag);
-    m.add(kTrackReopens, d(c.track_reopens), tag);
-    m.add(kImuStarts, d(c.imu_starts), tag);
-    m.add(kImuDrops, d(c.imu_drops), tag);
-    m.add(kZupts, d(c.zupts), tag);
+    m.add(kRangesGated, c.ranges_gated, tag);
+    m.add(kRangesDownweighted, c.ranges_downweighted, tag);
+    m.add(kBadEpochs, c.bad_epochs, tag);
+    m.add(kBadImu, c.bad_imu, tag);
+    m.add(kUwbFailures, c.uwb_failures, tag);
+    m.add(kTrackStarts, c.track_starts, tag);
+    m.add(kTrackReopens, c.track_reopens, tag);
+    m.add(kImuStarts, c.imu_starts, tag);
+    m.add(kImuDrops, c.imu_drops, tag);
+    m.add(kZupts, c.zupts, tag);
     m.add(kImuOutput, t.imu_output ? 1 : 0, tag);
     m.add(kOffset, t.offset.estimated ? t.offset.c : kUnknown, tag);
     m.add(kOffsetSigma, t.offset.estimated ? t.offset.sigma : kUnknown, tag);

@@ -152,18 +152,17 @@ void LiveRun::collect_sources(obs::Samples& out) const {
   for (std::size_t i = 0; i < sources_.size(); ++i) {
     const SourceStatus s = sources_[i]->status();
     const obs::Labels l{{"source", s.name}};
-    const auto n = [](std::uint64_t v) { return static_cast<double>(v); };
     collect_source_counts(s.name, s.bytes, s.messages, s.parser_counters, out);
-    out.add(kQueueDrops, n(queue_.drops_of(static_cast<int>(i))), l);
-    out.add(kConnects, n(s.connects), l);
-    out.add(kDisconnects, n(s.disconnects), l);
-    out.add(kFailedAttempts, n(s.failed_attempts), l);
-    out.add(kWriteErrors, n(s.write_errors), l);
-    out.add(kClockResets, n(s.clock_resets), l);
-    out.add(kClockRelearns, n(s.clock_relearns), l);
-    out.add(kSilences, n(s.silences), l);
-    out.add(kSilentReconnects, n(s.silent_reconnects), l);
-    out.add(kTransportDropped, n(s.transport_dropped), l);
+    out.add(kQueueDrops, queue_.drops_of(static_cast<int>(i)), l);
+    out.add(kConnects, s.connects, l);
+    out.add(kDisconnects, s.disconnects, l);
+    out.add(kFailedAttempts, s.failed_attempts, l);
+    out.add(kWriteErrors, s.write_errors, l);
+    out.add(kClockResets, s.clock_resets, l);
+    out.add(kClockRelearns, s.clock_relearns, l);
+    out.add(kSilences, s.silences, l);
+    out.add(kSilentReconnects, s.silent_reconnects, l);
+    out.add(kTransportDropped, s.transport_dropped, l);
     out.add(kBytesRate, s.bytes_per_s, l);
     out.add(kMessagesRate, s.messages_per_s, l);
     out.add(kLastByteAge, s.last_byte_age_s, l);
@@ -252,27 +251,26 @@ void LiveRun::collect_pipeline(obs::Samples& s) const {
     r = reorder_counters_;
     other_shard = other_shard_;
   }
-  const auto n = [](std::uint64_t v) { return static_cast<double>(v); };
-  s.add(kQueueDepth, n(q.depth));
-  s.add(kQueueCapacity, n(q.capacity));
-  s.add(kQueueHighWater, n(q.high_water));
-  s.add(kQueueDropped, n(q.dropped_imu), {{"kind", "imu"}});
-  s.add(kQueueDropped, n(q.dropped_other), {{"kind", "other"}});
-  s.add(kReorderWaiting, n(r.waiting));
-  s.add(kReorderCapacity, n(r.capacity));
-  s.add(kReorderForced, n(r.forced));
-  s.add(kReorderLate, n(r.late));
-  s.add(kGeometrySets, n(g.anchor_sets), {{"kind", "anchor"}});
-  s.add(kGeometrySets, n(g.point_sets), {{"kind", "point"}});
-  s.add(kGeometrySets, n(g.delay_sets), {{"kind", "delay"}});
-  s.add(kGeometrySuperseded, n(g.superseded));
-  s.add(kOtherShard, n(other_shard));
-  s.add(kRangeEpochs, n(f.range_epochs));
-  s.add(kImuSamples, n(f.imu_samples));
-  s.add(kFusionFixes, n(f.fixes));
-  s.add(kFusionSkipped, n(f.unknown_anchor), {{"reason", "unknown_anchor"}});
-  s.add(kFusionSkipped, n(f.out_of_order), {{"reason", "out_of_order"}});
-  s.add(kFusionSkipped, n(f.raw_ranges_skipped), {{"reason", "raw_ranges_skipped"}});
+  s.add(kQueueDepth, q.depth);
+  s.add(kQueueCapacity, q.capacity);
+  s.add(kQueueHighWater, q.high_water);
+  s.add(kQueueDropped, q.dropped_imu, {{"kind", "imu"}});
+  s.add(kQueueDropped, q.dropped_other, {{"kind", "other"}});
+  s.add(kReorderWaiting, r.waiting);
+  s.add(kReorderCapacity, r.capacity);
+  s.add(kReorderForced, r.forced);
+  s.add(kReorderLate, r.late);
+  s.add(kGeometrySets, g.anchor_sets, {{"kind", "anchor"}});
+  s.add(kGeometrySets, g.point_sets, {{"kind", "point"}});
+  s.add(kGeometrySets, g.delay_sets, {{"kind", "delay"}});
+  s.add(kGeometrySuperseded, g.superseded);
+  s.add(kOtherShard, other_shard);
+  s.add(kRangeEpochs, f.range_epochs);
+  s.add(kImuSamples, f.imu_samples);
+  s.add(kFusionFixes, f.fixes);
+  s.add(kFusionSkipped, f.unknown_anchor, {{"reason", "unknown_anchor"}});
+  s.add(kFusionSkipped, f.out_of_order, {{"reason", "out_of_order"}});
+  s.add(kFusionSkipped, f.raw_ranges_skipped, {{"reason", "raw_ranges_skipped"}});
 }
 
 void LiveRun::collect(obs::Samples& s) const {

@@ -34,43 +34,41 @@ constexpr obs::Metric kFixes = counter("uwbfuse_fixes_total",
     "Fixes made, by source and quality (ok, degraded: covariance over the bound or degenerate anchor geometry, reinit: "
     "the filter was just initialised), counted when handed to the store.");
 
-double d(std::uint64_t v) { return static_cast<double>(v); }
-
 }  // namespace
 
 void collect_store(const StoreCounters& c, obs::Samples& s) {
-  s.add(kFixesWritten, d(c.written_fixes));
-  s.add(kMeasurementsWritten, d(c.written_measurements));
-  s.add(kZoneEventsWritten, d(c.written_zone_events));
-  s.add(kBatches, d(c.batches));
-  s.add(kBlocked, d(c.blocked_submits));
-  s.add(kErrors, d(c.errors));
-  s.add(kDropped, d(c.dropped_rows));
-  s.add(kRejected, d(c.rejected_rows));
-  s.add(kQueueDepth, d(c.queue_depth));
-  s.add(kQueueCapacity, d(c.queue_capacity));
-  s.add(kFullEvents, d(c.full_events));
-  s.add(kDroppedWhileFull, d(c.dropped_while_full));
-  s.add(kDroppedWhileGone, d(c.dropped_while_gone));
-  s.add(kPendingRunWrites, d(c.pending_run_writes));
+  s.add(kFixesWritten, c.written_fixes);
+  s.add(kMeasurementsWritten, c.written_measurements);
+  s.add(kZoneEventsWritten, c.written_zone_events);
+  s.add(kBatches, c.batches);
+  s.add(kBlocked, c.blocked_submits);
+  s.add(kErrors, c.errors);
+  s.add(kDropped, c.dropped_rows);
+  s.add(kRejected, c.rejected_rows);
+  s.add(kQueueDepth, c.queue_depth);
+  s.add(kQueueCapacity, c.queue_capacity);
+  s.add(kFullEvents, c.full_events);
+  s.add(kDroppedWhileFull, c.dropped_while_full);
+  s.add(kDroppedWhileGone, c.dropped_while_gone);
+  s.add(kPendingRunWrites, c.pending_run_writes);
   s.add(kAlarm, c.alarm.empty() ? 0 : 1);
-  s.add(kDbBytes, d(c.db_bytes));
-  s.add(kWalBytes, d(c.wal_bytes));
-  s.add(kPruned, d(c.retention_counters.pruned_fixes), {{"table", "fixes"}});
-  s.add(kPruned, d(c.retention_counters.pruned_measurements), {{"table", "measurements"}});
-  s.add(kRetentionSteps, d(c.retention_counters.steps));
-  s.add(kRetentionErrors, d(c.retention_counters.errors));
+  s.add(kDbBytes, c.db_bytes);
+  s.add(kWalBytes, c.wal_bytes);
+  s.add(kPruned, c.retention_counters.pruned_fixes, {{"table", "fixes"}});
+  s.add(kPruned, c.retention_counters.pruned_measurements, {{"table", "measurements"}});
+  s.add(kRetentionSteps, c.retention_counters.steps);
+  s.add(kRetentionErrors, c.retention_counters.errors);
   for (const char* state : {"ok", "error", "full", "gone", "unreachable", "closed"})
     s.add(kState, c.state == state ? 1 : 0, {{"state", state}});
-  s.add(kUnreachable, d(c.unreachable_events));
-  s.add(kDroppedWhileUnreachable, d(c.dropped_while_unreachable));
+  s.add(kUnreachable, c.unreachable_events);
+  s.add(kDroppedWhileUnreachable, c.dropped_while_unreachable);
   s.add(kBatchSeconds, obs::Histogram{c.batch_seconds.upper_bounds, c.batch_seconds.cumulative, c.batch_seconds.sum,
                                       c.batch_seconds.count});
   // Every source and quality, zeros included, so a rate() over any of them exists from the first
   // scrape (a series that appears only with its first degraded fix hides the step from 0).
   for (const auto source : {fusion::FixSource::Uwb, fusion::FixSource::Fused})
     for (const auto quality : kFixQualities)
-      s.add(kFixes, d(c.accepted_fixes[source == fusion::FixSource::Uwb ? 0 : 1][fix_quality_index(quality)]),
+      s.add(kFixes, c.accepted_fixes[source == fusion::FixSource::Uwb ? 0 : 1][fix_quality_index(quality)],
             {{"source", fusion::to_string(source)}, {"quality", fusion::to_string(quality)}});
 }
 
