@@ -80,7 +80,7 @@ IngestRun ingest_once(const fs::path& recording, const fs::path& db_path, std::u
   };
   const auto t0 = std::chrono::steady_clock::now();
   const pipeline::CurrentRun current(run_id);
-  run.start(current, point_ids, std::move(sinks), record);
+  run.start({&current, point_ids, std::move(sinks), record, nullptr});
   const auto give_up = t0 + std::chrono::seconds(120);
   while (run.sources_health().at(0).at("state") != "finished") {
     if (std::chrono::steady_clock::now() > give_up) throw std::runtime_error("ingest: the file source never finished");

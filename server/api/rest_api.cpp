@@ -363,7 +363,7 @@ HttpResponse RestApi::stats(const HttpRequest& req, std::int64_t) {
     if (!run) return bad_parameter({"run", "run must be a positive integer run id, got '" + *v + "'"});
     if (!store_.run(*run)) return error_response(404, "not_found", "no run " + *v + "; see /api/v1/runs");
   } else {
-    run = store_.latest_run();
+    run = current_run();
   }
   json out = {{"run", run ? json(*run) : json(nullptr)}, {"overall", json::object()}, {"points", json::array()}};
   if (!run) return json_response(out);

@@ -16,6 +16,7 @@
 #include "server/api/antenna_delay_control.h"
 #include "server/api/api_tokens.h"
 #include "server/api/imu_job_control.h"
+#include "server/api/run_control.h"
 #include "server/api/survey_control.h"
 #include "server/http/rest_types.h"
 #include "server/obs/registry.h"
@@ -65,12 +66,11 @@ class RestApi {
   void set_reference_points_listener(std::function<void(const std::vector<store::StoredReferencePoint>&)> l) {
     points_listener_ = std::move(l);
   }
-  // After POST /api/v1/runs/{id}/arrivals: the tag now stands on that point; fixes that follow
-  // belong to it (ArrivalRecord::t, seconds on the run's clock, or empty for "now").
-  void set_arrival_listener(std::function<void(const store::ArrivalRecord&)> l) { arrival_listener_ = std::move(l); }
-  // After a run was started (POST /api/v1/runs; the run that was going is stopped first and
-  // reported too) or stopped (POST /api/v1/runs/{id}/stop). `stopped_ts` tells which.
-  void set_run_listener(std::function<void(const store::RunInfo&)> l) { run_listener_ = std::move(l); }
+  // The run owner (run_control.h): the current run (the default of /api/v1/stats), POST
+  // /api/v1/runs and .../stop, and the arrivals handed to the pipeline. Not owned; must outlive
+  // the API. Without one, starting and stopping runs answer 503 and the current run is the
+  // store's latest.
+  void set_run_control(RunControl* runs) { runs_ = runs; }
   // After PUT /api/v1/zones stored a new set: the zone detector switches to it (and reports the
   // exits it causes) before the PUT is answered.
   void set_zones_listener(std::function<void(const zones::ZoneSet&)> l) { zones_listener_ = std::move(l); }
@@ -156,6 +156,8 @@ class RestApi {
   HttpResponse metrics(const HttpRequest& req, std::int64_t);
   void register_metrics();
   void notify_points();
+  // The run fixes go to now (run_control.h), or nothing before the first.
+  std::optional<std::int64_t> current_run();
 
   store::Store& store_;
   std::function<nlohmann::json()> health_provider_;
@@ -164,14 +166,13 @@ class RestApi {
   Auth auth_;
   std::function<void(const std::vector<drivers::AnchorPosition>&)> anchors_listener_;
   std::function<void(const std::vector<store::StoredReferencePoint>&)> points_listener_;
-  std::function<void(const store::ArrivalRecord&)> arrival_listener_;
-  std::function<void(const store::RunInfo&)> run_listener_;
   std::function<void(const zones::ZoneSet&)> zones_listener_;
   std::function<ZoneOccupants()> zone_occupants_;
   obs::Registry registry_;
   SurveyControl* survey_ = nullptr;
   AntennaDelayControl* delays_ = nullptr;
   ImuJobControl* imu_jobs_ = nullptr;
+  RunControl* runs_ = nullptr;
   // Answers by status class (index status / 100, 1..5) and auth refusals, for /metrics.
   obs::Counter responses_[6];
   obs::Counter unauthorized_, forbidden_;

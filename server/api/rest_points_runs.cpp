@@ -73,6 +73,20 @@ void RestApi::notify_points() {
   if (points_listener_) points_listener_(store_.reference_points());
 }
 
+std::optional<std::int64_t> RestApi::current_run() {
+  if (!runs_) return store_.latest_run();
+  if (const std::int64_t id = runs_->current_run(); id != 0) return id;
+  return std::nullopt;
+}
+
+namespace {
+
+HttpResponse no_run_owner() {
+  return error_response(503, "unavailable", "no run owner: runs are started and stopped by a running `uwbfuse serve`");
+}
+
+}  // namespace
+
 // ---- reference points --------------------------------------------------------------------------
 
 HttpResponse RestApi::list_reference_points(const HttpRequest& req, std::int64_t) {
@@ -146,17 +160,11 @@ HttpResponse RestApi::start_run(const HttpRequest& req, std::int64_t) {
     config = body["config"].dump();
     if (config.size() > kMaxConfigBytes) return bad_body("config: at most 64 KiB of JSON");
   }
-  // One run at a time: the one still going ends where the new one starts.
-  const std::int64_t now = os::wall_clock_ms();
-  if (const auto current = store_.latest_run(); current && store_.stop_run(*current, now))
-    if (run_listener_)
-      if (const auto stopped = store_.run(*current)) run_listener_(*stopped);
-  const std::int64_t id = store_.begin_run(name, now, config);
-  const auto started = store_.run(id);
-  if (!started) throw std::runtime_error("run " + std::to_string(id) + " vanished after it was created");
-  if (run_listener_) run_listener_(*started);
-  HttpResponse r = json_response(run_json(*started), 201);
-  r.headers.emplace_back("Location", "/api/v1/runs/" + std::to_string(id));
+  if (!runs_) return no_run_owner();
+  // One run at a time: the run owner stops the current one where the new one starts.
+  const store::RunInfo started = runs_->start_run(name, config);
+  HttpResponse r = json_response(run_json(started), 201);
+  r.headers.emplace_back("Location", "/api/v1/runs/" + std::to_string(started.id));
   return r;
 }
 
@@ -167,11 +175,9 @@ HttpResponse RestApi::stop_run(const HttpRequest& req, std::int64_t id) {
     if (parse_object(req, "{}", body) || !body.empty()) return bad_body("the body must be empty or {}");
   }
   if (!store_.run(id)) return no_run(id);
-  if (!store_.stop_run(id, os::wall_clock_ms()))
-    return error_response(409, "conflict", "run " + std::to_string(id) + " is already stopped");
-  const auto stopped = store_.run(id);
-  if (!stopped) return no_run(id);
-  if (run_listener_) run_listener_(*stopped);
+  if (!runs_) return no_run_owner();
+  const auto stopped = runs_->stop_run(id);
+  if (!stopped) return error_response(409, "conflict", "run " + std::to_string(id) + " is already stopped");
   return json_response(run_json(*stopped));
 }
 
@@ -209,7 +215,7 @@ HttpResponse RestApi::add_arrival(const HttpRequest& req, std::int64_t id) {
   if (!store_.reference_point(point))
     return bad_body("ref_point: no reference point " + std::to_string(point) + "; see /api/v1/reference-points");
   const auto arrival = store_.add_arrival(id, tag, point, t, os::wall_clock_ms());
-  if (arrival_listener_) arrival_listener_(arrival);
+  if (runs_) runs_->arrival(arrival);
   return json_response(arrival_json(arrival), 201);
 }
 

@@ -16,7 +16,7 @@ add_executable(uwbfuse
   survey_metrics.cpp
   simulate.cpp
   replay.cpp)
-target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_api uwbfuse_http uwbfuse_serve_delays uwbfuse_imu uwbfuse_mqtt)
+target_link_libraries(uwbfuse PRIVATE uwbfuse_pipeline uwbfuse_run_controller uwbfuse_api uwbfuse_http uwbfuse_serve_delays uwbfuse_imu uwbfuse_mqtt)
 target_compile_definitions(uwbfuse PRIVATE
   UWBFUSE_VERSION="${PROJECT_VERSION}"
   UWBFUSE_DEFAULT_WEB_ROOT="${UWBFUSE_SOURCE_DIR}/web"

@@ -35,6 +35,7 @@
 #include "server/pipeline/live_run.h"
 #include "server/imu/imu_job_metrics.h"
 #include "server/imu/imu_jobs.h"
+#include "server/pipeline/run_controller.h"
 #include "server/pipeline/sim_run.h"
 #include "server/pipeline/tag_config_json.h"
 #include "server/api/fix_json.h"
@@ -308,9 +309,10 @@ int run_serve(std::vector<std::string> argv) {
   pipeline::SurveyJob survey;
   // The IMU tools' jobs (POST /api/v1/imu/...): one thread of their own, made before the API.
   imu::ImuJobs imu_jobs;
-  // Exactly one of these runs: the simulator, or the live sources.
+  // Exactly one of these runs: the simulator, or the live sources; `run` is whichever it is.
   std::unique_ptr<pipeline::SimRun> sim_run;
   std::unique_ptr<pipeline::LiveRun> live_run;
+  pipeline::Run* run = nullptr;
   std::vector<server::store::ReferencePoint> points;
   nlohmann::json config;
   EstimatorConfigs estimator;
@@ -326,6 +328,7 @@ int run_serve(std::vector<std::string> argv) {
     config = pipeline::to_json(*live_config);
     estimator = {live_run->engine_config(), live_run->tag_configs()};
     run_name = "live " + describe_sources(*live_config);
+    run = live_run.get();
   } else {
     sim_run = std::make_unique<pipeline::SimRun>(sim_options);
     store_setup("anchors", "anchors", [&] { store.put_anchors(sim_run->anchors(), "serve start (simulator)"); });
@@ -333,6 +336,7 @@ int run_serve(std::vector<std::string> argv) {
     config = {{"sim", sim}, {"seed", sim_options.scenario.seed}, {"speed", sim_options.speed}};
     estimator = {sim_options.engine, {}};
     run_name = "sim " + sim + " seed " + std::to_string(sim_options.scenario.seed);
+    run = sim_run.get();
   }
   config["estimator"] = estimator_json(estimator);
   std::vector<std::int64_t> point_ids;
@@ -340,35 +344,18 @@ int run_serve(std::vector<std::string> argv) {
   store_setup("reference points", "reference-points", [&] { point_ids = store.put_reference_points(points); });
   // The antenna delays: the file's, overlaid by the database's (serve_delays.h).
   ServeDelays delays(store, live_config ? live_config->antenna_delays : pipeline::AntennaDelays{});
-  if (live_run) {
-    live_run->post_antenna_delays(delays.initial());
-    delays.attach({[&](pipeline::AntennaDelays d) { live_run->post_antenna_delays(std::move(d)); }, &live_run->tag_delay_job()});
-  } else {
-    sim_run->post_antenna_delays(delays.initial());
-    delays.attach({[&](pipeline::AntennaDelays d) { sim_run->post_antenna_delays(std::move(d)); }, &sim_run->tag_delay_job()});
-  }
+  run->post_antenna_delays(delays.initial());
+  delays.attach({[run](pipeline::AntennaDelays d) { run->post_antenna_delays(std::move(d)); }, &run->tag_delay_job()});
   if (!delays.initial().empty()) config["antenna_delays"] = pipeline::to_json(delays.initial());
-  // The run begins once the port is bound (below): a serve that cannot start leaves no empty run.
-  std::int64_t run_id = 0;  // main thread only; others read current_run
-  // Where fixes and measurements go: this run, until POST /api/v1/runs starts another.
-  pipeline::CurrentRun current_run(0);
-  // Ends the run fixes go to, unless it was stopped already (POST /api/v1/runs/{id}/stop).
-  auto end_current_run = [&store, &current_run] {
-    const std::int64_t id = current_run.id();
-    try {
-      const auto stored = store.run(id);
-      if (!stored || !stored->stopped_ts) store.end_run(id, server::os::wall_clock_ms());  // not stored: held back by a full disk
-    } catch (const server::store::StoreUnavailable& e) {
-      std::printf("warning: the end of run %lld was not stored: %s\n", static_cast<long long>(id), e.what());
-    }
-  };
-
-  if (live_run) live_run->set_survey_job(&survey);
-  else sim_run->set_survey_job(&survey);
+  // The one owner of the runs: which stored run the fixes and measurements go to (POST
+  // /api/v1/runs changes it), health's `run`, the default of /stats. The first run begins once
+  // the port is bound (below): a serve that cannot start leaves no empty run.
+  pipeline::RunController runs(store, run);
+  run->set_survey_job(&survey);
 
   std::unique_ptr<server::http::HttpServer> http;
   std::unique_ptr<server::mqtt::Publisher> mqtt =
-      make_mqtt(mqtt_options, [&]() { return live_run ? live_run->sources_health() : sim_run->health(); });
+      make_mqtt(mqtt_options, [run]() { return run->sources_health(); });
   const auto zone_detector = make_zone_detector(store, http, mqtt.get());
 
   auto health = [&]() {
@@ -380,7 +367,7 @@ int run_serve(std::vector<std::string> argv) {
     h["now_ts"] = server::os::wall_clock_ms();
     // The run fixes go to now (POST /api/v1/runs changes it); null in the instant before the first.
     h["run"] = nullptr;
-    if (const std::int64_t id = current_run.id(); id != 0) {
+    if (const std::int64_t id = runs.current_run(); id != 0) {
       // stopped_ts: a finished simulation or a stopped run is not live, whatever the stream does.
       std::optional<server::store::RunInfo> r;
       try {
@@ -394,21 +381,18 @@ int run_serve(std::vector<std::string> argv) {
       else h["run"] = {{"id", id}, {"name", run_name}, {"started_ts", nullptr}, {"stopped_ts", nullptr}};  // held back by a full disk, or unreachable
     }
     std::vector<std::string> reasons = setup_not_stored;  // why the status is degraded, each with what to do
+    h["sources"] = run->sources_health();
     if (live_run) {
-      h["sources"] = live_run->sources_health();
       h["pipeline"] = live_run->pipeline_health();
       // A site file without devices (a survey's output, say) serves its anchors and history, but
       // tracks nothing: not "ok".
       if (live_run->config().sources.empty()) reasons.push_back(kNoSources);
-      for (auto& r : live_run->degraded_reasons()) reasons.push_back(std::move(r));
-    } else {
-      h["sources"] = sim_run->health();
-      for (auto& r : sim_run->degraded_reasons()) reasons.push_back(std::move(r));
     }
+    for (auto& r : run->degraded_reasons()) reasons.push_back(std::move(r));
     // What the fusion thread applies now (GET /api/v1/antenna-delays: what was last set).
-    h["antenna_delays"] = pipeline::to_json(live_run ? live_run->antenna_delays() : sim_run->antenna_delays());
+    h["antenna_delays"] = pipeline::to_json(run->antenna_delays());
     // The moved-anchor alarm (docs/commissioning.md) degrades the status like a full disk does.
-    const pipeline::AnchorMonitorSnapshot monitor = live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor();
+    const pipeline::AnchorMonitorSnapshot monitor = run->anchor_monitor();
     h["anchor_monitor"] = pipeline::anchor_monitor_health(monitor);
     if (monitor.status.alarm.active) reasons.push_back(pipeline::moved_anchor_alarm_text(monitor));
     if (mqtt) {
@@ -430,21 +414,15 @@ int run_serve(std::vector<std::string> argv) {
   api.set_survey(&survey);
   api.set_imu_jobs(&imu_jobs);
   api.registry().add([&imu_jobs](obs::Samples& m) { imu::collect_imu_jobs(imu_jobs, m); });
+  // Runs started and stopped over REST, and arrivals, go through the run owner.
+  api.set_run_control(&runs);
   // An admin's anchor or reference-point edit reaches the running engines (the store is written
   // first; the run's thread switches at its next loop, see server/pipeline/geometry_mailbox.h).
-  // A run started over REST takes the fixes from then on (the one going was stopped first).
-  api.set_run_listener([&current_run](const server::store::RunInfo& r) {
-    if (!r.stopped_ts) current_run.set(r.id);
-  });
-  api.set_anchors_listener([&](const std::vector<drivers::AnchorPosition>& anchors) {
-    if (live_run) live_run->post_anchors(anchors);
-    else if (sim_run) sim_run->post_anchors(anchors);
-  });
-  api.set_reference_points_listener([&](const std::vector<server::store::StoredReferencePoint>& stored) {
+  api.set_anchors_listener([run](const std::vector<drivers::AnchorPosition>& anchors) { run->post_anchors(anchors); });
+  api.set_reference_points_listener([run](const std::vector<server::store::StoredReferencePoint>& stored) {
     std::vector<pipeline::ReferencePointRef> refs;
     for (const auto& p : stored) refs.push_back({p.id, p.point.p});
-    if (live_run) live_run->post_reference_points(std::move(refs));
-    else if (sim_run) sim_run->post_reference_points(std::move(refs));
+    run->post_reference_points(std::move(refs));
   });
 
   server::http::HttpServerOptions http_options = http_flags.http;
@@ -458,17 +436,16 @@ int run_serve(std::vector<std::string> argv) {
   api.registry().add([&http](obs::Samples& m) { server::http::collect_http(*http, m); });
   api.set_antenna_delay_control(&delays);
   delays.add_metrics(api);
-  add_anchor_monitor_metrics(api, [&]() { return live_run ? live_run->anchor_monitor() : sim_run->anchor_monitor(); });
-  api.registry().add([&](obs::Samples& m) { live_run ? live_run->collect(m) : sim_run->collect(m); });
+  add_anchor_monitor_metrics(api, [run]() { return run->anchor_monitor(); });
+  api.registry().add([run](obs::Samples& m) { run->collect(m); });
   add_survey_metrics(api, survey);
   if (mqtt) api.registry().add([&mqtt](obs::Samples& m) { collect_mqtt(*mqtt, m); });
   api.set_tracking_provider([&]() {
-    return pipeline::tracking_json(live_run ? live_run->tracking() : sim_run->tracking(), server::os::wall_clock_ms());
+    return pipeline::tracking_json(run->tracking(), server::os::wall_clock_ms());
   });
   wire_zones(api, *zone_detector);
   const std::uint16_t port = http->start();
-  run_id = store.begin_run(run_name, server::os::wall_clock_ms(), config.dump());
-  current_run.set(run_id);
+  const std::int64_t run_id = runs.begin(run_name, config.dump(), server::os::wall_clock_ms());
   const char* scheme = http_options.tls ? "https" : "http";
   if (mqtt) start_mqtt(*mqtt, port, std::string(scheme) + "://" + listen.host + ":" + std::to_string(port));
   // The first line is the one scripts (and the tests) read the port from.
@@ -494,19 +471,10 @@ int run_serve(std::vector<std::string> argv) {
     http->publish(r.tag, fusion::to_string(r.source), std::move(message));
   };
   sinks.observe = [&zone_detector](const server::FixRecord& r) { zone_detector->on_fix(r); };
-  auto record = [&store, &current_run](double t, const char* kind, const std::string& tag, std::string line) {
-    store.submit_measurement(current_run.id(), t, kind, tag, std::move(line));
-  };
-  if (live_run) {
-    live_run->start(current_run, point_ids, std::move(sinks), record);
-  } else {
-    auto finished = [&current_run, &end_current_run]() {
-      std::printf("simulated run %lld finished; still serving (Ctrl-C to stop)\n", static_cast<long long>(current_run.id()));
-      std::fflush(stdout);
-      end_current_run();
-    };
-    sim_run->start(current_run, point_ids, std::move(sinks), record, finished);
-  }
+  runs.start(point_ids, std::move(sinks), [](std::int64_t id) {
+    std::printf("simulated run %lld finished; still serving (Ctrl-C to stop)\n", static_cast<long long>(id));
+    std::fflush(stdout);
+  });
 
   int sig = 0;
   for (;;) {
@@ -519,10 +487,8 @@ int run_serve(std::vector<std::string> argv) {
   std::printf("%s: stopping inputs, flushing fixes to %s, closing clients\n",
               sig == SIGINT ? "SIGINT" : "SIGTERM", store.path().c_str());
   std::fflush(stdout);
-  if (live_run) live_run->stop();
-  if (sim_run) sim_run->stop();
-  store.flush();
-  end_current_run();  // once: a run already stopped (the simulator finished, a REST stop) keeps its time
+  // Once: a run already stopped (the simulator finished, a REST stop) keeps its time.
+  runs.shutdown([&store] { store.flush(); });
   if (mqtt) mqtt->stop();
   http->stop();
   store.close();

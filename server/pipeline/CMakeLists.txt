@@ -4,6 +4,7 @@ add_library(uwbfuse_pipeline STATIC
   reference_tracker.cpp
   fix_fanout.cpp
   kit_decoder.cpp
+  run_core.cpp
   sim_run.cpp
   measurement_queue.cpp
   reorder_buffer.cpp
@@ -31,3 +32,8 @@ add_library(uwbfuse_pipeline STATIC
   zone_detector.cpp)
 target_include_directories(uwbfuse_pipeline PUBLIC ${UWBFUSE_SOURCE_DIR})
 target_link_libraries(uwbfuse_pipeline PUBLIC uwbfuse_drivers uwbfuse_fusion nlohmann_json::nlohmann_json Threads::Threads uwbfuse_os uwbfuse_zones uwbfuse_obs uwbfuse_log)
+
+# The run owner (RunController): the REST API's RunControl (server/api/run_control.h) over the
+# store and the running Run, a library of its own so the REST tests run the real one.
+add_library(uwbfuse_run_controller STATIC run_controller.cpp)
+target_link_libraries(uwbfuse_run_controller PUBLIC uwbfuse_pipeline uwbfuse_api)

@@ -23,8 +23,9 @@ server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, c
 }
 
 void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
-  server::FixRecord r = make_fix_record(run_.id(), tag, fix, server::os::wall_clock_ms());
-  const PointAssignment at = tracker_.assign(tag, fix.p);
+  const std::int64_t run = run_.id();
+  server::FixRecord r = make_fix_record(run, tag, fix, server::os::wall_clock_ms());
+  const PointAssignment at = tracker_.assign(tag, fix.p, run);
   r.ref_point = at.ref_point;
   r.err = at.err;
   if (sinks_.publish) sinks_.publish(r);

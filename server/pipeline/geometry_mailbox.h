@@ -1,12 +1,14 @@
 #pragma once
-// Anchor, reference-point and antenna-delay changes from the REST API (request threads) to the thread that owns
-// the engines, without a lock on its hot path: the fusion thread reads one atomic flag per loop
-// and takes the lock only when a change is waiting. One slot per kind, latest wins, so the
-// channel is bounded by construction (a burst of PUTs costs one geometry switch, not a queue).
+// Anchor, reference-point and antenna-delay changes and arrivals from the REST API (request
+// threads) to the thread that owns the engines, without a lock on its hot path: the fusion thread
+// reads one atomic flag per loop and takes the lock only when a change is waiting. One slot per
+// kind, latest wins (arrivals: one per tag, at most kMaxPendingArrivals tags), so the channel is
+// bounded by construction (a burst of PUTs costs one geometry switch, not a queue).
 #include <atomic>
 #include <cstdint>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "drivers/measurement.h"
@@ -19,14 +21,25 @@ struct GeometryChange {
   std::optional<std::vector<drivers::AnchorPosition>> anchors;
   std::optional<std::vector<ReferencePointRef>> points;
   std::optional<AntennaDelays> delays;
+  // Which point each tag stands on, for the fixes of which run: applied after `points`.
+  struct Arrival {
+    std::int64_t run = 0;
+    std::string tag;
+    std::int64_t ref_point = 0;
+  };
+  std::vector<Arrival> arrivals;
 };
 
 struct GeometryCounters {
   std::uint64_t anchor_sets = 0;  // anchor sets posted
   std::uint64_t point_sets = 0;   // reference-point sets posted
   std::uint64_t delay_sets = 0;   // antenna-delay sets posted
-  std::uint64_t superseded = 0;   // posted sets replaced by a newer one before the fusion thread took them
+  std::uint64_t arrivals = 0;     // arrivals posted
+  std::uint64_t superseded = 0;   // posted sets (arrivals of one tag) replaced by a newer one before the fusion thread took them
+  std::uint64_t arrivals_dropped = 0;  // arrivals refused: kMaxPendingArrivals tags were waiting already
 };
+
+inline constexpr std::size_t kMaxPendingArrivals = 256;
 
 class GeometryMailbox {
  public:
@@ -50,6 +63,25 @@ class GeometryMailbox {
     slot_.delays = std::move(delays);
     ++counters_.delay_sets;
     pending_.store(true, std::memory_order_release);
+  }
+  // False (counted) when kMaxPendingArrivals other tags' arrivals wait already.
+  bool post_arrival(GeometryChange::Arrival a) {
+    std::lock_guard lock(mu_);
+    ++counters_.arrivals;
+    for (auto& waiting : slot_.arrivals)
+      if (waiting.tag == a.tag) {
+        ++counters_.superseded;
+        waiting = std::move(a);
+        pending_.store(true, std::memory_order_release);
+        return true;
+      }
+    if (slot_.arrivals.size() >= kMaxPendingArrivals) {
+      ++counters_.arrivals_dropped;
+      return false;
+    }
+    slot_.arrivals.push_back(std::move(a));
+    pending_.store(true, std::memory_order_release);
+    return true;
   }
   // The fusion thread: cheap when nothing waits.
   bool pending() const { return pending_.load(std::memory_order_acquire); }

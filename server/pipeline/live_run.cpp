@@ -1,16 +1,13 @@
-#include "server/os/wall_clock.h"
 #include "server/pipeline/live_run.h"
 
 #include <cmath>
 
-#include "drivers/recording/jsonl_writer.h"
 #include "server/obs/health_json.h"
 #include "server/pipeline/engine_metrics.h"
 #include "server/pipeline/source_metrics.h"
 #include "server/os/thread_role.h"
 #include "server/pipeline/imu_files.h"
 #include "server/pipeline/measurement_fields.h"
-#include "server/pipeline/reference_tracker.h"
 
 namespace uwbfuse::pipeline {
 
@@ -28,9 +25,9 @@ LiveRun::LiveRun(LiveConfig config)
 
 LiveRun::~LiveRun() { stop(); }
 
-void LiveRun::start(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
+void LiveRun::start(RunOutputs outputs) {
   if (started_.exchange(true)) return;
-  fusion_ = std::thread(&LiveRun::fusion_loop, this, std::cref(run), std::move(point_ids), std::move(sinks), std::move(record));
+  fusion_ = std::thread(&LiveRun::fusion_loop, this, std::move(outputs));
   for (auto& s : sources_) s->start();
 }
 
@@ -41,76 +38,38 @@ void LiveRun::stop() {
   if (fusion_.joinable()) fusion_.join();
 }
 
-void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record) {
+void LiveRun::fusion_loop(RunOutputs outputs) {
   server::os::set_thread_role("uwbfuse-fusion", server::os::ThreadRole::Normal);
-  std::vector<ReferencePointRef> refs;
-  for (std::size_t i = 0; i < point_ids.size() && i < config_.reference_points.size(); ++i)
-    refs.push_back({point_ids[i], config_.reference_points[i].p});
-  ReferenceTracker tracker(std::move(refs));
-  FusionStage stage(engine_config_);
-  stage.set_anchor_monitor(config_.anchor_monitor);
-  stage.set_survey_job(survey_);
-  for (const auto& [tag, c] : tag_configs_) stage.set_tag_config(tag, c);
-  for (const auto& [tag, c] : calibrations_) stage.set_imu_calibration(tag, c);
-  FixFanout fanout(run, tracker, std::move(sinks));
+  std::vector<fusion::Vec3> points;
+  for (const auto& p : config_.reference_points) points.push_back(p.p);
+  Loop loop(*this, engine_config_, config_.anchor_monitor, points, outputs);
+  for (const auto& [tag, c] : tag_configs_) loop.stage().set_tag_config(tag, c);
+  for (const auto& [tag, c] : calibrations_) loop.stage().set_imu_calibration(tag, c);
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 
-  std::string line;
   std::uint64_t other_shard = 0;
   auto process = [&](const QueuedMeasurement& q) {
-    const drivers::Measurement& m = q.m;
     // Another instance fuses (and stores) this tag's measurements.
-    if (!config_.shard.owns(tag_of(m))) {
+    if (!config_.shard.owns(tag_of(q.m))) {
       ++other_shard;
       return;
     }
-    if (const auto* truth = std::get_if<drivers::TruthPosition>(&m)) tracker.on_truth(*truth);
-    if (record) {
-      line.clear();
-      const double t = time_of(m);
-      if (drivers::format_jsonl(m, line)) record(std::isfinite(t) ? t : 0.0, kind_of(m), tag_of(m), line);
-    }
-    if (tag_delay_job_.active()) tag_delay_job_.observe(m, stage.anchors(), stage.antenna_delays());
-    stage.feed(m, fanout);
+    loop.feed(q.m);
   };
   for (const auto& a : config_.anchors) process({-1, drivers::Measurement{a}});
 
-  std::uint64_t monitor_revision = ~std::uint64_t{0};
-  auto publish_stats = [&] {
+  auto publish_stats = [&](bool force) {
+    if (!loop.publish(std::chrono::steady_clock::now(), force)) return;
     std::lock_guard lock(stats_mu_);
-    fusion_counters_ = stage.counters();
+    fusion_counters_ = loop.stage().counters();
     other_shard_ = other_shard;
-    liveness_.update(fusion_counters_, std::chrono::steady_clock::now());
     reorder_counters_ = reorder.counters();
-    if (stage.anchor_monitor_revision() != monitor_revision) {  // copied only when it changed
-      anchor_monitor_ = snapshot_anchor_monitor(stage);
-      monitor_revision = stage.anchor_monitor_revision();
-    }
-    anchor_monitor_.counters = stage.anchor_range_counters();
-    tracking_ = snapshot_tracking(stage, tracking_, server::os::wall_clock_ms());
   };
-  // An admin's new geometry: the anchors are recorded as announcements (so the recording shows
-  // when they changed) and replace the engine's set as a whole.
-  auto apply_geometry = [&] {
-    GeometryChange change = geometry_.take();
-    if (change.anchors) {
-      for (const auto& a : *change.anchors)
-        if (record) {
-          line.clear();
-          const drivers::Measurement m{a};
-          if (drivers::format_jsonl(m, line)) record(clock_.now_s(), kind_of(m), tag_of(m), line);
-        }
-      stage.set_anchors(*change.anchors);
-    }
-    if (change.points) tracker.set_points(std::move(*change.points));
-    delays_in_force_.apply(stage, change.delays);
-  };
-  if (geometry_.pending()) apply_geometry();  // the initial delays, before the first range
+  loop.apply_changes(clock_.now_s());  // the initial delays, before the first range
   QueuedMeasurement q;
-  auto last_publish = std::chrono::steady_clock::now();
   for (;;) {
     // Short pops: due measurements leave the reorder buffer on time even when nothing arrives.
-    if (geometry_.pending()) apply_geometry();
+    loop.apply_changes(clock_.now_s());
     const bool got = queue_.pop(q, std::chrono::milliseconds(10));
     if (got) reorder.push(std::move(q), process);
     reorder.release_due(clock_.now_s(), process);
@@ -119,12 +78,9 @@ void LiveRun::fusion_loop(const CurrentRun& run, std::vector<std::int64_t> point
       reorder.drain(process);
       break;
     }
-    if (std::chrono::steady_clock::now() - last_publish > kTrackingPeriod) {
-      publish_stats();
-      last_publish = std::chrono::steady_clock::now();
-    }
+    publish_stats(false);
   }
-  publish_stats();
+  publish_stats(true);
 }
 
 nlohmann::json LiveRun::sources_health() const {
@@ -174,16 +130,6 @@ void LiveRun::collect_sources(obs::Samples& out) const {
   }
 }
 
-AnchorMonitorSnapshot LiveRun::anchor_monitor() const {
-  std::lock_guard lock(stats_mu_);
-  return anchor_monitor_;
-}
-
-TrackingSnapshot LiveRun::tracking() const {
-  std::lock_guard lock(stats_mu_);
-  return tracking_;
-}
-
 std::vector<std::string> LiveRun::degraded_reasons() const {
   std::vector<std::string> reasons;
   std::string failing;
@@ -200,8 +146,7 @@ std::vector<std::string> LiveRun::degraded_reasons() const {
   if (all_failing)
     reasons.push_back("every source is failing: " + failing +
                       ": check the devices, their cables or gateways, and the transports (docs/configuration.md)");
-  std::lock_guard lock(stats_mu_);
-  if (auto stall = liveness_.stall_reason(std::chrono::steady_clock::now())) reasons.push_back(std::move(*stall));
+  if (auto stall = stall_reason()) reasons.push_back(std::move(*stall));
   return reasons;
 }
 
@@ -218,8 +163,6 @@ constexpr obs::Metric kReorderWaiting = gauge("uwbfuse_pipeline_reorder_waiting"
 constexpr obs::Metric kReorderCapacity = gauge("uwbfuse_pipeline_reorder_capacity", "Capacity of the reorder buffer.", "", "pipeline/reorder/capacity");
 constexpr obs::Metric kReorderForced = counter("uwbfuse_pipeline_reorder_forced_total", "Measurements released before their window because the reorder buffer was full.", "pipeline/reorder/forced");
 constexpr obs::Metric kReorderLate = counter("uwbfuse_pipeline_reorder_late_total", "Measurements that arrived after newer ones had been released.", "pipeline/reorder/late");
-constexpr obs::Metric kGeometrySets = counter("uwbfuse_pipeline_geometry_sets_total", "Anchor, reference-point and antenna-delay sets handed to the fusion thread.", "pipeline/geometry/{kind}_sets");
-constexpr obs::Metric kGeometrySuperseded = counter("uwbfuse_pipeline_geometry_superseded_total", "Sets replaced by a newer one before the fusion thread took them.", "pipeline/geometry/superseded");
 constexpr obs::Metric kOtherShard = counter("uwbfuse_pipeline_other_shard_measurements_total", "Measurements of tags another shard fuses (skipped).", "pipeline/shard/other_measurements");
 constexpr obs::Metric kRangeEpochs = counter("uwbfuse_fusion_range_epochs_total", "Ranging epochs given to the engines.", "pipeline/fusion/range_epochs");
 constexpr obs::Metric kImuSamples = counter("uwbfuse_fusion_imu_samples_total", "IMU samples given to the engines.", "pipeline/fusion/imu_samples");
@@ -241,7 +184,6 @@ nlohmann::json LiveRun::pipeline_health() const {
 
 void LiveRun::collect_pipeline(obs::Samples& s) const {
   const QueueCounters q = queue_.counters();
-  const GeometryCounters g = geometry_.counters();
   FusionCounters f;
   ReorderCounters r;
   std::uint64_t other_shard = 0;
@@ -260,10 +202,7 @@ void LiveRun::collect_pipeline(obs::Samples& s) const {
   s.add(kReorderCapacity, r.capacity);
   s.add(kReorderForced, r.forced);
   s.add(kReorderLate, r.late);
-  s.add(kGeometrySets, g.anchor_sets, {{"kind", "anchor"}});
-  s.add(kGeometrySets, g.point_sets, {{"kind", "point"}});
-  s.add(kGeometrySets, g.delay_sets, {{"kind", "delay"}});
-  s.add(kGeometrySuperseded, g.superseded);
+  collect_geometry(s);
   s.add(kOtherShard, other_shard);
   s.add(kRangeEpochs, f.range_epochs);
   s.add(kImuSamples, f.imu_samples);

@@ -1,21 +1,15 @@
-#include "server/os/wall_clock.h"
 #include "server/pipeline/sim_run.h"
 
+#include <chrono>
+#include <string_view>
+
 #include "server/obs/health_json.h"
+#include "server/os/thread_role.h"
 #include "server/pipeline/engine_metrics.h"
+#include "server/pipeline/kit_decoder.h"
 #include "server/pipeline/source_metrics.h"
 
-#include <chrono>
-
-#include "drivers/recording/jsonl_writer.h"
-#include "server/os/thread_role.h"
-#include "server/pipeline/fusion_stage.h"
-#include "server/pipeline/kit_decoder.h"
-#include "server/pipeline/measurement_fields.h"
-#include "server/pipeline/reference_tracker.h"
-
 namespace uwbfuse::pipeline {
-
 
 SimRun::SimRun(SimRunOptions options) : options_(std::move(options)) {
   devices_config_.scenario = options_.scenario;
@@ -32,11 +26,9 @@ std::vector<fusion::Vec3> SimRun::reference_points() const {
   return {devices.reference_points().begin(), devices.reference_points().end()};
 }
 
-void SimRun::start(const CurrentRun& current, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
-                   std::function<void()> on_finished) {
+void SimRun::start(RunOutputs outputs) {
   running_ = true;
-  thread_ = std::thread(&SimRun::run, this, std::cref(current), std::move(point_ids), std::move(sinks), std::move(record),
-                        std::move(on_finished));
+  thread_ = std::thread(&SimRun::run, this, std::move(outputs));
 }
 
 void SimRun::stop() {
@@ -49,56 +41,18 @@ void SimRun::stop() {
   running_ = false;
 }
 
-void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids, FixSinks sinks, RecordSink record,
-                 std::function<void()> on_finished) {
+void SimRun::run(RunOutputs outputs) {
   server::os::set_thread_role("uwbfuse-sim", server::os::ThreadRole::Normal);
   drivers::sim::PaperDevices devices(devices_config_);
-  std::vector<ReferencePointRef> refs;
-  for (std::size_t i = 0; i < point_ids.size() && i < devices.reference_points().size(); ++i)
-    refs.push_back({point_ids[i], devices.reference_points()[i]});
-  ReferenceTracker tracker(std::move(refs));
-  FusionStage stage(options_.engine);
-  stage.set_anchor_monitor(options_.anchor_monitor);
-  stage.set_survey_job(survey_);
-  FixFanout fanout(current, tracker, std::move(sinks));
+  const std::vector<fusion::Vec3> points(devices.reference_points().begin(), devices.reference_points().end());
+  Loop loop(*this, options_.engine, options_.anchor_monitor, points, outputs);
   KitDecoder decoder(devices);
 
-  std::string line;
-  auto keep = [&](const drivers::Measurement& m) {
-    if (!record) return;
-    line.clear();
-    if (drivers::format_jsonl(m, line)) record(time_of(m), kind_of(m), tag_of(m), line);
-  };
-  auto apply_geometry = [&](double t) {
-    GeometryChange change = geometry_.take();
-    if (change.anchors) {
-      for (const auto& a : *change.anchors) {  // recorded at the time they took effect
-        const drivers::Measurement m{a};
-        line.clear();
-        if (record && drivers::format_jsonl(m, line)) record(t, kind_of(m), tag_of(m), line);
-      }
-      stage.set_anchors(*change.anchors);
-    }
-    if (change.points) tracker.set_points(std::move(*change.points));
-    delays_in_force_.apply(stage, change.delays);
-  };
-  if (geometry_.pending()) apply_geometry(0.0);  // the initial delays, before the first range
-  for (const auto& a : devices.anchor_positions()) {
-    const drivers::Measurement m{a};
-    keep(m);
-    stage.feed(m, fanout);
-  }
-  const drivers::MeasurementSink on_measurement = [&](const drivers::Measurement& m) {
-    if (const auto* truth = std::get_if<drivers::TruthPosition>(&m)) tracker.on_truth(*truth);
-    keep(m);
-    if (tag_delay_job_.active()) tag_delay_job_.observe(m, stage.anchors(), stage.antenna_delays());
-    stage.feed(m, fanout);
-  };
+  loop.apply_changes(0.0);  // the initial delays, before the first range
+  for (const auto& a : devices.anchor_positions()) loop.feed(drivers::Measurement{a});
+  const drivers::MeasurementSink on_measurement = [&loop](const drivers::Measurement& m) { loop.feed(m); };
 
-  std::uint64_t monitor_revision = ~std::uint64_t{0};
   const auto start = std::chrono::steady_clock::now();
-  // A snapshot of every tag and anchor per event would cost more than the event: one per period.
-  auto last_tracking = start - kTrackingPeriod;
   drivers::sim::DeviceEvent event;
   for (;;) {
     if (!devices.next(event)) {
@@ -111,50 +65,28 @@ void SimRun::run(const CurrentRun& current, std::vector<std::int64_t> point_ids,
       std::unique_lock lock(mu_);
       if (wake_.wait_until(lock, due, [this] { return stop_requested_; })) break;
     }
-    if (geometry_.pending()) apply_geometry(event.t);
+    loop.apply_changes(event.t);
     decoder.feed(event, on_measurement);
-    std::lock_guard lock(status_mu_);
-    uwb_status_.counters = decoder.uwb_parser().counters();
-    imu_status_.counters = decoder.imu_parser().counters();
-    (event.kind == drivers::sim::DeviceEvent::Kind::ImuBytes ? imu_status_ : uwb_status_).last_t = event.t;
-    if (stage.anchor_monitor_revision() != monitor_revision) {  // copied only when it changed
-      anchor_monitor_ = snapshot_anchor_monitor(stage);
-      monitor_revision = stage.anchor_monitor_revision();
+    {
+      std::lock_guard lock(status_mu_);
+      uwb_status_.counters = decoder.uwb_parser().counters();
+      imu_status_.counters = decoder.imu_parser().counters();
+      (event.kind == drivers::sim::DeviceEvent::Kind::ImuBytes ? imu_status_ : uwb_status_).last_t = event.t;
     }
-    anchor_monitor_.counters = stage.anchor_range_counters();
-    const auto now = std::chrono::steady_clock::now();
-    liveness_.update(stage.counters(), now);
-    if (now - last_tracking >= kTrackingPeriod) {
-      tracking_ = snapshot_tracking(stage, tracking_, server::os::wall_clock_ms());
-      last_tracking = now;
-    }
+    loop.publish(std::chrono::steady_clock::now());
   }
-  {
-    std::lock_guard lock(status_mu_);
-    tracking_ = snapshot_tracking(stage, tracking_, server::os::wall_clock_ms());  // the run's last ranges
-  }
-  if (finished_ && on_finished) on_finished();
-}
-
-AnchorMonitorSnapshot SimRun::anchor_monitor() const {
-  std::lock_guard lock(status_mu_);
-  return anchor_monitor_;
-}
-
-TrackingSnapshot SimRun::tracking() const {
-  std::lock_guard lock(status_mu_);
-  return tracking_;
+  loop.publish(std::chrono::steady_clock::now(), true);  // the run's last ranges
+  if (finished_ && outputs.on_finished) outputs.on_finished();
 }
 
 std::vector<std::string> SimRun::degraded_reasons() const {
-  std::lock_guard lock(status_mu_);
-  if (auto stall = liveness_.stall_reason(std::chrono::steady_clock::now())) return {std::move(*stall)};
+  if (auto stall = stall_reason()) return {std::move(*stall)};
   return {};
 }
 
 const char* SimRun::state() const { return finished_ ? "finished" : running_ ? "running" : "stopped"; }
 
-nlohmann::json SimRun::health() const {
+nlohmann::json SimRun::sources_health() const {
   const char* state = this->state();
   auto source = [&](const char* name, const char* parser) {
     return nlohmann::json{{"name", name}, {"parser", parser}, {"transport", "sim"}, {"state", state}};
@@ -184,6 +116,7 @@ void SimRun::collect_sources(obs::Samples& s) const {
 
 void SimRun::collect(obs::Samples& s) const {
   collect_sources(s);
+  collect_geometry(s);
   collect_engines(tracking(), s);
 }
 

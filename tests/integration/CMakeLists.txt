@@ -23,7 +23,7 @@ set_tests_properties(integration.paper_accuracy PROPERTIES SKIP_RETURN_CODE 77)
 
 # Live sources: serve --config with a UWB source over TCP and an IMU source from a file,
 # fed the simulated kit's device bytes; the gateway drops and returns.
-add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_config_test.cpp serve_antenna_delays_test.cpp
+add_executable(uwbfuse_sources_tests sources_test.cpp live_changes_test.cpp serve_runs_test.cpp serve_config_test.cpp serve_antenna_delays_test.cpp
   kit_streams.cpp live_probe.cpp
   server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2 uwbfuse_drivers uwbfuse_fusion
@@ -31,8 +31,12 @@ target_link_libraries(uwbfuse_sources_tests PRIVATE uwbfuse_openapi_contract uwb
 target_compile_definitions(uwbfuse_sources_tests PRIVATE UWBFUSE_BIN="$<TARGET_FILE:uwbfuse>"
   UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
 add_dependencies(uwbfuse_sources_tests uwbfuse)
-add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]~[delays]")
+add_test(NAME integration.sources COMMAND uwbfuse_sources_tests "~[estimator]~[delays]~[runs]")
 set_tests_properties(integration.sources PROPERTIES TIMEOUT 120)
+# The run owner through a real serve: REST run start and stop, arrivals scored in /stats, a serve
+# that cannot bind its port leaving the runs as they were.
+add_test(NAME integration.serve_runs COMMAND uwbfuse_sources_tests "[runs]")
+set_tests_properties(integration.serve_runs PROPERTIES TIMEOUT 300)
 # The antenna delays through a real serve (REST, applied live, restart).
 add_test(NAME integration.antenna_delays COMMAND uwbfuse_sources_tests "[delays]")
 set_tests_properties(integration.antenna_delays PROPERTIES TIMEOUT 120)

@@ -51,15 +51,8 @@ std::string read_file(const fs::path& p) {
   return s.str();
 }
 
-// Runs the binary to completion; returns its exit code and what it printed (stdout + stderr).
-std::pair<int, std::string> run(const std::string& args) {
-  ServerProcess p("/bin/sh", {"-c", std::string(UWBFUSE_BIN) + " " + args + " 2>&1"});
-  std::string out;
-  while (auto line = p.read_line(30s)) out += *line + "\n";
-  const auto code = p.wait(30s);
-  REQUIRE(code);
-  return {*code, out};
-}
+// Runs the binary to its end: its exit code and what it printed (stdout + stderr).
+std::pair<int, std::string> run(const std::string& args) { return uwbfuse::test::run_to_end(UWBFUSE_BIN, args); }
 
 struct CsvFix {
   double t, x, y;
@@ -403,68 +396,4 @@ TEST_CASE("serve: health is degraded, naming the source and its error, while eve
   CHECK_THAT(reason, Catch::StartsWith("every source is failing: uwb0 "));
   CHECK_THAT(reason, Catch::Contains("127.0.0.1:" + std::to_string(closed_port)));
   CHECK_THAT(reason, Catch::Contains("check the devices"));
-}
-
-TEST_CASE("serve: a run started over REST takes the fixes from then on; each run keeps its own stop") {
-  TempDir dir;
-  const std::string db = (dir.path / "runs.db").string();
-  const std::string token = uwbfuse::test::create_token(UWBFUSE_BIN, db, "admin");
-  std::int64_t first_stop = 0;
-  {
-    ServerProcess server(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
-    const auto listening = server.wait_for("listening on", 20s);
-    REQUIRE(listening);
-    const int port = uwbfuse::test::port_from_listening_line(*listening);
-    health_until(port, [](const json& h) { return h.at("storage").at("written_fixes").get<int>() > 0; });
-
-    const auto started = uwbfuse::test::http_request(port, "POST", "/api/v1/runs", token, R"({"name":"walk 3"})");
-    INFO(started.body);
-    REQUIRE(started.status == 201);
-    const std::int64_t second = json::parse(started.body).at("id");
-    CHECK(second == 2);
-    // Fixes reach the new run (they all went to run 1 before), and health names it.
-    bool landed = false;
-    for (int i = 0; i < 100 && !landed; ++i) {
-      std::this_thread::sleep_for(100ms);
-      landed = !json::parse(http_get(port, "/api/v1/fixes?run=2&limit=5").body).at("fixes").empty();
-    }
-    CHECK(landed);
-    CHECK(health_of(port).at("run").at("id") == second);
-    const json runs = json::parse(http_get(port, "/api/v1/runs").body).at("runs");
-    REQUIRE(runs.size() == 2);
-    REQUIRE(runs[0].at("stopped_ts").is_number());  // run 1 stopped when run 2 started
-    first_stop = runs[0].at("stopped_ts");
-    CHECK(runs[1].at("stopped_ts").is_null());
-    const auto before = json::parse(http_get(port, "/api/v1/fixes?run=1&limit=10000").body).at("fixes").size();
-    std::this_thread::sleep_for(500ms);
-    CHECK(json::parse(http_get(port, "/api/v1/fixes?run=1&limit=10000").body).at("fixes").size() == before);
-    server.signal(SIGTERM);
-    REQUIRE(server.wait(20s) == 0);
-  }
-  // After the shutdown: run 2 is stopped, and run 1 kept the time it was stopped at.
-  ServerProcess again(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
-  const auto listening = again.wait_for("listening on", 20s);
-  REQUIRE(listening);
-  const int port = uwbfuse::test::port_from_listening_line(*listening);
-  const json runs = json::parse(http_get(port, "/api/v1/runs").body).at("runs");
-  REQUIRE(runs.size() == 3);
-  CHECK(runs[0].at("stopped_ts") == first_stop);
-  CHECK(runs[1].at("stopped_ts").is_number());
-  CHECK(runs[1].at("stopped_ts").get<std::int64_t>() >= first_stop);
-}
-
-TEST_CASE("serve: a second serve that cannot bind its port says so and leaves no empty run") {
-  TempDir dir;
-  const std::string db = (dir.path / "two.db").string();
-  ServerProcess first(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
-  const auto listening = first.wait_for("listening on", 20s);
-  REQUIRE(listening);
-  const int port = uwbfuse::test::port_from_listening_line(*listening);
-  const auto [code, out] = run("serve --listen 127.0.0.1:" + std::to_string(port) + " --db " + db);
-  INFO(out);
-  CHECK(code != 0);
-  CHECK_THAT(out, Catch::Contains("127.0.0.1:" + std::to_string(port) + " is in use"));
-  const json runs = json::parse(http_get(port, "/api/v1/runs").body).at("runs");
-  CHECK(runs.size() == 1);  // the failed start made none
-  CHECK(health_of(port).at("run").at("id") == 1);
 }

@@ -169,6 +169,15 @@ int port_from_listening_line(const std::string& line) {
   return std::stoi(line.substr(colon + 1));
 }
 
+std::pair<int, std::string> run_to_end(const std::string& binary, const std::string& args) {
+  ServerProcess p("/bin/sh", {"-c", binary + " " + args + " 2>&1"});
+  std::string out;
+  while (auto line = p.read_line(std::chrono::seconds(30))) out += *line + "\n";
+  const auto code = p.wait(std::chrono::seconds(30));
+  if (!code) throw std::runtime_error(binary + " " + args + " did not end");
+  return {*code, out};
+}
+
 std::string create_token(const std::string& binary, const std::string& db, const std::string& role) {
   ServerProcess p(binary, {"token", "create", "--role", role, "--name", "test-" + role, "--db", db});
   std::string token;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace uwbfuse::test {
@@ -67,6 +68,10 @@ struct TempDir {
 
 // The port in "listening on http://127.0.0.1:PORT" (or https://).
 int port_from_listening_line(const std::string& line);
+
+// Runs `binary args` (`args`: one shell command line) to its end, stderr merged into stdout: its
+// exit code and everything it printed. Throws if it has not ended 30 s after its output closed.
+std::pair<int, std::string> run_to_end(const std::string& binary, const std::string& args);
 
 // `binary token create --role ROLE` on the database `db`: the token it prints (throws if none).
 std::string create_token(const std::string& binary, const std::string& db, const std::string& role);

@@ -26,16 +26,17 @@ if(TARGET uwbfuse_api AND TARGET uwbfuse_pipeline)
     zones_test.cpp
     store_zones_test.cpp
     store_postgres_test.cpp
+    run_controller_test.cpp
     $<TARGET_OBJECTS:uwbfuse_catch_main>)
   # The pipeline for the REST handlers' real SurveyJob (server/pipeline/survey_job.h).
-  target_link_libraries(test_server_data PRIVATE uwbfuse_api uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu
+  target_link_libraries(test_server_data PRIVATE uwbfuse_api uwbfuse_pipeline uwbfuse_run_controller uwbfuse_serve_delays uwbfuse_imu
     uwbfuse_openapi_contract Catch2::Catch2)
   target_compile_definitions(test_server_data PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations" UWBFUSE_SOURCE_DIR="${UWBFUSE_SOURCE_DIR}")
   foreach(area store.migrations store.writer store.queries store.csv store.export store.stats store.admin
                store.retention store.full store.upgrade
                api.time_param api.rest api.crypto api.auth api.crud api.metrics api.openapi api.delays api.floorplan config.schema
-               zones.geometry zones.tracker store.zones api.zones)
+               zones.geometry zones.tracker store.zones api.zones pipeline.run_controller)
     add_test(NAME server.${area} COMMAND test_server_data "[${area}]")
   endforeach()
   # PgStore against SqliteStore on a throw-away PostgreSQL cluster, started and stopped by fixtures.

@@ -1,6 +1,7 @@
-// Reference points CRUD, runs (start, stop), arrivals and their listeners, through RestApi over a
+// Reference points CRUD, runs (start, stop) and arrivals through RestApi and the run owner over a
 // real store; validation names the field; SQL-looking strings are data, never SQL.
 #include "api_test_util.h"
+#include "server/pipeline/sim_run.h"
 
 using namespace uwbfuse;
 using namespace uwbfuse::server;
@@ -108,21 +109,22 @@ TEST_CASE("name limits count characters, not UTF-8 bytes", "[api.crud]") {
   CHECK_THAT(message, Catch::Contains("expected 1..64 characters, got 65"));
 }
 
-TEST_CASE("runs: start stops the current one, stop once, listener sees both", "[api.crud]") {
+TEST_CASE("runs: start stops the current one and becomes current; stop sets that run's time only", "[api.crud]") {
   ApiFixture fx;
-  std::vector<store::RunInfo> heard;
-  fx.api.set_run_listener([&](const store::RunInfo& r) { heard.push_back(r); });
+  CHECK(fx.runs.current_run() == fx.run);
   const auto started = fx.as_admin("POST", "/api/v1/runs", R"({"name":"walk 2","config":{"operator":"ana"}})");
   REQUIRE(started.status == 201);
   const auto s = test::json_body(started);
   CHECK(s["name"] == "walk 2");
   CHECK(s["config"]["operator"] == "ana");
   CHECK(s["stopped_ts"].is_null());
-  REQUIRE(heard.size() == 2);
-  CHECK(heard[0].id == fx.run);
-  CHECK(heard[0].stopped_ts);                   // the previous run, now stopped
-  CHECK(heard[1].id == s["id"].get<std::int64_t>());
-  CHECK(*heard[0].stopped_ts >= heard[0].started_ts);
+  const std::int64_t second = s["id"];
+  CHECK(fx.runs.current_run() == second);  // the fixes go to it from now on
+  const auto first = fx.store.run(fx.run);
+  REQUIRE(first);
+  REQUIRE(first->stopped_ts);  // the previous run, stopped where the new one started
+  CHECK(*first->stopped_ts >= first->started_ts);
+  CHECK(test::json_body(fx.get("/api/v1/stats"))["run"] == second);  // the stats follow the current run
 
   const std::string path = "/api/v1/runs/" + s["id"].dump();
   CHECK(test::json_body(fx.get(path)) == s);
@@ -132,7 +134,8 @@ TEST_CASE("runs: start stops the current one, stop once, listener sees both", "[
   CHECK_THAT(error_message(fx.as_admin("POST", path + "/stop"), 409, "conflict"), Catch::Contains("already stopped"));
   CHECK(fx.as_admin("POST", "/api/v1/runs/999/stop").status == 404);
   CHECK(fx.get("/api/v1/runs/999").status == 404);
-  CHECK(heard.size() == 3);
+  CHECK(fx.store.run(fx.run)->stopped_ts == first->stopped_ts);  // stopping run 2 left run 1's time
+  CHECK(fx.runs.current_run() == second);  // a stopped run keeps the fixes until another starts
   const auto runs = test::json_body(fx.get("/api/v1/runs"))["runs"];
   REQUIRE(runs.size() == 2);
   CHECK(runs[1]["id"] == s["id"]);
@@ -149,8 +152,12 @@ TEST_CASE("runs: start stops the current one, stop once, listener sees both", "[
 
 TEST_CASE("arrivals: stored, listed, handed to the pipeline; validated", "[api.crud]") {
   ApiFixture fx;
-  std::vector<store::ArrivalRecord> heard;
-  fx.api.set_arrival_listener([&](const store::ArrivalRecord& a) { heard.push_back(a); });
+  // A real (unstarted) simulator run behind the run owner: arrivals reach its mailbox.
+  pipeline::SimRun sim({});
+  pipeline::RunController runs(fx.store, &sim);
+  REQUIRE(runs.begin("walk", "{}", 1'765'584'000'000) == fx.run + 1);
+  fx.api.set_run_control(&runs);
+  fx.run = runs.current_run();
   const std::string base = "/api/v1/runs/" + std::to_string(fx.run) + "/arrivals";
   const auto a = fx.as_admin("POST", base, R"({"tag":"T0","ref_point":2,"t":12.5})");
   REQUIRE(a.status == 201);
@@ -161,11 +168,7 @@ TEST_CASE("arrivals: stored, listed, handed to the pipeline; validated", "[api.c
   CHECK(j["run"] == fx.run);
   const auto b = test::json_body(fx.as_admin("POST", base, R"({"tag":"T1","ref_point":1,"t":null})"));
   CHECK(b["t"].is_null());
-  REQUIRE(heard.size() == 2);
-  CHECK(heard[0].tag == "T0");
-  CHECK(heard[0].ref_point == 2);
-  CHECK(heard[0].t == 12.5);
-  CHECK_FALSE(heard[1].t);
+  CHECK(sim.geometry_counters().arrivals == 2);
   const auto list = test::json_body(fx.get(base))["arrivals"];
   REQUIRE(list.size() == 2);
   CHECK(list[0] == j);
@@ -190,8 +193,14 @@ TEST_CASE("arrivals: stored, listed, handed to the pipeline; validated", "[api.c
   CHECK(fx.as_admin("POST", "/api/v1/runs/999/arrivals", R"({"tag":"T0","ref_point":1})").status == 404);
   REQUIRE(fx.store.stop_run(fx.run, 1'765'584'100'000));
   CHECK(error_message(fx.as_admin("POST", base, R"({"tag":"T0","ref_point":1})"), 409, "conflict").size() > 0);
-  CHECK(heard.size() == 2);
-  CHECK(raw.scalar("SELECT COUNT(*) FROM arrivals") == 2);
+  CHECK(sim.geometry_counters().arrivals == 2);
+  // An arrival for a run this server does not write to (another instance's) is stored, not applied.
+  const std::string other = "/api/v1/runs/" + std::to_string(fx.run - 1) + "/arrivals";
+  REQUIRE(fx.store.run(fx.run - 1));
+  REQUIRE_FALSE(fx.store.run(fx.run - 1)->stopped_ts);
+  CHECK(fx.as_admin("POST", other, R"({"tag":"T0","ref_point":1})").status == 201);
+  CHECK(sim.geometry_counters().arrivals == 2);
+  CHECK(raw.scalar("SELECT COUNT(*) FROM arrivals") == 3);
 }
 
 TEST_CASE("SQL-looking strings are data: parameterised everywhere", "[api.crud]") {

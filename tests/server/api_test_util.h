@@ -8,6 +8,7 @@
 #include "server/api/api_tokens.h"
 #include "server/api/rest_api.h"
 #include "server/imu/imu_jobs.h"
+#include "server/pipeline/run_controller.h"
 #include "server/pipeline/survey_job.h"
 #include "server/pipeline/tracking_report.h"
 #include "server/cli/serve_delays.h"
@@ -43,6 +44,8 @@ struct ApiFixture {
   pipeline::SurveyJob survey;  // a real one, fed no ranges: a started survey ends in its verdict
   imu::ImuJobs imu_jobs;       // the real IMU job thread (POST /api/v1/imu/...)
   server::api::RestApi api;
+  // The run owner as serve has it, here over the store alone (no pipeline runs).
+  pipeline::RunController runs{store};
   std::int64_t run = 0;
   std::string admin, reader;
   // The antenna delays as serve runs them (serve_delays.h), over a real tag-delay job; what it
@@ -61,7 +64,8 @@ struct ApiFixture {
     store.put_anchors({{"A0", {0, 0, 0.2}}, {"A1", {1.2, 0, 0.2}}, {"A2", {0, 1.2, 0.2}}});
     store.put_anchors({{"A0", {0, 0, 0.3}}, {"A1", {1.2, 0, 0.3}}, {"A2", {0, 1.2, 0.3}}});  // the first is version 1
     store.put_reference_points({{"P1", {0.9, 0.9, 0.3}}, {"P2", {0.6, 0.9, 0.3}}});
-    run = store.begin_run("sim paper seed 1", 1'765'584'000'000, R"({"sim":"paper"})");
+    run = runs.begin("sim paper seed 1", R"({"sim":"paper"})", 1'765'584'000'000);
+    api.set_run_control(&runs);
     for (int i = 0; i < 250; ++i) {
       auto f = make_fix(run, i % 2 ? "T1" : "T0", i % 4 < 2 ? fusion::FixSource::Uwb : fusion::FixSource::Fused,
                         i * 0.1, 1'765'584'000'000 + i * 100);

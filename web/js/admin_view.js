@@ -3,7 +3,7 @@
 // given as `?token=`, kept in sessionStorage); a read token typed here unlocks reading only.
 // Every action reports its outcome in the status line, with the HTTP status when refused.
 
-import { api, requestJson, storedToken, setToken } from './api.js';
+import { requestJson, storedToken, setToken } from './api.js';
 import { ActionReport } from './action_report.js';
 import { askToConfirm } from './confirm_dialog.js';
 import { localStamp } from './time_zone.js';
@@ -207,13 +207,15 @@ export class AdminView {
     this.onChanged();
   }
 
-  async #latestRunId() {
-    const runs = await api.runs().catch(() => []);
-    return runs.length ? runs[runs.length - 1] : null;
+  // The server's current run (health's `run`, as the header shows it); a run this page just
+  // started is current at once, before the next health poll names it (run ids only grow).
+  #currentRunId() {
+    const known = [this.currentRun(), this.lastStarted].filter((id) => Number.isInteger(id));
+    return known.length ? { id: Math.max(...known) } : null;
   }
 
   async stopRun() {
-    const run = await this.#latestRunId();
+    const run = this.#currentRunId();
     if (!run) { this.actions.refuse('Stop run', 'there is no run'); return; }
     const { ok, r } = await this.actions.send(`Stop run ${run.id}`, 'POST', `/api/v1/runs/${run.id}/stop`, {});
     if (!ok) return;
@@ -222,7 +224,7 @@ export class AdminView {
   }
 
   async markArrival() {
-    const run = await this.#latestRunId();
+    const run = this.#currentRunId();
     if (!run) { this.actions.refuse('Mark arrival', 'there is no run: start one first'); return; }
     const tag = this.el.arrivalTag.value.trim();
     const refPoint = Number(this.el.arrivalPoint.value);

@@ -151,7 +151,8 @@ export const api = {
   referencePoints: () => getJson('/api/v1/reference-points')
     .then((b) => (Array.isArray(b.reference_points) ? b.reference_points : [])),
   tags: () => getJson('/api/v1/tags').then((b) => (Array.isArray(b.tags) ? b.tags : [])),
-  stats: () => getJson('/api/v1/stats'),
+  // The statistics of `run` (health's current run), or of the server's current run without one.
+  stats: (run) => getJson(run === null || run === undefined ? '/api/v1/stats' : `/api/v1/stats?run=${encodeURIComponent(run)}`),
   tracking: () => getJson('/api/v1/tracking'),
   survey: () => getJson('/api/v1/survey'),
   runs: () => getJson('/api/v1/runs').then((b) => (Array.isArray(b.runs) ? b.runs : [])),

@@ -89,6 +89,8 @@ const imuJobs = new ImuJobsView({
   allanForm: $('imu-run-allan-form'), rates: $('imu-run-rates'), rate: $('imu-run-rate'), sensor: $('imu-run-sensor'),
   units: $('imu-run-units'), taus: $('imu-run-taus'), progress: $('imu-job-progress'), text: $('imu-job-text'), status: $('imu-job-status'),
 }, { onResult: (kind, result) => imu.showServerResult(kind, result) });
+// The run the server writes to now (health's `run`): the header, Position error, Accuracy and
+// the Administration panel's Stop / Mark arrival all use this one.
 let currentRun = null;
 const admin = new AdminView({
   tokenForm: $('token-form'), token: $('admin-token'), tokenState: $('token-state'), forget: $('token-forget'),
@@ -97,7 +99,7 @@ const admin = new AdminView({
   runName: $('run-new-name'), startRun: $('run-start'), stopRun: $('run-stop'), arrivalTag: $('arrival-tag'),
   arrivalPoint: $('arrival-point'), arrivalT: $('arrival-t'), markArrival: $('arrival-mark'),
   confirmDialog: $('confirm-dialog'),
-}, { onChanged: () => { resync(); history.refreshRuns(); }, onToken: () => stream.retryNow(streamUrl()) });
+}, { onChanged: () => { resync(); history.refreshRuns(); }, currentRun: () => currentRun, onToken: () => stream.retryNow(streamUrl()) });
 const floorplanAdmin = new FloorplanAdmin({
   file: $('floorplan-file'), upload: $('floorplan-upload'), originX: $('floorplan-origin-x'), originY: $('floorplan-origin-y'),
   mpp: $('floorplan-mpp'), rotation: $('floorplan-rotation'), savePlacement: $('floorplan-place-save'),
@@ -289,7 +291,7 @@ async function pollStats() {
   if (conn.name !== 'live' || statsBusy) return;
   statsBusy = true;
   try {
-    stats.update(await api.stats());
+    stats.update(await api.stats(currentRun));
     notice('stats-notice', '');
   } catch (e) {
     notice('stats-notice', `Statistics unavailable: ${e.message}`);
@@ -329,7 +331,7 @@ async function pollHealth() {
     renderHealth($('health'), h);
     notice('anchor-alarm', anchorAlarmText(h));
     const run = h.run ? h.run.id : null;
-    if (run !== currentRun) { currentRun = run; loadRunSamples(run); }
+    if (run !== currentRun) { currentRun = run; loadRunSamples(run); pollStats(); }
     $('run-name').textContent = h.run && h.run.name ? `${h.run.name} (run ${h.run.id})` : '';
   } catch (e) {
     // The last answer stays, marked out of date (renderConn) instead of wiped.
