@@ -2,7 +2,9 @@
 // over REST takes the fixes from the next one on, stopping a run sets that run's stopped_ts only
 // and shutdown ends the current run once; an arrival posted over REST scores the tag's following
 // fixes against the point (/api/v1/stats), for its own run only; a second serve that cannot bind
-// its port leaves the runs table as it was. Every answer is read over REST, as a client would.
+// its port leaves the runs table as it was; a server's current run stays its own when another
+// instance on the same database begins a newer one. Every answer is read over REST, as a client
+// would.
 #include <signal.h>
 
 #include <catch2/catch.hpp>
@@ -138,6 +140,34 @@ TEST_CASE("serve: a second serve that cannot bind its port says so and leaves th
   CHECK(get_json(port, "/api/v1/runs").at("runs") == before);  // the failed start made, stopped, changed none
   CHECK(get_json(port, "/api/v1/health").at("run").at("id") == 1);
   CHECK(get_json(port, "/api/v1/stats").at("run") == 1);
+}
+
+TEST_CASE("serve: the current run is the one this server writes to and not the database's newest", "[runs]") {
+  // Two serves on one database (as instances share a PostgreSQL): the second's run is the newest
+  // stored, but the first's health, /stats and POST /runs keep to the first's own run.
+  TempDir dir("uwbfuse-runs");
+  const std::string db = (dir.path / "shared.db").string();
+  const std::string token = uwbfuse::test::create_token(UWBFUSE_BIN, db, "admin");
+  ServerProcess first(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
+  const int port = port_of(first);
+  ServerProcess second(UWBFUSE_BIN, {"serve", "--speed", "2", "--listen", "127.0.0.1:0", "--db", db});
+  const int other = port_of(second);
+  REQUIRE(get_json(other, "/api/v1/health").at("run").at("id") == 2);
+  REQUIRE(get_json(port, "/api/v1/runs").at("runs").size() == 2);
+  CHECK(get_json(port, "/api/v1/health").at("run").at("id") == 1);
+  CHECK(get_json(port, "/api/v1/stats").at("run") == 1);
+
+  const auto started = uwbfuse::test::http_request(port, "POST", "/api/v1/runs", token, R"({"name":"walk 3"})");
+  INFO(started.body);
+  REQUIRE(started.status == 201);
+  CHECK(json::parse(started.body).at("id") == 3);
+  const json runs = get_json(port, "/api/v1/runs").at("runs");
+  REQUIRE(runs.size() == 3);
+  CHECK(runs[0].at("stopped_ts").is_number());  // the first server's run, stopped where run 3 began
+  CHECK(runs[1].at("stopped_ts").is_null());    // the second server's, still going
+  CHECK(get_json(other, "/api/v1/health").at("run").at("id") == 2);
+  CHECK(eventually([&] { return fixes_of(port, 3) > 0; }));
+  CHECK(get_json(port, "/api/v1/stats").at("run") == 3);
 }
 
 TEST_CASE("serve: an arrival posted over REST scores the tag's following fixes of that run", "[runs]") {
