@@ -22,12 +22,20 @@ test('browser benchmark smoke: 100 tags at 10 Hz reach the plan', { timeout: 600
   assert.deepEqual(r.console_errors, []);
 });
 
-test('first-paint benchmark smoke: one load of the real server draws a fix and times it', { timeout: 90000 }, async () => {
-  const r = await runFirstPaint({ loads: 1 });
-  for (const k of ['cold', 'warm']) {
-    const { fcp_ms: fcp, stream_open_ms: open, first_fix_ms: fix } = r[k];
-    assert.ok(fcp.median > 0 && open.median > 0, `${k}: FCP ${fcp.median} ms and stream open ${open.median} ms measured`);
-    assert.ok(fix.median >= open.median, `${k}: the first fix (${fix.median} ms) is drawn after the stream opened (${open.median} ms)`);
+// Every figure of a load is waited for by the benchmark itself (the stream may open seconds late
+// on a loaded machine), so none may be missing here; the 1 s target is the benchmark's output,
+// not a check of this test.
+test('first-paint benchmark smoke: one load of the real server draws a fix and times it', { timeout: 240000 }, async () => {
+  const r = await runFirstPaint({ loads: 1, waitMs: 60000 });
+  for (const [k, loads] of [['cold', r.cold_loads], ['warm', r.warm_loads]]) {
+    assert.equal(loads.length, 1, `${k}: one load`);
+    const { fcp_ms: fcp, first_fix_ms: fix, first_fix_origin: origin, stream_open_ms: open, first_stream_fix_ms: streamFix } = loads[0];
+    assert.ok(fcp > 0, `${k}: FCP measured (${fcp} ms)`);
+    assert.ok(open > 0, `${k}: stream open measured (${open} ms)`);
+    assert.ok(streamFix >= open, `${k}: the first stream fix (${streamFix} ms) is drawn after the stream opened (${open} ms)`);
+    assert.ok(fix > 0 && fix <= streamFix, `${k}: the first fix (${fix} ms) is drawn no later than the first stream fix (${streamFix} ms)`);
+    assert.ok(['rest', 'stream'].includes(origin), `${k}: the first fix's origin is known (${origin})`);
+    if (origin === 'stream') assert.equal(fix, streamFix, `${k}: a first fix from the stream is the first stream fix`);
   }
   // A warm reload revalidates the files (ETag -> 304 without the body): far fewer bytes.
   assert.ok(r.warm.transfer_kb.median < r.cold.transfer_kb.median / 2,

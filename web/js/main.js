@@ -3,6 +3,7 @@
 
 import { api, streamUrl, fetchAllFixes, adoptTokenFromUrl, storedToken, tokenAdvice } from './api.js';
 import { startFixStream } from './stream_client.js';
+import { takeEarlyPlanData } from './stream_boot.js';
 import { FixState, parseFix } from './fix_state.js';
 import { PlanView, STALE_AFTER_S } from './plan_view.js';
 import { StatsTables } from './stats_table.js';
@@ -70,7 +71,16 @@ function hoverReadout(box) {
   };
 }
 
-const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')), ageOf });
+// For the first-paint benchmark (ms since navigation): the first plan drawn with a fix and where
+// that fix came from ('rest': a tag's last fix asked for at load; 'stream'), and the first plan
+// drawn with a fix from the stream.
+const firstPaint = { fixMs: null, origin: null, streamFixMs: null };
+let streamFixTaken = false;
+function onPlanDrawn(t) {
+  if (firstPaint.fixMs === null && state.tags.size > 0) { firstPaint.fixMs = t; firstPaint.origin = streamFixTaken ? 'stream' : 'rest'; }
+  if (firstPaint.streamFixMs === null && streamFixTaken) firstPaint.streamFixMs = t;
+}
+const plan = new PlanView($('plan'), state, { onHover: hoverReadout($('plan-hover')), onDraw: onPlanDrawn, ageOf });
 const sideView = new SideView($('side-view'), state, { box: $('side-box') });
 const floorplan = new FloorplanLayer();
 const samples = new ErrorSamples();
@@ -151,6 +161,7 @@ const stats = new StatsTables({
 });
 let conn = { name: 'connecting', retryAt: null };
 let streamOpenMs = null; // performance.now() when the stream first opened, for the first-paint benchmark
+let wasLive = false;      // the stream was open once: from then on, not live means connection lost
 let healthRun = null;                                 // health's run: is it stopped?
 let healthOk = { at: null, error: '' };               // the System panel's last answer (page clock)
 let shownState = { name: 'connecting', text: 'connecting\u2026' };
@@ -196,7 +207,7 @@ function onBatch({ fixes, zoneEvents = [], messages, bad, ignored, decodeMs }) {
   let changed = false;
   for (const fix of fixes) {
     state.fixesReceived += 1;
-    if (state.accept(fix)) changed = true;
+    if (state.accept(fix)) { changed = true; streamFixTaken = true; }
     tagList.countFix(fix.tag);
     samples.add(fix);
   }
@@ -223,18 +234,17 @@ async function loadRunSamples(run) {
   }
 }
 
-async function resync() {
-  const gen = state.generation;
-  const [anchors, refPoints, tags] = await Promise.allSettled([api.anchors(), api.referencePoints(), api.tags()]);
-  if (gen !== state.generation) return; // a newer connection is resyncing already
+// The anchors, reference points and tags' last fixes (api.anchors(), api.referencePoints(),
+// api.tags(), as Promise.allSettled answers) to every view that shows them. `report`: say what
+// could not be loaded (not for the answers asked for at load: the resync on connect says it).
+function applyPlanData([anchors, refPoints, tags], { report = true } = {}) {
   const failed = [anchors, refPoints, tags].filter((r) => r.status === 'rejected').map((r) => r.reason.message);
-  notice('api-notice', failed.length ? `Could not load: ${failed.join('; ')}` : '');
+  if (report) notice('api-notice', failed.length ? `Could not load: ${failed.join('; ')}` : '');
   const geometry = {
     anchors: anchors.status === 'fulfilled' ? anchors.value : undefined,
     refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined,
   };
   plan.setGeometry(geometry);
-  zones.load(); // the zones and who is inside them now; the stream's zone events keep it current
   sideView.setGeometry(geometry);
   history.setGeometry(geometry);
   admin.setGeometry(geometry);
@@ -252,9 +262,34 @@ async function resync() {
     plan.invalidate();
     sideView.invalidate();
   }
+}
+
+async function resync() {
+  const gen = state.generation;
+  const answers = await Promise.allSettled([api.anchors(), api.referencePoints(), api.tags()]);
+  if (gen !== state.generation) return; // a newer connection is resyncing already
+  applyPlanData(answers);
+  zones.load(); // the zones and who is inside them now; the stream's zone events keep it current
   pollHealth();
   history.refreshRuns();
   loadFloorplan();
+}
+
+// The plan before the stream has opened: the data stream_boot.js asked for at load, with each
+// tag's last fix as the server holds it. Its age is the server clock's (health's now_ts), so an
+// old fix is drawn stale from the first frame, and the header says "connecting" until the stream
+// is open. Once it is, the resync and the stream's fixes take over.
+async function paintBeforeStream() {
+  const early = takeEarlyPlanData();
+  if (!early) return;
+  const [anchors, refPoints, tags, health] = await early;
+  if (state.generation !== 0) return; // the stream opened first: its resync is the newer answer
+  if (health.status === 'fulfilled') {
+    const { health: h, sentAt, receivedAt } = health.value;
+    clock.observe(h.now_ts, sentAt, receivedAt);
+    healthRun = h.run || null;
+  }
+  applyPlanData([anchors, refPoints, tags], { report: false });
 }
 
 // A stream that will not open may be refused for want of a token (--require-read-token): the
@@ -275,7 +310,10 @@ async function checkAccess() {
 const streamOpts = {
   onBatch,
   onState: (s) => {
-    conn = s; renderConn(); plan.setStale(s.name !== 'live');
+    // The plan is veiled as "not live" only once a connection was lost: during the first connect
+    // its fixes are the server's last ones, drawn stale by their own age where they are old.
+    if (s.name === 'live') wasLive = true;
+    conn = s; renderConn(); plan.setStale(wasLive && s.name !== 'live');
     if (s.name === 'live') { notice('token-notice', ''); pollStats(); pollTracking(); }
     if (s.name === 'reconnecting') checkAccess();
   },
@@ -382,9 +420,13 @@ Object.defineProperty(window, 'uwbfuse', {
     get rejected() { return state.rejected; },
     get ignored() { return ignoredMessages; },
     get staleTags() { return plan.staleTags(); },
+    get planVeiled() { return plan.stale; },
     get planDraws() { return { ...plan.drawStats }; },
-    // ms since navigation: the stream's first open and the first plan drawn with a fix.
-    get timing() { return { streamOpenMs, firstFixDrawnMs: plan.drawStats.firstFixMs }; },
+    // ms since navigation: the stream's first open, the first plan drawn with a fix (and that
+    // fix's origin: 'rest' or 'stream'), the first plan drawn with a fix from the stream.
+    get timing() {
+      return { streamOpenMs, firstFixDrawnMs: firstPaint.fixMs, firstFixOrigin: firstPaint.origin, firstStreamFixDrawnMs: firstPaint.streamFixMs };
+    },
     get planMarkers() { return plan.drawnMarkers(); },
     get sideView() { return sideView.snapshot(); },
     get floorplan() { return floorplan.snapshot(); },
@@ -409,3 +451,4 @@ Object.defineProperty(window, 'uwbfuse', {
 
 renderConn();
 const stream = startFixStream(streamUrl(), streamOpts);
+paintBeforeStream();

@@ -43,15 +43,16 @@ function cssVar(style, name, fallback) {
 }
 
 export class PlanView {
-  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now(), ageOf = null } = {}) {
+  constructor(canvas, fixState, { onHover = () => {}, onDraw = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now(), ageOf = null } = {}) {
     this.onHover = onHover;
+    this.onDraw = onDraw; // after each redraw, with its performance.now() (the first-paint benchmark)
     this.ageOf = ageOf; // track -> s since its last fix was made; null: since it arrived
     this.staleAfterS = staleAfterS;
     this.now = now;
     this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
     this.tf = null;     // the last drawn world->pixel transform, for hit tests
     this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
-    this.drawStats = { count: 0, totalMs: 0, maxMs: 0, firstFixMs: null }; // for the browser benchmarks (firstFixMs: performance.now() of the first draw with a fix)
+    this.drawStats = { count: 0, totalMs: 0, maxMs: 0 }; // for the browser benchmarks
     this.staticCanvas = null; this.staticKey = null;    // cached grid, anchors and points
     this.trails = new TrailLayer();                       // trails drawn incrementally
     this.sprites = new SpriteCache();                     // markers and ellipses as bitmaps
@@ -346,7 +347,7 @@ export class PlanView {
       this.drawStats.count += 1;
       this.drawStats.totalMs += ms;
       if (ms > this.drawStats.maxMs) this.drawStats.maxMs = ms;
-      if (this.drawStats.firstFixMs === null && this.state.tags.size > 0) this.drawStats.firstFixMs = t1;
+      this.onDraw(t1);
     };
     requestAnimationFrame(frame);
   }
