@@ -234,12 +234,21 @@ async function loadRunSamples(run) {
   }
 }
 
+// Each tag's last fix per source (the answer of api.tags()) into the live state.
+function acceptLastFixes(tags) {
+  for (const t of tags) {
+    for (const [source, f] of Object.entries((t && t.last) || {})) {
+      const fix = parseFix(f && { tag: t.tag, source, ...f });
+      if (fix) state.accept(fix);
+    }
+  }
+}
+
 // The anchors, reference points and tags' last fixes (api.anchors(), api.referencePoints(),
-// api.tags(), as Promise.allSettled answers) to every view that shows them. `report`: say what
-// could not be loaded (not for the answers asked for at load: the resync on connect says it).
-function applyPlanData([anchors, refPoints, tags], { report = true } = {}) {
+// api.tags(), as Promise.allSettled answers) to every view that shows them.
+function applyPlanData([anchors, refPoints, tags]) {
   const failed = [anchors, refPoints, tags].filter((r) => r.status === 'rejected').map((r) => r.reason.message);
-  if (report) notice('api-notice', failed.length ? `Could not load: ${failed.join('; ')}` : '');
+  notice('api-notice', failed.length ? `Could not load: ${failed.join('; ')}` : '');
   const geometry = {
     anchors: anchors.status === 'fulfilled' ? anchors.value : undefined,
     refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined,
@@ -253,12 +262,7 @@ function applyPlanData([anchors, refPoints, tags], { report = true } = {}) {
   if (geometry.refPoints) accuracy.setRefPoints(geometry.refPoints);
   if (tags.status === 'fulfilled') {
     $('known-tags').replaceChildren(...tags.value.filter((t) => t && typeof t.tag === 'string').map((t) => new Option(t.tag)));
-    for (const t of tags.value) {
-      for (const [source, f] of Object.entries((t && t.last) || {})) {
-        const fix = parseFix(f && { tag: t.tag, source, ...f });
-        if (fix) state.accept(fix);
-      }
-    }
+    acceptLastFixes(tags.value);
     plan.invalidate();
     sideView.invalidate();
   }
@@ -278,7 +282,8 @@ async function resync() {
 // The plan before the stream has opened: the data stream_boot.js asked for at load, with each
 // tag's last fix as the server holds it. Its age is the server clock's (health's now_ts), so an
 // old fix is drawn stale from the first frame, and the header says "connecting" until the stream
-// is open. Once it is, the resync and the stream's fixes take over.
+// is open. Only the plan is given it: the other views wait for the resync on open, off the path
+// to the first frame. Once the stream is open, the resync and the stream's fixes take over.
 async function paintBeforeStream() {
   const early = takeEarlyPlanData();
   if (!early) return;
@@ -289,7 +294,10 @@ async function paintBeforeStream() {
     clock.observe(h.now_ts, sentAt, receivedAt);
     healthRun = h.run || null;
   }
-  applyPlanData([anchors, refPoints, tags], { report: false });
+  plan.setGeometry({ anchors: anchors.status === 'fulfilled' ? anchors.value : undefined,
+    refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined });
+  if (tags.status === 'fulfilled') acceptLastFixes(tags.value);
+  plan.invalidate();
 }
 
 // A stream that will not open may be refused for want of a token (--require-read-token): the

@@ -35,7 +35,7 @@ function canvasLike(ref) {
 
 export class TrailLayer {
   constructor() {
-    this.slots = [];     // SLICES canvases; slot i holds slice index sliceOf[i]
+    this.slots = [];     // SLICES canvases, each made when first drawn into (null until then); slot i holds slice index sliceOf[i]
     this.sliceOf = [];
     this.base = null;    // grid + slices older than the current one
     this.baseDirty = true;
@@ -52,8 +52,8 @@ export class TrailLayer {
     const log = state.drainTrailLog();
     const sliceS = state.trailWindowS / SLICES;
     const fullKey = `${key}|${sliceS}`;
-    if (fullKey !== this.key || state.trailEpoch !== this.epoch || this.slots.length === 0 ||
-        this.slots[0].width !== geo.staticCanvas.width || this.slots[0].height !== geo.staticCanvas.height) {
+    if (fullKey !== this.key || state.trailEpoch !== this.epoch || !this.base ||
+        this.base.width !== geo.staticCanvas.width || this.base.height !== geo.staticCanvas.height) {
       this.key = fullKey;
       this.epoch = state.trailEpoch;
       this.sliceS = sliceS;
@@ -79,7 +79,7 @@ export class TrailLayer {
       if (source === 'uwb') bt.dots.push(b); else if (a) bt.segs.push(a, b);
     }
     for (const [slot, bt] of batch) {
-      this.#drawInto(this.slots[slot], bt, geo, 1);
+      this.#drawInto(this.#slotCanvas(slot), bt, geo, 1);
       // Into base as well, unless base is composed again anyway (which takes the slot then).
       if (!this.baseDirty && this.sliceOf[slot] === this.cur) this.#drawInto(this.base, bt, geo, sliceAlpha(0), true);
     }
@@ -110,7 +110,7 @@ export class TrailLayer {
     for (let i = from; i <= idx; i++) {
       const slot = ((i % SLICES) + SLICES) % SLICES;
       const c = this.slots[slot];
-      c.getContext('2d').clearRect(0, 0, c.width, c.height);
+      if (c) c.getContext('2d').clearRect(0, 0, c.width, c.height);
       this.sliceOf[slot] = i;
     }
     this.cur = idx;
@@ -152,14 +152,20 @@ export class TrailLayer {
     if (clip) ctx.restore();
   }
 
+  // Slot i's canvas, made at the size of base on first use: a slice canvas is a few MB, and the
+  // first frames after a load (the tags' last fixes, one point each) use one or two of them.
+  #slotCanvas(i) {
+    return this.slots[i] || (this.slots[i] = canvasLike(this.base));
+  }
+
   #rebuild(state, geo) {
     this.rebuilds += 1;
     const ref = geo.staticCanvas;
-    if (this.slots.length !== SLICES || this.slots[0].width !== ref.width || this.slots[0].height !== ref.height) {
-      this.slots = Array.from({ length: SLICES }, () => canvasLike(ref));
+    if (!this.base || this.base.width !== ref.width || this.base.height !== ref.height) {
+      this.slots = new Array(SLICES).fill(null);
       this.base = canvasLike(ref);
     } else {
-      for (const c of this.slots) c.getContext('2d').clearRect(0, 0, c.width, c.height);
+      for (const c of this.slots) if (c) c.getContext('2d').clearRect(0, 0, c.width, c.height);
     }
     this.cur = null;
     this.sliceOf = new Array(SLICES).fill(null);
@@ -182,7 +188,7 @@ export class TrailLayer {
         }
       }
     }
-    for (const [slot, bt] of batch) this.#drawInto(this.slots[slot], bt, geo, 1);
+    for (const [slot, bt] of batch) this.#drawInto(this.#slotCanvas(slot), bt, geo, 1);
   }
 
   // base = the grid, then the slices, oldest first, each at the opacity of its age, in the plot only.
@@ -196,7 +202,7 @@ export class TrailLayer {
     const r = this.#deviceRect(geo);
     for (let age = SLICES - 1; age >= 0; age--) {
       const slot = this.#slotOf(this.cur - age);
-      if (slot < 0) continue;
+      if (slot < 0 || !this.slots[slot]) continue;
       ctx.globalAlpha = sliceAlpha(age);
       ctx.drawImage(this.slots[slot], r.x, r.y, r.w, r.h, r.x, r.y, r.w, r.h);
     }
