@@ -284,20 +284,25 @@ async function resync() {
 // old fix is drawn stale from the first frame, and the header says "connecting" until the stream
 // is open. Only the plan is given it: the other views wait for the resync on open, off the path
 // to the first frame. Once the stream is open, the resync and the stream's fixes take over.
+// The plan's first frame waits for these answers (or the stream's open, whichever is first).
 async function paintBeforeStream() {
   const early = takeEarlyPlanData();
   if (!early) return;
-  const [anchors, refPoints, tags, health] = await early;
-  if (state.generation !== 0) return; // the stream opened first: its resync is the newer answer
-  if (health.status === 'fulfilled') {
-    const { health: h, sentAt, receivedAt } = health.value;
-    clock.observe(h.now_ts, sentAt, receivedAt);
-    healthRun = h.run || null;
+  plan.hold(true);
+  try {
+    const [anchors, refPoints, tags, health] = await early;
+    if (state.generation !== 0) return; // the stream opened first: its resync is the newer answer
+    if (health.status === 'fulfilled') {
+      const { health: h, sentAt, receivedAt } = health.value;
+      clock.observe(h.now_ts, sentAt, receivedAt);
+      healthRun = h.run || null;
+    }
+    plan.setGeometry({ anchors: anchors.status === 'fulfilled' ? anchors.value : undefined,
+      refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined });
+    if (tags.status === 'fulfilled') acceptLastFixes(tags.value);
+  } finally {
+    plan.hold(false);
   }
-  plan.setGeometry({ anchors: anchors.status === 'fulfilled' ? anchors.value : undefined,
-    refPoints: refPoints.status === 'fulfilled' ? refPoints.value : undefined });
-  if (tags.status === 'fulfilled') acceptLastFixes(tags.value);
-  plan.invalidate();
 }
 
 // A stream that will not open may be refused for want of a token (--require-read-token): the
@@ -325,7 +330,7 @@ const streamOpts = {
     if (s.name === 'live') { notice('token-notice', ''); pollStats(); pollTracking(); }
     if (s.name === 'reconnecting') checkAccess();
   },
-  onOpen: () => { if (streamOpenMs === null) streamOpenMs = performance.now(); state.newConnection(); resync(); },
+  onOpen: () => { if (streamOpenMs === null) streamOpenMs = performance.now(); plan.hold(false); state.newConnection(); resync(); },
 };
 
 // ---- polling (only while live: there is no point asking a server that is not there) --------

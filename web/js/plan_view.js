@@ -68,6 +68,7 @@ export class PlanView {
     this.overlays = []; // draw(ctx, tf, colors, u) each frame, under the fixes (zone_layer.js)
     this.grabbers = []; // see addGrabber()
     this.stale = false; // no live connection: positions are the last known, drawn faded
+    this.held = false;  // see hold()
     this.lastShown = []; // the markers of the last frame ({tag, f, u, stale}), for drawnMarkers()
     this.drawnVersion = -1;
     this.pending = false;
@@ -310,6 +311,15 @@ export class PlanView {
     this.invalidate(true);
   }
 
+  // hold(true): draw nothing until hold(false). For the page's load, until the data asked for then
+  // has come: a first frame of the empty plan costs about as much as the one with data after it,
+  // and would delay that one.
+  hold(on) {
+    if (on === this.held) return;
+    this.held = on;
+    if (!on) this.invalidate(true);
+  }
+
   setStale(stale) {
     if (stale === this.stale) return;
     this.stale = stale;
@@ -327,6 +337,7 @@ export class PlanView {
     if (this.pending) return;
     this.pending = true;
     const frame = (now) => {
+      if (this.held) { this.pending = false; return; } // hold(false) asks again
       // Frame budget: on a slow machine a redraw waits until the plan has been idle for twice its
       // recent draw time, so animation frames in between stay free for the rest of the page.
       const minGap = 1000 / DATA_REDRAW_HZ - 4; // ms; a little early rather than a frame late
