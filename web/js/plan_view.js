@@ -43,15 +43,16 @@ function cssVar(style, name, fallback) {
 }
 
 export class PlanView {
-  constructor(canvas, fixState, { onHover = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now(), ageOf = null } = {}) {
+  constructor(canvas, fixState, { onHover = () => {}, onDraw = () => {}, staleAfterS = STALE_AFTER_S, now = () => Date.now(), ageOf = null } = {}) {
     this.onHover = onHover;
+    this.onDraw = onDraw; // after each redraw, with its performance.now() (the first-paint benchmark)
     this.ageOf = ageOf; // track -> s since its last fix was made; null: since it arrived
     this.staleAfterS = staleAfterS;
     this.now = now;
     this.view = { zoom: 1, cx: null, cy: null }; // null centre: the auto-fit centre
     this.tf = null;     // the last drawn world->pixel transform, for hit tests
     this.hover = null;  // {x, y} CSS px of the pointer over the canvas, or null
-    this.drawStats = { count: 0, totalMs: 0, maxMs: 0, firstFixMs: null }; // for the browser benchmarks (firstFixMs: performance.now() of the first draw with a fix)
+    this.drawStats = { count: 0, totalMs: 0, maxMs: 0 }; // for the browser benchmarks
     this.staticCanvas = null; this.staticKey = null;    // cached grid, anchors and points
     this.trails = new TrailLayer();                       // trails drawn incrementally
     this.sprites = new SpriteCache();                     // markers and ellipses as bitmaps
@@ -67,6 +68,7 @@ export class PlanView {
     this.overlays = []; // draw(ctx, tf, colors, u) each frame, under the fixes (zone_layer.js)
     this.grabbers = []; // see addGrabber()
     this.stale = false; // no live connection: positions are the last known, drawn faded
+    this.held = false;  // see hold()
     this.lastShown = []; // the markers of the last frame ({tag, f, u, stale}), for drawnMarkers()
     this.drawnVersion = -1;
     this.pending = false;
@@ -309,6 +311,15 @@ export class PlanView {
     this.invalidate(true);
   }
 
+  // hold(true): draw nothing until hold(false). For the page's load, until the data asked for then
+  // has come: a first frame of the empty plan costs about as much as the one with data after it,
+  // and would delay that one.
+  hold(on) {
+    if (on === this.held) return;
+    this.held = on;
+    if (!on) this.invalidate(true);
+  }
+
   setStale(stale) {
     if (stale === this.stale) return;
     this.stale = stale;
@@ -326,6 +337,7 @@ export class PlanView {
     if (this.pending) return;
     this.pending = true;
     const frame = (now) => {
+      if (this.held) { this.pending = false; return; } // hold(false) asks again
       // Frame budget: on a slow machine a redraw waits until the plan has been idle for twice its
       // recent draw time, so animation frames in between stay free for the rest of the page.
       const minGap = 1000 / DATA_REDRAW_HZ - 4; // ms; a little early rather than a frame late
@@ -346,7 +358,7 @@ export class PlanView {
       this.drawStats.count += 1;
       this.drawStats.totalMs += ms;
       if (ms > this.drawStats.maxMs) this.drawStats.maxMs = ms;
-      if (this.drawStats.firstFixMs === null && this.state.tags.size > 0) this.drawStats.firstFixMs = t1;
+      this.onDraw(t1);
     };
     requestAnimationFrame(frame);
   }
