@@ -12,6 +12,8 @@ add_library(uwbfuse_data STATIC
   read_ahead.cpp
   fix_csv_cursor.cpp
   sqlite_store.cpp
+  sqlite_store_reads.cpp
+  sqlite_store_writer.cpp
   retention.cpp
   sqlite_store_admin.cpp
   sqlite_store_anchors.cpp
@@ -27,6 +29,8 @@ add_library(uwbfuse_data STATIC
   postgres/pg_migrations.cpp
   postgres/pg_fix_csv.cpp
   postgres/pg_store.cpp
+  postgres/pg_store_reads.cpp
+  postgres/pg_store_writer.cpp
   postgres/pg_store_site.cpp
 )
 target_include_directories(uwbfuse_data PUBLIC ${UWBFUSE_SOURCE_DIR})
