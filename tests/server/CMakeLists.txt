@@ -56,7 +56,7 @@ endif()
 # through a real HttpServer, so this binary links the network layer and the pipeline too.
 if(TARGET uwbfuse_api AND TARGET uwbfuse_http AND TARGET uwbfuse_pipeline)
   add_executable(test_server_quality fix_quality_test.cpp $<TARGET_OBJECTS:uwbfuse_catch_main>)
-  target_link_libraries(test_server_quality PRIVATE uwbfuse_api uwbfuse_serve_delays uwbfuse_http uwbfuse_pipeline uwbfuse_imu Catch2::Catch2)
+  target_link_libraries(test_server_quality PRIVATE uwbfuse_api uwbfuse_run_controller uwbfuse_serve_delays uwbfuse_http uwbfuse_pipeline uwbfuse_imu Catch2::Catch2)
   target_compile_definitions(test_server_quality PRIVATE
     UWBFUSE_TEST_MIGRATIONS_DIR="${UWBFUSE_SOURCE_DIR}/migrations")
   add_test(NAME server.quality COMMAND test_server_quality "[quality]")

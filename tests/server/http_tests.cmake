@@ -36,7 +36,7 @@ if(TARGET uwbfuse_api AND TARGET uwbfuse_pipeline)
     ${CMAKE_CURRENT_LIST_DIR}/http_ws_access.cpp
     ${CMAKE_CURRENT_LIST_DIR}/http_abuse.cpp
     ${CMAKE_CURRENT_LIST_DIR}/os_thread_role_test.cpp)
-  target_link_libraries(test_server_http_api PRIVATE uwbfuse_http uwbfuse_api uwbfuse_pipeline uwbfuse_serve_delays uwbfuse_imu uwbfuse_catch_main Catch2::Catch2
+  target_link_libraries(test_server_http_api PRIVATE uwbfuse_http uwbfuse_api uwbfuse_pipeline uwbfuse_run_controller uwbfuse_serve_delays uwbfuse_imu uwbfuse_catch_main Catch2::Catch2
                                                      nlohmann_json::nlohmann_json)
   target_include_directories(test_server_http_api PRIVATE ${CMAKE_CURRENT_LIST_DIR})
   target_compile_definitions(test_server_http_api PRIVATE
