@@ -20,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from serve_helper import Serve, check, failures, poll  # noqa: E402
@@ -81,7 +82,12 @@ def quiet(s, extra):
         keys = lambda h: (h["storage"]["written_fixes"], h["storage"]["written_measurements"], h["storage"]["queue_depth"],
                           [src["messages"] for src in h["sources"]])
         return a["storage"]["queue_depth"] == 0 and keys(a) == keys(b) and extra(b)
-    read = lambda: (s.get_json("/api/v1/health")[1], s.get_json("/api/v1/health")[1])
+    def read():
+        # Two reads further apart than the writer's batch period (100 ms): a batch taken off the
+        # queue (depth 0) but still being committed shows as a change between them.
+        a = s.get_json("/api/v1/health")[1]
+        time.sleep(0.3)
+        return a, s.get_json("/api/v1/health")[1]
     pair = poll(read, settled, 120, interval=0.5)
     return pair and settled(pair)
 
