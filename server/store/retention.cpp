@@ -77,4 +77,18 @@ PruneResult Pruner::step(std::int64_t now_ms) {
   return r;
 }
 
+void count_prune_step(RetentionCounters& c, const PruneResult& r, double ms, std::int64_t now_ts,
+                      const std::string& error, int interval_ms) {
+  ++c.steps;
+  c.last_step_ts = now_ts;
+  c.last_step_ms = ms;
+  c.pruned_fixes += static_cast<std::uint64_t>(r.fixes);
+  c.pruned_measurements += static_cast<std::uint64_t>(r.measurements);
+  c.catching_up = r.more;
+  if (!error.empty()) {
+    ++c.errors;
+    c.last_error = "pruning failed, retried in " + std::to_string(interval_ms) + " ms: " + error;
+  }
+}
+
 }  // namespace uwbfuse::server::store

@@ -44,6 +44,12 @@ struct PruneResult {
   bool more = false;               // a table had batch_rows rows to delete: run again soon
 };
 
+// One pruning step into the counters, by either engine's writer: its result, how long it took
+// (ms), when it ran (epoch ms), and its error (empty: it succeeded; otherwise retried after
+// interval_ms, as the message says).
+void count_prune_step(RetentionCounters& c, const PruneResult& r, double ms, std::int64_t now_ts,
+                      const std::string& error, int interval_ms);
+
 // The pruner's statements (?1 = cutoff epoch ms or id bound, ?2 = row limit), public so a test can
 // check their query plans: each reads an index or the rowid in order, never a full scan or a sort.
 extern const char* const kDeleteOldFixesSql;         // age, through fixes_ts (ts, id)

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "server/store/stat_query.h"
+
 // The SQLite engine's history reads (REST and CSV): on the read connection (a CSV export on a cursor's own one),
 // never the writer's, so a long read does not hold up the writer thread (WAL lets both run at once).
 namespace uwbfuse::server::store {
@@ -105,24 +107,9 @@ std::uint64_t SqliteStore::for_each_recording_line(std::int64_t run_id,
 std::vector<StatRow> SqliteStore::stats(std::int64_t run_id) {
   std::vector<StatRow> out;
   std::lock_guard lk(read_mu_);
-  auto s = read_db_->prepare(
-      "SELECT ref_point, source, n, mean, max, rmse, std, cep50, cep95, updated_ts FROM stats "
-      "WHERE run = ?1 ORDER BY ref_point, source");
+  auto s = read_db_->prepare(kRunStatsSql);
   s.bind(1, run_id);
-  while (s.step()) {
-    StatRow r;
-    r.ref_point = s.i64(0);
-    r.source = s.text(1) == "fused" ? fusion::FixSource::Fused : fusion::FixSource::Uwb;
-    r.summary.n = static_cast<std::size_t>(s.i64(2));
-    r.summary.mean = s.f64(3);
-    r.summary.max = s.f64(4);
-    r.summary.rmse = s.f64(5);
-    r.summary.std = s.f64(6);
-    r.summary.cep50 = s.f64(7);
-    r.summary.cep95 = s.f64(8);
-    r.updated_ts = s.i64(9);
-    out.push_back(r);
-  }
+  while (s.step()) out.push_back(read_stat_row(s));
   return out;
 }
 

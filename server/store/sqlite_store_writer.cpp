@@ -65,17 +65,7 @@ void SqliteStore::prune_if_due(Clock::time_point& next_prune) {
   // Old rows left: go on right after the next batch (or at once when idle), one short step at a time.
   next_prune = r.more && error.empty() ? Clock::now() : Clock::now() + std::chrono::milliseconds(opt_.retention.interval_ms);
   std::lock_guard lk(mu_);
-  auto& c = counters_.retention_counters;
-  ++c.steps;
-  c.last_step_ts = os::wall_clock_ms();
-  c.last_step_ms = ms;
-  c.pruned_fixes += static_cast<std::uint64_t>(r.fixes);
-  c.pruned_measurements += static_cast<std::uint64_t>(r.measurements);
-  c.catching_up = r.more;
-  if (!error.empty()) {
-    ++c.errors;
-    c.last_error = "pruning failed, retried in " + std::to_string(opt_.retention.interval_ms) + " ms: " + error;
-  }
+  count_prune_step(counters_.retention_counters, r, ms, os::wall_clock_ms(), error, opt_.retention.interval_ms);
 }
 
 void SqliteStore::enter_full(const std::string& error, std::size_t rows) {
@@ -142,17 +132,7 @@ void SqliteStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   }
   const auto t0 = Clock::now();
   // Stats are accumulated once, before the attempts, so a retried batch is not counted twice.
-  std::uint64_t n_fix = 0, n_meas = 0, n_zone = 0;
-  for (const auto& item : batch) {
-    if (const auto* f = std::get_if<FixRecord>(&item)) {
-      stats_book_.add(*f);
-      ++n_fix;
-    } else if (std::holds_alternative<MeasurementRow>(item)) {
-      ++n_meas;
-    } else {
-      ++n_zone;
-    }
-  }
+  const BatchKinds n = stats_book_.add_batch(batch);
   // Keys not refreshed now stay marked as changed and go out with a later batch.
   const auto changed = refresh_stats ? stats_book_.take_changed()
                                      : std::vector<std::pair<StatsKey, fusion::stats::ErrorSummary>>{};
@@ -170,11 +150,11 @@ void SqliteStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
           "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)");
       // Prepared only when the batch has measurements, so a batch of fixes does not depend on them.
       std::optional<Stmt> meas_ins;
-      if (n_meas > 0)
+      if (n.measurements > 0)
         meas_ins.emplace(writer_db_->prepare(
             "INSERT INTO measurements (run, t, kind, tag, line, ts) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"));
       std::optional<Stmt> zone_ins;
-      if (n_zone > 0)
+      if (n.zone_events > 0)
         zone_ins.emplace(writer_db_->prepare(
             "INSERT INTO zone_events (run, tag, zone, event, t, ts) VALUES (?1, ?2, ?3, ?4, ?5, ?6)"));
       for (const auto& item : batch) {
@@ -217,9 +197,9 @@ void SqliteStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       if (!runs.empty()) clear_pending_runs(runs);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       std::lock_guard lk(mu_);
-      counters_.written_fixes += n_fix;
-      counters_.written_measurements += n_meas;
-      counters_.written_zone_events += n_zone;
+      counters_.written_fixes += n.fixes;
+      counters_.written_measurements += n.measurements;
+      counters_.written_zone_events += n.zone_events;
       ++counters_.batches;
       counters_.last_batch_ms = ms;
       counters_.last_commit_ts = os::wall_clock_ms();

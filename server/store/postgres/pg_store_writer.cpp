@@ -120,17 +120,7 @@ void PgStore::set_unreachable(const std::string& error) {
 }
 
 void PgStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
-  std::uint64_t n_fix = 0, n_meas = 0, n_zone = 0;
-  for (const auto& item : batch) {
-    if (const auto* f = std::get_if<FixRecord>(&item)) {
-      stats_book_.add(*f);
-      ++n_fix;
-    } else if (std::holds_alternative<MeasurementRow>(item)) {
-      ++n_meas;
-    } else {
-      ++n_zone;
-    }
-  }
+  const BatchKinds n = stats_book_.add_batch(batch);
   const auto changed = refresh_stats ? stats_book_.take_changed()
                                      : std::vector<std::pair<StatsKey, fusion::stats::ErrorSummary>>{};
   const std::int64_t updated = os::wall_clock_ms();
@@ -143,9 +133,9 @@ void PgStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
       commit_batch(batch, changed, updated);
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       std::lock_guard lk(mu_);
-      counters_.written_fixes += n_fix;
-      counters_.written_measurements += n_meas;
-      counters_.written_zone_events += n_zone;
+      counters_.written_fixes += n.fixes;
+      counters_.written_measurements += n.measurements;
+      counters_.written_zone_events += n.zone_events;
       ++counters_.batches;
       counters_.last_batch_ms = ms;
       counters_.last_commit_ts = os::wall_clock_ms();
@@ -226,17 +216,7 @@ void PgStore::prune_if_due(Clock::time_point& next_prune) {
   const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   next_prune = r.more && error.empty() ? Clock::now() : Clock::now() + std::chrono::milliseconds(opt_.retention.interval_ms);
   std::lock_guard lk(mu_);
-  auto& c = counters_.retention_counters;
-  ++c.steps;
-  c.last_step_ts = os::wall_clock_ms();
-  c.last_step_ms = ms;
-  c.pruned_fixes += static_cast<std::uint64_t>(r.fixes);
-  c.pruned_measurements += static_cast<std::uint64_t>(r.measurements);
-  c.catching_up = r.more;
-  if (!error.empty()) {
-    ++c.errors;
-    c.last_error = "pruning failed, retried in " + std::to_string(opt_.retention.interval_ms) + " ms: " + error;
-  }
+  count_prune_step(counters_.retention_counters, r, ms, os::wall_clock_ms(), error, opt_.retention.interval_ms);
 }
 
 void PgStore::refresh_db_bytes(Clock::time_point& next) {
