@@ -144,7 +144,10 @@ TEST_CASE("serve: antenna delays PUT by an admin apply live, are calibrated live
     CHECK(d.at("anchors").at("A2").at("source") == "config");  // the file's, where nothing is stored
     CHECK(d.at("anchors").at("A2").at("delta_m") == 0.12);
     REQUIRE(eventually([&] { return uwbfuse::test::fix_count(s.port, "uwb") > 20; }, 20s));
-    CHECK(uwb_error(s.port, 5) < 0.05);
+    // Without T0's delay the error at P1 is about 0.7 m (the first part's `before`); with it a
+    // few cm. The mean of 10 single-cycle fixes against 0.1 m tells the two apart without
+    // depending on the cycles' noise (a mean of 5 against 0.05 m read 0.052 once).
+    CHECK(uwb_error(s.port, 10) < 0.1);
     s.stop();
   }
 }
