@@ -53,7 +53,9 @@ void RunController::end_current() {
     // Not stored: its start is held back by a full disk; the end is held with it.
     if (!stored || !stored->stopped_ts) store_.end_run(id, server::os::wall_clock_ms());
   } catch (const server::store::StoreUnavailable& e) {
-    std::printf("warning: the end of run %lld was not stored: %s\n", static_cast<long long>(id), e.what());
+    std::printf("warning: the end of run %lld was not stored: %s; it stays open in the database: once the "
+                "database answers again, stop it with POST /api/v1/runs/%lld/stop (docs/api.md)\n",
+                static_cast<long long>(id), e.what(), static_cast<long long>(id));
     std::fflush(stdout);
   }
 }
