@@ -14,7 +14,11 @@
 // - a filter more than kFloorSigmas sigma (and kFloorMargin) below the floor is put on the other
 //   side, above it: no tag flies under the floor, and far from the plane a bounce
 //   the two rules above missed (a crossing too slow or too uncertain to judge) shows there. Only
-//   for a level plane, and a floor the owner trusts (well below every anchor).
+//   for a level plane, and a floor the owner trusts (well below every anchor). The test is
+//   one-sided and the tag is at or above the floor, so a sound filter's height is this far
+//   under it less than 7 % of the time, while a bounced one, whose mirror moves away from the
+//   plane as fast as the tag does, crosses it within a few tenths of a second; waiting for 3
+//   sigma left a bounced take-off mirrored for seconds.
 // Where a track starts is TagConfig::anchor_plane_side's business; from there this carries it.
 #include <cmath>
 #include <optional>
@@ -36,7 +40,7 @@ class MirrorGuard {
   static constexpr double kBounceSpeed = 0.15;  // m/s: entry and exit speeds of a bounce
   static constexpr double kMaxBandTime = 3.0;   // s: longer in the band is a hover, not a bounce
   static constexpr double kMaxSlowTime = 1.0;   // s slower than kBounceSpeed in the band: a stop
-  static constexpr double kFloorSigmas = 3.0;
+  static constexpr double kFloorSigmas = 1.5;
   static constexpr double kFloorMargin = 0.1;         // m below the floor before the rule acts
   static constexpr double kMinFloorClearance = 0.3;   // m from the floor up to the lowest anchor
   static constexpr double kMinLevel = 0.9;            // |normal.z| of a plane the floor rule trusts

@@ -212,11 +212,12 @@ TEST_CASE("an estimate that went under the floor is put back above it, once", "[
   MirrorGuard g;
   g.start(pad(), Vec3(1.5, 1.5, -0.1), 0.0);  // on the floor's side (-1), as the track was left
   const Tally r = mirrored_climb(g);
-  // The mirror estimate 0.2 - 0.02 k passes below -(kFloorMargin + 3 x 0.15) = -0.55 at k = 38.
+  // The mirror estimate 0.2 - 0.02 k passes below -(kFloorMargin + 1.5 x 0.15) = -0.325 at k = 27.
+  REQUIRE(MirrorGuard::kFloorSigmas == 1.5);
   REQUIRE(r.reflects == 1);
   CHECK(r.crossings == 1);
-  CHECK(r.sides[37] == -1);
-  CHECK(r.sides[38] == +1);
+  CHECK(r.sides[26] == -1);
+  CHECK(r.sides[27] == +1);
   CHECK(g.side() == +1);  // above the plane, where the tag is; it stays there
 }
 
@@ -229,11 +230,21 @@ TEST_CASE("the floor rule needs a floor, a level plane and an estimate clearly b
     CHECK(r.reflects == 0);
     CHECK(g.side() == -1);
   }
-  {  // An uncertain estimate (sigma 0.5 m: the bound is -1.6 m, never reached): no verdict.
+  {  // An uncertain estimate (sigma 1 m: the bound is -1.6 m, never reached): no verdict.
     MirrorGuard g;
     g.start(pad(), Vec3(1.5, 1.5, -0.1), 0.0);
-    const Tally r = mirrored_climb(g, 0.5);
+    const Tally r = mirrored_climb(g, 1.0);
     CHECK(r.reflects == 0);
+  }
+  {  // A drone standing on its pad whose estimate sits 0.3-0.5 m under the floor with the pad's
+     // sigma 0.3 m (the bound is -0.55 m): a sound estimate, left where it is.
+    MirrorGuard g;
+    g.start(pad(), Vec3(1.5, 1.5, -0.3), 0.0);
+    const Tally r = run(
+        g, 4.0, [](double t) { return -0.4 + 0.1 * std::sin(3.0 * t); }, [](double t) { return 0.3 * std::cos(3.0 * t); },
+        0.3, 0.3, Scene{kPlane, false, 1.5, 1.5, 0.0});
+    CHECK(r.reflects == 0);
+    CHECK(g.side() == -1);
   }
   {  // A tilted plane (|n_z| = 0.86 < kMinLevel): the mirror's height is not the rule's.
     MirrorGuard g;

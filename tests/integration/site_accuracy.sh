@@ -37,8 +37,9 @@ check "$data/warehouse.jsonl" warehouse -- rmse2=0.045 rmse3=0.08 cov=0.95 nees=
 check "$data/warehouse.jsonl" warehouse-noimu --imu off -- rmse2=0.40 cov=0.80 below_uwb=1
 check "$data/drone-pad.jsonl" drone-pad -- rmse2=0.03 rmse3=0.15 cov=0.95 nees=1.5 below_uwb=1
 # Without the IMU the take-off and the landing read as bounces off the anchors' plane; the floor
-# rule puts the track back above the floor once it is clearly under it (3D RMSE ~0.6 m).
-check "$data/drone-pad.jsonl" drone-pad-noimu --imu off -- rmse2=0.12 rmse3=0.8 cov=0.95 below_uwb=1
+# rule puts the track back above the floor once it is clearly under it (3D RMSE ~0.5 m; the
+# landing stays mirrored).
+check "$data/drone-pad.jsonl" drone-pad-noimu --imu off -- rmse2=0.12 rmse3=0.58 cov=0.95 below_uwb=1
 
 # Our own site scenarios.
 for s in ceiling-cart drone hall corridor handheld; do
