@@ -17,8 +17,7 @@
 //   for a level plane, and a floor the owner trusts (well below every anchor). The test is
 //   one-sided and the tag is at or above the floor, so a sound filter's height is this far
 //   under it less than 7 % of the time, while a bounced one, whose mirror moves away from the
-//   plane as fast as the tag does, crosses it within a few tenths of a second; waiting for 3
-//   sigma left a bounced take-off mirrored for seconds.
+//   plane as fast as the tag does, crosses it within a few tenths of a second.
 // Where a track starts is TagConfig::anchor_plane_side's business; from there this carries it.
 #include <cmath>
 #include <optional>

@@ -10,6 +10,7 @@
 
 #include "server/os/thread_role.h"
 #include "server/os/wall_clock.h"
+#include "server/store/batch_kinds.h"
 
 // The SQLite engine's writer thread: it takes batches off the queue, commits them, refreshes the
 // statistics, prunes by the retention policy, and runs the full-disk and deleted-file state
@@ -132,7 +133,7 @@ void SqliteStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
   }
   const auto t0 = Clock::now();
   // Stats are accumulated once, before the attempts, so a retried batch is not counted twice.
-  const BatchKinds n = stats_book_.add_batch(batch);
+  const BatchKinds n = add_batch(stats_book_, batch);
   // Keys not refreshed now stay marked as changed and go out with a later batch.
   const auto changed = refresh_stats ? stats_book_.take_changed()
                                      : std::vector<std::pair<StatsKey, fusion::stats::ErrorSummary>>{};

@@ -10,21 +10,6 @@ StatsBook::StatsBook(StatsBookOptions options) : opt_(options) {
   opt_.max_keys = std::max<std::size_t>(opt_.max_keys, 2);
 }
 
-BatchKinds StatsBook::add_batch(const std::vector<QueuedRow>& batch) {
-  BatchKinds n;
-  for (const auto& item : batch) {
-    if (const auto* f = std::get_if<FixRecord>(&item)) {
-      add(*f);
-      ++n.fixes;
-    } else if (std::holds_alternative<MeasurementRow>(item)) {
-      ++n.measurements;
-    } else {
-      ++n.zone_events;
-    }
-  }
-  return n;
-}
-
 bool StatsBook::add(const FixRecord& fix) {
   if (fix.ref_point < 0 || !std::isfinite(fix.err) || fix.err < 0) return false;
   if (fix.ref_point > 0) add_to({fix.run_id, fix.ref_point, fix.source}, fix.err);

@@ -16,7 +16,6 @@
 
 #include "fusion/stats/error_stats.h"
 #include "server/store/fix_record.h"
-#include "server/store/queued_row.h"
 
 namespace uwbfuse::server::store {
 
@@ -25,13 +24,6 @@ struct StatsKey {
   std::int64_t ref_point = 0;   // 0 = overall
   fusion::FixSource source = fusion::FixSource::Uwb;
   auto operator<=>(const StatsKey&) const = default;
-};
-
-// How many rows of each kind a writer's batch holds.
-struct BatchKinds {
-  std::uint64_t fixes = 0;
-  std::uint64_t measurements = 0;
-  std::uint64_t zone_events = 0;
 };
 
 struct StatsBookOptions {
@@ -47,8 +39,6 @@ class StatsBook {
   // ref_point == 0 (truth known, not standing on a named point) counts for overall only. Fixes
   // with ref_point < 0 or a non-finite or negative err are ignored. Returns whether it counted.
   bool add(const FixRecord& fix);
-  // Every fix of a writer's batch, as add(); and the batch's rows counted by kind.
-  BatchKinds add_batch(const std::vector<QueuedRow>& batch);
 
   // The keys changed since the last call, with their current summaries.
   std::vector<std::pair<StatsKey, fusion::stats::ErrorSummary>> take_changed();

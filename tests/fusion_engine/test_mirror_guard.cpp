@@ -212,12 +212,16 @@ TEST_CASE("an estimate that went under the floor is put back above it, once", "[
   MirrorGuard g;
   g.start(pad(), Vec3(1.5, 1.5, -0.1), 0.0);  // on the floor's side (-1), as the track was left
   const Tally r = mirrored_climb(g);
-  // The mirror estimate 0.2 - 0.02 k passes below -(kFloorMargin + 1.5 x 0.15) = -0.325 at k = 27.
-  REQUIRE(MirrorGuard::kFloorSigmas == 1.5);
+  // The mirror estimate 0.2 - 0.02 k first passes below -(kFloorMargin + kFloorSigmas x 0.15)
+  // (-0.325 m: k = 27) and is put back at that step, not before.
+  int first = 0;
+  while (0.2 - 0.02 * first >= -(MirrorGuard::kFloorMargin + MirrorGuard::kFloorSigmas * 0.15)) ++first;
   REQUIRE(r.reflects == 1);
   CHECK(r.crossings == 1);
-  CHECK(r.sides[26] == -1);
-  CHECK(r.sides[27] == +1);
+  REQUIRE(first >= 1);
+  REQUIRE(first < static_cast<int>(r.sides.size()));
+  CHECK(r.sides[first - 1] == -1);
+  CHECK(r.sides[first] == +1);
   CHECK(g.side() == +1);  // above the plane, where the tag is; it stays there
 }
 

@@ -7,6 +7,7 @@
 
 #include "server/os/thread_role.h"
 #include "server/os/wall_clock.h"
+#include "server/store/batch_kinds.h"
 #include "server/store/fix_quality.h"
 
 // The PostgreSQL engine's writer thread: each batch off the queue COPYed in one transaction, the
@@ -120,7 +121,7 @@ void PgStore::set_unreachable(const std::string& error) {
 }
 
 void PgStore::write_batch(std::vector<Item>& batch, bool refresh_stats) {
-  const BatchKinds n = stats_book_.add_batch(batch);
+  const BatchKinds n = add_batch(stats_book_, batch);
   const auto changed = refresh_stats ? stats_book_.take_changed()
                                      : std::vector<std::pair<StatsKey, fusion::stats::ErrorSummary>>{};
   const std::int64_t updated = os::wall_clock_ms();
