@@ -40,6 +40,7 @@ class HeadingBank {
   int generation() const { return generation_; }  // initialisations so far
 
   filter::ImuFilter& best() { return bank_[best_]; }
+  const filter::ImuFilter& best() const { return bank_[best_]; }
   int best_index() const { return best_; }
   filter::ImuFilter& filter(int k) { return bank_[k]; }
   double score(int k) const { return score_[k]; }

@@ -706,4 +706,59 @@ FixBatch TagEngine::add_ranges(const RangeEpoch& e) {
   return out;
 }
 
+std::optional<Fix> TagEngine::preview_ranges(const RangeEpoch& e) const {
+  const Impl& m = *impl_;
+  ml::Problem pr;
+  if (!std::isfinite(e.t) || !m.have_epoch || e.t <= m.last_epoch_t || ml::gather(m.anchors, e, pr) != ml::Status::Ok ||
+      pr.n == 0)
+    return std::nullopt;
+  // Ranges to an anchor the filters have no bias state for yet wait for the real update.
+  auto observe = [&](int i, update::RangeObservation& o) {
+    int slot = engine::BiasSlots::kNone;
+    if (m.cfg.estimate_anchor_biases) {
+      slot = m.slots.slot_of(e.ranges[i].anchor);
+      if (slot < 0) return false;
+    }
+    o = m.observation(e, i, pr, slot);
+    return true;
+  };
+  Fix f;
+  f.t = e.t;
+  f.source = FixSource::Fused;
+  if (m.output_imu && m.bank.active()) {
+    if (!m.imu_latch.done) return std::nullopt;
+    filter::ImuFilter b = m.bank.best();
+    b.propagate_to(e.t);
+    for (int i = 0; i < pr.n; ++i) {
+      update::RangeObservation o;
+      if (!observe(i, o)) continue;
+      o.sigma *= m.imu_noise_scale.scale();
+      b.update_range(o, m.cfg.robust, m.cfg.iterated);
+    }
+    if (m.known_height()) b.update_height(m.cfg.tag_height, m.cfg.track.height_sigma);
+    f.p = b.antenna_position_at(e.t);
+    f.cov = b.antenna_covariance_at(e.t);
+    f.v = b.state_unsettled().x.v;
+  } else if (m.track.initialised()) {
+    if (!m.track_latch.done) return std::nullopt;
+    filter::RangeTrack tr = m.track;
+    tr.predict(e.t);
+    for (int i = 0; i < pr.n; ++i) {
+      update::RangeObservation o;
+      if (!observe(i, o)) continue;
+      o.sigma *= m.noise_scale.scale();
+      tr.update_range(o, m.cfg.robust, m.cfg.iterated);
+    }
+    if (m.known_height()) tr.update_height(m.cfg.tag_height);
+    f.p = tr.position();
+    f.cov = tr.position_cov();
+    f.v = tr.velocity();
+  } else {
+    return std::nullopt;
+  }
+  m.widen_for_geometry(f);
+  f.quality = m.quality(e.t, f);
+  return f;
+}
+
 }  // namespace uwbfuse::fusion

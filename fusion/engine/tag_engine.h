@@ -10,6 +10,7 @@
 //             every fix with its covariance and quality
 #include <array>
 #include <memory>
+#include <optional>
 #include <span>
 
 #include "fusion/engine/tag_config.h"
@@ -66,6 +67,12 @@ class TagEngine {
   // One ranging epoch: yields the UWB-only fix (when its ranging cycle closes and solves) and the
   // fused fix at the same time (once a track exists).
   FixBatch add_ranges(const RangeEpoch& epoch);
+  // The fused fix `epoch` would give if it came now, ahead of the IMU samples up to its time
+  // that are still on their way (a gateway batches them): a copy of the output filter is
+  // brought to the epoch's time with the last IMU sample held and updated with its ranges. The
+  // engine does not change; the real fix comes from add_ranges once the epoch's turn comes.
+  // None when there is no fused output yet or the epoch is not newer than the last one.
+  std::optional<Fix> preview_ranges(const RangeEpoch& epoch) const;
   // One IMU sample: propagates the IMU filters; yields no fix.
   FixBatch add_imu(const ImuSample& sample);
 

@@ -39,6 +39,7 @@ nlohmann::json fix_to_json(const FixRecord& f, std::optional<std::int64_t> id) {
 std::string fix_message(const FixRecord& f) {
   nlohmann::json j = fix_to_json(f);
   j["type"] = "fix";
+  if (f.provisional) j["provisional"] = true;
   // Replace invalid UTF-8 in a tag name rather than throwing on the hot path.
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }

@@ -25,7 +25,7 @@ commands:
                [--ws-idle-timeout S] [--max-connections N] [--max-connections-per-address N] [--rate-limit N] [--rate-burst N]
                [--io-threads N] [--rest-workers N] [--rest-queue N] [--allow-origin ORIGIN,...]
                [--require-read-token] [--log-level info] [--log-format text|json]
-               MQTT out (docs/mqtt.md): [--mqtt mqtt://HOST:PORT] [--site NAME]
+               MQTT out (docs/mqtt.md): [--mqtt mqtt://HOST:PORT] [--site NAME] [--provisional-fixes]
                shards (docs/scale-out.md): [--shard K/N]
                e.g. --uwb trek1000@serial:/dev/ttyACM0 --imu sc-ahrs-100d2@tcp://127.0.0.1:9001
                     --uwb jsonl@mqtt://127.0.0.1:1883/site/+/lines

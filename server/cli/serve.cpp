@@ -471,6 +471,8 @@ int run_serve(std::vector<std::string> argv) {
     http->publish(r.tag, fusion::to_string(r.source), std::move(message));
   };
   sinks.observe = [&zone_detector](const server::FixRecord& r) { zone_detector->on_fix(r); };
+  if (mqtt && mqtt_options.provisional_fixes)
+    sinks.preview = [&mqtt](const server::FixRecord& r) { mqtt->publish_fix(r.tag, server::api::fix_message(r)); };
   runs.start(point_ids, std::move(sinks), [](std::int64_t id) {
     std::printf("simulated run %lld finished; still serving (Ctrl-C to stop)\n", static_cast<long long>(id));
     std::fflush(stdout);

@@ -15,6 +15,9 @@ MqttOptions take_mqtt_options(Args& args, const std::optional<pipeline::LiveConf
   if (file && file->site) o.site = *file->site;
   if (const auto b = args.take("mqtt")) o.broker = *b;
   if (const auto s = args.take("site")) o.site = *s;
+  o.provisional_fixes = args.take_flag("provisional-fixes") || (file && file->provisional_fixes);
+  if (o.provisional_fixes && !o.broker)
+    throw UsageError("--provisional-fixes: provisional fixes are published on MQTT only; give --mqtt (or \"mqtt\" in the configuration)");
   if (o.broker) {
     try {
       drivers::transport::parse_mqtt_broker(*o.broker);

@@ -20,6 +20,7 @@ namespace uwbfuse::cli {
 struct MqttOptions {
   std::optional<std::string> broker;  // mqtt://...; none: no publishing
   std::string site = "default";
+  bool provisional_fixes = false;  // also publish each range epoch's provisional fix
 };
 
 // Takes --mqtt and --site from `args`, over the file's "mqtt" and "site"; a bad value is a UsageError.

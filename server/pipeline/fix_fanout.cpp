@@ -33,4 +33,15 @@ void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
   if (sinks_.store) sinks_.store(std::move(r));
 }
 
+void FixFanout::preview(const std::string& tag, const fusion::Fix& fix) const {
+  if (!sinks_.preview) return;
+  const std::int64_t run = run_.id();
+  server::FixRecord r = make_fix_record(run, tag, fix, server::os::wall_clock_ms());
+  const PointAssignment at = tracker_.assign(tag, fix.p, run);
+  r.ref_point = at.ref_point;
+  r.err = at.err;
+  r.provisional = true;
+  sinks_.preview(r);
+}
+
 }  // namespace uwbfuse::pipeline

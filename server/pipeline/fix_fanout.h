@@ -20,6 +20,10 @@ struct FixSinks {
   // Sees every fix after it was published, before it is stored (the zone detector); may block
   // like the store.
   std::function<void(const server::FixRecord&)> observe;
+  // Provisional fixes (provisional set): a range epoch fixed on arrival, while it still waits for
+  // older measurements; the time-ordered fix for the same t follows through the sinks above.
+  // Never blocks; unset: none are made.
+  std::function<void(const server::FixRecord&)> preview;
 };
 
 class FixFanout {
@@ -29,6 +33,8 @@ class FixFanout {
       : run_(run), tracker_(tracker), sinks_(std::move(sinks)) {}
 
   void operator()(const std::string& tag, const fusion::Fix& fix);
+  bool wants_previews() const { return static_cast<bool>(sinks_.preview); }
+  void preview(const std::string& tag, const fusion::Fix& fix) const;
 
  private:
   const CurrentRun& run_;

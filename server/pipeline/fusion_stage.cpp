@@ -184,17 +184,9 @@ fusion::FixBatch FusionStage::on_ranges(const drivers::RangeReport& r) {
     return {};
   }
   TagState& s = engine_for(r.tag);
-  fusion::RangeEpoch epoch;
-  epoch.t = r.t;
-  for (int i = 0; i < r.n && epoch.n < fusion::kMaxAnchors; ++i) {
-    int k = anchor_index(r.ranges[i].anchor);
-    if (k < 0) {
-      ++counters_.unknown_anchor;
-      continue;
-    }
-    fusion::Range& range = epoch.ranges[epoch.n++] = to_range(r.ranges[i], k);
-    range.d -= anchor_delay_m_[static_cast<std::size_t>(k)] + s.delay_m;
-  }
+  int unknown = 0;
+  const fusion::RangeEpoch epoch = epoch_of(r, s, unknown);
+  counters_.unknown_anchor += static_cast<std::uint64_t>(unknown);
   if (r.t < s.last_t) {
     ++counters_.out_of_order;
     return {};
@@ -204,6 +196,29 @@ fusion::FixBatch FusionStage::on_ranges(const drivers::RangeReport& r) {
   fusion::FixBatch batch = s.engine.add_ranges(epoch);
   tally_epoch(s, epoch);
   return batch;
+}
+
+fusion::RangeEpoch FusionStage::epoch_of(const drivers::RangeReport& r, const TagState& s, int& unknown) const {
+  fusion::RangeEpoch epoch;
+  epoch.t = r.t;
+  for (int i = 0; i < r.n && epoch.n < fusion::kMaxAnchors; ++i) {
+    int k = anchor_index(r.ranges[i].anchor);
+    if (k < 0) {
+      ++unknown;
+      continue;
+    }
+    fusion::Range& range = epoch.ranges[epoch.n++] = to_range(r.ranges[i], k);
+    range.d -= anchor_delay_m_[static_cast<std::size_t>(k)] + s.delay_m;
+  }
+  return epoch;
+}
+
+std::optional<fusion::Fix> FusionStage::preview(const drivers::RangeReport& r) const {
+  if (r.raw || anchors_.empty()) return std::nullopt;
+  const auto it = tags_.find(r.tag);
+  if (it == tags_.end() || !(r.t > it->second.last_t)) return std::nullopt;
+  int unknown = 0;
+  return it->second.engine.preview_ranges(epoch_of(r, it->second, unknown));
 }
 
 void FusionStage::tally_epoch(TagState& s, const fusion::RangeEpoch& epoch) {

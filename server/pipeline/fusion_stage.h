@@ -139,6 +139,11 @@ class FusionStage {
     counters_.fixes += static_cast<std::uint64_t>(batch.n);
   }
 
+  // The fused fix range report `r` would give if it were fed now (TagEngine::preview_ranges):
+  // for a provisional fix while it waits for older measurements. Changes nothing; none for a tag
+  // without an engine or a report not newer than its last.
+  std::optional<fusion::Fix> preview(const drivers::RangeReport& r) const;
+
   const FusionCounters& counters() const { return counters_; }
 
   // The moved-anchor monitor (docs/commissioning.md): one per anchor set, made again with these
@@ -180,6 +185,9 @@ class FusionStage {
   void rebuild_monitor();
   void resolve_anchor_delays();
   void tally_epoch(TagState& s, const fusion::RangeEpoch& epoch);
+  // r's ranges with the engine's anchor indices, the antenna delays taken off; `unknown` counts
+  // the ranges to anchors with no known position (left out).
+  fusion::RangeEpoch epoch_of(const drivers::RangeReport& r, const TagState& s, int& unknown) const;
   double tag_delay(const std::string& tag) const;
   TagState& engine_for(const std::string& tag);
   // Ends a tag's engine (or all of them), keeping its counters for the run's totals.

@@ -298,9 +298,10 @@ LiveConfig parse_live_config(const json& doc, const std::string& origin) {
     c.queue_capacity = static_cast<std::size_t>(f.integer("capacity", static_cast<long>(c.queue_capacity), 16, 1 << 20));
   }
   if (top.has("reorder")) {
-    const Fields f(top.at("reorder"), at_top("reorder"), {"capacity", "window_s"});
+    const Fields f(top.at("reorder"), at_top("reorder"), {"capacity", "window_s", "provisional_fixes"});
     c.reorder_capacity = static_cast<std::size_t>(f.integer("capacity", static_cast<long>(c.reorder_capacity), 16, 1 << 20));
     c.reorder_window_s = f.number("window_s", c.reorder_window_s, 0.0, 5.0);
+    c.provisional_fixes = f.boolean("provisional_fixes", c.provisional_fixes);
   }
   if (top.has("noise")) {
     const json& v = top.at("noise");
@@ -423,7 +424,8 @@ nlohmann::json to_json(const LiveConfig& c) {
   }
   doc["reconnect"] = {{"initial_s", c.reconnect.initial_s}, {"max_s", c.reconnect.max_s}, {"factor", c.reconnect.factor}};
   doc["queue"] = {{"capacity", c.queue_capacity}};
-  doc["reorder"] = {{"capacity", c.reorder_capacity}, {"window_s", c.reorder_window_s}};
+  doc["reorder"] = {{"capacity", c.reorder_capacity}, {"window_s", c.reorder_window_s},
+                    {"provisional_fixes", c.provisional_fixes}};
   if (c.listen) doc["listen"] = *c.listen;
   if (c.db) doc["db"] = *c.db;
   if (c.mqtt) doc["mqtt"] = drivers::transport::redacted_transport(*c.mqtt);

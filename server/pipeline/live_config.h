@@ -69,6 +69,9 @@ struct LiveConfig {
   std::size_t queue_capacity = 4096;     // measurements between readers and the fusion thread
   std::size_t reorder_capacity = 2048;   // measurements waiting to be put in time order
   double reorder_window_s = 0.1;         // how long a measurement waits for older ones, s
+  // Range epochs also fixed on arrival, before the window, and published on MQTT as provisional
+  // (docs/mqtt.md); --provisional-fixes sets it.
+  bool provisional_fixes = false;
   std::optional<std::string> listen;     // "127.0.0.1:8080"; --listen wins
   std::optional<std::string> db;         // database path; --db wins
   std::optional<std::string> mqtt;       // a broker to publish to (docs/mqtt.md); --mqtt wins

@@ -71,7 +71,11 @@ void LiveRun::fusion_loop(RunOutputs outputs) {
     // Short pops: due measurements leave the reorder buffer on time even when nothing arrives.
     loop.apply_changes(clock_.now_s());
     const bool got = queue_.pop(q, std::chrono::milliseconds(10));
-    if (got) reorder.push(std::move(q), process);
+    if (got) {
+      // A range that will wait in the reorder buffer is fixed now as well, provisionally.
+      if (reorder.window_s() > 0.0 && loop.wants_previews() && config_.shard.owns(tag_of(q.m))) loop.preview(q.m);
+      reorder.push(std::move(q), process);
+    }
     reorder.release_due(clock_.now_s(), process);
     if (!got && queue_.closed()) {
       while (queue_.pop(q, std::chrono::milliseconds(0))) reorder.push(std::move(q), process);

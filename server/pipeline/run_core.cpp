@@ -74,6 +74,12 @@ void RunCore::Loop::feed(const drivers::Measurement& m) {
   stage_.feed(m, fanout_);
 }
 
+void RunCore::Loop::preview(const drivers::Measurement& m) {
+  const auto* r = std::get_if<drivers::RangeReport>(&m);
+  if (!r || !fanout_.wants_previews()) return;
+  if (const auto f = stage_.preview(*r)) fanout_.preview(r->tag, *f);
+}
+
 void RunCore::Loop::apply_changes(double t) {
   if (!core_.geometry_.pending()) return;
   GeometryChange change = core_.geometry_.take();

@@ -52,6 +52,10 @@ class RunCore : public Run {
     FusionStage& stage() { return stage_; }
     // Records `m` (at its own time) and feeds it to the engines, the truth to the tracker.
     void feed(const drivers::Measurement& m);
+    // A range report's provisional fix, if the outputs take them (FixSinks::preview): before the
+    // report waits in the reorder buffer. Changes nothing.
+    void preview(const drivers::Measurement& m);
+    bool wants_previews() const { return fanout_.wants_previews(); }
     // A change the REST API posted, if one waits: anchors are recorded at `t` (when they took
     // effect) and replace the engines' set; then the points, the arrivals and the delays.
     void apply_changes(double t);

@@ -20,6 +20,8 @@ struct FixRecord {
   std::int64_t ref_point = -1;           // reference_points.id the tag stood on, -1 if none
   double err = std::numeric_limits<double>::quiet_NaN();  // horizontal error to the truth, m
   fusion::FixQuality quality = fusion::FixQuality::Ok;    // the estimator's trust in the fix
+  // Published ahead of the time-ordered fix for the same t (FixSinks::preview); never stored.
+  bool provisional = false;
 };
 
 }  // namespace uwbfuse::server

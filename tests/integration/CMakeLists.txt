@@ -228,6 +228,9 @@ set_tests_properties(integration.mqtt_shards_postgres PROPERTIES TIMEOUT 180)
 add_test(NAME integration.mqtt_gateway_clock
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_gateway_clock.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.mqtt_gateway_clock PROPERTIES TIMEOUT 180)
+add_test(NAME integration.mqtt_provisional
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_provisional.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.mqtt_provisional PROPERTIES TIMEOUT 180)
 # Floor plans: upload, types and sizes, ETag, placement validation, restart.
 add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2

@@ -72,12 +72,14 @@ class Broker:
 
 
 class Subscriber:
-    """mosquitto_sub -v on a filter; messages as (topic, payload text), in arrival order."""
+    """mosquitto_sub -v on a filter; messages as (topic, payload text), in arrival order, and
+    times[i]: when messages[i] arrived (time.time())."""
 
     def __init__(self, port, topic):
         self.p = subprocess.Popen(["mosquitto_sub", "-h", "127.0.0.1", "-p", str(port), "-t", topic, "-v"],
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.messages = []
+        self.times = []
         self.cv = threading.Condition()
         threading.Thread(target=self._read, daemon=True).start()
 
@@ -86,6 +88,7 @@ class Subscriber:
             topic, _, payload = line.rstrip("\n").partition(" ")
             with self.cv:
                 self.messages.append((topic, payload))
+                self.times.append(time.time())
                 self.cv.notify_all()
 
     def wait(self, pred, seconds):
