@@ -3,10 +3,16 @@
 // way UWB gateways do, each tag's recording lines (a simulated recording, the tag id rewritten):
 // every 100 ms one message with the epoch's range lines (10 Hz ranging) and one with the ten IMU
 // lines of that 100 ms (100 Hz IMU, batched 10 per message), sent at the end of the 100 ms as a
-// gateway sends what it has measured, the tags spread evenly over each 100 ms. It subscribes to uwbfuse/<site>/tags/+/fix and measures each fix's latency from the
-// publication of the range message of the same tag and t. Prints one JSON object.
+// gateway sends what it has measured, the tags spread evenly over each 100 ms. It subscribes to
+// uwbfuse/<site>/tags/+/fix and measures, from the publication of the range message of the same
+// tag and t: the fused position's latency (its first fix, provisional or time-ordered), the
+// time-ordered fused fix's and the UWB-only fix's. Prints one JSON object.
+//
+// Latencies count the epochs sent after the first --warmup seconds (a tag's first fused fix
+// waits for its filter to converge); all_latency_ms counts every epoch.
 //
 //   uwbfuse-mqtt-load --port P --tags N --seconds S --recording paper.jsonl [--site s1] [--qos 1]
+//                     [--warmup 3]
 #include <mosquitto.h>
 
 #include <algorithm>
@@ -14,6 +20,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -43,6 +50,7 @@ struct Options {
   std::string recording;
   std::string site = "s1";
   int qos = 1;
+  double warmup = 3.0;  // s
 };
 
 Options parse(int argc, char** argv) {
@@ -55,6 +63,7 @@ Options parse(int argc, char** argv) {
     else if (k == "--recording") o.recording = v;
     else if (k == "--site") o.site = v;
     else if (k == "--qos") o.qos = std::stoi(v);
+    else if (k == "--warmup") o.warmup = std::stod(v);
     else throw std::runtime_error("unknown option " + k);
   }
   if (o.recording.empty()) throw std::runtime_error("--recording FILE (uwbfuse simulate --scenario paper --out FILE)");
@@ -100,12 +109,24 @@ std::string with_tag(const std::string& lines, const std::string& tag) {
   return out;
 }
 
+struct Sent {
+  Clock::time_point at;     // the range message's publication
+  std::int64_t wall_ms = 0; // the same, Unix epoch ms (what a fix's `ts`, when it was made, is on)
+  bool counted = true;      // sent after the warm-up
+  bool positioned = false;  // a fused fix (provisional or not) has arrived for it
+};
+
 struct Latency {
   std::mutex mu;
-  std::unordered_map<std::string, Clock::time_point> sent;  // "tag/t_ms" -> publication
-  std::vector<double> ms;                                   // per matched fix
+  std::unordered_map<std::string, Sent> sent;  // "tag/t_ms" -> publication
+  std::vector<double> ms;        // per range epoch: its first fused fix (provisional or time-ordered)
+  std::vector<double> final_ms;  // per time-ordered fused fix
+  std::vector<double> uwb_ms;    // per UWB-only fix
+  std::vector<double> made_ms;   // per range epoch: publication -> its first fused fix made (`ts`)
+  std::vector<double> delivery_ms;  // per range epoch: its first fused fix made -> received
+  std::vector<double> all_ms;    // as ms, warm-up included
   std::map<std::string, std::uint64_t> fixes_per_tag;
-  std::uint64_t fixes = 0, unmatched = 0;
+  std::uint64_t fixes = 0, provisional = 0, unmatched = 0;  // fixes: the time-ordered ones (what is stored)
 };
 
 void on_message(mosquitto*, void* self, const mosquitto_message* m) {
@@ -116,21 +137,52 @@ void on_message(mosquitto*, void* self, const mosquitto_message* m) {
   if (!j.is_object()) return;
   const std::string tag = j.value("tag", "");
   const long long t_ms = std::llround(j.value("t", 0.0) * 1000.0);
+  const bool provisional = j.value("provisional", false);
+  const bool fused = j.value("source", "") == "fused";
   std::lock_guard lk(lat.mu);
-  ++lat.fixes;
-  ++lat.fixes_per_tag[tag];
+  if (provisional) {
+    ++lat.provisional;
+  } else {
+    ++lat.fixes;
+    ++lat.fixes_per_tag[tag];
+  }
   const auto it = lat.sent.find(tag + "/" + std::to_string(t_ms));
   if (it == lat.sent.end()) {
     ++lat.unmatched;
     return;
   }
-  lat.ms.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
+  const double ms = std::chrono::duration<double, std::milli>(now - it->second.at).count();
+  if (fused && !it->second.positioned) lat.all_ms.push_back(ms);
+  if (!it->second.counted) {
+    it->second.positioned = it->second.positioned || fused;
+    return;
+  }
+  if (!fused) {
+    lat.uwb_ms.push_back(ms);
+    return;
+  }
+  if (!provisional) lat.final_ms.push_back(ms);
+  if (!it->second.positioned) {
+    it->second.positioned = true;
+    lat.ms.push_back(ms);
+    const std::int64_t ts = j.value("ts", std::int64_t{0});
+    lat.made_ms.push_back(static_cast<double>(ts - it->second.wall_ms));
+    const std::int64_t now_wall =
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    lat.delivery_ms.push_back(static_cast<double>(now_wall - ts));
+  }
 }
+
+nlohmann::json percentiles(const std::vector<double>& v);
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
+nlohmann::json percentiles(const std::vector<double>& v) {
+  return {{"p50", percentile(v, 0.50)}, {"p99", percentile(v, 0.99)}, {"max", percentile(v, 1.0)}};
 }
 
 }  // namespace
@@ -144,6 +196,9 @@ int main(int argc, char** argv) {
     mosquitto* pub = mosquitto_new("uwbfuse-load-pub", true, nullptr);
     mosquitto* sub = mosquitto_new("uwbfuse-load-sub", true, &lat);
     if (!pub || !sub) throw std::runtime_error("mosquitto_new failed");
+    // Gateways and consumers that care about latency disable Nagle's algorithm.
+    mosquitto_int_option(pub, MOSQ_OPT_TCP_NODELAY, 1);
+    mosquitto_int_option(sub, MOSQ_OPT_TCP_NODELAY, 1);
     mosquitto_max_inflight_messages_set(pub, 0);  // no in-flight window: QoS 1 must not throttle the gateway
     mosquitto_message_callback_set(sub, on_message);
     if (mosquitto_connect(pub, "127.0.0.1", o.port, 30) != MOSQ_ERR_SUCCESS ||
@@ -180,7 +235,12 @@ int main(int argc, char** argv) {
           const std::string payload = with_tag(*part, tag);
           if (part == &slots[slot].ranges) {
             std::lock_guard lk(lat.mu);
-            lat.sent[tag + "/" + std::to_string(slots[slot].range_t_ms)] = Clock::now();
+            Sent& sent = lat.sent[tag + "/" + std::to_string(slots[slot].range_t_ms)];
+            sent.at = Clock::now();
+            sent.wall_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                               std::chrono::system_clock::now().time_since_epoch())
+                               .count();
+            sent.counted = std::chrono::duration<double>(sent.at - start).count() >= o.warmup;
           }
           if (mosquitto_publish(pub, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), o.qos,
                                 false) != MOSQ_ERR_SUCCESS)
@@ -214,11 +274,17 @@ int main(int argc, char** argv) {
         {"publish_errors", publish_errors},
         {"behind_ticks", behind_ticks},
         {"fixes_received", lat.fixes},
-        {"fixes_matched", lat.ms.size()},
+        {"provisional_received", lat.provisional},
+        {"epochs_positioned", lat.ms.size()},
         {"fixes_unmatched", lat.unmatched},
         {"min_fixes_per_tag", o.tags ? min_per_tag : 0},
-        {"latency_ms", {{"p50", percentile(lat.ms, 0.50)}, {"p99", percentile(lat.ms, 0.99)},
-                        {"max", percentile(lat.ms, 1.0)}}}};
+        {"latency_ms", percentiles(lat.ms)},
+        {"final_latency_ms", percentiles(lat.final_ms)},
+        {"uwb_latency_ms", percentiles(lat.uwb_ms)},
+        {"made_latency_ms", percentiles(lat.made_ms)},
+        {"delivery_latency_ms", percentiles(lat.delivery_ms)},
+        {"all_latency_ms", percentiles(lat.all_ms)},
+        {"warmup_s", o.warmup}};
     std::printf("%s\n", out.dump().c_str());
     mosquitto_destroy(pub);
     mosquitto_destroy(sub);

@@ -87,6 +87,8 @@ void MqttTransport::open() {
   const bool persistent = settings_.qos == 1 && !settings_.client_id.empty();
   mosq_ = mosquitto_new(settings_.client_id.empty() ? nullptr : settings_.client_id.c_str(), !persistent, this);
   if (!mosq_) throw TransportError("MQTT: cannot create a client (" + std::string(std::strerror(errno)) + ")");
+  // Subscribing only, but its ACKs and PUBACKs are small writes too: no Nagle delay on them.
+  mosquitto_int_option(mosq_, MOSQ_OPT_TCP_NODELAY, 1);
   mosquitto_connect_callback_set(mosq_, &MqttTransport::on_connect);
   mosquitto_subscribe_callback_set(mosq_, &MqttTransport::on_subscribe);
   mosquitto_message_callback_set(mosq_, &MqttTransport::on_message);

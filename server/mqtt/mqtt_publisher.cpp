@@ -91,6 +91,9 @@ void Publisher::start(const std::string& instance_id, nlohmann::json instance) {
   const drivers::transport::MqttSettings& b = options_.broker;
   mosq_ = mosquitto_new(b.client_id.empty() ? nullptr : b.client_id.c_str(), true, this);
   if (!mosq_) throw std::runtime_error("MQTT: cannot create a client: " + std::string(std::strerror(errno)));
+  // A fix is a few hundred bytes: with Nagle's algorithm it can wait for the broker's delayed
+  // ACK (40 ms on Linux), which is the whole latency budget of a position.
+  mosquitto_int_option(mosq_, MOSQ_OPT_TCP_NODELAY, 1);
   mosquitto_connect_callback_set(mosq_, &Publisher::on_connect);
   mosquitto_disconnect_callback_set(mosq_, &Publisher::on_disconnect);
   mosquitto_publish_callback_set(mosq_, &Publisher::on_publish);

@@ -45,8 +45,10 @@ class Broker:
         self.port = free_port()
         self.conf = os.path.join(self.tmp, "mosquitto.conf")
         with open(self.conf, "w") as f:
+            # set_tcp_nodelay: the broker forwards each small message at once instead of holding it
+            # for the subscriber's delayed ACK (docs/scale-out.md, the broker's configuration).
             f.write(f"listener {self.port} 127.0.0.1\nallow_anonymous true\npersistence false\n"
-                    "log_dest stderr\nlog_type error\n")
+                    "set_tcp_nodelay true\nlog_dest stderr\nlog_type error\n")
         self.p = None
         self.start()
 

@@ -68,7 +68,7 @@ TEST_CASE("every field is read, and to_json reads back the same") {
        "min_latency_s":0.002}],
     "reconnect": {"initial_s":0.25,"max_s":5,"factor":3},
     "queue": {"capacity": 1000},
-    "reorder": {"capacity": 500, "window_s": 0.05},
+    "reorder": {"capacity": 500, "window_s": 0.05, "provisional_fixes": true},
     "listen": "0.0.0.0:9000",
     "db": "/var/lib/uwbfuse/x.db",
     "storage": {"retention": {"fixes": {"days": 30, "rows": 50000000}, "measurements": {"days": 0.5}},
@@ -102,6 +102,8 @@ TEST_CASE("every field is read, and to_json reads back the same") {
   CHECK(c.reconnect.factor == 3);
   CHECK(c.queue_capacity == 1000);
   CHECK(c.reorder_window_s == 0.05);
+  CHECK(c.provisional_fixes);
+  CHECK_FALSE(uwbfuse::pipeline::default_live_config().provisional_fixes);
   CHECK(*c.listen == "0.0.0.0:9000");
   CHECK(c.storage.retention.fixes.max_age_days == 30);
   CHECK(c.storage.retention.fixes.max_rows == 50'000'000);
@@ -275,6 +277,9 @@ TEST_CASE("unknown fields and bad values are errors that name the field") {
   d = minimal();
   d["tags"] = json::parse(R"([{"id":"T0","imu":"off"}])");
   CHECK(error_of(d).find("tags[0].imu: expected true or false, got \"off\"") != std::string::npos);
+  d = minimal();
+  d["reorder"] = json::parse(R"({"provisional_fixes":"yes"})");
+  CHECK(error_of(d).find("reorder.provisional_fixes: expected true or false, got \"yes\"") != std::string::npos);
   d = minimal();
   d["tags"] = json::parse(R"([{"id":"T0","use_imu":false}])");  // the TagConfig name, not the file's
   CHECK(error_of(d).find("tags[0].use_imu: unknown field (accepted here: anchor_bias, anchor_plane_side, id, imu, "
