@@ -42,7 +42,9 @@ test('IMU tools run on the server from the dashboard', { timeout: 240000 }, asyn
 
     const sigmas = [0.01, 0.02, 0.005], rate = 100; // rad/s per sample, Hz
     const rates = path.join(tmp, 'gyro_rates.txt');
-    fs.writeFileSync(rates, whiteRates(40000, sigmas));
+    // "all" taus costs N^2/4 steps: 120,000 samples take seconds, so the 250 ms polls see the bar
+    // between 0 and 1 however fast the machine (40,000 could finish inside one poll).
+    fs.writeFileSync(rates, whiteRates(120000, sigmas));
 
     await t.test('without a token the upload is refused, saying what to do', async () => {
       await page.setInputFiles('#imu-run-rates', rates);

@@ -11,6 +11,7 @@ subscriber on uwbfuse/s1/tags/+/fix notes when each fix arrives. Checked:
   publication below half the time-ordered one's, and below 0.1 s);
 - the provisional fixes' 2D RMSE against the truth is within 20 % (+5 mm) of the time-ordered
   ones', and their 3-sigma ellipses cover at least 90 % of their errors;
+- every fix published has the fields docs/schemas/ws-fix.schema.json requires and no other;
 - nothing provisional is stored: the REST history has exactly the time-ordered fused fixes;
 - without --provisional-fixes none are published; --provisional-fixes without --mqtt is refused.
 
@@ -111,6 +112,11 @@ def run(tmp, anchors, lines, truth, provisional):
             time.sleep(1.0)  # the last fixes reach the subscriber and the writer's last batch the store
             sub.close()
             fixes = [(json.loads(p), at) for (_, p), at in zip(sub.messages, sub.times)]
+            schema = json.load(open(os.path.join(ROOT, "docs", "schemas", "ws-fix.schema.json")))
+            allowed, required = set(schema["properties"]), set(schema["required"])
+            off = [f for f, _ in fixes if not required <= set(f) <= allowed or f.get("provisional", True) is not True]
+            check(fixes and not off, f"{what}: {len(fixes)} fixes published, {len(off)} off ws-fix.schema.json's fields"
+                  + (f" (e.g. {sorted(set(off[0]) ^ required)})" if off else ""))
             fused = [(f, at) for f, at in fixes if f["source"] == "fused"]
             final = [(f, at) for f, at in fused if not f.get("provisional")]
             prov = [(f, at) for f, at in fused if f.get("provisional")]
