@@ -173,7 +173,6 @@ void on_message(mosquitto*, void* self, const mosquitto_message* m) {
   }
 }
 
-nlohmann::json percentiles(const std::vector<double>& v);
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;

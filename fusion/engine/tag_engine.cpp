@@ -712,15 +712,19 @@ std::optional<Fix> TagEngine::preview_ranges(const RangeEpoch& e) const {
   if (!std::isfinite(e.t) || !m.have_epoch || e.t <= m.last_epoch_t || ml::gather(m.anchors, e, pr) != ml::Status::Ok ||
       pr.n == 0)
     return std::nullopt;
-  // Ranges to an anchor the filters have no bias state for yet wait for the real update.
-  auto observe = [&](int i, update::RangeObservation& o) {
-    int slot = engine::BiasSlots::kNone;
-    if (m.cfg.estimate_anchor_biases) {
-      slot = m.slots.slot_of(e.ranges[i].anchor);
-      if (slot < 0) return false;
+  // The epoch's ranges into a copy of a filter, as add_ranges does; ranges to an anchor the
+  // filters have no bias state for yet wait for the real update.
+  auto update_ranges = [&](auto& filter, const engine::RangeNoiseScale& scale) {
+    for (int i = 0; i < pr.n; ++i) {
+      int slot = engine::BiasSlots::kNone;
+      if (m.cfg.estimate_anchor_biases) {
+        slot = m.slots.slot_of(e.ranges[i].anchor);
+        if (slot < 0) continue;
+      }
+      update::RangeObservation o = m.observation(e, i, pr, slot);
+      o.sigma *= scale.scale();
+      filter.update_range(o, m.cfg.robust, m.cfg.iterated);
     }
-    o = m.observation(e, i, pr, slot);
-    return true;
   };
   Fix f;
   f.t = e.t;
@@ -729,12 +733,7 @@ std::optional<Fix> TagEngine::preview_ranges(const RangeEpoch& e) const {
     if (!m.imu_latch.done) return std::nullopt;
     filter::ImuFilter b = m.bank.best();
     b.propagate_to(e.t);
-    for (int i = 0; i < pr.n; ++i) {
-      update::RangeObservation o;
-      if (!observe(i, o)) continue;
-      o.sigma *= m.imu_noise_scale.scale();
-      b.update_range(o, m.cfg.robust, m.cfg.iterated);
-    }
+    update_ranges(b, m.imu_noise_scale);
     if (m.known_height()) b.update_height(m.cfg.tag_height, m.cfg.track.height_sigma);
     f.p = b.antenna_position_at(e.t);
     f.cov = b.antenna_covariance_at(e.t);
@@ -743,12 +742,7 @@ std::optional<Fix> TagEngine::preview_ranges(const RangeEpoch& e) const {
     if (!m.track_latch.done) return std::nullopt;
     filter::RangeTrack tr = m.track;
     tr.predict(e.t);
-    for (int i = 0; i < pr.n; ++i) {
-      update::RangeObservation o;
-      if (!observe(i, o)) continue;
-      o.sigma *= m.noise_scale.scale();
-      tr.update_range(o, m.cfg.robust, m.cfg.iterated);
-    }
+    update_ranges(tr, m.noise_scale);
     if (m.known_height()) tr.update_height(m.cfg.tag_height);
     f.p = tr.position();
     f.cov = tr.position_cov();

@@ -22,12 +22,17 @@ server::FixRecord make_fix_record(std::int64_t run_id, const std::string& tag, c
   return r;
 }
 
-void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
+server::FixRecord FixFanout::record_of(const std::string& tag, const fusion::Fix& fix) const {
   const std::int64_t run = run_.id();
   server::FixRecord r = make_fix_record(run, tag, fix, server::os::wall_clock_ms());
   const PointAssignment at = tracker_.assign(tag, fix.p, run);
   r.ref_point = at.ref_point;
   r.err = at.err;
+  return r;
+}
+
+void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
+  server::FixRecord r = record_of(tag, fix);
   if (sinks_.publish) sinks_.publish(r);
   if (sinks_.observe) sinks_.observe(r);
   if (sinks_.store) sinks_.store(std::move(r));
@@ -35,11 +40,7 @@ void FixFanout::operator()(const std::string& tag, const fusion::Fix& fix) {
 
 void FixFanout::preview(const std::string& tag, const fusion::Fix& fix) const {
   if (!sinks_.preview) return;
-  const std::int64_t run = run_.id();
-  server::FixRecord r = make_fix_record(run, tag, fix, server::os::wall_clock_ms());
-  const PointAssignment at = tracker_.assign(tag, fix.p, run);
-  r.ref_point = at.ref_point;
-  r.err = at.err;
+  server::FixRecord r = record_of(tag, fix);
   r.provisional = true;
   sinks_.preview(r);
 }

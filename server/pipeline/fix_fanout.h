@@ -37,6 +37,9 @@ class FixFanout {
   void preview(const std::string& tag, const fusion::Fix& fix) const;
 
  private:
+  // The record of `fix` in the current run, stamped now, with its reference point and error.
+  server::FixRecord record_of(const std::string& tag, const fusion::Fix& fix) const;
+
   const CurrentRun& run_;
   const ReferenceTracker& tracker_;
   FixSinks sinks_;

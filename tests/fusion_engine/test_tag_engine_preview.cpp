@@ -39,7 +39,6 @@ std::vector<Pair> run_batched(SiteKind kind, const TagConfig& tc, double batch_s
   sim::SiteScenario scenario(kind, sc);
   TagEngine engine(scenario.anchors(), tc);
   std::deque<ImuSample> in_flight;  // sampled, not yet delivered
-  double delivered_to = -1.0;       // every sample up to here has been delivered
   std::vector<Pair> out;
   SiteEvent ev;
   while (scenario.next(ev)) {
@@ -48,7 +47,6 @@ std::vector<Pair> run_batched(SiteKind kind, const TagConfig& tc, double batch_s
       if (batch_s <= 0.0) {
         engine.add_imu(ev.imu);
         in_flight.clear();
-        delivered_to = ev.t;
       }
       continue;
     }
@@ -60,7 +58,6 @@ std::vector<Pair> run_batched(SiteKind kind, const TagConfig& tc, double batch_s
         engine.add_imu(in_flight.front());
         in_flight.pop_front();
       }
-      delivered_to = boundary;
     }
     const RangeEpoch e = epoch_of(ev);
     const std::optional<Fix> preview = engine.preview_ranges(e);
@@ -74,7 +71,6 @@ std::vector<Pair> run_batched(SiteKind kind, const TagConfig& tc, double batch_s
       if (b.fixes[i].source == FixSource::Fused && preview)
         out.push_back({*preview, b.fixes[i], scenario.truth_at(ev.t).p});
   }
-  (void)delivered_to;
   return out;
 }
 

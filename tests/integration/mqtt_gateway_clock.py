@@ -23,26 +23,11 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Gateway  # noqa: E402
-from serve_helper import Serve, check, failures, poll, rmse2  # noqa: E402
+from serve_helper import Serve, check, failures, paper_recording, poll, rmse2  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
 SPAN_S = 20.0
 BATCH_S = 0.1
-
-
-def recording(tmp):
-    path = os.path.join(tmp, "paper.jsonl")
-    subprocess.run([BIN, "simulate", "--scenario", "paper", "--seed", "3", "--out", path], check=True, capture_output=True)
-    anchors, lines, truth = [], [], []
-    for line in open(path):
-        m = json.loads(line)
-        if m["type"] == "anchor":
-            anchors.append(m)
-        elif m["type"] == "truth" and m["t"] < SPAN_S:
-            truth.append((m["t"], m["x"], m["y"]))
-        elif m["type"] in ("range", "imu") and m["t"] < SPAN_S:
-            lines.append(m)
-    return anchors, lines, truth
 
 
 def replay(tmp, anchors, lines):
@@ -129,7 +114,7 @@ def run_gateway(tmp, anchors, lines, truth, expected, ahead_s):
 def main():
     tmp = tempfile.mkdtemp(prefix="uwbfuse-gwclock-")
     try:
-        anchors, lines, truth = recording(tmp)
+        anchors, lines, truth = paper_recording(BIN, tmp, 3, SPAN_S)
         expected = replay(tmp, anchors, lines)
         check(len(expected) > 100, f"the replay has {len(expected)} fused fixes")
         for ahead_s in (1000.0, -5.0):

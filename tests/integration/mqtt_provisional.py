@@ -29,27 +29,12 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mosquitto_helper import Broker, Gateway, Subscriber  # noqa: E402
-from serve_helper import Serve, check, failures, poll, rmse2  # noqa: E402
+from serve_helper import Serve, check, failures, paper_recording, poll, rmse2  # noqa: E402
 
 BIN, ROOT = sys.argv[1], sys.argv[2]
 SPAN_S = 20.0
 BATCH_S = 0.1
 WINDOW_S = 0.25
-
-
-def recording(tmp):
-    path = os.path.join(tmp, "paper.jsonl")
-    subprocess.run([BIN, "simulate", "--scenario", "paper", "--seed", "2", "--out", path], check=True, capture_output=True)
-    anchors, lines, truth = [], [], []
-    for line in open(path):
-        m = json.loads(line)
-        if m["type"] == "anchor":
-            anchors.append(m)
-        elif m["type"] == "truth" and m["t"] < SPAN_S:
-            truth.append((m["t"], m["x"], m["y"]))
-        elif m["type"] in ("range", "imu") and m["t"] < SPAN_S:
-            lines.append(m)
-    return anchors, lines, truth
 
 
 def batches(lines):
@@ -163,7 +148,7 @@ def refused_without_broker(tmp, anchors):
 def main():
     tmp = tempfile.mkdtemp(prefix="uwbfuse-provisional-")
     try:
-        anchors, lines, truth = recording(tmp)
+        anchors, lines, truth = paper_recording(BIN, tmp, 2, SPAN_S)
         run(tmp, anchors, lines, truth, provisional=True)
         run(tmp, anchors, lines, truth, provisional=False)
         refused_without_broker(tmp, anchors)

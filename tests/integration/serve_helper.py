@@ -9,6 +9,7 @@ library only.
     fixes, pages = s.fixes_pages({"tag": "T0"})   # every fix over the paged JSON API
     check(ok, "what")                         # prints ok/FAIL; the test exits 1 if `failures`
     rmse2(fixes, truth)                       # 2D RMSE of fixes against [(t, x, y)] truth samples
+    anchors, lines, truth = paper_recording(bin, tmp, seed, span_s)   # a simulated run's first span_s
 """
 import bisect
 import json
@@ -141,6 +142,24 @@ def poll(fn, pred, seconds, interval=0.1):
         if pred(v) or time.time() >= deadline:
             return v
         time.sleep(interval)
+
+
+def paper_recording(bin_path, tmp, seed, span_s):
+    """`uwbfuse simulate --scenario paper --seed SEED`, cut to its first span_s seconds: the anchor
+    lines, the range and IMU lines (dicts, in the recording's order) and the truth [(t, x, y)]."""
+    path = os.path.join(tmp, f"paper-{seed}.jsonl")
+    subprocess.run([bin_path, "simulate", "--scenario", "paper", "--seed", str(seed), "--out", path], check=True,
+                   capture_output=True)
+    anchors, lines, truth = [], [], []
+    for line in open(path):
+        m = json.loads(line)
+        if m["type"] == "anchor":
+            anchors.append(m)
+        elif m["type"] == "truth" and m["t"] < span_s:
+            truth.append((m["t"], m["x"], m["y"]))
+        elif m["type"] in ("range", "imu") and m["t"] < span_s:
+            lines.append(m)
+    return anchors, lines, truth
 
 
 def rmse2(fixes, truth):
