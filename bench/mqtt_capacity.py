@@ -18,9 +18,11 @@ summary at the end.
 
 With --provisional the instances publish provisional fixes (serve --provisional-fixes): each range
 epoch is fixed on arrival, before it waits reorder.window_s (--window) for its IMU batch.
+--qos 0 publishes and subscribes the gateways' lines at QoS 0 (default 1: every message
+acknowledged by the broker, and by each instance to the broker).
 
 Usage: bench/mqtt_capacity.py [--seconds 60] [--tags 50,100,200,300,500] [--setups postgres,sqlite]
-                              [--window 0.25] [--provisional]
+                              [--window 0.25] [--provisional] [--qos 1]
        (run from the repository root, after a build: build/server/cli/uwbfuse, build/bench/uwbfuse-mqtt-load)
 """
 import argparse
@@ -45,7 +47,7 @@ def health(s):
     return s.get_json("/api/v1/health")[1]
 
 
-def one_run(setup, tags, seconds, recording, anchors, tmp, window_s, provisional):
+def one_run(setup, tags, seconds, recording, anchors, tmp, window_s, provisional, qos):
     pg = Cluster() if setup == "postgres" else None
     shards = 2 if setup == "postgres" else 1
     try:
@@ -57,7 +59,7 @@ def one_run(setup, tags, seconds, recording, anchors, tmp, window_s, provisional
                 # window is also the least latency of a time-ordered fix.
                 site = {"version": 1, "anchors": anchors, "reorder": {"window_s": window_s, "capacity": 65536},
                         "sources": [{"name": "gw", "parser": "jsonl",
-                                     "transport": f"mqtt://127.0.0.1:{broker.port}/site/+/lines?qos=1&client_id=cap-{k}"}]}
+                                     "transport": f"mqtt://127.0.0.1:{broker.port}/site/+/lines?qos={qos}&client_id=cap-{k}"}]}
                 config = os.path.join(tmp, f"site-{setup}-{tags}-{k}.json")
                 json.dump(site, open(config, "w"))
                 db = pg.uri if pg else os.path.join(tmp, f"cap-{tags}.db")
@@ -72,7 +74,7 @@ def one_run(setup, tags, seconds, recording, anchors, tmp, window_s, provisional
                     poll(lambda: health(s), lambda h: h["sources"][0]["state"] == "running" and h["mqtt"]["connected"], 15)
                 try:
                     load = subprocess.run([LOAD, "--port", str(broker.port), "--tags", str(tags), "--seconds", str(seconds),
-                                           "--recording", recording, "--site", "s1"],
+                                           "--recording", recording, "--site", "s1", "--qos", str(qos)],
                                           capture_output=True, text=True, timeout=seconds + 120)
                 except subprocess.TimeoutExpired:
                     # The generator could not hand its messages to the broker (the machine is
@@ -102,7 +104,7 @@ def one_run(setup, tags, seconds, recording, anchors, tmp, window_s, provisional
     # fusion thread behind its readers) and what reached the reorder stage after newer ones left.
     queue_drops = sum(s.get("queue_drops", 0) for s in src)
     late = sum(h["pipeline"]["reorder"]["late"] for h in hs)
-    r = {"setup": setup, "tags": tags, "window_s": window_s, "provisional": provisional,
+    r = {"setup": setup, "tags": tags, "window_s": window_s, "provisional": provisional, "qos": qos,
          "seconds": round(gen["seconds"], 1), "messages_per_s": round(gen["messages_per_s"]),
          "lines_sent": gen["lines"], "measurements_sent": gen["measurements"], "measurements_stored": stored_meas, "fixes_stored": stored_fixes,
          "fixes_received": gen["fixes_received"], "provisional_received": gen["provisional_received"],
@@ -111,6 +113,8 @@ def one_run(setup, tags, seconds, recording, anchors, tmp, window_s, provisional
          "made_latency_ms": gen["made_latency_ms"], "delivery_latency_ms": gen["delivery_latency_ms"],
          "all_latency_ms": gen["all_latency_ms"], "warmup_s": gen["warmup_s"],
          "queue_drops": queue_drops, "reorder_late": late,
+         "queue_high_water": max(h["pipeline"]["queue"]["high_water"] for h in hs),
+         "store_blocked_submits": sum(h["storage"]["blocked_submits"] for h in hs),
          "min_fixes_per_tag": gen["min_fixes_per_tag"], "generator_behind_ticks": gen["behind_ticks"],
          "source_errors": [s.get("errors", s.get("parse_errors", 0)) for s in src]}
     r["held"] = (stored_meas == gen["measurements"] and stored_fixes == gen["fixes_received"] and dropped == 0 and
@@ -125,6 +129,7 @@ def main():
     ap.add_argument("--setups", default="postgres,sqlite")
     ap.add_argument("--window", type=float, default=0.25, help="reorder.window_s of the instances, s")
     ap.add_argument("--provisional", action="store_true", help="serve --provisional-fixes")
+    ap.add_argument("--qos", type=int, choices=(0, 1), default=1, help="QoS of the gateways' lines")
     a = ap.parse_args()
     tmp = tempfile.mkdtemp(prefix="uwbfuse-capacity-")
     recording = os.path.join(tmp, "paper.jsonl")
@@ -136,7 +141,7 @@ def main():
     for setup in a.setups.split(","):
         for n in [int(x) for x in a.tags.split(",")]:
             print(f"{setup}: {n} tags for {a.seconds:.0f} s ...", flush=True)
-            r = one_run(setup, n, a.seconds, recording, anchors, tmp, a.window, a.provisional)
+            r = one_run(setup, n, a.seconds, recording, anchors, tmp, a.window, a.provisional, a.qos)
             results.append(r)
             print("  " + json.dumps(r), flush=True)
             if "failure" in r:

@@ -66,7 +66,7 @@ struct LiveConfig {
   std::vector<NamedPoint> reference_points;      // default: the reference experiment's nine
   std::vector<SourceConfig> sources;
   drivers::transport::BackoffPolicy reconnect;
-  std::size_t queue_capacity = 4096;     // measurements between readers and the fusion thread
+  std::size_t queue_capacity = 16384;    // measurements between readers and the fusion thread
   std::size_t reorder_capacity = 2048;   // measurements waiting to be put in time order
   double reorder_window_s = 0.1;         // how long a measurement waits for older ones, s
   // Range epochs also fixed on arrival, before the window, and published on MQTT as provisional

@@ -21,6 +21,7 @@ LiveRun::LiveRun(LiveConfig config)
       calibrations_.emplace(s.tag, load_calibration_files(s.acc_calib, s.gyro_calib));
   for (std::size_t i = 0; i < config_.sources.size(); ++i)
     sources_.push_back(std::make_unique<LiveSource>(config_.sources[i], static_cast<int>(i), queue_, clock_, config_.reconnect));
+  for (auto& s : sources_) s->set_shard(config_.shard);
 }
 
 LiveRun::~LiveRun() { stop(); }
@@ -47,22 +48,14 @@ void LiveRun::fusion_loop(RunOutputs outputs) {
   for (const auto& [tag, c] : calibrations_) loop.stage().set_imu_calibration(tag, c);
   ReorderBuffer reorder(config_.reorder_capacity, config_.reorder_window_s);
 
-  std::uint64_t other_shard = 0;
-  auto process = [&](const QueuedMeasurement& q) {
-    // Another instance fuses (and stores) this tag's measurements.
-    if (!config_.shard.owns(tag_of(q.m))) {
-      ++other_shard;
-      return;
-    }
-    loop.feed(q.m);
-  };
+  // Another shard's measurements never get here: the sources count and skip them.
+  auto process = [&](const QueuedMeasurement& q) { loop.feed(q.m); };
   for (const auto& a : config_.anchors) process({-1, drivers::Measurement{a}});
 
   auto publish_stats = [&](bool force) {
     if (!loop.publish(std::chrono::steady_clock::now(), force)) return;
     std::lock_guard lock(stats_mu_);
     fusion_counters_ = loop.stage().counters();
-    other_shard_ = other_shard;
     reorder_counters_ = reorder.counters();
   };
   loop.apply_changes(clock_.now_s());  // the initial delays, before the first range
@@ -73,7 +66,7 @@ void LiveRun::fusion_loop(RunOutputs outputs) {
     const bool got = queue_.pop(q, std::chrono::milliseconds(10));
     if (got) {
       // A range that will wait in the reorder buffer is fixed now as well, provisionally.
-      if (reorder.window_s() > 0.0 && loop.wants_previews() && config_.shard.owns(tag_of(q.m))) loop.preview(q.m);
+      if (reorder.window_s() > 0.0 && loop.wants_previews()) loop.preview(q.m);
       reorder.push(std::move(q), process);
     }
     reorder.release_due(clock_.now_s(), process);
@@ -123,6 +116,7 @@ void LiveRun::collect_sources(obs::Samples& out) const {
     out.add(kSilences, s.silences, l);
     out.add(kSilentReconnects, s.silent_reconnects, l);
     out.add(kTransportDropped, s.transport_dropped, l);
+    out.add(kSkippedOtherShard, s.other_shard, l);
     out.add(kBytesRate, s.bytes_per_s, l);
     out.add(kMessagesRate, s.messages_per_s, l);
     out.add(kLastByteAge, s.last_byte_age_s, l);
@@ -190,13 +184,13 @@ void LiveRun::collect_pipeline(obs::Samples& s) const {
   const QueueCounters q = queue_.counters();
   FusionCounters f;
   ReorderCounters r;
-  std::uint64_t other_shard = 0;
   {
     std::lock_guard lock(stats_mu_);
     f = fusion_counters_;
     r = reorder_counters_;
-    other_shard = other_shard_;
   }
+  std::uint64_t other_shard = 0;
+  for (const auto& source : sources_) other_shard += source->status().other_shard;
   s.add(kQueueDepth, q.depth);
   s.add(kQueueCapacity, q.capacity);
   s.add(kQueueHighWater, q.high_water);

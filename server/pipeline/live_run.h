@@ -73,7 +73,6 @@ class LiveRun : public RunCore {
 
   mutable std::mutex stats_mu_;  // snapshots published by the fusion thread
   FusionCounters fusion_counters_;
-  std::uint64_t other_shard_ = 0;  // measurements of tags another shard fuses (skipped)
   ReorderCounters reorder_counters_;
 };
 

@@ -294,6 +294,11 @@ drivers::MeasurementSink LiveSource::sink_for(double arrival_s) {
           }
         },
         copy);
+    // After the clock alignment: the gateway's clock is learnt from every line it sends.
+    if (!shard_.owns(tag_of(copy))) {
+      ++other_shard_;
+      return;
+    }
     if (transport_->pausing_is_lossless()) {
       // A file waits for the fusion thread (its bytes stay on disk); stopping ends the wait.
       for (;;) {
@@ -330,6 +335,7 @@ void LiveSource::account(std::size_t n, double arrival_s, std::uint64_t jumps_be
   status_.messages = status_.parser_counters.messages;
   status_.clock_resets += aligner_.clock_jumps() - jumps_before;
   status_.clock_relearns += aligner_.relearns() - relearns_before;
+  status_.other_shard = other_shard_;
   if (n == 0) return;
   status_.bytes += n;
   last_byte_s_ = arrival_s;

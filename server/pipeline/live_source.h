@@ -62,6 +62,7 @@ struct SourceStatus {
   std::uint64_t silences = 0;         // times the connection went silent (see silent_after_s)
   std::uint64_t silent_reconnects = 0;  // silent TCP / serial connections dropped and reopened
   std::uint64_t transport_dropped = 0;  // messages the transport dropped (MQTT payloads over its limit)
+  std::uint64_t other_shard = 0;      // measurements of tags another shard fuses: not queued
   std::string last_error;             // the latest failure, for the user
   double last_byte_age_s = std::numeric_limits<double>::quiet_NaN();  // s since the last byte
 };
@@ -75,6 +76,9 @@ class LiveSource {
   LiveSource(const LiveSource&) = delete;
   LiveSource& operator=(const LiveSource&) = delete;
 
+  // The tags this instance fuses (`serve --shard`): the others' measurements are counted and
+  // never queued, so neither the queue nor the reorder buffer carries them. Before start().
+  void set_shard(Shard shard) { shard_ = shard; }
   void start();
   // Ends the thread within about one read timeout (plus a TCP connect timeout at worst).
   void stop();
@@ -119,6 +123,8 @@ class LiveSource {
   bool sender_clock_ = false;
   ConnectPlan plan_;
   std::optional<DevicePacer> pacer_;  // file:...?pace=device
+  Shard shard_;
+  std::uint64_t other_shard_ = 0;  // reader thread's count, copied into status_ by account()
 
   std::thread thread_;
   std::mutex wake_mu_;

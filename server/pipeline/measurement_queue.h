@@ -36,7 +36,7 @@ struct QueueCounters {
 
 class MeasurementQueue {
  public:
-  static constexpr std::size_t kDefaultCapacity = 4096;
+  static constexpr std::size_t kDefaultCapacity = 16384;
 
   MeasurementQueue(std::size_t capacity, int sources);
 

@@ -25,6 +25,7 @@ inline constexpr obs::Metric kClockRelearns = counter("uwbfuse_source_clock_rele
 inline constexpr obs::Metric kSilences = counter("uwbfuse_source_silences_total", "Times the connection went silent for silent_after_s.", "sources[name=source]/silences");
 inline constexpr obs::Metric kSilentReconnects = counter("uwbfuse_source_silent_reconnects_total", "Silent TCP or serial connections dropped and reopened.", "sources[name=source]/silent_reconnects");
 inline constexpr obs::Metric kTransportDropped = counter("uwbfuse_source_transport_dropped_total", "Messages the transport dropped (MQTT payloads over its limit).", "sources[name=source]/transport_dropped");
+inline constexpr obs::Metric kSkippedOtherShard = counter("uwbfuse_source_other_shard_total", "Measurements of tags another shard fuses, skipped before the queue.", "sources[name=source]/other_shard");
 inline constexpr obs::Metric kBytesRate = gauge("uwbfuse_source_bytes_per_second", "Bytes per second read lately.", "", "sources[name=source]/bytes_per_s", Json::number);
 inline constexpr obs::Metric kMessagesRate = gauge("uwbfuse_source_messages_per_second", "Measurements per second lately.", "", "sources[name=source]/messages_per_s", Json::number);
 inline constexpr obs::Metric kLastByteAge = gauge("uwbfuse_source_last_byte_age_seconds", "Seconds since the source's last byte (absent before the first).", "seconds", "sources[name=source]/last_byte_age_s", Json::number);

@@ -58,6 +58,10 @@ SqliteStore::SqliteStore(StoreOptions options)
     if (wal.text(0) != "wal")
       throw SqliteError("cannot switch to WAL journal mode (got " + wal.text(0) + ")", SQLITE_ERROR);
     writer_db_->exec("PRAGMA synchronous=NORMAL");
+    // Each fix lands in five indexes, three of them keyed by tag first: with hundreds of tags
+    // every batch touches a leaf page per tag and index, more than SQLite's default 2 MB page
+    // cache holds, and the writer would read back the pages it has just written.
+    writer_db_->exec("PRAGMA cache_size=-65536");
   } catch (const SqliteError& e) {
     const int primary = e.code() & 0xff;
     // A damaged file is not fixed by another path: say what it is and what to do with it.

@@ -106,9 +106,13 @@ def with_broker(tmp, anchors, lines, truth, replay, pg):
             time.sleep(0.5)
             stored = [{tag: s.fixes_pages({"tag": tag})[0] for tag in TAGS} for s in instances]
             for k, s in enumerate(instances):
-                shard = s.get_json("/api/v1/health")[1]["pipeline"]["shard"]
+                h = s.get_json("/api/v1/health")[1]
+                shard = h["pipeline"]["shard"]
                 check(shard["index"] == k and shard["count"] == 2 and shard["other_measurements"] > 1000,
                       f"instance {k}/2 skipped {shard['other_measurements']} measurements of the other shard's tags")
+                # The source skipped them itself, before the queue.
+                check(h["sources"][0]["other_shard"] == shard["other_measurements"],
+                      f"instance {k}/2: its source skipped {h['sources'][0]['other_shard']} of them")
             total = sum(len(stored[k][t]) for k in range(2) for t in TAGS)
             sub.wait(lambda m: len(m) >= total, 10)
             runs = [s.get_json("/api/v1/health")[1]["run"]["id"] for s in instances]

@@ -217,7 +217,7 @@ TEST_CASE("serve --config: a UWB source over TCP and an IMU source from a file, 
     CHECK(u.at("bad_frames") == 0);
     CHECK(i.at("bad_frames") == 0);
     CHECK(u.at("queue_drops") == 0);
-    CHECK(h.at("pipeline").at("queue").at("capacity") == 4096);
+    CHECK(h.at("pipeline").at("queue").at("capacity") == 16384);
   }
 
   // The gateway goes away: the source says so and backs off; the IMU carries on.

@@ -48,7 +48,7 @@ TEST_CASE("a minimal configuration gets the reference experiment's anchors and p
   CHECK(c.tags == std::vector<std::string>{"T0"});
   REQUIRE(c.sources.size() == 1);
   CHECK(c.sources[0].name == "uwb0");
-  CHECK(c.queue_capacity == 4096);
+  CHECK(c.queue_capacity == 16384);
   CHECK(c.reconnect.initial_s == 0.5);
   CHECK(c.reconnect.max_s == 10.0);
 }
