@@ -1,5 +1,6 @@
 #include "server/pipeline/live_run.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "server/obs/health_json.h"
@@ -145,6 +146,28 @@ std::vector<std::string> LiveRun::degraded_reasons() const {
     reasons.push_back("every source is failing: " + failing +
                       ": check the devices, their cables or gateways, and the transports (docs/configuration.md)");
   if (auto stall = stall_reason()) reasons.push_back(std::move(*stall));
+  // Measurements lost or put out of order lately: what the counters say, and what to change.
+  const QueueCounters q = queue_.counters();
+  ReorderCounters r;
+  {
+    std::lock_guard lock(stats_mu_);
+    r = reorder_counters_;
+  }
+  const double now = clock_.now_s();
+  std::lock_guard lock(overload_mu_);
+  if (const std::uint64_t n = queue_drops_.rise(q.dropped_imu + q.dropped_other, now))
+    reasons.push_back("the measurement queue dropped " + std::to_string(n) + " measurements in the last minute (capacity " +
+                      std::to_string(q.capacity) +
+                      "): the fusion thread falls behind its sources; raise queue.capacity for bursts, or split the "
+                      "tags over shards (docs/scale-out.md)");
+  // A file read as fast as it is taken keeps the buffer full by design, and its lines, in time
+  // order, lose nothing by leaving early: only a run of live sources is told.
+  const bool live = std::none_of(sources_.begin(), sources_.end(), [](const auto& s) { return s->lossless(); });
+  if (const std::uint64_t n = reorder_forced_.rise(r.forced, now); n > 0 && live)
+    reasons.push_back("the reorder buffer was full " + std::to_string(n) + " times in the last minute (capacity " +
+                      std::to_string(r.capacity) +
+                      "): measurements left before reorder.window_s and later ones can arrive out of order; raise "
+                      "reorder.capacity above measurements per second x window_s (docs/mqtt.md)");
   return reasons;
 }
 

@@ -17,6 +17,7 @@
 #include "server/pipeline/live_config.h"
 #include "server/pipeline/live_source.h"
 #include "server/pipeline/measurement_queue.h"
+#include "server/pipeline/recent_rise.h"
 #include "server/pipeline/reorder_buffer.h"
 #include "server/pipeline/run_core.h"
 
@@ -74,6 +75,8 @@ class LiveRun : public RunCore {
   mutable std::mutex stats_mu_;  // snapshots published by the fusion thread
   FusionCounters fusion_counters_;
   ReorderCounters reorder_counters_;
+  mutable std::mutex overload_mu_;  // the two below, polled by health requests
+  mutable RecentRise queue_drops_, reorder_forced_;
 };
 
 }  // namespace uwbfuse::pipeline

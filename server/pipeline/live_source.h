@@ -84,6 +84,8 @@ class LiveSource {
   void stop();
 
   SourceStatus status() const;  // thread-safe snapshot
+  // Its transport waits for the pipeline instead of losing bytes (a file read as fast as it is taken).
+  bool lossless() const { return transport_->pausing_is_lossless(); }
   const SourceConfig& config() const { return config_; }
 
   static constexpr std::chrono::milliseconds kReadTimeout{200};

@@ -231,6 +231,10 @@ set_tests_properties(integration.mqtt_gateway_clock PROPERTIES TIMEOUT 180)
 add_test(NAME integration.mqtt_provisional
   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_provisional.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
 set_tests_properties(integration.mqtt_provisional PROPERTIES TIMEOUT 180)
+# Health names a reorder buffer too small for its window, with what to raise.
+add_test(NAME integration.overload_health
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/overload_health.py $<TARGET_FILE:uwbfuse> ${UWBFUSE_SOURCE_DIR})
+set_tests_properties(integration.overload_health PROPERTIES TIMEOUT 180)
 # Floor plans: upload, types and sizes, ETag, placement validation, restart.
 add_executable(uwbfuse_floorplan_tests serve_floorplan_test.cpp server_process.cpp loopback_client.cpp)
 target_link_libraries(uwbfuse_floorplan_tests PRIVATE uwbfuse_openapi_contract uwbfuse_catch_main Catch2::Catch2

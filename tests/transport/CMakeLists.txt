@@ -20,6 +20,7 @@ add_executable(uwbfuse_transport_tests
   file_source_test.cpp
   measurement_queue_test.cpp
   reorder_buffer_test.cpp
+  recent_rise_test.cpp
   live_config_test.cpp
   tag_config_json_test.cpp
   imu_files_test.cpp
