@@ -156,7 +156,7 @@ std::vector<std::string> LiveRun::degraded_reasons() const {
   const double now = clock_.now_s();
   std::lock_guard lock(overload_mu_);
   if (const std::uint64_t n = queue_drops_.rise(q.dropped_imu + q.dropped_other, now))
-    reasons.push_back("the measurement queue dropped " + std::to_string(n) + " measurements in the last minute (capacity " +
+    reasons.push_back("the measurement queue has dropped " + std::to_string(n) + " measurements, the last within a minute (capacity " +
                       std::to_string(q.capacity) +
                       "): the fusion thread falls behind its sources; raise queue.capacity for bursts, or split the "
                       "tags over shards (docs/scale-out.md)");
@@ -164,7 +164,7 @@ std::vector<std::string> LiveRun::degraded_reasons() const {
   // order, lose nothing by leaving early: only a run of live sources is told.
   const bool live = std::none_of(sources_.begin(), sources_.end(), [](const auto& s) { return s->lossless(); });
   if (const std::uint64_t n = reorder_forced_.rise(r.forced, now); n > 0 && live)
-    reasons.push_back("the reorder buffer was full " + std::to_string(n) + " times in the last minute (capacity " +
+    reasons.push_back("the reorder buffer has been full " + std::to_string(n) + " times, the last within a minute (capacity " +
                       std::to_string(r.capacity) +
                       "): measurements left before reorder.window_s and later ones can arrive out of order; raise "
                       "reorder.capacity above measurements per second x window_s (docs/mqtt.md)");

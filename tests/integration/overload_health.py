@@ -97,7 +97,7 @@ def main():
             forced = h["pipeline"]["reorder"]["forced"]
             check(h["status"] == "degraded" and forced > 0,
                   f"a full reorder buffer degrades health (status {h['status']}, forced {forced})")
-            m = re.search(r"was full (\d+) times in the last minute \(capacity 16\)", reason)
+            m = re.search(r"has been full (\d+) times, the last within a minute \(capacity 16\)", reason)
             check(m is not None and "raise reorder.capacity" in reason,
                   f"the reason gives the count, the capacity and what to raise: {reason!r}")
             check(m is not None and 0 < int(m.group(1)) <= forced,
