@@ -26,3 +26,4 @@ endif()
 # (bench/mqtt_capacity.py runs it against Mosquitto, shards and a store; docs/benchmarks.md).
 add_executable(uwbfuse-mqtt-load mqtt_load.cpp)
 target_link_libraries(uwbfuse-mqtt-load PRIVATE nlohmann_json::nlohmann_json Threads::Threads PkgConfig::MOSQUITTO)
+target_include_directories(uwbfuse-mqtt-load PRIVATE ${UWBFUSE_SOURCE_DIR})

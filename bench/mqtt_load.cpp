@@ -33,6 +33,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/os/wall_clock.h"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -167,9 +169,7 @@ void on_message(mosquitto*, void* self, const mosquitto_message* m) {
     lat.ms.push_back(ms);
     const std::int64_t ts = j.value("ts", std::int64_t{0});
     lat.made_ms.push_back(static_cast<double>(ts - it->second.wall_ms));
-    const std::int64_t now_wall =
-        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-    lat.delivery_ms.push_back(static_cast<double>(now_wall - ts));
+    lat.delivery_ms.push_back(static_cast<double>(uwbfuse::server::os::wall_clock_ms() - ts));
   }
 }
 
@@ -236,9 +236,7 @@ int main(int argc, char** argv) {
             std::lock_guard lk(lat.mu);
             Sent& sent = lat.sent[tag + "/" + std::to_string(slots[slot].range_t_ms)];
             sent.at = Clock::now();
-            sent.wall_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                               std::chrono::system_clock::now().time_since_epoch())
-                               .count();
+            sent.wall_ms = uwbfuse::server::os::wall_clock_ms();
             sent.counted = std::chrono::duration<double>(sent.at - start).count() >= o.warmup;
           }
           if (mosquitto_publish(pub, nullptr, topic.c_str(), static_cast<int>(payload.size()), payload.data(), o.qos,

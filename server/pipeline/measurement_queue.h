@@ -36,8 +36,6 @@ struct QueueCounters {
 
 class MeasurementQueue {
  public:
-  static constexpr std::size_t kDefaultCapacity = 16384;
-
   MeasurementQueue(std::size_t capacity, int sources);
 
   // happened_s: see QueuedMeasurement.

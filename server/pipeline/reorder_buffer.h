@@ -23,9 +23,6 @@ struct ReorderCounters {
 
 class ReorderBuffer {
  public:
-  static constexpr std::size_t kDefaultCapacity = 2048;
-  static constexpr double kDefaultWindowS = 0.1;
-
   ReorderBuffer(std::size_t capacity, double window_s);
 
   // Adds one; if the buffer was full, first releases the oldest into `emit`.
